@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.22)
+project(updraft VERSION 0.1.0 LANGUAGES CXX)
+
+option(UPDRAFT_BUILD_TESTS "Build the unit and integration tests" ON)
+option(UPDRAFT_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+add_compile_definitions(UPDRAFT_VERSION="${PROJECT_VERSION}")
+
+add_subdirectory(idl)
+add_subdirectory(common)
+add_subdirectory(services)
+
+if(UPDRAFT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

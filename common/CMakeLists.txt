@@ -1,0 +1,17 @@
+# Pure models: plain C++, Eigen and Protobuf; nothing here knows of DDS.
+add_library(updraft_physics STATIC
+  physics/atmosphere.cpp physics/interpolation.cpp physics/polar.cpp
+  physics/glide.cpp physics/sensors.cpp)
+target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(updraft_physics PUBLIC fmt::fmt)
+
+add_library(updraft_learning STATIC
+  learning/features.cpp learning/neuron.cpp learning/metrics.cpp learning/classifier.cpp)
+target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eigen3::Eigen)
+
+add_library(updraft_experiment STATIC
+  experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
+  experiment/output.cpp ../common/util/progress.cpp)
+target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto spdlog::spdlog)
+target_compile_definitions(updraft_experiment PRIVATE
+  UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,279 @@
+#include "experiment/config.h"
+
+#include <fmt/format.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "util/error.h"
+#include "util/units.h"
+
+namespace updraft::experiment {
+namespace {
+
+namespace gpb = google::protobuf;
+
+class CollectFirstError : public gpb::io::ErrorCollector {
+ public:
+  void AddError(int line, gpb::io::ColumnNumber column, const std::string& message) override {
+    if (first.empty()) first = fmt::format("{}:{}: {}", line + 1, column + 1, message);
+  }
+  void AddWarning(int, gpb::io::ColumnNumber, const std::string&) override {}
+  std::string first;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Validation of one message: looks fields up by name, knows their line in the file.
+class Checker {
+ public:
+  Checker(gpb::Message* msg, const gpb::TextFormat::ParseInfoTree* tree, std::string source, std::string prefix)
+      : msg_(msg), tree_(tree), source_(std::move(source)), prefix_(std::move(prefix)) {}
+
+  Checker nested(const std::string& field) const {
+    const auto* fd = descriptor(field);
+    const auto* sub_tree = tree_ ? tree_->GetTreeForNested(fd, -1) : nullptr;
+    return Checker(msg_->GetReflection()->MutableMessage(msg_, fd), sub_tree, source_, prefix_ + field + ".");
+  }
+
+  /// Where the message's own fields start, for "missing" messages.
+  std::string where(const std::string& field) const {
+    if (tree_) {
+      const auto loc = tree_->GetLocation(descriptor(field), descriptor(field)->is_repeated() ? 0 : -1);
+      if (loc.line >= 0) return fmt::format("{}:{}", source_, loc.line + 1);
+    }
+    return source_;
+  }
+
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}{}: {}", where(field), prefix_, field, what));
+  }
+
+  bool has(const std::string& field) const {
+    const auto* fd = descriptor(field);
+    return fd->is_repeated() ? msg_->GetReflection()->FieldSize(*msg_, fd) > 0
+                             : msg_->GetReflection()->HasField(*msg_, fd);
+  }
+
+  /// A double in [lo, hi] (open ends where lo_open / hi_open), required unless `fallback`.
+  double number(const std::string& field, double lo, double hi, const std::string& unit,
+                std::optional<double> fallback = std::nullopt, bool lo_open = false, bool hi_open = false) {
+    const auto* fd = descriptor(field);
+    const auto* r = msg_->GetReflection();
+    const std::string range = fmt::format("{}{}, {}{}{}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]",
+                                          unit.empty() ? "" : " " + unit);
+    if (!r->HasField(*msg_, fd)) {
+      if (!fallback) fail(field, fmt::format("missing; required, allowed {}", range));
+      set_number(fd, *fallback);
+      return *fallback;
+    }
+    const double v = get_number(fd);
+    const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    if (!ok) fail(field, fmt::format("{} is out of range; allowed {}", v, range));
+    return v;
+  }
+
+  std::string text(const std::string& field, std::optional<std::string> fallback = std::nullopt) {
+    const auto* fd = descriptor(field);
+    const auto* r = msg_->GetReflection();
+    if (!r->HasField(*msg_, fd) || r->GetString(*msg_, fd).empty()) {
+      if (!fallback) fail(field, "missing; a non-empty string is required");
+      r->SetString(msg_, fd, *fallback);
+    }
+    return r->GetString(*msg_, fd);
+  }
+
+  void require_message(const std::string& field) const {
+    if (!msg_->GetReflection()->HasField(*msg_, descriptor(field))) {
+      fail(field, fmt::format("missing; the {} {{ ... }} block is required", field));
+    }
+  }
+
+ private:
+  const gpb::FieldDescriptor* descriptor(const std::string& field) const {
+    const auto* fd = msg_->GetDescriptor()->FindFieldByName(field);
+    if (!fd) throw std::logic_error("no field " + prefix_ + field);
+    return fd;
+  }
+  double get_number(const gpb::FieldDescriptor* fd) const {
+    const auto* r = msg_->GetReflection();
+    switch (fd->cpp_type()) {
+      case gpb::FieldDescriptor::CPPTYPE_DOUBLE: return r->GetDouble(*msg_, fd);
+      case gpb::FieldDescriptor::CPPTYPE_UINT32: return r->GetUInt32(*msg_, fd);
+      case gpb::FieldDescriptor::CPPTYPE_UINT64: return static_cast<double>(r->GetUInt64(*msg_, fd));
+      default: throw std::logic_error("not a number field: " + fd->full_name());
+    }
+  }
+  void set_number(const gpb::FieldDescriptor* fd, double v) {
+    const auto* r = msg_->GetReflection();
+    switch (fd->cpp_type()) {
+      case gpb::FieldDescriptor::CPPTYPE_DOUBLE: r->SetDouble(msg_, fd, v); break;
+      case gpb::FieldDescriptor::CPPTYPE_UINT32: r->SetUInt32(msg_, fd, static_cast<std::uint32_t>(v)); break;
+      case gpb::FieldDescriptor::CPPTYPE_UINT64: r->SetUInt64(msg_, fd, static_cast<std::uint64_t>(v)); break;
+      default: throw std::logic_error("not a number field: " + fd->full_name());
+    }
+  }
+
+  gpb::Message* msg_;
+  const gpb::TextFormat::ParseInfoTree* tree_;
+  std::string source_;
+  std::string prefix_;
+};
+
+}  // namespace
+
+std::vector<double> make_grid(double min, double max, double step, const std::string& what) {
+  const double span = (max - min) / step;
+  const double n_steps = std::round(span);
+  if (std::abs(span - n_steps) > 1e-6) {
+    throw InputError(fmt::format("{}: ({} - {}) is not a whole number of steps of {}", what, max, min, step));
+  }
+  if (n_steps > 1e6) throw InputError(fmt::format("{}: {} points, at most 1000001 allowed", what, n_steps + 1));
+  std::vector<double> grid;
+  for (long i = 0; i <= static_cast<long>(n_steps); ++i) {
+    // Multiply, not accumulate, and snap to 1e-9 so printed values are clean.
+    grid.push_back(std::round((min + static_cast<double>(i) * step) * 1e9) / 1e9);
+  }
+  return grid;
+}
+
+double ExperimentSpec::alpha_rad(std::size_t i) const { return deg_to_rad(alpha_deg.at(i)); }
+
+ExperimentSpec parse_experiment(const std::string& text, const std::string& source, const std::string& base_dir) {
+  ExperimentSpec spec;
+  spec.source = source;
+  gpb::TextFormat::Parser parser;
+  CollectFirstError errors;
+  gpb::TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &spec.proto)) {
+    throw InputError(fmt::format("{}:{}", source, errors.first.empty() ? " parse error" : errors.first));
+  }
+
+  Checker top(&spec.proto, &tree, source, "");
+  const std::string name = top.text("name");
+  if (!std::regex_match(name, std::regex("[A-Za-z0-9_.-]+"))) {
+    top.fail("name", fmt::format("'{}' may hold only letters, digits, '_', '.', '-' (it names the output folder)", name));
+  }
+  for (const char* block : {"aircraft", "features", "training", "sweep", "network"}) top.require_message(block);
+
+  // Aircraft and its polar.
+  Checker ac = top.nested("aircraft");
+  const std::string polar_file = ac.text("polar_file");
+  const double mass_kg = ac.number("mass_kg", 0, 1e5, "kg", std::nullopt, true);
+  const double area_m2 = ac.number("wing_area_m2", 0, 1e4, "m^2", std::nullopt, true);
+  const double chord_m = ac.number("chord_m", 0, 100, "m", std::nullopt, true);
+  const double span_m = ac.number("span_m", 0, 500, "m", std::nullopt, true);
+  const double e = ac.number("span_efficiency", 0, 1, "", 0.9, true);
+  const double cd0 = ac.number("parasite_drag_coefficient", 0, 1, "", 0.0);
+  const double incidence_deg = ac.number("wing_incidence_deg", -20, 20, "deg", 0.0);
+  const std::string aircraft_name = ac.text("name", std::string("aircraft"));
+  std::filesystem::path polar_path(polar_file);
+  if (polar_path.is_relative()) polar_path = std::filesystem::path(base_dir) / polar_path;
+  spec.polar_path = polar_path.lexically_normal().string();
+  if (!std::filesystem::is_regular_file(spec.polar_path)) {
+    ac.fail("polar_file", fmt::format("'{}' is not a readable file", spec.polar_path));
+  }
+  const auto table = physics::read_polar_file(spec.polar_path);
+  const double aspect_ratio = span_m * span_m / area_m2;
+  spec.aircraft = physics::Aircraft{aircraft_name, mass_kg, area_m2, chord_m, span_m, deg_to_rad(incidence_deg),
+                                    physics::Polar(physics::finite_wing(table, aspect_ratio, e), cd0)};
+
+  // Air.
+  Checker air = top.nested("air");
+  const double altitude_m = air.number("altitude_m", 0, 11000, "m", 0.0);
+  air.number("wind_along_track_m_s", -50, 50, "m/s", 0.0);
+
+  // Sensors.
+  Checker sn = top.nested("sensors");
+  spec.noise.airspeed_m_s = sn.number("airspeed_noise_m_s", 0, 10, "m/s", 0.0);
+  spec.noise.ground_speed_m_s = sn.number("ground_speed_noise_m_s", 0, 10, "m/s", 0.0);
+  spec.noise.vertical_speed_m_s = sn.number("vertical_speed_noise_m_s", 0, 10, "m/s", 0.0);
+  spec.noise.alpha_rad = deg_to_rad(sn.number("alpha_noise_deg", 0, 10, "deg", 0.0));
+
+  // Features.
+  Checker ft = top.nested("features");
+  if (!ft.has("feature")) ft.fail("feature", "missing; list at least one of the Feature names in idl/experiment.proto");
+  std::set<int> seen;
+  for (int f : spec.proto.features().feature()) {
+    if (f < config::AIRSPEED || f > config::FLIGHT_PATH_ANGLE) {
+      ft.fail("feature", fmt::format("{} is not a usable feature (AIRSPEED ... FLIGHT_PATH_ANGLE)", f));
+    }
+    if (!seen.insert(f).second) ft.fail("feature", fmt::format("{} is listed twice", config::Feature_Name(f)));
+    spec.features.features.push_back(static_cast<learning::Feature>(f));
+  }
+  spec.features.window = static_cast<unsigned>(ft.number("window", 1, 1024, "samples"));
+
+  top.nested("network").number("init_weight_range", 0, 10, "", std::nullopt, true);
+
+  // Training.
+  Checker tr = top.nested("training");
+  tr.number("dataset_size", 1, 1e7, "samples");
+  tr.number("epochs", 1, 1e6, "");
+  tr.number("learning_rate", 0, 10, "", std::nullopt, true);
+  const double w_min = tr.number("w_min_m_s", -50, 50, "m/s");
+  const double w_max = tr.number("w_max_m_s", -50, 50, "m/s");
+  if (!(w_max > w_min)) tr.fail("w_max_m_s", fmt::format("{} must be greater than w_min_m_s {}", w_max, w_min));
+
+  // Sweep.
+  Checker sw = top.nested("sweep");
+  const double a_min = sw.number("alpha_min_deg", -90, 90, "deg");
+  const double a_max = sw.number("alpha_max_deg", -90, 90, "deg");
+  const double a_step = sw.number("alpha_step_deg", 0, 90, "deg", std::nullopt, true);
+  if (a_max < a_min) sw.fail("alpha_max_deg", fmt::format("{} is below alpha_min_deg {}", a_max, a_min));
+  const double we_min = sw.number("w_eval_min_m_s", -50, 50, "m/s");
+  const double we_max = sw.number("w_eval_max_m_s", -50, 50, "m/s");
+  const double we_step = sw.number("w_eval_step_m_s", 0, 50, "m/s", std::nullopt, true);
+  if (we_max < we_min) sw.fail("w_eval_max_m_s", fmt::format("{} is below w_eval_min_m_s {}", we_max, we_min));
+  sw.number("runs", 1, 1e6, "");
+  if (!sw.has("seed")) sw.fail("seed", "missing; required, any unsigned 64-bit integer");
+  sw.number("certainty_tolerance", 0, 1, "", 0.05, true, true);
+  sw.number("misclassification_threshold", 0, 1, "", 0.05, false, true);
+  try {
+    spec.alpha_deg = make_grid(a_min, a_max, a_step, "alpha grid");
+  } catch (const InputError& e2) {
+    sw.fail("alpha_step_deg", e2.what());
+  }
+  try {
+    spec.w_eval_m_s = make_grid(we_min, we_max, we_step, "w evaluation grid");
+  } catch (const InputError& e2) {
+    sw.fail("w_eval_step_m_s", e2.what());
+  }
+
+  // Every alpha of the grid must lie inside the polar and give a steady glide.
+  for (double a_deg : spec.alpha_deg) {
+    const double a_rad = deg_to_rad(a_deg);
+    if (!spec.aircraft.covers(a_rad)) {
+      sw.fail(a_deg == a_min ? "alpha_min_deg" : "alpha_max_deg",
+              fmt::format("alpha {} deg is outside the polar of {} (aircraft alpha {:.2f} ... {:.2f} deg)", a_deg,
+                          spec.polar_path, rad_to_deg(spec.aircraft.min_alpha_rad()),
+                          rad_to_deg(spec.aircraft.max_alpha_rad())));
+    }
+    if (!(spec.aircraft.lift_coefficient(a_rad) > 0.0)) {
+      sw.fail("alpha_min_deg", fmt::format("alpha {} deg gives CL {:.4f} <= 0: no steady glide", a_deg,
+                                           spec.aircraft.lift_coefficient(a_rad)));
+    }
+  }
+  (void)altitude_m;
+  return spec;
+}
+
+ExperimentSpec load_experiment(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open experiment file", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  const auto base = std::filesystem::path(path).parent_path().string();
+  return parse_experiment(text.str(), path, base.empty() ? "." : base);
+}
+
+}  // namespace updraft::experiment

@@ -1,0 +1,239 @@
+#include "experiment/output.h"
+
+#include <fmt/format.h>
+#include <google/protobuf/util/json_util.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "experiment/aggregate.h"
+#include "util/error.h"
+#include "util/units.h"
+
+extern char** environ;
+
+namespace updraft::experiment {
+namespace fs = std::filesystem;
+namespace {
+
+void write_file(const fs::path& path, const std::string& content) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << content;
+  out.close();
+  if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
+}
+
+std::string glide_csv_row(const results::GlidePoint& g) {
+  return fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.0f}\n", g.alpha_deg(),
+                     g.lift_coefficient(), g.drag_coefficient(), g.lift_to_drag(), g.glide_angle_deg(),
+                     g.airspeed_m_s(), g.horizontal_airspeed_m_s(), g.sink_rate_m_s(), g.reynolds_number());
+}
+
+constexpr const char* kGlideHeader =
+    "alpha_deg,lift_coefficient,drag_coefficient,lift_to_drag,glide_angle_deg,airspeed_m_s,"
+    "horizontal_airspeed_m_s,sink_rate_m_s,reynolds_number\n";
+
+std::string zones_csv(const results::SweepResults& r) {
+  std::string out = "alpha_deg,definition,found,lo_m_s,hi_m_s,width_m_s,centre_m_s\n";
+  for (const auto& a : r.alpha()) {
+    for (auto [name, z] : {std::pair{"median_uncertain", &a.zone_median()},
+                           std::pair{"misclassified", &a.zone_misclassified()}}) {
+      out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g}\n", a.alpha_deg(), name, z->found() ? 1 : 0,
+                         z->lo_m_s(), z->hi_m_s(), z->width_m_s(), z->centre_m_s());
+    }
+  }
+  return out;
+}
+
+std::string margins_csv(const results::SweepResults& r) {
+  std::string out =
+      "alpha_deg,w_m_s,delta_mean_pct,delta_std_pct,delta_p5_pct,delta_p25_pct,delta_p50_pct,delta_p75_pct,"
+      "delta_p95_pct,misclassification_rate,output_median\n";
+  for (const auto& a : r.alpha()) {
+    for (const auto& m : a.margin()) {
+      out += fmt::format("{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", a.alpha_deg(),
+                         m.w_m_s(), m.delta_mean_pct(), m.delta_std_pct(), m.delta_p5_pct(), m.delta_p25_pct(),
+                         m.delta_p50_pct(), m.delta_p75_pct(), m.delta_p95_pct(), m.misclassification_rate(),
+                         m.output_median());
+    }
+  }
+  return out;
+}
+
+int run_process(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, args[0], nullptr, nullptr, args.data(), environ) != 0) return -1;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+std::string plot_script_path() {
+  if (const char* p = std::getenv("UPDRAFT_PLOT_SCRIPT")) return p;
+  return std::string(UPDRAFT_SOURCE_DIR) + "/scripts/plot_report.py";
+}
+
+void draw_plots(const std::string& folder, const OutputOptions& options) {
+  const std::string script = plot_script_path();
+  if (!fs::is_regular_file(script)) throw InputError(fmt::format("{}: plotting script not found", script));
+  if (access(options.python.c_str(), X_OK) != 0) {
+    throw InputError(fmt::format("{}: no Python interpreter for the plots (install python3-matplotlib)", options.python));
+  }
+  const int rc = run_process({options.python, script, folder});
+  if (rc != 0) throw std::runtime_error(fmt::format("plotting failed ({} {} {} exited {})", options.python, script, folder, rc));
+}
+
+std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcome, const OutputOptions& options) {
+  const auto& r = outcome.results;
+  std::ostringstream md;
+  md << fmt::format("# updraft sweep: {}\n\n", spec.name());
+  md << fmt::format("Computed {} from `{}`: {} angles of attack x {} runs = {} train/evaluate runs, seed {}.\n\n",
+                    options.how_computed, spec.source, spec.alpha_deg.size(), spec.runs(), spec.total_runs(),
+                    spec.proto.sweep().seed());
+  const auto& ac = spec.aircraft;
+  md << fmt::format("## Aircraft: {}\n\n", ac.name);
+  md << fmt::format("Polar `{}`, mass {} kg, wing area {} m², chord {} m, span {} m (aspect ratio {:.1f}), "
+                    "span efficiency {}, parasite drag coefficient {}, wing incidence {} deg.\n\n",
+                    spec.polar_path, ac.mass_kg, ac.wing_area_m2, ac.chord_m, ac.span_m, ac.aspect_ratio(),
+                    spec.proto.aircraft().span_efficiency(), spec.proto.aircraft().parasite_drag_coefficient(),
+                    spec.proto.aircraft().wing_incidence_deg());
+  md << "Steady glide in still air beside the paper's Reynolds numbers:\n\n";
+  md << "| alpha (deg) | airspeed (m/s) | sink rate (m/s) | L/D | Re (ours) | Re (paper) | ours / paper |\n";
+  md << "|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (auto [a_deg, paper] : {std::pair{-1.0, 123096.0}, std::pair{1.0, 56221.0}, std::pair{5.0, 47113.0}}) {
+    if (!ac.covers(deg_to_rad(a_deg)) || !(ac.lift_coefficient(deg_to_rad(a_deg)) > 0)) {
+      md << fmt::format("| {} | outside this aircraft's polar | | | | {:.0f} | |\n", a_deg, paper);
+      continue;
+    }
+    const auto g = glide_point(spec, deg_to_rad(a_deg));
+    md << fmt::format("| {} | {:.2f} | {:.3f} | {:.1f} | {:.0f} | {:.0f} | {:.3f} |\n", a_deg, g.airspeed_m_s(),
+                      g.sink_rate_m_s(), g.lift_to_drag(), g.reynolds_number(), paper, g.reynolds_number() / paper);
+  }
+  double peak_ld = 0.0;
+  double peak_ld_alpha = 0.0;
+  for (const auto& p : r.polar()) {
+    if (p.alpha_deg() >= -1.0 - 1e-9 && p.alpha_deg() <= 5.0 + 1e-9 && p.lift_to_drag() > peak_ld) {
+      peak_ld = p.lift_to_drag();
+      peak_ld_alpha = p.alpha_deg();
+    }
+  }
+  md << fmt::format("\nPeak L/D over -1 ... 5 deg: {:.1f} at {:.1f} deg (paper, Fig. 5: a scale up to about 20).\n\n",
+                    peak_ld, peak_ld_alpha);
+
+  md << "## Zone of uncertainty against angle of attack (paper Fig. 6)\n\n";
+  md << fmt::format("Median definition: the w-interval where the median output over the runs is farther than {} "
+                    "from its target. Misclassification definition: where more than {:.0f} % of the runs give the "
+                    "wrong sign. w evaluated from {} to {} m/s in steps of {} m/s.\n\n",
+                    spec.proto.sweep().certainty_tolerance(), spec.proto.sweep().misclassification_threshold() * 100,
+                    spec.w_eval_m_s.front(), spec.w_eval_m_s.back(), spec.proto.sweep().w_eval_step_m_s());
+  md << "| alpha (deg) | median zone (m/s) | width | centre | misclassified zone (m/s) | width |\n";
+  md << "|---:|:---|---:|---:|:---|---:|\n";
+  auto interval = [](const results::Zone& z) {
+    return z.found() ? fmt::format("[{:+.3f}, {:+.3f}]", z.lo_m_s(), z.hi_m_s()) : std::string("none");
+  };
+  double max_w = -1, min_w = 1e9, max_alpha = 0, min_alpha = 0, sum_centre = 0;
+  double above = 0, below = 0;
+  for (const auto& a : r.alpha()) {
+    const auto& z = a.zone_median();
+    md << fmt::format("| {} | {} | {:.3f} | {:+.3f} | {} | {:.3f} |\n", a.alpha_deg(), interval(z), z.width_m_s(),
+                      z.centre_m_s(), interval(a.zone_misclassified()), a.zone_misclassified().width_m_s());
+    if (z.width_m_s() > max_w) { max_w = z.width_m_s(); max_alpha = a.alpha_deg(); }
+    if (z.width_m_s() < min_w) { min_w = z.width_m_s(); min_alpha = a.alpha_deg(); }
+    sum_centre += z.centre_m_s();
+    above += std::max(0.0, z.hi_m_s());
+    below += std::max(0.0, -z.lo_m_s());
+  }
+  const double n_alpha = static_cast<double>(r.alpha_size());
+  md << "\n## Headline figures beside the paper's\n\n";
+  md << "| finding | paper | measured here |\n|:---|:---|:---|\n";
+  md << fmt::format("| maximum zone width | 0.6 m/s | {:.3f} m/s at alpha {} deg (ratio {:.2f}) |\n", max_w,
+                    max_alpha, max_w / 0.6);
+  md << fmt::format("| width varies with alpha | yes | {:.3f} ... {:.3f} m/s (narrowest at {} deg) |\n", min_w, max_w,
+                    min_alpha);
+  md << fmt::format("| zone not symmetric about w = 0 | yes | mean centre {:+.3f} m/s; mean extent above 0: {:.3f} "
+                    "m/s, below 0: {:.3f} m/s |\n",
+                    sum_centre / n_alpha, above / n_alpha, below / n_alpha);
+  const double ratio = max_w / 0.6;
+  if (ratio > 2.0 || ratio < 0.5) {
+    md << fmt::format(
+        "\nThe measured maximum width differs from the paper's 0.6 m/s by more than a factor of two ({:.2f}x). "
+        "With ideal sensors the inputs are exact functions of w, so the zone's width is set by how steep the "
+        "trained tanh is around its decision point: it needs |S_a| >= atanh(1 - {}) = {:.2f} to count as certain, "
+        "so the width is about {:.2f} / (dS_a/dw). That steepness grows with the training length "
+        "(epochs x dataset size x learning rate) and shrinks with the spread of w in the training set, none of "
+        "which the paper states. Our preset's choice is explained in deploy/experiments/paper.textproto; we "
+        "did not tune it to the paper's figure.\n",
+        ratio, spec.proto.sweep().certainty_tolerance(), std::atanh(1 - spec.proto.sweep().certainty_tolerance()),
+        2 * std::atanh(1 - spec.proto.sweep().certainty_tolerance()));
+  }
+  md << fmt::format("\n## Exported model\n\n`model.pb`, id `{}`: alpha {} deg, run {}; {}.\n",
+                    outcome.model.model_id, outcome.model.provenance.alpha_deg, outcome.model.provenance.run_index,
+                    outcome.model.provenance.selection);
+  md << "\n## Files\n\n"
+        "- `results.pb`, `results.json`: everything above and the per-(alpha, w) statistics (schema "
+        "`idl/results.proto`)\n"
+        "- `glide.csv` (per swept alpha), `polar.csv` (still-air polar), `margins.csv` (delta statistics per alpha "
+        "and w), `zones.csv`\n"
+        "- `fig3_cl_cd.png`, `fig4_cl_alpha.png`, `fig5_ld_alpha.png`, `sink_polar.png`, `fig6_zone_alpha.png`, "
+        "`fig7_margin_alpha_m0.5.png` ... (delta margins at -0.5, 0, 1, 2 deg where the grid has them)\n";
+  return md.str();
+}
+
+void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, const std::string& out_dir,
+                         const OutputOptions& options) {
+  const fs::path target = fs::path(out_dir).lexically_normal();
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path staging = target.string() + fmt::format(".partial-{}", getpid());
+  fs::remove_all(staging);
+  fs::create_directories(staging);
+  try {
+    learning::save_checkpoint(outcome.model, (staging / "model.pb").string());
+    outcome.results.set_exported_model_id(outcome.model.model_id);
+    std::string bytes;
+    if (!outcome.results.SerializeToString(&bytes)) throw std::runtime_error("results: serialisation failed");
+    write_file(staging / "results.pb", bytes);
+    std::string json;
+    google::protobuf::util::JsonPrintOptions json_options;
+    json_options.preserve_proto_field_names = true;
+    json_options.always_print_primitive_fields = true;
+    json_options.add_whitespace = true;
+    if (!google::protobuf::util::MessageToJsonString(outcome.results, &json, json_options).ok()) {
+      throw std::runtime_error("results: JSON conversion failed");
+    }
+    write_file(staging / "results.json", json);
+    std::string glide = kGlideHeader;
+    for (const auto& a : outcome.results.alpha()) glide += glide_csv_row(a.glide());
+    write_file(staging / "glide.csv", glide);
+    std::string polar = kGlideHeader;
+    for (const auto& p : outcome.results.polar()) polar += glide_csv_row(p);
+    write_file(staging / "polar.csv", polar);
+    write_file(staging / "zones.csv", zones_csv(outcome.results));
+    write_file(staging / "margins.csv", margins_csv(outcome.results));
+    write_file(staging / "report.md", render_report(spec, outcome, options));
+    if (options.plots) draw_plots(staging.string(), options);
+  } catch (...) {
+    fs::remove_all(staging);
+    throw;
+  }
+  // Swap into place: the old folder (if any) goes only after the new one is complete.
+  const fs::path old = target.string() + fmt::format(".old-{}", getpid());
+  if (fs::exists(target)) fs::rename(target, old);
+  fs::rename(staging, target);
+  fs::remove_all(old);
+}
+
+}  // namespace updraft::experiment

@@ -1,0 +1,34 @@
+#pragma once
+/// The output folder of a sweep: results.pb / results.json, CSV tables, the exported model,
+/// report.md and the PNG plots. Written into a staging folder that is renamed into place
+/// only when complete, so an interrupted run never leaves a folder that looks finished.
+
+#include <string>
+
+#include "experiment/sweep.h"
+
+namespace updraft::experiment {
+
+struct OutputOptions {
+  bool plots = true;
+  /// Interpreter with matplotlib; Debian's, since the first python3 on PATH may lack it.
+  std::string python = "/usr/bin/python3";
+  /// Free text for report.md: how the results were computed (in process, N workers).
+  std::string how_computed = "in process";
+};
+
+/// The plotting script shipped with the sources (UPDRAFT_PLOT_SCRIPT overrides).
+std::string plot_script_path();
+
+/// Writes the complete folder at `out_dir` (replacing an older one). Throws on failure,
+/// leaving `out_dir` as it was.
+void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, const std::string& out_dir,
+                         const OutputOptions& options);
+
+/// (Re)draws the PNG plots of an existing output folder from its results.json.
+void draw_plots(const std::string& folder, const OutputOptions& options);
+
+/// The report text (report.md) for the results.
+std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcome, const OutputOptions& options);
+
+}  // namespace updraft::experiment

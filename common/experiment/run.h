@@ -1,0 +1,52 @@
+#pragma once
+/// One repeated run of the paper's experiment at one angle of attack: fresh random
+/// weights, a fresh random training set, full training, evaluation on the control set.
+/// Every random number derives from (sweep seed, alpha, run index) alone, so any run can be
+/// regenerated anywhere; the steps are split the way the distributed processes split them
+/// (air truth -> flight states -> training), and the in-process sweep calls the same code.
+
+#include <cstdint>
+#include <vector>
+
+#include "experiment/config.h"
+#include "learning/classifier.h"
+#include "physics/sensors.h"
+
+namespace updraft::experiment {
+
+struct RunKey {
+  std::size_t alpha_index = 0;
+  std::uint32_t run_index = 0;
+};
+
+enum class DataSet : std::uint8_t { kTraining = 0, kControl = 1 };
+
+/// The random streams of one run; each names its use so the streams never overlap.
+std::uint64_t run_stream_seed(const ExperimentSpec& spec, const RunKey& key, const char* stream);
+
+/// The air's truth for a data set: vertical air speed w per sample (training: uniform in
+/// the training range; control: the evaluation grid).
+std::vector<double> generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
+
+/// What the aircraft measures flying steadily through each w: `window` samples per w,
+/// sample-major (w0 s0, w0 s1, ..., w1 s0, ...).
+std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
+                                            const std::vector<double>& air_w_m_s);
+
+/// Input matrix (one sample per column) of flown measurements.
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown);
+
+/// Trains a fresh network on a training set (truth w and its flown measurements).
+learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
+                               const std::vector<physics::FlightMeasurement>& flown);
+
+/// Network outputs on the control set, one per evaluation w.
+std::vector<double> evaluate_run(const learning::Classifier& classifier,
+                                 const std::vector<physics::FlightMeasurement>& control_flown);
+
+/// All of it in one call: the outputs over the evaluation grid.
+std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key);
+/// The trained network of one run, regenerated.
+learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const RunKey& key);
+
+}  // namespace updraft::experiment

@@ -1,0 +1,52 @@
+#include "experiment/sweep.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "experiment/run.h"
+
+namespace updraft::experiment {
+
+RunKey select_export_run(const ExperimentSpec& spec, const std::vector<results::AlphaResult>& per_alpha,
+                         const SweepOutputs& outputs) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < per_alpha.size(); ++i) {
+    if (per_alpha[i].zone_median().width_m_s() < per_alpha[best].zone_median().width_m_s()) best = i;
+  }
+  const auto& runs = outputs.at(best);
+  std::vector<std::pair<double, std::uint32_t>> widths;
+  for (std::uint32_t r = 0; r < runs.size(); ++r) widths.emplace_back(run_zone_width_m_s(spec, runs[r]), r);
+  std::sort(widths.begin(), widths.end());
+  return RunKey{best, widths[(widths.size() - 1) / 2].second};
+}
+
+SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs) {
+  std::vector<results::AlphaResult> per_alpha;
+  for (std::size_t i = 0; i < spec.alpha_deg.size(); ++i) per_alpha.push_back(aggregate_alpha(spec, i, outputs.at(i)));
+  const RunKey pick = select_export_run(spec, per_alpha, outputs);
+  SweepOutcome out;
+  out.model.classifier = regenerate_classifier(spec, pick);
+  out.model.provenance = {spec.name(), spec.proto.sweep().seed(), spec.alpha_deg[pick.alpha_index], pick.run_index,
+                          "median-zone run at the alpha with the narrowest median zone of uncertainty"};
+  out.results = assemble_results(spec, std::move(per_alpha));
+  return out;
+}
+
+bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const ProgressFn& progress,
+                        const std::atomic<bool>& stop) {
+  outputs.assign(spec.alpha_deg.size(), std::vector<std::vector<double>>(spec.runs()));
+  std::size_t done = 0;
+  const std::size_t total = spec.total_runs();
+  for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
+    for (std::uint32_t r = 0; r < spec.runs(); ++r) {
+      if (stop.load(std::memory_order_relaxed)) return false;
+      outputs[a][r] = execute_run(spec, {a, r});
+      if (progress) progress(++done, total);
+    }
+  }
+  return true;
+}
+
+}  // namespace updraft::experiment

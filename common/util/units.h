@@ -1,0 +1,13 @@
+#pragma once
+/// Unit conversions for the edges (config, plots); SI and radians inside.
+
+#include <cmath>
+
+namespace updraft {
+
+constexpr double kGravity_m_s2 = 9.80665;
+
+constexpr double deg_to_rad(double deg) { return deg * M_PI / 180.0; }
+constexpr double rad_to_deg(double rad) { return rad * 180.0 / M_PI; }
+
+}  // namespace updraft

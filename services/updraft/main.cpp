@@ -1,0 +1,107 @@
+// updraft: the user's command. Subcommands:
+//   sweep --in-process [EXPERIMENT] [--out DIR]   the paper's sweep in this process
+//   report DIR                                     redraw the plots of an output folder
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+
+#include "experiment/config.h"
+#include "experiment/output.h"
+#include "experiment/sweep.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};  // the one global: signal -> stop() bridge
+
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+constexpr const char* kDefaultExperiment = "deploy/experiments/paper.textproto";
+
+std::string default_out_dir(const updraft::experiment::ExperimentSpec& spec) { return "out/" + spec.name(); }
+
+int sweep_in_process(const std::string& experiment_path, std::string out_dir, bool plots) {
+  using namespace updraft::experiment;
+  const auto spec = load_experiment(experiment_path);
+  if (out_dir.empty()) out_dir = default_out_dir(spec);
+  spdlog::info("sweep {}: {} alphas x {} runs, in process", spec.name(), spec.alpha_deg.size(), spec.runs());
+  updraft::ProgressBar bar("sweep " + spec.name());
+  const auto t0 = std::chrono::steady_clock::now();
+  SweepOutputs outputs;
+  const bool complete = run_all_in_process(
+      spec, outputs, [&](std::size_t done, std::size_t total) { bar.update(done, total); }, g_stop);
+  bar.finish();
+  if (!complete) {
+    spdlog::warn("interrupted: nothing written to {}", out_dir);
+    return 130;
+  }
+  const double sweep_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto outcome = finish_sweep(spec, outputs);
+  OutputOptions options;
+  options.plots = plots;
+  write_output_folder(spec, outcome, out_dir, options);
+  spdlog::info("sweep {} done in {:.1f} s ({:.1f} runs/s); results in {}", spec.name(), sweep_s,
+               static_cast<double>(spec.total_runs()) / sweep_s, out_dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_mt("updraft");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%^%l%$ %v");
+
+  CLI::App app{"updraft: thermal detection by a tanh neuron, after Stankunas & Suzdalev (2011)"};
+  app.require_subcommand(1);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+
+  auto* sweep = app.add_subcommand("sweep", "run the paper's sweep and write its output folder");
+  std::string experiment = kDefaultExperiment;
+  std::string out_dir;
+  bool in_process = false;
+  bool no_plots = false;
+  sweep->add_option("experiment", experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  sweep->add_option("--out", out_dir, "output folder (default out/<experiment name>)");
+  sweep->add_flag("--in-process", in_process, "run every train/evaluate run in this process");
+  sweep->add_flag("--no-plots", no_plots, "skip the PNG plots");
+
+  auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
+  std::string report_dir;
+  report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
+
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  try {
+    if (*sweep) {
+      if (!in_process) {
+        spdlog::error("sweep: only --in-process is available in this build");
+        return 2;
+      }
+      return sweep_in_process(experiment, out_dir, !no_plots);
+    }
+    if (*report) {
+      updraft::experiment::draw_plots(report_dir, {});
+      spdlog::info("plots redrawn in {}", report_dir);
+      return 0;
+    }
+  } catch (const updraft::InputError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}
