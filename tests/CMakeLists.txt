@@ -1,2 +1,34 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+add_library(updraft_test_support STATIC support/subprocess.cpp)
+target_include_directories(updraft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+set(UPDRAFT_TEST_DEFINES
+  UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  UPDRAFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  UPDRAFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# One executable per source folder, mirroring the tree.
+function(updraft_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ${UPDRAFT_TEST_DEFINES})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+endfunction()
+
+updraft_test(physics_test
+  SOURCES common/physics/atmosphere_test.cpp common/physics/interpolation_test.cpp
+          common/physics/polar_test.cpp common/physics/glide_test.cpp
+  LIBS updraft_physics)
+updraft_test(learning_test
+  SOURCES common/learning/neuron_test.cpp common/learning/metrics_test.cpp common/learning/classifier_test.cpp
+  LIBS updraft_learning)
+updraft_test(experiment_test
+  SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
+  LIBS updraft_experiment)
+updraft_test(cli_test
+  SOURCES services/updraft_cli_test.cpp
+  LIBS)
+add_dependencies(cli_test updraft)

@@ -1,0 +1,74 @@
+#include "experiment/run.h"
+
+#include <gtest/gtest.h>
+
+#include "experiment/sweep.h"
+#include "learning/metrics.h"
+
+using namespace updraft;
+using namespace updraft::experiment;
+
+namespace {
+
+const ExperimentSpec& quick() {
+  static const ExperimentSpec spec =
+      load_experiment(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto");
+  return spec;
+}
+
+}  // namespace
+
+TEST(Run, SameKeySameNumbersWhateverRanBefore) {
+  const auto& spec = quick();
+  const auto first = execute_run(spec, {2, 3});
+  (void)execute_run(spec, {0, 0});
+  (void)execute_run(spec, {5, 7});
+  EXPECT_EQ(execute_run(spec, {2, 3}), first);
+}
+
+TEST(Run, OtherRunsOtherRandomness) {
+  const auto& spec = quick();
+  EXPECT_NE(generate_air(spec, {2, 3}, DataSet::kTraining), generate_air(spec, {2, 4}, DataSet::kTraining));
+  EXPECT_NE(generate_air(spec, {2, 3}, DataSet::kTraining), generate_air(spec, {3, 3}, DataSet::kTraining));
+  EXPECT_NE(run_stream_seed(spec, {0, 0}, "weights"), run_stream_seed(spec, {0, 0}, "order"));
+}
+
+TEST(Run, SeedDependsOnAlphaValueNotItsIndex) {
+  // The same alpha in a grid that starts elsewhere gets the same streams.
+  ExperimentSpec shifted = quick();
+  shifted.alpha_deg.erase(shifted.alpha_deg.begin());
+  EXPECT_EQ(run_stream_seed(quick(), {1, 4}, "weights"), run_stream_seed(shifted, {0, 4}, "weights"));
+}
+
+TEST(Run, TrainingDataFollowsTheTrainingRange) {
+  const auto& spec = quick();
+  const auto w = generate_air(spec, {0, 0}, DataSet::kTraining);
+  ASSERT_EQ(w.size(), spec.proto.training().dataset_size());
+  for (double v : w) {
+    EXPECT_GE(v, spec.proto.training().w_min_m_s());
+    EXPECT_LT(v, spec.proto.training().w_max_m_s());
+  }
+  EXPECT_EQ(generate_air(spec, {0, 0}, DataSet::kControl), spec.w_eval_m_s);
+}
+
+TEST(Run, ATrainedNetworkSeparatesStrongLiftFromStrongSink) {
+  const auto& spec = quick();
+  const auto y = execute_run(spec, {1, 0});
+  ASSERT_EQ(y.size(), spec.w_eval_m_s.size());
+  EXPECT_LT(y.front(), -0.95);  // w = -2 m/s
+  EXPECT_GT(y.back(), 0.95);    // w = +2 m/s
+  int wrong = 0;
+  for (std::size_t j = 0; j < y.size(); ++j) {
+    if (std::abs(spec.w_eval_m_s[j]) > 0.3) wrong += learning::misclassified(y[j], learning::target_for(spec.w_eval_m_s[j]));
+  }
+  EXPECT_EQ(wrong, 0);
+}
+
+TEST(Run, FlownDataNeverCarriesTheTruthWithNoisySensors) {
+  ExperimentSpec spec = quick();
+  spec.noise.vertical_speed_m_s = 0.1;
+  const std::vector<double> air{0.5};
+  const auto flown = fly(spec, {0, 0}, DataSet::kTraining, air);
+  ASSERT_EQ(flown.size(), spec.features.window);
+  EXPECT_NE(flown[0].vertical_speed_m_s, flown[1].vertical_speed_m_s);
+}

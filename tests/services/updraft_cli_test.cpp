@@ -1,0 +1,90 @@
+// End to end through the real command: the quick preset, bad input, interruption.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "support/subprocess.h"
+
+using namespace std::chrono_literals;
+using updraft::test::run_command;
+using updraft::test::Subprocess;
+using updraft::test::TempDir;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kUpdraft = UPDRAFT_BIN_DIR "/updraft";
+const std::string kPresets = UPDRAFT_SOURCE_DIR "/deploy/experiments";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST(UpdraftCli, QuickPresetWritesTheWholeFolderAndRepeatsByteForByte) {
+  TempDir tmp;
+  const std::string a = tmp.path() + "/a";
+  const std::string b = tmp.path() + "/b";
+  std::string err;
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", a}, nullptr, &err), 0)
+      << err;
+  for (const char* f : {"results.pb", "results.json", "report.md", "model.pb", "glide.csv", "polar.csv", "zones.csv",
+                        "margins.csv", "fig3_cl_cd.png", "fig4_cl_alpha.png", "fig5_ld_alpha.png", "sink_polar.png",
+                        "fig6_zone_alpha.png", "fig8_margin_alpha_0.png", "fig9_margin_alpha_1.png",
+                        "fig10_margin_alpha_2.png"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(a) / f)) << f;
+  }
+  const std::string report = slurp(fs::path(a) / "report.md");
+  EXPECT_THAT(report, HasSubstr("| -1 |"));
+  EXPECT_THAT(report, HasSubstr("123096"));
+  EXPECT_THAT(report, HasSubstr("maximum zone width | 0.6 m/s |"));
+  EXPECT_THAT(slurp(fs::path(a) / "results.json"), HasSubstr("\"zone_misclassified\""));
+
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", b, "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  EXPECT_EQ(slurp(fs::path(a) / "results.pb"), slurp(fs::path(b) / "results.pb"));
+  EXPECT_EQ(slurp(fs::path(a) / "results.json"), slurp(fs::path(b) / "results.json"));
+  EXPECT_EQ(slurp(fs::path(a) / "model.pb"), slurp(fs::path(b) / "model.pb"));
+  // No staging folder left behind.
+  for (const auto& e : fs::directory_iterator(tmp.path())) EXPECT_THAT(e.path().string(), ::testing::Not(HasSubstr("partial")));
+}
+
+TEST(UpdraftCli, BadExperimentIsOneErrorLineAndExitTwo) {
+  TempDir tmp;
+  const std::string path = tmp.path() + "/bad.textproto";
+  std::string text = slurp(kPresets + "/quick.textproto");
+  text.replace(text.find("runs: 8"), 7, "runs: 0");
+  text.replace(text.find("../aircraft/"), 12, kPresets + "/../aircraft/");
+  std::ofstream(path) << text;
+  std::string err;
+  EXPECT_EQ(run_command({kUpdraft, "sweep", "--in-process", path, "--out", tmp.path() + "/o"}, nullptr, &err), 2);
+  EXPECT_THAT(err, HasSubstr(path + ":"));
+  EXPECT_THAT(err, HasSubstr("sweep.runs: 0 is out of range"));
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(tmp.path() + "/o"));
+}
+
+TEST(UpdraftCli, InterruptedSweepLeavesNoFolder) {
+  TempDir tmp;
+  const std::string out = tmp.path() + "/paper";
+  Subprocess p({kUpdraft, "sweep", "--in-process", kPresets + "/paper.textproto", "--out", out});
+  // Wait for the first progress line, then interrupt.
+  ASSERT_TRUE(p.wait_for_stderr([](const std::string& e) { return e.find(" runs, ") != std::string::npos; }, 60s))
+      << p.stderr_text();
+  p.signal(SIGINT);
+  EXPECT_EQ(p.wait(30s), 130) << p.stderr_text();
+  EXPECT_THAT(p.stderr_text(), HasSubstr("interrupted"));
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::is_empty(tmp.path()));
+}
