@@ -32,3 +32,10 @@ updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp
   LIBS)
 add_dependencies(cli_test updraft)
+
+if(UPDRAFT_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(training_bench bench/training_bench.cpp)
+  target_link_libraries(training_bench PRIVATE updraft_experiment benchmark::benchmark)
+  target_compile_definitions(training_bench PRIVATE ${UPDRAFT_TEST_DEFINES})
+endif()

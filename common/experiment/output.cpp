@@ -162,11 +162,29 @@ std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcom
   md << "| finding | paper | measured here |\n|:---|:---|:---|\n";
   md << fmt::format("| maximum zone width | 0.6 m/s | {:.3f} m/s at alpha {} deg (ratio {:.2f}) |\n", max_w,
                     max_alpha, max_w / 0.6);
-  md << fmt::format("| width varies with alpha | yes | {:.3f} ... {:.3f} m/s (narrowest at {} deg) |\n", min_w, max_w,
-                    min_alpha);
+  const double step = spec.proto.sweep().w_eval_step_m_s();
+  const double spread = max_w - min_w;
+  const std::string varies =
+      spread <= 2 * step + 1e-12 ? fmt::format("essentially not: spread {:.3f} m/s, within two grid steps", spread)
+                                 : fmt::format("yes: spread {:.3f} m/s", spread);
+  md << fmt::format("| width varies with alpha | yes | {:.3f} ... {:.3f} m/s (narrowest at {} deg); {} |\n", min_w,
+                    max_w, min_alpha, varies);
+  const double mean_centre = sum_centre / n_alpha;
+  const std::string asym = std::abs(mean_centre) <= 0.5 * step + 1e-12 && std::abs(above - below) / n_alpha <= step
+                               ? "symmetric to within half a grid step"
+                               : "asymmetric";
   md << fmt::format("| zone not symmetric about w = 0 | yes | mean centre {:+.3f} m/s; mean extent above 0: {:.3f} "
-                    "m/s, below 0: {:.3f} m/s |\n",
-                    sum_centre / n_alpha, above / n_alpha, below / n_alpha);
+                    "m/s, below 0: {:.3f} m/s; {} |\n",
+                    mean_centre, above / n_alpha, below / n_alpha, asym);
+  const auto& noise = spec.noise;
+  if (noise.airspeed_m_s == 0 && noise.ground_speed_m_s == 0 && noise.vertical_speed_m_s == 0 && noise.alpha_rad == 0) {
+    md << "\nWith ideal sensors, at a fixed angle of attack only V_Y and gamma change with w; every other input is "
+          "constant over the training set and standardisation maps it to zero. V_Y = w - V_s differs between angles "
+          "only by the offset V_s, which standardisation removes too, so the network learns nearly the same boundary in w at every alpha: any "
+          "dependence on alpha or asymmetry left comes from the nonlinearity of gamma = atan2(V_Y, V_G) (stronger at "
+          "low ground speed) and from the random training sets. The paper reports a clear dependence and an "
+          "asymmetry; where this run shows little of either, that is a measured difference, not a fitted one.\n";
+  }
   const double ratio = max_w / 0.6;
   if (ratio > 2.0 || ratio < 0.5) {
     md << fmt::format(
