@@ -15,3 +15,8 @@ add_library(updraft_experiment STATIC
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto spdlog::spdlog)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# DDS: participant, typed writer/reader wrapper, wire validation; services link this.
+add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp)
+target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment spdlog::spdlog CLI11::CLI11 Threads::Threads)
+target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -9,3 +9,27 @@ target_include_directories(updraft_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(updraft_proto PUBLIC protobuf::libprotobuf)
 # Generated code is not ours to warn about.
 target_compile_options(updraft_proto PRIVATE -w)
+
+# DDS topic types: fastddsgen generates the types, their PubSubTypes and type objects.
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(UPDRAFT_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/dds)
+set(UPDRAFT_IDL_SOURCES)
+foreach(stem updraft)
+  list(APPEND UPDRAFT_IDL_SOURCES
+    ${UPDRAFT_IDL_OUT}/${stem}.cxx ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.cxx ${UPDRAFT_IDL_OUT}/${stem}TypeObject.cxx)
+  add_custom_command(
+    OUTPUT ${UPDRAFT_IDL_OUT}/${stem}.cxx ${UPDRAFT_IDL_OUT}/${stem}.h
+           ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.cxx ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.h
+           ${UPDRAFT_IDL_OUT}/${stem}TypeObject.cxx ${UPDRAFT_IDL_OUT}/${stem}TypeObject.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${UPDRAFT_IDL_OUT}
+    COMMAND ${FASTDDSGEN} -typeobject -replace -d ${UPDRAFT_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
+    COMMENT "fastddsgen ${stem}.idl"
+    VERBATIM)
+endforeach()
+add_library(updraft_idl STATIC ${UPDRAFT_IDL_SOURCES})
+target_include_directories(updraft_idl PUBLIC ${UPDRAFT_IDL_OUT})
+target_link_libraries(updraft_idl PUBLIC fastrtps fastcdr)
+target_compile_options(updraft_idl PRIVATE -w)

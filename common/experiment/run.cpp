@@ -15,29 +15,44 @@ std::uint64_t run_stream_seed(const ExperimentSpec& spec, const RunKey& key, con
   return derive_seed(s, name_key(stream));
 }
 
-std::vector<double> generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) {
-  if (set == DataSet::kControl) return spec.w_eval_m_s;
-  const auto& tr = spec.proto.training();
-  Rng rng(run_stream_seed(spec, key, "training_air"));
-  std::vector<double> w(tr.dataset_size());
-  for (double& v : w) v = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
-  return w;
+std::size_t air_samples(const ExperimentSpec& spec, DataSet set) {
+  return set == DataSet::kControl ? spec.w_eval_m_s.size() : spec.proto.training().dataset_size();
+}
+
+AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) {
+  AirSet air;
+  if (set == DataSet::kControl) {
+    air.vertical_m_s = spec.w_eval_m_s;
+  } else {
+    const auto& tr = spec.proto.training();
+    Rng rng(run_stream_seed(spec, key, "training_air"));
+    air.vertical_m_s.resize(tr.dataset_size());
+    for (double& v : air.vertical_m_s) v = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
+  }
+  air.horizontal_m_s.assign(air.vertical_m_s.size(), spec.proto.air().wind_along_track_m_s());
+  return air;
 }
 
 std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
-                                            const std::vector<double>& air_w_m_s) {
-  Rng rng(run_stream_seed(spec, key, set == DataSet::kTraining ? "training_sensors" : "control_sensors"));
+                                            const AirSet& air) {
+  const RunKey stream_key = set == DataSet::kControl ? RunKey{key.alpha_index, 0} : key;
+  Rng rng(run_stream_seed(spec, stream_key, set == DataSet::kTraining ? "training_sensors" : "control_sensors"));
   const physics::SensorModel sensors(spec.aircraft, spec.noise);
   const double alpha_rad = spec.alpha_rad(key.alpha_index);
   const double altitude_m = spec.proto.air().altitude_m();
-  const double wind_m_s = spec.proto.air().wind_along_track_m_s();
   std::vector<physics::FlightMeasurement> out;
-  out.reserve(air_w_m_s.size() * spec.features.window);
-  for (double w : air_w_m_s) {
-    const auto truth = physics::steady_glide(spec.aircraft, alpha_rad, {w, wind_m_s}, altitude_m);
+  out.reserve(air.vertical_m_s.size() * spec.features.window);
+  for (std::size_t i = 0; i < air.vertical_m_s.size(); ++i) {
+    const auto truth =
+        physics::steady_glide(spec.aircraft, alpha_rad, {air.vertical_m_s[i], air.horizontal_m_s[i]}, altitude_m);
     for (unsigned k = 0; k < spec.features.window; ++k) out.push_back(sensors.measure(truth, rng));
   }
   return out;
+}
+
+std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spec, std::size_t alpha_index) {
+  const RunKey key{alpha_index, 0};
+  return fly(spec, key, DataSet::kControl, generate_air(spec, key, DataSet::kControl));
 }
 
 Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown) {
@@ -76,13 +91,11 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
 
 learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const RunKey& key) {
   const auto air = generate_air(spec, key, DataSet::kTraining);
-  return train_run(spec, key, air, fly(spec, key, DataSet::kTraining, air));
+  return train_run(spec, key, air.vertical_m_s, fly(spec, key, DataSet::kTraining, air));
 }
 
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
-  const auto classifier = regenerate_classifier(spec, key);
-  const auto control_air = generate_air(spec, key, DataSet::kControl);
-  return evaluate_run(classifier, fly(spec, key, DataSet::kControl, control_air));
+  return evaluate_run(regenerate_classifier(spec, key), control_flight(spec, key.alpha_index));
 }
 
 }  // namespace updraft::experiment

@@ -24,14 +24,25 @@ enum class DataSet : std::uint8_t { kTraining = 0, kControl = 1 };
 /// The random streams of one run; each names its use so the streams never overlap.
 std::uint64_t run_stream_seed(const ExperimentSpec& spec, const RunKey& key, const char* stream);
 
-/// The air's truth for a data set: vertical air speed w per sample (training: uniform in
-/// the training range; control: the evaluation grid).
-std::vector<double> generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
+/// The air's truth for a data set, one entry per sample.
+struct AirSet {
+  std::vector<double> vertical_m_s;    ///< w, positive up
+  std::vector<double> horizontal_m_s;  ///< wind along track, positive = tail wind
+};
 
-/// What the aircraft measures flying steadily through each w: `window` samples per w,
-/// sample-major (w0 s0, w0 s1, ..., w1 s0, ...).
+/// Expected number of air samples in a data set.
+std::size_t air_samples(const ExperimentSpec& spec, DataSet set);
+
+/// The air's truth for a data set: training, w uniform in the training range (a fresh set
+/// per run); control, the evaluation grid (the same for every run of an alpha). The wind
+/// is the experiment's.
+AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
+
+/// What the aircraft measures flying steadily through each air sample: `window` samples
+/// per air sample, sample-major (a0 s0, a0 s1, ..., a1 s0, ...). Sensor noise is seeded by
+/// (alpha, run, set); for the control set by alpha alone, like its air.
 std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
-                                            const std::vector<double>& air_w_m_s);
+                                            const AirSet& air);
 
 /// Input matrix (one sample per column) of flown measurements.
 Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown);
@@ -39,6 +50,9 @@ Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vecto
 /// Trains a fresh network on a training set (truth w and its flown measurements).
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
                                const std::vector<physics::FlightMeasurement>& flown);
+
+/// The control set's measurements at an alpha (shared by all its runs).
+std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spec, std::size_t alpha_index);
 
 /// Network outputs on the control set, one per evaluation w.
 std::vector<double> evaluate_run(const learning::Classifier& classifier,

@@ -40,9 +40,10 @@ bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const
   std::size_t done = 0;
   const std::size_t total = spec.total_runs();
   for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
+    const auto control = control_flight(spec, a);  // the same for every run of this alpha
     for (std::uint32_t r = 0; r < spec.runs(); ++r) {
       if (stop.load(std::memory_order_relaxed)) return false;
-      outputs[a][r] = execute_run(spec, {a, r});
+      outputs[a][r] = evaluate_run(regenerate_classifier(spec, {a, r}), control);
       if (progress) progress(++done, total);
     }
   }

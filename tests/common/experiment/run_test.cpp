@@ -28,8 +28,9 @@ TEST(Run, SameKeySameNumbersWhateverRanBefore) {
 
 TEST(Run, OtherRunsOtherRandomness) {
   const auto& spec = quick();
-  EXPECT_NE(generate_air(spec, {2, 3}, DataSet::kTraining), generate_air(spec, {2, 4}, DataSet::kTraining));
-  EXPECT_NE(generate_air(spec, {2, 3}, DataSet::kTraining), generate_air(spec, {3, 3}, DataSet::kTraining));
+  const auto w = [&](RunKey k) { return generate_air(spec, k, DataSet::kTraining).vertical_m_s; };
+  EXPECT_NE(w({2, 3}), w({2, 4}));
+  EXPECT_NE(w({2, 3}), w({3, 3}));
   EXPECT_NE(run_stream_seed(spec, {0, 0}, "weights"), run_stream_seed(spec, {0, 0}, "order"));
 }
 
@@ -42,13 +43,14 @@ TEST(Run, SeedDependsOnAlphaValueNotItsIndex) {
 
 TEST(Run, TrainingDataFollowsTheTrainingRange) {
   const auto& spec = quick();
-  const auto w = generate_air(spec, {0, 0}, DataSet::kTraining);
+  const auto w = generate_air(spec, {0, 0}, DataSet::kTraining).vertical_m_s;
   ASSERT_EQ(w.size(), spec.proto.training().dataset_size());
   for (double v : w) {
     EXPECT_GE(v, spec.proto.training().w_min_m_s());
     EXPECT_LT(v, spec.proto.training().w_max_m_s());
   }
-  EXPECT_EQ(generate_air(spec, {0, 0}, DataSet::kControl), spec.w_eval_m_s);
+  EXPECT_EQ(generate_air(spec, {0, 0}, DataSet::kControl).vertical_m_s, spec.w_eval_m_s);
+  EXPECT_EQ(generate_air(spec, {0, 5}, DataSet::kControl).vertical_m_s, spec.w_eval_m_s);
 }
 
 TEST(Run, ATrainedNetworkSeparatesStrongLiftFromStrongSink) {
@@ -67,7 +69,7 @@ TEST(Run, ATrainedNetworkSeparatesStrongLiftFromStrongSink) {
 TEST(Run, FlownDataNeverCarriesTheTruthWithNoisySensors) {
   ExperimentSpec spec = quick();
   spec.noise.vertical_speed_m_s = 0.1;
-  const std::vector<double> air{0.5};
+  const AirSet air{{0.5}, {0.0}};
   const auto flown = fly(spec, {0, 0}, DataSet::kTraining, air);
   ASSERT_EQ(flown.size(), spec.features.window);
   EXPECT_NE(flown[0].vertical_speed_m_s, flown[1].vertical_speed_m_s);

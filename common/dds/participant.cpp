@@ -1,0 +1,84 @@
+#include "dds/participant.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include "updraftTypeObject.h"
+#include "util/error.h"
+
+namespace updraft::dds {
+
+using namespace eprosima::fastdds::dds;
+
+int resolve_domain_id(std::optional<int> from_command_line) {
+  int id = 0;
+  std::string source = "default";
+  if (from_command_line) {
+    id = *from_command_line;
+    source = "--domain";
+  } else if (const char* env = std::getenv("UPDRAFT_DOMAIN_ID"); env && *env) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (*end != '\0') throw InputError(fmt::format("UPDRAFT_DOMAIN_ID='{}' is not an integer (allowed 0 ... 232)", env));
+    id = static_cast<int>(v);
+    source = "UPDRAFT_DOMAIN_ID";
+  }
+  if (id < 0 || id > 232) throw InputError(fmt::format("{}: domain id {} is out of range; allowed 0 ... 232", source, id));
+  return id;
+}
+
+std::string resolve_profiles_file(const std::string& from_command_line) {
+  if (!from_command_line.empty()) return from_command_line;
+  if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env && *env) return env;
+  return std::string(UPDRAFT_SOURCE_DIR) + "/deploy/dds/profiles.xml";
+}
+
+Participant::Participant(int domain_id, const std::string& profiles_file, const std::string& name)
+    : domain_id_(domain_id) {
+  auto* factory = DomainParticipantFactory::get_instance();
+  if (!std::filesystem::is_regular_file(profiles_file)) {
+    throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));
+  }
+  if (factory->load_XML_profiles_file(profiles_file) != ReturnCode_t::RETCODE_OK) {
+    throw InputError(fmt::format("{}: not a valid Fast DDS profiles file", profiles_file));
+  }
+  // Type objects let discovering tools (and other vendors' type lookup) see our types.
+  registerupdraftTypes();
+  DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile("updraft.participant", qos) != ReturnCode_t::RETCODE_OK) {
+    throw InputError(fmt::format("{}: has no participant profile 'updraft.participant'", profiles_file));
+  }
+  qos.name(name);
+  participant_ = factory->create_participant(domain_id, qos);
+  if (!participant_) throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}", domain_id));
+}
+
+Participant::~Participant() {
+  if (participant_) {
+    participant_->delete_contained_entities();
+    DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+Topic* Participant::topic(const std::string& name, TopicDataType* type) {
+  std::lock_guard lock(mutex_);
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    delete type;
+    return it->second;
+  }
+  TypeSupport support(type);
+  if (participant_->register_type(support) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error(fmt::format("cannot register DDS type {}", support.get_type_name()));
+  }
+  Topic* t = participant_->create_topic(name, support.get_type_name(), TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error(fmt::format("cannot create DDS topic {}", name));
+  topics_[name] = t;
+  return t;
+}
+
+}  // namespace updraft::dds

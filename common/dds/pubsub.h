@@ -1,0 +1,192 @@
+#pragma once
+/// One typed RAII writer and reader over the generated DDS types, so that no service
+/// repeats the participant -> topic -> publisher -> writer chain. QoS come from the
+/// profile that Topic<T> names (deploy/dds/profiles.xml).
+
+#include <fastdds/dds/core/status/LivelinessChangedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/rtps/common/InstanceHandle.h>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "dds/participant.h"
+#include "dds/topics.h"
+
+namespace updraft::dds {
+
+/// A printable id of the writer that sent a sample (its GUID).
+inline std::string writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
+  std::ostringstream s;
+  s << info.sample_identity.writer_guid();
+  return s.str();
+}
+
+inline std::string handle_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  eprosima::fastrtps::rtps::GUID_t guid;
+  eprosima::fastrtps::rtps::iHandle2GUID(guid, handle);
+  std::ostringstream s;
+  s << guid;
+  return s.str();
+}
+
+template <class T>
+class Writer : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  explicit Writer(Participant& participant, const std::vector<std::string>& partitions = {},
+                  const char* profile = Topic<T>::kProfile)
+      : participant_(participant) {
+    using namespace eprosima::fastdds::dds;
+    auto* topic = participant.topic(Topic<T>::kName, new typename Topic<T>::PubSubType());
+    PublisherQos pqos = PUBLISHER_QOS_DEFAULT;
+    for (const auto& p : partitions) pqos.partition().push_back(p.c_str());
+    publisher_ = participant.get()->create_publisher(pqos);
+    if (!publisher_) throw std::runtime_error(fmt::format("cannot create a publisher for {}", Topic<T>::kName));
+    writer_ = publisher_->create_datawriter_with_profile(topic, profile, this, StatusMask::publication_matched());
+    if (!writer_) {
+      participant.get()->delete_publisher(publisher_);
+      throw std::runtime_error(fmt::format("cannot create a writer for {} with QoS profile '{}'", Topic<T>::kName, profile));
+    }
+  }
+
+  ~Writer() override {
+    publisher_->delete_datawriter(writer_);
+    participant_.get()->delete_publisher(publisher_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// False when the sample could not be written (readers lagged past max_blocking_time).
+  bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+
+  /// Waits until at least `count` readers are matched, or the timeout passes.
+  bool wait_for_readers(int count, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return matched_cv_.wait_for(lock, timeout, [&] { return matched_ >= count; });
+  }
+  int matched() const {
+    std::lock_guard lock(mutex_);
+    return matched_;
+  }
+
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
+    {
+      std::lock_guard lock(mutex_);
+      matched_ = info.current_count;
+    }
+    matched_cv_.notify_all();
+  }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  mutable std::mutex mutex_;
+  std::condition_variable matched_cv_;
+  int matched_ = 0;
+};
+
+template <class T>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using OnSample = std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>;
+  using OnLiveliness = std::function<void(const eprosima::fastdds::dds::LivelinessChangedStatus&)>;
+
+  Reader(Participant& participant, OnSample on_sample, const std::vector<std::string>& partitions = {},
+         OnLiveliness on_liveliness = {}, const char* profile = Topic<T>::kProfile)
+      : participant_(participant), on_sample_(std::move(on_sample)), on_liveliness_(std::move(on_liveliness)) {
+    using namespace eprosima::fastdds::dds;
+    auto* topic = participant.topic(Topic<T>::kName, new typename Topic<T>::PubSubType());
+    SubscriberQos sqos = SUBSCRIBER_QOS_DEFAULT;
+    for (const auto& p : partitions) sqos.partition().push_back(p.c_str());
+    subscriber_ = participant.get()->create_subscriber(sqos);
+    if (!subscriber_) throw std::runtime_error(fmt::format("cannot create a subscriber for {}", Topic<T>::kName));
+    StatusMask mask = StatusMask::data_available() << StatusMask::subscription_matched() << StatusMask::liveliness_changed();
+    reader_ = subscriber_->create_datareader_with_profile(topic, profile, this, mask);
+    if (!reader_) {
+      participant.get()->delete_subscriber(subscriber_);
+      throw std::runtime_error(fmt::format("cannot create a reader for {} with QoS profile '{}'", Topic<T>::kName, profile));
+    }
+  }
+
+  ~Reader() override {
+    // Deleting the reader first stops callbacks before the callback objects go.
+    reader_->set_listener(nullptr);
+    subscriber_->delete_datareader(reader_);
+    participant_.get()->delete_subscriber(subscriber_);
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  bool wait_for_writers(int count, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return matched_cv_.wait_for(lock, timeout, [&] { return matched_ >= count; });
+  }
+  int matched() const {
+    std::lock_guard lock(mutex_);
+    return matched_;
+  }
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data && on_sample_) on_sample_(sample_, info);
+    }
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
+    {
+      std::lock_guard lock(mutex_);
+      matched_ = info.current_count;
+    }
+    matched_cv_.notify_all();
+  }
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+    if (on_liveliness_) on_liveliness_(status);
+  }
+
+ private:
+  using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+  Participant& participant_;
+  OnSample on_sample_;
+  OnLiveliness on_liveliness_;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  T sample_;  // reused between takes; only the listener thread touches it
+  mutable std::mutex mutex_;
+  std::condition_variable matched_cv_;
+  int matched_ = 0;
+};
+
+/// Counts samples dropped at the wire and logs the first one from each writer.
+class DropLog {
+ public:
+  explicit DropLog(std::string what) : what_(std::move(what)) {}
+  /// Records a dropped sample; returns true when this writer's first drop (caller logs it).
+  bool drop(const std::string& writer);
+  std::uint64_t total() const;
+
+ private:
+  std::string what_;
+  mutable std::mutex mutex_;
+  std::map<std::string, std::uint64_t> per_writer_;
+  std::uint64_t total_ = 0;
+};
+
+}  // namespace updraft::dds

@@ -1,0 +1,112 @@
+#include "dds/service.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "util/error.h"
+#include "util/rng.h"
+
+namespace updraft::dds {
+
+void add_service_options(CLI::App& app, ServiceOptions& options) {
+  app.add_option("experiment", options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  app.add_option("--domain", options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  app.add_option("--qos", options.qos, "Fast DDS XML profiles (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml)");
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+}
+
+StopSignal::StopSignal() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  thread_ = std::thread([this, set] {
+    timespec timeout{0, 100'000'000};
+    while (!quit_thread_.load()) {
+      const int sig = sigtimedwait(&set, nullptr, &timeout);
+      if (sig == SIGINT || sig == SIGTERM) {
+        spdlog::info("{} received: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
+        request_stop();
+      }
+    }
+  });
+}
+
+StopSignal::~StopSignal() {
+  quit_thread_.store(true);
+  thread_.join();
+}
+
+void StopSignal::request_stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_.store(true);
+  }
+  cv_.notify_all();
+}
+
+void StopSignal::notify() {
+  {
+    std::lock_guard lock(mutex_);
+    notified_ = true;
+  }
+  cv_.notify_all();
+}
+
+bool StopSignal::wait_for(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return stop_.load() || notified_; });
+  notified_ = false;
+  return stop_.load();
+}
+
+std::string sweep_id_of(const experiment::ExperimentSpec& spec) {
+  std::string bytes;
+  spec.proto.SerializeToString(&bytes);
+  std::ifstream polar(spec.polar_path, std::ios::binary);
+  std::ostringstream polar_bytes;
+  polar_bytes << polar.rdbuf();
+  bytes += polar_bytes.str();
+  return fmt::format("s-{:016x}", name_key(bytes));
+}
+
+std::string default_process_id() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return fmt::format("{}-{}", host, getpid());
+}
+
+int run_service(const std::string& name, const ServiceOptions& options,
+                const std::function<int(ServiceContext&)>& body) {
+  auto logger = spdlog::stderr_color_mt(name);
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%^%l%$ [%n] %v");
+  spdlog::set_level(spdlog::level::from_str(options.log_level));
+  try {
+    StopSignal stop;
+    const auto spec = experiment::load_experiment(options.experiment);
+    const int domain = resolve_domain_id(options.domain);
+    Participant participant(domain, resolve_profiles_file(options.qos), name);
+    ServiceContext ctx{spec, sweep_id_of(spec), participant, stop};
+    spdlog::info("{}: experiment {} (sweep {}), DDS domain {}", name, spec.name(), ctx.sweep_id, domain);
+    const int rc = body(ctx);
+    spdlog::info("{}: stopped", name);
+    return rc;
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace updraft::dds

@@ -1,0 +1,76 @@
+#pragma once
+/// The one process skeleton of every updraft service: command line -> experiment file and
+/// DDS participant -> application object (its constructor throws on failure) -> run until
+/// SIGINT/SIGTERM or done -> orderly stop.
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "dds/participant.h"
+#include "experiment/config.h"
+
+namespace updraft::dds {
+
+/// Options every service takes.
+struct ServiceOptions {
+  std::string experiment = "deploy/experiments/paper.textproto";
+  std::optional<int> domain;
+  std::string qos;
+  std::string log_level = "info";
+};
+
+void add_service_options(CLI::App& app, ServiceOptions& options);
+
+/// SIGINT/SIGTERM turned into a stop request that threads can wait on. Construct it before
+/// any other thread starts: it blocks those signals so that only its own thread takes them.
+class StopSignal {
+ public:
+  StopSignal();
+  ~StopSignal();
+  StopSignal(const StopSignal&) = delete;
+  StopSignal& operator=(const StopSignal&) = delete;
+
+  bool stop_requested() const { return stop_.load(); }
+  void request_stop();
+  /// Waits up to `timeout`; true when stop was requested.
+  bool wait_for(std::chrono::milliseconds timeout);
+  /// Wakes waiters without stopping (new work arrived).
+  void notify();
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> quit_thread_{false};
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool notified_ = false;
+  std::thread thread_;
+};
+
+/// What a service body gets: the validated experiment, its sweep id and the participant.
+struct ServiceContext {
+  const experiment::ExperimentSpec& spec;
+  std::string sweep_id;
+  Participant& participant;
+  StopSignal& stop;
+};
+
+/// Runs `body` inside the skeleton; returns the process exit code (0 done, 2 bad input,
+/// 1 other failure). Logs through one spdlog logger named `name`.
+int run_service(const std::string& name, const ServiceOptions& options,
+                const std::function<int(ServiceContext&)>& body);
+
+/// Content hash of an experiment (the parsed file and its polar's bytes): "s-" + 16 hex.
+std::string sweep_id_of(const experiment::ExperimentSpec& spec);
+
+/// "<host>-<pid>", the default id of a process.
+std::string default_process_id();
+
+}  // namespace updraft::dds

@@ -1,0 +1,44 @@
+#pragma once
+/// Topic names, their types and QoS profile names: defined here once, used everywhere.
+
+#include "updraft.h"
+#include "updraftPubSubTypes.h"
+
+namespace updraft::dds {
+
+/// QoS profile names in deploy/dds/profiles.xml.
+namespace profile {
+constexpr const char* kParticipant = "updraft.participant";
+constexpr const char* kBulk = "updraft.bulk";
+constexpr const char* kRouted = "updraft.routed";
+constexpr const char* kOrders = "updraft.orders";
+constexpr const char* kPresence = "updraft.presence";
+constexpr const char* kState = "updraft.state";
+}  // namespace profile
+
+/// Compile-time description of one topic: its name, type, PubSubType and QoS profile.
+template <class T>
+struct Topic;
+
+#define UPDRAFT_TOPIC(Type, topic_name, qos_profile)                     \
+  template <>                                                            \
+  struct Topic<msg::Type> {                                              \
+    using PubSubType = msg::Type##PubSubType;                            \
+    static constexpr const char* kName = topic_name;                     \
+    static constexpr const char* kProfile = qos_profile;                 \
+  };
+
+UPDRAFT_TOPIC(DatasetRequest, "updraft/dataset_requests", profile::kBulk)
+UPDRAFT_TOPIC(AirBatch, "updraft/air_samples", profile::kBulk)
+UPDRAFT_TOPIC(FlightStateBatch, "updraft/flight_states", profile::kRouted)
+UPDRAFT_TOPIC(WorkOrder, "updraft/work_orders", profile::kOrders)
+UPDRAFT_TOPIC(RunResult, "updraft/run_results", profile::kBulk)
+UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
+UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
+
+#undef UPDRAFT_TOPIC
+
+/// Partition a worker's flight-state batches go to.
+inline std::string worker_partition(const std::string& worker_id) { return "worker." + worker_id; }
+
+}  // namespace updraft::dds

@@ -1,0 +1,31 @@
+#pragma once
+/// The boundary between the wire and the models: conversions of DDS samples, and the checks
+/// every sample passes before use. A sample from any writer (ours or foreign) may carry NaN,
+/// infinities, out-of-range values or another sweep's id; `check_*` says why it is refused.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "experiment/run.h"
+#include "dds/topics.h"
+
+namespace updraft::dds {
+
+using Refusal = std::optional<std::string>;
+
+Refusal check(const msg::DatasetRequest& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
+Refusal check(const msg::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
+Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
+Refusal check(const msg::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
+Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
+Refusal check(const msg::WorkerStatus& s);
+
+msg::FlightState to_msg(const physics::FlightMeasurement& m);
+physics::FlightMeasurement from_msg(const msg::FlightState& s);
+
+inline experiment::DataSet dataset_of(std::uint8_t v) {
+  return v == msg::DATASET_CONTROL ? experiment::DataSet::kControl : experiment::DataSet::kTraining;
+}
+
+}  // namespace updraft::dds
