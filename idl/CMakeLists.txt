@@ -1,6 +1,6 @@
 # Protobuf schemas (experiment files, results, model checkpoints): code generated into the
 # build folder at build time, one library the rest links to.
-set(UPDRAFT_PROTOS experiment.proto model.proto results.proto)
+set(UPDRAFT_PROTOS experiment.proto model.proto results.proto state.proto)
 add_library(updraft_proto STATIC ${UPDRAFT_PROTOS})
 protobuf_generate(TARGET updraft_proto LANGUAGE cpp
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
