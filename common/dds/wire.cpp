@@ -62,14 +62,19 @@ Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& 
   if (auto r = check_dataset(s.dataset())) return r;
   if (s.window() != spec.features.window) return fmt::format("window {} (the experiment's is {})", s.window(), spec.features.window);
   const std::size_t n = experiment::air_samples(spec, dataset_of(s.dataset())) * spec.features.window;
-  if (s.states().size() != n) return fmt::format("{} flight states, the data set needs {}", s.states().size(), n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& f = s.states()[i];
-    for (double v : {f.airspeed_m_s(), f.horizontal_airspeed_m_s(), f.ground_speed_m_s(), f.vertical_speed_m_s(),
-                     f.alpha_rad(), f.lift_to_drag(), f.glide_angle_rad(), f.flight_path_angle_rad()}) {
-      if (!std::isfinite(v)) return fmt::format("states[{}] has a non-finite value", i);
-      if (std::abs(v) > kMaxSpeed_m_s) return fmt::format("states[{}] has {} outside +-{}", i, v, kMaxSpeed_m_s);
-    }
+  const std::pair<const std::vector<double>*, const char*> fields[] = {
+      {&s.airspeed_m_s(), "airspeed_m_s"},
+      {&s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"},
+      {&s.ground_speed_m_s(), "ground_speed_m_s"},
+      {&s.vertical_speed_m_s(), "vertical_speed_m_s"},
+      {&s.alpha_rad(), "alpha_rad"},
+      {&s.lift_to_drag(), "lift_to_drag"},
+      {&s.glide_angle_rad(), "glide_angle_rad"},
+      {&s.flight_path_angle_rad(), "flight_path_angle_rad"},
+  };
+  for (const auto& [values, name] : fields) {
+    if (values->size() != n) return fmt::format("{} has {} values, the data set needs {}", name, values->size(), n);
+    if (auto r = check_values(*values, kMaxSpeed_m_s, name)) return r;
   }
   return std::nullopt;
 }
@@ -96,22 +101,33 @@ Refusal check(const msg::WorkerStatus& s) {
   return std::nullopt;
 }
 
-msg::FlightState to_msg(const physics::FlightMeasurement& m) {
-  msg::FlightState s;
-  s.airspeed_m_s(m.airspeed_m_s);
-  s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
-  s.ground_speed_m_s(m.ground_speed_m_s);
-  s.vertical_speed_m_s(m.vertical_speed_m_s);
-  s.alpha_rad(m.alpha_rad);
-  s.lift_to_drag(m.lift_to_drag);
-  s.glide_angle_rad(m.glide_angle_rad);
-  s.flight_path_angle_rad(m.flight_path_angle_rad);
-  return s;
+void fill_states(msg::FlightStateBatch& b, const std::vector<physics::FlightMeasurement>& measured) {
+  const std::size_t n = measured.size();
+  for (auto* v : {&b.airspeed_m_s(), &b.horizontal_airspeed_m_s(), &b.ground_speed_m_s(), &b.vertical_speed_m_s(),
+                  &b.alpha_rad(), &b.lift_to_drag(), &b.glide_angle_rad(), &b.flight_path_angle_rad()}) {
+    v->resize(n);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& m = measured[i];
+    b.airspeed_m_s()[i] = m.airspeed_m_s;
+    b.horizontal_airspeed_m_s()[i] = m.horizontal_airspeed_m_s;
+    b.ground_speed_m_s()[i] = m.ground_speed_m_s;
+    b.vertical_speed_m_s()[i] = m.vertical_speed_m_s;
+    b.alpha_rad()[i] = m.alpha_rad;
+    b.lift_to_drag()[i] = m.lift_to_drag;
+    b.glide_angle_rad()[i] = m.glide_angle_rad;
+    b.flight_path_angle_rad()[i] = m.flight_path_angle_rad;
+  }
 }
 
-physics::FlightMeasurement from_msg(const msg::FlightState& s) {
-  return {s.airspeed_m_s(), s.horizontal_airspeed_m_s(), s.ground_speed_m_s(), s.vertical_speed_m_s(),
-          s.alpha_rad(),    s.lift_to_drag(),            s.glide_angle_rad(),  s.flight_path_angle_rad()};
+std::vector<physics::FlightMeasurement> states_of(const msg::FlightStateBatch& b) {
+  std::vector<physics::FlightMeasurement> out(b.airspeed_m_s().size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i] = {b.airspeed_m_s()[i],       b.horizontal_airspeed_m_s()[i], b.ground_speed_m_s()[i],
+              b.vertical_speed_m_s()[i], b.alpha_rad()[i],               b.lift_to_drag()[i],
+              b.glide_angle_rad()[i],    b.flight_path_angle_rad()[i]};
+  }
+  return out;
 }
 
 }  // namespace updraft::dds

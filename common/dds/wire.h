@@ -21,8 +21,10 @@ Refusal check(const msg::WorkOrder& s, const experiment::ExperimentSpec& spec, c
 Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
 Refusal check(const msg::WorkerStatus& s);
 
-msg::FlightState to_msg(const physics::FlightMeasurement& m);
-physics::FlightMeasurement from_msg(const msg::FlightState& s);
+/// Fills the batch's per-quantity arrays from measurements.
+void fill_states(msg::FlightStateBatch& batch, const std::vector<physics::FlightMeasurement>& measured);
+/// The batch's measurements (check() it first: the arrays must have equal lengths).
+std::vector<physics::FlightMeasurement> states_of(const msg::FlightStateBatch& batch);
 
 inline experiment::DataSet dataset_of(std::uint8_t v) {
   return v == msg::DATASET_CONTROL ? experiment::DataSet::kControl : experiment::DataSet::kTraining;

@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,9 +13,8 @@
 
 #include "experiment/aggregate.h"
 #include "util/error.h"
+#include "util/process.h"
 #include "util/units.h"
-
-extern char** environ;
 
 namespace updraft::experiment {
 namespace fs = std::filesystem;
@@ -67,19 +64,6 @@ std::string margins_csv(const results::SweepResults& r) {
   return out;
 }
 
-int run_process(const std::vector<std::string>& argv) {
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, args[0], nullptr, nullptr, args.data(), environ) != 0) return -1;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 }  // namespace
 
 std::string plot_script_path() {
@@ -93,7 +77,7 @@ void draw_plots(const std::string& folder, const OutputOptions& options) {
   if (access(options.python.c_str(), X_OK) != 0) {
     throw InputError(fmt::format("{}: no Python interpreter for the plots (install python3-matplotlib)", options.python));
   }
-  const int rc = run_process({options.python, script, folder});
+  const int rc = wait_process(spawn_process({options.python, script, folder}));
   if (rc != 0) throw std::runtime_error(fmt::format("plotting failed ({} {} {} exited {})", options.python, script, folder, rc));
 }
 

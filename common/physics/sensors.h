@@ -32,8 +32,9 @@ class SensorModel {
  public:
   SensorModel(const Aircraft& aircraft, SensorNoise noise) : aircraft_(aircraft), noise_(noise) {}
 
-  /// Measures `truth`; draws exactly four normals from `rng` whatever the noise levels, so
-  /// that the stream position does not depend on which sensors are noisy.
+  /// Measures `truth`; draws one normal from `rng` per sensor whose noise is not zero (in
+  /// the order airspeed, ground speed, vertical speed, alpha). With a noiseless vane the
+  /// derived quantities are the truth's, without another polar look-up.
   FlightMeasurement measure(const GlideState& truth, Rng& rng) const;
 
  private:

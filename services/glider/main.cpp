@@ -75,8 +75,7 @@ class Glider {
     out.run_index(b.run_index());
     out.dataset(b.dataset());
     out.window(ctx_.spec.features.window);
-    out.states().reserve(measured.size());
-    for (const auto& m : measured) out.states().push_back(dds::to_msg(m));
+    dds::fill_states(out, measured);
     if (!writer_for(b.requester()).write(out)) {
       spdlog::warn("flight states for request {} of {} not written (reader lagging)", b.request_id(), b.requester());
       return;

@@ -1,5 +1,6 @@
 // updraft: the user's command. Subcommands:
-//   sweep --in-process [EXPERIMENT] [--out DIR]   the paper's sweep in this process
+//   run [EXPERIMENT] [--workers N] [--out DIR]     the sweep as DDS processes on this machine
+//   sweep --in-process [EXPERIMENT] [--out DIR]   the sweep in this process
 //   report DIR                                     redraw the plots of an output folder
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -14,6 +15,7 @@
 #include "experiment/output.h"
 #include "experiment/sweep.h"
 #include "util/error.h"
+#include "launch.h"
 #include "util/progress.h"
 
 namespace {
@@ -74,19 +76,33 @@ int main(int argc, char** argv) {
   sweep->add_flag("--in-process", in_process, "run every train/evaluate run in this process");
   sweep->add_flag("--no-plots", no_plots, "skip the PNG plots");
 
+  auto* run = app.add_subcommand("run", "run the sweep as separate DDS processes on this machine");
+  updraft::cli::RunOptions run_options;
+  run_options.experiment = kDefaultExperiment;
+  bool run_no_plots = false;
+  run->add_option("experiment", run_options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  run->add_option("--workers", run_options.workers, "worker processes")->capture_default_str()->check(CLI::Range(1u, 256u));
+  run->add_option("--out", run_options.out_dir, "output folder (default out/<experiment name>)");
+  run->add_option("--domain", run_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
 
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-
   try {
+    if (*run) {
+      run_options.plots = !run_no_plots;
+      return updraft::cli::run_distributed(run_options);
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
     if (*sweep) {
       if (!in_process) {
-        spdlog::error("sweep: only --in-process is available in this build");
+        spdlog::error("sweep: add --in-process, or use `updraft run` for the distributed sweep");
         return 2;
       }
       return sweep_in_process(experiment, out_dir, !no_plots);

@@ -189,9 +189,7 @@ class Worker {
   void on_flight(const msg::FlightStateBatch& b, const eprosima::fastdds::dds::SampleInfo& info) {
     if (b.requester() != id_) return;
     if (refused(b, info, "a flight-state batch")) return;
-    std::vector<physics::FlightMeasurement> measured;
-    measured.reserve(b.states().size());
-    for (const auto& s : b.states()) measured.push_back(dds::from_msg(s));
+    auto measured = dds::states_of(b);
     std::lock_guard lock(mutex_);
     auto it = pending_.find(b.request_id());
     if (it == pending_.end() || it->second.measured) return;
