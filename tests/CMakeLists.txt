@@ -39,3 +39,13 @@ if(UPDRAFT_BUILD_BENCHMARKS)
   target_link_libraries(training_bench PRIVATE updraft_experiment benchmark::benchmark)
   target_compile_definitions(training_bench PRIVATE ${UPDRAFT_TEST_DEFINES})
 endif()
+
+# Distributed sweep: real processes over real DDS. Serial, so that each owns the machine's
+# two cores and /dev/shm can be checked exactly.
+add_executable(foreign_writer support/foreign_writer.cpp)
+target_link_libraries(foreign_writer PRIVATE updraft_idl)
+add_executable(sweep_dds_test services/sweep_dds_test.cpp)
+target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(sweep_dds_test updraft foreign_writer)
+gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

@@ -73,6 +73,9 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   /// False when the sample could not be written (readers lagged past max_blocking_time).
   bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
 
+  /// Asserts this writer's liveliness (for MANUAL_BY_TOPIC profiles).
+  void assert_liveliness() { writer_->assert_liveliness(); }
+
   /// Waits until at least `count` readers are matched, or the timeout passes.
   bool wait_for_readers(int count, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);

@@ -5,7 +5,13 @@
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <!-- Shared memory between processes of one host; UDP between hosts. -->
+      <!-- UDPv4 only, on purpose. Fast DDS 2.9.1's shared-memory transport loses a
+           participant restarted after a crash: it may reopen the dead one's port while its
+           peers keep writing into the deleted segment (eProsima/Fast-DDS#5053, fixed only
+           after 2.9), which is exactly what a restarted coordinator or worker does. Measured
+           here, the paper sweep ran at 579 runs/s with 1 worker and 781 with 2 over UDP,
+           against 612 and 721 over SHM, and UDP leaves nothing in /dev/shm. To use shared
+           memory anyway (no crash restarts expected), list updraft_shm first below. -->
       <transport_descriptor>
         <transport_id>updraft_shm</transport_id>
         <type>SHM</type>
@@ -20,10 +26,17 @@
     <participant profile_name="updraft.participant">
       <rtps>
         <userTransports>
-          <transport_id>updraft_shm</transport_id>
           <transport_id>updraft_udp</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- Announce every second: a participant that joins late (a worker, another
+                 team's reader) is matched within about a second, not three. -->
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <leaseDuration><sec>10</sec></leaseDuration>
+          </discovery_config>
+        </builtin>
       </rtps>
     </participant>
 
@@ -80,15 +93,17 @@
       </qos>
     </data_reader>
 
-    <!-- Worker presence. Liveliness is the failure detector: a worker whose process dies
-         stops asserting it and its writer is reported not alive after the lease. -->
+    <!-- Worker presence. Liveliness is the failure detector: the worker's main loop asserts
+         it (MANUAL_BY_TOPIC), so a worker whose process dies or hangs is reported not alive
+         once the 1.5 s lease runs out. (AUTOMATIC liveliness in Fast DDS 2.9 is lost only
+         when the whole participant's lease expires, 10 s here.) -->
     <data_writer profile_name="updraft.presence">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <liveliness>
-          <kind>AUTOMATIC</kind>
+          <kind>MANUAL_BY_TOPIC</kind>
           <lease_duration><sec>1</sec><nanosec>500000000</nanosec></lease_duration>
           <announcement_period><sec>0</sec><nanosec>300000000</nanosec></announcement_period>
         </liveliness>
@@ -100,7 +115,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <liveliness>
-          <kind>AUTOMATIC</kind>
+          <kind>MANUAL_BY_TOPIC</kind>
           <lease_duration><sec>1</sec><nanosec>500000000</nanosec></lease_duration>
         </liveliness>
       </qos>

@@ -14,6 +14,7 @@
 #include "experiment/config.h"
 #include "util/process.h"
 #include "util/progress.h"
+#include "util/shm.h"
 
 namespace updraft::cli {
 namespace fs = std::filesystem;
@@ -136,8 +137,9 @@ int run_distributed(const RunOptions& options) {
     if (const std::string fastdds = find_on_path("fastdds"); !fastdds.empty()) {
       wait_process(spawn_process({fastdds, "shm", "clean"}, {logs + "/shm-clean.log"}));
     } else {
-      spdlog::warn("fastdds (fastdds-tools) not found: stale /dev/shm/fastrtps_* files may remain");
+      spdlog::warn("fastdds (fastdds-tools) not found; removing unused shared-memory files only");
     }
+    remove_unused_fastdds_shm_files();
   }
   if (result == 0) {
     fs::remove_all(logs);

@@ -64,6 +64,8 @@ class Worker {
 
   int run() {
     while (!ctx_.stop.stop_requested()) {
+      // Liveliness is asserted by the loop that does the work: a hung worker is a dead one.
+      presence_.assert_liveliness();
       if (!step()) ctx_.stop.wait_for(200ms);
     }
     spdlog::info("worker {}: {} runs done; dropped {} samples", id_, runs_done_, drops_.total());
