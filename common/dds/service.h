@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -52,6 +53,45 @@ class StopSignal {
   std::condition_variable cv_;
   bool notified_ = false;
   std::thread thread_;
+};
+
+/// Samples handed from DDS listener threads to the service's own thread: the work happens
+/// there, not in the callback (making a writer inside a Fast DDS listener deadlocks, and a
+/// slow callback holds up the reader).
+template <class T>
+class Inbox {
+ public:
+  explicit Inbox(StopSignal& stop) : stop_(stop) {}
+
+  void push(T item) {
+    {
+      std::lock_guard lock(mutex_);
+      items_.push_back(std::move(item));
+    }
+    stop_.notify();
+  }
+
+  /// Calls `handle(item)` for everything pushed, in order, until stop is requested.
+  template <class Handle>
+  void serve(Handle&& handle) {
+    while (!stop_.stop_requested()) {
+      std::deque<T> batch;
+      {
+        std::lock_guard lock(mutex_);
+        batch.swap(items_);
+      }
+      if (batch.empty()) {
+        stop_.wait_for(std::chrono::milliseconds(500));
+        continue;
+      }
+      for (const auto& item : batch) handle(item);
+    }
+  }
+
+ private:
+  StopSignal& stop_;
+  std::mutex mutex_;
+  std::deque<T> items_;
 };
 
 /// What a service body gets: the validated experiment, its sweep id and the participant.

@@ -2,8 +2,6 @@
 // horizontal air velocity) for a run's training or control set.
 #include <spdlog/spdlog.h>
 
-#include <deque>
-
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
@@ -23,20 +21,8 @@ class Atmosphere {
         air_(ctx.participant),
         requests_(ctx.participant, [this](const msg::DatasetRequest& r, const auto& info) { on_request(r, info); }) {}
 
-  /// Answers what the listener queued, outside the DDS listener thread.
   int run() {
-    while (!ctx_.stop.stop_requested()) {
-      std::deque<msg::DatasetRequest> requests;
-      {
-        std::lock_guard lock(mutex_);
-        requests.swap(queue_);
-      }
-      if (requests.empty()) {
-        ctx_.stop.wait_for(500ms);
-        continue;
-      }
-      for (const auto& r : requests) answer(r);
-    }
+    inbox_.serve([this](const msg::DatasetRequest& r) { answer(r); });
     spdlog::info("answered {} dataset requests, dropped {}", answered_, drops_.total());
     return 0;
   }
@@ -47,11 +33,7 @@ class Atmosphere {
       if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a dataset request from writer {}: {}", dds::writer_id(info), *why);
       return;
     }
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(r);
-    }
-    ctx_.stop.notify();
+    inbox_.push(r);
   }
 
   void answer(const msg::DatasetRequest& r) {
@@ -76,8 +58,7 @@ class Atmosphere {
   dds::ServiceContext& ctx_;
   dds::DropLog drops_{"dataset requests"};
   std::uint64_t answered_ = 0;
-  std::mutex mutex_;
-  std::deque<msg::DatasetRequest> queue_;
+  dds::Inbox<msg::DatasetRequest> inbox_{ctx_.stop};
   dds::Writer<msg::AirBatch> air_;
   dds::Reader<msg::DatasetRequest> requests_;  // last: destroyed first, before what it uses
 };

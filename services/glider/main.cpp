@@ -3,7 +3,6 @@
 // forwards the air's truth.
 #include <spdlog/spdlog.h>
 
-#include <deque>
 #include <map>
 #include <memory>
 
@@ -24,21 +23,8 @@ class Glider {
   explicit Glider(dds::ServiceContext& ctx)
       : ctx_(ctx), air_(ctx.participant, [this](const msg::AirBatch& b, const auto& info) { on_air(b, info); }) {}
 
-  /// Flies what the listener queued. Work happens here, not in the DDS listener thread:
-  /// making a writer inside a listener callback deadlocks Fast DDS.
   int run() {
-    while (!ctx_.stop.stop_requested()) {
-      std::deque<msg::AirBatch> batches;
-      {
-        std::lock_guard lock(mutex_);
-        batches.swap(queue_);
-      }
-      if (batches.empty()) {
-        ctx_.stop.wait_for(500ms);
-        continue;
-      }
-      for (const auto& b : batches) fly(b);
-    }
+    inbox_.serve([this](const msg::AirBatch& b) { fly(b); });
     spdlog::info("flew {} air batches, dropped {}", flown_, drops_.total());
     return 0;
   }
@@ -56,11 +42,7 @@ class Glider {
       if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped an air batch from writer {}: {}", dds::writer_id(info), *why);
       return;
     }
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(b);
-    }
-    ctx_.stop.notify();
+    inbox_.push(b);
   }
 
   void fly(const msg::AirBatch& b) {
@@ -86,8 +68,7 @@ class Glider {
   dds::ServiceContext& ctx_;
   dds::DropLog drops_{"air batches"};
   std::uint64_t flown_ = 0;
-  std::mutex mutex_;
-  std::deque<msg::AirBatch> queue_;
+  dds::Inbox<msg::AirBatch> inbox_{ctx_.stop};
   std::map<std::string, std::unique_ptr<dds::Writer<msg::FlightStateBatch>>> writers_;
   dds::Reader<msg::AirBatch> air_;  // last: destroyed first
 };
