@@ -20,6 +20,10 @@
       <transport_descriptor>
         <transport_id>updraft_udp</transport_id>
         <type>UDPv4</type>
+        <!-- Room for several 100 kB flight-state batches in flight (the kernel caps these
+             at net.core.rmem_max / wmem_max). -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -43,6 +47,11 @@
     <!-- Bulk data that must all arrive: dataset requests, air batches, run results.
          KEEP_ALL; a writer blocks up to 5 s when readers lag rather than failing. -->
     <data_writer profile_name="updraft.bulk">
+      <times>
+        <!-- Fragments lost on a full UDP socket buffer are repaired on the next heartbeat;
+             the default 3 s period stalls a sweep for seconds at a time. -->
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec></max_blocking_time></reliability>
@@ -62,6 +71,11 @@
          made on demand: TRANSIENT_LOCAL so a batch written before the worker's reader
          matched the new writer still arrives. -->
     <data_writer profile_name="updraft.routed">
+      <times>
+        <!-- Fragments lost on a full UDP socket buffer are repaired on the next heartbeat;
+             the default 3 s period stalls a sweep for seconds at a time. -->
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec></max_blocking_time></reliability>
