@@ -1,7 +1,7 @@
 # Pure models: plain C++, Eigen and Protobuf; nothing here knows of DDS.
 add_library(updraft_physics STATIC
   physics/atmosphere.cpp physics/interpolation.cpp physics/polar.cpp
-  physics/glide.cpp physics/sensors.cpp physics/thermals.cpp)
+  physics/glide.cpp physics/sensors.cpp physics/thermals.cpp physics/flight.cpp)
 target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_physics PUBLIC fmt::fmt)
 

@@ -20,7 +20,7 @@ endfunction()
 
 updraft_test(physics_test
   SOURCES common/physics/atmosphere_test.cpp common/physics/interpolation_test.cpp
-          common/physics/polar_test.cpp common/physics/glide_test.cpp common/physics/thermals_test.cpp
+          common/physics/polar_test.cpp common/physics/glide_test.cpp common/physics/thermals_test.cpp common/physics/flight_test.cpp
   LIBS updraft_physics)
 updraft_test(learning_test
   SOURCES common/learning/neuron_test.cpp common/learning/metrics_test.cpp common/learning/classifier_test.cpp

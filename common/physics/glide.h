@@ -54,4 +54,11 @@ struct GlideState {
 /// Throws std::domain_error where the polar has no positive lift (no steady glide).
 GlideState steady_glide(const Aircraft& aircraft, double alpha_rad, const AirMotion& air, double altitude_m);
 
+/// Steady circling at bank angle `bank_rad` (|bank| < 80 deg). With load factor
+/// n = 1/cos(bank): lift L = n W cos(theta), drag D = W sin(theta), so tan(theta) = n / K,
+/// V = sqrt(2 n W cos(theta) / (rho S CL)); the sink rate V sin(theta) grows about as
+/// n^1.5. `ground_speed_m_s` here is the horizontal airspeed plus `air.wind_along_track_m_s`.
+GlideState steady_turn(const Aircraft& aircraft, double alpha_rad, double bank_rad, const AirMotion& air,
+                       double altitude_m);
+
 }  // namespace updraft::physics
