@@ -27,6 +27,7 @@ updraft_test(learning_test
   LIBS updraft_learning)
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
+          common/experiment/scoring_test.cpp
   LIBS updraft_experiment)
 updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp

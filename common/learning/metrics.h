@@ -15,6 +15,15 @@ inline double relative_error_pct(double output, double target) { return (output 
 /// The output's sign disagrees with the target (y = 0 counts as "not rising").
 inline bool misclassified(double output, double target) { return target > 0.0 ? output <= 0.0 : output > 0.0; }
 
+/// The detector's verdict on one output: certain only within `tolerance` of +-1 (the
+/// paper's rule: values between are the zone of uncertainty).
+enum class Verdict : unsigned char { kSinking = 0, kUncertain = 1, kRising = 2 };
+inline Verdict classify(double output, double tolerance) {
+  if (output >= 1.0 - tolerance) return Verdict::kRising;
+  if (output <= -1.0 + tolerance) return Verdict::kSinking;
+  return Verdict::kUncertain;
+}
+
 /// Percentile p in [0, 100] of `sorted` (ascending), linear between order statistics.
 double percentile_sorted(const std::vector<double>& sorted, double p);
 
