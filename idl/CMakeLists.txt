@@ -16,7 +16,7 @@ find_package(fastrtps REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(UPDRAFT_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/dds)
 set(UPDRAFT_IDL_SOURCES)
-foreach(stem updraft)
+foreach(stem updraft detections)
   list(APPEND UPDRAFT_IDL_SOURCES
     ${UPDRAFT_IDL_OUT}/${stem}.cxx ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.cxx ${UPDRAFT_IDL_OUT}/${stem}TypeObject.cxx)
   add_custom_command(
@@ -33,3 +33,5 @@ add_library(updraft_idl STATIC ${UPDRAFT_IDL_SOURCES})
 target_include_directories(updraft_idl PUBLIC ${UPDRAFT_IDL_OUT})
 target_link_libraries(updraft_idl PUBLIC fastrtps fastcdr)
 target_compile_options(updraft_idl PRIVATE -w)
+# The detections IDL is the contract for other tools: installed with the project.
+install(FILES detections.idl DESTINATION share/updraft/idl)

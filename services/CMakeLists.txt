@@ -1,5 +1,5 @@
 add_subdirectory(updraft)
-foreach(service atmosphere glider worker farm)
+foreach(service atmosphere glider worker farm detector)
   add_executable(updraft-${service} ${service}/main.cpp)
   target_link_libraries(updraft-${service} PRIVATE updraft_dds)
 endforeach()

@@ -50,3 +50,10 @@ target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_test_sup
 target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(sweep_dds_test updraft foreign_writer)
 gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+add_executable(detector_test services/detector_test.cpp)
+target_link_libraries(detector_test PRIVATE updraft_experiment updraft_idl updraft_test_support
+                      GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(detector_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(detector_test updraft updraft-detector)
+gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "detectionsTypeObject.h"
 #include "updraftTypeObject.h"
 #include "util/error.h"
 
@@ -49,6 +50,7 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
   }
   // Type objects let discovering tools (and other vendors' type lookup) see our types.
   registerupdraftTypes();
+  registerdetectionsTypes();
   DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile("updraft.participant", qos) != ReturnCode_t::RETCODE_OK) {
     throw InputError(fmt::format("{}: has no participant profile 'updraft.participant'", profiles_file));

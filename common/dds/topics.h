@@ -1,6 +1,8 @@
 #pragma once
 /// Topic names, their types and QoS profile names: defined here once, used everywhere.
 
+#include "detections.h"
+#include "detectionsPubSubTypes.h"
 #include "updraft.h"
 #include "updraftPubSubTypes.h"
 
@@ -14,6 +16,7 @@ constexpr const char* kRouted = "updraft.routed";
 constexpr const char* kOrders = "updraft.orders";
 constexpr const char* kPresence = "updraft.presence";
 constexpr const char* kState = "updraft.state";
+constexpr const char* kLive = "updraft.live";
 }  // namespace profile
 
 /// Compile-time description of one topic: its name, type, PubSubType and QoS profile.
@@ -35,6 +38,8 @@ UPDRAFT_TOPIC(WorkOrder, "updraft/work_orders", profile::kOrders)
 UPDRAFT_TOPIC(RunResult, "updraft/run_results", profile::kBulk)
 UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
 UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
+UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLive)
+UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLive)
 
 #undef UPDRAFT_TOPIC
 

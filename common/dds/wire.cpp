@@ -101,6 +101,29 @@ Refusal check(const msg::WorkerStatus& s) {
   return std::nullopt;
 }
 
+Refusal check(const msg::LiveFlightState& s) {
+  if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
+  const std::pair<double, const char*> fields[] = {
+      {s.airspeed_m_s(), "airspeed_m_s"},         {s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"},
+      {s.ground_speed_m_s(), "ground_speed_m_s"}, {s.vertical_speed_m_s(), "vertical_speed_m_s"},
+      {s.alpha_rad(), "alpha_rad"},               {s.lift_to_drag(), "lift_to_drag"},
+      {s.glide_angle_rad(), "glide_angle_rad"},   {s.flight_path_angle_rad(), "flight_path_angle_rad"},
+  };
+  for (const auto& [v, name] : fields) {
+    if (!std::isfinite(v)) return fmt::format("{} is not finite", name);
+    if (std::abs(v) > kMaxSpeed_m_s) return fmt::format("{} = {} is outside +-{}", name, v, kMaxSpeed_m_s);
+  }
+  for (double v : {s.x_m(), s.y_m(), s.z_m()}) {
+    if (!std::isfinite(v)) return std::string("position is not finite");
+  }
+  return std::nullopt;
+}
+
+physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s) {
+  return {s.airspeed_m_s(), s.horizontal_airspeed_m_s(), s.ground_speed_m_s(), s.vertical_speed_m_s(),
+          s.alpha_rad(),    s.lift_to_drag(),            s.glide_angle_rad(),  s.flight_path_angle_rad()};
+}
+
 void fill_states(msg::FlightStateBatch& b, const std::vector<physics::FlightMeasurement>& measured) {
   const std::size_t n = measured.size();
   for (auto* v : {&b.airspeed_m_s(), &b.horizontal_airspeed_m_s(), &b.ground_speed_m_s(), &b.vertical_speed_m_s(),

@@ -20,6 +20,10 @@ Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& 
 Refusal check(const msg::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
 Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
 Refusal check(const msg::WorkerStatus& s);
+Refusal check(const msg::LiveFlightState& s);
+
+/// The measured quantities of a live flight state.
+physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s);
 
 /// Fills the batch's per-quantity arrays from measurements.
 void fill_states(msg::FlightStateBatch& batch, const std::vector<physics::FlightMeasurement>& measured);

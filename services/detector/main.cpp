@@ -1,0 +1,110 @@
+// updraft-detector: runs a trained network on live flight states and publishes one
+// thermal detection per aircraft and step on "updraft/detections". It reads only what the
+// aircraft measures, never the air's truth.
+#include <spdlog/spdlog.h>
+
+#include <deque>
+#include <map>
+
+#include "dds/pubsub.h"
+#include "dds/service.h"
+#include "dds/wire.h"
+#include "learning/classifier.h"
+#include "learning/metrics.h"
+
+namespace {
+
+namespace dds = updraft::dds;
+namespace msg = updraft::msg;
+namespace learning = updraft::learning;
+namespace physics = updraft::physics;
+
+struct DetectorOptions {
+  std::string model;
+};
+
+class Detector {
+ public:
+  Detector(dds::ServiceContext& ctx, const DetectorOptions& options)
+      : ctx_(ctx),
+        model_(learning::load_checkpoint(options.model)),
+        tolerance_(ctx.spec.proto.sweep().certainty_tolerance()),
+        detections_(ctx.participant),
+        states_(ctx.participant, [this](const msg::LiveFlightState& s, const auto& info) { on_state(s, info); }) {
+    spdlog::info("model {} ({} inputs: {} features x {} samples), certain within {} of +-1", model_.model_id,
+                 model_.classifier.spec.input_count(), model_.classifier.spec.features.size(),
+                 model_.classifier.spec.window, tolerance_);
+  }
+
+  int run() {
+    inbox_.serve([this](const msg::LiveFlightState& s) { detect(s); });
+    spdlog::info("published {} detections; dropped {} flight states", published_, drops_.total());
+    return 0;
+  }
+
+ private:
+  struct Measured {
+    physics::FlightMeasurement m;
+    std::uint64_t time_us;
+  };
+
+  void on_state(const msg::LiveFlightState& s, const eprosima::fastdds::dds::SampleInfo& info) {
+    if (auto why = dds::check(s)) {
+      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a flight state from writer {}: {}", dds::writer_id(info), *why);
+      return;
+    }
+    inbox_.push(s);
+  }
+
+  void detect(const msg::LiveFlightState& s) {
+    const auto& spec = model_.classifier.spec;
+    auto& window = windows_[s.aircraft_id()];
+    if (!window.empty() && s.time_us() <= window.back().time_us) window.clear();  // a new flight, or out of order
+    window.push_back({dds::measurement_of(s), s.time_us()});
+    if (window.size() > spec.window) window.pop_front();
+    if (window.size() < spec.window) return;  // the network needs a full window
+    std::vector<physics::FlightMeasurement> samples;
+    for (const auto& w : window) samples.push_back(w.m);
+    Eigen::VectorXd x(static_cast<Eigen::Index>(spec.input_count()));
+    learning::fill_inputs(spec, samples.data(), x);
+    const double y = model_.classifier.output(x);
+    msg::ThermalDetection d;
+    d.aircraft_id(s.aircraft_id());
+    d.time_us(s.time_us());
+    d.measured_time_us(s.time_us());
+    d.verdict(static_cast<std::uint8_t>(learning::classify(y, tolerance_)));
+    d.output(y);
+    d.confidence(std::abs(y));
+    d.model_id(model_.model_id);
+    if (detections_.write(d)) {
+      ++published_;
+    } else {
+      spdlog::warn("detection for {} at {} us not written (readers lagging)", s.aircraft_id(), s.time_us());
+    }
+  }
+
+  dds::ServiceContext& ctx_;
+  const learning::Model model_;
+  const double tolerance_;
+  dds::DropLog drops_{"flight states"};
+  std::map<std::string, std::deque<Measured>> windows_;
+  std::uint64_t published_ = 0;
+  dds::Inbox<msg::LiveFlightState> inbox_{ctx_.stop};
+  dds::Writer<msg::ThermalDetection> detections_;
+  dds::Reader<msg::LiveFlightState> states_;  // last: destroyed first
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  updraft::dds::ServiceOptions options;
+  DetectorOptions detector;
+  CLI::App app{"updraft-detector: live thermal detections from flight states"};
+  updraft::dds::add_service_options(app, options);
+  app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  CLI11_PARSE(app, argc, argv);
+  return updraft::dds::run_service("updraft-detector", options,
+                          [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
+}

@@ -1,0 +1,176 @@
+// updraft-detector as a real process: flight states go in over DDS, detections come out,
+// read by a subscriber that uses only the published IDL (detections.idl) and bare Fast DDS.
+#include "experiment/config.h"
+#include "learning/classifier.h"
+#include "physics/sensors.h"
+#include "util/units.h"
+#include "support/subprocess.h"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include "detections.h"
+#include "detectionsPubSubTypes.h"
+#include "updraft.h"
+#include "updraftPubSubTypes.h"
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+using updraft::test::run_command;
+using updraft::test::Subprocess;
+using updraft::test::TempDir;
+
+// The generated type-object registration (updraftTypeObject.h, detectionsTypeObject.h),
+// declared here rather than included: those headers put a using-directive for Fast DDS's
+// types namespace at global scope, whose operator== templates make Eigen's and Protobuf's
+// comparisons ambiguous in this file.
+void registerupdraftTypes();
+void registerdetectionsTypes();
+
+namespace {
+
+// Only inside this namespace: Fast DDS's operators make Eigen's and Protobuf's ambiguous.
+using namespace eprosima::fastdds::dds;
+
+const std::string kBin = UPDRAFT_BIN_DIR;
+const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+constexpr int kDomain = 170;
+
+/// Bare Fast DDS endpoints on the detector's topics, as another team's program would have.
+class ForeignPeer {
+ public:
+  ForeignPeer() {
+    registerupdraftTypes();
+    registerdetectionsTypes();
+    p_ = DomainParticipantFactory::get_instance()->create_participant(kDomain, PARTICIPANT_QOS_DEFAULT);
+    TypeSupport in(new updraft::msg::LiveFlightStatePubSubType());
+    TypeSupport out(new updraft::msg::ThermalDetectionPubSubType());
+    in.register_type(p_);
+    out.register_type(p_);
+    DataWriterQos wq = DATAWRITER_QOS_DEFAULT;
+    wq.history().kind = KEEP_ALL_HISTORY_QOS;
+    writer_ = p_->create_publisher(PUBLISHER_QOS_DEFAULT)
+                  ->create_datawriter(p_->create_topic("updraft/live/flight_states", in.get_type_name(), TOPIC_QOS_DEFAULT), wq);
+    DataReaderQos rq = DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    rq.history().kind = KEEP_ALL_HISTORY_QOS;
+    reader_ = p_->create_subscriber(SUBSCRIBER_QOS_DEFAULT)
+                  ->create_datareader(p_->create_topic("updraft/detections", out.get_type_name(), TOPIC_QOS_DEFAULT), rq);
+  }
+  ~ForeignPeer() {
+    p_->delete_contained_entities();
+    DomainParticipantFactory::get_instance()->delete_participant(p_);
+  }
+
+  bool wait_matched(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      PublicationMatchedStatus pm;
+      SubscriptionMatchedStatus sm;
+      writer_->get_publication_matched_status(pm);
+      reader_->get_subscription_matched_status(sm);
+      if (pm.current_count > 0 && sm.current_count > 0) return true;
+      reader_->wait_for_unread_message({0, 20'000'000});  // a bounded wait on the reader
+    }
+    return false;
+  }
+
+  bool write(const updraft::msg::LiveFlightState& s) { return writer_->write(const_cast<updraft::msg::LiveFlightState*>(&s)); }
+
+  /// Takes detections until `count` have arrived or the timeout passes.
+  std::vector<updraft::msg::ThermalDetection> take(std::size_t count, std::chrono::milliseconds timeout) {
+    std::vector<updraft::msg::ThermalDetection> got;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (got.size() < count && std::chrono::steady_clock::now() < deadline) {
+      if (!reader_->wait_for_unread_message({0, 100'000'000})) continue;
+      updraft::msg::ThermalDetection d;
+      SampleInfo info;
+      while (reader_->take_next_sample(&d, &info) == ReturnCode_t::RETCODE_OK) {
+        if (info.valid_data) got.push_back(d);
+      }
+    }
+    return got;
+  }
+
+ private:
+  DomainParticipant* p_ = nullptr;
+  DataWriter* writer_ = nullptr;
+  DataReader* reader_ = nullptr;
+};
+
+}  // namespace
+
+TEST(Detector, FlightStatesInDetectionsOut) {
+  // GIVEN a model trained by the quick sweep and a detector running it
+  TempDir tmp;
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", kQuick, "--out", tmp.path() + "/q", "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const std::string model_path = tmp.path() + "/q/model.pb";
+  const auto model = updraft::learning::load_checkpoint(model_path);
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain)});
+  ForeignPeer peer;
+  ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
+
+  // WHEN a glider at the model's angle of attack flies 2 s of sink then 2 s of lift (10 Hz)
+  const auto spec = updraft::experiment::load_experiment(kQuick);
+  const double alpha_rad = updraft::deg_to_rad(model.provenance.alpha_deg);
+  const updraft::physics::SensorModel sensors(spec.aircraft, {});
+  updraft::Rng rng(1);
+  constexpr int kSteps = 40;
+  for (int k = 0; k < kSteps; ++k) {
+    const double w = k < 20 ? -2.0 : 2.0;
+    const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, alpha_rad, {w, 0.0}, 0.0), rng);
+    updraft::msg::LiveFlightState s;
+    s.aircraft_id("g1");
+    s.time_us(static_cast<std::uint64_t>(k) * 100'000);
+    s.airspeed_m_s(m.airspeed_m_s);
+    s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
+    s.ground_speed_m_s(m.ground_speed_m_s);
+    s.vertical_speed_m_s(m.vertical_speed_m_s);
+    s.alpha_rad(m.alpha_rad);
+    s.lift_to_drag(m.lift_to_drag);
+    s.glide_angle_rad(m.glide_angle_rad);
+    s.flight_path_angle_rad(m.flight_path_angle_rad);
+    ASSERT_TRUE(peer.write(s));
+  }
+  // and a foreign writer's garbage state
+  updraft::msg::LiveFlightState bad;
+  bad.aircraft_id("bad");
+  bad.vertical_speed_m_s(std::numeric_limits<double>::quiet_NaN());
+  ASSERT_TRUE(peer.write(bad));
+
+  // THEN one detection per step once the window is full, sink then lift, nothing for garbage
+  const std::size_t window = model.classifier.spec.window;
+  const auto got = peer.take(kSteps - window + 1, 30s);
+  ASSERT_EQ(got.size(), kSteps - window + 1) << detector.stderr_text();
+  for (const auto& d : got) {
+    EXPECT_EQ(d.aircraft_id(), "g1");
+    EXPECT_EQ(d.model_id(), model.model_id);
+    EXPECT_EQ(d.measured_time_us(), d.time_us());
+    EXPECT_DOUBLE_EQ(d.confidence(), std::abs(d.output()));
+    const double t_s = static_cast<double>(d.time_us()) / 1e6;
+    if (t_s < 1.95) EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_SINKING) << t_s << " " << d.output();
+    // A window wholly in the lift (its oldest sample at 2.0 s or later).
+    if (t_s >= 2.0 + 0.1 * static_cast<double>(window - 1) - 1e-9) {
+      EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_RISING) << t_s << " " << d.output();
+    }
+  }
+  detector.signal(SIGTERM);
+  ASSERT_EQ(detector.wait(30s), 0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections; dropped 1 flight states"));
+}
