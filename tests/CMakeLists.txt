@@ -51,9 +51,13 @@ target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(sweep_dds_test updraft foreign_writer)
 gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 
+# The README's minimal subscriber: built and run by the detector test.
+add_executable(detections_subscriber examples/detections_subscriber.cpp)
+target_link_libraries(detections_subscriber PRIVATE updraft_idl)
+
 add_executable(detector_test services/detector_test.cpp)
 target_link_libraries(detector_test PRIVATE updraft_experiment updraft_idl updraft_test_support
                       GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(detector_test PRIVATE ${UPDRAFT_TEST_DEFINES})
-add_dependencies(detector_test updraft updraft-detector)
+add_dependencies(detector_test updraft updraft-detector detections_subscriber)
 gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -20,6 +20,7 @@
 #include <condition_variable>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -48,10 +49,12 @@ template <class T>
 class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
   explicit Writer(Participant& participant, const std::vector<std::string>& partitions = {},
-                  const char* profile = Topic<T>::kProfile)
+                  const char* profile = Topic<T>::kProfile, const std::optional<TopicNaming>& naming = std::nullopt)
       : participant_(participant) {
     using namespace eprosima::fastdds::dds;
-    auto* topic = participant.topic(Topic<T>::kName, new typename Topic<T>::PubSubType());
+    auto* type = new typename Topic<T>::PubSubType();
+    if (naming && !naming->type.empty()) type->setName(naming->type.c_str());
+    auto* topic = participant.topic(naming ? naming->topic : std::string(Topic<T>::kName), type);
     PublisherQos pqos = PUBLISHER_QOS_DEFAULT;
     for (const auto& p : partitions) pqos.partition().push_back(p.c_str());
     publisher_ = participant.get()->create_publisher(pqos);

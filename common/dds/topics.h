@@ -1,6 +1,8 @@
 #pragma once
 /// Topic names, their types and QoS profile names: defined here once, used everywhere.
 
+#include <string>
+
 #include "detections.h"
 #include "detectionsPubSubTypes.h"
 #include "updraft.h"
@@ -42,6 +44,21 @@ UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLive)
 UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLive)
 
 #undef UPDRAFT_TOPIC
+
+/// A topic's name and its type's registered name ("" = the IDL's own).
+struct TopicNaming {
+  std::string topic;
+  std::string type;
+};
+
+/// ROS 2's conventions, so that a ROS 2 node can subscribe: the "rt/" topic prefix and
+/// the type name "pkg::msg::dds_::Name_" (here "updraft::msg::dds_::ThermalDetection_").
+inline TopicNaming ros_naming(const std::string& topic, const std::string& idl_type) {
+  const auto cut = idl_type.rfind("::");
+  const std::string scope = cut == std::string::npos ? "" : idl_type.substr(0, cut + 2);
+  const std::string name = cut == std::string::npos ? idl_type : idl_type.substr(cut + 2);
+  return {"rt/" + topic, scope + "dds_::" + name + "_"};
+}
 
 /// Partition a worker's flight-state batches go to.
 inline std::string worker_partition(const std::string& worker_id) { return "worker." + worker_id; }

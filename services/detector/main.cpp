@@ -21,7 +21,14 @@ namespace physics = updraft::physics;
 
 struct DetectorOptions {
   std::string model;
+  bool ros_naming = false;
 };
+
+std::optional<dds::TopicNaming> naming_for(const DetectorOptions& o) {
+  if (!o.ros_naming) return std::nullopt;
+  return dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName,
+                         msg::ThermalDetectionPubSubType().getName());
+}
 
 class Detector {
  public:
@@ -29,8 +36,12 @@ class Detector {
       : ctx_(ctx),
         model_(learning::load_checkpoint(options.model)),
         tolerance_(ctx.spec.proto.sweep().certainty_tolerance()),
-        detections_(ctx.participant),
+        detections_(ctx.participant, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming_for(options)),
         states_(ctx.participant, [this](const msg::LiveFlightState& s, const auto& info) { on_state(s, info); }) {
+    if (options.ros_naming) {
+      const auto n = *naming_for(options);
+      spdlog::info("ROS 2 naming: detections on topic {} as type {}", n.topic, n.type);
+    }
     spdlog::info("model {} ({} inputs: {} features x {} samples), certain within {} of +-1", model_.model_id,
                  model_.classifier.spec.input_count(), model_.classifier.spec.features.size(),
                  model_.classifier.spec.window, tolerance_);
@@ -104,6 +115,8 @@ int main(int argc, char** argv) {
   app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb)")
       ->required()
       ->check(CLI::ExistingFile);
+  app.add_flag("--ros-naming", detector.ros_naming,
+               "publish detections as ROS 2 expects: topic rt/updraft/detections, type updraft::msg::dds_::ThermalDetection_");
   CLI11_PARSE(app, argc, argv);
   return updraft::dds::run_service("updraft-detector", options,
                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });

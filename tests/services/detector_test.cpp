@@ -86,6 +86,17 @@ class ForeignPeer {
     return false;
   }
 
+  bool wait_writer_matched(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      PublicationMatchedStatus pm;
+      writer_->get_publication_matched_status(pm);
+      if (pm.current_count > 0) return true;
+      reader_->wait_for_unread_message({0, 20'000'000});
+    }
+    return false;
+  }
+
   bool write(const updraft::msg::LiveFlightState& s) { return writer_->write(const_cast<updraft::msg::LiveFlightState*>(&s)); }
 
   /// Takes detections until `count` have arrived or the timeout passes.
@@ -109,28 +120,13 @@ class ForeignPeer {
   DataReader* reader_ = nullptr;
 };
 
-}  // namespace
+constexpr int kSteps = 40;
 
-TEST(Detector, FlightStatesInDetectionsOut) {
-  // GIVEN a model trained by the quick sweep and a detector running it
-  TempDir tmp;
-  std::string err;
-  ASSERT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", kQuick, "--out", tmp.path() + "/q", "--no-plots"},
-                        nullptr, &err),
-            0)
-      << err;
-  const std::string model_path = tmp.path() + "/q/model.pb";
-  const auto model = updraft::learning::load_checkpoint(model_path);
-  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain)});
-  ForeignPeer peer;
-  ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
-
-  // WHEN a glider at the model's angle of attack flies 2 s of sink then 2 s of lift (10 Hz)
+void feed(ForeignPeer& peer, const updraft::learning::Model& model) {
   const auto spec = updraft::experiment::load_experiment(kQuick);
   const double alpha_rad = updraft::deg_to_rad(model.provenance.alpha_deg);
   const updraft::physics::SensorModel sensors(spec.aircraft, {});
   updraft::Rng rng(1);
-  constexpr int kSteps = 40;
   for (int k = 0; k < kSteps; ++k) {
     const double w = k < 20 ? -2.0 : 2.0;
     const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, alpha_rad, {w, 0.0}, 0.0), rng);
@@ -147,12 +143,37 @@ TEST(Detector, FlightStatesInDetectionsOut) {
     s.flight_path_angle_rad(m.flight_path_angle_rad);
     ASSERT_TRUE(peer.write(s));
   }
-  // and a foreign writer's garbage state
   updraft::msg::LiveFlightState bad;
   bad.aircraft_id("bad");
   bad.vertical_speed_m_s(std::numeric_limits<double>::quiet_NaN());
   ASSERT_TRUE(peer.write(bad));
+}
 
+std::string train_quick_model(const TempDir& tmp) {
+  std::string err;
+  EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", kQuick, "--out", tmp.path() + "/q", "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  return tmp.path() + "/q/model.pb";
+}
+
+}  // namespace
+
+TEST(Detector, FlightStatesInDetectionsOut) {
+  // GIVEN a model trained by the quick sweep and a detector running it
+  TempDir tmp;
+  const std::string model_path = train_quick_model(tmp);
+  const auto model = updraft::learning::load_checkpoint(model_path);
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain)});
+  ForeignPeer peer;
+  ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
+
+  // WHEN a glider at the model's angle of attack flies 2 s of sink then 2 s of lift (10 Hz),
+  // and a foreign writer sends a garbage state
+  Subprocess subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--count", "33"});
+  ASSERT_TRUE(subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));
+  feed(peer, model);
   // THEN one detection per step once the window is full, sink then lift, nothing for garbage
   const std::size_t window = model.classifier.spec.window;
   const auto got = peer.take(kSteps - window + 1, 30s);
@@ -173,4 +194,31 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   ASSERT_EQ(detector.wait(30s), 0);
   EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
   EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections; dropped 1 flight states"));
+  // The stand-alone subscriber (the README's example) got every detection too.
+  ASSERT_EQ(subscriber.wait(30s), 0);
+  const std::string lines = subscriber.stdout_text();
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 33);
+  EXPECT_THAT(lines, HasSubstr("g1 t=0.700 s sinking"));
+  EXPECT_THAT(lines, HasSubstr("g1 t=3.900 s rising"));
+}
+
+TEST(Detector, RosNamingFollowsTheConvention) {
+  TempDir tmp;
+  const std::string model_path = train_quick_model(tmp);
+  const auto model = updraft::learning::load_checkpoint(model_path);
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain),
+                       "--ros-naming"});
+  Subprocess ros_subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--ros", "--count", "33"});
+  ForeignPeer peer;
+  ASSERT_TRUE(ros_subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));
+  ASSERT_TRUE(peer.wait_writer_matched(30s));
+  feed(peer, model);
+  ASSERT_EQ(ros_subscriber.wait(60s), 0) << detector.stderr_text();
+  EXPECT_THAT(ros_subscriber.stdout_text(), HasSubstr("g1 t=3.900 s rising"));
+  EXPECT_THAT(detector.stderr_text(),
+              HasSubstr("ROS 2 naming: detections on topic rt/updraft/detections as type updraft::msg::dds_::ThermalDetection_"));
+  // Under ROS names the plain topic has no writer: the peer's plain reader matched nothing.
+  EXPECT_TRUE(peer.take(1, 500ms).empty());
+  detector.signal(SIGTERM);
+  EXPECT_EQ(detector.wait(30s), 0);
 }
