@@ -114,10 +114,13 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   using OnLiveliness = std::function<void(const eprosima::fastdds::dds::LivelinessChangedStatus&)>;
 
   Reader(Participant& participant, OnSample on_sample, const std::vector<std::string>& partitions = {},
-         OnLiveliness on_liveliness = {}, const char* profile = Topic<T>::kProfile)
+         OnLiveliness on_liveliness = {}, const char* profile = Topic<T>::kProfile,
+         const std::optional<TopicNaming>& naming = std::nullopt)
       : participant_(participant), on_sample_(std::move(on_sample)), on_liveliness_(std::move(on_liveliness)) {
     using namespace eprosima::fastdds::dds;
-    auto* topic = participant.topic(Topic<T>::kName, new typename Topic<T>::PubSubType());
+    auto* type = new typename Topic<T>::PubSubType();
+    if (naming && !naming->type.empty()) type->setName(naming->type.c_str());
+    auto* topic = participant.topic(naming ? naming->topic : std::string(Topic<T>::kName), type);
     SubscriberQos sqos = SUBSCRIBER_QOS_DEFAULT;
     for (const auto& p : partitions) sqos.partition().push_back(p.c_str());
     subscriber_ = participant.get()->create_subscriber(sqos);

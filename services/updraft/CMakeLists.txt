@@ -1,4 +1,5 @@
-add_executable(updraft main.cpp launch.cpp)
-target_link_libraries(updraft PRIVATE updraft_dds CLI11::CLI11 spdlog::spdlog)
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(updraft main.cpp launch.cpp echo.cpp)
+target_link_libraries(updraft PRIVATE updraft_dds CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 # `updraft run` starts the services: build them with it.
-add_dependencies(updraft updraft-atmosphere updraft-glider updraft-worker updraft-farm)
+add_dependencies(updraft updraft-atmosphere updraft-glider updraft-worker updraft-farm updraft-detector)

@@ -15,6 +15,7 @@
 #include "experiment/output.h"
 #include "experiment/sweep.h"
 #include "util/error.h"
+#include "echo.h"
 #include "launch.h"
 #include "util/progress.h"
 
@@ -87,6 +88,14 @@ int main(int argc, char** argv) {
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");
 
+  auto* echo = app.add_subcommand("echo", "print every sample of one of updraft's topics as a JSON line");
+  updraft::cli::EchoOptions echo_options;
+  echo->add_option("topic", echo_options.topic, "one of: " + updraft::cli::echo_topics())->required();
+  echo->add_option("--domain", echo_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  echo->add_option("--qos", echo_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  echo->add_option("--count", echo_options.count, "stop after this many samples");
+  echo->add_flag("--ros-naming", echo_options.ros_naming, "the topic under ROS 2 names (rt/ prefix, dds_ type)");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -94,6 +103,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));
   try {
+    if (*echo) return updraft::cli::echo(echo_options);
     if (*run) {
       run_options.plots = !run_no_plots;
       return updraft::cli::run_distributed(run_options);

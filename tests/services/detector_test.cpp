@@ -172,7 +172,10 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   // WHEN a glider at the model's angle of attack flies 2 s of sink then 2 s of lift (10 Hz),
   // and a foreign writer sends a garbage state
   Subprocess subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--count", "33"});
+  Subprocess echo({kBin + "/updraft", "echo", "detections", "--domain", std::to_string(kDomain), "--count", "33"});
   ASSERT_TRUE(subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));
+  ASSERT_TRUE(echo.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
+      << echo.stderr_text();
   feed(peer, model);
   // THEN one detection per step once the window is full, sink then lift, nothing for garbage
   const std::size_t window = model.classifier.spec.window;
@@ -200,6 +203,20 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 33);
   EXPECT_THAT(lines, HasSubstr("g1 t=0.700 s sinking"));
   EXPECT_THAT(lines, HasSubstr("g1 t=3.900 s rising"));
+  // `updraft echo detections` printed them as JSON lines.
+  ASSERT_EQ(echo.wait(30s), 0) << echo.stderr_text();
+  const std::string json = echo.stdout_text();
+  EXPECT_EQ(std::count(json.begin(), json.end(), '\n'), 33);
+  EXPECT_THAT(json, HasSubstr("\"aircraft_id\":\"g1\""));
+  EXPECT_THAT(json, HasSubstr("\"time_us\":3900000"));
+  EXPECT_THAT(json, HasSubstr("\"verdict\":\"rising\""));
+  EXPECT_THAT(json, HasSubstr("\"model_id\":\"" + model.model_id + "\""));
+}
+
+TEST(Echo, UnknownTopicIsOneErrorLine) {
+  std::string err;
+  EXPECT_EQ(run_command({kBin + "/updraft", "echo", "nonsense", "--domain", std::to_string(kDomain)}, nullptr, &err), 2);
+  EXPECT_THAT(err, HasSubstr("echo: unknown topic 'nonsense'; known: air_samples, dataset_requests, detections"));
 }
 
 TEST(Detector, RosNamingFollowsTheConvention) {

@@ -1,0 +1,22 @@
+#pragma once
+/// `updraft echo TOPIC`: prints every sample of one of updraft's topics as a JSON line.
+
+#include <optional>
+#include <string>
+
+namespace updraft::cli {
+
+struct EchoOptions {
+  std::string topic;
+  std::optional<int> domain;
+  std::string qos;
+  long count = -1;  ///< stop after this many samples; -1 = until Ctrl-C
+  bool ros_naming = false;
+};
+
+/// The topic names `updraft echo` knows, for the help text.
+std::string echo_topics();
+
+int echo(const EchoOptions& options);
+
+}  // namespace updraft::cli
