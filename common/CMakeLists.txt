@@ -11,7 +11,7 @@ target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eige
 
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
-  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp util/progress.cpp util/process.cpp util/shm.cpp)
+  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp util/progress.cpp util/process.cpp util/shm.cpp)
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto spdlog::spdlog)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -61,3 +61,11 @@ target_link_libraries(detector_test PRIVATE updraft_experiment updraft_idl updra
 target_compile_definitions(detector_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(detector_test updraft updraft-detector detections_subscriber)
 gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(live_test services/live_test.cpp)
+target_link_libraries(live_test PRIVATE updraft_test_support nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(live_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(live_test updraft)
+gtest_discover_tests(live_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

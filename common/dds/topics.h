@@ -41,6 +41,8 @@ UPDRAFT_TOPIC(RunResult, "updraft/run_results", profile::kBulk)
 UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
 UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
 UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLive)
+UPDRAFT_TOPIC(GliderPosition, "updraft/live/positions", profile::kLive)
+UPDRAFT_TOPIC(LiveAir, "updraft/live/air", profile::kLive)
 UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLive)
 
 #undef UPDRAFT_TOPIC

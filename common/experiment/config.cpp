@@ -264,6 +264,56 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
     }
   }
   (void)altitude_m;
+
+  // Live mode: always filled in (defaults), so that any experiment can be flown live.
+  Checker lv = top.nested("live");
+  auto* live = spec.proto.mutable_live();
+  if (live->thermal_model() == config::Live::THERMAL_MODEL_UNSPECIFIED) live->set_thermal_model(config::Live::ALLEN);
+  lv.number("random_thermals", 0, 1000, "", 8.0);
+  lv.number("field_half_width_m", 0, 1e5, "m", 3000.0, true);
+  lv.number("convective_velocity_m_s", 0, 10, "m/s", 2.5, true);
+  const double zi_m = lv.number("layer_depth_m", 100, 5000, "m", 1400.0);
+  lv.number("wind_east_m_s", -30, 30, "m/s", 0.0);
+  lv.number("wind_north_m_s", -30, 30, "m/s", 0.0);
+  const double z0_m = lv.number("start_altitude_m", 0, 5000, "m", 600.0, true);
+  if (live->thermal_model() == config::Live::ALLEN && z0_m >= zi_m) {
+    lv.fail("start_altitude_m", fmt::format("{} m is not below layer_depth_m {} m (no Allen updrafts up there)", z0_m, zi_m));
+  }
+  lv.number("step_s", 0.001, 10, "s", 0.1);
+  lv.number("duration_s", 0, 86400, "s", 300.0, true);
+  lv.number("real_time_factor", 0, 1000, "(0 = as fast as possible)", 0.0);
+  if (!lv.has("seed")) live->set_seed(spec.proto.sweep().seed());
+  lv.number("core_threshold_m_s", 0, 20, "m/s", 1.0, true);
+  lv.number("glider_spacing_m", 0, 1e4, "m", 200.0);
+  if (live->route_size() == 0) {
+    auto* a = live->add_route();
+    a->set_heading_deg(90);
+    a->set_length_m(2000);
+    auto* b = live->add_route();
+    b->set_bank_deg(30);
+    b->set_turns(2);
+    auto* c = live->add_route();
+    c->set_heading_deg(0);
+    c->set_length_m(2000);
+  }
+  for (int i = 0; i < live->route_size(); ++i) {
+    auto* leg = live->mutable_route(i);
+    Checker lc(leg, nullptr, source, fmt::format("live.route[{}].", i));
+    const double bank = lc.number("bank_deg", -60, 60, "deg", 0.0);
+    if (bank == 0.0) {
+      lc.number("heading_deg", -360, 360, "deg", 0.0);
+      lc.number("length_m", 0, 1e5, "m", std::nullopt, true);
+    } else {
+      lc.number("turns", 0, 100, "", std::nullopt, true);
+    }
+  }
+  for (int i = 0; i < live->thermal_size(); ++i) {
+    Checker tc(live->mutable_thermal(i), nullptr, source, fmt::format("live.thermal[{}].", i));
+    tc.number("x_m", -1e5, 1e5, "m");
+    tc.number("y_m", -1e5, 1e5, "m");
+    tc.number("strength", 0, 20, "", std::nullopt, true);
+    tc.number("radius", 0, 5000, "", std::nullopt, true);
+  }
   return spec;
 }
 

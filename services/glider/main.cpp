@@ -3,12 +3,19 @@
 // forwards the air's truth.
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+#include <condition_variable>
 #include <map>
+#include <optional>
+#include <thread>
 #include <memory>
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "experiment/live.h"
+#include "util/error.h"
+#include "util/units.h"
 
 namespace {
 
@@ -73,13 +80,132 @@ class Glider {
   dds::Reader<msg::AirBatch> air_;  // last: destroyed first
 };
 
+struct LiveOptions {
+  std::string aircraft_id = "g1";
+  double alpha_deg = 0.0;
+  double start_north_m = 0.0;
+};
+
+/// Live mode: flies the experiment's route on a simulation clock. Each step it tells the
+/// atmosphere where it is, flies one step in the air it is told of, and publishes what its
+/// sensors measure.
+class LiveGlider {
+ public:
+  LiveGlider(dds::ServiceContext& ctx, const LiveOptions& o)
+      : ctx_(ctx),
+        options_(o),
+        rng_(updraft::derive_seed(ctx.spec.proto.live().seed(), updraft::name_key(o.aircraft_id))),
+        sensors_(ctx.spec.aircraft, ctx.spec.noise),
+        flight_(ctx.spec.aircraft, updraft::deg_to_rad(o.alpha_deg), experiment::make_route(ctx.spec),
+                {0.0, 0.0, o.start_north_m, ctx.spec.proto.live().start_altitude_m(), 0.0, 0.0}),
+        positions_(ctx.participant),
+        states_(ctx.participant),
+        air_(ctx.participant, [this](const msg::LiveAir& a, const auto&) { on_air(a); }) {
+    if (!ctx.spec.aircraft.covers(updraft::deg_to_rad(o.alpha_deg))) {
+      throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
+    }
+  }
+
+  int run() {
+    const auto& live = ctx_.spec.proto.live();
+    const double dt_s = live.step_s();
+    const auto steps = static_cast<std::uint32_t>(std::llround(live.duration_s() / dt_s));
+    // Wait for the atmosphere before the clock starts.
+    if (!positions_.wait_for_readers(1, std::chrono::seconds(30))) throw std::runtime_error("no atmosphere answered");
+    const auto wall_start = std::chrono::steady_clock::now();
+    std::uint32_t step = 0;
+    for (; step < steps && !flight_.finished() && !ctx_.stop.stop_requested(); ++step) {
+      const auto pose = flight_.pose();
+      const auto t_us = static_cast<std::uint64_t>(std::llround(pose.t_s * 1e6));
+      msg::GliderPosition p;
+      p.aircraft_id(options_.aircraft_id);
+      p.step(step);
+      p.time_us(t_us);
+      p.x_m(pose.x_m);
+      p.y_m(pose.y_m);
+      p.z_m(pose.z_m);
+      std::optional<physics::AirAt> air;
+      for (int attempt = 0; attempt < 10 && !air && !ctx_.stop.stop_requested(); ++attempt) {
+        positions_.write(p);
+        air = wait_air(step, std::chrono::milliseconds(attempt == 0 ? 1000 : 3000));
+      }
+      if (!air) break;
+      const auto truth = flight_.step(dt_s, *air);
+      const auto m = sensors_.measure(truth, rng_);
+      const auto& now = flight_.pose();
+      msg::LiveFlightState s;
+      s.aircraft_id(options_.aircraft_id);
+      s.time_us(static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)));
+      s.x_m(now.x_m);
+      s.y_m(now.y_m);
+      s.z_m(now.z_m);
+      s.airspeed_m_s(m.airspeed_m_s);
+      s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
+      s.ground_speed_m_s(m.ground_speed_m_s);
+      s.vertical_speed_m_s(m.vertical_speed_m_s);
+      s.alpha_rad(m.alpha_rad);
+      s.lift_to_drag(m.lift_to_drag);
+      s.glide_angle_rad(m.glide_angle_rad);
+      s.flight_path_angle_rad(m.flight_path_angle_rad);
+      states_.write(s);
+      if (live.real_time_factor() > 0) {
+        std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                       std::chrono::duration<double>(now.t_s / live.real_time_factor())));
+      }
+    }
+    spdlog::info("{}: flew {} steps ({:.1f} s simulated), at ({:.0f}, {:.0f}, {:.0f}) m", options_.aircraft_id, step,
+                 flight_.pose().t_s, flight_.pose().x_m, flight_.pose().y_m, flight_.pose().z_m);
+    return step == steps || flight_.finished() ? 0 : 1;
+  }
+
+ private:
+  void on_air(const msg::LiveAir& a) {
+    if (a.aircraft_id() != options_.aircraft_id || !std::isfinite(a.vertical_m_s()) || std::abs(a.vertical_m_s()) > 50 ||
+        !std::isfinite(a.wind_east_m_s()) || !std::isfinite(a.wind_north_m_s())) {
+      return;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      answers_[a.step()] = {a.vertical_m_s(), a.wind_east_m_s(), a.wind_north_m_s()};
+    }
+    cv_.notify_all();
+  }
+
+  std::optional<physics::AirAt> wait_air(std::uint32_t step, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    if (!cv_.wait_for(lock, timeout, [&] { return answers_.count(step) > 0; })) return std::nullopt;
+    const auto a = answers_[step];
+    answers_.erase(answers_.begin(), answers_.upper_bound(step));
+    return a;
+  }
+
+  dds::ServiceContext& ctx_;
+  const LiveOptions options_;
+  updraft::Rng rng_;
+  const physics::SensorModel sensors_;
+  physics::RouteFlight flight_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<std::uint32_t, physics::AirAt> answers_;
+  dds::Writer<msg::GliderPosition> positions_;
+  dds::Writer<msg::LiveFlightState> states_;
+  dds::Reader<msg::LiveAir> air_;  // last: destroyed first
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   updraft::dds::ServiceOptions options;
   CLI::App app{"updraft-glider: steady glide and sensors, air samples in, flight states out"};
   updraft::dds::add_service_options(app, options);
+  bool live = false;
+  LiveOptions live_options;
+  app.add_flag("--live", live, "live mode: fly the experiment's route through its thermal field");
+  app.add_option("--aircraft-id", live_options.aircraft_id, "live: this aircraft's id")->capture_default_str();
+  app.add_option("--alpha-deg", live_options.alpha_deg, "live: angle of attack flown (the model's)")->capture_default_str();
+  app.add_option("--start-north-m", live_options.start_north_m, "live: start this far north of the origin");
   CLI11_PARSE(app, argc, argv);
-  return updraft::dds::run_service("updraft-glider", options,
-                                   [](updraft::dds::ServiceContext& ctx) { return Glider(ctx).run(); });
+  return updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
+    return live ? LiveGlider(ctx, live_options).run() : Glider(ctx).run();
+  });
 }

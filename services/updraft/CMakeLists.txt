@@ -1,5 +1,6 @@
 find_package(nlohmann_json 3 REQUIRED)
-add_executable(updraft main.cpp launch.cpp echo.cpp)
+add_executable(updraft main.cpp launch.cpp echo.cpp live.cpp)
+target_compile_definitions(updraft PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(updraft PRIVATE updraft_dds CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 # `updraft run` starts the services: build them with it.
 add_dependencies(updraft updraft-atmosphere updraft-glider updraft-worker updraft-farm updraft-detector)

@@ -17,6 +17,7 @@
 #include "util/error.h"
 #include "echo.h"
 #include "launch.h"
+#include "live.h"
 #include "util/progress.h"
 
 namespace {
@@ -96,6 +97,19 @@ int main(int argc, char** argv) {
   echo->add_option("--count", echo_options.count, "stop after this many samples");
   echo->add_flag("--ros-naming", echo_options.ros_naming, "the topic under ROS 2 names (rt/ prefix, dds_ type)");
 
+  auto* live = app.add_subcommand("live", "fly gliders through a thermal field and score live detections");
+  updraft::cli::LiveOptions live_options;
+  live_options.experiment = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
+  bool live_no_plots = false;
+  live->add_option("experiment", live_options.experiment, "experiment file (its live { } block)")->capture_default_str();
+  live->add_option("--model", live_options.model, "model checkpoint (default: train one on the quick preset first)");
+  live->add_option("--gliders", live_options.gliders, "gliders flying at once")->capture_default_str()->check(CLI::Range(1u, 64u));
+  live->add_option("--out", live_options.out_dir, "output folder (default out/<experiment name>-live)");
+  live->add_option("--domain", live_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  live->add_option("--qos", live_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
+  live->add_flag("--no-plots", live_no_plots, "skip the flight plot");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -104,6 +118,10 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   try {
     if (*echo) return updraft::cli::echo(echo_options);
+    if (*live) {
+      live_options.plots = !live_no_plots;
+      return updraft::cli::run_live(live_options);
+    }
     if (*run) {
       run_options.plots = !run_no_plots;
       return updraft::cli::run_distributed(run_options);

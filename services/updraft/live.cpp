@@ -1,0 +1,177 @@
+#include "live.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "dds/pubsub.h"
+#include "dds/service.h"
+#include "experiment/output.h"
+#include "experiment/scoring.h"
+#include "experiment/sweep.h"
+#include "learning/classifier.h"
+#include "util/error.h"
+#include "util/process.h"
+
+namespace updraft::cli {
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+/// Trains the quick preset in process and returns its exported model's path.
+std::string train_default_model(const std::string& out_root) {
+  const std::string preset = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
+  const auto spec = experiment::load_experiment(preset);
+  spdlog::info("no --model: training one first ({} runs of the quick preset)", spec.total_runs());
+  experiment::SweepOutputs outputs;
+  std::atomic<bool> never{false};
+  experiment::run_all_in_process(spec, outputs, {}, never);
+  auto outcome = experiment::finish_sweep(spec, outputs);
+  const std::string dir = out_root + "/" + spec.name() + "-model";
+  experiment::OutputOptions o;
+  o.plots = false;
+  experiment::write_output_folder(spec, outcome, dir, o);
+  return dir + "/model.pb";
+}
+
+struct Track {
+  std::vector<experiment::TruthSample> truth;
+  std::vector<experiment::DetectionSample> detections;
+  std::vector<double> outputs;  ///< per detection
+};
+
+}  // namespace
+
+int run_live(const LiveOptions& options) {
+  dds::StopSignal stop;
+  const auto spec = experiment::load_experiment(options.experiment);
+  const std::string out_dir = options.out_dir.empty() ? "out/" + spec.name() + "-live" : options.out_dir;
+  const std::string model_path =
+      options.model.empty() ? train_default_model(fs::path(out_dir).parent_path().string()) : options.model;
+  const auto model = learning::load_checkpoint(model_path);
+  const int domain = dds::resolve_domain_id(options.domain);
+  const std::string qos = dds::resolve_profiles_file(options.qos);
+  const std::string bin = executable_dir();
+  const std::string logs = out_dir + ".logs";
+  fs::create_directories(logs);
+
+  // Record the truth and the detections, as any other program on the domain could.
+  dds::Participant participant(domain, qos, "updraft-live");
+  std::mutex mutex;
+  std::map<std::string, Track> tracks;
+  auto last_detection = std::chrono::steady_clock::now();
+  std::optional<dds::TopicNaming> naming;
+  if (options.ros_naming) {
+    naming = dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName, msg::ThermalDetectionPubSubType().getName());
+  }
+  dds::Reader<msg::LiveAir> air(participant, [&](const msg::LiveAir& a, const auto&) {
+    std::lock_guard lock(mutex);
+    tracks[a.aircraft_id()].truth.push_back({static_cast<double>(a.time_us()) / 1e6, a.vertical_m_s()});
+  });
+  dds::Reader<msg::ThermalDetection> detections(
+      participant,
+      [&](const msg::ThermalDetection& d, const auto&) {
+        std::lock_guard lock(mutex);
+        auto& t = tracks[d.aircraft_id()];
+        t.detections.push_back({static_cast<double>(d.measured_time_us()) / 1e6, static_cast<learning::Verdict>(d.verdict())});
+        t.outputs.push_back(d.output());
+        last_detection = std::chrono::steady_clock::now();
+      },
+      {}, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming);
+
+  std::vector<std::string> common{options.experiment, "--domain", std::to_string(domain), "--qos", qos};
+  auto start = [&](const std::string& name, std::vector<std::string> argv) {
+    argv.insert(argv.begin() + 1, common.begin(), common.end());
+    return spawn_process(argv, {logs + "/" + name + ".log"});
+  };
+  const int atmosphere = start("atmosphere", {bin + "/updraft-atmosphere", "--live"});
+  std::vector<std::string> detector_args{bin + "/updraft-detector", "--model", model_path};
+  if (options.ros_naming) detector_args.push_back("--ros-naming");
+  const int detector = start("detector", detector_args);
+  if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);
+  std::vector<int> gliders;
+  for (unsigned i = 0; i < options.gliders; ++i) {
+    const std::string id = fmt::format("g{}", i + 1);
+    gliders.push_back(start(id, {bin + "/updraft-glider", "--live", "--aircraft-id", id, "--alpha-deg",
+                                 fmt::format("{}", model.provenance.alpha_deg), "--start-north-m",
+                                 fmt::format("{}", i * spec.proto.live().glider_spacing_m())}));
+  }
+  spdlog::info("live: {} glider(s) at alpha {} deg, model {}; logs in {}", options.gliders, model.provenance.alpha_deg,
+               model.model_id, logs);
+  int failed = 0;
+  for (int pid : gliders) {
+    int code = 0;
+    while (!reap_process(pid, code)) {
+      if (stop.wait_for(100ms)) kill(pid, SIGTERM);
+    }
+    failed += code != 0 ? 1 : 0;
+  }
+  // The last detections are on their way: wait until none came for a second (10 s at most).
+  for (int i = 0; i < 100 && std::chrono::steady_clock::now() - last_detection < 1s; ++i) std::this_thread::sleep_for(100ms);
+  for (int pid : {atmosphere, detector}) kill(pid, SIGTERM);
+  for (int pid : {atmosphere, detector}) wait_process(pid);
+  if (stop.stop_requested()) return 130;
+  if (failed) {
+    spdlog::error("{} glider(s) failed; logs in {}", failed, logs);
+    return 1;
+  }
+
+  // Score and write the folder.
+  fs::create_directories(out_dir);
+  nlohmann::json report;
+  report["experiment"] = spec.name();
+  report["model_id"] = model.model_id;
+  report["alpha_deg"] = model.provenance.alpha_deg;
+  report["core_threshold_m_s"] = spec.proto.live().core_threshold_m_s();
+  std::lock_guard lock(mutex);
+  for (auto& [id, t] : tracks) {
+    std::sort(t.truth.begin(), t.truth.end(), [](auto& a, auto& b) { return a.t_s < b.t_s; });
+    const auto score = experiment::score_flight(t.truth, t.detections, {spec.proto.live().core_threshold_m_s()});
+    nlohmann::json encounters = nlohmann::json::array();
+    for (const auto& e : score.encounters) {
+      encounters.push_back({{"enter_s", e.enter_s}, {"exit_s", e.exit_s}, {"detected", e.detected}, {"delay_s", e.delay_s}});
+    }
+    report["aircraft"][id] = {{"steps", t.truth.size()},
+                              {"detections", t.detections.size()},
+                              {"encounters", encounters},
+                              {"missed_thermals", score.missed},
+                              {"false_alarms", score.false_alarms},
+                              {"flight_hours", score.flight_hours},
+                              {"false_alarms_per_hour", score.false_alarms_per_hour},
+                              {"mean_delay_s", score.mean_delay_s},
+                              {"max_delay_s", score.max_delay_s}};
+    std::ofstream csv(fs::path(out_dir) / fmt::format("flight_{}.csv", id));
+    csv << "time_s,true_w_m_s,output,verdict\n";
+    // One row per detection, beside the truth at its time.
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < t.detections.size(); ++k) {
+      const double ts = t.detections[k].t_s;
+      while (j + 1 < t.truth.size() && t.truth[j + 1].t_s <= ts) ++j;
+      csv << fmt::format("{},{},{},{}\n", ts, t.truth.empty() ? 0.0 : t.truth[j].vertical_m_s, t.outputs[k],
+                         static_cast<int>(t.detections[k].verdict));
+    }
+    spdlog::info("{}: {} encounters, {} missed, {} false alarms ({:.1f} per hour), mean delay {:.1f} s", id,
+                 score.encounters.size(), score.missed, score.false_alarms, score.false_alarms_per_hour,
+                 score.mean_delay_s);
+  }
+  std::ofstream(fs::path(out_dir) / "score.json") << report.dump(2) << "\n";
+  if (options.plots && !tracks.empty()) {
+    const std::string script = std::string(UPDRAFT_SOURCE_DIR) + "/scripts/plot_live.py";
+    const std::string first = (fs::path(out_dir) / fmt::format("flight_{}.csv", tracks.begin()->first)).string();
+    if (wait_process(spawn_process({"/usr/bin/python3", script, first}, {logs + "/plot.log"})) != 0) {
+      spdlog::warn("plotting failed; see {}/plot.log", logs);
+    }
+  }
+  fs::remove_all(logs);
+  spdlog::info("live run scored; results in {}", out_dir);
+  return 0;
+}
+
+}  // namespace updraft::cli

@@ -1,0 +1,24 @@
+#pragma once
+/// `updraft live`: gliders fly the experiment's route through its thermal field, the
+/// detector runs a trained model on what they measure, and the detections are scored
+/// against the air's truth into an output folder.
+
+#include <optional>
+#include <string>
+
+namespace updraft::cli {
+
+struct LiveOptions {
+  std::string experiment;
+  std::string model;  ///< checkpoint; empty = train one first (quick preset)
+  std::string out_dir;
+  unsigned gliders = 1;
+  std::optional<int> domain;
+  std::string qos;
+  bool ros_naming = false;
+  bool plots = true;
+};
+
+int run_live(const LiveOptions& options);
+
+}  // namespace updraft::cli
