@@ -39,6 +39,9 @@ if(UPDRAFT_BUILD_BENCHMARKS)
   add_executable(training_bench bench/training_bench.cpp)
   target_link_libraries(training_bench PRIVATE updraft_experiment benchmark::benchmark)
   target_compile_definitions(training_bench PRIVATE ${UPDRAFT_TEST_DEFINES})
+  add_executable(live_bench bench/live_bench.cpp)
+  target_link_libraries(live_bench PRIVATE updraft_dds)
+  add_dependencies(live_bench updraft-detector)
 endif()
 
 # Distributed sweep: real processes over real DDS. Serial, so that each owns the machine's

@@ -153,8 +153,11 @@ class LiveGlider {
                                                        std::chrono::duration<double>(now.t_s / live.real_time_factor())));
       }
     }
-    spdlog::info("{}: flew {} steps ({:.1f} s simulated), at ({:.0f}, {:.0f}, {:.0f}) m", options_.aircraft_id, step,
-                 flight_.pose().t_s, flight_.pose().x_m, flight_.pose().y_m, flight_.pose().z_m);
+    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    spdlog::info("{}: flew {} steps ({:.1f} s simulated) in {:.2f} s wall ({:.0f} flight states/s), at ({:.0f}, {:.0f}, "
+                 "{:.0f}) m",
+                 options_.aircraft_id, step, flight_.pose().t_s, wall_s, wall_s > 0 ? step / wall_s : 0.0,
+                 flight_.pose().x_m, flight_.pose().y_m, flight_.pose().z_m);
     return step == steps || flight_.finished() ? 0 : 1;
   }
 
