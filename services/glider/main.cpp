@@ -112,6 +112,10 @@ class LiveGlider {
     const auto steps = static_cast<std::uint32_t>(std::llround(live.duration_s() / dt_s));
     // Wait for the atmosphere before the clock starts.
     if (!positions_.wait_for_readers(1, std::chrono::seconds(30))) throw std::runtime_error("no atmosphere answered");
+    // States written before a detector's reader matched would be lost to it.
+    if (!states_.wait_for_readers(1, std::chrono::seconds(10))) {
+      spdlog::warn("{}: nobody reads the flight states yet; flying anyway", options_.aircraft_id);
+    }
     const auto wall_start = std::chrono::steady_clock::now();
     std::uint32_t step = 0;
     for (; step < steps && !flight_.finished() && !ctx_.stop.stop_requested(); ++step) {

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <signal.h>
+#include <sstream>
 
 #include "support/subprocess.h"
 
@@ -14,15 +16,45 @@ using updraft::test::run_command;
 using updraft::test::TempDir;
 namespace fs = std::filesystem;
 
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
 TEST(Live, TwoGlidersFindTheKnownThermal) {
   TempDir tmp;
   const std::string out = tmp.path() + "/live";
-  std::string err;
-  ASSERT_EQ(run_command({UPDRAFT_BIN_DIR "/updraft", "live", UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto",
-                         "--gliders", "2", "--out", out, "--domain", "178", "--ros-naming"},
-                        nullptr, &err, 300s),
-            0)
-      << err;
+  // The quick preset flown at 20 x real time (200 s of flight in about 10 s), so that a
+  // subscriber started beside it surely matches before the thermal.
+  std::string text = slurp(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  text.replace(text.find("real_time_factor: 0"), 19, "real_time_factor: 20");
+  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
+  const std::string experiment = tmp.path() + "/quick-rt20.textproto";
+  std::ofstream(experiment) << text;
+  // A subscriber process that knows only detections.idl, under ROS 2 names.
+  updraft::test::Subprocess subscriber({UPDRAFT_BIN_DIR "/detections_subscriber", "178", "--ros"});
+  const auto t0 = std::chrono::steady_clock::now();
+  updraft::test::Subprocess live({UPDRAFT_BIN_DIR "/updraft", "live", experiment, "--gliders", "2", "--out", out,
+                                  "--domain", "178", "--ros-naming"});
+  // Keep reading the subscriber's output while the flight runs, so that it never blocks.
+  int rc = -1;
+  while ((rc = live.wait(50ms)) == -1 && std::chrono::steady_clock::now() - t0 < 300s) subscriber.stdout_text();
+  const std::string err = live.stderr_text();
+  ASSERT_EQ(rc, 0) << err;
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 9s);  // paced by the real-time factor
+  subscriber.signal(SIGTERM);
+  subscriber.wait(30s);
+  const std::string seen = subscriber.stdout_text();
+  EXPECT_GT(std::count(seen.begin(), seen.end(), '\n'), 3000);
+  EXPECT_THAT(seen, ::testing::HasSubstr("g1 t="));
+  EXPECT_THAT(seen, ::testing::HasSubstr("g2 t="));
+  EXPECT_THAT(seen, ::testing::ContainsRegex("g1 t=1[0-9][0-9]\\.[0-9]+ s rising"));
   std::ifstream in(out + "/score.json");
   const auto score = nlohmann::json::parse(in);
   ASSERT_TRUE(score["aircraft"].contains("g1")) << score.dump();

@@ -76,14 +76,22 @@ void Subprocess::signal(int sig) const {
 }
 
 void Subprocess::pump(int timeout_ms) {
-  pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};
-  if (poll(fds, 2, timeout_ms) <= 0) return;
-  char buf[4096];
-  for (int i = 0; i < 2; ++i) {
-    if (fds[i].revents & (POLLIN | POLLHUP)) {
-      const ssize_t n = read(fds[i].fd, buf, sizeof buf);
-      if (n > 0) (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
+  // Drain whatever is there (up to 1 MiB a call), waiting at most `timeout_ms` for the first byte.
+  char buf[16384];
+  for (int round = 0; round < 64; ++round) {
+    pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};
+    if (poll(fds, 2, round == 0 ? timeout_ms : 0) <= 0) return;
+    bool got = false;
+    for (int i = 0; i < 2; ++i) {
+      if (fds[i].revents & (POLLIN | POLLHUP)) {
+        const ssize_t n = read(fds[i].fd, buf, sizeof buf);
+        if (n > 0) {
+          (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
+          got = true;
+        }
+      }
     }
+    if (!got) return;
   }
 }
 
