@@ -3,3 +3,5 @@ foreach(service atmosphere glider worker farm detector)
   add_executable(updraft-${service} ${service}/main.cpp)
   target_link_libraries(updraft-${service} PRIVATE updraft_dds)
 endforeach()
+install(TARGETS updraft updraft-atmosphere updraft-glider updraft-worker updraft-farm updraft-detector
+        RUNTIME DESTINATION bin)
