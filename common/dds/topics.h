@@ -19,6 +19,7 @@ constexpr const char* kOrders = "updraft.orders";
 constexpr const char* kPresence = "updraft.presence";
 constexpr const char* kState = "updraft.state";
 constexpr const char* kLive = "updraft.live";
+constexpr const char* kLiveStates = "updraft.live_states";
 }  // namespace profile
 
 /// Compile-time description of one topic: its name, type, PubSubType and QoS profile.
@@ -40,10 +41,10 @@ UPDRAFT_TOPIC(WorkOrder, "updraft/work_orders", profile::kOrders)
 UPDRAFT_TOPIC(RunResult, "updraft/run_results", profile::kBulk)
 UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
 UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
-UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLive)
+UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLiveStates)
 UPDRAFT_TOPIC(GliderPosition, "updraft/live/positions", profile::kLive)
 UPDRAFT_TOPIC(LiveAir, "updraft/live/air", profile::kLive)
-UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLive)
+UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLiveStates)
 
 #undef UPDRAFT_TOPIC
 

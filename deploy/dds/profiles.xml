@@ -166,5 +166,24 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+    <!-- Live flight states and detections: as updraft.live, but TRANSIENT_LOCAL, so that
+         the first samples of a flight, written while a reader is still matching the new
+         writer, are not lost (a detector that starts late also fills its window at once).
+         A reader that joins late gets up to the last 1000 samples: use time_us to skip
+         what is stale. -->
+    <data_writer profile_name="updraft.live_states">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="updraft.live_states">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
   </profiles>
 </dds>
