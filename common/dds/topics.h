@@ -43,7 +43,7 @@ UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
 UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
 UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLiveStates)
 UPDRAFT_TOPIC(GliderPosition, "updraft/live/positions", profile::kLive)
-UPDRAFT_TOPIC(LiveAir, "updraft/live/air", profile::kLive)
+UPDRAFT_TOPIC(LiveAir, "updraft/live/air", profile::kLiveStates)
 UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLiveStates)
 
 #undef UPDRAFT_TOPIC

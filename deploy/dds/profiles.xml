@@ -166,7 +166,7 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
-    <!-- Live flight states and detections: as updraft.live, but TRANSIENT_LOCAL, so that
+    <!-- Live flight states, air truth and detections: as updraft.live, but TRANSIENT_LOCAL, so that
          the first samples of a flight, written while a reader is still matching the new
          writer, are not lost (a detector that starts late also fills its window at once).
          A reader that joins late gets up to the last 1000 samples: use time_us to skip

@@ -11,6 +11,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -21,11 +22,19 @@
 
 using namespace eprosima::fastdds::dds;
 
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_signal(int) { g_stop = 1; }
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: detections_subscriber DOMAIN [--ros] [--count N]\n");
     return 2;
   }
+  // Leave cleanly on Ctrl-C or SIGTERM: deleting the participant removes its shared memory.
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   const int domain = std::atoi(argv[1]);
   bool ros = false;
   long count = -1;
@@ -48,7 +57,7 @@ int main(int argc, char** argv) {
   static const char* const kVerdicts[] = {"sinking", "uncertain", "rising"};
   long received = 0;
   bool matched = false;
-  while (count < 0 || received < count) {
+  while (!g_stop && (count < 0 || received < count)) {
     if (!matched) {
       SubscriptionMatchedStatus status;
       reader->get_subscription_matched_status(status);

@@ -49,7 +49,7 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   ASSERT_EQ(rc, 0) << err;
   EXPECT_GE(std::chrono::steady_clock::now() - t0, 9s);  // paced by the real-time factor
   subscriber.signal(SIGTERM);
-  subscriber.wait(30s);
+  EXPECT_EQ(subscriber.wait(30s), 0);
   const std::string seen = subscriber.stdout_text();
   EXPECT_GT(std::count(seen.begin(), seen.end(), '\n'), 3000);
   EXPECT_THAT(seen, ::testing::HasSubstr("g1 t="));
