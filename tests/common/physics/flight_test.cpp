@@ -4,27 +4,15 @@
 
 #include <cmath>
 
+#include "support/aircraft.h"
 #include "util/units.h"
 
 using namespace updraft;
 using namespace updraft::physics;
 
-namespace {
-
-/// CL 0.5 and CD 0.025 everywhere (K = 20); m = 1 kg, S = 0.5 m^2.
-Aircraft k20_aircraft() {
-  PolarTable t;
-  t.kind = PolarKind::kPlane;
-  t.alpha_rad = {deg_to_rad(-5), 0.0, deg_to_rad(5)};
-  t.lift_coefficient = {0.5, 0.5, 0.5};
-  t.drag_coefficient = {0.025, 0.025, 0.025};
-  return Aircraft{"k20", 1.0, 0.5, 0.2, 2.0, 0.0, Polar(t)};
-}
-
-}  // namespace
 
 TEST(SteadyTurn, BankRaisesSpeedAndSinkByHand) {
-  const auto ac = k20_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   // 45 deg bank: n = sqrt 2, tan(theta) = n / K, V = sqrt(2 n W cos(theta) / (rho S CL))
   const auto s = steady_turn(ac, 0.0, deg_to_rad(45), {}, 0.0);
   EXPECT_NEAR(s.glide_angle_rad, 0.0705932, 1e-6);
@@ -36,7 +24,7 @@ TEST(SteadyTurn, BankRaisesSpeedAndSinkByHand) {
 }
 
 TEST(RouteFlight, StraightLegThenCircle) {
-  const auto ac = k20_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   const std::vector<RouteLeg> route{
       {RouteLeg::Kind::kStraight, deg_to_rad(90), 100.0, 0.0, 0.0},  // east, 100 m
       {RouteLeg::Kind::kCircle, 0.0, 0.0, deg_to_rad(45), 1.0},      // one right turn
@@ -58,7 +46,7 @@ TEST(RouteFlight, StraightLegThenCircle) {
 }
 
 TEST(RouteFlight, LiftAndWindMoveTheGlider) {
-  const auto ac = k20_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   RouteFlight f(ac, 0.0, {{RouteLeg::Kind::kStraight, 0.0, 1000.0, 0.0, 0.0}}, {0, 0, 0, 500, 0, 0});
   const auto s = f.step(2.0, {1.0, 3.0, 0.0});  // heading north, 3 m/s wind from the west
   EXPECT_NEAR(f.pose().x_m, 6.0, 1e-9);

@@ -3,28 +3,16 @@
 #include <gtest/gtest.h>
 
 #include "physics/sensors.h"
+#include "support/aircraft.h"
 #include "util/units.h"
 
 using namespace updraft;
 using namespace updraft::physics;
 
-namespace {
-
-/// A polar with CL 0.5 and CD 0.025 everywhere on -5 ... 5 deg (K = 20).
-Aircraft constant_polar_aircraft() {
-  PolarTable t;
-  t.kind = PolarKind::kPlane;
-  t.alpha_rad = {deg_to_rad(-5), 0.0, deg_to_rad(5)};
-  t.lift_coefficient = {0.5, 0.5, 0.5};
-  t.drag_coefficient = {0.025, 0.025, 0.025};
-  return Aircraft{"test", 1.0, 0.5, 0.2, 2.0, 0.0, Polar(t)};
-}
-
-}  // namespace
 
 TEST(SteadyGlide, EquationsOneToThreeByHand) {
   // GIVEN m = 1 kg, S = 0.5 m^2, CL = 0.5, CD = 0.025 at sea level, w = 0.7 m/s, head wind 2 m/s
-  const auto ac = constant_polar_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   const auto s = steady_glide(ac, 0.0, {0.7, -2.0}, 0.0);
   // THEN theta = atan(0.05); V = sqrt(2 m g cos theta / (rho S CL)); V_H = V cos theta;
   // V_s = V sin theta; V_Y = w - V_s; V_G = V_H + wind; gamma = atan2(V_Y, V_G)
@@ -42,7 +30,7 @@ TEST(SteadyGlide, EquationsOneToThreeByHand) {
 }
 
 TEST(SteadyGlide, VerticalAirOnlyMovesTheVerticalSpeed) {
-  const auto ac = constant_polar_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   const auto still = steady_glide(ac, 0.0, {0.0, 0.0}, 0.0);
   const auto lifted = steady_glide(ac, 0.0, {1.5, 0.0}, 0.0);
   EXPECT_DOUBLE_EQ(lifted.airspeed_m_s, still.airspeed_m_s);
@@ -71,7 +59,7 @@ TEST(SteadyGlide, WingIncidenceShiftsThePolar) {
 }
 
 TEST(Sensors, IdealSensorsReportTheTruth) {
-  const auto ac = constant_polar_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   const auto truth = steady_glide(ac, 0.0, {0.7, -2.0}, 0.0);
   Rng rng(1);
   const auto m = SensorModel(ac, {}).measure(truth, rng);
@@ -85,7 +73,7 @@ TEST(Sensors, IdealSensorsReportTheTruth) {
 }
 
 TEST(Sensors, NoiseHasTheConfiguredSpreadAndIsSeeded) {
-  const auto ac = constant_polar_aircraft();
+  const auto ac = updraft::test::k20_aircraft();
   const auto truth = steady_glide(ac, 0.0, {0.0, 0.0}, 0.0);
   const SensorModel sensors(ac, {0.0, 0.0, 0.2, 0.0});
   Rng a(42), b(42);
