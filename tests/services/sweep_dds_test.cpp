@@ -247,4 +247,34 @@ TEST_F(DistributedSweep, ForeignGarbageIsDroppedCountedAndLoggedOncePerWriter) {
   EXPECT_THAT(glider.stderr_text(), HasSubstr("dropped an air batch from writer"));
 }
 
+/// Processes whose command line mentions `needle`.
+int processes_mentioning(const std::string& needle) {
+  int n = 0;
+  for (const auto& proc : fs::directory_iterator("/proc")) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = slurp(proc.path() / "cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(needle) != std::string::npos) ++n;
+  }
+  return n;
+}
+
+TEST_F(DistributedSweep, CtrlCStopsEverythingAndKeepsTheFinishedRuns) {
+  domain_ = 164;
+  write_experiment(2000);  // long enough to be interrupted
+  const std::string out = tmp_.path() + "/dds";
+  // In its own process group, like a terminal's foreground job: SIGINT reaches them all.
+  Subprocess cmd({kBin + "/updraft", "run", experiment_, "--workers", "2", "--out", out, "--no-plots"}, env());
+  ASSERT_TRUE(cmd.wait_for_stderr([](const std::string& e) { return std::regex_search(e, std::regex("sweep quick: [1-9]\\d*/")); },
+                                  120s))
+      << cmd.stderr_text();
+  cmd.signal(SIGINT);
+  EXPECT_EQ(cmd.wait(60s), 130) << cmd.stderr_text();
+  EXPECT_THAT(cmd.stderr_text(), HasSubstr("interrupted; finished runs are kept in"));
+  EXPECT_EQ(processes_mentioning(out), 0);  // no orphan farm, atmosphere, glider or worker
+  EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
