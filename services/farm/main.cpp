@@ -85,7 +85,7 @@ class Farm {
     auto outcome = experiment::finish_sweep(ctx_.spec, outputs_);
     experiment::OutputOptions out;
     out.plots = options_.plots;
-    out.how_computed = fmt::format("over DDS by {} worker process(es)", seen_workers_.size());
+    out.how_computed = fmt::format("over DDS by {} worker process(es)", contributors_.size());
     experiment::write_output_folder(ctx_.spec, outcome, out_dir_, out);
     log_.remove();
     publish_progress(true);
@@ -150,6 +150,7 @@ class Farm {
     }
     log_.append(a, r, res.outputs());
     record_locked(a, r, res.outputs());
+    contributors_.insert(res.worker_id());
     // Strike the run off whichever order holds it.
     for (auto& [id, w] : worker_state_) {
       for (auto it = w.outstanding.begin(); it != w.outstanding.end();) {
@@ -253,6 +254,7 @@ class Farm {
   std::map<std::string, WorkerState> worker_state_;
   std::map<std::string, std::string> writer_to_worker_;
   std::set<std::string> seen_workers_;
+  std::set<std::string> contributors_;  ///< workers whose results were counted (this farm's life)
   std::uint64_t next_order_id_ = 1;
   Clock::time_point started_;
   Clock::time_point last_progress_{};

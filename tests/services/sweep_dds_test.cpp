@@ -135,7 +135,13 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   EXPECT_TRUE(fs::is_regular_file(out + "/report.md"));
   EXPECT_FALSE(fs::exists(out + ".state"));
   EXPECT_FALSE(fs::exists(out + ".logs"));
-  EXPECT_THAT(slurp(out + "/report.md"), HasSubstr("by " + std::to_string(workers) + " worker process"));
+  // The report names the workers whose results counted: all of them, unless the sweep was
+  // done before a late one joined.
+  std::smatch m;
+  const std::string report = slurp(out + "/report.md");
+  ASSERT_TRUE(std::regex_search(report, m, std::regex("over DDS by (\\d+) worker process"))) << report;
+  EXPECT_GE(std::stoi(m[1]), 1);
+  EXPECT_LE(std::stoi(m[1]), workers);
 }
 
 INSTANTIATE_TEST_SUITE_P(Workers, EqualityTest, ::testing::Values(1, 2, 4));
