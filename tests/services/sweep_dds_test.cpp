@@ -196,7 +196,7 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
 
 TEST_F(DistributedSweep, LateWorkerGetsWork) {
   domain_ = 162;
-  write_experiment(200);
+  write_experiment(400);  // leaves the late worker ample work after it joins
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
