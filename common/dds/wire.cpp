@@ -119,6 +119,25 @@ Refusal check(const msg::LiveFlightState& s) {
   return std::nullopt;
 }
 
+msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,
+                                double z_m, const physics::FlightMeasurement& m) {
+  msg::LiveFlightState s;
+  s.aircraft_id(aircraft_id);
+  s.time_us(time_us);
+  s.x_m(x_m);
+  s.y_m(y_m);
+  s.z_m(z_m);
+  s.airspeed_m_s(m.airspeed_m_s);
+  s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
+  s.ground_speed_m_s(m.ground_speed_m_s);
+  s.vertical_speed_m_s(m.vertical_speed_m_s);
+  s.alpha_rad(m.alpha_rad);
+  s.lift_to_drag(m.lift_to_drag);
+  s.glide_angle_rad(m.glide_angle_rad);
+  s.flight_path_angle_rad(m.flight_path_angle_rad);
+  return s;
+}
+
 physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s) {
   return {s.airspeed_m_s(), s.horizontal_airspeed_m_s(), s.ground_speed_m_s(), s.vertical_speed_m_s(),
           s.alpha_rad(),    s.lift_to_drag(),            s.glide_angle_rad(),  s.flight_path_angle_rad()};

@@ -22,6 +22,10 @@ Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, c
 Refusal check(const msg::WorkerStatus& s);
 Refusal check(const msg::LiveFlightState& s);
 
+/// A live flight state: what the aircraft measured, where it was and when.
+msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,
+                                double z_m, const physics::FlightMeasurement& m);
+
 /// The measured quantities of a live flight state.
 physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s);
 

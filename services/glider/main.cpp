@@ -137,20 +137,8 @@ class LiveGlider {
       const auto truth = flight_.step(dt_s, *air);
       const auto m = sensors_.measure(truth, rng_);
       const auto& now = flight_.pose();
-      msg::LiveFlightState s;
-      s.aircraft_id(options_.aircraft_id);
-      s.time_us(static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)));
-      s.x_m(now.x_m);
-      s.y_m(now.y_m);
-      s.z_m(now.z_m);
-      s.airspeed_m_s(m.airspeed_m_s);
-      s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
-      s.ground_speed_m_s(m.ground_speed_m_s);
-      s.vertical_speed_m_s(m.vertical_speed_m_s);
-      s.alpha_rad(m.alpha_rad);
-      s.lift_to_drag(m.lift_to_drag);
-      s.glide_angle_rad(m.glide_angle_rad);
-      s.flight_path_angle_rad(m.flight_path_angle_rad);
+      const auto s = dds::live_state(options_.aircraft_id, static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)),
+                                     now.x_m, now.y_m, now.z_m, m);
       states_.write(s);
       if (live.real_time_factor() > 0) {
         std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

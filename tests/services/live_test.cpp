@@ -13,26 +13,16 @@
 
 using namespace std::chrono_literals;
 using updraft::test::run_command;
+using updraft::test::read_file;
 using updraft::test::TempDir;
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-}  // namespace
 
 TEST(Live, TwoGlidersFindTheKnownThermal) {
   TempDir tmp;
   const std::string out = tmp.path() + "/live";
   // The quick preset flown at 20 x real time (200 s of flight in about 10 s), so that a
   // subscriber started beside it surely matches before the thermal.
-  std::string text = slurp(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
   text.replace(text.find("real_time_factor: 0"), 19, "real_time_factor: 20");
   text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
   const std::string experiment = tmp.path() + "/quick-rt20.textproto";

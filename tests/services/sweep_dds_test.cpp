@@ -19,6 +19,7 @@
 using namespace std::chrono_literals;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
+using updraft::test::read_file;
 using updraft::test::TempDir;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -27,13 +28,6 @@ namespace {
 
 const std::string kBin = UPDRAFT_BIN_DIR;
 const std::string kSource = UPDRAFT_SOURCE_DIR;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::set<std::string> shm_files() {
   std::set<std::string> out;
@@ -64,7 +58,7 @@ class DistributedSweep : public ::testing::Test {
   /// "mid-sweep" to act in.
   void write_experiment(int runs) {
     runs_ = runs;
-    std::string text = slurp(kSource + "/deploy/experiments/quick.textproto");
+    std::string text = read_file(kSource + "/deploy/experiments/quick.textproto");
     text.replace(text.find("../aircraft/"), 12, kSource + "/deploy/aircraft/");
     text.replace(text.find("runs: 8"), 7, "runs: " + std::to_string(runs));
     text.replace(text.find("epochs: 20"), 10, "epochs: 100");
@@ -103,7 +97,7 @@ class DistributedSweep : public ::testing::Test {
                           &err),
               0)
         << err;
-    return slurp(out + "/results.pb");
+    return read_file(out + "/results.pb");
   }
 
   void wait_progress(Subprocess& farm, int at_least) {
@@ -131,14 +125,14 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
                         nullptr, &err, 300s, env()),
             0)
       << err;
-  EXPECT_EQ(slurp(out + "/results.pb"), reference());
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
   EXPECT_TRUE(fs::is_regular_file(out + "/report.md"));
   EXPECT_FALSE(fs::exists(out + ".state"));
   EXPECT_FALSE(fs::exists(out + ".logs"));
   // The report names the workers whose results counted: all of them, unless the sweep was
   // done before a late one joined.
   std::smatch m;
-  const std::string report = slurp(out + "/report.md");
+  const std::string report = read_file(out + "/report.md");
   ASSERT_TRUE(std::regex_search(report, m, std::regex("over DDS by (\\d+) worker process"))) << report;
   EXPECT_GE(std::stoi(m[1]), 1);
   EXPECT_LE(std::stoi(m[1]), workers);
@@ -166,7 +160,7 @@ TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
   ASSERT_TRUE(std::regex_search(log, m, std::regex("worker victim lost \\(liveliness\\); re-issuing its (\\d+) unfinished runs")))
       << log;
   EXPECT_GT(std::stoi(m[1]), 0);
-  EXPECT_EQ(slurp(out + "/results.pb"), reference());
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
 TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
@@ -190,7 +184,7 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   ASSERT_TRUE(std::regex_search(log, m, std::regex("resuming from .*: (\\d+) of (\\d+) runs persisted"))) << log;
   EXPECT_GE(std::stoi(m[1]), 2 * 7 * runs_ / 10);
   EXPECT_LT(std::stoi(m[1]), 7 * runs_);
-  EXPECT_EQ(slurp(out + "/results.pb"), reference());
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
   EXPECT_FALSE(fs::exists(out + ".state"));
 }
 
@@ -212,7 +206,7 @@ TEST_F(DistributedSweep, LateWorkerGetsWork) {
   const std::string log = late.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("worker late: (\\d+) runs done"))) << log;
   EXPECT_GT(std::stoi(m[1]), 0);
-  EXPECT_EQ(slurp(out + "/results.pb"), reference());
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
 TEST_F(DistributedSweep, ForeignGarbageIsDroppedCountedAndLoggedOncePerWriter) {
@@ -244,7 +238,7 @@ TEST_F(DistributedSweep, ForeignGarbageIsDroppedCountedAndLoggedOncePerWriter) {
   EXPECT_EQ(lines, 1) << log;
   EXPECT_EQ(writers.size(), 1u);
   EXPECT_TRUE(std::regex_search(log, std::regex("([1-9]\\d*) duplicate or late results ignored, 7 samples dropped"))) << log;
-  EXPECT_EQ(slurp(out + "/results.pb"), reference());
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
   for (Subprocess* p : {&atmosphere, &glider}) p->signal(SIGTERM);
   EXPECT_EQ(atmosphere.wait(30s), 0);
   EXPECT_EQ(glider.wait(30s), 0);
@@ -259,7 +253,7 @@ int processes_mentioning(const std::string& needle) {
   for (const auto& proc : fs::directory_iterator("/proc")) {
     const std::string pid = proc.path().filename().string();
     if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = slurp(proc.path() / "cmdline");
+    std::string cmdline = read_file(proc.path() / "cmdline");
     std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
     if (cmdline.find(needle) != std::string::npos) ++n;
   }

@@ -12,6 +12,7 @@
 using namespace std::chrono_literals;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
+using updraft::test::read_file;
 using updraft::test::TempDir;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -20,13 +21,6 @@ namespace {
 
 const std::string kUpdraft = UPDRAFT_BIN_DIR "/updraft";
 const std::string kPresets = UPDRAFT_SOURCE_DIR "/deploy/experiments";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 }  // namespace
 
@@ -43,19 +37,19 @@ TEST(UpdraftCli, QuickPresetWritesTheWholeFolderAndRepeatsByteForByte) {
                         "fig10_margin_alpha_2.png"}) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(a) / f)) << f;
   }
-  const std::string report = slurp(fs::path(a) / "report.md");
+  const std::string report = read_file(fs::path(a) / "report.md");
   EXPECT_THAT(report, HasSubstr("| -1 |"));
   EXPECT_THAT(report, HasSubstr("123096"));
   EXPECT_THAT(report, HasSubstr("maximum zone width | 0.6 m/s |"));
-  EXPECT_THAT(slurp(fs::path(a) / "results.json"), HasSubstr("\"zone_misclassified\""));
+  EXPECT_THAT(read_file(fs::path(a) / "results.json"), HasSubstr("\"zone_misclassified\""));
 
   ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", b, "--no-plots"},
                         nullptr, &err),
             0)
       << err;
-  EXPECT_EQ(slurp(fs::path(a) / "results.pb"), slurp(fs::path(b) / "results.pb"));
-  EXPECT_EQ(slurp(fs::path(a) / "results.json"), slurp(fs::path(b) / "results.json"));
-  EXPECT_EQ(slurp(fs::path(a) / "model.pb"), slurp(fs::path(b) / "model.pb"));
+  EXPECT_EQ(read_file(fs::path(a) / "results.pb"), read_file(fs::path(b) / "results.pb"));
+  EXPECT_EQ(read_file(fs::path(a) / "results.json"), read_file(fs::path(b) / "results.json"));
+  EXPECT_EQ(read_file(fs::path(a) / "model.pb"), read_file(fs::path(b) / "model.pb"));
   // No staging folder left behind.
   for (const auto& e : fs::directory_iterator(tmp.path())) EXPECT_THAT(e.path().string(), ::testing::Not(HasSubstr("partial")));
 }
@@ -63,7 +57,7 @@ TEST(UpdraftCli, QuickPresetWritesTheWholeFolderAndRepeatsByteForByte) {
 TEST(UpdraftCli, BadExperimentIsOneErrorLineAndExitTwo) {
   TempDir tmp;
   const std::string path = tmp.path() + "/bad.textproto";
-  std::string text = slurp(kPresets + "/quick.textproto");
+  std::string text = read_file(kPresets + "/quick.textproto");
   text.replace(text.find("runs: 8"), 7, "runs: 0");
   text.replace(text.find("../aircraft/"), 12, kPresets + "/../aircraft/");
   std::ofstream(path) << text;

@@ -9,6 +9,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 extern char** environ;
@@ -167,6 +169,13 @@ int run_command(const std::vector<std::string>& argv, std::string* out, std::str
   if (out) *out = p.stdout_text();
   if (err) *err = p.stderr_text();
   return rc;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 TempDir::TempDir() {

@@ -47,6 +47,9 @@ int run_command(const std::vector<std::string>& argv, std::string* out, std::str
                 std::chrono::milliseconds timeout = std::chrono::seconds(120),
                 std::map<std::string, std::string> env = {});
 
+/// The whole content of a file ("" when it cannot be read).
+std::string read_file(const std::string& path);
+
 /// A fresh temporary folder, removed with everything in it on destruction.
 class TempDir {
  public:
