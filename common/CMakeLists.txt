@@ -1,4 +1,8 @@
 # Pure models: plain C++, Eigen and Protobuf; nothing here knows of DDS.
+add_library(updraft_util STATIC util/subprocess.cpp util/supervisor.cpp util/progress.cpp)
+target_include_directories(updraft_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(updraft_util PUBLIC fmt::fmt spdlog::spdlog)
+
 add_library(updraft_physics STATIC
   physics/atmosphere.cpp physics/interpolation.cpp physics/polar.cpp
   physics/glide.cpp physics/sensors.cpp physics/thermals.cpp physics/flight.cpp)
@@ -11,12 +15,19 @@ target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eige
 
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
-  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp util/progress.cpp util/process.cpp util/shm.cpp)
-target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto spdlog::spdlog)
+  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp)
+target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto updraft_util spdlog::spdlog)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# DDS: participant, typed writer/reader wrapper, wire validation; services link this.
-add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp)
-target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment spdlog::spdlog CLI11::CLI11 Threads::Threads)
+# The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
+add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp)
+target_link_libraries(updraft_farm PUBLIC updraft_physics fmt::fmt)
+
+# DDS: participant, typed writer/reader wrapper, presence, wire validation; services link this.
+find_package(nlohmann_json 3 REQUIRED)
+add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp dds/presence.cpp
+            dds/dynamic.cpp)
+target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment updraft_farm spdlog::spdlog CLI11::CLI11
+                      Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -16,7 +16,7 @@ find_package(fastrtps REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(UPDRAFT_IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/dds)
 set(UPDRAFT_IDL_SOURCES)
-foreach(stem updraft detections)
+foreach(stem updraft detections sweep)
   list(APPEND UPDRAFT_IDL_SOURCES
     ${UPDRAFT_IDL_OUT}/${stem}.cxx ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.cxx ${UPDRAFT_IDL_OUT}/${stem}TypeObject.cxx)
   add_custom_command(

@@ -1,8 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(updraft_test_support STATIC support/subprocess.cpp)
+add_library(updraft_test_support STATIC support/test_files.cpp)
 target_include_directories(updraft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(updraft_test_support PUBLIC updraft_util)
 
 set(UPDRAFT_TEST_DEFINES
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -29,9 +30,13 @@ updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
           common/experiment/scoring_test.cpp
   LIBS updraft_experiment)
+updraft_test(farm_test
+  SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
+          common/util/supervisor_test.cpp
+  LIBS updraft_farm updraft_util)
 updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp
-  LIBS)
+  LIBS updraft_experiment)
 add_dependencies(cli_test updraft)
 
 if(UPDRAFT_BUILD_BENCHMARKS)

@@ -1,11 +1,23 @@
+#include <spdlog/spdlog.h>
+
 #include "dds/pubsub.h"
 
 namespace updraft::dds {
 
-bool DropLog::drop(const std::string& writer) {
-  std::lock_guard lock(mutex_);
-  ++total_;
-  return ++per_writer_[writer] == 1;
+bool DropLog::admit(const Refusal& why, const eprosima::fastdds::dds::SampleInfo& info, const char* what) {
+  return why ? admit(why, writer_id(info), what) : true;
+}
+
+bool DropLog::admit(const Refusal& why, const std::string& writer, const char* what) {
+  if (!why) return true;
+  bool first = false;
+  {
+    std::lock_guard lock(mutex_);
+    ++total_;
+    first = ++per_writer_[writer] == 1;
+  }
+  if (first) spdlog::warn("dropped {} from writer {}: {}", what, writer, *why);
+  return false;
 }
 
 std::uint64_t DropLog::total() const {

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "detectionsTypeObject.h"
+#include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
 #include "util/error.h"
 
@@ -33,14 +34,28 @@ int resolve_domain_id(std::optional<int> from_command_line) {
   return id;
 }
 
+std::string instance_id(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::string out;
+  out.reserve(2 * prefix.size);
+  for (unsigned i = 0; i < prefix.size; ++i) out += fmt::format("{:02x}", prefix.value[i]);
+  return out;
+}
+
+std::string Participant::instance() const { return instance_id(participant_->guid().guidPrefix); }
+
 std::string resolve_profiles_file(const std::string& from_command_line) {
   if (!from_command_line.empty()) return from_command_line;
   if (const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE"); env && *env) return env;
   return std::string(UPDRAFT_SOURCE_DIR) + "/deploy/dds/profiles.xml";
 }
 
+bool announce_types_from_environment() {
+  const char* v = std::getenv("UPDRAFT_ANNOUNCE_TYPES");
+  return v && std::string(v) == "1";
+}
+
 Participant::Participant(int domain_id, const std::string& profiles_file, const std::string& name)
-    : domain_id_(domain_id) {
+    : domain_id_(domain_id), announce_types_(announce_types_from_environment()) {
   auto* factory = DomainParticipantFactory::get_instance();
   if (!std::filesystem::is_regular_file(profiles_file)) {
     throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));
@@ -51,6 +66,7 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
   // Type objects let discovering tools (and other vendors' type lookup) see our types.
   registerupdraftTypes();
   registerdetectionsTypes();
+  registersweepTypes();
   DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile("updraft.participant", qos) != ReturnCode_t::RETCODE_OK) {
     throw InputError(fmt::format("{}: has no participant profile 'updraft.participant'", profiles_file));
@@ -73,6 +89,11 @@ Topic* Participant::topic(const std::string& name, TopicDataType* type) {
     delete type;
     return it->second;
   }
+  // Type information in discovery makes Cyclone DDS 0.10 refuse every endpoint ("pid 75
+  // (TYPE_INFORMATION) invalid") and crashes Fast DDS 2.9.1's Discovery Server: off unless
+  // asked for (Fast DDS-only deployments whose tools discover types).
+  type->auto_fill_type_information(announce_types_);
+  type->auto_fill_type_object(announce_types_);
   TypeSupport support(type);
   if (participant_->register_type(support) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error(fmt::format("cannot register DDS type {}", support.get_type_name()));

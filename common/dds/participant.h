@@ -5,6 +5,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/GuidPrefix_t.hpp>
 
 #include <map>
 #include <mutex>
@@ -17,9 +18,17 @@ namespace updraft::dds {
 /// outside 0 ... 232 (the range RTPS maps to UDP ports).
 int resolve_domain_id(std::optional<int> from_command_line);
 
+/// A GUID prefix as 24 hex digits: the id of one process instance (one participant).
+std::string instance_id(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
+
 /// The QoS profiles file: `--qos` if given, else FASTRTPS_DEFAULT_PROFILES_FILE, else the
 /// project's deploy/dds/profiles.xml.
 std::string resolve_profiles_file(const std::string& from_command_line);
+
+/// True when UPDRAFT_ANNOUNCE_TYPES=1: endpoints then announce their type information and
+/// type objects in discovery (XTypes type lookup for Fast DDS tools), which other vendors'
+/// readers and Fast DDS 2.9.1's Discovery Server do not survive. Default off.
+bool announce_types_from_environment();
 
 class Participant {
  public:
@@ -30,12 +39,15 @@ class Participant {
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   int domain_id() const { return domain_id_; }
+  /// This process instance: the participant's GUID prefix, new at every start.
+  std::string instance() const;
   /// The topic of that name, registering its type the first time.
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
 
  private:
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   int domain_id_ = 0;
+  bool announce_types_ = false;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };

@@ -19,6 +19,8 @@
 #include <chrono>
 #include <condition_variable>
 #include <functional>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -37,12 +39,16 @@ inline std::string writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
   return s.str();
 }
 
-inline std::string handle_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+/// The process instance (participant GUID prefix, 24 hex digits) that wrote a sample.
+inline std::string sender_instance(const eprosima::fastdds::dds::SampleInfo& info) {
+  return instance_id(info.sample_identity.writer_guid().guidPrefix);
+}
+
+/// The process instance of a remote writer named by its handle (liveliness statuses).
+inline std::string instance_of_handle(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
   eprosima::fastrtps::rtps::GUID_t guid;
   eprosima::fastrtps::rtps::iHandle2GUID(guid, handle);
-  std::ostringstream s;
-  s << guid;
-  return s.str();
+  return instance_id(guid.guidPrefix);
 }
 
 template <class T>
@@ -183,19 +189,77 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   int matched_ = 0;
 };
 
-/// Counts samples dropped at the wire and logs the first one from each writer.
+/// Why a sample is refused at the wire; nullopt = it may be used.
+using Refusal = std::optional<std::string>;
+
+/// The one gate for samples from the wire: a refused sample is counted and the first one
+/// from each writer is logged (a writer that sends garbage at a high rate logs once).
 class DropLog {
  public:
-  explicit DropLog(std::string what) : what_(std::move(what)) {}
-  /// Records a dropped sample; returns true when this writer's first drop (caller logs it).
-  bool drop(const std::string& writer);
+  DropLog() = default;
+  /// True when `why` is empty. Otherwise counts the drop and, the first time for this
+  /// writer, logs "dropped <what> from writer <guid>: <why>".
+  bool admit(const Refusal& why, const eprosima::fastdds::dds::SampleInfo& info, const char* what);
+  /// The same for a sample already taken, known by its writer's id (writer_id(info)).
+  bool admit(const Refusal& why, const std::string& writer, const char* what);
   std::uint64_t total() const;
 
  private:
-  std::string what_;
   mutable std::mutex mutex_;
   std::map<std::string, std::uint64_t> per_writer_;
   std::uint64_t total_ = 0;
+};
+
+/// Writers of one routed topic into the partitions of its receivers, one per receiving
+/// instance, made on first use. A writer is TRANSIENT_LOCAL (routed profiles), so a sample
+/// written before its reader matched still arrives; it is freed once its reader is gone, so
+/// no history addressed to one instance outlives it.
+template <class T>
+class RoutedWriter {
+ public:
+  /// `role`: the receivers' role, the partition prefix ("worker" -> "worker.<instance>").
+  RoutedWriter(Participant& participant, const char* role) : participant_(participant), role_(role) {}
+
+  /// False when the sample could not be written.
+  bool write(const std::string& instance, const T& sample) {
+    auto& slot = writers_[instance];
+    if (!slot.writer) {
+      slot.writer = std::make_unique<Writer<T>>(participant_, std::vector{partition_of(role_, instance)});
+      slot.created = std::chrono::steady_clock::now();
+    }
+    return slot.writer->write(sample);
+  }
+
+  /// Frees the writers whose reader has gone (matched once, now none), and those that never
+  /// matched within `unmatched_for`. Returns how many were freed.
+  std::size_t release_unmatched(std::chrono::milliseconds unmatched_for = std::chrono::seconds(60)) {
+    std::size_t freed = 0;
+    const auto now = std::chrono::steady_clock::now();
+    for (auto it = writers_.begin(); it != writers_.end();) {
+      Slot& s = it->second;
+      const int matched = s.writer->matched();
+      s.ever_matched = s.ever_matched || matched > 0;
+      if (matched == 0 && (s.ever_matched || now - s.created > unmatched_for)) {
+        it = writers_.erase(it);
+        ++freed;
+      } else {
+        ++it;
+      }
+    }
+    return freed;
+  }
+  void release(const std::string& instance) { writers_.erase(instance); }
+  std::size_t size() const { return writers_.size(); }
+
+ private:
+  struct Slot {
+    std::unique_ptr<Writer<T>> writer;
+    std::chrono::steady_clock::time_point created;
+    bool ever_matched = false;
+  };
+  Participant& participant_;
+  const char* role_;
+  std::map<std::string, Slot> writers_;
 };
 
 }  // namespace updraft::dds

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -16,6 +17,8 @@ namespace updraft::dds {
 
 void add_service_options(CLI::App& app, ServiceOptions& options) {
   app.add_option("experiment", options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  app.add_option("--name", options.name, "this process's name, for logs and presence (default <host>-<pid>); a "
+                                         "restarted process may reuse it: it is a new instance all the same");
   app.add_option("--domain", options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   app.add_option("--qos", options.qos, "Fast DDS XML profiles (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml)");
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
@@ -94,11 +97,17 @@ int run_service(const std::string& name, const ServiceOptions& options,
     StopSignal stop;
     const auto spec = experiment::load_experiment(options.experiment);
     const int domain = resolve_domain_id(options.domain);
-    Participant participant(domain, resolve_profiles_file(options.qos), name);
-    ServiceContext ctx{spec, sweep_id_of(spec), participant, stop};
-    spdlog::info("{}: experiment {} (sweep {}), DDS domain {}", name, spec.name(), ctx.sweep_id, domain);
+    Participant participant(domain, resolve_profiles_file(options.qos), options.name.empty() ? name : options.name);
+    ServiceContext ctx{spec, sweep_id_of(spec), participant, stop,
+                       options.name.empty() ? default_process_id() : options.name, participant.instance()};
+    spdlog::info("{} {}: instance {}, experiment {} (sweep {}), DDS domain {}", name, ctx.name, ctx.instance, spec.name(),
+                 ctx.sweep_id, domain);
     const int rc = body(ctx);
-    spdlog::info("{}: stopped", name);
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    spdlog::info("{}: stopped; CPU {:.2f} s user, {:.2f} s system", name,
+                 static_cast<double>(usage.ru_utime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_utime.tv_usec),
+                 static_cast<double>(usage.ru_stime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_stime.tv_usec));
     return rc;
   } catch (const InputError& e) {
     spdlog::error("{}", e.what());

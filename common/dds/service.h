@@ -23,6 +23,7 @@ namespace updraft::dds {
 /// Options every service takes.
 struct ServiceOptions {
   std::string experiment = "deploy/experiments/paper.textproto";
+  std::string name;  ///< operator-given name; default <host>-<pid>
   std::optional<int> domain;
   std::string qos;
   std::string log_level = "info";
@@ -71,21 +72,39 @@ class Inbox {
     stop_.notify();
   }
 
-  /// Calls `handle(item)` for everything pushed, in order, until stop is requested.
-  template <class Handle>
-  void serve(Handle&& handle) {
+  /// Calls `handle(item)` for everything pushed, in order, until stop is requested, and
+  /// `tick()` between items and at least every `tick_period` (liveliness, housekeeping).
+  template <class Handle, class Tick>
+  void serve(Handle&& handle, Tick&& tick, std::chrono::milliseconds tick_period = std::chrono::milliseconds(200)) {
     while (!stop_.stop_requested()) {
+      tick();
       std::deque<T> batch;
       {
         std::lock_guard lock(mutex_);
         batch.swap(items_);
       }
       if (batch.empty()) {
-        stop_.wait_for(std::chrono::milliseconds(500));
+        stop_.wait_for(tick_period);
         continue;
       }
-      for (const auto& item : batch) handle(item);
+      for (auto& item : batch) {
+        handle(item);
+        tick();
+        if (stop_.stop_requested()) return;
+      }
     }
+  }
+  template <class Handle>
+  void serve(Handle&& handle) {
+    serve(std::forward<Handle>(handle), [] {});
+  }
+
+  /// Everything pushed so far, oldest first (for loops that do more than serve).
+  std::deque<T> take() {
+    std::deque<T> out;
+    std::lock_guard lock(mutex_);
+    out.swap(items_);
+    return out;
   }
 
  private:
@@ -100,6 +119,8 @@ struct ServiceContext {
   std::string sweep_id;
   Participant& participant;
   StopSignal& stop;
+  std::string name;      ///< --name, or <host>-<pid>
+  std::string instance;  ///< this incarnation (participant GUID prefix)
 };
 
 /// Runs `body` inside the skeleton; returns the process exit code (0 done, 2 bad input,

@@ -5,6 +5,8 @@
 
 #include "detections.h"
 #include "detectionsPubSubTypes.h"
+#include "sweep.h"
+#include "sweepPubSubTypes.h"
 #include "updraft.h"
 #include "updraftPubSubTypes.h"
 
@@ -13,9 +15,8 @@ namespace updraft::dds {
 /// QoS profile names in deploy/dds/profiles.xml.
 namespace profile {
 constexpr const char* kParticipant = "updraft.participant";
-constexpr const char* kBulk = "updraft.bulk";
 constexpr const char* kRouted = "updraft.routed";
-constexpr const char* kOrders = "updraft.orders";
+constexpr const char* kRoutedBulk = "updraft.routed_bulk";
 constexpr const char* kPresence = "updraft.presence";
 constexpr const char* kState = "updraft.state";
 constexpr const char* kLive = "updraft.live";
@@ -26,25 +27,27 @@ constexpr const char* kLiveStates = "updraft.live_states";
 template <class T>
 struct Topic;
 
-#define UPDRAFT_TOPIC(Type, topic_name, qos_profile)                     \
+#define UPDRAFT_TOPIC(Module, Type, topic_name, qos_profile)             \
   template <>                                                            \
-  struct Topic<msg::Type> {                                              \
-    using PubSubType = msg::Type##PubSubType;                            \
+  struct Topic<Module::Type> {                                           \
+    using PubSubType = Module::Type##PubSubType;                         \
     static constexpr const char* kName = topic_name;                     \
     static constexpr const char* kProfile = qos_profile;                 \
   };
 
-UPDRAFT_TOPIC(DatasetRequest, "updraft/dataset_requests", profile::kBulk)
-UPDRAFT_TOPIC(AirBatch, "updraft/air_samples", profile::kBulk)
-UPDRAFT_TOPIC(FlightStateBatch, "updraft/flight_states", profile::kRouted)
-UPDRAFT_TOPIC(WorkOrder, "updraft/work_orders", profile::kOrders)
-UPDRAFT_TOPIC(RunResult, "updraft/run_results", profile::kBulk)
-UPDRAFT_TOPIC(WorkerStatus, "updraft/workers", profile::kPresence)
-UPDRAFT_TOPIC(SweepProgress, "updraft/sweep_progress", profile::kState)
-UPDRAFT_TOPIC(LiveFlightState, "updraft/live/flight_states", profile::kLiveStates)
-UPDRAFT_TOPIC(GliderPosition, "updraft/live/positions", profile::kLive)
-UPDRAFT_TOPIC(LiveAir, "updraft/live/air", profile::kLiveStates)
-UPDRAFT_TOPIC(ThermalDetection, "updraft/detections", profile::kLiveStates)
+// The sweep's pipeline: each routed topic is written into its receiver's partition
+// (partition_of below), so nothing meant for one instance reaches another.
+UPDRAFT_TOPIC(sweep, ServiceStatus, "updraft/presence", profile::kPresence)
+UPDRAFT_TOPIC(sweep, WorkOrder, "updraft/work_orders", profile::kRouted)
+UPDRAFT_TOPIC(sweep, AirBatch, "updraft/air_samples", profile::kRouted)
+UPDRAFT_TOPIC(sweep, FlightStateBatch, "updraft/flight_states", profile::kRoutedBulk)
+UPDRAFT_TOPIC(sweep, RunResults, "updraft/run_results", profile::kRouted)
+UPDRAFT_TOPIC(sweep, SweepProgress, "updraft/sweep_progress", profile::kState)
+// Live mode.
+UPDRAFT_TOPIC(msg, LiveFlightState, "updraft/live/flight_states", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, GliderPosition, "updraft/live/positions", profile::kLive)
+UPDRAFT_TOPIC(msg, LiveAir, "updraft/live/air", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, ThermalDetection, "updraft/detections", profile::kLiveStates)
 
 #undef UPDRAFT_TOPIC
 
@@ -63,7 +66,7 @@ inline TopicNaming ros_naming(const std::string& topic, const std::string& idl_t
   return {"rt/" + topic, scope + "dds_::" + name + "_"};
 }
 
-/// Partition a worker's flight-state batches go to.
-inline std::string worker_partition(const std::string& worker_id) { return "worker." + worker_id; }
+/// The partition of one process instance for the routed topic of `role` ("worker.<instance>").
+inline std::string partition_of(const char* role, const std::string& instance) { return std::string(role) + "." + instance; }
 
 }  // namespace updraft::dds

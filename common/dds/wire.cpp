@@ -10,21 +10,49 @@ namespace {
 /// Largest speed (m/s) any field may carry; beyond it a sample is nonsense for a glider.
 constexpr double kMaxSpeed_m_s = 200.0;
 constexpr double kMaxAir_m_s = 50.0;
+/// Most runs one order may carry (a whole paper sweep is 6500).
+constexpr std::size_t kMaxRunsPerOrder = 65536;
 
-Refusal check_run(const std::string& sweep, const std::string& sweep_id, std::uint32_t alpha_index,
-                  std::uint32_t run_index, const experiment::ExperimentSpec& spec) {
+Refusal check_sweep(const std::string& sweep, const std::string& sweep_id) {
   if (sweep != sweep_id) return fmt::format("unknown sweep id '{}' (this sweep is {})", sweep, sweep_id);
-  if (alpha_index >= spec.alpha_deg.size()) {
-    return fmt::format("alpha_index {} out of range (0 ... {})", alpha_index, spec.alpha_deg.size() - 1);
-  }
-  if (run_index >= spec.runs()) return fmt::format("run_index {} out of range (0 ... {})", run_index, spec.runs() - 1);
   return std::nullopt;
 }
 
-Refusal check_dataset(std::uint8_t dataset) {
-  if (dataset != msg::DATASET_TRAINING && dataset != msg::DATASET_CONTROL) {
-    return fmt::format("dataset {} is neither training (0) nor control (1)", dataset);
+Refusal check_runs(const std::vector<sweep::RunRef>& runs, const experiment::ExperimentSpec& spec) {
+  if (runs.empty()) return std::string("no runs");
+  if (runs.size() > kMaxRunsPerOrder) return fmt::format("{} runs, more than the {} an order may carry", runs.size(), kMaxRunsPerOrder);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i].alpha_index() >= spec.alpha_deg.size()) {
+      return fmt::format("runs[{}].alpha_index {} out of range (0 ... {})", i, runs[i].alpha_index(), spec.alpha_deg.size() - 1);
+    }
+    if (runs[i].run_index() >= spec.runs()) {
+      return fmt::format("runs[{}].run_index {} out of range (0 ... {})", i, runs[i].run_index(), spec.runs() - 1);
+    }
   }
+  return std::nullopt;
+}
+
+Refusal check_alphas(const std::vector<std::uint32_t>& alphas, const experiment::ExperimentSpec& spec) {
+  if (alphas.size() > spec.alpha_deg.size()) return fmt::format("{} control alphas, the sweep has {}", alphas.size(), spec.alpha_deg.size());
+  for (std::size_t i = 0; i < alphas.size(); ++i) {
+    if (alphas[i] >= spec.alpha_deg.size()) {
+      return fmt::format("control_alphas[{}] = {} out of range (0 ... {})", i, alphas[i], spec.alpha_deg.size() - 1);
+    }
+  }
+  return std::nullopt;
+}
+
+Refusal check_route(const sweep::OrderRoute& r) {
+  for (const auto* id : {&r.farm(), &r.atmosphere(), &r.glider(), &r.worker()}) {
+    if (id->size() != 24 || id->find_first_not_of("0123456789abcdef") != std::string::npos) {
+      return fmt::format("route names '{}', not an instance (24 hex digits)", *id);
+    }
+  }
+  return std::nullopt;
+}
+
+Refusal check_sender(const std::string& named, const char* field, const std::string& sender) {
+  if (named != sender) return fmt::format("{} is {}, but the sample came from instance {}", field, named, sender);
   return std::nullopt;
 }
 
@@ -36,32 +64,66 @@ Refusal check_values(const std::vector<double>& v, double limit, const char* fie
   return std::nullopt;
 }
 
-}  // namespace
-
-Refusal check(const msg::DatasetRequest& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id) {
-  if (auto r = check_run(s.sweep_id(), sweep_id, s.alpha_index(), s.run_index(), spec)) return r;
-  if (auto r = check_dataset(s.dataset())) return r;
-  if (s.requester().empty()) return std::string("empty requester");
+/// The training and control sizes an order's air or flight states must have.
+Refusal check_shape(std::uint32_t training_samples, std::uint32_t control_samples, const experiment::ExperimentSpec& spec) {
+  const std::size_t ts = experiment::air_samples(spec, experiment::DataSet::kTraining);
+  const std::size_t cs = experiment::air_samples(spec, experiment::DataSet::kControl);
+  if (training_samples != ts) return fmt::format("training_samples {} (the experiment's is {})", training_samples, ts);
+  if (control_samples != cs) return fmt::format("control_samples {} (the control grid has {})", control_samples, cs);
   return std::nullopt;
 }
 
-Refusal check(const msg::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id) {
-  if (auto r = check_run(s.sweep_id(), sweep_id, s.alpha_index(), s.run_index(), spec)) return r;
-  if (auto r = check_dataset(s.dataset())) return r;
-  const std::size_t n = experiment::air_samples(spec, dataset_of(s.dataset()));
+}  // namespace
+
+Refusal check(const sweep::ServiceStatus& s, const std::string& sender) {
+  if (!farm::role_of(s.role())) return fmt::format("role {} is none of 0 ... {}", s.role(), farm::kRoleCount - 1);
+  if (s.name().empty() || s.name().size() > 128) return std::string("name must have 1 ... 128 characters");
+  if (auto r = check_sender(s.instance(), "instance", sender)) return r;
+  if (s.lanes() < 1 || s.lanes() > 4096) return fmt::format("lanes {} out of range (1 ... 4096)", s.lanes());
+  return std::nullopt;
+}
+
+Refusal check(const sweep::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender) {
+  if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
+  if (auto r = check_route(s.route())) return r;
+  if (auto r = check_sender(s.route().farm(), "route.farm", sender)) return r;
+  if (auto r = check_runs(s.runs(), spec)) return r;
+  return check_alphas(s.control_alphas(), spec);
+}
+
+Refusal check(const sweep::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender) {
+  if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
+  if (auto r = check_route(s.route())) return r;
+  if (auto r = check_sender(s.route().atmosphere(), "route.atmosphere", sender)) return r;
+  if (auto r = check_runs(s.runs(), spec)) return r;
+  if (auto r = check_alphas(s.control_alphas(), spec)) return r;
+  if (auto r = check_shape(s.training_samples(), s.control_samples(), spec)) return r;
+  const std::size_t n = s.runs().size() * s.training_samples() + s.control_alphas().size() * s.control_samples();
   if (s.vertical_air_m_s().size() != n || s.horizontal_air_m_s().size() != n) {
-    return fmt::format("{} vertical and {} horizontal air samples, the data set has {}", s.vertical_air_m_s().size(),
+    return fmt::format("{} vertical and {} horizontal air samples, the order needs {}", s.vertical_air_m_s().size(),
                        s.horizontal_air_m_s().size(), n);
   }
   if (auto r = check_values(s.vertical_air_m_s(), kMaxAir_m_s, "vertical_air_m_s")) return r;
   return check_values(s.horizontal_air_m_s(), kMaxAir_m_s, "horizontal_air_m_s");
 }
 
-Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id) {
-  if (auto r = check_run(s.sweep_id(), sweep_id, s.alpha_index(), s.run_index(), spec)) return r;
-  if (auto r = check_dataset(s.dataset())) return r;
+Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender) {
+  if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
+  if (auto r = check_route(s.route())) return r;
+  if (auto r = check_sender(s.route().glider(), "route.glider", sender)) return r;
+  if (auto r = check_runs(s.runs(), spec)) return r;
+  if (auto r = check_alphas(s.control_alphas(), spec)) return r;
+  if (auto r = check_shape(s.training_samples(), s.control_samples(), spec)) return r;
   if (s.window() != spec.features.window) return fmt::format("window {} (the experiment's is {})", s.window(), spec.features.window);
-  const std::size_t n = experiment::air_samples(spec, dataset_of(s.dataset())) * spec.features.window;
+  const std::size_t teacher = s.runs().size() * s.training_samples();
+  if (s.teacher_vertical_air_m_s().size() != teacher) {
+    return fmt::format("teacher_vertical_air_m_s has {} values, the order needs {}", s.teacher_vertical_air_m_s().size(), teacher);
+  }
+  if (auto r = check_values(s.teacher_vertical_air_m_s(), kMaxAir_m_s, "teacher_vertical_air_m_s")) return r;
+  const std::size_t n = (teacher + s.control_alphas().size() * s.control_samples()) * s.window();
   const std::pair<const std::vector<double>*, const char*> fields[] = {
       {&s.airspeed_m_s(), "airspeed_m_s"},
       {&s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"},
@@ -73,32 +135,27 @@ Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& 
       {&s.flight_path_angle_rad(), "flight_path_angle_rad"},
   };
   for (const auto& [values, name] : fields) {
-    if (values->size() != n) return fmt::format("{} has {} values, the data set needs {}", name, values->size(), n);
+    if (values->size() != n) return fmt::format("{} has {} values, the order needs {}", name, values->size(), n);
     if (auto r = check_values(*values, kMaxSpeed_m_s, name)) return r;
   }
   return std::nullopt;
 }
 
-Refusal check(const msg::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id) {
-  if (s.sweep_id() != sweep_id) return fmt::format("unknown sweep id '{}' (this sweep is {})", s.sweep_id(), sweep_id);
-  for (const auto& r : s.runs()) {
-    if (auto why = check_run(s.sweep_id(), sweep_id, r.alpha_index(), r.run_index(), spec)) return why;
+Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender) {
+  if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
+  if (auto r = check_route(s.route())) return r;
+  if (auto r = check_sender(s.route().worker(), "route.worker", sender)) return r;
+  if (auto r = check_runs(s.runs(), spec)) return r;
+  if (s.grid_points() != spec.w_eval_m_s.size()) {
+    return fmt::format("grid_points {}, the control grid has {}", s.grid_points(), spec.w_eval_m_s.size());
   }
-  return std::nullopt;
-}
-
-Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id) {
-  if (auto r = check_run(s.sweep_id(), sweep_id, s.alpha_index(), s.run_index(), spec)) return r;
-  if (s.outputs().size() != spec.w_eval_m_s.size()) {
-    return fmt::format("{} outputs, the control grid has {}", s.outputs().size(), spec.w_eval_m_s.size());
+  if (s.outputs().size() != s.runs().size() * s.grid_points()) {
+    return fmt::format("{} outputs, {} runs x {} grid points need {}", s.outputs().size(), s.runs().size(),
+                       s.grid_points(), s.runs().size() * s.grid_points());
   }
   // tanh outputs lie in [-1, 1].
   return check_values(s.outputs(), 1.0, "outputs");
-}
-
-Refusal check(const msg::WorkerStatus& s) {
-  if (s.worker_id().empty()) return std::string("empty worker_id");
-  return std::nullopt;
 }
 
 Refusal check(const msg::LiveFlightState& s) {
@@ -117,6 +174,142 @@ Refusal check(const msg::LiveFlightState& s) {
     if (!std::isfinite(v)) return std::string("position is not finite");
   }
   return std::nullopt;
+}
+
+Refusal check(const msg::GliderPosition& s) {
+  if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
+  for (auto [v, name] : {std::pair{s.x_m(), "x_m"}, std::pair{s.y_m(), "y_m"}}) {
+    if (!std::isfinite(v) || std::abs(v) > 1e6) return fmt::format("{} = {} is outside +-1e6 m", name, v);
+  }
+  if (!std::isfinite(s.z_m()) || s.z_m() < -1000 || s.z_m() > 20000) return fmt::format("z_m = {} is outside -1000 ... 20000 m", s.z_m());
+  return std::nullopt;
+}
+
+Refusal check(const msg::LiveAir& s) {
+  if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
+  if (!std::isfinite(s.vertical_m_s()) || std::abs(s.vertical_m_s()) > kMaxAir_m_s) {
+    return fmt::format("vertical_m_s = {} is outside +-{}", s.vertical_m_s(), kMaxAir_m_s);
+  }
+  for (auto [v, name] : {std::pair{s.wind_east_m_s(), "wind_east_m_s"}, std::pair{s.wind_north_m_s(), "wind_north_m_s"}}) {
+    if (!std::isfinite(v) || std::abs(v) > kMaxAir_m_s) return fmt::format("{} = {} is outside +-{}", name, v, kMaxAir_m_s);
+  }
+  return std::nullopt;
+}
+
+farm::Member member_of(const sweep::ServiceStatus& s) {
+  return {*farm::role_of(s.role()), s.name(), s.instance(), s.host(), s.pid(), s.lanes()};
+}
+
+std::vector<experiment::RunKey> runs_of(const std::vector<sweep::RunRef>& refs) {
+  std::vector<experiment::RunKey> out;
+  out.reserve(refs.size());
+  for (const auto& r : refs) out.push_back({r.alpha_index(), r.run_index()});
+  return out;
+}
+
+std::vector<sweep::RunRef> refs_of(const std::vector<experiment::RunKey>& runs) {
+  std::vector<sweep::RunRef> out(runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    out[i].alpha_index(static_cast<std::uint32_t>(runs[i].alpha_index));
+    out[i].run_index(runs[i].run_index);
+  }
+  return out;
+}
+
+void fill_air(sweep::AirBatch& b, const experiment::ExperimentSpec& spec) {
+  using experiment::DataSet;
+  b.training_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kTraining)));
+  b.control_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kControl)));
+  auto& w = b.vertical_air_m_s();
+  auto& h = b.horizontal_air_m_s();
+  w.clear();
+  h.clear();
+  auto append = [&](const experiment::AirSet& air) {
+    w.insert(w.end(), air.vertical_m_s.begin(), air.vertical_m_s.end());
+    h.insert(h.end(), air.horizontal_m_s.begin(), air.horizontal_m_s.end());
+  };
+  for (const auto& k : runs_of(b.runs())) append(experiment::generate_air(spec, k, DataSet::kTraining));
+  for (std::uint32_t a : b.control_alphas()) append(experiment::generate_air(spec, {a, 0}, DataSet::kControl));
+}
+
+void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::ExperimentSpec& spec) {
+  using experiment::DataSet;
+  out.training_samples(air.training_samples());
+  out.control_samples(air.control_samples());
+  out.window(spec.features.window);
+  const std::size_t ts = air.training_samples();
+  const std::size_t cs = air.control_samples();
+  const std::size_t total = (air.runs().size() * ts + air.control_alphas().size() * cs) * spec.features.window;
+  // resize() keeps the capacity of a batch that is reused: no fresh pages per order.
+  std::vector<double>* arrays[] = {&out.airspeed_m_s(),     &out.horizontal_airspeed_m_s(), &out.ground_speed_m_s(),
+                                   &out.vertical_speed_m_s(), &out.alpha_rad(),               &out.lift_to_drag(),
+                                   &out.glide_angle_rad(),  &out.flight_path_angle_rad()};
+  double* column[8];
+  for (int q = 0; q < 8; ++q) {
+    arrays[q]->resize(total);
+    column[q] = arrays[q]->data();
+  }
+  std::size_t at = 0;
+  auto append = [&](const std::vector<physics::FlightMeasurement>& measured) {
+    for (const auto& m : measured) {
+      column[0][at] = m.airspeed_m_s;
+      column[1][at] = m.horizontal_airspeed_m_s;
+      column[2][at] = m.ground_speed_m_s;
+      column[3][at] = m.vertical_speed_m_s;
+      column[4][at] = m.alpha_rad;
+      column[5][at] = m.lift_to_drag;
+      column[6][at] = m.glide_angle_rad;
+      column[7][at] = m.flight_path_angle_rad;
+      ++at;
+    }
+  };
+  const auto& w = air.vertical_air_m_s();
+  const auto& h = air.horizontal_air_m_s();
+  experiment::AirSet slice;
+  auto fly_slice = [&](const experiment::RunKey& key, DataSet set, std::size_t from, std::size_t n) {
+    slice.vertical_m_s.assign(w.begin() + static_cast<long>(from), w.begin() + static_cast<long>(from + n));
+    slice.horizontal_m_s.assign(h.begin() + static_cast<long>(from), h.begin() + static_cast<long>(from + n));
+    append(experiment::fly(spec, key, set, slice));
+  };
+  const auto runs = runs_of(air.runs());
+  out.teacher_vertical_air_m_s().assign(w.begin(), w.begin() + static_cast<long>(runs.size() * ts));
+  for (std::size_t i = 0; i < runs.size(); ++i) fly_slice(runs[i], DataSet::kTraining, i * ts, ts);
+  const std::size_t control_from = runs.size() * ts;
+  for (std::size_t j = 0; j < air.control_alphas().size(); ++j) {
+    fly_slice({air.control_alphas()[j], 0}, DataSet::kControl, control_from + j * cs, cs);
+  }
+}
+
+farm::OrderData order_data_of(const sweep::FlightStateBatch& b) {
+  farm::OrderData o;
+  o.farm = b.route().farm();
+  o.atmosphere = b.route().atmosphere();
+  o.glider = b.route().glider();
+  o.order_id = b.order_id();
+  o.runs = runs_of(b.runs());
+  const std::size_t ts = b.training_samples();
+  const std::size_t cs = b.control_samples();
+  const std::size_t window = b.window();
+  auto states = [&](std::size_t from, std::size_t n) {
+    std::vector<physics::FlightMeasurement> out(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = from + i;
+      out[i] = {b.airspeed_m_s()[j],       b.horizontal_airspeed_m_s()[j], b.ground_speed_m_s()[j],
+                b.vertical_speed_m_s()[j], b.alpha_rad()[j],               b.lift_to_drag()[j],
+                b.glide_angle_rad()[j],    b.flight_path_angle_rad()[j]};
+    }
+    return out;
+  };
+  const auto& teacher = b.teacher_vertical_air_m_s();
+  for (std::size_t i = 0; i < o.runs.size(); ++i) {
+    o.teacher_m_s.emplace_back(teacher.begin() + static_cast<long>(i * ts), teacher.begin() + static_cast<long>((i + 1) * ts));
+    o.flown.push_back(states(i * ts * window, ts * window));
+  }
+  const std::size_t control_from = o.runs.size() * ts * window;
+  for (std::size_t j = 0; j < b.control_alphas().size(); ++j) {
+    o.control.emplace_back(b.control_alphas()[j], states(control_from + j * cs * window, cs * window));
+  }
+  return o;
 }
 
 msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,
@@ -141,35 +334,6 @@ msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t ti
 physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s) {
   return {s.airspeed_m_s(), s.horizontal_airspeed_m_s(), s.ground_speed_m_s(), s.vertical_speed_m_s(),
           s.alpha_rad(),    s.lift_to_drag(),            s.glide_angle_rad(),  s.flight_path_angle_rad()};
-}
-
-void fill_states(msg::FlightStateBatch& b, const std::vector<physics::FlightMeasurement>& measured) {
-  const std::size_t n = measured.size();
-  for (auto* v : {&b.airspeed_m_s(), &b.horizontal_airspeed_m_s(), &b.ground_speed_m_s(), &b.vertical_speed_m_s(),
-                  &b.alpha_rad(), &b.lift_to_drag(), &b.glide_angle_rad(), &b.flight_path_angle_rad()}) {
-    v->resize(n);
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& m = measured[i];
-    b.airspeed_m_s()[i] = m.airspeed_m_s;
-    b.horizontal_airspeed_m_s()[i] = m.horizontal_airspeed_m_s;
-    b.ground_speed_m_s()[i] = m.ground_speed_m_s;
-    b.vertical_speed_m_s()[i] = m.vertical_speed_m_s;
-    b.alpha_rad()[i] = m.alpha_rad;
-    b.lift_to_drag()[i] = m.lift_to_drag;
-    b.glide_angle_rad()[i] = m.glide_angle_rad;
-    b.flight_path_angle_rad()[i] = m.flight_path_angle_rad;
-  }
-}
-
-std::vector<physics::FlightMeasurement> states_of(const msg::FlightStateBatch& b) {
-  std::vector<physics::FlightMeasurement> out(b.airspeed_m_s().size());
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    out[i] = {b.airspeed_m_s()[i],       b.horizontal_airspeed_m_s()[i], b.ground_speed_m_s()[i],
-              b.vertical_speed_m_s()[i], b.alpha_rad()[i],               b.lift_to_drag()[i],
-              b.glide_angle_rad()[i],    b.flight_path_angle_rad()[i]};
-  }
-  return out;
 }
 
 }  // namespace updraft::dds

@@ -1,26 +1,47 @@
 #pragma once
 /// The boundary between the wire and the models: conversions of DDS samples, and the checks
 /// every sample passes before use. A sample from any writer (ours or foreign) may carry NaN,
-/// infinities, out-of-range values or another sweep's id; `check_*` says why it is refused.
+/// infinities, out-of-range values, another sweep's id, or speak for an instance that is not
+/// its writer's; `check` says why it is refused (nullopt: fine).
 
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "experiment/run.h"
+#include "dds/pubsub.h"
 #include "dds/topics.h"
+#include "experiment/run.h"
+#include "farm/coordinator.h"
+#include "farm/worker_book.h"
 
 namespace updraft::dds {
 
-using Refusal = std::optional<std::string>;
-
-Refusal check(const msg::DatasetRequest& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
-Refusal check(const msg::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
-Refusal check(const msg::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
-Refusal check(const msg::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
-Refusal check(const msg::RunResult& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id);
-Refusal check(const msg::WorkerStatus& s);
+/// `sender`: the instance that wrote the sample (sender_instance(info)); a sample names the
+/// instance that sent it (status.instance, route.farm for orders, route.atmosphere for air,
+/// route.glider for flight states, route.worker for results) and must be telling the truth.
+Refusal check(const sweep::ServiceStatus& s, const std::string& sender);
+Refusal check(const sweep::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender);
+Refusal check(const sweep::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender);
+Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender);
+Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+              const std::string& sender);
 Refusal check(const msg::LiveFlightState& s);
+Refusal check(const msg::GliderPosition& s);
+Refusal check(const msg::LiveAir& s);
+
+farm::Member member_of(const sweep::ServiceStatus& s);
+std::vector<experiment::RunKey> runs_of(const std::vector<sweep::RunRef>& refs);
+std::vector<sweep::RunRef> refs_of(const std::vector<experiment::RunKey>& runs);
+
+/// The air's truth for an order: its runs' training sets, then its control sets.
+void fill_air(sweep::AirBatch& batch, const experiment::ExperimentSpec& spec);
+/// Flies an order's air: fills the teacher and the measured states (check() the air first).
+void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::ExperimentSpec& spec);
+/// What a worker needs from a flight-state batch (check() it first).
+farm::OrderData order_data_of(const sweep::FlightStateBatch& b);
 
 /// A live flight state: what the aircraft measured, where it was and when.
 msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,
@@ -28,14 +49,5 @@ msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t ti
 
 /// The measured quantities of a live flight state.
 physics::FlightMeasurement measurement_of(const msg::LiveFlightState& s);
-
-/// Fills the batch's per-quantity arrays from measurements.
-void fill_states(msg::FlightStateBatch& batch, const std::vector<physics::FlightMeasurement>& measured);
-/// The batch's measurements (check() it first: the arrays must have equal lengths).
-std::vector<physics::FlightMeasurement> states_of(const msg::FlightStateBatch& batch);
-
-inline experiment::DataSet dataset_of(std::uint8_t v) {
-  return v == msg::DATASET_CONTROL ? experiment::DataSet::kControl : experiment::DataSet::kTraining;
-}
 
 }  // namespace updraft::dds

@@ -13,7 +13,7 @@
 
 #include "experiment/aggregate.h"
 #include "util/error.h"
-#include "util/process.h"
+#include "util/subprocess.h"
 #include "util/units.h"
 
 namespace updraft::experiment {
@@ -77,7 +77,7 @@ void draw_plots(const std::string& folder, const OutputOptions& options) {
   if (access(options.python.c_str(), X_OK) != 0) {
     throw InputError(fmt::format("{}: no Python interpreter for the plots (install python3-matplotlib)", options.python));
   }
-  const int rc = wait_process(spawn_process({options.python, script, folder}));
+  const int rc = Subprocess({options.python, script, folder}).wait(std::chrono::minutes(10));
   if (rc != 0) throw std::runtime_error(fmt::format("plotting failed ({} {} {} exited {})", options.python, script, folder, rc));
 }
 

@@ -89,6 +89,13 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
   return y;
 }
 
+std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs) {
+  std::vector<std::vector<double>> out;
+  out.reserve(runs.size());
+  for (const RunData& r : runs) out.push_back(evaluate_run(train_run(spec, r.key, *r.teacher_m_s, *r.flown), *r.control));
+  return out;
+}
+
 learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const RunKey& key) {
   const auto air = generate_air(spec, key, DataSet::kTraining);
   return train_run(spec, key, air.vertical_m_s, fly(spec, key, DataSet::kTraining, air));

@@ -9,15 +9,11 @@
 #include <vector>
 
 #include "experiment/config.h"
+#include "experiment/run_key.h"
 #include "learning/classifier.h"
 #include "physics/sensors.h"
 
 namespace updraft::experiment {
-
-struct RunKey {
-  std::size_t alpha_index = 0;
-  std::uint32_t run_index = 0;
-};
 
 enum class DataSet : std::uint8_t { kTraining = 0, kControl = 1 };
 
@@ -57,6 +53,19 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
 /// Network outputs on the control set, one per evaluation w.
 std::vector<double> evaluate_run(const learning::Classifier& classifier,
                                  const std::vector<physics::FlightMeasurement>& control_flown);
+
+/// One run's training data (teacher w and flown measurements) and the control set it is
+/// evaluated on, as a worker holds them.
+struct RunData {
+  RunKey key;
+  const std::vector<double>* teacher_m_s = nullptr;
+  const std::vector<physics::FlightMeasurement>* flown = nullptr;
+  const std::vector<physics::FlightMeasurement>* control = nullptr;
+};
+
+/// Trains and evaluates several runs: outputs[i] is runs[i]'s over the control grid. Each
+/// run's numbers depend on its own data alone, never on the others in the call.
+std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs);
 
 /// All of it in one call: the outputs over the evaluation grid.
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key);

@@ -28,8 +28,7 @@ void write_record(std::FILE* f, const std::string& bytes) {
   const auto len = static_cast<std::uint32_t>(bytes.size());
   const unsigned char len_bytes[4] = {static_cast<unsigned char>(len), static_cast<unsigned char>(len >> 8U),
                                       static_cast<unsigned char>(len >> 16U), static_cast<unsigned char>(len >> 24U)};
-  if (std::fwrite(len_bytes, 1, 4, f) != 4 || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() ||
-      std::fflush(f) != 0) {
+  if (std::fwrite(len_bytes, 1, 4, f) != 4 || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size()) {
     throw std::runtime_error("run log: write failed");
   }
 }
@@ -73,6 +72,7 @@ RunLog::RunLog(const std::string& dir, const ExperimentSpec& spec, const std::st
     file_ = std::fopen(path_.c_str(), "wb");
     if (!file_) throw std::runtime_error(fmt::format("{}: cannot create", path_));
     write_record(file_, expected.SerializeAsString());
+    flush();
   } else {
     // Cut a torn last record, then append.
     if (truncate(path_.c_str(), good_end) != 0) throw std::runtime_error(fmt::format("{}: cannot truncate", path_));
@@ -91,6 +91,10 @@ void RunLog::append(std::size_t alpha_index, std::uint32_t run_index, const std:
   rec.set_run_index(run_index);
   *rec.mutable_output() = {outputs.begin(), outputs.end()};
   write_record(file_, rec.SerializeAsString());
+}
+
+void RunLog::flush() {
+  if (file_ && std::fflush(file_) != 0) throw std::runtime_error(fmt::format("{}: write failed", path_));
 }
 
 void RunLog::remove() {

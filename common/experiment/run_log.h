@@ -1,7 +1,8 @@
 #pragma once
 /// Append-only log of finished runs, so that a restarted coordinator resumes where the
-/// previous one stopped. Each record is flushed to the kernel as it is written: a killed
-/// process loses nothing it wrote; a record torn by a crash mid-write is cut off on reopen.
+/// previous one stopped. Records reach the kernel at each flush() (the farm flushes after
+/// every results sample): a killed process loses at most what it had not flushed, which is
+/// recomputed; a record torn by a crash mid-write is cut off on reopen.
 
 #include <cstdio>
 #include <functional>
@@ -23,6 +24,8 @@ class RunLog {
   RunLog& operator=(const RunLog&) = delete;
 
   void append(std::size_t alpha_index, std::uint32_t run_index, const std::vector<double>& outputs);
+  /// Hands what was appended to the kernel; throws on failure.
+  void flush();
   const std::string& dir() const { return dir_; }
   /// Closes and deletes the log (after the output folder is complete).
   void remove();

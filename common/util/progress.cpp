@@ -34,6 +34,10 @@ void ProgressBar::update(std::size_t done, std::size_t total, const std::string&
   }
 }
 
+void ProgressBar::interrupt() {
+  if (tty_ && last_draw_ != std::chrono::steady_clock::time_point{}) std::fprintf(stderr, "\n");
+}
+
 void ProgressBar::finish() {
   if (tty_) std::fprintf(stderr, "\n");
 }

@@ -13,6 +13,8 @@ class ProgressBar {
   /// `extra` is appended after the rate and ETA (e.g. "workers 2").
   void update(std::size_t done, std::size_t total, const std::string& extra = "");
   void finish();
+  /// Ends the bar's line on a terminal, so that a log line can follow; the next update redraws.
+  void interrupt();
 
  private:
   std::string label_;

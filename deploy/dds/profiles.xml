@@ -44,32 +44,11 @@
       </rtps>
     </participant>
 
-    <!-- Bulk data that must all arrive: dataset requests, air batches, run results.
-         KEEP_ALL; a writer blocks up to 5 s when readers lag rather than failing. -->
-    <data_writer profile_name="updraft.bulk">
-      <times>
-        <!-- Fragments lost on a full UDP socket buffer are repaired on the next heartbeat;
-             the default 3 s period stalls a sweep for seconds at a time. -->
-        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
-      </times>
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
-      <qos>
-        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec></max_blocking_time></reliability>
-        <durability><kind>VOLATILE</kind></durability>
-        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-      </qos>
-    </data_writer>
-    <data_reader profile_name="updraft.bulk">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
-      <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
-      </qos>
-    </data_reader>
-
-    <!-- Flight-state batches, written into the requesting worker's partition by writers
-         made on demand: TRANSIENT_LOCAL so a batch written before the worker's reader
-         matched the new writer still arrives. -->
+    <!-- The sweep's routed topics (work orders, air batches, run results), each written
+         into its receiver's partition by a writer made on first use: TRANSIENT_LOCAL, so
+         a sample written before the receiver's reader matched the new writer still
+         arrives; KEEP_LAST, so a writer never blocks (the farm keeps at most 4 orders in
+         flight per worker, and re-issues an order that got lost). -->
     <data_writer profile_name="updraft.routed">
       <times>
         <!-- Fragments lost on a full UDP socket buffer are repaired on the next heartbeat;
@@ -91,15 +70,20 @@
       </qos>
     </data_reader>
 
-    <!-- Work orders: a worker whose reader matches late still gets its orders. -->
-    <data_writer profile_name="updraft.orders">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+    <!-- Flight-state batches (about 100 kB per run), routed like the others; a shallow
+         history, since each sample is large and a worker has at most 4 orders in flight. -->
+    <data_writer profile_name="updraft.routed_bulk">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
     </data_writer>
-    <data_reader profile_name="updraft.orders">
+    <data_reader profile_name="updraft.routed_bulk">
       <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -107,10 +91,11 @@
       </qos>
     </data_reader>
 
-    <!-- Worker presence. Liveliness is the failure detector: the worker's main loop asserts
-         it (MANUAL_BY_TOPIC), so a worker whose process dies or hangs is reported not alive
-         once the 1.5 s lease runs out. (AUTOMATIC liveliness in Fast DDS 2.9 is lost only
-         when the whole participant's lease expires, 10 s here.) -->
+    <!-- Presence of every service (updraft/presence). Liveliness is the failure detector:
+         each process's work loop asserts it (MANUAL_BY_TOPIC), so a process that dies,
+         hangs or is paused is reported not alive once the 1.5 s lease runs out.
+         (AUTOMATIC liveliness in Fast DDS 2.9 is lost only when the whole participant's
+         lease expires, 10 s here.) -->
     <data_writer profile_name="updraft.presence">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>

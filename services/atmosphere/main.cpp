@@ -1,9 +1,11 @@
-// updraft-atmosphere: answers dataset requests with the air's truth (vertical and
-// horizontal air velocity) for a run's training or control set.
+// updraft-atmosphere: the air's truth. Sweep mode: the vertical and horizontal air velocity
+// of each work order's data sets, pushed to the glider of its route. Live mode: the air at
+// each glider's position in the experiment's thermal field.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 
+#include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
@@ -13,57 +15,68 @@ namespace {
 
 namespace dds = updraft::dds;
 namespace msg = updraft::msg;
+namespace sweep = updraft::sweep;
+namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 
+/// Sweep mode: answers each work order routed through this instance with the air's truth
+/// for its runs' training sets and its control sets, to the glider the route names.
 class Atmosphere {
  public:
   explicit Atmosphere(dds::ServiceContext& ctx)
       : ctx_(ctx),
-        air_(ctx.participant),
-        requests_(ctx.participant, [this](const msg::DatasetRequest& r, const auto& info) { on_request(r, info); }) {}
+        presence_(ctx.participant, farm::Role::kAtmosphere, ctx.name, ctx.sweep_id),
+        air_(ctx.participant, "glider"),
+        orders_(
+            ctx.participant,
+            [this](const sweep::WorkOrder& o, const auto& info) {
+              if (drops_.admit(dds::check(o, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "a work order") &&
+                  drops_.admit(destination(o.route()), info, "a work order")) {
+                inbox_.push(o);
+              }
+            },
+            {dds::partition_of("atmosphere", ctx.instance)}) {}
 
   int run() {
-    inbox_.serve([this](const msg::DatasetRequest& r) { answer(r); });
-    spdlog::info("answered {} dataset requests, dropped {}", answered_, drops_.total());
+    inbox_.serve([this](const sweep::WorkOrder& o) { answer(o); },
+                 [this] {
+                   presence_.assert_alive();
+                   air_.release_unmatched();
+                 });
+    spdlog::info("answered {} work orders, dropped {}", answered_, drops_.total());
     return 0;
   }
 
  private:
-  void on_request(const msg::DatasetRequest& r, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (auto why = dds::check(r, ctx_.spec, ctx_.sweep_id)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a dataset request from writer {}: {}", dds::writer_id(info), *why);
-      return;
-    }
-    inbox_.push(r);
+  dds::Refusal destination(const sweep::OrderRoute& route) const {
+    if (route.atmosphere() != ctx_.instance) return fmt::format("routed through atmosphere {}, this is {}", route.atmosphere(), ctx_.instance);
+    return std::nullopt;
   }
 
-  void answer(const msg::DatasetRequest& r) {
-    const experiment::RunKey key{r.alpha_index(), r.run_index()};
-    auto air = experiment::generate_air(ctx_.spec, key, dds::dataset_of(r.dataset()));
-    msg::AirBatch batch;
+  void answer(const sweep::WorkOrder& o) {
+    sweep::AirBatch batch;
     batch.sweep_id(ctx_.sweep_id);
-    batch.requester(r.requester());
-    batch.request_id(r.request_id());
-    batch.alpha_index(r.alpha_index());
-    batch.run_index(r.run_index());
-    batch.dataset(r.dataset());
-    batch.vertical_air_m_s(std::move(air.vertical_m_s));
-    batch.horizontal_air_m_s(std::move(air.horizontal_m_s));
-    if (!air_.write(batch)) {
-      spdlog::warn("air batch for request {} of {} not written (readers lagging)", r.request_id(), r.requester());
+    batch.route(o.route());
+    batch.order_id(o.order_id());
+    batch.runs(o.runs());
+    batch.control_alphas(o.control_alphas());
+    dds::fill_air(batch, ctx_.spec);
+    if (!air_.write(o.route().glider(), batch)) {
+      spdlog::warn("air for order {} not written; the farm re-issues it when overdue", o.order_id());
       return;
     }
     ++answered_;
   }
 
   dds::ServiceContext& ctx_;
-  dds::DropLog drops_{"dataset requests"};
+  dds::DropLog drops_;
   std::uint64_t answered_ = 0;
-  dds::Inbox<msg::DatasetRequest> inbox_{ctx_.stop};
-  dds::Writer<msg::AirBatch> air_;
-  dds::Reader<msg::DatasetRequest> requests_;  // last: destroyed first, before what it uses
+  dds::Inbox<sweep::WorkOrder> inbox_{ctx_.stop};
+  dds::Presence presence_;
+  dds::RoutedWriter<sweep::AirBatch> air_;
+  dds::Reader<sweep::WorkOrder> orders_;  // last: destroyed first, before what it uses
 };
 
 /// Live mode: the air's truth at each glider's position, from the experiment's thermal field.
@@ -85,14 +98,7 @@ class LiveAtmosphere {
 
  private:
   void on_position(const msg::GliderPosition& p, const eprosima::fastdds::dds::SampleInfo& info) {
-    const bool ok = !p.aircraft_id().empty() && std::isfinite(p.x_m()) && std::isfinite(p.y_m()) &&
-                    std::isfinite(p.z_m()) && std::abs(p.x_m()) < 1e6 && std::abs(p.y_m()) < 1e6 &&
-                    p.z_m() > -1000 && p.z_m() < 20000;
-    if (!ok) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a glider position from writer {}", dds::writer_id(info));
-      return;
-    }
-    inbox_.push(p);
+    if (drops_.admit(dds::check(p), info, "a glider position")) inbox_.push(p);
   }
 
   void answer(const msg::GliderPosition& p) {
@@ -109,7 +115,7 @@ class LiveAtmosphere {
 
   dds::ServiceContext& ctx_;
   const physics::ThermalField field_;
-  dds::DropLog drops_{"glider positions"};
+  dds::DropLog drops_;
   std::uint64_t answered_ = 0;
   dds::Inbox<msg::GliderPosition> inbox_{ctx_.stop};
   dds::Writer<msg::LiveAir> air_;

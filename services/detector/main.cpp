@@ -60,11 +60,7 @@ class Detector {
   };
 
   void on_state(const msg::LiveFlightState& s, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (auto why = dds::check(s)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a flight state from writer {}: {}", dds::writer_id(info), *why);
-      return;
-    }
-    inbox_.push(s);
+    if (drops_.admit(dds::check(s), info, "a flight state")) inbox_.push(s);
   }
 
   void detect(const msg::LiveFlightState& s) {
@@ -97,7 +93,7 @@ class Detector {
   dds::ServiceContext& ctx_;
   const learning::Model model_;
   const double tolerance_;
-  dds::DropLog drops_{"flight states"};
+  dds::DropLog drops_;
   std::map<std::string, std::deque<Measured>> windows_;
   std::uint64_t published_ = 0;
   dds::Inbox<msg::LiveFlightState> inbox_{ctx_.stop};

@@ -1,41 +1,43 @@
-// updraft-farm: the sweep coordinator. Addresses work orders (shards of the alpha x R runs)
-// to the workers that are alive, collects run results, persists each as it arrives,
-// aggregates with the same code as the in-process sweep and writes the output folder.
-// Worker death is DDS liveliness; a result counts once, keyed by (sweep, alpha, run).
+// updraft-farm: the sweep coordinator's shell. Wires farm::Coordinator (assignment,
+// liveliness loss, re-issue, ownership of results, duplicates) to DDS: presence in, orders
+// out to the atmosphere of each route, results in from the workers, every counted result
+// appended to the run log; then aggregates and writes the output folder.
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
-#include <deque>
-#include <map>
-#include <set>
+#include <variant>
 
+#include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/output.h"
 #include "experiment/run_log.h"
 #include "experiment/sweep.h"
+#include "farm/coordinator.h"
 
 namespace {
 
 namespace dds = updraft::dds;
-namespace msg = updraft::msg;
+namespace sweep = updraft::sweep;
+namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
-namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
-using experiment::RunKey;
 
 struct FarmOptions {
   std::string out_dir;
-  unsigned chunk = 8;
-  unsigned orders_per_worker = 2;
+  farm::CoordinatorOptions coordinator;
   bool plots = true;
+  /// Hand out no work until this many workers are alive, or `await_for` has passed (a
+  /// launcher that starts N workers wants all N to share the sweep from the start).
+  unsigned await_workers = 0;
+  std::chrono::seconds await_for{10};
 };
 
-struct WorkerState {
-  bool alive = true;
-  std::map<std::uint64_t, std::vector<RunKey>> outstanding;  // order id -> runs not yet in
+/// A results sample as it came in, with the id of the writer that sent it.
+struct Incoming {
+  sweep::RunResults results;
+  std::string writer;
 };
 
 class Farm {
@@ -44,228 +46,218 @@ class Farm {
       : ctx_(ctx),
         options_(options),
         out_dir_(options.out_dir.empty() ? "out/" + ctx.spec.name() : options.out_dir),
-        farm_id_(dds::default_process_id() + fmt::format("-{:x}", Clock::now().time_since_epoch().count())),
-        outputs_(ctx.spec.alpha_deg.size(), std::vector<std::vector<double>>(ctx.spec.runs())),
-        done_(ctx.spec.alpha_deg.size(), std::vector<bool>(ctx.spec.runs(), false)),
+        coordinator_(ctx.spec.alpha_deg.size(), ctx.spec.runs(), options.coordinator),
         log_(out_dir_ + ".state", ctx.spec, ctx.sweep_id,
-             [this](std::size_t a, std::uint32_t r, std::vector<double> y) { record_locked(a, r, std::move(y)); }),
-        orders_(ctx.participant),
+             [this](std::size_t a, std::uint32_t r, std::vector<double> y) { coordinator_.restore({a, r}, std::move(y)); }),
+        presence_(ctx.participant, farm::Role::kFarm, ctx.name, ctx.sweep_id),
+        orders_(ctx.participant, "atmosphere"),
         progress_(ctx.participant),
-        workers_(ctx.participant, [this](const msg::WorkerStatus& s, const auto& info) { on_worker(s, info); }, {},
-                 [this](const auto& status) { on_liveliness(status); }),
-        results_(ctx.participant, [this](const msg::RunResult& r, const auto& info) { on_result(r, info); }) {
-    const std::size_t resumed = done_count_;
-    for (std::size_t a = 0; a < done_.size(); ++a) {
-      for (std::uint32_t r = 0; r < ctx.spec.runs(); ++r) {
-        if (!done_[a][r]) pending_.push_back({a, r});
-      }
+        watch_(ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); }),
+        results_(
+            ctx.participant,
+            [this](const sweep::RunResults& r, const auto& info) {
+              if (drops_.admit(dds::check(r, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
+                  drops_.admit(destination(r.route()), info, "run results")) {
+                inbox_.push(Incoming{r, dds::writer_id(info)});
+              }
+            },
+            {dds::partition_of("farm", ctx.instance)}) {
+    if (coordinator_.done() > 0) {
+      spdlog::info("resuming from {}: {} of {} runs persisted", log_.dir(), coordinator_.done(), coordinator_.total());
     }
-    if (resumed > 0) spdlog::info("resuming from {}: {} of {} runs persisted", log_.dir(), resumed, total());
-    spdlog::info("farm {}: {} runs to do, output {}", farm_id_, pending_.size(), out_dir_);
+    spdlog::info("farm {}: {} runs to do, output {}", ctx.name, coordinator_.total() - coordinator_.done(), out_dir_);
   }
 
   int run() {
     started_ = Clock::now();
-    started_done_ = done_count_;
-    while (!ctx_.stop.stop_requested()) {
-      {
-        std::lock_guard lock(mutex_);
-        if (done_count_ == total()) break;
-        assign_locked();
+    started_done_ = coordinator_.done();
+    while (!ctx_.stop.stop_requested() && !coordinator_.complete()) {
+      presence_.assert_alive();
+      for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
+      const auto now = Clock::now();
+      if (const auto r = coordinator_.expire(now); !r.orders.empty()) {
+        spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", r.orders.size(),
+                     coordinator_.order_timeout().count(), r.runs);
       }
-      publish_progress(false);
+      const bool awaiting = coordinator_.presence().alive_count(farm::Role::kWorker) < options_.await_workers &&
+                            now - started_ < options_.await_for;
+      if (!awaiting) {
+        for (const auto& order : coordinator_.assign(now)) send(order);
+      }
+      report(now, false);
+      orders_.release_unmatched();
       ctx_.stop.wait_for(100ms);
     }
-    if (ctx_.stop.stop_requested()) {
-      spdlog::info("stopped with {} of {} runs done; they are kept in {}", done_count_, total(), log_.dir());
+    if (!coordinator_.complete()) {
+      spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator_.done(), coordinator_.total(), log_.dir());
       return 130;
     }
-    spdlog::info("all {} runs in; {} duplicate or late results ignored, {} samples dropped", total(), ignored_,
-                 drops_.total());
-    auto outcome = experiment::finish_sweep(ctx_.spec, outputs_);
+    spdlog::info("all {} runs in; {} duplicate results matched byte for byte, {} integrity errors, {} samples dropped",
+                 coordinator_.total(), same_, coordinator_.integrity_errors(), drops_.total());
+    auto outcome = experiment::finish_sweep(ctx_.spec, coordinator_.outputs());
     experiment::OutputOptions out;
     out.plots = options_.plots;
-    out.how_computed = fmt::format("over DDS by {} worker process(es)", contributors_.size());
+    out.how_computed = fmt::format("over DDS by {} worker process(es)", coordinator_.contributors().size());
     experiment::write_output_folder(ctx_.spec, outcome, out_dir_, out);
     log_.remove();
-    publish_progress(true);
+    report(Clock::now(), true);
     spdlog::info("sweep {} complete; results in {}", ctx_.spec.name(), out_dir_);
     // Let late readers (updraft run) get the final progress sample.
     progress_.wait_for_readers(1, 0ms);
-    return 0;
+    return coordinator_.integrity_errors() == 0 ? 0 : 3;
   }
 
  private:
-  std::size_t total() const { return ctx_.spec.total_runs(); }
+  using Item = std::variant<dds::PresenceEvent, Incoming>;
 
-  /// Gives each live worker up to `orders_per_worker` orders of `chunk` runs.
-  void assign_locked() {
-    for (auto& [id, w] : worker_state_) {
-      while (w.alive && w.outstanding.size() < options_.orders_per_worker && !pending_.empty()) {
-        msg::WorkOrder order;
-        order.sweep_id(ctx_.sweep_id);
-        order.farm_id(farm_id_);
-        order.worker_id(id);
-        order.order_id(next_order_id_++);
-        std::vector<RunKey> runs;
-        while (runs.size() < options_.chunk && !pending_.empty()) {
-          const RunKey k = pending_.front();
-          pending_.pop_front();
-          if (done_[k.alpha_index][k.run_index]) continue;
-          runs.push_back(k);
-          msg::RunRef ref;
-          ref.alpha_index(static_cast<std::uint32_t>(k.alpha_index));
-          ref.run_index(k.run_index);
-          order.runs().push_back(ref);
-        }
-        if (runs.empty()) break;
-        if (!orders_.write(order)) {
-          for (const auto& k : runs) pending_.push_front(k);
-          spdlog::warn("work order for {} not written; will retry", id);
-          return;
-        }
-        w.outstanding[order.order_id()] = std::move(runs);
-      }
-    }
+  /// Results must name this farm as theirs.
+  dds::Refusal destination(const sweep::OrderRoute& route) const {
+    if (route.farm() != ctx_.instance) return fmt::format("addressed to farm {}, this is {}", route.farm(), ctx_.instance);
+    return std::nullopt;
   }
 
-  void record_locked(std::size_t a, std::uint32_t r, std::vector<double> y) {
-    if (done_[a][r]) return;
-    outputs_[a][r] = std::move(y);
-    done_[a][r] = true;
-    ++done_count_;
+  std::string who(const farm::Instance& i) const {
+    const farm::Member* m = coordinator_.presence().find(i);
+    return m ? farm::describe(*m) : "instance " + i;
   }
 
-  void on_result(const msg::RunResult& res, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (auto why = dds::check(res, ctx_.spec, ctx_.sweep_id)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a run result from writer {}: {}", dds::writer_id(info), *why);
-      return;
-    }
-    std::lock_guard lock(mutex_);
-    const std::size_t a = res.alpha_index();
-    const std::uint32_t r = res.run_index();
-    if (done_[a][r]) {
-      ++ignored_;
-      return;
-    }
-    log_.append(a, r, res.outputs());
-    record_locked(a, r, res.outputs());
-    contributors_.insert(res.worker_id());
-    // Strike the run off whichever order holds it.
-    for (auto& [id, w] : worker_state_) {
-      for (auto it = w.outstanding.begin(); it != w.outstanding.end();) {
-        auto& runs = it->second;
-        runs.erase(std::remove_if(runs.begin(), runs.end(),
-                                  [&](const RunKey& k) { return k.alpha_index == a && k.run_index == r; }),
-                   runs.end());
-        it = runs.empty() ? w.outstanding.erase(it) : std::next(it);
-      }
-    }
-    ctx_.stop.notify();
-  }
-
-  void on_worker(const msg::WorkerStatus& s, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (auto why = dds::check(s)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped a worker status from writer {}: {}", dds::writer_id(info), *why);
-      return;
-    }
-    if (s.sweep_id() != ctx_.sweep_id) {
-      if (drops_.drop(dds::writer_id(info))) {
-        spdlog::warn("worker {} runs another sweep ({}); not using it", s.worker_id(), s.sweep_id());
-      }
-      return;
-    }
-    std::lock_guard lock(mutex_);
-    writer_to_worker_[dds::handle_id(info.publication_handle)] = s.worker_id();
-    auto& w = worker_state_[s.worker_id()];
-    if (seen_workers_.insert(s.worker_id()).second) spdlog::info("worker {} joined (pid {} on {})", s.worker_id(), s.pid(), s.host());
-    w.alive = true;
-    ctx_.stop.notify();
-  }
-
-  void on_liveliness(const eprosima::fastdds::dds::LivelinessChangedStatus& status) {
-    const bool lost = status.not_alive_count_change > 0 || status.alive_count_change < 0;
-    const bool back = status.alive_count_change > 0 && status.not_alive_count_change < 0;
-    if (!lost && !back) return;
-    std::lock_guard lock(mutex_);
-    auto it = writer_to_worker_.find(dds::handle_id(status.last_publication_handle));
-    if (it == writer_to_worker_.end()) return;
-    auto& w = worker_state_[it->second];
-    if (back) {
-      spdlog::info("worker {} alive again", it->second);
-      w.alive = true;
-      return;
-    }
-    if (!w.alive) return;
-    w.alive = false;
-    std::size_t requeued = 0;
-    for (auto& [order, runs] : w.outstanding) {
-      for (const auto& k : runs) {
-        if (!done_[k.alpha_index][k.run_index]) {
-          pending_.push_front(k);
-          ++requeued;
-        }
-      }
-    }
-    w.outstanding.clear();
-    spdlog::warn("worker {} lost (liveliness); re-issuing its {} unfinished runs", it->second, requeued);
-    ctx_.stop.notify();
-  }
-
-  void publish_progress(bool complete) {
+  void handle(const dds::PresenceEvent& e) {
     const auto now = Clock::now();
+    switch (e.kind) {
+      case dds::PresenceEvent::Kind::kSeen: {
+        const auto change = coordinator_.member_seen(e.member, now);
+        if (change == farm::PresenceBook::Change::kJoined) {
+          spdlog::info("{} joined (pid {} on {}, {} lane(s))", farm::describe(e.member), e.member.pid, e.member.host,
+                       e.member.lanes);
+        } else if (change == farm::PresenceBook::Change::kBack) {
+          spdlog::info("{} alive again", farm::describe(e.member));
+        }
+        break;
+      }
+      case dds::PresenceEvent::Kind::kAlive:
+        if (coordinator_.member_alive(e.member.instance, now) == farm::PresenceBook::Change::kBack) {
+          spdlog::info("{} alive again", who(e.member.instance));
+        }
+        break;
+      case dds::PresenceEvent::Kind::kLost: {
+        if (!coordinator_.presence().is_alive(e.member.instance)) break;
+        const auto r = coordinator_.member_lost(e.member.instance, now);
+        spdlog::warn("{} lost (liveliness); re-issuing its {} order(s), {} unfinished runs", who(e.member.instance),
+                     r.orders.size(), r.runs);
+        break;
+      }
+    }
+  }
+
+  void handle(const Incoming& in) {
+    const auto& r = in.results;
+    const auto now = Clock::now();
+    const auto runs = dds::runs_of(r.runs());
+    const std::size_t n = r.grid_points();
+    const auto& worker = r.route().worker();
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      std::vector<double> y(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
+      const auto& k = runs[i];
+      const auto outcome = coordinator_.result(worker, r.order_id(), k, y, now);
+      switch (outcome.verdict) {
+        case farm::Verdict::kCounted:
+          log_.append(k.alpha_index, k.run_index, y);
+          break;
+        case farm::Verdict::kSame:
+          ++same_;
+          break;
+        case farm::Verdict::kIntegrityError:
+          spdlog::error("integrity error: run (alpha {}, run {}) from {} differs from the result counted from {}",
+                        k.alpha_index, k.run_index, who(worker),
+                        outcome.counted_from.empty() ? "the run log" : who(outcome.counted_from));
+          break;
+        case farm::Verdict::kNotHolder:
+          drops_.admit(fmt::format("run (alpha {}, run {}) is not held by {} under order {}", k.alpha_index, k.run_index,
+                                   who(worker), r.order_id()),
+                       in.writer, "a run result");
+          break;
+      }
+    }
+    log_.flush();
+  }
+
+  void send(const farm::Order& o) {
+    sweep::WorkOrder w;
+    w.sweep_id(ctx_.sweep_id);
+    w.route().farm(ctx_.instance);
+    w.route().atmosphere(o.route.atmosphere);
+    w.route().glider(o.route.glider);
+    w.route().worker(o.route.worker);
+    w.order_id(o.id);
+    w.runs(dds::refs_of(o.runs));
+    w.control_alphas(o.control_alphas);
+    // KEEP_LAST routed writers do not block; a lost order is re-issued when overdue.
+    if (!orders_.write(o.route.atmosphere, w)) spdlog::warn("order {} not written; it will be re-issued when overdue", o.id);
+  }
+
+  void report(Clock::time_point now, bool complete) {
+    // Absence is worth a line once the services had time to join (2 s), then every 10 s.
+    const auto waiting = now - started_ > 2s ? coordinator_.waiting_for() : std::nullopt;
+    if (waiting != waiting_for_ || (waiting && now - waiting_logged_ > 10s)) {
+      if (waiting) {
+        const auto since = coordinator_.presence().absent_since(*waiting);
+        spdlog::warn("waiting for the {}: none alive{}", farm::role_name(*waiting),
+                     since ? fmt::format(" for {:.1f} s", std::chrono::duration<double>(now - *since).count())
+                           : " yet");
+        waiting_logged_ = now;
+      } else if (waiting_for_) {
+        spdlog::info("the {} is back; going on", farm::role_name(*waiting_for_));
+      }
+      waiting_for_ = waiting;
+    }
     if (!complete && now - last_progress_ < 250ms) return;
     last_progress_ = now;
-    msg::SweepProgress p;
-    {
-      std::lock_guard lock(mutex_);
-      p.runs_done(static_cast<std::uint32_t>(done_count_));
-      std::uint32_t alive = 0;
-      for (const auto& [id, w] : worker_state_) alive += w.alive ? 1 : 0;
-      p.workers_alive(alive);
-      const double elapsed_s = std::chrono::duration<double>(now - started_).count();
-      p.runs_per_s(elapsed_s > 0 ? static_cast<double>(done_count_ - started_done_) / elapsed_s : 0.0);
-    }
+    const auto& presence = coordinator_.presence();
+    sweep::SweepProgress p;
     p.sweep_id(ctx_.sweep_id);
-    p.farm_id(farm_id_);
-    p.runs_total(static_cast<std::uint32_t>(total()));
+    p.farm(ctx_.instance);
+    p.runs_done(static_cast<std::uint32_t>(coordinator_.done()));
+    p.runs_total(static_cast<std::uint32_t>(coordinator_.total()));
+    p.workers_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kWorker)));
+    p.atmospheres_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kAtmosphere)));
+    p.gliders_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kGlider)));
+    const double elapsed_s = std::chrono::duration<double>(now - started_).count();
+    p.runs_per_s(elapsed_s > 0 ? static_cast<double>(coordinator_.done() - started_done_) / elapsed_s : 0.0);
     p.complete(complete);
     p.output_dir(out_dir_);
+    const auto missing = coordinator_.waiting_for();
+    p.waiting_for(missing ? farm::role_name(*missing) : "");
+    p.integrity_errors(static_cast<std::uint32_t>(coordinator_.integrity_errors()));
+    p.dropped(drops_.total());
     progress_.write(p);
     const int decile = static_cast<int>(10 * p.runs_done() / std::max<std::uint32_t>(1, p.runs_total()));
     if (decile != last_decile_) {
       last_decile_ = decile;
-      spdlog::info("progress: {}/{} runs, {:.1f} runs/s, {} workers alive", p.runs_done(), p.runs_total(), p.runs_per_s(),
-                   p.workers_alive());
+      spdlog::info("progress: {}/{} runs, {:.1f} runs/s, {} workers, {} gliders, {} atmospheres alive", p.runs_done(),
+                   p.runs_total(), p.runs_per_s(), p.workers_alive(), p.gliders_alive(), p.atmospheres_alive());
     }
   }
 
   dds::ServiceContext& ctx_;
   const FarmOptions options_;
   const std::string out_dir_;
-  const std::string farm_id_;
-  std::mutex mutex_;
-  experiment::SweepOutputs outputs_;
-  std::vector<std::vector<bool>> done_;
-  std::size_t done_count_ = 0;
-  std::size_t started_done_ = 0;
-  std::size_t ignored_ = 0;
-  std::deque<RunKey> pending_;
-  std::map<std::string, WorkerState> worker_state_;
-  std::map<std::string, std::string> writer_to_worker_;
-  std::set<std::string> seen_workers_;
-  std::set<std::string> contributors_;  ///< workers whose results were counted (this farm's life)
-  std::uint64_t next_order_id_ = 1;
+  farm::Coordinator coordinator_;
+  std::size_t same_ = 0;
   Clock::time_point started_;
+  std::size_t started_done_ = 0;
   Clock::time_point last_progress_{};
+  Clock::time_point waiting_logged_{};
+  std::optional<farm::Role> waiting_for_;
   int last_decile_ = -1;
-  dds::DropLog drops_{"farm input"};
+  dds::DropLog drops_;
+  dds::Inbox<Item> inbox_{ctx_.stop};
   experiment::RunLog log_;
-  dds::Writer<msg::WorkOrder> orders_;
-  dds::Writer<msg::SweepProgress> progress_;
-  // Readers last: destroyed first.
-  dds::Reader<msg::WorkerStatus> workers_;
-  dds::Reader<msg::RunResult> results_;
+  dds::Presence presence_;
+  dds::RoutedWriter<sweep::WorkOrder> orders_;
+  dds::Writer<sweep::SweepProgress> progress_;
+  // Readers last: destroyed first, before the state their callbacks touch.
+  dds::PresenceWatch watch_;
+  dds::Reader<sweep::RunResults> results_;
 };
 
 }  // namespace
@@ -274,13 +266,28 @@ int main(int argc, char** argv) {
   updraft::dds::ServiceOptions options;
   FarmOptions farm;
   bool no_plots = false;
+  unsigned timeout_s = 30;
   CLI::App app{"updraft-farm: coordinates a sweep over the workers on the DDS domain"};
   updraft::dds::add_service_options(app, options);
   app.add_option("--out", farm.out_dir, "output folder (default out/<experiment name>); its state lives in <out>.state");
-  app.add_option("--chunk", farm.chunk, "runs per work order")->capture_default_str()->check(CLI::Range(1u, 10000u));
+  app.add_option("--chunk", farm.coordinator.chunk, "runs per work order (rounded down to a multiple of the worker's lanes)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 65536u));
+  app.add_option("--depth", farm.coordinator.orders_per_worker, "orders outstanding per worker")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 4u));
+  app.add_option("--order-timeout-s", timeout_s, "least time before an order without results is re-issued")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 86400u));
+  unsigned await_s = 10;
+  app.add_option("--await-workers", farm.await_workers, "hand out no work before this many workers are alive ...")
+      ->capture_default_str();
+  app.add_option("--await-s", await_s, "... or this many seconds have passed")->capture_default_str()->check(CLI::Range(0u, 3600u));
   app.add_flag("--no-plots", no_plots, "skip the PNG plots");
   CLI11_PARSE(app, argc, argv);
+  farm.await_for = std::chrono::seconds(await_s);
   farm.plots = !no_plots;
+  farm.coordinator.min_order_timeout = std::chrono::seconds(timeout_s);
   return updraft::dds::run_service("updraft-farm", options,
                                    [&](updraft::dds::ServiceContext& ctx) { return Farm(ctx, farm).run(); });
 }

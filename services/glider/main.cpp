@@ -1,6 +1,6 @@
-// updraft-glider: flies through the air samples (steady glide and sensor models) and
-// publishes what the aircraft measures, into the requesting worker's partition. It never
-// forwards the air's truth.
+// updraft-glider: steady glide and sensors. Sweep mode: flies each order's air and pushes
+// what the aircraft measures (with the teacher values of training) to the worker of its
+// route. Live mode: flies a route step by step through the air the atmosphere reports.
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -10,6 +10,7 @@
 #include <thread>
 #include <memory>
 
+#include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
@@ -21,63 +22,69 @@ namespace {
 
 namespace dds = updraft::dds;
 namespace msg = updraft::msg;
+namespace sweep = updraft::sweep;
+namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 
+/// Sweep mode: flies each air batch routed through this instance and pushes what the
+/// aircraft measures, with the teacher values, to the worker the route names.
 class Glider {
  public:
   explicit Glider(dds::ServiceContext& ctx)
-      : ctx_(ctx), air_(ctx.participant, [this](const msg::AirBatch& b, const auto& info) { on_air(b, info); }) {}
+      : ctx_(ctx),
+        presence_(ctx.participant, farm::Role::kGlider, ctx.name, ctx.sweep_id),
+        states_(ctx.participant, "worker"),
+        air_(
+            ctx.participant,
+            [this](const sweep::AirBatch& b, const auto& info) {
+              if (drops_.admit(dds::check(b, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "an air batch") &&
+                  drops_.admit(destination(b.route()), info, "an air batch")) {
+                inbox_.push(b);
+              }
+            },
+            {dds::partition_of("glider", ctx.instance)}) {}
 
   int run() {
-    inbox_.serve([this](const msg::AirBatch& b) { fly(b); });
+    inbox_.serve([this](const sweep::AirBatch& b) { fly(b); },
+                 [this] {
+                   presence_.assert_alive();
+                   states_.release_unmatched();
+                 });
     spdlog::info("flew {} air batches, dropped {}", flown_, drops_.total());
     return 0;
   }
 
  private:
-  /// The writer into a worker's partition, made on first use.
-  dds::Writer<msg::FlightStateBatch>& writer_for(const std::string& requester) {
-    auto& w = writers_[requester];
-    if (!w) w = std::make_unique<dds::Writer<msg::FlightStateBatch>>(ctx_.participant, std::vector{dds::worker_partition(requester)});
-    return *w;
+  dds::Refusal destination(const sweep::OrderRoute& route) const {
+    if (route.glider() != ctx_.instance) return fmt::format("routed through glider {}, this is {}", route.glider(), ctx_.instance);
+    return std::nullopt;
   }
 
-  void on_air(const msg::AirBatch& b, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (auto why = dds::check(b, ctx_.spec, ctx_.sweep_id)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped an air batch from writer {}: {}", dds::writer_id(info), *why);
-      return;
-    }
-    inbox_.push(b);
-  }
-
-  void fly(const msg::AirBatch& b) {
-    const experiment::RunKey key{b.alpha_index(), b.run_index()};
-    const experiment::AirSet air{b.vertical_air_m_s(), b.horizontal_air_m_s()};
-    const auto measured = experiment::fly(ctx_.spec, key, dds::dataset_of(b.dataset()), air);
-    msg::FlightStateBatch out;
+  void fly(const sweep::AirBatch& b) {
+    sweep::FlightStateBatch& out = out_;  // reused: its arrays keep their capacity
     out.sweep_id(ctx_.sweep_id);
-    out.requester(b.requester());
-    out.request_id(b.request_id());
-    out.alpha_index(b.alpha_index());
-    out.run_index(b.run_index());
-    out.dataset(b.dataset());
-    out.window(ctx_.spec.features.window);
-    dds::fill_states(out, measured);
-    if (!writer_for(b.requester()).write(out)) {
-      spdlog::warn("flight states for request {} of {} not written (reader lagging)", b.request_id(), b.requester());
+    out.route(b.route());
+    out.order_id(b.order_id());
+    out.runs(b.runs());
+    out.control_alphas(b.control_alphas());
+    dds::fill_flight(out, b, ctx_.spec);
+    if (!states_.write(b.route().worker(), out)) {
+      spdlog::warn("flight states for order {} not written; the farm re-issues it when overdue", b.order_id());
       return;
     }
     ++flown_;
   }
 
   dds::ServiceContext& ctx_;
-  dds::DropLog drops_{"air batches"};
+  dds::DropLog drops_;
   std::uint64_t flown_ = 0;
-  dds::Inbox<msg::AirBatch> inbox_{ctx_.stop};
-  std::map<std::string, std::unique_ptr<dds::Writer<msg::FlightStateBatch>>> writers_;
-  dds::Reader<msg::AirBatch> air_;  // last: destroyed first
+  dds::Inbox<sweep::AirBatch> inbox_{ctx_.stop};
+  dds::Presence presence_;
+  sweep::FlightStateBatch out_;
+  dds::RoutedWriter<sweep::FlightStateBatch> states_;
+  dds::Reader<sweep::AirBatch> air_;  // last: destroyed first
 };
 
 struct LiveOptions {
@@ -100,7 +107,7 @@ class LiveGlider {
                 {0.0, 0.0, o.start_north_m, ctx.spec.proto.live().start_altitude_m(), 0.0, 0.0}),
         positions_(ctx.participant),
         states_(ctx.participant),
-        air_(ctx.participant, [this](const msg::LiveAir& a, const auto&) { on_air(a); }) {
+        air_(ctx.participant, [this](const msg::LiveAir& a, const auto& info) { on_air(a, info); }) {
     if (!ctx.spec.aircraft.covers(updraft::deg_to_rad(o.alpha_deg))) {
       throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
     }
@@ -154,11 +161,8 @@ class LiveGlider {
   }
 
  private:
-  void on_air(const msg::LiveAir& a) {
-    if (a.aircraft_id() != options_.aircraft_id || !std::isfinite(a.vertical_m_s()) || std::abs(a.vertical_m_s()) > 50 ||
-        !std::isfinite(a.wind_east_m_s()) || !std::isfinite(a.wind_north_m_s())) {
-      return;
-    }
+  void on_air(const msg::LiveAir& a, const eprosima::fastdds::dds::SampleInfo& info) {
+    if (!drops_.admit(dds::check(a), info, "live air") || a.aircraft_id() != options_.aircraft_id) return;
     {
       std::lock_guard lock(mutex_);
       answers_[a.step()] = {a.vertical_m_s(), a.wind_east_m_s(), a.wind_north_m_s()};
@@ -182,6 +186,7 @@ class LiveGlider {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::uint32_t, physics::AirAt> answers_;
+  dds::DropLog drops_;
   dds::Writer<msg::GliderPosition> positions_;
   dds::Writer<msg::LiveFlightState> states_;
   dds::Reader<msg::LiveAir> air_;  // last: destroyed first

@@ -6,28 +6,30 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <mutex>
-#include <sstream>
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "experiment/config.h"
-#include "util/process.h"
 #include "util/progress.h"
-#include "util/shm.h"
+#include "util/subprocess.h"
 
 namespace updraft::cli {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
 struct Child {
   std::string name;
+  std::vector<std::string> argv;
   std::string log;
-  int pid = -1;
-  bool exited = false;
-  int code = 0;
+  bool is_farm = false;
+  std::unique_ptr<Subprocess> process;
+  RestartBudget budget;
+  std::optional<Clock::time_point> restart_at;
 };
 
 std::string tail_of(const std::string& path, std::size_t lines) {
@@ -37,6 +39,18 @@ std::string tail_of(const std::string& path, std::size_t lines) {
   std::string out;
   for (std::size_t i = all.size() > lines ? all.size() - lines : 0; i < all.size(); ++i) out += "  " + all[i] + "\n";
   return out;
+}
+
+void start(Child& c) {
+  SpawnOptions o;
+  o.output = SpawnOptions::Output::kLogFile;
+  o.log_file = c.log;
+  c.process = std::make_unique<Subprocess>(c.argv, o);
+  c.restart_at.reset();
+}
+
+std::string describe_exit(int code) {
+  return code > 128 ? fmt::format("signal {} ({})", code - 128, strsignal(code - 128)) : fmt::format("code {}", code);
 }
 
 }  // namespace
@@ -51,43 +65,44 @@ int run_distributed(const RunOptions& options) {
   fs::create_directories(logs);
   const std::string bin = executable_dir();
 
-  std::vector<std::string> common{options.experiment, "--domain", std::to_string(domain), "--qos", qos};
   std::vector<Child> children;
-  auto start = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
-    std::vector<std::string> argv{bin + "/" + exe};
-    argv.insert(argv.end(), common.begin(), common.end());
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    Child c{name, logs + "/" + name + ".log"};
+  auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
+    Child c{name, {bin + "/" + exe, options.experiment, "--domain", std::to_string(domain), "--qos", qos, "--name", name},
+            logs + "/" + name + ".log", exe == "updraft-farm", nullptr, RestartBudget(options.restarts), std::nullopt};
+    c.argv.insert(c.argv.end(), extra.begin(), extra.end());
     fs::remove(c.log);
-    c.pid = spawn_process(argv, {c.log});
-    children.push_back(c);
+    children.push_back(std::move(c));
   };
+  // The farm waits (up to 10 s) for the workers started here, so that all share the sweep.
+  std::vector<std::string> farm_args{"--out", out_dir, "--await-workers", std::to_string(options.workers)};
+  if (!options.plots) farm_args.push_back("--no-plots");
+  if (options.chunk > 0) farm_args.insert(farm_args.end(), {"--chunk", std::to_string(options.chunk)});
+  add("farm", "updraft-farm", farm_args);
+  for (unsigned i = 0; i < options.atmospheres; ++i) add(fmt::format("atmosphere-{}", i + 1), "updraft-atmosphere", {});
+  for (unsigned i = 0; i < options.gliders; ++i) add(fmt::format("glider-{}", i + 1), "updraft-glider", {});
+  for (unsigned i = 0; i < options.workers; ++i) {
+    add(fmt::format("{}-w{}", spec.name(), i + 1), "updraft-worker", {"--lanes", std::to_string(options.lanes)});
+  }
 
   // Progress comes from the farm over DDS, like any other tool would read it.
   dds::Participant participant(domain, qos, "updraft-run");
   std::mutex progress_mutex;
-  msg::SweepProgress latest;
+  sweep::SweepProgress latest;
   bool have_progress = false;
   const std::string sweep_id = dds::sweep_id_of(spec);
-  dds::Reader<msg::SweepProgress> progress(participant, [&](const msg::SweepProgress& p, const auto&) {
+  dds::Reader<sweep::SweepProgress> progress(participant, [&](const sweep::SweepProgress& p, const auto&) {
     if (p.sweep_id() != sweep_id) return;
     std::lock_guard lock(progress_mutex);
     latest = p;
     have_progress = true;
   });
 
-  std::vector<std::string> farm_args{"--out", out_dir};
-  if (!options.plots) farm_args.push_back("--no-plots");
-  start("farm", "updraft-farm", farm_args);
-  start("atmosphere", "updraft-atmosphere", {});
-  start("glider", "updraft-glider", {});
-  for (unsigned i = 0; i < options.workers; ++i) {
-    start(fmt::format("worker-{}", i + 1), "updraft-worker", {"--name", fmt::format("{}-w{}", spec.name(), i + 1)});
-  }
-  spdlog::info("sweep {}: farm, atmosphere, glider and {} workers on DDS domain {}; logs in {}", spec.name(),
-               options.workers, domain, logs);
+  for (auto& c : children) start(c);
+  spdlog::info("sweep {}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {}; logs in {}", spec.name(),
+               options.atmospheres, options.gliders, options.workers, domain, logs);
 
   ProgressBar bar("sweep " + spec.name());
+  std::string waiting_for;
   int result = -1;
   std::string failure;
   while (result < 0) {
@@ -95,55 +110,74 @@ int run_distributed(const RunOptions& options) {
       result = 130;
       break;
     }
+    const auto now = Clock::now();
     for (auto& c : children) {
-      if (c.exited || !reap_process(c.pid, c.code)) continue;
-      c.exited = true;
-      if (c.name == "farm") {
-        result = c.code;
-        if (c.code != 0) failure = fmt::format("farm exited with {}:\n{}", c.code, tail_of(c.log, 8));
+      if (c.restart_at) {
+        if (now >= *c.restart_at) {
+          std::ofstream(c.log, std::ios::app) << fmt::format("--- updraft run: restart {} of {}\n", c.budget.restarts(), c.name);
+          start(c);
+        }
+        continue;
+      }
+      if (c.process->running()) continue;
+      const int code = *c.process->exit_code();
+      if (c.is_farm && (code == 0 || code == 3)) {  // done (3: done, with integrity errors)
+        result = code;
+        if (code == 3) failure = fmt::format("the farm found integrity errors:\n{}", tail_of(c.log, 8));
+        break;
+      }
+      const auto d = c.budget.on_exit(code, now);
+      bar.interrupt();
+      if (d.restart) {
+        spdlog::warn("{} exited with {}; {}", c.name, describe_exit(code), d.why);
+        c.restart_at = d.at;
       } else {
-        result = c.code == 0 ? 1 : c.code;
-        failure = fmt::format("{} exited early with {}:\n{}", c.name, c.code, tail_of(c.log, 8));
+        result = code == 0 ? 1 : code;
+        failure = fmt::format("{} exited with {} and is not restarted: {}. Its last lines:\n{}", c.name, describe_exit(code),
+                              d.why, tail_of(c.log, 8));
+        break;
       }
     }
     std::lock_guard lock(progress_mutex);
+    if (have_progress && latest.waiting_for() != waiting_for) {
+      waiting_for = latest.waiting_for();
+      bar.interrupt();
+      if (waiting_for.empty()) {
+        spdlog::info("sweep {}: going on", spec.name());
+      } else {
+        spdlog::warn("sweep {}: waiting for the {} (none alive)", spec.name(), waiting_for);
+      }
+    }
     if (have_progress) {
-      bar.update(latest.runs_done(), latest.runs_total(), fmt::format(" workers {}", latest.workers_alive()));
+      std::string extra = fmt::format(" workers {}", latest.workers_alive());
+      if (!latest.waiting_for().empty()) extra += fmt::format(", waiting for the {}", latest.waiting_for());
+      bar.update(latest.runs_done(), latest.runs_total(), extra);
     }
   }
   bar.finish();
 
-  // Orderly stop: SIGTERM, then SIGKILL whatever is still there after 10 s.
+  // Stop everything at once: SIGTERM to all, then SIGKILL what is left after 10 s.
   for (auto& c : children) {
-    if (!c.exited) kill(c.pid, SIGTERM);
+    if (c.process) c.process->signal(SIGTERM);
   }
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  bool any_killed = false;
+  const auto deadline = Clock::now() + 10s;
   for (auto& c : children) {
-    while (!c.exited && !reap_process(c.pid, c.code)) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        spdlog::warn("{} did not stop; killing it", c.name);
-        kill(c.pid, SIGKILL);
-        c.code = wait_process(c.pid);
-        break;
-      }
-      std::this_thread::sleep_for(20ms);
+    if (!c.process) continue;
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (c.process->wait(std::max(left, 0ms)) < 0) {
+      spdlog::warn("{} did not stop; killing it", c.name);
+      c.process->signal(SIGKILL);
+      c.process->wait(10s);
     }
-    c.exited = true;
-    if (c.code > 128) any_killed = true;
   }
-  // A process that died by a signal leaves its shared-memory segments behind.
-  if (any_killed) {
-    if (const std::string fastdds = find_on_path("fastdds"); !fastdds.empty()) {
-      wait_process(spawn_process({fastdds, "shm", "clean"}, {logs + "/shm-clean.log"}));
-    } else {
-      spdlog::warn("fastdds (fastdds-tools) not found; removing unused shared-memory files only");
-    }
-    remove_unused_fastdds_shm_files();
-  }
-  if (result == 0) {
+  unsigned restarts = 0;
+  for (const auto& c : children) restarts += c.budget.restarts();
+  if (result == 0 && restarts == 0) {
     fs::remove_all(logs);
     spdlog::info("sweep {} done; results in {}", spec.name(), out_dir);
+  } else if (result == 0) {
+    spdlog::info("sweep {} done after {} restart(s); results in {}; logs of the restarted children kept in {}", spec.name(),
+                 restarts, out_dir, logs);
   } else if (result == 130) {
     spdlog::warn("interrupted; finished runs are kept in {}.state (run again to resume); logs in {}", out_dir, logs);
   } else {

@@ -1,9 +1,13 @@
 #pragma once
 /// `updraft run`: the whole distributed sweep on this machine, as child processes talking
-/// over DDS; progress read from the farm's topic; everything stopped at the end or on Ctrl-C.
+/// over DDS, supervised: a child that exits is restarted (same name, new instance) with a
+/// back-off and a bound on restarts per minute; the farm resumes from its run log. Progress
+/// is read from the farm's topic; Ctrl-C stops everything at once.
 
 #include <optional>
 #include <string>
+
+#include "util/supervisor.h"
 
 namespace updraft::cli {
 
@@ -11,12 +15,18 @@ struct RunOptions {
   std::string experiment;
   std::string out_dir;
   unsigned workers = 2;
+  unsigned gliders = 1;
+  unsigned atmospheres = 1;
+  unsigned lanes = 1;
+  unsigned chunk = 0;  ///< 0: the farm's default
   std::optional<int> domain;
   std::string qos;
   bool plots = true;
+  RestartPolicy restarts;
 };
 
-/// Returns the process exit code: 0 done, 130 interrupted, else the failing child's code.
+/// Returns the process exit code: 0 done, 130 interrupted, 3 integrity errors, else the
+/// code of the child whose restarts ran out.
 int run_distributed(const RunOptions& options);
 
 }  // namespace updraft::cli

@@ -17,7 +17,7 @@
 #include "experiment/sweep.h"
 #include "learning/classifier.h"
 #include "util/error.h"
-#include "util/process.h"
+#include "util/subprocess.h"
 
 namespace updraft::cli {
 namespace fs = std::filesystem;
@@ -89,14 +89,17 @@ int run_live(const LiveOptions& options) {
   std::vector<std::string> common{options.experiment, "--domain", std::to_string(domain), "--qos", qos};
   auto start = [&](const std::string& name, std::vector<std::string> argv) {
     argv.insert(argv.begin() + 1, common.begin(), common.end());
-    return spawn_process(argv, {logs + "/" + name + ".log"});
+    SpawnOptions o;
+    o.output = SpawnOptions::Output::kLogFile;
+    o.log_file = logs + "/" + name + ".log";
+    return std::make_unique<Subprocess>(argv, o);
   };
-  const int atmosphere = start("atmosphere", {bin + "/updraft-atmosphere", "--live"});
+  auto atmosphere = start("atmosphere", {bin + "/updraft-atmosphere", "--live"});
   std::vector<std::string> detector_args{bin + "/updraft-detector", "--model", model_path};
   if (options.ros_naming) detector_args.push_back("--ros-naming");
-  const int detector = start("detector", detector_args);
+  auto detector = start("detector", detector_args);
   if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);
-  std::vector<int> gliders;
+  std::vector<std::unique_ptr<Subprocess>> gliders;
   for (unsigned i = 0; i < options.gliders; ++i) {
     const std::string id = fmt::format("g{}", i + 1);
     gliders.push_back(start(id, {bin + "/updraft-glider", "--live", "--aircraft-id", id, "--alpha-deg",
@@ -106,17 +109,16 @@ int run_live(const LiveOptions& options) {
   spdlog::info("live: {} glider(s) at alpha {} deg, model {}; logs in {}", options.gliders, model.provenance.alpha_deg,
                model.model_id, logs);
   int failed = 0;
-  for (int pid : gliders) {
-    int code = 0;
-    while (!reap_process(pid, code)) {
-      if (stop.wait_for(100ms)) kill(pid, SIGTERM);
+  for (auto& g : gliders) {
+    while (g->running()) {
+      if (stop.wait_for(100ms)) g->signal(SIGTERM);
     }
-    failed += code != 0 ? 1 : 0;
+    failed += *g->exit_code() != 0 ? 1 : 0;
   }
   // The last detections are on their way: wait until none came for a second (10 s at most).
   for (int i = 0; i < 100 && std::chrono::steady_clock::now() - last_detection < 1s; ++i) std::this_thread::sleep_for(100ms);
-  for (int pid : {atmosphere, detector}) kill(pid, SIGTERM);
-  for (int pid : {atmosphere, detector}) wait_process(pid);
+  for (auto* p : {atmosphere.get(), detector.get()}) p->signal(SIGTERM);
+  for (auto* p : {atmosphere.get(), detector.get()}) p->stop(10s);
   if (stop.stop_requested()) return 130;
   if (failed) {
     spdlog::error("{} glider(s) failed; logs in {}", failed, logs);
@@ -165,7 +167,10 @@ int run_live(const LiveOptions& options) {
   if (options.plots && !tracks.empty()) {
     const std::string script = std::string(UPDRAFT_SOURCE_DIR) + "/scripts/plot_live.py";
     const std::string first = (fs::path(out_dir) / fmt::format("flight_{}.csv", tracks.begin()->first)).string();
-    if (wait_process(spawn_process({"/usr/bin/python3", script, first}, {logs + "/plot.log"})) != 0) {
+    SpawnOptions o;
+    o.output = SpawnOptions::Output::kLogFile;
+    o.log_file = logs + "/plot.log";
+    if (Subprocess({"/usr/bin/python3", script, first}, o).wait(std::chrono::minutes(5)) != 0) {
       spdlog::warn("plotting failed; see {}/plot.log", logs);
     }
   }

@@ -83,7 +83,15 @@ int main(int argc, char** argv) {
   run_options.experiment = kDefaultExperiment;
   bool run_no_plots = false;
   run->add_option("experiment", run_options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
-  run->add_option("--workers", run_options.workers, "worker processes")->capture_default_str()->check(CLI::Range(1u, 256u));
+  run->add_option("--workers", run_options.workers, "worker processes kept alive")->capture_default_str()->check(CLI::Range(1u, 256u));
+  run->add_option("--gliders", run_options.gliders, "glider processes")->capture_default_str()->check(CLI::Range(1u, 64u));
+  run->add_option("--atmospheres", run_options.atmospheres, "atmosphere processes")->capture_default_str()->check(CLI::Range(1u, 64u));
+  run->add_option("--lanes", run_options.lanes, "runs each worker trains together")->capture_default_str()->check(CLI::Range(1u, 4096u));
+  run->add_option("--chunk", run_options.chunk, "runs per work order (default: the farm's)")->check(CLI::Range(1u, 65536u));
+  unsigned max_restarts = run_options.restarts.max_restarts_per_minute;
+  run->add_option("--max-restarts", max_restarts, "restarts of one child per minute before giving up")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1000u));
   run->add_option("--out", run_options.out_dir, "output folder (default out/<experiment name>)");
   run->add_option("--domain", run_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
@@ -124,6 +132,7 @@ int main(int argc, char** argv) {
     }
     if (*run) {
       run_options.plots = !run_no_plots;
+      run_options.restarts.max_restarts_per_minute = max_restarts;
       return updraft::cli::run_distributed(run_options);
     }
     std::signal(SIGINT, on_signal);

@@ -1,235 +1,164 @@
-// updraft-worker: takes the work orders addressed to it, requests each run's data through
-// the atmosphere and the glider, trains and evaluates the network, publishes run results.
+// updraft-worker: trains and evaluates the runs that reach it. The glider pushes each order's
+// flight states (with the teacher values) into this instance's partition; farm::WorkerBook
+// keeps the orders and control sets; results go to the farm of each order's route. The
+// worker asks for nothing and joins nothing.
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
-#include <deque>
-#include <map>
-#include <optional>
-#include <set>
+#include <variant>
 
+#include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "farm/worker_book.h"
 
 namespace {
 
 namespace dds = updraft::dds;
-namespace msg = updraft::msg;
+namespace sweep = updraft::sweep;
+namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
-namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
-using experiment::DataSet;
-using experiment::RunKey;
 
 struct WorkerOptions {
-  std::string name;
-  unsigned prefetch = 4;
-};
-
-/// Data asked for and not yet complete.
-struct Pending {
-  RunKey key;
-  DataSet set = DataSet::kTraining;
-  Clock::time_point sent;
-  std::optional<std::vector<double>> vertical_m_s;  // the truth, teacher of the training set
-  std::optional<std::vector<physics::FlightMeasurement>> measured;
-  bool complete() const { return vertical_m_s && measured; }
+  unsigned lanes = 1;
 };
 
 class Worker {
  public:
   Worker(dds::ServiceContext& ctx, const WorkerOptions& options)
       : ctx_(ctx),
-        id_(options.name.empty() ? dds::default_process_id() : options.name),
-        prefetch_(std::max(1u, options.prefetch)),
-        presence_(ctx.participant),
-        requests_(ctx.participant),
-        results_(ctx.participant),
-        flights_(ctx.participant, [this](const msg::FlightStateBatch& b, const auto& info) { on_flight(b, info); },
-                 {dds::worker_partition(id_)}),
-        air_(ctx.participant, [this](const msg::AirBatch& b, const auto& info) { on_air(b, info); }),
-        orders_(ctx.participant, [this](const msg::WorkOrder& o, const auto& info) { on_order(o, info); }) {
-    msg::WorkerStatus status;
-    status.worker_id(id_);
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    status.host(host);
-    status.pid(static_cast<std::uint32_t>(getpid()));
-    status.sweep_id(ctx.sweep_id);
-    if (!presence_.write(status)) throw std::runtime_error("cannot announce the worker");
-    spdlog::info("worker {} ready", id_);
+        lanes_(std::max(1u, options.lanes)),
+        presence_(ctx.participant, farm::Role::kWorker, ctx.name, ctx.sweep_id, lanes_),
+        results_(ctx.participant, "farm"),
+        watch_(ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); }),
+        flights_(
+            ctx.participant,
+            [this](const sweep::FlightStateBatch& b, const auto& info) {
+              if (drops_.admit(dds::check(b, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info,
+                               "a flight-state batch") &&
+                  drops_.admit(destination(b.route()), info, "a flight-state batch")) {
+                inbox_.push(dds::order_data_of(b));
+              }
+            },
+            {dds::partition_of("worker", ctx.instance)}) {
+    spdlog::info("worker {} ready ({} lane(s))", ctx.name, lanes_);
   }
 
   int run() {
+    idle_since_ = Clock::now();
     while (!ctx_.stop.stop_requested()) {
-      // Liveliness is asserted by the loop that does the work: a hung worker is a dead one.
-      presence_.assert_liveliness();
-      if (!step()) ctx_.stop.wait_for(200ms);
+      presence_.assert_alive();
+      for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
+      bool worked = false;
+      while (auto order = book_.next()) {
+        if (!compute(*order)) break;
+        worked = true;
+      }
+      results_.release_unmatched();
+      if (worked) idle_since_ = Clock::now();
+      log_absence();
+      ctx_.stop.wait_for(200ms);
     }
-    spdlog::info("worker {}: {} runs done; dropped {} samples", id_, runs_done_, drops_.total());
+    spdlog::info("worker {}: {} runs done; dropped {} samples", ctx_.name, runs_done_, drops_.total());
     return 0;
   }
 
  private:
-  /// One unit of progress; false when there was nothing to do but wait.
-  bool step() {
-    std::optional<RunKey> ready;
-    std::vector<std::pair<std::uint64_t, Pending>> to_send;
-    std::vector<physics::FlightMeasurement> measured;
-    std::vector<double> truth;
-    std::vector<physics::FlightMeasurement> control;
-    {
-      std::lock_guard lock(mutex_);
-      // Keep `prefetch_` runs' data on the way, so training never waits on the network.
-      while (active_.size() < prefetch_ && !queue_.empty()) {
-        const RunKey key = queue_.front();
-        queue_.pop_front();
-        active_.push_back(key);
-        to_send.push_back(new_request(key, DataSet::kTraining));
-        if (!control_.count(key.alpha_index) && !control_requested_.count(key.alpha_index)) {
-          control_requested_.insert(key.alpha_index);
-          to_send.push_back(new_request({key.alpha_index, 0}, DataSet::kControl));
-        }
-      }
-      // Ask again for what has not come back (a request written before the atmosphere
-      // matched is lost; answers are idempotent).
-      const auto now = Clock::now();
-      for (auto& [id, p] : pending_) {
-        if (now - p.sent > 3s) {
-          p.sent = now;
-          to_send.emplace_back(id, p);
-        }
-      }
-      if (!active_.empty()) {
-        const RunKey head = active_.front();
-        auto it = training_ready_.find(key_of(head));
-        auto ct = control_.find(head.alpha_index);
-        if (it != training_ready_.end() && ct != control_.end()) {
-          ready = head;
-          active_.pop_front();
-          truth = std::move(it->second.first);
-          measured = std::move(it->second.second);
-          training_ready_.erase(it);
-          control = ct->second;
-        }
-      }
-    }
-    for (auto& [id, p] : to_send) send_request(id, p);
-    if (!ready) return !to_send.empty();
+  using Item = std::variant<dds::PresenceEvent, farm::OrderData>;
 
-    const auto classifier = experiment::train_run(ctx_.spec, *ready, truth, measured);
-    msg::RunResult result;
-    result.sweep_id(ctx_.sweep_id);
-    result.worker_id(id_);
-    result.alpha_index(static_cast<std::uint32_t>(ready->alpha_index));
-    result.run_index(ready->run_index);
-    result.outputs(experiment::evaluate_run(classifier, control));
-    while (!results_.write(result)) {
-      if (ctx_.stop.stop_requested()) return true;
-      spdlog::warn("run result ({}, {}) not written yet (coordinator lagging); retrying", ready->alpha_index, ready->run_index);
+  dds::Refusal destination(const sweep::OrderRoute& route) const {
+    if (route.worker() != ctx_.instance) return fmt::format("addressed to worker {}, this is {}", route.worker(), ctx_.instance);
+    return std::nullopt;
+  }
+
+  void handle(const dds::PresenceEvent& e) {
+    const auto now = Clock::now();
+    switch (e.kind) {
+      case dds::PresenceEvent::Kind::kSeen: presence_book_.seen(e.member, now); break;
+      case dds::PresenceEvent::Kind::kAlive: presence_book_.alive(e.member.instance, now); break;
+      case dds::PresenceEvent::Kind::kLost: {
+        const farm::Member* m = presence_book_.find(e.member.instance);
+        if (presence_book_.lost(e.member.instance, now) == farm::PresenceBook::Change::kLost && m &&
+            m->role == farm::Role::kFarm) {
+          const std::size_t dropped = book_.forget_farm(m->instance);
+          spdlog::warn("farm {} lost; {} of its orders dropped", farm::describe(*m), dropped);
+        }
+        break;
+      }
     }
-    ++runs_done_;
+  }
+
+  void handle(farm::OrderData& o) {
+    if (book_.accept(std::move(o)) == farm::WorkerBook::Intake::kDuplicate) ++duplicates_;
+  }
+
+  /// Trains and evaluates an order lane group by lane group, asserting liveliness between
+  /// groups; false when a stop was requested.
+  bool compute(const farm::OrderData& o) {
+    sweep::RunResults out;
+    out.sweep_id(ctx_.sweep_id);
+    out.route().farm(o.farm);
+    out.route().atmosphere(o.atmosphere);
+    out.route().glider(o.glider);
+    out.route().worker(ctx_.instance);
+    out.order_id(o.order_id);
+    out.runs(dds::refs_of(o.runs));
+    out.grid_points(static_cast<std::uint32_t>(ctx_.spec.w_eval_m_s.size()));
+    for (std::size_t from = 0; from < o.runs.size(); from += lanes_) {
+      if (ctx_.stop.stop_requested()) return false;
+      presence_.assert_alive();
+      std::vector<experiment::RunData> group;
+      for (std::size_t i = from; i < std::min(o.runs.size(), from + lanes_); ++i) {
+        group.push_back({o.runs[i], &o.teacher_m_s[i], &o.flown[i], book_.control(o.runs[i].alpha_index)});
+      }
+      for (auto& y : experiment::train_and_evaluate(ctx_.spec, group)) {
+        out.outputs().insert(out.outputs().end(), y.begin(), y.end());
+      }
+    }
+    if (!results_.write(o.farm, out)) spdlog::warn("results of order {} not written; the farm re-issues it when overdue", o.order_id);
+    runs_done_ += o.runs.size();
     return true;
   }
 
-  static std::uint64_t key_of(const RunKey& k) { return (static_cast<std::uint64_t>(k.alpha_index) << 32U) | k.run_index; }
-
-  std::pair<std::uint64_t, Pending> new_request(const RunKey& key, DataSet set) {
-    const std::uint64_t id = next_request_id_++;
-    Pending p{key, set, Clock::now(), std::nullopt, std::nullopt};
-    pending_[id] = p;
-    return {id, p};
-  }
-
-  void send_request(std::uint64_t id, const Pending& p) {
-    msg::DatasetRequest r;
-    r.sweep_id(ctx_.sweep_id);
-    r.requester(id_);
-    r.request_id(id);
-    r.alpha_index(static_cast<std::uint32_t>(p.key.alpha_index));
-    r.run_index(p.key.run_index);
-    r.dataset(p.set == DataSet::kControl ? msg::DATASET_CONTROL : msg::DATASET_TRAINING);
-    if (!requests_.write(r)) spdlog::warn("dataset request {} not written; will retry", id);
-  }
-
-  /// Moves a request whose truth and measurements are both in to its destination.
-  void complete_locked(std::uint64_t id) {
-    auto it = pending_.find(id);
-    if (it == pending_.end() || !it->second.complete()) return;
-    Pending& p = it->second;
-    if (p.set == DataSet::kControl) {
-      control_[p.key.alpha_index] = std::move(*p.measured);
-      control_requested_.erase(p.key.alpha_index);
+  /// Idle for a while: say what the sweep is missing, and since when.
+  void log_absence() {
+    const auto now = Clock::now();
+    if (now - idle_since_ < 5s || now - absence_logged_ < 10s) return;
+    absence_logged_ = now;
+    std::string missing;
+    for (farm::Role r : {farm::Role::kFarm, farm::Role::kAtmosphere, farm::Role::kGlider}) {
+      if (presence_book_.alive_count(r) > 0) continue;
+      const auto since = presence_book_.absent_since(r);
+      missing += fmt::format("{}{} (none alive{})", missing.empty() ? "" : ", ", farm::role_name(r),
+                             since ? fmt::format(" for {:.0f} s", std::chrono::duration<double>(now - *since).count()) : " yet");
+    }
+    const double idle_s = std::chrono::duration<double>(now - idle_since_).count();
+    if (!missing.empty()) {
+      spdlog::warn("worker {}: no work for {:.0f} s; waiting for {}", ctx_.name, idle_s, missing);
+    } else if (book_.waiting() > 0) {
+      spdlog::warn("worker {}: {} order(s) wait for their control set", ctx_.name, book_.waiting());
     } else {
-      training_ready_[key_of(p.key)] = {std::move(*p.vertical_m_s), std::move(*p.measured)};
+      spdlog::info("worker {}: no work for {:.0f} s", ctx_.name, idle_s);
     }
-    pending_.erase(it);
-    ctx_.stop.notify();
-  }
-
-  template <class Sample>
-  bool refused(const Sample& s, const eprosima::fastdds::dds::SampleInfo& info, const char* what) {
-    if (auto why = dds::check(s, ctx_.spec, ctx_.sweep_id)) {
-      if (drops_.drop(dds::writer_id(info))) spdlog::warn("dropped {} from writer {}: {}", what, dds::writer_id(info), *why);
-      return true;
-    }
-    return false;
-  }
-
-  void on_air(const msg::AirBatch& b, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (b.requester() != id_) return;  // another worker's
-    if (refused(b, info, "an air batch")) return;
-    std::lock_guard lock(mutex_);
-    auto it = pending_.find(b.request_id());
-    if (it == pending_.end() || it->second.vertical_m_s) return;  // late duplicate
-    it->second.vertical_m_s = b.vertical_air_m_s();
-    complete_locked(b.request_id());
-  }
-
-  void on_flight(const msg::FlightStateBatch& b, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (b.requester() != id_) return;
-    if (refused(b, info, "a flight-state batch")) return;
-    auto measured = dds::states_of(b);
-    std::lock_guard lock(mutex_);
-    auto it = pending_.find(b.request_id());
-    if (it == pending_.end() || it->second.measured) return;
-    it->second.measured = std::move(measured);
-    complete_locked(b.request_id());
-  }
-
-  void on_order(const msg::WorkOrder& o, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (o.worker_id() != id_) return;
-    if (refused(o, info, "a work order")) return;
-    std::lock_guard lock(mutex_);
-    if (!seen_orders_.insert({o.farm_id(), o.order_id()}).second) return;
-    for (const auto& r : o.runs()) queue_.push_back({r.alpha_index(), r.run_index()});
-    spdlog::debug("order {} of {}: {} runs", o.order_id(), o.farm_id(), o.runs().size());
-    ctx_.stop.notify();
   }
 
   dds::ServiceContext& ctx_;
-  const std::string id_;
-  const unsigned prefetch_;
-  dds::DropLog drops_{"worker input"};
-  std::mutex mutex_;
-  std::deque<RunKey> queue_;
-  std::deque<RunKey> active_;
-  std::set<std::pair<std::string, std::uint64_t>> seen_orders_;
-  std::map<std::uint64_t, Pending> pending_;
-  std::map<std::uint64_t, std::pair<std::vector<double>, std::vector<physics::FlightMeasurement>>> training_ready_;
-  std::map<std::size_t, std::vector<physics::FlightMeasurement>> control_;
-  std::set<std::size_t> control_requested_;
-  std::uint64_t next_request_id_ = 1;
+  const unsigned lanes_;
+  farm::WorkerBook book_;
+  farm::PresenceBook presence_book_;
   std::uint64_t runs_done_ = 0;
-  dds::Writer<msg::WorkerStatus> presence_;
-  dds::Writer<msg::DatasetRequest> requests_;
-  dds::Writer<msg::RunResult> results_;
+  std::uint64_t duplicates_ = 0;
+  Clock::time_point idle_since_;
+  Clock::time_point absence_logged_{};
+  dds::DropLog drops_;
+  dds::Inbox<Item> inbox_{ctx_.stop};
+  dds::Presence presence_;
+  dds::RoutedWriter<sweep::RunResults> results_;
   // Readers last: destroyed first, before the state their callbacks touch.
-  dds::Reader<msg::FlightStateBatch> flights_;
-  dds::Reader<msg::AirBatch> air_;
-  dds::Reader<msg::WorkOrder> orders_;
+  dds::PresenceWatch watch_;
+  dds::Reader<sweep::FlightStateBatch> flights_;
 };
 
 }  // namespace
@@ -237,10 +166,11 @@ class Worker {
 int main(int argc, char** argv) {
   updraft::dds::ServiceOptions options;
   WorkerOptions worker;
-  CLI::App app{"updraft-worker: trains and evaluates the runs addressed to it"};
+  CLI::App app{"updraft-worker: trains and evaluates the runs routed to it"};
   updraft::dds::add_service_options(app, options);
-  app.add_option("--name", worker.name, "worker id, unique among the workers (default <host>-<pid>)");
-  app.add_option("--prefetch", worker.prefetch, "runs whose data is requested ahead")->capture_default_str();
+  app.add_option("--lanes", worker.lanes, "runs trained together (orders come in multiples of it)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 4096u));
   CLI11_PARSE(app, argc, argv);
   return updraft::dds::run_service("updraft-worker", options,
                                    [&](updraft::dds::ServiceContext& ctx) { return Worker(ctx, worker).run(); });

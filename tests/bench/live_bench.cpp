@@ -15,7 +15,7 @@
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
-#include "util/process.h"
+#include "util/subprocess.h"
 
 namespace udds = updraft::dds;
 namespace msg = updraft::msg;
@@ -127,9 +127,9 @@ int main(int argc, char** argv) {
 
   const std::string bin = updraft::executable_dir();
   const std::string d = std::to_string(domain);
-  const int echo_pid = updraft::spawn_process({bin + "/live_bench", "--echo", "--experiment", experiment, "--domain", d});
-  const int detector_pid = updraft::spawn_process({bin + "/updraft-detector", experiment, "--model", model, "--domain", d,
-                                                   "--log-level", "warn"});
+  updraft::Subprocess echo_process({bin + "/live_bench", "--echo", "--experiment", experiment, "--domain", d});
+  updraft::Subprocess detector_process({bin + "/updraft-detector", experiment, "--model", model, "--domain", d,
+                                        "--log-level", "warn"});
   Arrivals raw, pipe;
   udds::Writer<msg::LiveFlightState> raw_out(p, {}, udds::profile::kLive, kRawOut);
   udds::Reader<msg::LiveFlightState> raw_back(p, [&](const msg::LiveFlightState& s, const auto&) { raw.arrived(s.time_us()); },
@@ -153,7 +153,6 @@ int main(int argc, char** argv) {
     std::printf("state -> detection %10.0f %10.0f %12.0f\n", q.p50_us, q.p99_us, q.per_s);
     std::printf("ratio pipeline/raw %10.2f %10.2f %12.2f\n", q.p50_us / r.p50_us, q.p99_us / r.p99_us, q.per_s / r.per_s);
   }
-  for (int pid : {echo_pid, detector_pid}) kill(pid, SIGTERM);
-  for (int pid : {echo_pid, detector_pid}) updraft::wait_process(pid);
+  for (auto* p : {&echo_process, &detector_process}) p->stop(std::chrono::seconds(10));
   return rc;
 }

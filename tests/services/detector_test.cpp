@@ -209,14 +209,14 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   EXPECT_EQ(std::count(json.begin(), json.end(), '\n'), 33);
   EXPECT_THAT(json, HasSubstr("\"aircraft_id\":\"g1\""));
   EXPECT_THAT(json, HasSubstr("\"time_us\":3900000"));
-  EXPECT_THAT(json, HasSubstr("\"verdict\":\"rising\""));
+  EXPECT_THAT(json, HasSubstr("\"verdict\":2"));  // VERDICT_RISING, printed from the type
   EXPECT_THAT(json, HasSubstr("\"model_id\":\"" + model.model_id + "\""));
 }
 
 TEST(Echo, UnknownTopicIsOneErrorLine) {
   std::string err;
   EXPECT_EQ(run_command({kBin + "/updraft", "echo", "nonsense", "--domain", std::to_string(kDomain)}, nullptr, &err), 2);
-  EXPECT_THAT(err, HasSubstr("echo: unknown topic 'nonsense'; known: air_samples, dataset_requests, detections"));
+  EXPECT_THAT(err, HasSubstr("echo: unknown topic 'nonsense'; known: air_samples, detections, flight_states"));
 }
 
 TEST(Detector, RosNamingFollowsTheConvention) {

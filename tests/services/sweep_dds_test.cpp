@@ -1,8 +1,10 @@
-// The distributed sweep with real processes over real DDS transports: equality with the
-// in-process sweep for 1, 2 and 4 workers, a worker SIGKILLed mid-sweep, a coordinator
-// killed and restarted, a late worker, a foreign writer injecting garbage. Each test has
-// its own domain id and temp folder, waits on log events (never sleeps), bounds its time
-// and leaves no process or /dev/shm file behind.
+// The distributed sweep with real processes over real DDS transports, and the faults a
+// cluster produces: equality with the in-process sweep for 1, 2 and 4 workers; a worker
+// killed, or killed and restarted at once under its name; a worker paused past its lease;
+// the coordinator killed and restarted; each child killed under `updraft run` (which
+// restarts it); a late worker; a foreign writer injecting garbage and a forged result.
+// Each test has its own domain id and temp folder, waits on log events (never sleeps),
+// bounds its time and leaves no process or /dev/shm file behind.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -14,12 +16,11 @@
 #include <sstream>
 
 #include "support/subprocess.h"
-#include "util/shm.h"
 
 using namespace std::chrono_literals;
+using updraft::test::read_file;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
-using updraft::test::read_file;
 using updraft::test::TempDir;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -37,15 +38,50 @@ std::set<std::string> shm_files() {
   return out;
 }
 
-/// Largest "progress: N/" the farm has logged.
-int progress_of(const std::string& log) {
-  static const std::regex re("progress: (\\d+)/");
+/// Largest "N/" after `prefix` in a log: the farm's "progress: N/M" or updraft run's "sweep X: N/M".
+int progress_of(const std::string& log, const std::string& prefix = "progress: ") {
+  const std::regex re(prefix + "(\\d+)/");
   int best = 0;
   for (auto it = std::sregex_iterator(log.begin(), log.end(), re); it != std::sregex_iterator(); ++it) {
     best = std::max(best, std::stoi((*it)[1]));
   }
   return best;
 }
+
+/// The instance (GUID prefix) a service logged at start.
+std::string instance_in(const std::string& log) {
+  std::smatch m;
+  return std::regex_search(log, m, std::regex("instance ([0-9a-f]{24}), experiment")) ? m[1].str() : "";
+}
+
+std::string cmdline_of(int pid) {
+  std::string s = read_file("/proc/" + std::to_string(pid) + "/cmdline");
+  std::replace(s.begin(), s.end(), '\0', ' ');
+  return s;
+}
+
+/// The running children of `parent` whose command line contains `needle`.
+std::vector<int> children_of(int parent, const std::string& needle = "") {
+  std::vector<int> out;
+  for (const auto& proc : fs::directory_iterator("/proc")) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = read_file(proc.path() / "stat");
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    char state = 0;
+    int ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == parent && state != 'Z' && cmdline_of(std::stoi(pid)).find(needle) != std::string::npos) {
+      out.push_back(std::stoi(pid));
+    }
+  }
+  return out;
+}
+
+/// A domain id of its own for each test, away from the other test binaries' (150 ... 199).
+int domain_for(int n) { return 150 + n; }
 
 class DistributedSweep : public ::testing::Test {
  protected:
@@ -62,22 +98,20 @@ class DistributedSweep : public ::testing::Test {
     text.replace(text.find("../aircraft/"), 12, kSource + "/deploy/aircraft/");
     text.replace(text.find("runs: 8"), 7, "runs: " + std::to_string(runs));
     text.replace(text.find("epochs: 20"), 10, "epochs: 100");
+    text.replace(text.find("name: \"quick\""), 13, "name: \"medium\"");
     experiment_ = tmp_.path() + "/medium.textproto";
     std::ofstream(experiment_) << text;
   }
+  int total() const { return 7 * runs_; }
 
   void TearDown() override {
-    // Stop what is still running the way an operator would (SIGTERM), so that it removes
-    // its shared memory; SIGKILL only what does not stop.
     for (auto& p : procs_) p->signal(SIGTERM);
-    for (auto& p : procs_) p->wait(30s);
+    for (auto& p : procs_) {
+      if (p->wait(30s) < 0) p->signal(SIGKILL);
+    }
     procs_.clear();
-    // A SIGKILLed process leaves its segments; the tool removes only unused ones.
-    std::string out;
-    run_command({"/usr/bin/env", "fastdds", "shm", "clean"}, &out, nullptr, 60s);
-    updraft::remove_unused_fastdds_shm_files();
-    const auto after = shm_files();
-    for (const auto& f : after) EXPECT_TRUE(shm_before_.count(f)) << "left in /dev/shm: " << f;
+    // UDP only (deploy/dds/profiles.xml): nothing may be left in /dev/shm, even after SIGKILL.
+    for (const auto& f : shm_files()) EXPECT_TRUE(shm_before_.count(f)) << "left in /dev/shm: " << f;
   }
 
   std::map<std::string, std::string> env() const { return {{"UPDRAFT_DOMAIN_ID", std::to_string(domain_)}}; }
@@ -89,20 +123,35 @@ class DistributedSweep : public ::testing::Test {
     return *procs_.back();
   }
 
+  /// `updraft run` in its own process group, like a terminal's foreground job.
+  Subprocess& start_run(std::vector<std::string> extra) {
+    std::vector<std::string> argv{kBin + "/updraft", "run", experiment_, "--no-plots"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    procs_.push_back(std::make_unique<Subprocess>(argv, env()));
+    return *procs_.back();
+  }
+
   /// The in-process results of the same experiment, for comparison.
   std::string reference() {
     const std::string out = tmp_.path() + "/reference";
-    std::string err;
-    EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", out, "--no-plots"}, nullptr,
-                          &err),
-              0)
-        << err;
+    if (!fs::exists(out)) {
+      std::string err;
+      EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", out, "--no-plots"},
+                            nullptr, &err),
+                0)
+          << err;
+    }
     return read_file(out + "/results.pb");
   }
 
   void wait_progress(Subprocess& farm, int at_least) {
     ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= at_least; }, 120s))
         << farm.stderr_text();
+  }
+  void wait_logged(Subprocess& p, const std::string& text, std::chrono::seconds timeout = 60s) {
+    ASSERT_TRUE(p.wait_for_stderr([&](const std::string& e) { return e.find(text) != std::string::npos; }, timeout))
+        << "waited for: " << text << "\n"
+        << p.stderr_text();
   }
 
   TempDir tmp_;
@@ -113,65 +162,118 @@ class DistributedSweep : public ::testing::Test {
   std::vector<std::unique_ptr<Subprocess>> procs_;
 };
 
+/// Workers whose results counted, from the report.
+int contributors(const std::string& out) {
+  std::smatch m;
+  const std::string report = read_file(out + "/report.md");
+  return std::regex_search(report, m, std::regex("over DDS by (\\d+) worker process")) ? std::stoi(m[1]) : -1;
+}
+
 class EqualityTest : public DistributedSweep, public ::testing::WithParamInterface<int> {};
 
 TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   const int workers = GetParam();
-  domain_ = 150 + workers;
+  domain_ = domain_for(workers);
   const std::string out = tmp_.path() + "/dds";
-  std::string err;
-  ASSERT_EQ(run_command({kBin + "/updraft", "run", experiment_, "--workers", std::to_string(workers), "--out", out,
-                         "--no-plots"},
-                        nullptr, &err, 300s, env()),
-            0)
-      << err;
+  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out});
+  ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
   EXPECT_TRUE(fs::is_regular_file(out + "/report.md"));
   EXPECT_FALSE(fs::exists(out + ".state"));
   EXPECT_FALSE(fs::exists(out + ".logs"));
-  // The report names the workers whose results counted: all of them, unless the sweep was
-  // done before a late one joined.
-  std::smatch m;
-  const std::string report = read_file(out + "/report.md");
-  ASSERT_TRUE(std::regex_search(report, m, std::regex("over DDS by (\\d+) worker process"))) << report;
-  EXPECT_GE(std::stoi(m[1]), 1);
-  EXPECT_LE(std::stoi(m[1]), workers);
+  // More than one worker really shared the work.
+  EXPECT_GE(contributors(out), std::min(workers, 2)) << read_file(out + "/report.md");
+  EXPECT_LE(contributors(out), workers);
 }
 
 INSTANTIATE_TEST_SUITE_P(Workers, EqualityTest, ::testing::Values(1, 2, 4));
 
 TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
-  domain_ = 160;
+  domain_ = domain_for(10);
+  write_experiment(300);  // long enough that both workers join before it is over
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
   start("updraft-glider");
   Subprocess& victim = start("updraft-worker", {"--name", "victim"});
   start("updraft-worker", {"--name", "survivor"});
-  ASSERT_TRUE(farm.wait_for_stderr([](const std::string& e) { return e.find("worker survivor joined") != std::string::npos &&
-                                                                     e.find("worker victim joined") != std::string::npos; },
-                                   60s))
-      << farm.stderr_text();
-  wait_progress(farm, 7 * runs_ / 10);  // 10 %
+  wait_logged(farm, "worker survivor (instance");
+  wait_logged(farm, "worker victim (instance");
+  wait_progress(farm, total() / 10);
   victim.signal(SIGKILL);
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   std::smatch m;
   const std::string log = farm.stderr_text();
-  ASSERT_TRUE(std::regex_search(log, m, std::regex("worker victim lost \\(liveliness\\); re-issuing its (\\d+) unfinished runs")))
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("worker victim \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); "
+                                                   "re-issuing its (\\d+) order\\(s\\), (\\d+) unfinished runs")))
       << log;
-  EXPECT_GT(std::stoi(m[1]), 0);
+  EXPECT_GT(std::stoi(m[2]), 0);
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+}
+
+TEST_F(DistributedSweep, AWorkerRestartedAtOnceUnderItsNameIsANewMemberAndTheSweepFinishes) {
+  domain_ = domain_for(11);
+  write_experiment(300);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  start("updraft-atmosphere");
+  start("updraft-glider");
+  Subprocess& first = start("updraft-worker", {"--name", "w1"});
+  wait_progress(farm, total() / 10);
+  const std::string old_instance = instance_in(first.stderr_text());
+  ASSERT_FALSE(old_instance.empty()) << first.stderr_text();
+  // What a supervisor, a Slurm requeue or a pod restart does: kill, start again at once.
+  first.signal(SIGKILL);
+  first.wait(10s);
+  Subprocess& second = start("updraft-worker", {"--name", "w1"});
+  ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
+  const std::string new_instance = instance_in(second.stderr_text());
+  ASSERT_FALSE(new_instance.empty());
+  EXPECT_NE(new_instance, old_instance);
+  const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, HasSubstr("worker w1 (instance " + old_instance + ") lost (liveliness)"));
+  EXPECT_THAT(log, HasSubstr("worker w1 (instance " + new_instance + ") joined"));
+  EXPECT_THAT(log, ::testing::Not(HasSubstr("worker w1 (instance " + new_instance + ") lost")));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+  EXPECT_EQ(contributors(out), 2) << "the old instance and the new one";
+}
+
+TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice) {
+  domain_ = domain_for(12);
+  write_experiment(300);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  start("updraft-atmosphere");
+  start("updraft-glider");
+  Subprocess& paused = start("updraft-worker", {"--name", "paused"});
+  start("updraft-worker", {"--name", "other"});
+  wait_logged(farm, "worker other (instance");
+  wait_progress(farm, total() / 10);
+  paused.signal(SIGSTOP);  // longer than its 1.5 s lease
+  wait_logged(farm, "worker paused (instance");
+  ASSERT_TRUE(farm.wait_for_stderr([](const std::string& e) { return std::regex_search(e, std::regex("worker paused .* lost")); },
+                                   30s))
+      << farm.stderr_text();
+  paused.signal(SIGCONT);
+  ASSERT_TRUE(farm.wait_for_stderr(
+      [](const std::string& e) { return std::regex_search(e, std::regex("worker paused .* alive again")); }, 30s))
+      << farm.stderr_text();
+  ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
+  const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, ::testing::ContainsRegex("all " + std::to_string(total()) +
+                                            " runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
 TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
-  domain_ = 161;
+  domain_ = domain_for(13);
   const std::string out = tmp_.path() + "/dds";
   start("updraft-atmosphere");
   start("updraft-glider");
   start("updraft-worker", {"--name", "w1"});
   {
     Subprocess& first = start("updraft-farm", {"--out", out, "--no-plots"});
-    wait_progress(first, 2 * 7 * runs_ / 10);  // 20 %
+    wait_progress(first, 2 * total() / 10);
     first.signal(SIGKILL);
     EXPECT_EQ(first.wait(30s), 128 + SIGKILL);
   }
@@ -182,24 +284,24 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   std::smatch m;
   const std::string log = second.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("resuming from .*: (\\d+) of (\\d+) runs persisted"))) << log;
-  EXPECT_GE(std::stoi(m[1]), 2 * 7 * runs_ / 10);
-  EXPECT_LT(std::stoi(m[1]), 7 * runs_);
+  EXPECT_GE(std::stoi(m[1]), 2 * total() / 10);
+  EXPECT_LT(std::stoi(m[1]), total());
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
   EXPECT_FALSE(fs::exists(out + ".state"));
 }
 
 TEST_F(DistributedSweep, LateWorkerGetsWork) {
-  domain_ = 162;
+  domain_ = domain_for(14);
   write_experiment(400);  // leaves the late worker ample work after it joins
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
   start("updraft-glider");
   start("updraft-worker", {"--name", "early"});
-  wait_progress(farm, 7 * runs_ / 10);
+  wait_progress(farm, total() / 10);
   Subprocess& late = start("updraft-worker", {"--name", "late"});
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
-  EXPECT_THAT(farm.stderr_text(), HasSubstr("worker late joined"));
+  EXPECT_THAT(farm.stderr_text(), HasSubstr("worker late (instance"));
   late.signal(SIGTERM);
   ASSERT_EQ(late.wait(30s), 0);
   std::smatch m;
@@ -209,70 +311,150 @@ TEST_F(DistributedSweep, LateWorkerGetsWork) {
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
-TEST_F(DistributedSweep, ForeignGarbageIsDroppedCountedAndLoggedOncePerWriter) {
-  domain_ = 163;
+TEST_F(DistributedSweep, ForeignGarbageAndAForgedResultAreDroppedCountedAndLoggedOncePerWriter) {
+  domain_ = domain_for(15);
   write_experiment(1000);  // long enough for the foreign writer to match while it runs
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   Subprocess& atmosphere = start("updraft-atmosphere");
   Subprocess& glider = start("updraft-glider");
   start("updraft-worker", {"--name", "w1"});
-  wait_progress(farm, 7 * runs_ / 10);
-  // The sweep id as the farm logs it.
+  wait_progress(farm, total() / 10);
   std::smatch m;
   std::string log = farm.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("sweep (s-[0-9a-f]{16})")));
+  const std::string sweep_id = m[1];
+  // The last run of the last alpha: surely not done yet, and held by nobody.
   std::string fw_out, fw_err;
-  ASSERT_EQ(run_command({kBin + "/foreign_writer", std::to_string(domain_), m[1], "81"}, &fw_out, &fw_err, 60s), 0)
+  ASSERT_EQ(run_command({kBin + "/foreign_writer", "garbage", std::to_string(domain_), sweep_id, "81", instance_in(log),
+                         instance_in(atmosphere.stderr_text()), instance_in(glider.stderr_text()), "6",
+                         std::to_string(runs_ - 1)},
+                        &fw_out, &fw_err, 60s),
+            0)
       << fw_out << fw_err;
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   log = farm.stderr_text();
-  // Six bad results from one writer: one log line; the plausible duplicate ignored.
-  std::regex dropped("dropped a run result from writer ([0-9a-f.|]+)");
+  // Eight bad results and a forged one, from one writer: one log line, nine drops.
+  std::regex dropped("dropped (run results|a run result) from writer ([0-9a-f.|]+)");
   std::set<std::string> writers;
   int lines = 0;
   for (auto it = std::sregex_iterator(log.begin(), log.end(), dropped); it != std::sregex_iterator(); ++it) {
-    writers.insert((*it)[1]);
+    writers.insert((*it)[2]);
     ++lines;
   }
   EXPECT_EQ(lines, 1) << log;
   EXPECT_EQ(writers.size(), 1u);
-  EXPECT_TRUE(std::regex_search(log, std::regex("([1-9]\\d*) duplicate or late results ignored, 7 samples dropped"))) << log;
+  EXPECT_THAT(log, HasSubstr("0 integrity errors, 9 samples dropped"));
+  // The forgery did not count: the run's numbers are the real worker's.
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
   for (Subprocess* p : {&atmosphere, &glider}) p->signal(SIGTERM);
   EXPECT_EQ(atmosphere.wait(30s), 0);
   EXPECT_EQ(glider.wait(30s), 0);
-  EXPECT_THAT(atmosphere.stderr_text(), HasSubstr("dropped a dataset request from writer"));
+  EXPECT_THAT(atmosphere.stderr_text(), HasSubstr("dropped a work order from writer"));
   EXPECT_THAT(atmosphere.stderr_text(), HasSubstr("dropped 1"));
   EXPECT_THAT(glider.stderr_text(), HasSubstr("dropped an air batch from writer"));
 }
 
-/// Processes whose command line mentions `needle`.
-int processes_mentioning(const std::string& needle) {
-  int n = 0;
-  for (const auto& proc : fs::directory_iterator("/proc")) {
-    const std::string pid = proc.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = read_file(proc.path() / "cmdline");
-    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
-    if (cmdline.find(needle) != std::string::npos) ++n;
-  }
-  return n;
+TEST_F(DistributedSweep, AResultFromAWriterThatHoldsNothingIsDroppedAndNamed) {
+  domain_ = domain_for(16);
+  write_experiment(1000);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  Subprocess& atmosphere = start("updraft-atmosphere");
+  Subprocess& glider = start("updraft-glider");
+  start("updraft-worker", {"--name", "w1"});
+  wait_progress(farm, total() / 10);
+  std::smatch m;
+  const std::string before = farm.stderr_text();
+  ASSERT_TRUE(std::regex_search(before, m, std::regex("sweep (s-[0-9a-f]{16})")));
+  const std::string sweep_id = m[1];
+  // A result in every field plausible, for the last run of the last alpha (surely not done
+  // yet), from an instance that holds nothing: its own, so it passes the wire checks.
+  std::string fw_out, fw_err;
+  ASSERT_EQ(run_command({kBin + "/foreign_writer", "forge", std::to_string(domain_), sweep_id, "81", instance_in(before),
+                         instance_in(atmosphere.stderr_text()), instance_in(glider.stderr_text()), "6",
+                         std::to_string(runs_ - 1)},
+                        &fw_out, &fw_err, 60s),
+            0)
+      << fw_out << fw_err;
+  ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
+  const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, ::testing::ContainsRegex("dropped a run result from writer [0-9a-f.|]+: run \\(alpha 6, run " +
+                                            std::to_string(runs_ - 1) + "\\) is not held by instance [0-9a-f]{24} under order 1"));
+  EXPECT_THAT(log, HasSubstr("0 integrity errors, 1 samples dropped"));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
-TEST_F(DistributedSweep, CtrlCStopsEverythingAndKeepsTheFinishedRuns) {
-  domain_ = 164;
+/// One child of `updraft run` killed mid-sweep: restarted, the sweep finishes byte-identical.
+class SupervisedTest : public DistributedSweep, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(SupervisedTest, AKilledChildIsRestartedAndTheSweepFinishesByteIdentical) {
+  const std::string victim = GetParam();
+  domain_ = domain_for(20 + static_cast<int>(std::hash<std::string>{}(victim) % 10));
+  write_experiment(200);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& run = start_run({"--workers", "2", "--out", out});
+  ASSERT_TRUE(run.wait_for_stderr([&](const std::string& e) { return progress_of(e, "sweep medium: ") >= total() / 10; },
+                                  120s))
+      << run.stderr_text();
+  const auto pids = children_of(run.pid(), "updraft-" + victim + " ");
+  ASSERT_FALSE(pids.empty()) << "no child runs updraft-" << victim;
+  kill(pids.front(), SIGKILL);
+  ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
+  const std::string err = run.stderr_text();
+  EXPECT_THAT(err, ::testing::ContainsRegex("exited with signal 9 \\(Killed\\); restarting in 0.5 s"));
+  EXPECT_THAT(err, HasSubstr("done after 1 restart(s)"));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+  if (victim == "farm") {
+    // The new farm resumed from the run log rather than starting over.
+    std::smatch m;
+    const std::string farm_log = read_file(out + ".logs/farm.log");
+    ASSERT_TRUE(std::regex_search(farm_log, m, std::regex("resuming from .*: (\\d+) of (\\d+) runs persisted"))) << farm_log;
+    EXPECT_GT(std::stoi(m[1]), 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Children, SupervisedTest, ::testing::Values("worker", "glider", "atmosphere", "farm"));
+
+TEST_F(DistributedSweep, RestartsAreBoundedAndTheFailureNamesTheChild) {
+  domain_ = domain_for(30);
+  const std::string out = tmp_.path() + "/dds";
+  // Profiles without the flight states' one: every service starts but the worker, which
+  // exits at once, again and again; updraft run gives up after the bound and shows its
+  // last lines.
+  std::string xml = read_file(kSource + "/deploy/dds/profiles.xml");
+  const auto cut_from = xml.find("<data_reader profile_name=\"updraft.routed_bulk\">");
+  ASSERT_NE(cut_from, std::string::npos);
+  xml.erase(cut_from, xml.find("</data_reader>", cut_from) + 14 - cut_from);
+  const std::string qos = tmp_.path() + "/no-bulk.xml";
+  std::ofstream(qos) << xml;
+  Subprocess& run = start_run({"--workers", "1", "--out", out, "--qos", qos, "--max-restarts", "2"});
+  EXPECT_EQ(run.wait(120s), 1) << run.stderr_text();
+  const std::string err = run.stderr_text();
+  EXPECT_THAT(err, ::testing::ContainsRegex("exited with code 1 and is not restarted: 2 restarts in the last minute"));
+  EXPECT_THAT(err, HasSubstr("Its last lines:"));
+  EXPECT_THAT(err, HasSubstr("cannot create"));
+  EXPECT_TRUE(children_of(run.pid()).empty());
+}
+
+TEST_F(DistributedSweep, CtrlCStopsEveryChildAndKeepsTheFinishedRuns) {
+  domain_ = domain_for(31);
   write_experiment(2000);  // long enough to be interrupted
   const std::string out = tmp_.path() + "/dds";
-  // In its own process group, like a terminal's foreground job: SIGINT reaches them all.
-  Subprocess cmd({kBin + "/updraft", "run", experiment_, "--workers", "2", "--out", out, "--no-plots"}, env());
-  ASSERT_TRUE(cmd.wait_for_stderr([](const std::string& e) { return std::regex_search(e, std::regex("sweep quick: [1-9]\\d*/")); },
-                                  120s))
+  Subprocess& cmd = start_run({"--workers", "2", "--out", out});
+  ASSERT_TRUE(cmd.wait_for_stderr([](const std::string& e) { return progress_of(e, "sweep medium: ") > 0; }, 120s))
       << cmd.stderr_text();
+  // farm, atmosphere, glider, 2 workers
+  const auto pids = children_of(cmd.pid());
+  ASSERT_EQ(pids.size(), 5u);
+  std::map<int, std::string> cmdlines;
+  for (int pid : pids) cmdlines[pid] = cmdline_of(pid);
   cmd.signal(SIGINT);
   EXPECT_EQ(cmd.wait(60s), 130) << cmd.stderr_text();
   EXPECT_THAT(cmd.stderr_text(), HasSubstr("interrupted; finished runs are kept in"));
-  EXPECT_EQ(processes_mentioning(out), 0);  // no orphan farm, atmosphere, glider or worker
+  for (const auto& [pid, line] : cmdlines) {
+    EXPECT_NE(cmdline_of(pid), line) << "still running: " << pid << " " << line;
+  }
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
 }

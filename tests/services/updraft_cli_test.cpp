@@ -7,7 +7,13 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
+
+#include "experiment/config.h"
+#include "physics/glide.h"
+#include "results.pb.h"
 #include "support/subprocess.h"
+#include "util/units.h"
 
 using namespace std::chrono_literals;
 using updraft::test::run_command;
@@ -38,9 +44,36 @@ TEST(UpdraftCli, QuickPresetWritesTheWholeFolderAndRepeatsByteForByte) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(a) / f)) << f;
   }
   const std::string report = read_file(fs::path(a) / "report.md");
-  EXPECT_THAT(report, HasSubstr("| -1 |"));
-  EXPECT_THAT(report, HasSubstr("123096"));
-  EXPECT_THAT(report, HasSubstr("maximum zone width | 0.6 m/s |"));
+  // The report prints what was computed: the Reynolds number of the steady glide at -1 deg,
+  // computed here from the same experiment by the physics library, ...
+  const auto spec = updraft::experiment::load_experiment(kPresets + "/quick.textproto");
+  const auto glide = updraft::physics::steady_glide(spec.aircraft, updraft::deg_to_rad(-1.0), {}, 0.0);
+  EXPECT_THAT(report, ::testing::ContainsRegex(fmt::format("\\| -1 \\| {:.2f} \\| [0-9.]+ \\| [0-9.]+ \\| {:.0f} \\| 123096 \\|",
+                                                           glide.airspeed_m_s, glide.reynolds_number)))
+      << report;
+  // ... and the widest zone of uncertainty, recomputed here from the per-w medians in
+  // results.pb (the hull of the grid points whose median output misses its target).
+  updraft::results::SweepResults results;
+  ASSERT_TRUE(results.ParseFromString(read_file(fs::path(a) / "results.pb")));
+  ASSERT_EQ(results.alpha_size(), 7);
+  const double tol = spec.proto.sweep().certainty_tolerance();
+  const double half_step = 0.5 * spec.proto.sweep().w_eval_step_m_s();
+  double widest = 0.0;
+  for (const auto& alpha : results.alpha()) {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& m : alpha.margin()) {
+      const double target = m.w_m_s() > 0 ? 1.0 : -1.0;
+      if (std::abs(m.output_median() - target) > tol) {
+        lo = std::min(lo, m.w_m_s() - half_step);
+        hi = std::max(hi, m.w_m_s() + half_step);
+      }
+    }
+    const double width = hi > lo ? hi - lo : 0.0;
+    EXPECT_NEAR(alpha.zone_median().width_m_s(), width, 1e-9) << alpha.alpha_deg();
+    widest = std::max(widest, width);
+  }
+  EXPECT_GT(widest, 0.0);
+  EXPECT_THAT(report, HasSubstr(fmt::format("| maximum zone width | 0.6 m/s | {:.3f} m/s", widest))) << report;
   EXPECT_THAT(read_file(fs::path(a) / "results.json"), HasSubstr("\"zone_misclassified\""));
 
   ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", b, "--no-plots"},

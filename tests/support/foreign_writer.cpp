@@ -1,7 +1,12 @@
 // A foreign DDS program for the integration tests: it knows only the published IDL
-// (generated types) and raw Fast DDS, none of updraft's code, and writes garbage onto
-// updraft's topics: NaN, infinities, out-of-range values, another sweep's id, a late
-// duplicate. Usage: foreign_writer DOMAIN SWEEP_ID GRID_POINTS
+// (generated types) and raw Fast DDS, none of updraft's code, and writes garbage into the
+// partitions of a running sweep's farm, atmosphere and glider: NaN, infinities,
+// out-of-range values, wrong lengths, another sweep's id, a result that claims to come from
+// another instance, and a plausible result for a run it does not hold.
+// Usage: foreign_writer MODE DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN
+//   MODE: "garbage" (everything) or "forge" (only the plausible forgery);
+//   FARM, ATMOSPHERE, GLIDER: the instances (GUID prefixes) the services logged;
+//   (ALPHA, RUN): a run not done yet, for the plausible forgery.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -16,22 +21,25 @@
 #include <string>
 #include <thread>
 
-#include "updraft.h"
-#include "updraftPubSubTypes.h"
-#include "updraftTypeObject.h"
+#include "sweep.h"
+#include "sweepPubSubTypes.h"
 
 using namespace eprosima::fastdds::dds;
 
 namespace {
 
 template <class PubSubType>
-DataWriter* make_writer(DomainParticipant* p, Publisher* pub, const char* topic_name) {
+DataWriter* make_writer(DomainParticipant* p, const char* topic_name, const std::string& partition) {
   TypeSupport type(new PubSubType());
   type.register_type(p);
   Topic* topic = p->create_topic(topic_name, type.get_type_name(), TOPIC_QOS_DEFAULT);
+  PublisherQos pqos = PUBLISHER_QOS_DEFAULT;
+  pqos.partition().push_back(partition.c_str());
+  Publisher* pub = p->create_publisher(pqos);
   DataWriterQos qos = DATAWRITER_QOS_DEFAULT;
   qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
   qos.history().kind = KEEP_ALL_HISTORY_QOS;
+  qos.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
   return pub->create_datawriter(topic, qos);
 }
 
@@ -46,75 +54,114 @@ bool wait_matched(DataWriter* w, int readers, int seconds) {
   return false;
 }
 
+std::string own_instance(DomainParticipant* p) {
+  std::string out;
+  const auto& prefix = p->guid().guidPrefix;
+  char hex[3];
+  for (unsigned i = 0; i < prefix.size; ++i) {
+    std::snprintf(hex, sizeof hex, "%02x", prefix.value[i]);
+    out += hex;
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: foreign_writer DOMAIN SWEEP_ID GRID_POINTS\n");
+  if (argc != 10 || (std::string(argv[1]) != "garbage" && std::string(argv[1]) != "forge")) {
+    std::fprintf(stderr, "usage: foreign_writer garbage|forge DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN\n");
     return 2;
   }
+  const bool garbage = std::string(argv[1]) == "garbage";
+  ++argv;
   const int domain = std::atoi(argv[1]);
   const std::string sweep = argv[2];
-  const auto grid = static_cast<std::size_t>(std::atoi(argv[3]));
-  // Register the generated type objects before discovery starts: Fast DDS 2.9 crashes
-  // (TypeObjectFactory::get_sequence_identifier) building a discovered type whose
-  // sequences it has not registered itself.
-  registerupdraftTypes();
-  const auto started = std::chrono::steady_clock::now();
+  const auto grid = static_cast<std::uint32_t>(std::atoi(argv[3]));
+  const std::string farm = argv[4], atmosphere = argv[5], glider = argv[6];
+  const auto forged_alpha = static_cast<std::uint32_t>(std::atoi(argv[7]));
+  const auto forged_run = static_cast<std::uint32_t>(std::atoi(argv[8]));
   auto* factory = DomainParticipantFactory::get_instance();
   DomainParticipant* p = factory->create_participant(domain, PARTICIPANT_QOS_DEFAULT);
-  Publisher* pub = p->create_publisher(PUBLISHER_QOS_DEFAULT);
-  DataWriter* results = make_writer<updraft::msg::RunResultPubSubType>(p, pub, "updraft/run_results");
-  DataWriter* requests = make_writer<updraft::msg::DatasetRequestPubSubType>(p, pub, "updraft/dataset_requests");
-  DataWriter* air = make_writer<updraft::msg::AirBatchPubSubType>(p, pub, "updraft/air_samples");
-  // Readers: the farm's results; the atmosphere's requests; the glider's and a worker's air.
-  if (!wait_matched(results, 1, 20) || !wait_matched(requests, 1, 20) || !wait_matched(air, 2, 20)) {
+  const std::string me = own_instance(p);
+  DataWriter* results = make_writer<updraft::sweep::RunResultsPubSubType>(p, "updraft/run_results", "farm." + farm);
+  DataWriter* orders = make_writer<updraft::sweep::WorkOrderPubSubType>(p, "updraft/work_orders", "atmosphere." + atmosphere);
+  DataWriter* air = make_writer<updraft::sweep::AirBatchPubSubType>(p, "updraft/air_samples", "glider." + glider);
+  if (!wait_matched(results, 1, 20) || !wait_matched(orders, 1, 20) || !wait_matched(air, 1, 20)) {
     std::fprintf(stderr, "foreign_writer: no updraft readers matched\n");
     return 1;
   }
-  std::printf("foreign_writer: matched after %.2f s\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   int written = 0;
 
-  auto result = [&](const std::string& id, std::uint32_t a, std::uint32_t r, std::size_t n, double fill, double odd) {
-    updraft::msg::RunResult s;
+  // A route that names this process as the worker (and the farm's real instance).
+  updraft::sweep::OrderRoute route;
+  route.farm(farm);
+  route.atmosphere(atmosphere);
+  route.glider(glider);
+  route.worker(me);
+
+  auto result = [&](const std::string& id, std::uint32_t a, std::uint32_t r, std::size_t n, double odd,
+                    const std::string& worker) {
+    updraft::sweep::RunResults s;
     s.sweep_id(id);
-    s.worker_id("intruder");
-    s.alpha_index(a);
-    s.run_index(r);
-    s.outputs(std::vector<double>(n, fill));
+    s.route(route);
+    s.route().worker(worker);
+    s.order_id(1);
+    updraft::sweep::RunRef ref;
+    ref.alpha_index(a);
+    ref.run_index(r);
+    s.runs({ref});
+    s.grid_points(grid);
+    s.outputs(std::vector<double>(n, 0.5));
     if (n > 3) s.outputs()[3] = odd;
     written += results->write(&s) ? 1 : 0;
   };
-  result(sweep, 1, 0, grid, 0.0, nan);        // NaN
-  result(sweep, 1, 1, grid, 0.0, inf);        // infinity
-  result(sweep, 1, 2, grid, 0.0, 2.0);        // tanh cannot give 2
-  result(sweep, 999, 0, grid, 0.0, 0.0);      // no such alpha
-  result(sweep, 1, 99999, grid, 0.0, 0.0);    // no such run
-  result(sweep, 1, 3, grid - 1, 0.0, 0.0);    // wrong length
-  result("s-0000000000000000", 1, 4, grid, 0.0, 0.0);  // another sweep
-  // A plausible duplicate of run (0, 0), which is done by now: must be ignored.
-  result(sweep, 0, 0, grid, 0.5, 0.5);
+  if (!garbage) {
+    // Plausible in every field, for a run not done yet, from an instance that holds nothing.
+    result(sweep, forged_alpha, forged_run, grid, 0.5, me);
+    results->wait_for_acknowledgments({5, 0});
+    std::printf("foreign_writer: instance %s wrote %d forged result\n", me.c_str(), written);
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+    return written == 1 ? 0 : 1;
+  }
+  result(sweep, 1, 0, grid, nan, me);                     // NaN
+  result(sweep, 1, 1, grid, inf, me);                     // infinity
+  result(sweep, 1, 2, grid, 2.0, me);                     // tanh cannot give 2
+  result(sweep, 999, 0, grid, 0.0, me);                   // no such alpha
+  result(sweep, 1, 99999, grid, 0.0, me);                 // no such run
+  result(sweep, 1, 3, grid - 1, 0.0, me);                 // wrong length
+  result("s-0000000000000000", 1, 4, grid, 0.0, me);      // another sweep
+  result(sweep, 1, 5, grid, 0.5, "0123456789abcdef01234567");  // speaks for another instance
+  // Plausible in every field, for a run not done yet, from an instance that holds nothing.
+  result(sweep, forged_alpha, forged_run, grid, 0.5, me);
 
-  updraft::msg::DatasetRequest q;
-  q.sweep_id(sweep);
-  q.requester("intruder");
-  q.alpha_index(999);
-  written += requests->write(&q) ? 1 : 0;
+  updraft::sweep::WorkOrder o;
+  o.sweep_id(sweep);
+  o.route(route);
+  o.route().farm(me);
+  o.order_id(1);
+  updraft::sweep::RunRef bad;
+  bad.alpha_index(999);
+  o.runs({bad});
+  written += orders->write(&o) ? 1 : 0;
 
-  updraft::msg::AirBatch b;
+  updraft::sweep::AirBatch b;
   b.sweep_id(sweep);
-  b.requester("intruder");
-  b.dataset(0);
+  b.route(route);
+  b.route().atmosphere(me);
+  b.order_id(1);
+  updraft::sweep::RunRef zero;
+  b.runs({zero});
+  b.training_samples(2);
   b.vertical_air_m_s({nan, inf});
   b.horizontal_air_m_s({0.0, 0.0});
   written += air->write(&b) ? 1 : 0;
 
-  for (DataWriter* w : {results, requests, air}) w->wait_for_acknowledgments({5, 0});
-  std::printf("foreign_writer: wrote %d samples\n", written);
+  for (DataWriter* w : {results, orders, air}) w->wait_for_acknowledgments({5, 0});
+  std::printf("foreign_writer: instance %s wrote %d samples\n", me.c_str(), written);
   p->delete_contained_entities();
   factory->delete_participant(p);
-  return written == 10 ? 0 : 1;
+  return written == 11 ? 0 : 1;
 }

@@ -1,0 +1,64 @@
+#include "dds/presence.h"
+
+#include <unistd.h>
+
+#include "dds/wire.h"
+
+namespace updraft::dds {
+
+namespace {
+
+std::string host_name() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return host;
+}
+
+}  // namespace
+
+Presence::Presence(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
+                   unsigned lanes)
+    : self_{role, name, participant.instance(), host_name(), static_cast<std::uint32_t>(getpid()), lanes},
+      writer_(participant) {
+  sweep::ServiceStatus s;
+  s.role(static_cast<std::uint8_t>(role));
+  s.name(self_.name);
+  s.instance(self_.instance);
+  s.host(self_.host);
+  s.pid(self_.pid);
+  s.sweep_id(sweep_id);
+  s.lanes(lanes);
+  if (!writer_.write(s)) throw std::runtime_error("cannot announce this process on " + std::string(Topic<sweep::ServiceStatus>::kName));
+}
+
+PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, DropLog& drops,
+                             std::function<void(const PresenceEvent&)> on_event)
+    : sweep_id_(std::move(sweep_id)),
+      drops_(drops),
+      on_event_(std::move(on_event)),
+      reader_(
+          participant,
+          [this](const sweep::ServiceStatus& s, const eprosima::fastdds::dds::SampleInfo& info) {
+            if (!drops_.admit(check(s, sender_instance(info)), info, "a service status")) return;
+            if (s.sweep_id() != sweep_id_) return;  // another sweep's member: not ours to use
+            PresenceEvent e;
+            e.member = member_of(s);
+            on_event_(e);
+          },
+          {},
+          [this](const eprosima::fastdds::dds::LivelinessChangedStatus& status) {
+            // alive_count falls when a live writer's lease runs out or the writer goes; it
+            // rises when a writer (re)asserts. not_alive_count alone changes nothing.
+            PresenceEvent e;
+            e.member.instance = instance_of_handle(status.last_publication_handle);
+            if (status.alive_count_change < 0) {
+              e.kind = PresenceEvent::Kind::kLost;
+            } else if (status.alive_count_change > 0) {
+              e.kind = PresenceEvent::Kind::kAlive;
+            } else {
+              return;
+            }
+            on_event_(e);
+          }) {}
+
+}  // namespace updraft::dds

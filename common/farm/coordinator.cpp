@@ -1,0 +1,198 @@
+#include "farm/coordinator.h"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+namespace updraft::farm {
+
+using experiment::RunKey;
+
+Coordinator::Coordinator(std::size_t alphas, std::uint32_t runs_per_alpha, CoordinatorOptions options)
+    : alphas_(alphas),
+      runs_per_alpha_(runs_per_alpha),
+      options_(options),
+      outputs_(alphas, std::vector<std::vector<double>>(runs_per_alpha)),
+      done_(alphas * runs_per_alpha, false),
+      counted_by_(alphas * runs_per_alpha),
+      holders_(alphas * runs_per_alpha) {
+  if (options_.chunk < 1 || options_.orders_per_worker < 1) throw std::invalid_argument("Coordinator: chunk and depth >= 1");
+  // The queue is a vector whose back is its front: runs go out alpha-major, in order.
+  pending_.reserve(done_.size());
+  for (std::size_t a = alphas; a-- > 0;) {
+    for (std::uint32_t r = runs_per_alpha; r-- > 0;) pending_.push_back({a, r});
+  }
+}
+
+void Coordinator::restore(const RunKey& key, std::vector<double> outputs) {
+  const std::size_t i = index(key);
+  if (done_.at(i)) return;
+  done_[i] = true;
+  ++done_count_;
+  outputs_[key.alpha_index][key.run_index] = std::move(outputs);
+  pending_.erase(std::remove(pending_.begin(), pending_.end(), key), pending_.end());
+}
+
+PresenceBook::Change Coordinator::member_seen(const Member& m, Time now) { return presence_.seen(m, now); }
+
+PresenceBook::Change Coordinator::member_alive(const Instance& instance, Time now) { return presence_.alive(instance, now); }
+
+Reissue Coordinator::member_lost(const Instance& instance, Time now) {
+  Reissue out;
+  if (presence_.lost(instance, now) != PresenceBook::Change::kLost) return out;
+  std::vector<std::uint64_t> affected;
+  for (const auto& [id, o] : outstanding_) {
+    if (o.order.route.involves(instance)) affected.push_back(id);
+  }
+  // Newest first, so that the oldest order's runs end up at the very front of the queue.
+  for (auto it = affected.rbegin(); it != affected.rend(); ++it) take_back(*it, out);
+  std::reverse(out.orders.begin(), out.orders.end());
+  return out;
+}
+
+void Coordinator::take_back(std::uint64_t order_id, Reissue& into) {
+  auto it = outstanding_.find(order_id);
+  if (it == outstanding_.end()) return;
+  const Order& o = it->second.order;
+  for (const Instance* m : {&o.route.atmosphere, &o.route.glider, &o.route.worker}) {
+    auto l = load_.find(*m);
+    if (l != load_.end() && l->second > 0) --l->second;
+  }
+  for (auto r = o.runs.rbegin(); r != o.runs.rend(); ++r) {
+    if (!done_[index(*r)]) {
+      pending_.push_back(*r);
+      ++into.runs;
+    }
+  }
+  into.orders.push_back(order_id);
+  outstanding_.erase(it);
+}
+
+ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id, const RunKey& key,
+                                  std::vector<double> outputs, Time now) {
+  if (key.alpha_index >= alphas_ || key.run_index >= runs_per_alpha_) return {Verdict::kNotHolder, {}};
+  const std::size_t i = index(key);
+  const auto& holdings = holders_[i];
+  const bool holds = std::any_of(holdings.begin(), holdings.end(),
+                                 [&](const Holding& h) { return h.worker == worker && h.order_id == order_id; });
+  if (!holds) return {Verdict::kNotHolder, {}};
+  if (done_[i]) {
+    const auto& counted = outputs_[key.alpha_index][key.run_index];
+    const bool same = counted.size() == outputs.size() &&
+                      std::memcmp(counted.data(), outputs.data(), outputs.size() * sizeof(double)) == 0;
+    if (!same) ++integrity_errors_;
+    return {same ? Verdict::kSame : Verdict::kIntegrityError, counted_by_[i]};
+  }
+  done_[i] = true;
+  ++done_count_;
+  outputs_[key.alpha_index][key.run_index] = std::move(outputs);
+  counted_by_[i] = worker;
+  contributors_.insert(worker);
+  auto& control = has_control_[worker];
+  control.resize(alphas_, false);
+  control[key.alpha_index] = true;
+  // Strike the run off the outstanding order(s) that hold it; an order with nothing left is
+  // complete, and its time tells the timeout how long orders take.
+  for (const Holding& h : holdings) {
+    auto it = outstanding_.find(h.order_id);
+    if (it == outstanding_.end() || it->second.remaining == 0) continue;
+    if (--it->second.remaining == 0) {
+      const double took_s = std::chrono::duration<double>(now - it->second.issued).count();
+      ++turnarounds_;
+      mean_turnaround_s_ += (took_s - mean_turnaround_s_) / static_cast<double>(std::min<std::size_t>(turnarounds_, 50));
+      Reissue none;
+      take_back(h.order_id, none);  // nothing is left to re-queue: it only frees the route
+    }
+  }
+  return {Verdict::kCounted, {}};
+}
+
+std::chrono::milliseconds Coordinator::order_timeout() const {
+  const auto adaptive = std::chrono::milliseconds(static_cast<long long>(1000.0 * options_.timeout_turnarounds * mean_turnaround_s_));
+  return std::max(options_.min_order_timeout, adaptive);
+}
+
+Reissue Coordinator::expire(Time now) {
+  Reissue out;
+  const auto timeout = order_timeout();
+  std::vector<std::uint64_t> overdue;
+  for (const auto& [id, o] : outstanding_) {
+    if (now - o.issued > timeout) overdue.push_back(id);
+  }
+  for (auto it = overdue.rbegin(); it != overdue.rend(); ++it) take_back(*it, out);
+  std::reverse(out.orders.begin(), out.orders.end());
+  return out;
+}
+
+unsigned Coordinator::load(const Instance& i) const {
+  auto it = load_.find(i);
+  return it == load_.end() ? 0 : it->second;
+}
+
+const Member* Coordinator::pick(Role role, const std::string& prefer_host) const {
+  const Member* best = nullptr;
+  bool best_local = false;
+  for (const Member* m : presence_.alive_of(role)) {
+    const bool local = m->host == prefer_host;
+    if (!best || (local && !best_local) || (local == best_local && load(m->instance) < load(best->instance))) {
+      best = m;
+      best_local = local;
+    }
+  }
+  return best;
+}
+
+std::vector<Order> Coordinator::assign(Time now) {
+  std::vector<Order> out;
+  const auto workers = presence_.alive_of(Role::kWorker);
+  if (workers.empty() || presence_.alive_count(Role::kGlider) == 0 || presence_.alive_count(Role::kAtmosphere) == 0) {
+    return out;
+  }
+  // One order per worker per round, so that a shared queue is shared fairly.
+  for (bool progress = true; progress && !pending_.empty();) {
+    progress = false;
+    for (const Member* w : workers) {
+      if (pending_.empty()) break;
+      if (load(w->instance) >= options_.orders_per_worker) continue;
+      const unsigned lanes = std::max(1u, w->lanes);
+      const std::size_t size = std::max<std::size_t>(lanes, options_.chunk / lanes * lanes);
+      Order order;
+      while (order.runs.size() < size && !pending_.empty()) {
+        const RunKey k = pending_.back();
+        pending_.pop_back();
+        if (!done_[index(k)]) order.runs.push_back(k);
+      }
+      if (order.runs.empty()) break;
+      // The glider on the worker's host if there is one, then the atmosphere on the
+      // glider's; least loaded among equals.
+      const Member* glider = pick(Role::kGlider, w->host);
+      const Member* atmosphere = pick(Role::kAtmosphere, glider->host);
+      order.id = next_order_id_++;
+      order.route = {atmosphere->instance, glider->instance, w->instance};
+      const auto control = has_control_.find(w->instance);
+      for (const RunKey& k : order.runs) {
+        const auto a = static_cast<std::uint32_t>(k.alpha_index);
+        const bool has = control != has_control_.end() && control->second.size() > a && control->second[a];
+        if (!has && std::find(order.control_alphas.begin(), order.control_alphas.end(), a) == order.control_alphas.end()) {
+          order.control_alphas.push_back(a);
+        }
+        holders_[index(k)].push_back({w->instance, order.id});
+      }
+      for (const Instance* m : {&order.route.atmosphere, &order.route.glider, &order.route.worker}) ++load_[*m];
+      outstanding_.emplace(order.id, Outstanding{order, now, order.runs.size()});
+      out.push_back(std::move(order));
+      progress = true;
+    }
+  }
+  return out;
+}
+
+std::optional<Role> Coordinator::waiting_for() const {
+  if (complete()) return std::nullopt;
+  for (Role r : {Role::kWorker, Role::kGlider, Role::kAtmosphere}) {
+    if (presence_.alive_count(r) == 0) return r;
+  }
+  return std::nullopt;
+}
+
+}  // namespace updraft::farm

@@ -1,0 +1,144 @@
+#pragma once
+/// The sweep coordinator's decisions as a pure state machine: members seen and lost,
+/// results and ticks go in; orders to send, results to persist and what to report come out.
+/// No DDS, disk or clock inside (time is passed in), so every interleaving of failures is a
+/// unit test; updraft-farm wires it to DDS and to its run log.
+///
+/// Rules:
+/// - Orders are addressed along a route (atmosphere -> glider -> worker instances), at most
+///   `orders_per_worker` outstanding per worker, `chunk` runs each, rounded to a multiple of
+///   the worker's lanes.
+/// - A member whose liveliness is lost takes its outstanding orders with it: their runs not
+///   yet in go back to the front of the queue. So does an order overdue by the timeout.
+/// - A result counts only from a worker instance that holds or has held the run under that
+///   order id; anything else is refused. The first result of a run counts; a later one from
+///   another holder is compared byte for byte (the computation is deterministic) and a
+///   difference is an integrity error naming both.
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "experiment/run_key.h"
+#include "farm/presence.h"
+
+namespace updraft::farm {
+
+struct CoordinatorOptions {
+  unsigned chunk = 16;             ///< runs per order (rounded down to a multiple of the lanes)
+  unsigned orders_per_worker = 2;  ///< outstanding orders per worker (the pipeline's depth)
+  /// An order is overdue after max(min_order_timeout, timeout_turnarounds x the mean time
+  /// an order took so far): a lost sample without a lost member is re-issued, not waited for.
+  std::chrono::milliseconds min_order_timeout{30'000};
+  double timeout_turnarounds = 20.0;
+};
+
+/// The instances that carry an order, end to end.
+struct Route {
+  Instance atmosphere;
+  Instance glider;
+  Instance worker;
+  bool involves(const Instance& i) const { return atmosphere == i || glider == i || worker == i; }
+};
+
+struct Order {
+  std::uint64_t id = 0;
+  Route route;
+  std::vector<experiment::RunKey> runs;
+  std::vector<std::uint32_t> control_alphas;  ///< alphas whose control set the worker lacks
+};
+
+enum class Verdict {
+  kCounted,         ///< first result of the run: persist it
+  kSame,            ///< a second holder's result, identical byte for byte
+  kIntegrityError,  ///< a second holder's result that differs from the counted one
+  kNotHolder,       ///< from an instance that never held the run under that order
+};
+
+struct ResultOutcome {
+  Verdict verdict = Verdict::kNotHolder;
+  Instance counted_from;  ///< kSame, kIntegrityError: the worker whose result counted ("" = the run log)
+};
+
+/// Orders taken back (from a lost member or overdue) and the runs that went back to the queue.
+struct Reissue {
+  std::vector<std::uint64_t> orders;
+  std::size_t runs = 0;
+};
+
+class Coordinator {
+ public:
+  Coordinator(std::size_t alphas, std::uint32_t runs_per_alpha, CoordinatorOptions options = {});
+
+  /// A run persisted by an earlier coordinator (resume): done, never handed out.
+  void restore(const experiment::RunKey& key, std::vector<double> outputs);
+
+  PresenceBook::Change member_seen(const Member& m, Time now);
+  PresenceBook::Change member_alive(const Instance& instance, Time now);
+  /// Liveliness lost: every outstanding order routed through the member is re-issued.
+  Reissue member_lost(const Instance& instance, Time now);
+
+  /// One run's result from `worker` under `order_id`.
+  ResultOutcome result(const Instance& worker, std::uint64_t order_id, const experiment::RunKey& key,
+                       std::vector<double> outputs, Time now);
+
+  /// Re-issues the orders overdue at `now`.
+  Reissue expire(Time now);
+  /// The orders to send now, filling every live worker's pipeline from the queue.
+  std::vector<Order> assign(Time now);
+
+  std::size_t total() const { return done_.size(); }
+  std::size_t done() const { return done_count_; }
+  bool complete() const { return done_count_ == done_.size(); }
+  std::size_t pending() const { return pending_.size(); }
+  std::size_t outstanding() const { return outstanding_.size(); }
+  /// outputs[alpha][run] of every run done so far (empty where not done).
+  const std::vector<std::vector<std::vector<double>>>& outputs() const { return outputs_; }
+  const PresenceBook& presence() const { return presence_; }
+  /// The role the sweep waits for (no live member of it while work remains), if any.
+  std::optional<Role> waiting_for() const;
+  /// Worker instances whose results counted.
+  const std::set<Instance>& contributors() const { return contributors_; }
+  std::size_t integrity_errors() const { return integrity_errors_; }
+  /// The current order timeout.
+  std::chrono::milliseconds order_timeout() const;
+
+ private:
+  struct Holding {
+    Instance worker;
+    std::uint64_t order_id;
+  };
+  struct Outstanding {
+    Order order;
+    Time issued;
+    std::size_t remaining;
+  };
+  std::size_t index(const experiment::RunKey& k) const { return k.alpha_index * runs_per_alpha_ + k.run_index; }
+  void take_back(std::uint64_t order_id, Reissue& into);
+  const Member* pick(Role role, const std::string& prefer_host) const;
+  unsigned load(const Instance& i) const;
+
+  const std::size_t alphas_;
+  const std::uint32_t runs_per_alpha_;
+  const CoordinatorOptions options_;
+  PresenceBook presence_;
+  std::vector<std::vector<std::vector<double>>> outputs_;
+  std::vector<bool> done_;
+  std::vector<Instance> counted_by_;
+  std::vector<std::vector<Holding>> holders_;
+  std::size_t done_count_ = 0;
+  std::vector<experiment::RunKey> pending_;  ///< a queue; front = back of the vector (see assign)
+  std::map<std::uint64_t, Outstanding> outstanding_;
+  std::map<Instance, unsigned> load_;                     ///< outstanding orders through each member
+  std::map<Instance, std::vector<bool>> has_control_;     ///< per worker: alphas it has returned a result for
+  std::set<Instance> contributors_;
+  std::size_t integrity_errors_ = 0;
+  std::uint64_t next_order_id_ = 1;
+  double mean_turnaround_s_ = 0.0;
+  std::size_t turnarounds_ = 0;
+};
+
+}  // namespace updraft::farm

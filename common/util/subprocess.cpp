@@ -1,0 +1,233 @@
+#include "util/subprocess.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+extern char** environ;
+
+namespace updraft {
+
+namespace {
+
+int decode(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
+
+std::vector<std::string> merged_environment(const std::map<std::string, std::string>& extra) {
+  std::map<std::string, std::string> merged;
+  for (char** e = environ; *e; ++e) {
+    const std::string kv(*e);
+    const auto eq = kv.find('=');
+    if (eq != std::string::npos) merged[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  for (const auto& [k, v] : extra) merged[k] = v;
+  std::vector<std::string> out;
+  for (const auto& [k, v] : merged) out.push_back(k + "=" + v);
+  return out;
+}
+
+}  // namespace
+
+Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : group_(options.own_process_group) {
+  using Output = SpawnOptions::Output;
+  int out_pipe[2] = {-1, -1};
+  int err_pipe[2] = {-1, -1};
+  if (options.output == Output::kCapture && (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0)) {
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (options.output == Output::kCapture) {
+    posix_spawn_file_actions_adddup2(&actions, out_pipe[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, err_pipe[1], STDERR_FILENO);
+  } else if (options.output == Output::kLogFile) {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, options.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  }
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, SIGTERM);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  short flags = POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF;
+  if (group_) {
+    flags |= POSIX_SPAWN_SETPGROUP;
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
+  posix_spawnattr_setflags(&attr, flags);
+
+  auto env_strings = merged_environment(options.env);
+  std::vector<char*> envp;
+  for (auto& s : env_strings) envp.push_back(s.data());
+  envp.push_back(nullptr);
+  std::vector<char*> args;
+  for (auto& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, args[0], &actions, &attr, args.data(), envp.data());
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  if (options.output == Output::kCapture) {
+    close(out_pipe[1]);
+    close(err_pipe[1]);
+    out_fd_ = out_pipe[0];
+    err_fd_ = err_pipe[0];
+  }
+  if (rc != 0) {
+    if (out_fd_ >= 0) close(out_fd_);
+    if (err_fd_ >= 0) close(err_fd_);
+    throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
+  }
+  pid_ = pid;
+}
+
+Subprocess::~Subprocess() {
+  if (pid_ > 0 && !exited_) {
+    kill(group_ ? -pid_ : pid_, SIGKILL);
+    int status = 0;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  if (pid_ > 0 && group_) kill(-pid_, SIGKILL);  // what is left in its group
+  if (out_fd_ >= 0) close(out_fd_);
+  if (err_fd_ >= 0) close(err_fd_);
+}
+
+void Subprocess::signal(int sig) const {
+  if (pid_ > 0 && !exited_) kill(group_ ? -pid_ : pid_, sig);
+}
+
+bool Subprocess::running() {
+  if (exited_) return false;
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+    exited_ = true;
+    exit_code_ = decode(status);
+    return false;
+  }
+  return true;
+}
+
+void Subprocess::pump(int timeout_ms) {
+  if (out_fd_ < 0) {
+    if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    return;
+  }
+  // Drain whatever is there (up to 1 MiB a call), waiting at most `timeout_ms` for the first byte.
+  char buf[16384];
+  for (int round = 0; round < 64; ++round) {
+    pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};
+    if (poll(fds, 2, round == 0 ? timeout_ms : 0) <= 0) return;
+    bool got = false;
+    for (int i = 0; i < 2; ++i) {
+      if (fds[i].revents & (POLLIN | POLLHUP)) {
+        const ssize_t n = read(fds[i].fd, buf, sizeof buf);
+        if (n > 0) {
+          (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
+          got = true;
+        }
+      }
+    }
+    if (!got) return;
+  }
+}
+
+int Subprocess::wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (running()) {
+    if (std::chrono::steady_clock::now() > deadline) return -1;
+    pump(20);
+  }
+  for (int i = 0; i < 50 && out_fd_ >= 0; ++i) {  // what is left in the pipes
+    const auto before = out_.size() + err_.size();
+    pump(0);
+    if (out_.size() + err_.size() == before) break;
+  }
+  return exit_code_;
+}
+
+int Subprocess::stop(std::chrono::milliseconds grace) {
+  if (!running()) return exit_code_;
+  signal(SIGTERM);
+  if (wait(grace) >= 0) return exit_code_;
+  signal(SIGKILL);
+  return wait(std::chrono::seconds(10));
+}
+
+bool Subprocess::wait_for(std::string& text, const std::function<bool(const std::string&)>& predicate,
+                          std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!predicate(text)) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    if (!running()) {
+      wait(std::chrono::milliseconds(0));
+      return predicate(text);
+    }
+    pump(20);
+  }
+  return true;
+}
+
+bool Subprocess::wait_for_stderr(const std::function<bool(const std::string&)>& predicate,
+                                 std::chrono::milliseconds timeout) {
+  return wait_for(err_, predicate, timeout);
+}
+
+bool Subprocess::wait_for_stdout(const std::function<bool(const std::string&)>& predicate,
+                                 std::chrono::milliseconds timeout) {
+  return wait_for(out_, predicate, timeout);
+}
+
+const std::string& Subprocess::stderr_text() {
+  pump(0);
+  return err_;
+}
+
+const std::string& Subprocess::stdout_text() {
+  pump(0);
+  return out_;
+}
+
+int run_command(const std::vector<std::string>& argv, std::string* out, std::string* err,
+                std::chrono::milliseconds timeout, std::map<std::string, std::string> env) {
+  SpawnOptions o;
+  o.output = SpawnOptions::Output::kCapture;
+  o.env = std::move(env);
+  o.own_process_group = true;
+  Subprocess p(argv, o);
+  const int rc = p.wait(timeout);
+  if (out) *out = p.stdout_text();
+  if (err) *err = p.stderr_text();
+  return rc;
+}
+
+std::string executable_dir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path().string(); }
+
+std::string find_on_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  if (!path) return {};
+  std::istringstream dirs(path);
+  for (std::string dir; std::getline(dirs, dir, ':');) {
+    const auto candidate = std::filesystem::path(dir) / name;
+    if (access(candidate.c_str(), X_OK) == 0) return candidate.string();
+  }
+  return {};
+}
+
+}  // namespace updraft

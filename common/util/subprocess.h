@@ -1,0 +1,78 @@
+#pragma once
+/// The one subprocess helper, for the launcher, the plotting step and the tests: a child
+/// started with posix_spawn, its signals unblocked and SIGINT/SIGTERM at their defaults (our
+/// services block them in every thread and a child would inherit that), its output either
+/// appended to a log file, inherited, or captured through pipes. The object owns the child:
+/// destroying it kills a child still running (its whole process group when it has one), so
+/// nothing is left behind.
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace updraft {
+
+struct SpawnOptions {
+  enum class Output { kInherit, kLogFile, kCapture };
+  Output output = Output::kInherit;
+  std::string log_file;                     ///< kLogFile: stdout and stderr appended here
+  std::map<std::string, std::string> env;   ///< added to (or overriding) our environment
+  bool own_process_group = false;           ///< signal() then reaches the child's children
+};
+
+class Subprocess {
+ public:
+  /// argv[0] is a path. Throws std::runtime_error when the child cannot be started.
+  explicit Subprocess(std::vector<std::string> argv, SpawnOptions options = {});
+  ~Subprocess();
+  Subprocess(const Subprocess&) = delete;
+  Subprocess& operator=(const Subprocess&) = delete;
+
+  int pid() const { return pid_; }
+  /// Sends `sig` to the child (to its process group if it has its own).
+  void signal(int sig) const;
+  /// Reaps without blocking; false once it has ended.
+  bool running();
+  /// The exit code once ended: the status, or 128 + signal.
+  std::optional<int> exit_code() const { return exited_ ? std::optional<int>(exit_code_) : std::nullopt; }
+  /// Waits for the end; the exit code, or -1 on timeout.
+  int wait(std::chrono::milliseconds timeout);
+  /// SIGTERM, then SIGKILL after `grace`; returns the exit code.
+  int stop(std::chrono::milliseconds grace);
+
+  /// kCapture: reads output until `predicate(all of it so far)` holds or the time is up.
+  bool wait_for_stderr(const std::function<bool(const std::string&)>& predicate, std::chrono::milliseconds timeout);
+  bool wait_for_stdout(const std::function<bool(const std::string&)>& predicate, std::chrono::milliseconds timeout);
+  const std::string& stderr_text();
+  const std::string& stdout_text();
+
+ private:
+  void pump(int timeout_ms);
+  bool wait_for(std::string& text, const std::function<bool(const std::string&)>& predicate,
+                std::chrono::milliseconds timeout);
+  int pid_ = -1;
+  bool group_ = false;
+  int out_fd_ = -1;
+  int err_fd_ = -1;
+  bool exited_ = false;
+  int exit_code_ = -1;
+  std::string out_;
+  std::string err_;
+};
+
+/// Runs a command to completion (bounded by `timeout`, then killed), capturing its output;
+/// returns the exit code, or -1 on timeout.
+int run_command(const std::vector<std::string>& argv, std::string* out, std::string* err,
+                std::chrono::milliseconds timeout = std::chrono::seconds(120),
+                std::map<std::string, std::string> env = {});
+
+/// Directory of the running executable.
+std::string executable_dir();
+
+/// Full path of `name` found on PATH, or empty.
+std::string find_on_path(const std::string& name);
+
+}  // namespace updraft

@@ -1,0 +1,331 @@
+// The coordinator as a pure state machine: every interleaving of joins, losses, results
+// and ticks below is a plain function call, no process and no clock.
+#include "farm/coordinator.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+using namespace updraft::farm;
+using updraft::experiment::RunKey;
+using namespace std::chrono_literals;
+
+namespace {
+
+Member member(Role role, const std::string& name, const std::string& instance, const std::string& host = "h1",
+              unsigned lanes = 1) {
+  return {role, name, instance, host, 100, lanes};
+}
+
+/// Outputs a deterministic worker would compute for a run.
+std::vector<double> outputs_of(const RunKey& k, double salt = 0.0) {
+  return {0.1 * static_cast<double>(k.alpha_index), 0.001 * k.run_index + salt, -0.5};
+}
+
+class CoordinatorTest : public ::testing::Test {
+ protected:
+  /// GIVEN a sweep of 2 alphas x 10 runs, orders of 4 runs, 2 in flight per worker, and
+  /// one atmosphere and one glider.
+  CoordinatorTest() : c_(2, 10, options()) {
+    c_.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+    c_.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  }
+  static CoordinatorOptions options() {
+    CoordinatorOptions o;
+    o.chunk = 4;
+    o.orders_per_worker = 2;
+    o.min_order_timeout = 30s;
+    return o;
+  }
+  /// Delivers every run of `o` from its worker; returns the verdicts.
+  std::vector<Verdict> deliver(const Order& o, double salt = 0.0) {
+    std::vector<Verdict> v;
+    for (const auto& k : o.runs) v.push_back(c_.result(o.route.worker, o.id, k, outputs_of(k, salt), t_).verdict);
+    return v;
+  }
+  /// Orders handed out, remembered until delivered.
+  std::vector<Order> assign() {
+    auto orders = c_.assign(t_);
+    in_flight_.insert(in_flight_.end(), orders.begin(), orders.end());
+    return orders;
+  }
+  /// Runs the sweep to the end: every live worker delivers what it holds and what it gets.
+  void finish() {
+    for (int guard = 0; guard < 1000 && !c_.complete(); ++guard) {
+      std::vector<Order> keep;
+      for (const auto& o : in_flight_) {
+        if (c_.presence().is_alive(o.route.worker)) {
+          deliver(o);
+        } else {
+          keep.push_back(o);
+        }
+      }
+      in_flight_ = keep;
+      assign();
+    }
+  }
+  std::vector<Order> in_flight_;
+  Coordinator c_;
+  Time t_{};
+};
+
+TEST_F(CoordinatorTest, WithoutAWorkerNothingIsAssignedAndTheSweepWaitsForOne) {
+  EXPECT_TRUE(assign().empty());
+  EXPECT_EQ(c_.waiting_for(), Role::kWorker);
+}
+
+TEST_F(CoordinatorTest, WithoutAGliderTheSweepWaitsForOne) {
+  Coordinator c(1, 4, options());
+  c.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+  EXPECT_TRUE(c.assign(t_).empty());
+  EXPECT_EQ(c.waiting_for(), Role::kGlider);
+  c.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  EXPECT_EQ(c.assign(t_).size(), 1u);
+  EXPECT_EQ(c.waiting_for(), std::nullopt);
+}
+
+TEST_F(CoordinatorTest, OrdersFillEachWorkersPipelineFairlyInRunOrder) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto orders = assign();
+  // 20 runs, 4 per order, 2 per worker in flight: 4 orders, alternating workers.
+  ASSERT_EQ(orders.size(), 4u);
+  EXPECT_EQ(orders[0].route.worker, "w1");
+  EXPECT_EQ(orders[1].route.worker, "w2");
+  EXPECT_EQ(orders[2].route.worker, "w1");
+  EXPECT_EQ(orders[0].runs.front(), (RunKey{0, 0}));
+  EXPECT_EQ(orders[1].runs.front(), (RunKey{0, 4}));
+  for (const auto& o : orders) {
+    EXPECT_EQ(o.runs.size(), 4u);
+    EXPECT_EQ(o.route.atmosphere, "a1");
+    EXPECT_EQ(o.route.glider, "g1");
+  }
+  EXPECT_TRUE(assign().empty()) << "pipelines are full";
+  EXPECT_EQ(c_.outstanding(), 4u);
+  EXPECT_EQ(c_.pending(), 4u);
+}
+
+TEST_F(CoordinatorTest, OrdersComeInMultiplesOfTheWorkersLanes) {
+  Coordinator c(1, 20, [] {
+    CoordinatorOptions o;
+    o.chunk = 7;
+    return o;
+  }());
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+  c.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  c.member_seen(member(Role::kWorker, "w", "w1", "h1", 3), t_);
+  const auto orders = c.assign(t_);
+  ASSERT_EQ(orders.size(), 2u);
+  EXPECT_EQ(orders[0].runs.size(), 6u);  // 7 rounded down to 2 x 3 lanes
+  EXPECT_EQ(orders[1].runs.size(), 6u);
+}
+
+TEST_F(CoordinatorTest, TheGliderAndAtmosphereOnTheWorkersHostAreChosen) {
+  c_.member_seen(member(Role::kAtmosphere, "atm", "a2", "h2"), t_);
+  c_.member_seen(member(Role::kGlider, "gl", "g2", "h2"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2", "h2"), t_);
+  for (const auto& o : assign()) {
+    EXPECT_EQ(o.route.glider, "g2");
+    EXPECT_EQ(o.route.atmosphere, "a2");
+  }
+}
+
+TEST_F(CoordinatorTest, WorkSpreadsOverSeveralGlidersOfOneHost) {
+  c_.member_seen(member(Role::kGlider, "gl", "g2"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  std::map<std::string, int> per_glider;
+  for (const auto& o : assign()) ++per_glider[o.route.glider];
+  EXPECT_EQ(per_glider["g1"], 2);
+  EXPECT_EQ(per_glider["g2"], 2);
+}
+
+TEST_F(CoordinatorTest, TheFirstOrderOfAnAlphaCarriesItsControlSetUntilAResultProvesItArrived) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  auto first = assign();
+  ASSERT_EQ(first.size(), 2u);
+  EXPECT_THAT(first[0].control_alphas, ::testing::ElementsAre(0u));
+  EXPECT_THAT(first[1].control_alphas, ::testing::ElementsAre(0u));  // not yet proven
+  deliver(first[0]);
+  deliver(first[1]);
+  const auto next = assign();
+  ASSERT_EQ(next.size(), 2u);
+  // Runs 8, 9 of alpha 0 and 0, 1 of alpha 1: only alpha 1 is new to this worker.
+  EXPECT_THAT(next[0].control_alphas, ::testing::ElementsAre(1u));
+}
+
+TEST_F(CoordinatorTest, AResultCountsOnceAndOnlyFromAHolder) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto orders = assign();
+  const Order& o = orders[0];  // held by w1
+  const RunKey k = o.runs[0];
+  // WHEN another worker, or the holder under another order id, delivers it: refused.
+  EXPECT_EQ(c_.result("w2", o.id, k, outputs_of(k), t_).verdict, Verdict::kNotHolder);
+  EXPECT_EQ(c_.result("w1", o.id + 1, k, outputs_of(k), t_).verdict, Verdict::kNotHolder);
+  EXPECT_EQ(c_.result("intruder", o.id, k, outputs_of(k), t_).verdict, Verdict::kNotHolder);
+  EXPECT_EQ(c_.done(), 0u);
+  // The holder's counts, once.
+  EXPECT_EQ(c_.result("w1", o.id, k, outputs_of(k), t_).verdict, Verdict::kCounted);
+  EXPECT_EQ(c_.result("w1", o.id, k, outputs_of(k), t_).verdict, Verdict::kSame);
+  EXPECT_EQ(c_.done(), 1u);
+  EXPECT_EQ(c_.outputs()[k.alpha_index][k.run_index], outputs_of(k));
+}
+
+TEST_F(CoordinatorTest, ALostWorkersOrdersGoToTheOthersFirst) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto orders = assign();
+  deliver(orders[1]);  // w2's first order is in; w1 delivered nothing
+  // WHEN w1's liveliness is lost
+  const auto r = c_.member_lost("w1", t_);
+  // THEN both its orders (8 runs) are re-issued, at the front of the queue, to w2
+  EXPECT_EQ(r.orders.size(), 2u);
+  EXPECT_EQ(r.runs, 8u);
+  const auto again = assign();
+  ASSERT_EQ(again.size(), 1u);  // w2 has one order in flight still
+  EXPECT_EQ(again[0].route.worker, "w2");
+  EXPECT_EQ(again[0].runs, orders[0].runs);
+  finish();
+  EXPECT_TRUE(c_.complete());
+  EXPECT_THAT(c_.contributors(), ::testing::ElementsAre("w2"));
+}
+
+TEST_F(CoordinatorTest, ARestartedWorkerUnderTheSameNameIsANewMemberTheOldLeaseNeverTouches) {
+  c_.member_seen(member(Role::kWorker, "w1", "old"), t_);
+  const auto before = assign();
+  // A supervisor restarts w1 at once: the new instance joins before the old one's lease ran out.
+  EXPECT_EQ(c_.member_seen(member(Role::kWorker, "w1", "new"), t_), PresenceBook::Change::kJoined);
+  const auto to_new = assign();
+  ASSERT_EQ(to_new.size(), 2u);
+  for (const auto& o : to_new) EXPECT_EQ(o.route.worker, "new");
+  // The old lease runs out: only the old instance's orders go back.
+  const auto r = c_.member_lost("old", t_);
+  EXPECT_EQ(r.orders.size(), 2u);
+  EXPECT_TRUE(c_.presence().is_alive("new"));
+  for (const auto& o : to_new) deliver(o);
+  finish();
+  EXPECT_TRUE(c_.complete());
+  EXPECT_THAT(c_.contributors(), ::testing::ElementsAre("new"));
+}
+
+TEST_F(CoordinatorTest, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice) {
+  c_.member_seen(member(Role::kWorker, "w", "paused"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "other"), t_);
+  const auto orders = assign();
+  const Order held = orders[0];  // paused's
+  ASSERT_EQ(held.route.worker, "paused");
+  c_.member_lost("paused", t_);  // SIGSTOP longer than the lease
+  finish();                      // the other worker does everything, the re-issued runs too
+  ASSERT_TRUE(c_.complete());
+  const std::size_t done = c_.done();
+  // SIGCONT: it is alive again and delivers what it computed before the pause.
+  EXPECT_EQ(c_.member_alive("paused", t_), PresenceBook::Change::kBack);
+  for (const auto& v : deliver(held)) EXPECT_EQ(v, Verdict::kSame);
+  EXPECT_EQ(c_.done(), done);
+  EXPECT_EQ(c_.integrity_errors(), 0u);
+}
+
+TEST_F(CoordinatorTest, TwoHoldersThatDisagreeAreAnIntegrityErrorNamingTheCountedOne) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto orders = assign();
+  const Order first = orders[0];  // w1's
+  for (const auto& o : orders) {
+    if (o.route.worker == "w2") deliver(o);
+  }
+  c_.member_lost("w1", t_);
+  const auto again = assign();
+  const auto it = std::find_if(again.begin(), again.end(), [&](const Order& o) { return o.runs == first.runs; });
+  ASSERT_NE(it, again.end());
+  deliver(*it);  // w2 counts
+  c_.member_alive("w1", t_);
+  const RunKey k = first.runs[0];
+  const auto outcome = c_.result("w1", first.id, k, outputs_of(k, 1e-12), t_);
+  EXPECT_EQ(outcome.verdict, Verdict::kIntegrityError);
+  EXPECT_EQ(outcome.counted_from, "w2");
+  EXPECT_EQ(c_.integrity_errors(), 1u);
+  EXPECT_EQ(c_.outputs()[k.alpha_index][k.run_index], outputs_of(k)) << "the counted result stays";
+}
+
+TEST_F(CoordinatorTest, ALostGliderTakesTheOrdersRoutedThroughItBack) {
+  c_.member_seen(member(Role::kGlider, "gl", "g2"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto orders = assign();
+  std::size_t through_g1 = 0;
+  for (const auto& o : orders) through_g1 += o.route.glider == "g1" ? 1 : 0;
+  const auto r = c_.member_lost("g1", t_);
+  EXPECT_EQ(r.orders.size(), through_g1);
+  for (const auto& o : orders) {
+    if (o.route.glider == "g2") deliver(o);
+  }
+  for (const auto& o : assign()) {
+    EXPECT_EQ(o.route.glider, "g2");
+    deliver(o);
+  }
+  finish();
+  EXPECT_TRUE(c_.complete());
+}
+
+TEST_F(CoordinatorTest, AnOverdueOrderIsReissuedAfterTheTimeout) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const auto orders = assign();
+  EXPECT_TRUE(c_.expire(t_ + 29s).orders.empty());
+  const auto r = c_.expire(t_ + 31s);
+  EXPECT_EQ(r.orders.size(), 2u);
+  EXPECT_EQ(r.runs, 8u);
+  // The late results of the first try still count: the worker held those runs.
+  for (const auto& v : deliver(orders[0])) EXPECT_EQ(v, Verdict::kCounted);
+}
+
+TEST_F(CoordinatorTest, TheTimeoutGrowsWithHowLongOrdersTake) {
+  Coordinator c(1, 400, [] {
+    CoordinatorOptions o;
+    o.chunk = 4;
+    o.min_order_timeout = 1s;
+    o.timeout_turnarounds = 20.0;
+    return o;
+  }());
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+  c.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  c.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  Time now = t_;
+  for (int i = 0; i < 20; ++i) {
+    for (const auto& o : c.assign(now)) {
+      for (const auto& k : o.runs) c.result("w1", o.id, k, outputs_of(k), now + 500ms);
+    }
+    now += 500ms;
+  }
+  // Orders took 0.5 s each: 20 x 0.5 s = 10 s.
+  EXPECT_NEAR(static_cast<double>(c.order_timeout().count()), 10000.0, 1.0);
+}
+
+TEST_F(CoordinatorTest, RestoredRunsAreNeverHandedOutNorCountedAgain) {
+  for (std::uint32_t r = 0; r < 10; ++r) c_.restore({0, r}, outputs_of({0, r}));
+  EXPECT_EQ(c_.done(), 10u);
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  std::set<std::size_t> alphas;
+  const auto orders = assign();
+  for (const auto& o : orders) {
+    for (const auto& k : o.runs) alphas.insert(k.alpha_index);
+  }
+  EXPECT_THAT(alphas, ::testing::ElementsAre(1u));
+  EXPECT_EQ(c_.result("w1", orders[0].id, {0, 3}, outputs_of({0, 3}), t_).verdict, Verdict::kNotHolder);
+  finish();
+  EXPECT_TRUE(c_.complete());
+  EXPECT_EQ(c_.done(), 20u);
+}
+
+TEST_F(CoordinatorTest, ALossOfAnUnknownOrDeadInstanceChangesNothing) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  assign();
+  EXPECT_TRUE(c_.member_lost("stranger", t_).orders.empty());
+  EXPECT_EQ(c_.member_lost("w1", t_).orders.size(), 2u);
+  EXPECT_TRUE(c_.member_lost("w1", t_).orders.empty()) << "lost twice: nothing more to take back";
+}
+
+}  // namespace

@@ -1,0 +1,69 @@
+// A worker's bookkeeping without a process: orders in, ready work out.
+#include "farm/worker_book.h"
+
+#include <gtest/gtest.h>
+
+using namespace updraft::farm;
+using updraft::experiment::RunKey;
+using updraft::physics::FlightMeasurement;
+
+namespace {
+
+OrderData order(const Instance& farm, std::uint64_t id, std::vector<RunKey> runs, std::vector<std::uint32_t> control = {}) {
+  OrderData o;
+  o.farm = farm;
+  o.order_id = id;
+  o.runs = std::move(runs);
+  o.teacher_m_s.assign(o.runs.size(), {1.0});
+  o.flown.assign(o.runs.size(), {FlightMeasurement{}});
+  for (auto a : control) o.control.emplace_back(a, std::vector<FlightMeasurement>(3));
+  return o;
+}
+
+TEST(WorkerBook, AnOrderWithItsControlSetIsReadyAtOnce) {
+  WorkerBook book;
+  EXPECT_EQ(book.accept(order("f", 1, {{0, 0}, {0, 1}}, {0})), WorkerBook::Intake::kQueued);
+  const auto o = book.next();
+  ASSERT_TRUE(o);
+  EXPECT_EQ(o->order_id, 1u);
+  ASSERT_NE(book.control(0), nullptr);
+  EXPECT_EQ(book.control(0)->size(), 3u);
+  EXPECT_FALSE(book.next());
+}
+
+TEST(WorkerBook, AnOrderWaitsForAControlSetThatIsStillOnItsWay) {
+  WorkerBook book;
+  // Order 2 (without control) overtakes order 1 (with it) on another route.
+  book.accept(order("f", 2, {{1, 4}}));
+  EXPECT_FALSE(book.next());
+  EXPECT_EQ(book.waiting(), 1u);
+  book.accept(order("f", 1, {{1, 0}}, {1}));
+  auto first = book.next();
+  auto second = book.next();
+  ASSERT_TRUE(first && second);
+  EXPECT_EQ(first->order_id, 2u) << "the older order goes first once it can";
+  EXPECT_EQ(second->order_id, 1u);
+  EXPECT_EQ(book.waiting(), 0u);
+}
+
+TEST(WorkerBook, TheSameOrderTwiceIsTakenOnceButAnotherFarmsIsNew) {
+  WorkerBook book;
+  EXPECT_EQ(book.accept(order("f", 7, {{0, 0}}, {0})), WorkerBook::Intake::kQueued);
+  EXPECT_EQ(book.accept(order("f", 7, {{0, 0}}, {0})), WorkerBook::Intake::kDuplicate);
+  EXPECT_EQ(book.accept(order("restarted-farm", 7, {{0, 0}}, {0})), WorkerBook::Intake::kQueued);
+  EXPECT_EQ(book.queued(), 2u);
+}
+
+TEST(WorkerBook, ALostFarmsQueuedOrdersAreDropped) {
+  WorkerBook book;
+  book.accept(order("gone", 1, {{0, 0}}, {0}));
+  book.accept(order("gone", 2, {{0, 1}}));
+  book.accept(order("alive", 1, {{0, 2}}));
+  EXPECT_EQ(book.forget_farm("gone"), 2u);
+  const auto o = book.next();
+  ASSERT_TRUE(o);
+  EXPECT_EQ(o->farm, "alive");
+  EXPECT_NE(book.control(0), nullptr) << "control sets depend on the sweep, not the farm: kept";
+}
+
+}  // namespace
