@@ -21,6 +21,9 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Never fuse a * b + c behind the code's back: results must be the same bits on every
+# host, so fused multiply-adds are written out where they are meant (learning/lockstep.h).
+add_compile_options(-ffp-contract=off)
 add_compile_definitions(UPDRAFT_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(idl)

@@ -10,8 +10,16 @@ target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_physics PUBLIC fmt::fmt)
 
 add_library(updraft_learning STATIC
-  learning/features.cpp learning/neuron.cpp learning/metrics.cpp learning/classifier.cpp)
+  learning/features.cpp learning/neuron.cpp learning/metrics.cpp learning/classifier.cpp learning/lockstep.cpp
+  learning/kernel/kernel_portable.cpp learning/kernel/kernel_scalar_fma.cpp learning/kernel/kernel_avx2.cpp
+  learning/kernel/kernel_avx512.cpp)
 target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eigen3::Eigen)
+# One kernel per instruction set, chosen at run time by what the CPU has (lockstep.cpp);
+# the rest of the project is built for the baseline x86-64 and runs anywhere.
+set_source_files_properties(learning/kernel/kernel_scalar_fma.cpp PROPERTIES COMPILE_OPTIONS "-mfma")
+set_source_files_properties(learning/kernel/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(learning/kernel/kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-Wno-uninitialized;-Wno-maybe-uninitialized")
+# (GCC 12 warns inside its own avx512fintrin.h about _mm512_undefined_pd: a false alarm.)
 
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp

@@ -1,6 +1,7 @@
 #include "experiment/run.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "learning/metrics.h"
 #include "util/rng.h"
@@ -40,12 +41,21 @@ std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const Ru
   const physics::SensorModel sensors(spec.aircraft, spec.noise);
   const double alpha_rad = spec.alpha_rad(key.alpha_index);
   const double altitude_m = spec.proto.air().altitude_m();
+  // The glide through still air is the same for every sample of the set; only the air's
+  // motion differs (physics::in_air gives the same bits as a full steady_glide).
+  const auto still = physics::steady_glide(spec.aircraft, alpha_rad, {}, altitude_m);
+  // Ideal sensors draw nothing: one measurement per sample, repeated over the window.
+  const bool ideal = spec.noise.airspeed_m_s == 0.0 && spec.noise.ground_speed_m_s == 0.0 &&
+                     spec.noise.vertical_speed_m_s == 0.0 && spec.noise.alpha_rad == 0.0;
   std::vector<physics::FlightMeasurement> out;
   out.reserve(air.vertical_m_s.size() * spec.features.window);
   for (std::size_t i = 0; i < air.vertical_m_s.size(); ++i) {
-    const auto truth =
-        physics::steady_glide(spec.aircraft, alpha_rad, {air.vertical_m_s[i], air.horizontal_m_s[i]}, altitude_m);
-    for (unsigned k = 0; k < spec.features.window; ++k) out.push_back(sensors.measure(truth, rng));
+    const auto truth = physics::in_air(still, {air.vertical_m_s[i], air.horizontal_m_s[i]});
+    if (ideal) {
+      out.insert(out.end(), spec.features.window, sensors.measure(truth, rng));
+    } else {
+      for (unsigned k = 0; k < spec.features.window; ++k) out.push_back(sensors.measure(truth, rng));
+    }
   }
   return out;
 }
@@ -57,26 +67,138 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
 
 Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown) {
   const auto n = static_cast<Eigen::Index>(flown.size() / spec.window);
+  const std::size_t f_count = spec.features.size();
   Eigen::MatrixXd x(static_cast<Eigen::Index>(spec.input_count()), n);
-  for (Eigen::Index i = 0; i < n; ++i) learning::fill_inputs(spec, &flown[i * spec.window], x.col(i));
+  for (std::size_t f = 0; f < f_count; ++f) {
+    const auto member = learning::feature_member(spec.features[f]);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const physics::FlightMeasurement* window = &flown[static_cast<std::size_t>(i) * spec.window];
+      for (unsigned k = 0; k < spec.window; ++k) x(static_cast<Eigen::Index>(k * f_count + f), i) = window[k].*member;
+    }
+  }
   return x;
 }
 
+std::uint64_t order_seed(const ExperimentSpec& spec) { return derive_seed(spec.proto.sweep().seed(), name_key("order")); }
+
+namespace {
+
+/// A lock-step block of runs: their standardised inputs and targets, their networks, their
+/// control sets standardised with each run's own scaling.
+struct Block {
+  learning::LaneBlock train;
+  std::vector<double> targets;
+  learning::LaneNetwork net;
+  learning::LaneBlock control;
+  std::vector<learning::Standardiser> scaling;  ///< per run (not per padding lane)
+};
+
+/// Fills a block from raw sample-per-column matrices, one per lane, each standardised by
+/// its run's scaling; row by row, so that each row of the block is written once. Lanes past
+/// `raw.size()` repeat lane 0.
+void fill_block(learning::LaneBlock& block, const std::vector<const Eigen::MatrixXd*>& raw,
+                const std::vector<learning::Standardiser>& scaling) {
+  const std::size_t lanes = block.lanes, inputs = block.inputs, n = raw.size();
+  std::vector<double> mean(inputs * n), factor(inputs * n);
+  for (std::size_t l = 0; l < n; ++l) {
+    for (std::size_t i = 0; i < inputs; ++i) {
+      mean[i * n + l] = scaling[l].mean(static_cast<Eigen::Index>(i));
+      factor[i * n + l] = scaling[l].factor(static_cast<Eigen::Index>(i));
+    }
+  }
+  for (std::size_t s = 0; s < block.samples; ++s) {
+    for (std::size_t i = 0; i < inputs; ++i) {
+      double* out = &block.at(s, i, 0);
+      for (std::size_t l = 0; l < n; ++l) out[l] = ((*raw[l])(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(s)) - mean[i * n + l]) * factor[i * n + l];
+      for (std::size_t l = n; l < lanes; ++l) out[l] = out[0];
+    }
+  }
+}
+
+/// Lanes: a multiple of 8, the widest kernel's vector, whatever kernel runs (padding lanes
+/// repeat the first run and are thrown away).
+std::size_t padded_lanes(std::size_t runs) { return (runs + 7) / 8 * 8; }
+
+Block build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs, bool with_control) {
+  const auto& fs = spec.features;
+  const std::size_t inputs = fs.input_count();
+  const std::size_t samples = spec.proto.training().dataset_size();
+  const std::size_t lanes = padded_lanes(runs.size());
+  Block b;
+  b.train = learning::LaneBlock(lanes, inputs, samples);
+  b.targets.assign(samples * lanes, 0.0);
+  b.net = learning::LaneNetwork(lanes, inputs);
+  std::vector<Eigen::MatrixXd> raw(runs.size());
+  std::vector<const Eigen::MatrixXd*> train_raw, control_raw;
+  for (std::size_t l = 0; l < runs.size(); ++l) {
+    const RunData& r = runs[l];
+    if (r.teacher_m_s->size() != samples || r.flown->size() != samples * fs.window) {
+      throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
+    }
+    raw[l] = input_matrix(fs, *r.flown);
+    b.scaling.push_back(learning::Standardiser::fit(raw[l]));
+    train_raw.push_back(&raw[l]);
+    for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = learning::target_for((*r.teacher_m_s)[s]);
+    learning::TanhNeuron n(static_cast<Eigen::Index>(inputs));
+    Rng weights_rng(run_stream_seed(spec, r.key, "weights"));
+    n.randomise(weights_rng, spec.proto.network().init_weight_range());
+    for (std::size_t i = 0; i < inputs; ++i) b.net.w[i * lanes + l] = n.weights()(static_cast<Eigen::Index>(i));
+    b.net.b[l] = n.bias();
+    if (with_control) {
+      if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->rows()) != inputs ||
+          static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size()) {
+        throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
+      }
+      control_raw.push_back(r.control_inputs);
+    }
+  }
+  fill_block(b.train, train_raw, b.scaling);
+  if (with_control) {
+    b.control = learning::LaneBlock(lanes, inputs, spec.w_eval_m_s.size());
+    fill_block(b.control, control_raw, b.scaling);
+  }
+  // Padding lanes repeat lane 0 (their results are thrown away).
+  for (std::size_t l = runs.size(); l < lanes; ++l) {
+    for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = b.targets[s * lanes];
+    for (std::size_t i = 0; i < inputs; ++i) b.net.w[i * lanes + l] = b.net.w[i * lanes];
+    b.net.b[l] = b.net.b[0];
+  }
+  return b;
+}
+
+/// The shared sample order, drawn once per experiment shape (every block of a sweep uses it).
+const std::vector<std::uint32_t>& shared_order(const ExperimentSpec& spec) {
+  struct Cached {
+    std::uint64_t seed = 0;
+    unsigned epochs = 0;
+    std::size_t samples = 0;
+    std::vector<std::uint32_t> order;
+  };
+  thread_local Cached cache;
+  const auto& tr = spec.proto.training();
+  const std::uint64_t seed = order_seed(spec);
+  if (cache.order.empty() || cache.seed != seed || cache.epochs != tr.epochs() || cache.samples != tr.dataset_size()) {
+    cache = {seed, tr.epochs(), tr.dataset_size(), learning::epoch_order(seed, tr.epochs(), tr.dataset_size())};
+  }
+  return cache.order;
+}
+
+void train_block(const ExperimentSpec& spec, Block& b, learning::Isa isa) {
+  learning::train_lanes(isa, b.train, b.targets, b.net, shared_order(spec), spec.proto.training().learning_rate());
+}
+
+}  // namespace
+
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
                                const std::vector<physics::FlightMeasurement>& flown) {
+  Block b = build_block(spec, {RunData{key, &air_w_m_s, &flown, nullptr}}, false);
+  train_block(spec, b, learning::default_isa());
   learning::Classifier c;
   c.spec = spec.features;
-  Eigen::MatrixXd x = input_matrix(spec.features, flown);
-  c.scaling = learning::Standardiser::fit(x);
-  c.scaling.apply_in_place(x);
-  Eigen::VectorXd targets(static_cast<Eigen::Index>(air_w_m_s.size()));
-  for (std::size_t i = 0; i < air_w_m_s.size(); ++i) targets(static_cast<Eigen::Index>(i)) = learning::target_for(air_w_m_s[i]);
-  c.neuron = learning::TanhNeuron(x.rows());
-  Rng weights_rng(run_stream_seed(spec, key, "weights"));
-  c.neuron.randomise(weights_rng, spec.proto.network().init_weight_range());
-  Rng order_rng(run_stream_seed(spec, key, "order"));
-  const auto& tr = spec.proto.training();
-  learning::train(c.neuron, x, targets, {tr.epochs(), tr.learning_rate()}, order_rng);
+  c.scaling = b.scaling[0];
+  Eigen::VectorXd w(static_cast<Eigen::Index>(b.net.inputs));
+  for (std::size_t i = 0; i < b.net.inputs; ++i) w(static_cast<Eigen::Index>(i)) = b.net.w[i * b.net.lanes];
+  c.neuron = learning::TanhNeuron(std::move(w), b.net.b[0]);
   return c;
 }
 
@@ -89,10 +211,25 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
   return y;
 }
 
-std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs) {
+std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs,
+                                                    const LaneOptions& options) {
+  const learning::Isa isa = options.isa ? *options.isa : learning::default_isa();
+  const std::size_t per_block = std::max(1u, options.lanes);
   std::vector<std::vector<double>> out;
   out.reserve(runs.size());
-  for (const RunData& r : runs) out.push_back(evaluate_run(train_run(spec, r.key, *r.teacher_m_s, *r.flown), *r.control));
+  std::vector<double> y;
+  for (std::size_t from = 0; from < runs.size(); from += per_block) {
+    const std::vector<RunData> group(runs.begin() + static_cast<long>(from),
+                                     runs.begin() + static_cast<long>(std::min(runs.size(), from + per_block)));
+    Block b = build_block(spec, group, true);
+    train_block(spec, b, isa);
+    learning::evaluate_lanes(isa, b.control, b.net, y);
+    for (std::size_t l = 0; l < group.size(); ++l) {
+      std::vector<double> outputs(b.control.samples);
+      for (std::size_t s = 0; s < b.control.samples; ++s) outputs[s] = y[s * b.control.lanes + l];
+      out.push_back(std::move(outputs));
+    }
+  }
   return out;
 }
 
@@ -102,7 +239,10 @@ learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const Run
 }
 
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
-  return evaluate_run(regenerate_classifier(spec, key), control_flight(spec, key.alpha_index));
+  const auto air = generate_air(spec, key, DataSet::kTraining);
+  const auto flown = fly(spec, key, DataSet::kTraining, air);
+  const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index));
+  return train_and_evaluate(spec, {RunData{key, &air.vertical_m_s, &flown, &control}}).front();
 }
 
 }  // namespace updraft::experiment

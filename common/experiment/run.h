@@ -6,11 +6,13 @@
 /// (air truth -> flight states -> training), and the in-process sweep calls the same code.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "experiment/config.h"
 #include "experiment/run_key.h"
 #include "learning/classifier.h"
+#include "learning/lockstep.h"
 #include "physics/sensors.h"
 
 namespace updraft::experiment {
@@ -55,17 +57,30 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
                                  const std::vector<physics::FlightMeasurement>& control_flown);
 
 /// One run's training data (teacher w and flown measurements) and the control set it is
-/// evaluated on, as a worker holds them.
+/// evaluated on (raw inputs, input_matrix of the control flight: the same for every run of
+/// an alpha, so built once), as a worker holds them.
 struct RunData {
   RunKey key;
   const std::vector<double>* teacher_m_s = nullptr;
   const std::vector<physics::FlightMeasurement>* flown = nullptr;
-  const std::vector<physics::FlightMeasurement>* control = nullptr;
+  const Eigen::MatrixXd* control_inputs = nullptr;
 };
 
-/// Trains and evaluates several runs: outputs[i] is runs[i]'s over the control grid. Each
-/// run's numbers depend on its own data alone, never on the others in the call.
-std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs);
+/// Runs trained side by side in one lock-step block (learning/lockstep.h).
+constexpr unsigned kDefaultLanes = 8;
+struct LaneOptions {
+  unsigned lanes = kDefaultLanes;
+  std::optional<learning::Isa> isa;  ///< default: learning::default_isa()
+};
+
+/// The seed of the sample order all runs of a sweep share (one permutation per epoch).
+std::uint64_t order_seed(const ExperimentSpec& spec);
+
+/// Trains and evaluates several runs, `lanes` at a time in lock-step: outputs[i] is
+/// runs[i]'s over the control grid. Each run's numbers depend on its own data alone, never
+/// on the others in the call, its lane, the lane count or the instruction set.
+std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs,
+                                                    const LaneOptions& options = {});
 
 /// All of it in one call: the outputs over the evaluation grid.
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key);

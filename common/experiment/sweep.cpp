@@ -35,16 +35,29 @@ SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& output
 }
 
 bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const ProgressFn& progress,
-                        const std::atomic<bool>& stop) {
+                        const std::atomic<bool>& stop, const LaneOptions& lanes) {
   outputs.assign(spec.alpha_deg.size(), std::vector<std::vector<double>>(spec.runs()));
   std::size_t done = 0;
   const std::size_t total = spec.total_runs();
+  const std::uint32_t per_block = std::max(1u, lanes.lanes);
   for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
-    const auto control = control_flight(spec, a);  // the same for every run of this alpha
-    for (std::uint32_t r = 0; r < spec.runs(); ++r) {
+    const auto control = input_matrix(spec.features, control_flight(spec, a));  // the same for every run of this alpha
+    for (std::uint32_t r0 = 0; r0 < spec.runs(); r0 += per_block) {
       if (stop.load(std::memory_order_relaxed)) return false;
-      outputs[a][r] = evaluate_run(regenerate_classifier(spec, {a, r}), control);
-      if (progress) progress(++done, total);
+      const std::uint32_t n = std::min(per_block, spec.runs() - r0);
+      std::vector<AirSet> air(n);
+      std::vector<std::vector<physics::FlightMeasurement>> flown(n);
+      std::vector<RunData> runs(n);
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const RunKey key{a, r0 + i};
+        air[i] = generate_air(spec, key, DataSet::kTraining);
+        flown[i] = fly(spec, key, DataSet::kTraining, air[i]);
+        runs[i] = {key, &air[i].vertical_m_s, &flown[i], &control};
+      }
+      auto y = train_and_evaluate(spec, runs, lanes);
+      for (std::uint32_t i = 0; i < n; ++i) outputs[a][r0 + i] = std::move(y[i]);
+      done += n;
+      if (progress) progress(done, total);
     }
   }
   return true;

@@ -32,9 +32,9 @@ SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& output
 
 using ProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 
-/// Runs every (alpha, run) in this process, in order, on this thread. Returns false (and
-/// leaves `outputs` partial) when `stop` was raised.
+/// Runs every (alpha, run) in this process, in order, on this thread, `lanes.lanes` runs at
+/// a time in lock-step. Returns false (and leaves `outputs` partial) when `stop` was raised.
 bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const ProgressFn& progress,
-                        const std::atomic<bool>& stop);
+                        const std::atomic<bool>& stop, const LaneOptions& lanes = {});
 
 }  // namespace updraft::experiment

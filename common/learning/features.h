@@ -25,6 +25,8 @@ enum class Feature {
 /// Short name with unit, for tables and logs ("vertical_speed_m_s").
 std::string feature_name(Feature f);
 double feature_value(const physics::FlightMeasurement& m, Feature f);
+/// The member of a measurement that holds feature `f`.
+double physics::FlightMeasurement::*feature_member(Feature f);
 
 struct FeatureSpec {
   std::vector<Feature> features;

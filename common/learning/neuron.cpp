@@ -1,30 +1,62 @@
 #include "learning/neuron.h"
 
-#include <numeric>
+#include <cmath>
 #include <stdexcept>
 #include <vector>
+
+#include "learning/lockstep.h"
 
 namespace updraft::learning {
 
 Standardiser Standardiser::fit(const Eigen::MatrixXd& samples) {
   if (samples.cols() < 1) throw std::invalid_argument("Standardiser::fit: no samples");
+  const Eigen::Index rows = samples.rows(), n = samples.cols();
+  // Per input, plain sums over the samples in order (walking the matrix column by column,
+  // which is the order in memory, with one running sum per input).
+  std::vector<double> sum(static_cast<std::size_t>(rows), 0.0), sq(static_cast<std::size_t>(rows), 0.0);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double* x = samples.data() + j * rows;
+    for (Eigen::Index i = 0; i < rows; ++i) sum[static_cast<std::size_t>(i)] += x[i];
+  }
   Standardiser s;
-  s.mean = samples.rowwise().mean();
-  const Eigen::MatrixXd centred = samples.colwise() - s.mean;
-  s.scale = (centred.array().square().rowwise().sum() / static_cast<double>(samples.cols())).sqrt().matrix();
-  for (Eigen::Index i = 0; i < s.scale.size(); ++i) {
+  s.mean.resize(rows);
+  s.scale.resize(rows);
+  for (Eigen::Index i = 0; i < rows; ++i) s.mean(i) = sum[static_cast<std::size_t>(i)] / static_cast<double>(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double* x = samples.data() + j * rows;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      const double d = x[i] - s.mean(i);
+      sq[static_cast<std::size_t>(i)] += d * d;
+    }
+  }
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    double scale = std::sqrt(sq[static_cast<std::size_t>(i)] / static_cast<double>(n));
     // Relative threshold: a feature whose spread is rounding noise counts as constant.
-    if (!(s.scale(i) > 1e-12 * std::max(1.0, std::abs(s.mean(i))))) s.scale(i) = 1.0;
+    if (!(scale > 1e-12 * std::max(1.0, std::abs(s.mean(i))))) {
+      scale = 1.0;
+      // Truly constant (every value the same bits): its own value as the mean, so that it
+      // maps to exactly 0 rather than to the rounding error of a sum (the kernels then
+      // leave it out of their arithmetic).
+      bool same = true;
+      for (Eigen::Index j = 1; j < n && same; ++j) same = samples(i, j) == samples(i, 0);
+      if (same) s.mean(i) = samples(i, 0);
+    }
+    s.scale(i) = scale;
   }
   return s;
 }
 
 void Standardiser::apply_in_place(Eigen::MatrixXd& samples) const {
-  samples = (samples.colwise() - mean).array().colwise() / scale.array();
+  for (Eigen::Index i = 0; i < samples.rows(); ++i) {
+    const double m = mean(i), f = factor(i);
+    for (Eigen::Index j = 0; j < samples.cols(); ++j) samples(i, j) = (samples(i, j) - m) * f;
+  }
 }
 
 Eigen::VectorXd Standardiser::apply(const Eigen::VectorXd& x) const {
-  return ((x - mean).array() / scale.array()).matrix();
+  Eigen::VectorXd out(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) out(i) = (x(i) - mean(i)) * factor(i);
+  return out;
 }
 
 void TanhNeuron::randomise(Rng& rng, double range) {
@@ -32,36 +64,10 @@ void TanhNeuron::randomise(Rng& rng, double range) {
   bias_ = rng.uniform(-range, range);
 }
 
-double TanhNeuron::delta_rule_step(const Eigen::Ref<const Eigen::VectorXd>& x, double t, double learning_rate) {
-  const double y = output(x);
-  const double step = learning_rate * (t - y) * (1.0 - y * y);
-  weights_ += step * x;
-  bias_ += step;
-  return y;
-}
-
-double train(TanhNeuron& neuron, const Eigen::MatrixXd& samples, const Eigen::VectorXd& targets,
-             const TrainingSchedule& schedule, Rng& order_rng) {
-  if (samples.cols() != targets.size() || samples.rows() != neuron.inputs()) {
-    throw std::invalid_argument("train: samples, targets and neuron sizes disagree");
-  }
-  const auto n = static_cast<std::size_t>(samples.cols());
-  std::vector<std::size_t> order(n);
-  double last_mse = 0.0;
-  for (unsigned epoch = 0; epoch < schedule.epochs; ++epoch) {
-    std::iota(order.begin(), order.end(), 0);
-    // Fisher-Yates with our own draws, so the order is the same on every platform.
-    for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[order_rng.below(i)]);
-    double sse = 0.0;
-    for (std::size_t idx : order) {
-      const auto col = static_cast<Eigen::Index>(idx);
-      const double t = targets(col);
-      const double y = neuron.delta_rule_step(samples.col(col), t, schedule.learning_rate);
-      sse += (t - y) * (t - y);
-    }
-    last_mse = sse / static_cast<double>(n);
-  }
-  return last_mse;
+double TanhNeuron::output(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  if (x.size() != weights_.size()) throw std::invalid_argument("TanhNeuron::output: wrong number of inputs");
+  const Eigen::VectorXd contiguous = x;
+  return neuron_output(weights_.data(), bias_, contiguous.data(), static_cast<std::size_t>(weights_.size()));
 }
 
 }  // namespace updraft::learning

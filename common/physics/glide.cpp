@@ -36,10 +36,14 @@ GlideState steady_turn(const Aircraft& aircraft, double alpha_rad, double bank_r
                              (rho_kg_m3 * aircraft.wing_area_m2 * s.lift_coefficient));
   s.horizontal_airspeed_m_s = s.airspeed_m_s * std::cos(s.glide_angle_rad);
   s.sink_rate_m_s = s.airspeed_m_s * std::sin(s.glide_angle_rad);
+  s.reynolds_number = IsaAtmosphere::reynolds_number(s.airspeed_m_s, aircraft.chord_m, altitude_m);
+  return in_air(s, air);
+}
+
+GlideState in_air(GlideState s, const AirMotion& air) {
   s.vertical_speed_m_s = air.vertical_m_s - s.sink_rate_m_s;
   s.ground_speed_m_s = s.horizontal_airspeed_m_s + air.wind_along_track_m_s;
   s.flight_path_angle_rad = std::atan2(s.vertical_speed_m_s, s.ground_speed_m_s);
-  s.reynolds_number = IsaAtmosphere::reynolds_number(s.airspeed_m_s, aircraft.chord_m, altitude_m);
   return s;
 }
 

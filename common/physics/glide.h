@@ -54,6 +54,10 @@ struct GlideState {
 /// Throws std::domain_error where the polar has no positive lift (no steady glide).
 GlideState steady_glide(const Aircraft& aircraft, double alpha_rad, const AirMotion& air, double altitude_m);
 
+/// The same glide in air that moves by `air`: vertical speed, ground speed and flight-path
+/// angle follow the air, the rest is the aircraft's (exactly what steady_glide gives).
+GlideState in_air(GlideState still, const AirMotion& air);
+
 /// Steady circling at bank angle `bank_rad` (|bank| < 80 deg). With load factor
 /// n = 1/cos(bank): lift L = n W cos(theta), drag D = W sin(theta), so tan(theta) = n / K,
 /// V = sqrt(2 n W cos(theta) / (rho S CL)); the sink rate V sin(theta) grows about as

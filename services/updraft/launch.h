@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "experiment/run.h"
 #include "util/supervisor.h"
 
 namespace updraft::cli {
@@ -17,7 +18,7 @@ struct RunOptions {
   unsigned workers = 2;
   unsigned gliders = 1;
   unsigned atmospheres = 1;
-  unsigned lanes = 1;
+  unsigned lanes = experiment::kDefaultLanes;
   unsigned chunk = 0;  ///< 0: the farm's default
   std::optional<int> domain;
   std::string qos;

@@ -30,16 +30,18 @@ constexpr const char* kDefaultExperiment = "deploy/experiments/paper.textproto";
 
 std::string default_out_dir(const updraft::experiment::ExperimentSpec& spec) { return "out/" + spec.name(); }
 
-int sweep_in_process(const std::string& experiment_path, std::string out_dir, bool plots) {
+int sweep_in_process(const std::string& experiment_path, std::string out_dir, bool plots, unsigned lanes) {
   using namespace updraft::experiment;
   const auto spec = load_experiment(experiment_path);
   if (out_dir.empty()) out_dir = default_out_dir(spec);
-  spdlog::info("sweep {}: {} alphas x {} runs, in process", spec.name(), spec.alpha_deg.size(), spec.runs());
+  const auto isa = updraft::learning::default_isa();
+  spdlog::info("sweep {}: {} alphas x {} runs, in process, {} runs at a time in lock-step ({} kernel)", spec.name(),
+               spec.alpha_deg.size(), spec.runs(), lanes, updraft::learning::isa_name(isa));
   updraft::ProgressBar bar("sweep " + spec.name());
   const auto t0 = std::chrono::steady_clock::now();
   SweepOutputs outputs;
   const bool complete = run_all_in_process(
-      spec, outputs, [&](std::size_t done, std::size_t total) { bar.update(done, total); }, g_stop);
+      spec, outputs, [&](std::size_t done, std::size_t total) { bar.update(done, total); }, g_stop, {lanes, isa});
   bar.finish();
   if (!complete) {
     spdlog::warn("interrupted: nothing written to {}", out_dir);
@@ -77,6 +79,10 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", out_dir, "output folder (default out/<experiment name>)");
   sweep->add_flag("--in-process", in_process, "run every train/evaluate run in this process");
   sweep->add_flag("--no-plots", no_plots, "skip the PNG plots");
+  unsigned sweep_lanes = updraft::experiment::kDefaultLanes;
+  sweep->add_option("--lanes", sweep_lanes, "runs trained together in lock-step (same results for any count)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 4096u));
 
   auto* run = app.add_subcommand("run", "run the sweep as separate DDS processes on this machine");
   updraft::cli::RunOptions run_options;
@@ -142,7 +148,7 @@ int main(int argc, char** argv) {
         spdlog::error("sweep: add --in-process, or use `updraft run` for the distributed sweep");
         return 2;
       }
-      return sweep_in_process(experiment, out_dir, !no_plots);
+      return sweep_in_process(experiment, out_dir, !no_plots, sweep_lanes);
     }
     if (*report) {
       updraft::experiment::draw_plots(report_dir, {});

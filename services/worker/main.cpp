@@ -22,7 +22,7 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 struct WorkerOptions {
-  unsigned lanes = 1;
+  unsigned lanes = experiment::kDefaultLanes;
 };
 
 class Worker {
@@ -111,15 +111,24 @@ class Worker {
       presence_.assert_alive();
       std::vector<experiment::RunData> group;
       for (std::size_t i = from; i < std::min(o.runs.size(), from + lanes_); ++i) {
-        group.push_back({o.runs[i], &o.teacher_m_s[i], &o.flown[i], book_.control(o.runs[i].alpha_index)});
+        group.push_back({o.runs[i], &o.teacher_m_s[i], &o.flown[i], &control_inputs(o.runs[i].alpha_index)});
       }
-      for (auto& y : experiment::train_and_evaluate(ctx_.spec, group)) {
+      for (auto& y : experiment::train_and_evaluate(ctx_.spec, group, {lanes_, std::nullopt})) {
         out.outputs().insert(out.outputs().end(), y.begin(), y.end());
       }
     }
     if (!results_.write(o.farm, out)) spdlog::warn("results of order {} not written; the farm re-issues it when overdue", o.order_id);
     runs_done_ += o.runs.size();
     return true;
+  }
+
+  /// The raw inputs of an alpha's control set, built once from what the book holds.
+  const Eigen::MatrixXd& control_inputs(std::size_t alpha_index) {
+    auto it = control_inputs_.find(alpha_index);
+    if (it == control_inputs_.end()) {
+      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(ctx_.spec.features, *book_.control(alpha_index))).first;
+    }
+    return it->second;
   }
 
   /// Idle for a while: say what the sweep is missing, and since when.
@@ -147,6 +156,7 @@ class Worker {
   dds::ServiceContext& ctx_;
   const unsigned lanes_;
   farm::WorkerBook book_;
+  std::map<std::size_t, Eigen::MatrixXd> control_inputs_;
   farm::PresenceBook presence_book_;
   std::uint64_t runs_done_ = 0;
   std::uint64_t duplicates_ = 0;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "experiment/sweep.h"
 #include "learning/metrics.h"
 
@@ -73,4 +75,26 @@ TEST(Run, FlownDataNeverCarriesTheTruthWithNoisySensors) {
   const auto flown = fly(spec, {0, 0}, DataSet::kTraining, air);
   ASSERT_EQ(flown.size(), spec.features.window);
   EXPECT_NE(flown[0].vertical_speed_m_s, flown[1].vertical_speed_m_s);
+}
+
+TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
+  // The exported model (and so the live detector, which runs it) gives the same bits as the
+  // lock-step sweep for that run, whatever block the run was trained in.
+  const auto& spec = quick();
+  const RunKey key{3, 5};
+  const auto control_flown = control_flight(spec, key.alpha_index);
+  const auto control = input_matrix(spec.features, control_flown);
+  std::vector<AirSet> air;
+  std::vector<std::vector<physics::FlightMeasurement>> flown;
+  for (std::uint32_t r = 0; r < 8; ++r) {
+    air.push_back(generate_air(spec, {key.alpha_index, r}, DataSet::kTraining));
+    flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
+  }
+  std::vector<RunData> runs;
+  for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, &air[r].vertical_m_s, &flown[r], &control});
+  const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt});
+  const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown);
+  ASSERT_EQ(alone.size(), in_block[5].size());
+  EXPECT_EQ(0, std::memcmp(alone.data(), in_block[5].data(), alone.size() * sizeof(double)));
+  EXPECT_EQ(execute_run(spec, key), in_block[5]);
 }
