@@ -10,7 +10,11 @@ target_link_libraries(updraft_proto PUBLIC protobuf::libprotobuf)
 # Generated code is not ours to warn about.
 target_compile_options(updraft_proto PRIVATE -w)
 
-# DDS topic types: fastddsgen generates the types, their PubSubTypes and type objects.
+# DDS topic types: fastddsgen generates the types and their PubSubTypes, and (a second run
+# with -typeobject) the type objects. The types are taken from the first run: with
+# -typeobject every generated constructor re-registers all type objects, which cost the
+# services more than their own work per sample; the type objects are registered once, by
+# each participant (dds/participant.cpp), for tools that read types dynamically (echo).
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
@@ -23,8 +27,11 @@ foreach(stem updraft detections sweep)
     OUTPUT ${UPDRAFT_IDL_OUT}/${stem}.cxx ${UPDRAFT_IDL_OUT}/${stem}.h
            ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.cxx ${UPDRAFT_IDL_OUT}/${stem}PubSubTypes.h
            ${UPDRAFT_IDL_OUT}/${stem}TypeObject.cxx ${UPDRAFT_IDL_OUT}/${stem}TypeObject.h
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${UPDRAFT_IDL_OUT}
-    COMMAND ${FASTDDSGEN} -typeobject -replace -d ${UPDRAFT_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${UPDRAFT_IDL_OUT}/typeobject
+    COMMAND ${FASTDDSGEN} -typeobject -replace -d ${UPDRAFT_IDL_OUT}/typeobject ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
+    COMMAND ${CMAKE_COMMAND} -E copy ${UPDRAFT_IDL_OUT}/typeobject/${stem}TypeObject.cxx
+            ${UPDRAFT_IDL_OUT}/typeobject/${stem}TypeObject.h ${UPDRAFT_IDL_OUT}
+    COMMAND ${FASTDDSGEN} -replace -d ${UPDRAFT_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${stem}.idl
     COMMENT "fastddsgen ${stem}.idl"
     VERBATIM)

@@ -1,6 +1,7 @@
 #include "dds/service.h"
 
 #include <fmt/format.h>
+#include <malloc.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -89,6 +90,11 @@ std::string default_process_id() {
 
 int run_service(const std::string& name, const ServiceOptions& options,
                 const std::function<int(ServiceContext&)>& body) {
+  // Flight-state batches and lock-step blocks are megabytes each, made and freed all the
+  // time. glibc would map and unmap each (and trim its heaps), so that every one costs
+  // fresh pages from the kernel: keep them in the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   auto logger = spdlog::stderr_color_mt(name);
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%^%l%$ [%n] %v");

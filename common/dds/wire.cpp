@@ -118,12 +118,15 @@ Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec
   if (auto r = check_alphas(s.control_alphas(), spec)) return r;
   if (auto r = check_shape(s.training_samples(), s.control_samples(), spec)) return r;
   if (s.window() != spec.features.window) return fmt::format("window {} (the experiment's is {})", s.window(), spec.features.window);
+  if (s.states_per_sample() != s.window() && s.states_per_sample() != 1) {
+    return fmt::format("states_per_sample {} is neither 1 nor the window {}", s.states_per_sample(), s.window());
+  }
   const std::size_t teacher = s.runs().size() * s.training_samples();
   if (s.teacher_vertical_air_m_s().size() != teacher) {
     return fmt::format("teacher_vertical_air_m_s has {} values, the order needs {}", s.teacher_vertical_air_m_s().size(), teacher);
   }
   if (auto r = check_values(s.teacher_vertical_air_m_s(), kMaxAir_m_s, "teacher_vertical_air_m_s")) return r;
-  const std::size_t n = (teacher + s.control_alphas().size() * s.control_samples()) * s.window();
+  const std::size_t n = (teacher + s.control_alphas().size() * s.control_samples()) * s.states_per_sample();
   const std::pair<const std::vector<double>*, const char*> fields[] = {
       {&s.airspeed_m_s(), "airspeed_m_s"},
       {&s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"},
@@ -237,9 +240,11 @@ void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const
   out.training_samples(air.training_samples());
   out.control_samples(air.control_samples());
   out.window(spec.features.window);
+  const std::size_t per_sample = experiment::states_per_sample(spec);
+  out.states_per_sample(static_cast<std::uint32_t>(per_sample));
   const std::size_t ts = air.training_samples();
   const std::size_t cs = air.control_samples();
-  const std::size_t total = (air.runs().size() * ts + air.control_alphas().size() * cs) * spec.features.window;
+  const std::size_t total = (air.runs().size() * ts + air.control_alphas().size() * cs) * per_sample;
   // resize() keeps the capacity of a batch that is reused: no fresh pages per order.
   std::vector<double>* arrays[] = {&out.airspeed_m_s(),     &out.horizontal_airspeed_m_s(), &out.ground_speed_m_s(),
                                    &out.vertical_speed_m_s(), &out.alpha_rad(),               &out.lift_to_drag(),
@@ -289,7 +294,7 @@ farm::OrderData order_data_of(const sweep::FlightStateBatch& b) {
   o.runs = runs_of(b.runs());
   const std::size_t ts = b.training_samples();
   const std::size_t cs = b.control_samples();
-  const std::size_t window = b.window();
+  const std::size_t window = b.states_per_sample();
   auto states = [&](std::size_t from, std::size_t n) {
     std::vector<physics::FlightMeasurement> out(n);
     for (std::size_t i = 0; i < n; ++i) {

@@ -44,20 +44,21 @@ std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const Ru
   // The glide through still air is the same for every sample of the set; only the air's
   // motion differs (physics::in_air gives the same bits as a full steady_glide).
   const auto still = physics::steady_glide(spec.aircraft, alpha_rad, {}, altitude_m);
-  // Ideal sensors draw nothing: one measurement per sample, repeated over the window.
-  const bool ideal = spec.noise.airspeed_m_s == 0.0 && spec.noise.ground_speed_m_s == 0.0 &&
-                     spec.noise.vertical_speed_m_s == 0.0 && spec.noise.alpha_rad == 0.0;
+  // Ideal sensors draw nothing: one measurement per sample stands for the whole window.
+  const std::size_t per_sample = states_per_sample(spec);
   std::vector<physics::FlightMeasurement> out;
-  out.reserve(air.vertical_m_s.size() * spec.features.window);
+  out.reserve(air.vertical_m_s.size() * per_sample);
   for (std::size_t i = 0; i < air.vertical_m_s.size(); ++i) {
     const auto truth = physics::in_air(still, {air.vertical_m_s[i], air.horizontal_m_s[i]});
-    if (ideal) {
-      out.insert(out.end(), spec.features.window, sensors.measure(truth, rng));
-    } else {
-      for (unsigned k = 0; k < spec.features.window; ++k) out.push_back(sensors.measure(truth, rng));
-    }
+    for (std::size_t k = 0; k < per_sample; ++k) out.push_back(sensors.measure(truth, rng));
   }
   return out;
+}
+
+std::size_t states_per_sample(const ExperimentSpec& spec) {
+  const bool ideal = spec.noise.airspeed_m_s == 0.0 && spec.noise.ground_speed_m_s == 0.0 &&
+                     spec.noise.vertical_speed_m_s == 0.0 && spec.noise.alpha_rad == 0.0;
+  return ideal ? 1 : spec.features.window;
 }
 
 std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spec, std::size_t alpha_index) {
@@ -65,18 +66,30 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
   return fly(spec, key, DataSet::kControl, generate_air(spec, key, DataSet::kControl));
 }
 
-Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown) {
-  const auto n = static_cast<Eigen::Index>(flown.size() / spec.window);
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
+                             std::size_t samples) {
+  Eigen::MatrixXd x;
+  input_matrix(spec, flown, x, samples);
+  return x;
+}
+
+void input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
+                  Eigen::MatrixXd& x, std::size_t samples) {
+  // `window` states per sample, or one standing for all of them.
+  const std::size_t per_sample = flown.size() == samples * spec.window ? spec.window : 1;
+  if (flown.size() != samples * per_sample) throw std::invalid_argument("input_matrix: states do not fit the samples");
+  const auto n = static_cast<Eigen::Index>(samples);
   const std::size_t f_count = spec.features.size();
-  Eigen::MatrixXd x(static_cast<Eigen::Index>(spec.input_count()), n);
+  x.resize(static_cast<Eigen::Index>(spec.input_count()), n);
   for (std::size_t f = 0; f < f_count; ++f) {
     const auto member = learning::feature_member(spec.features[f]);
     for (Eigen::Index i = 0; i < n; ++i) {
-      const physics::FlightMeasurement* window = &flown[static_cast<std::size_t>(i) * spec.window];
-      for (unsigned k = 0; k < spec.window; ++k) x(static_cast<Eigen::Index>(k * f_count + f), i) = window[k].*member;
+      const physics::FlightMeasurement* window = &flown[static_cast<std::size_t>(i) * per_sample];
+      for (unsigned k = 0; k < spec.window; ++k) {
+        x(static_cast<Eigen::Index>(k * f_count + f), i) = window[per_sample == 1 ? 0 : k].*member;
+      }
     }
   }
-  return x;
 }
 
 std::uint64_t order_seed(const ExperimentSpec& spec) { return derive_seed(spec.proto.sweep().seed(), name_key("order")); }
@@ -91,7 +104,15 @@ struct Block {
   learning::LaneNetwork net;
   learning::LaneBlock control;
   std::vector<learning::Standardiser> scaling;  ///< per run (not per padding lane)
+  std::vector<Eigen::MatrixXd> raw;             ///< per run: its raw training inputs
 };
+
+/// One block per thread, reused from call to call: a block is megabytes, and fresh pages
+/// for each would cost more than filling them.
+Block& workspace() {
+  thread_local Block block;
+  return block;
+}
 
 /// Fills a block from raw sample-per-column matrices, one per lane, each standardised by
 /// its run's scaling; row by row, so that each row of the block is written once. Lanes past
@@ -119,23 +140,23 @@ void fill_block(learning::LaneBlock& block, const std::vector<const Eigen::Matri
 /// repeat the first run and are thrown away).
 std::size_t padded_lanes(std::size_t runs) { return (runs + 7) / 8 * 8; }
 
-Block build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs, bool with_control) {
+Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs, bool with_control) {
   const auto& fs = spec.features;
   const std::size_t inputs = fs.input_count();
   const std::size_t samples = spec.proto.training().dataset_size();
   const std::size_t lanes = padded_lanes(runs.size());
-  Block b;
-  b.train = learning::LaneBlock(lanes, inputs, samples);
-  b.targets.assign(samples * lanes, 0.0);
-  b.net = learning::LaneNetwork(lanes, inputs);
-  std::vector<Eigen::MatrixXd> raw(runs.size());
+  Block& b = workspace();
+  b.train.reshape(lanes, inputs, samples);
+  b.targets.resize(samples * lanes);
+  b.net.reshape(lanes, inputs);
+  b.scaling.clear();
+  if (b.raw.size() < runs.size()) b.raw.resize(runs.size());
+  auto& raw = b.raw;
   std::vector<const Eigen::MatrixXd*> train_raw, control_raw;
   for (std::size_t l = 0; l < runs.size(); ++l) {
     const RunData& r = runs[l];
-    if (r.teacher_m_s->size() != samples || r.flown->size() != samples * fs.window) {
-      throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
-    }
-    raw[l] = input_matrix(fs, *r.flown);
+    if (r.teacher_m_s->size() != samples) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
+    input_matrix(fs, *r.flown, raw[l], samples);
     b.scaling.push_back(learning::Standardiser::fit(raw[l]));
     train_raw.push_back(&raw[l]);
     for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = learning::target_for((*r.teacher_m_s)[s]);
@@ -154,7 +175,7 @@ Block build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs, 
   }
   fill_block(b.train, train_raw, b.scaling);
   if (with_control) {
-    b.control = learning::LaneBlock(lanes, inputs, spec.w_eval_m_s.size());
+    b.control.reshape(lanes, inputs, spec.w_eval_m_s.size());
     fill_block(b.control, control_raw, b.scaling);
   }
   // Padding lanes repeat lane 0 (their results are thrown away).
@@ -191,7 +212,7 @@ void train_block(const ExperimentSpec& spec, Block& b, learning::Isa isa) {
 
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
                                const std::vector<physics::FlightMeasurement>& flown) {
-  Block b = build_block(spec, {RunData{key, &air_w_m_s, &flown, nullptr}}, false);
+  Block& b = build_block(spec, {RunData{key, &air_w_m_s, &flown, nullptr}}, false);
   train_block(spec, b, learning::default_isa());
   learning::Classifier c;
   c.spec = spec.features;
@@ -203,8 +224,8 @@ learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, co
 }
 
 std::vector<double> evaluate_run(const learning::Classifier& classifier,
-                                 const std::vector<physics::FlightMeasurement>& control_flown) {
-  Eigen::MatrixXd x = input_matrix(classifier.spec, control_flown);
+                                 const std::vector<physics::FlightMeasurement>& control_flown, std::size_t samples) {
+  Eigen::MatrixXd x = input_matrix(classifier.spec, control_flown, samples);
   classifier.scaling.apply_in_place(x);
   std::vector<double> y(static_cast<std::size_t>(x.cols()));
   for (Eigen::Index i = 0; i < x.cols(); ++i) y[static_cast<std::size_t>(i)] = classifier.neuron.output(x.col(i));
@@ -221,7 +242,7 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
   for (std::size_t from = 0; from < runs.size(); from += per_block) {
     const std::vector<RunData> group(runs.begin() + static_cast<long>(from),
                                      runs.begin() + static_cast<long>(std::min(runs.size(), from + per_block)));
-    Block b = build_block(spec, group, true);
+    Block& b = build_block(spec, group, true);
     train_block(spec, b, isa);
     learning::evaluate_lanes(isa, b.control, b.net, y);
     for (std::size_t l = 0; l < group.size(); ++l) {
@@ -241,7 +262,7 @@ learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const Run
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
   const auto air = generate_air(spec, key, DataSet::kTraining);
   const auto flown = fly(spec, key, DataSet::kTraining, air);
-  const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index));
+  const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index), spec.w_eval_m_s.size());
   return train_and_evaluate(spec, {RunData{key, &air.vertical_m_s, &flown, &control}}).front();
 }
 

@@ -36,14 +36,23 @@ std::size_t air_samples(const ExperimentSpec& spec, DataSet set);
 /// is the experiment's.
 AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
 
-/// What the aircraft measures flying steadily through each air sample: `window` samples
-/// per air sample, sample-major (a0 s0, a0 s1, ..., a1 s0, ...). Sensor noise is seeded by
-/// (alpha, run, set); for the control set by alpha alone, like its air.
+/// What the aircraft measures flying steadily through each air sample: `window` states per
+/// air sample, sample-major (a0 s0, a0 s1, ..., a1 s0, ...), or, with ideal sensors (every
+/// state of a window the same bits), one state per air sample standing for all of them
+/// (states_per_sample). Sensor noise is seeded by (alpha, run, set); for the control set by
+/// alpha alone, like its air.
 std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
                                             const AirSet& air);
 
-/// Input matrix (one sample per column) of flown measurements.
-Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown);
+/// States per air sample that fly() gives: the window, or 1 with ideal sensors.
+std::size_t states_per_sample(const ExperimentSpec& spec);
+
+/// Input matrix (one sample per column) of flown measurements (either form of fly()).
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
+                             std::size_t samples);
+/// The same into `x`, reusing its storage.
+void input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
+                  Eigen::MatrixXd& x, std::size_t samples);
 
 /// Trains a fresh network on a training set (truth w and its flown measurements).
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
@@ -54,7 +63,7 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
 
 /// Network outputs on the control set, one per evaluation w.
 std::vector<double> evaluate_run(const learning::Classifier& classifier,
-                                 const std::vector<physics::FlightMeasurement>& control_flown);
+                                 const std::vector<physics::FlightMeasurement>& control_flown, std::size_t samples);
 
 /// One run's training data (teacher w and flown measurements) and the control set it is
 /// evaluated on (raw inputs, input_matrix of the control flight: the same for every run of

@@ -86,11 +86,13 @@ RunLog::~RunLog() {
 }
 
 void RunLog::append(std::size_t alpha_index, std::uint32_t run_index, const std::vector<double>& outputs) {
-  state::RunRecord rec;
+  // One record and one buffer for the log's life: no allocation per run.
+  static thread_local state::RunRecord rec;
   rec.set_alpha_index(static_cast<std::uint32_t>(alpha_index));
   rec.set_run_index(run_index);
-  *rec.mutable_output() = {outputs.begin(), outputs.end()};
-  write_record(file_, rec.SerializeAsString());
+  rec.mutable_output()->Assign(outputs.begin(), outputs.end());
+  rec.SerializeToString(&buffer_);
+  write_record(file_, buffer_);
 }
 
 void RunLog::flush() {

@@ -34,6 +34,7 @@ class RunLog {
   std::string dir_;
   std::string path_;
   std::FILE* file_ = nullptr;
+  std::string buffer_;  ///< a record's bytes, reused
 };
 
 }  // namespace updraft::experiment

@@ -28,7 +28,7 @@
 namespace updraft::farm {
 
 struct CoordinatorOptions {
-  unsigned chunk = 16;             ///< runs per order (rounded down to a multiple of the lanes)
+  unsigned chunk = 64;             ///< runs per order (rounded down to a multiple of the lanes)
   unsigned orders_per_worker = 2;  ///< outstanding orders per worker (the pipeline's depth)
   /// An order is overdue after max(min_order_timeout, timeout_turnarounds x the mean time
   /// an order took so far): a lost sample without a lost member is re-issued, not waited for.

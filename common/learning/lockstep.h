@@ -47,6 +47,13 @@ struct LaneBlock {
   LaneBlock() = default;
   LaneBlock(std::size_t lanes_, std::size_t inputs_, std::size_t samples_)
       : lanes(lanes_), inputs(inputs_), samples(samples_), x(lanes_ * inputs_ * samples_, 0.0) {}
+  /// Reshapes, keeping the storage (values are left as they are: the caller writes them all).
+  void reshape(std::size_t lanes_, std::size_t inputs_, std::size_t samples_) {
+    lanes = lanes_;
+    inputs = inputs_;
+    samples = samples_;
+    x.resize(lanes_ * inputs_ * samples_);
+  }
   double& at(std::size_t s, std::size_t i, std::size_t l) { return x[(s * inputs + i) * lanes + l]; }
   double at(std::size_t s, std::size_t i, std::size_t l) const { return x[(s * inputs + i) * lanes + l]; }
 };
@@ -60,6 +67,12 @@ struct LaneNetwork {
 
   LaneNetwork() = default;
   LaneNetwork(std::size_t lanes_, std::size_t inputs_) : lanes(lanes_), inputs(inputs_), w(lanes_ * inputs_), b(lanes_) {}
+  void reshape(std::size_t lanes_, std::size_t inputs_) {
+    lanes = lanes_;
+    inputs = inputs_;
+    w.resize(lanes_ * inputs_);
+    b.resize(lanes_);
+  }
 };
 
 /// Trains every lane of `net` on `x` (standardised inputs) towards `t` (targets +-1,

@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -215,6 +216,13 @@ int run_command(const std::vector<std::string>& argv, std::string* out, std::str
   if (out) *out = p.stdout_text();
   if (err) *err = p.stderr_text();
   return rc;
+}
+
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return s(u.ru_utime) + s(u.ru_stime);
 }
 
 std::string executable_dir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path().string(); }

@@ -69,6 +69,9 @@ int run_command(const std::vector<std::string>& argv, std::string* out, std::str
                 std::chrono::milliseconds timeout = std::chrono::seconds(120),
                 std::map<std::string, std::string> env = {});
 
+/// CPU time (user + system) this process has used so far, in seconds.
+double process_cpu_s();
+
 /// Directory of the running executable.
 std::string executable_dir();
 

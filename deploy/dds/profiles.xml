@@ -55,7 +55,9 @@
              the default 3 s period stalls a sweep for seconds at a time. -->
         <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
       </times>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <!-- 16 kept: more than the orders in flight through one receiver (a payload per kept
+           sample: a deep history costs megabytes of freshly zeroed buffers). -->
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>

@@ -14,6 +14,7 @@
 #include "experiment/run_log.h"
 #include "experiment/sweep.h"
 #include "farm/coordinator.h"
+#include "util/subprocess.h"
 
 namespace {
 
@@ -82,7 +83,10 @@ class Farm {
       const bool awaiting = coordinator_.presence().alive_count(farm::Role::kWorker) < options_.await_workers &&
                             now - started_ < options_.await_for;
       if (!awaiting) {
-        for (const auto& order : coordinator_.assign(now)) send(order);
+        for (const auto& order : coordinator_.assign(now)) {
+          if (first_order_ == Clock::time_point{}) first_order_ = now;
+          send(order);
+        }
       }
       report(now, false);
       orders_.release_unmatched();
@@ -92,8 +96,13 @@ class Farm {
       spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator_.done(), coordinator_.total(), log_.dir());
       return 130;
     }
+    const double collected_s = std::chrono::duration<double>(Clock::now() - first_order_).count();
     spdlog::info("all {} runs in; {} duplicate results matched byte for byte, {} integrity errors, {} samples dropped",
                  coordinator_.total(), same_, coordinator_.integrity_errors(), drops_.total());
+    spdlog::info("collected {} results in {:.2f} s from the first order ({:.0f} results/s); farm CPU so far {:.2f} s",
+                 coordinator_.total() - started_done_, collected_s,
+                 collected_s > 0 ? static_cast<double>(coordinator_.total() - started_done_) / collected_s : 0.0,
+                 updraft::process_cpu_s());
     auto outcome = experiment::finish_sweep(ctx_.spec, coordinator_.outputs());
     experiment::OutputOptions out;
     out.plots = options_.plots;
@@ -244,6 +253,7 @@ class Farm {
   farm::Coordinator coordinator_;
   std::size_t same_ = 0;
   Clock::time_point started_;
+  Clock::time_point first_order_{};
   std::size_t started_done_ = 0;
   Clock::time_point last_progress_{};
   Clock::time_point waiting_logged_{};

@@ -126,7 +126,7 @@ class Worker {
   const Eigen::MatrixXd& control_inputs(std::size_t alpha_index) {
     auto it = control_inputs_.find(alpha_index);
     if (it == control_inputs_.end()) {
-      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(ctx_.spec.features, *book_.control(alpha_index))).first;
+      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(ctx_.spec.features, *book_.control(alpha_index), ctx_.spec.w_eval_m_s.size())).first;
     }
     return it->second;
   }

@@ -58,7 +58,7 @@ BENCHMARK_CAPTURE(BM_TrainPaperInputs, avx512, Isa::kAvx512)->Arg(8)->Arg(16)->A
 /// Whole paper runs (data, flight, standardisation, training, evaluation), 16 at a time.
 void BM_PaperRuns(benchmark::State& state) {
   const auto spec = updraft::experiment::load_experiment(UPDRAFT_SOURCE_DIR "/deploy/experiments/paper.textproto");
-  const auto control = updraft::experiment::input_matrix(spec.features, updraft::experiment::control_flight(spec, 4));
+  const auto control = updraft::experiment::input_matrix(spec.features, updraft::experiment::control_flight(spec, 4), spec.w_eval_m_s.size());
   const std::uint32_t n = static_cast<std::uint32_t>(state.range(0));
   std::uint32_t next = 0;
   for (auto _ : state) {

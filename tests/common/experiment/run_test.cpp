@@ -83,7 +83,7 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
   const auto& spec = quick();
   const RunKey key{3, 5};
   const auto control_flown = control_flight(spec, key.alpha_index);
-  const auto control = input_matrix(spec.features, control_flown);
+  const auto control = input_matrix(spec.features, control_flown, spec.w_eval_m_s.size());
   std::vector<AirSet> air;
   std::vector<std::vector<physics::FlightMeasurement>> flown;
   for (std::uint32_t r = 0; r < 8; ++r) {
@@ -93,7 +93,7 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
   std::vector<RunData> runs;
   for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, &air[r].vertical_m_s, &flown[r], &control});
   const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt});
-  const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown);
+  const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown, spec.w_eval_m_s.size());
   ASSERT_EQ(alone.size(), in_block[5].size());
   EXPECT_EQ(0, std::memcmp(alone.data(), in_block[5].data(), alone.size() * sizeof(double)));
   EXPECT_EQ(execute_run(spec, key), in_block[5]);
