@@ -190,7 +190,7 @@ INSTANTIATE_TEST_SUITE_P(Workers, EqualityTest, ::testing::Values(1, 2, 4));
 
 TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
   domain_ = domain_for(10);
-  write_experiment(300);  // long enough that both workers join before it is over
+  write_experiment(1500);  // long enough that both workers join before it is over
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
@@ -213,7 +213,7 @@ TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
 
 TEST_F(DistributedSweep, AWorkerRestartedAtOnceUnderItsNameIsANewMemberAndTheSweepFinishes) {
   domain_ = domain_for(11);
-  write_experiment(300);
+  write_experiment(1500);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
@@ -240,7 +240,7 @@ TEST_F(DistributedSweep, AWorkerRestartedAtOnceUnderItsNameIsANewMemberAndTheSwe
 
 TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice) {
   domain_ = domain_for(12);
-  write_experiment(300);
+  write_experiment(2500);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
@@ -267,6 +267,7 @@ TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice
 
 TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   domain_ = domain_for(13);
+  write_experiment(500);
   const std::string out = tmp_.path() + "/dds";
   start("updraft-atmosphere");
   start("updraft-glider");
@@ -292,7 +293,7 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
 
 TEST_F(DistributedSweep, LateWorkerGetsWork) {
   domain_ = domain_for(14);
-  write_experiment(400);  // leaves the late worker ample work after it joins
+  write_experiment(2000);  // leaves the late worker ample work after it joins
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
@@ -313,7 +314,7 @@ TEST_F(DistributedSweep, LateWorkerGetsWork) {
 
 TEST_F(DistributedSweep, ForeignGarbageAndAForgedResultAreDroppedCountedAndLoggedOncePerWriter) {
   domain_ = domain_for(15);
-  write_experiment(1000);  // long enough for the foreign writer to match while it runs
+  write_experiment(3000);  // long enough for the foreign writer to match while it runs
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   Subprocess& atmosphere = start("updraft-atmosphere");
@@ -357,7 +358,7 @@ TEST_F(DistributedSweep, ForeignGarbageAndAForgedResultAreDroppedCountedAndLogge
 
 TEST_F(DistributedSweep, AResultFromAWriterThatHoldsNothingIsDroppedAndNamed) {
   domain_ = domain_for(16);
-  write_experiment(1000);
+  write_experiment(3000);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   Subprocess& atmosphere = start("updraft-atmosphere");
@@ -391,7 +392,7 @@ class SupervisedTest : public DistributedSweep, public ::testing::WithParamInter
 TEST_P(SupervisedTest, AKilledChildIsRestartedAndTheSweepFinishesByteIdentical) {
   const std::string victim = GetParam();
   domain_ = domain_for(20 + static_cast<int>(std::hash<std::string>{}(victim) % 10));
-  write_experiment(200);
+  write_experiment(1500);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& run = start_run({"--workers", "2", "--out", out});
   ASSERT_TRUE(run.wait_for_stderr([&](const std::string& e) { return progress_of(e, "sweep medium: ") >= total() / 10; },
@@ -439,7 +440,7 @@ TEST_F(DistributedSweep, RestartsAreBoundedAndTheFailureNamesTheChild) {
 
 TEST_F(DistributedSweep, CtrlCStopsEveryChildAndKeepsTheFinishedRuns) {
   domain_ = domain_for(31);
-  write_experiment(2000);  // long enough to be interrupted
+  write_experiment(5000);  // long enough to be interrupted
   const std::string out = tmp_.path() + "/dds";
   Subprocess& cmd = start_run({"--workers", "2", "--out", out});
   ASSERT_TRUE(cmd.wait_for_stderr([](const std::string& e) { return progress_of(e, "sweep medium: ") > 0; }, 120s))
