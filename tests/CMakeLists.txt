@@ -1,9 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(updraft_test_support STATIC support/test_files.cpp)
+add_library(updraft_test_support STATIC support/test_files.cpp support/netns.cpp)
 target_include_directories(updraft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(updraft_test_support PUBLIC updraft_util)
+target_link_libraries(updraft_test_support PUBLIC updraft_util fmt::fmt)
+target_compile_definitions(updraft_test_support PUBLIC UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 set(UPDRAFT_TEST_DEFINES
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -45,6 +46,9 @@ if(UPDRAFT_BUILD_BENCHMARKS)
   add_executable(training_bench bench/training_bench.cpp)
   target_link_libraries(training_bench PRIVATE updraft_experiment benchmark::benchmark)
   target_compile_definitions(training_bench PRIVATE ${UPDRAFT_TEST_DEFINES})
+  # The coordinator's ceiling: pipelines that answer orders at once (scripts/bench-farm).
+  add_executable(synthetic_pipelines bench/synthetic_pipelines.cpp)
+  target_link_libraries(synthetic_pipelines PRIVATE updraft_dds)
   add_executable(live_bench bench/live_bench.cpp)
   target_link_libraries(live_bench PRIVATE updraft_dds)
   add_dependencies(live_bench updraft-detector)
@@ -59,6 +63,13 @@ target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_test_sup
 target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(sweep_dds_test updraft foreign_writer)
 gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+# Several hosts: network namespaces on a bridge (root); serial, like the other process tests.
+add_executable(multihost_test services/multihost_test.cpp)
+target_link_libraries(multihost_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(multihost_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(multihost_test updraft)
+gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 # The README's minimal subscriber: built and run by the detector test.
 add_executable(detections_subscriber examples/detections_subscriber.cpp)

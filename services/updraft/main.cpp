@@ -10,7 +10,10 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 
+#include "dds/participant.h"
+#include "dds/profile_gen.h"
 #include "experiment/config.h"
 #include "experiment/output.h"
 #include "experiment/sweep.h"
@@ -124,6 +127,19 @@ int main(int argc, char** argv) {
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
   live->add_flag("--no-plots", live_no_plots, "skip the flight plot");
 
+  auto* profile = app.add_subcommand("dds-profile", "write a Fast DDS profiles file for unicast discovery of a host list");
+  updraft::dds::UnicastProfileOptions profile_options;
+  std::string profile_base = updraft::dds::resolve_profiles_file("");
+  std::string profile_out;
+  profile->add_option("--peers", profile_options.peers, "hosts (names or IPv4 addresses), comma-separated")
+      ->required()
+      ->delimiter(',');
+  profile->add_option("--participants-per-host", profile_options.participants_per_host,
+                      "participant ids probed per host: more than the processes any host runs")
+      ->capture_default_str();
+  profile->add_option("--base", profile_base, "profiles file to start from")->capture_default_str()->check(CLI::ExistingFile);
+  profile->add_option("--out", profile_out, "write here (default: standard output)");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -149,6 +165,16 @@ int main(int argc, char** argv) {
         return 2;
       }
       return sweep_in_process(experiment, out_dir, !no_plots, sweep_lanes);
+    }
+    if (*profile) {
+      const std::string xml = updraft::dds::unicast_profiles(profile_base, profile_options);
+      if (profile_out.empty()) {
+        std::fputs(xml.c_str(), stdout);
+      } else {
+        std::ofstream out(profile_out);
+        if (!(out << xml)) throw updraft::InputError(profile_out + ": cannot write");
+      }
+      return 0;
     }
     if (*report) {
       updraft::experiment::draw_plots(report_dir, {});

@@ -16,12 +16,16 @@
 #include <sstream>
 
 #include "support/subprocess.h"
+#include "support/sweep_logs.h"
 
 using namespace std::chrono_literals;
 using updraft::test::read_file;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
 using updraft::test::TempDir;
+using updraft::test::contributors;
+using updraft::test::instance_in;
+using updraft::test::progress_of;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
@@ -36,22 +40,6 @@ std::set<std::string> shm_files() {
     if (e.path().filename().string().find("fastrtps") != std::string::npos) out.insert(e.path().filename());
   }
   return out;
-}
-
-/// Largest "N/" after `prefix` in a log: the farm's "progress: N/M" or updraft run's "sweep X: N/M".
-int progress_of(const std::string& log, const std::string& prefix = "progress: ") {
-  const std::regex re(prefix + "(\\d+)/");
-  int best = 0;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), re); it != std::sregex_iterator(); ++it) {
-    best = std::max(best, std::stoi((*it)[1]));
-  }
-  return best;
-}
-
-/// The instance (GUID prefix) a service logged at start.
-std::string instance_in(const std::string& log) {
-  std::smatch m;
-  return std::regex_search(log, m, std::regex("instance ([0-9a-f]{24}), experiment")) ? m[1].str() : "";
 }
 
 std::string cmdline_of(int pid) {
@@ -94,13 +82,7 @@ class DistributedSweep : public ::testing::Test {
   /// "mid-sweep" to act in.
   void write_experiment(int runs) {
     runs_ = runs;
-    std::string text = read_file(kSource + "/deploy/experiments/quick.textproto");
-    text.replace(text.find("../aircraft/"), 12, kSource + "/deploy/aircraft/");
-    text.replace(text.find("runs: 8"), 7, "runs: " + std::to_string(runs));
-    text.replace(text.find("epochs: 20"), 10, "epochs: 100");
-    text.replace(text.find("name: \"quick\""), 13, "name: \"medium\"");
-    experiment_ = tmp_.path() + "/medium.textproto";
-    std::ofstream(experiment_) << text;
+    experiment_ = updraft::test::write_medium_experiment(tmp_.path(), runs);
   }
   int total() const { return 7 * runs_; }
 
@@ -161,13 +143,6 @@ class DistributedSweep : public ::testing::Test {
   std::set<std::string> shm_before_;
   std::vector<std::unique_ptr<Subprocess>> procs_;
 };
-
-/// Workers whose results counted, from the report.
-int contributors(const std::string& out) {
-  std::smatch m;
-  const std::string report = read_file(out + "/report.md");
-  return std::regex_search(report, m, std::regex("over DDS by (\\d+) worker process")) ? std::stoi(m[1]) : -1;
-}
 
 class EqualityTest : public DistributedSweep, public ::testing::WithParamInterface<int> {};
 

@@ -1,0 +1,201 @@
+// The distributed sweep across hosts: three Linux network namespaces on a bridge (host A:
+// the farm; host B: atmosphere, glider and a worker; host C: a worker), with each kind of
+// discovery a cluster uses: multicast (with host C's link cut mid-sweep and restored),
+// unicast from initial peers with multicast off (the profile made by `updraft dds-profile`),
+// and a Fast DDS Discovery Server (BACKUP) killed and restarted mid-sweep, a worker joining
+// through the restarted server. Results must be byte-identical to in process.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <regex>
+
+#include "support/netns.h"
+#include "support/subprocess.h"
+#include "support/sweep_logs.h"
+
+using namespace std::chrono_literals;
+using updraft::test::contributors;
+using updraft::test::NetnsCluster;
+using updraft::test::progress_of;
+using updraft::test::read_file;
+using updraft::test::run_command;
+using updraft::test::Subprocess;
+using updraft::test::TempDir;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBin = UPDRAFT_BIN_DIR;
+constexpr int kA = 0, kB = 1, kC = 2;
+
+class MultiHost : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string why;
+    if (!NetnsCluster::available(&why)) GTEST_SKIP() << why;
+    experiment_ = updraft::test::write_medium_experiment(tmp_.path(), 3000);  // 21 000 runs
+    total_ = 7 * 3000;
+  }
+
+  void make_cluster(bool multicast, int subnet) {
+    cluster_ = std::make_unique<NetnsCluster>(fmt_prefix(), 3, subnet, multicast);
+  }
+
+  static std::string fmt_prefix() { return "ud" + std::to_string(getpid() % 100000); }
+
+  Subprocess& start(int host, const std::string& exe, std::vector<std::string> extra,
+                    std::map<std::string, std::string> env = {}) {
+    std::vector<std::string> argv{kBin + "/" + exe, experiment_};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    env.emplace("UPDRAFT_DOMAIN_ID", "7");
+    procs_.push_back(std::make_unique<Subprocess>(cluster_->in(host, argv), env));
+    return *procs_.back();
+  }
+
+  /// Farm on A; atmosphere, glider and worker b1 on B; worker c1 on C.
+  Subprocess& start_sweep(const std::vector<std::string>& extra, const std::map<std::string, std::string>& env = {}) {
+    std::vector<std::string> farm_args{"--out", out(), "--no-plots", "--await-workers", "2"};
+    farm_args.insert(farm_args.end(), extra.begin(), extra.end());
+    Subprocess& farm = start(kA, "updraft-farm", farm_args, env);
+    start(kB, "updraft-atmosphere", extra, env);
+    start(kB, "updraft-glider", extra, env);
+    auto with = [&](std::vector<std::string> v) {
+      v.insert(v.end(), extra.begin(), extra.end());
+      return v;
+    };
+    start(kB, "updraft-worker", with({"--name", "b1"}), env);
+    start(kC, "updraft-worker", with({"--name", "c1"}), env);
+    return farm;
+  }
+
+  std::string reference() {
+    const std::string dir = tmp_.path() + "/reference";
+    std::string err;
+    EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", dir, "--no-plots"}, nullptr,
+                          &err, 300s),
+              0)
+        << err;
+    return read_file(dir + "/results.pb");
+  }
+
+  void wait_logged(Subprocess& p, const std::string& pattern, std::chrono::seconds timeout = 60s) {
+    const std::regex re(pattern);
+    ASSERT_TRUE(p.wait_for_stderr([&](const std::string& e) { return std::regex_search(e, re); }, timeout))
+        << "waited for: " << pattern << "\n"
+        << p.stderr_text();
+  }
+
+  std::string out() const { return tmp_.path() + "/dds"; }
+
+  void TearDown() override {
+    for (auto& p : procs_) p->signal(SIGTERM);
+    for (auto& p : procs_) {
+      if (p->wait(20s) < 0) p->signal(SIGKILL);
+    }
+    procs_.clear();
+    cluster_.reset();
+  }
+
+  TempDir tmp_;
+  std::string experiment_;
+  int total_ = 0;
+  std::unique_ptr<NetnsCluster> cluster_;
+  std::vector<std::unique_ptr<Subprocess>> procs_;
+};
+
+TEST_F(MultiHost, MulticastDiscoveryAcrossThreeHostsSurvivesALinkCut) {
+  make_cluster(true, 71);
+  Subprocess& farm = start_sweep({});
+  wait_logged(farm, "worker c1 \\(instance [0-9a-f]{24}\\) joined \\(pid \\d+ on ");
+  wait_logged(farm, "worker b1 \\(instance [0-9a-f]{24}\\) joined");
+  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= total_ / 5; }, 120s))
+      << farm.stderr_text();
+  // WHEN host C's link is cut mid-sweep, long enough for its worker's lease to run out
+  cluster_->link(kC, false);
+  wait_logged(farm, "worker c1 \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order\\(s\\), [1-9]\\d* "
+                    "unfinished runs");
+  const int at_cut = progress_of(farm.stderr_text());
+  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) > at_cut; }, 60s))
+      << "no progress without host C\n"
+      << farm.stderr_text();
+  // ... and brought back
+  cluster_->link(kC, true);
+  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
+  // THEN the results are in-process's, nothing counted twice, both hosts' workers counted
+  const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
+  EXPECT_EQ(contributors(out()), 2);
+}
+
+TEST_F(MultiHost, UnicastDiscoveryFromAHostListWithMulticastOff) {
+  make_cluster(false, 72);
+  // Multicast really is off on every host.
+  for (int h : {kA, kB, kC}) {
+    std::string link;
+    ASSERT_EQ(run_command(cluster_->in(h, {"/usr/sbin/ip", "link", "show", "eth0"}), &link, nullptr), 0);
+    EXPECT_THAT(link, ::testing::Not(HasSubstr("MULTICAST"))) << link;
+  }
+  const std::string profile = tmp_.path() + "/unicast.xml";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "dds-profile", "--peers",
+                         cluster_->ip(kA) + "," + cluster_->ip(kB) + "," + cluster_->ip(kC), "--out", profile},
+                        nullptr, &err),
+            0)
+      << err;
+  Subprocess& farm = start_sweep({"--qos", profile});
+  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
+  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
+  EXPECT_EQ(contributors(out()), 2);
+}
+
+TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
+  make_cluster(false, 73);  // no multicast: the server is the only way to discover
+  experiment_ = updraft::test::write_medium_experiment(tmp_.path(), 10000);  // long enough for the late worker
+  total_ = 7 * 10000;
+  const std::string server_dir = tmp_.path() + "/server";
+  fs::create_directories(server_dir);
+  const std::string address = cluster_->ip(kA) + ":11811";
+  // A BACKUP server keeps what it knew in a file in its folder and reloads it on restart
+  // (a plain one restarted after SIGKILL does not re-match, eProsima/Fast-DDS#2534).
+  auto start_server = [&]() -> Subprocess& {
+    procs_.push_back(std::make_unique<Subprocess>(cluster_->in(
+        kA, {"/bin/sh", "-c", "cd " + server_dir + " && exec fast-discovery-server -i 0 -l " + cluster_->ip(kA) +
+                                  " -p 11811 -b"})));
+    return *procs_.back();
+  };
+  Subprocess* server = &start_server();
+  ASSERT_TRUE(server->wait_for_stdout([](const std::string& o) { return o.find("Server is running") != std::string::npos; },
+                                      30s))
+      << server->stdout_text() << server->stderr_text();
+  const std::map<std::string, std::string> client{{"ROS_DISCOVERY_SERVER", address}};
+  Subprocess& farm = start_sweep({}, client);
+  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= total_ / 5; }, 120s))
+      << farm.stderr_text();
+  // WHEN the server is killed and started again mid-sweep
+  server->signal(SIGKILL);
+  server->wait(10s);
+  server = &start_server();
+  ASSERT_TRUE(server->wait_for_stdout([](const std::string& o) { return o.find("Server is running") != std::string::npos; },
+                                      30s))
+      << server->stdout_text();
+  // ... and a new worker joins on host C, which only the restarted server can introduce
+  Subprocess& late = start(kC, "updraft-worker", {"--name", "c2"}, client);
+  wait_logged(farm, "worker c2 \\(instance [0-9a-f]{24}\\) joined");
+  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
+  // THEN it got work, the sweep finished, and the results are in-process's
+  late.signal(SIGTERM);
+  ASSERT_EQ(late.wait(30s), 0);
+  std::smatch m;
+  const std::string log = late.stderr_text();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("worker c2: (\\d+) runs done"))) << log;
+  EXPECT_GT(std::stoi(m[1]), 0);
+  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
+  EXPECT_EQ(contributors(out()), 3);
+}
+
+}  // namespace
