@@ -71,6 +71,14 @@ target_compile_definitions(multihost_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(multihost_test updraft)
 gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
+# Slurm: a single-node cluster on localhost runs deploy/slurm's batch script (root).
+add_executable(slurm_test services/slurm_test.cpp)
+target_link_libraries(slurm_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(slurm_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+target_include_directories(slurm_test PRIVATE ${PROJECT_SOURCE_DIR}/common)
+add_dependencies(slurm_test updraft)
+gtest_discover_tests(slurm_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
 # The README's minimal subscriber: built and run by the detector test.
 add_executable(detections_subscriber examples/detections_subscriber.cpp)
 target_link_libraries(detections_subscriber PRIVATE updraft_idl)
@@ -89,3 +97,8 @@ target_link_libraries(live_test PRIVATE updraft_test_support nlohmann_json::nloh
 target_compile_definitions(live_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(live_test updraft)
 gtest_discover_tests(live_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Kubernetes manifests, checked offline (no cluster here): structure and cross-references.
+add_test(NAME K8sManifests.AreCompleteAndConsistent
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/k8s_test.py ${PROJECT_SOURCE_DIR}/deploy
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})

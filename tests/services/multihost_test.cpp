@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <regex>
+#include <set>
 
 #include "support/netns.h"
 #include "support/subprocess.h"
@@ -37,6 +38,7 @@ class MultiHost : public ::testing::Test {
   void SetUp() override {
     std::string why;
     if (!NetnsCluster::available(&why)) GTEST_SKIP() << why;
+    for (const auto& e : fs::directory_iterator("/dev/shm")) shm_before_.insert(e.path().filename());
     experiment_ = updraft::test::write_medium_experiment(tmp_.path(), 3000);  // 21 000 runs
     total_ = 7 * 3000;
   }
@@ -98,9 +100,14 @@ class MultiHost : public ::testing::Test {
     }
     procs_.clear();
     cluster_.reset();
+    // UDP only everywhere (the Discovery Server too): nothing may be left in /dev/shm.
+    for (const auto& e : fs::directory_iterator("/dev/shm")) {
+      EXPECT_TRUE(shm_before_.count(e.path().filename())) << "left in /dev/shm: " << e.path();
+    }
   }
 
   TempDir tmp_;
+  std::set<std::string> shm_before_;
   std::string experiment_;
   int total_ = 0;
   std::unique_ptr<NetnsCluster> cluster_;
@@ -165,7 +172,7 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
   auto start_server = [&]() -> Subprocess& {
     procs_.push_back(std::make_unique<Subprocess>(cluster_->in(
         kA, {"/bin/sh", "-c", "cd " + server_dir + " && exec fast-discovery-server -i 0 -l " + cluster_->ip(kA) +
-                                  " -p 11811 -b"})));
+                                  " -p 11811 -b -x " + std::string(UPDRAFT_SOURCE_DIR) + "/deploy/dds/discovery_server.xml"})));
     return *procs_.back();
   };
   Subprocess* server = &start_server();
