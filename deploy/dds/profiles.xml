@@ -99,6 +99,13 @@
          (AUTOMATIC liveliness in Fast DDS 2.9 is lost only when the whole participant's
          lease expires, 10 s here.) -->
     <data_writer profile_name="updraft.presence">
+      <times>
+        <!-- A presence sample lost among the discovery traffic of many processes starting at
+             once is sent again at the next heartbeat: the default 3 s period held up the
+             start of a sweep for 3 s (the farm awaits its workers). Heartbeats go out only
+             while a sample is unacknowledged. -->
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -124,6 +131,9 @@
 
     <!-- Latest-value state (sweep progress): a late reader gets the last one. -->
     <data_writer profile_name="updraft.state">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
