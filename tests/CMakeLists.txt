@@ -102,3 +102,19 @@ gtest_discover_tests(live_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_S
 add_test(NAME K8sManifests.AreCompleteAndConsistent
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/k8s_test.py ${PROJECT_SOURCE_DIR}/deploy
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+
+# Another vendor: Eclipse Cyclone DDS programs in C, their types generated here from our IDL
+# by Cyclone's own idlc (never by our code generator), run against updraft's processes.
+enable_language(C)
+find_package(CycloneDDS REQUIRED)
+idlc_generate(TARGET cyclone_detections_types FILES ${PROJECT_SOURCE_DIR}/idl/detections.idl)
+idlc_generate(TARGET cyclone_live_types FILES ${PROJECT_SOURCE_DIR}/idl/updraft.idl)
+add_executable(cyclone_detections_reader interop/cyclone_detections_reader.c)
+target_link_libraries(cyclone_detections_reader PRIVATE cyclone_detections_types CycloneDDS::ddsc)
+add_executable(cyclone_flight_writer interop/cyclone_flight_writer.c)
+target_link_libraries(cyclone_flight_writer PRIVATE cyclone_live_types CycloneDDS::ddsc)
+add_executable(interop_test services/interop_test.cpp)
+target_link_libraries(interop_test PRIVATE updraft_experiment updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(interop_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(interop_test updraft updraft-detector cyclone_detections_reader cyclone_flight_writer)
+gtest_discover_tests(interop_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
