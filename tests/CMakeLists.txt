@@ -36,6 +36,23 @@ updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
           common/util/supervisor_test.cpp
   LIBS updraft_farm updraft_util)
+# A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
+set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)
+add_custom_command(
+  OUTPUT ${PROBE_OUT}/echo_probe.cxx ${PROBE_OUT}/echo_probePubSubTypes.cxx ${PROBE_OUT}/echo_probeTypeObject.cxx
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROBE_OUT}
+  COMMAND ${FASTDDSGEN} -typeobject -replace -d ${PROBE_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/data/echo_probe.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/echo_probe.idl
+  VERBATIM)
+add_library(echo_probe_types STATIC ${PROBE_OUT}/echo_probe.cxx ${PROBE_OUT}/echo_probePubSubTypes.cxx
+            ${PROBE_OUT}/echo_probeTypeObject.cxx)
+target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
+target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
+target_compile_options(echo_probe_types PRIVATE -w)
+updraft_test(dds_test
+  SOURCES common/dds/dynamic_test.cpp
+  LIBS updraft_dds echo_probe_types)
+
 updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp
   LIBS updraft_experiment)
