@@ -23,8 +23,10 @@ set_source_files_properties(learning/kernel/kernel_avx512.cpp PROPERTIES COMPILE
 
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
-  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp)
-target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto updraft_util spdlog::spdlog)
+  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto updraft_util spdlog::spdlog
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -30,7 +30,7 @@ updraft_test(learning_test
   LIBS updraft_learning)
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
-          common/experiment/scoring_test.cpp
+          common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
   LIBS updraft_experiment)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
@@ -135,3 +135,10 @@ target_link_libraries(interop_test PRIVATE updraft_experiment updraft_test_suppo
 target_compile_definitions(interop_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(interop_test updraft updraft-detector cyclone_detections_reader cyclone_flight_writer)
 gtest_discover_tests(interop_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The live web view in a real browser (headless Chromium through Selenium), inside a namespace.
+add_executable(web_test services/web_test.cpp)
+target_link_libraries(web_test PRIVATE updraft_experiment updraft_test_support nlohmann_json::nlohmann_json GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(web_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(web_test updraft)
+gtest_discover_tests(web_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

@@ -45,8 +45,9 @@ UPDRAFT_TOPIC(sweep, RunResults, "updraft/run_results", profile::kRouted)
 UPDRAFT_TOPIC(sweep, SweepProgress, "updraft/sweep_progress", profile::kState)
 // Live mode.
 UPDRAFT_TOPIC(msg, LiveFlightState, "updraft/live/flight_states", profile::kLiveStates)
-UPDRAFT_TOPIC(msg, GliderPosition, "updraft/live/positions", profile::kLive)
-UPDRAFT_TOPIC(msg, LiveAir, "updraft/live/air", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, GliderPositionBatch, "updraft/live/positions", profile::kLive)
+UPDRAFT_TOPIC(msg, LiveAirBatch, "updraft/live/air", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, LiveThermalField, "updraft/live/thermal_field", profile::kState)
 UPDRAFT_TOPIC(msg, ThermalDetection, "updraft/detections", profile::kLiveStates)
 
 #undef UPDRAFT_TOPIC

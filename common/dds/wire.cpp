@@ -179,24 +179,76 @@ Refusal check(const msg::LiveFlightState& s) {
   return std::nullopt;
 }
 
-Refusal check(const msg::GliderPosition& s) {
-  if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
-  for (auto [v, name] : {std::pair{s.x_m(), "x_m"}, std::pair{s.y_m(), "y_m"}}) {
-    if (!std::isfinite(v) || std::abs(v) > 1e6) return fmt::format("{} = {} is outside +-1e6 m", name, v);
+Refusal check(const msg::ThermalDetection& d) {
+  if (d.aircraft_id().empty() || d.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
+  if (d.verdict() > msg::VERDICT_RISING) return fmt::format("verdict = {} is none of 0, 1, 2", d.verdict());
+  if (!std::isfinite(d.output()) || std::abs(d.output()) > 1.0) return fmt::format("output = {} is outside [-1, 1]", d.output());
+  if (!std::isfinite(d.confidence()) || d.confidence() < 0.0 || d.confidence() > 1.0) {
+    return fmt::format("confidence = {} is outside [0, 1]", d.confidence());
   }
-  if (!std::isfinite(s.z_m()) || s.z_m() < -1000 || s.z_m() > 20000) return fmt::format("z_m = {} is outside -1000 ... 20000 m", s.z_m());
   return std::nullopt;
 }
 
-Refusal check(const msg::LiveAir& s) {
-  if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
-  if (!std::isfinite(s.vertical_m_s()) || std::abs(s.vertical_m_s()) > kMaxAir_m_s) {
-    return fmt::format("vertical_m_s = {} is outside +-{}", s.vertical_m_s(), kMaxAir_m_s);
+namespace {
+
+/// Most aircraft one live sample may carry.
+constexpr std::size_t kMaxFleet = 100000;
+
+Refusal check_ids(const std::vector<std::string>& ids, const char* field) {
+  if (ids.size() > kMaxFleet) return fmt::format("{} aircraft, more than the {} a sample may carry", ids.size(), kMaxFleet);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i].empty() || ids[i].size() > 128) return fmt::format("{}[{}] must have 1 ... 128 characters", field, i);
   }
+  return std::nullopt;
+}
+
+Refusal check_lengths(std::size_t n, std::initializer_list<std::pair<std::size_t, const char*>> arrays) {
+  for (const auto& [size, name] : arrays) {
+    if (size != n) return fmt::format("{} has {} values for {} aircraft", name, size, n);
+  }
+  return std::nullopt;
+}
+
+Refusal check_range(const std::vector<double>& v, double lo, double hi, const char* field) {
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i]) || v[i] < lo || v[i] > hi) return fmt::format("{}[{}] = {} is outside {} ... {}", field, i, v[i], lo, hi);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Refusal check(const msg::GliderPositionBatch& s) {
+  if (s.fleet().empty()) return std::string("empty fleet");
+  if (auto r = check_ids(s.aircraft_id(), "aircraft_id")) return r;
+  const std::size_t n = s.aircraft_id().size();
+  if (auto r = check_lengths(n, {{s.x_m().size(), "x_m"}, {s.y_m().size(), "y_m"}, {s.z_m().size(), "z_m"}})) return r;
+  if (auto r = check_range(s.x_m(), -1e6, 1e6, "x_m")) return r;
+  if (auto r = check_range(s.y_m(), -1e6, 1e6, "y_m")) return r;
+  return check_range(s.z_m(), -1000, 20000, "z_m");
+}
+
+Refusal check(const msg::LiveAirBatch& s) {
+  if (s.fleet().empty()) return std::string("empty fleet");
+  if (auto r = check_ids(s.aircraft_id(), "aircraft_id")) return r;
+  if (auto r = check_lengths(s.aircraft_id().size(), {{s.vertical_m_s().size(), "vertical_m_s"}})) return r;
+  if (auto r = check_range(s.vertical_m_s(), -kMaxAir_m_s, kMaxAir_m_s, "vertical_m_s")) return r;
   for (auto [v, name] : {std::pair{s.wind_east_m_s(), "wind_east_m_s"}, std::pair{s.wind_north_m_s(), "wind_north_m_s"}}) {
     if (!std::isfinite(v) || std::abs(v) > kMaxAir_m_s) return fmt::format("{} = {} is outside +-{}", name, v, kMaxAir_m_s);
   }
   return std::nullopt;
+}
+
+Refusal check(const msg::LiveThermalField& s) {
+  const std::size_t n = s.x_m().size();
+  if (n > kMaxFleet) return fmt::format("{} thermals, more than {}", n, kMaxFleet);
+  if (auto r = check_lengths(n, {{s.y_m().size(), "y_m"}, {s.radius_m().size(), "radius_m"}, {s.peak_m_s().size(), "peak_m_s"}})) {
+    return r;
+  }
+  if (auto r = check_range(s.x_m(), -1e7, 1e7, "x_m")) return r;
+  if (auto r = check_range(s.y_m(), -1e7, 1e7, "y_m")) return r;
+  if (auto r = check_range(s.radius_m(), 0, 1e5, "radius_m")) return r;
+  return check_range(s.peak_m_s(), -kMaxAir_m_s, kMaxAir_m_s, "peak_m_s");
 }
 
 farm::Member member_of(const sweep::ServiceStatus& s) {

@@ -29,8 +29,10 @@ Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec
 Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
               const std::string& sender);
 Refusal check(const msg::LiveFlightState& s);
-Refusal check(const msg::GliderPosition& s);
-Refusal check(const msg::LiveAir& s);
+Refusal check(const msg::ThermalDetection& d);
+Refusal check(const msg::GliderPositionBatch& s);
+Refusal check(const msg::LiveAirBatch& s);
+Refusal check(const msg::LiveThermalField& s);
 
 farm::Member member_of(const sweep::ServiceStatus& s);
 std::vector<experiment::RunKey> runs_of(const std::vector<sweep::RunRef>& refs);

@@ -137,6 +137,17 @@ double ThermalField::allen(double x_m, double y_m, double z_m, double t_s) const
   return dist_m > r1 && wc > 0.0 ? w2 * (1.0 - we / wc) + we : w2;
 }
 
+std::vector<ThermalField::View> ThermalField::views(double z_m, double t_s) const {
+  std::vector<View> out;
+  for (std::size_t i = 0; i < updrafts_.size(); ++i) {
+    const Updraft u = at_time(i, t_s);
+    const double radius_m =
+        config_.model == ThermalModel::kAllen ? std::max(10.0, allen_mean(config_, z_m).r_bar_m * u.radius) : u.radius;
+    out.push_back({u.x_m, u.y_m, radius_m, vertical_m_s(u.x_m, u.y_m, z_m, t_s)});
+  }
+  return out;
+}
+
 double ThermalField::vertical_m_s(double x_m, double y_m, double z_m, double t_s) const {
   if (config_.model == ThermalModel::kAllen) return allen(x_m, y_m, z_m, t_s);
   double w = 0.0;

@@ -52,6 +52,13 @@ class ThermalField {
   /// Vertical air velocity (m/s, positive up) at a point and time.
   double vertical_m_s(double x_m, double y_m, double z_m, double t_s) const;
 
+  /// What an updraft looks like at height z and time t: centre, core radius (Allen: its
+  /// outer radius r2; Gaussian, Gedeon: R) and the vertical air velocity at the centre.
+  struct View {
+    double x_m, y_m, radius_m, peak_m_s;
+  };
+  std::vector<View> views(double z_m, double t_s) const;
+
   /// Centre of updraft i at time t (it drifts with the wind).
   Updraft at_time(std::size_t i, double t_s) const;
   std::size_t size() const { return updrafts_.size(); }

@@ -79,47 +79,80 @@ class Atmosphere {
   dds::Reader<sweep::WorkOrder> orders_;  // last: destroyed first, before what it uses
 };
 
-/// Live mode: the air's truth at each glider's position, from the experiment's thermal field.
+/// Live mode: the air's truth at each glider's position, from the experiment's thermal
+/// field, one answer per fleet and step into the fleet's partition; and the field itself
+/// (thermal centres, radii, peak updraft) once a simulated second, for views and scoring.
 class LiveAtmosphere {
  public:
   explicit LiveAtmosphere(dds::ServiceContext& ctx)
       : ctx_(ctx),
         field_(experiment::make_thermal_field(ctx.spec)),
-        air_(ctx.participant),
-        positions_(ctx.participant, [this](const msg::GliderPosition& p, const auto& info) { on_position(p, info); }) {
+        reference_height_m_(ctx.spec.proto.live().start_altitude_m()),
+        presence_(ctx.participant, farm::Role::kAtmosphere, ctx.name, ctx.sweep_id),
+        air_(ctx.participant, "glider"),
+        thermals_(ctx.participant),
+        positions_(ctx.participant, [this](const msg::GliderPositionBatch& p, const auto& info) {
+          if (drops_.admit(dds::check(p), info, "glider positions")) inbox_.push(p);
+        }) {
     spdlog::info("live: {} thermals", field_.size());
+    publish_field(0);
   }
 
   int run() {
-    inbox_.serve([this](const msg::GliderPosition& p) { answer(p); });
-    spdlog::info("answered {} positions, dropped {}", answered_, drops_.total());
+    inbox_.serve([this](const msg::GliderPositionBatch& p) { answer(p); }, [this] { presence_.assert_alive(); });
+    spdlog::info("answered {} position batches ({} aircraft positions), dropped {}", answered_, positions_answered_,
+                 drops_.total());
     return 0;
   }
 
  private:
-  void on_position(const msg::GliderPosition& p, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (drops_.admit(dds::check(p), info, "a glider position")) inbox_.push(p);
-  }
-
-  void answer(const msg::GliderPosition& p) {
+  void answer(const msg::GliderPositionBatch& p) {
     const double t_s = static_cast<double>(p.time_us()) / 1e6;
-    msg::LiveAir a;
-    a.aircraft_id(p.aircraft_id());
+    msg::LiveAirBatch& a = air_sample_;  // reused: its arrays keep their capacity
+    a.fleet(p.fleet());
     a.step(p.step());
     a.time_us(p.time_us());
-    a.vertical_m_s(field_.vertical_m_s(p.x_m(), p.y_m(), std::max(0.0, p.z_m()), t_s));
+    a.aircraft_id(p.aircraft_id());
+    a.vertical_m_s().resize(p.aircraft_id().size());
+    for (std::size_t i = 0; i < p.aircraft_id().size(); ++i) {
+      a.vertical_m_s()[i] = field_.vertical_m_s(p.x_m()[i], p.y_m()[i], std::max(0.0, p.z_m()[i]), t_s);
+    }
     a.wind_east_m_s(field_.config().wind_east_m_s);
     a.wind_north_m_s(field_.config().wind_north_m_s);
-    if (air_.write(a)) ++answered_;
+    if (air_.write(p.fleet(), a)) {
+      ++answered_;
+      positions_answered_ += p.aircraft_id().size();
+    }
+    if (p.time_us() >= field_published_us_ + 1000000) publish_field(p.time_us());
+  }
+
+  void publish_field(std::uint64_t time_us) {
+    msg::LiveThermalField f;
+    f.time_us(time_us);
+    f.reference_height_m(reference_height_m_);
+    for (const auto& v : field_.views(reference_height_m_, static_cast<double>(time_us) / 1e6)) {
+      f.x_m().push_back(v.x_m);
+      f.y_m().push_back(v.y_m);
+      f.radius_m().push_back(v.radius_m);
+      f.peak_m_s().push_back(v.peak_m_s);
+    }
+    thermals_.write(f);
+    field_published_us_ = time_us;
   }
 
   dds::ServiceContext& ctx_;
   const physics::ThermalField field_;
+  const double reference_height_m_;
   dds::DropLog drops_;
   std::uint64_t answered_ = 0;
-  dds::Inbox<msg::GliderPosition> inbox_{ctx_.stop};
-  dds::Writer<msg::LiveAir> air_;
-  dds::Reader<msg::GliderPosition> positions_;  // last: destroyed first
+  std::uint64_t positions_answered_ = 0;
+  std::uint64_t field_published_us_ = 0;
+  msg::LiveAirBatch air_sample_;
+  dds::Inbox<msg::GliderPositionBatch> inbox_{ctx_.stop};
+  dds::Presence presence_;
+  dds::RoutedWriter<msg::LiveAirBatch> air_;
+  dds::Writer<msg::LiveThermalField> thermals_;
+  dds::Reader<msg::GliderPositionBatch> positions_;  // last: destroyed first
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 // route. Live mode: flies a route step by step through the air the atmosphere reports.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <condition_variable>
 #include <map>
@@ -88,108 +89,154 @@ class Glider {
 };
 
 struct LiveOptions {
-  std::string aircraft_id = "g1";
+  std::string aircraft_id = "g1";  ///< one aircraft of this id, unless a fleet
+  unsigned fleet = 0;              ///< >0: this many aircraft, ids <prefix><first> ...
+  std::string id_prefix = "g";
+  unsigned first = 1;
   double alpha_deg = 0.0;
-  double start_north_m = 0.0;
+  double start_north_m = 0.0;  ///< of the first aircraft; the others glider_spacing_m apart
+  std::optional<double> real_time_factor;  ///< overrides the live block's (0 = as fast as answered)
 };
 
-/// Live mode: flies the experiment's route on a simulation clock. Each step it tells the
-/// atmosphere where it is, flies one step in the air it is told of, and publishes what its
-/// sensors measure.
+/// Live mode: flies the experiment's route on a simulation clock, one aircraft or a fleet.
+/// Each step it tells the atmosphere where its aircraft are (one sample for all), flies one
+/// step each in the air it is told of, and publishes what each aircraft's sensors measure.
 class LiveGlider {
  public:
   LiveGlider(dds::ServiceContext& ctx, const LiveOptions& o)
       : ctx_(ctx),
         options_(o),
-        rng_(updraft::derive_seed(ctx.spec.proto.live().seed(), updraft::name_key(o.aircraft_id))),
         sensors_(ctx.spec.aircraft, ctx.spec.noise),
-        flight_(ctx.spec.aircraft, updraft::deg_to_rad(o.alpha_deg), experiment::make_route(ctx.spec),
-                {0.0, 0.0, o.start_north_m, ctx.spec.proto.live().start_altitude_m(), 0.0, 0.0}),
+        route_(experiment::make_route(ctx.spec)),
+        presence_(ctx.participant, farm::Role::kGlider, ctx.name, ctx.sweep_id),
         positions_(ctx.participant),
         states_(ctx.participant),
-        air_(ctx.participant, [this](const msg::LiveAir& a, const auto& info) { on_air(a, info); }) {
-    if (!ctx.spec.aircraft.covers(updraft::deg_to_rad(o.alpha_deg))) {
+        air_(
+            ctx.participant, [this](const msg::LiveAirBatch& a, const auto& info) { on_air(a, info); },
+            {dds::partition_of("glider", ctx.instance)}) {
+    const double alpha_rad = updraft::deg_to_rad(o.alpha_deg);
+    if (!ctx.spec.aircraft.covers(alpha_rad)) {
       throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
+    }
+    const auto& live = ctx.spec.proto.live();
+    const unsigned n = o.fleet > 0 ? o.fleet : 1;
+    for (unsigned i = 0; i < n; ++i) {
+      const std::string id = o.fleet > 0 ? fmt::format("{}{}", o.id_prefix, o.first + i) : o.aircraft_id;
+      const double north_m = o.start_north_m + i * live.glider_spacing_m();
+      aircraft_.push_back({id, updraft::Rng(updraft::derive_seed(live.seed(), updraft::name_key(id))),
+                           physics::RouteFlight(ctx.spec.aircraft, alpha_rad, route_,
+                                                {0.0, 0.0, north_m, live.start_altitude_m(), 0.0, 0.0})});
     }
   }
 
   int run() {
     const auto& live = ctx_.spec.proto.live();
     const double dt_s = live.step_s();
+    const double rtf = options_.real_time_factor.value_or(live.real_time_factor());
     const auto steps = static_cast<std::uint32_t>(std::llround(live.duration_s() / dt_s));
     // Wait for the atmosphere before the clock starts.
     if (!positions_.wait_for_readers(1, std::chrono::seconds(30))) throw std::runtime_error("no atmosphere answered");
     // States written before a detector's reader matched would be lost to it.
     if (!states_.wait_for_readers(1, std::chrono::seconds(10))) {
-      spdlog::warn("{}: nobody reads the flight states yet; flying anyway", options_.aircraft_id);
+      spdlog::warn("{}: nobody reads the flight states yet; flying anyway", ctx_.name);
     }
     const auto wall_start = std::chrono::steady_clock::now();
+    double max_lag_s = 0.0;
     std::uint32_t step = 0;
-    for (; step < steps && !flight_.finished() && !ctx_.stop.stop_requested(); ++step) {
-      const auto pose = flight_.pose();
-      const auto t_us = static_cast<std::uint64_t>(std::llround(pose.t_s * 1e6));
-      msg::GliderPosition p;
-      p.aircraft_id(options_.aircraft_id);
+    msg::GliderPositionBatch p;
+    p.fleet(ctx_.instance);
+    for (const auto& a : aircraft_) p.aircraft_id().push_back(a.id);
+    for (; step < steps && !all_finished() && !ctx_.stop.stop_requested(); ++step) {
+      presence_.assert_alive();
+      const double t_s = aircraft_.front().flight.pose().t_s;
       p.step(step);
-      p.time_us(t_us);
-      p.x_m(pose.x_m);
-      p.y_m(pose.y_m);
-      p.z_m(pose.z_m);
-      std::optional<physics::AirAt> air;
+      p.time_us(static_cast<std::uint64_t>(std::llround(t_s * 1e6)));
+      p.x_m().clear();
+      p.y_m().clear();
+      p.z_m().clear();
+      for (const auto& a : aircraft_) {
+        p.x_m().push_back(a.flight.pose().x_m);
+        p.y_m().push_back(a.flight.pose().y_m);
+        p.z_m().push_back(a.flight.pose().z_m);
+      }
+      std::optional<msg::LiveAirBatch> air;
       for (int attempt = 0; attempt < 10 && !air && !ctx_.stop.stop_requested(); ++attempt) {
         positions_.write(p);
         air = wait_air(step, std::chrono::milliseconds(attempt == 0 ? 1000 : 3000));
       }
       if (!air) break;
-      const auto truth = flight_.step(dt_s, *air);
-      const auto m = sensors_.measure(truth, rng_);
-      const auto& now = flight_.pose();
-      const auto s = dds::live_state(options_.aircraft_id, static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)),
-                                     now.x_m, now.y_m, now.z_m, m);
-      states_.write(s);
-      if (live.real_time_factor() > 0) {
-        std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                       std::chrono::duration<double>(now.t_s / live.real_time_factor())));
+      for (std::size_t i = 0; i < aircraft_.size(); ++i) {
+        auto& a = aircraft_[i];
+        if (a.flight.finished()) continue;
+        const auto truth = a.flight.step(dt_s, {air->vertical_m_s()[i], air->wind_east_m_s(), air->wind_north_m_s()});
+        const auto m = sensors_.measure(truth, a.rng);
+        const auto& now = a.flight.pose();
+        states_.write(dds::live_state(a.id, static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)), now.x_m, now.y_m,
+                                      now.z_m, m));
+      }
+      if (rtf > 0) {
+        const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                          std::chrono::duration<double>((t_s + dt_s) / rtf));
+        max_lag_s = std::max(max_lag_s, std::chrono::duration<double>(std::chrono::steady_clock::now() - due).count());
+        std::this_thread::sleep_until(due);
       }
     }
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    spdlog::info("{}: flew {} steps ({:.1f} s simulated) in {:.2f} s wall ({:.0f} flight states/s), at ({:.0f}, {:.0f}, "
-                 "{:.0f}) m",
-                 options_.aircraft_id, step, flight_.pose().t_s, wall_s, wall_s > 0 ? step / wall_s : 0.0,
-                 flight_.pose().x_m, flight_.pose().y_m, flight_.pose().z_m);
-    return step == steps || flight_.finished() ? 0 : 1;
+    const auto& last = aircraft_.front().flight.pose();
+    spdlog::info("{}: flew {} steps of {} aircraft ({:.1f} s simulated) in {:.2f} s wall ({:.0f} flight states/s), "
+                 "first at ({:.0f}, {:.0f}, {:.0f}) m",
+                 ctx_.name, step, aircraft_.size(), last.t_s, wall_s,
+                 wall_s > 0 ? static_cast<double>(step) * static_cast<double>(aircraft_.size()) / wall_s : 0.0, last.x_m,
+                 last.y_m, last.z_m);
+    if (rtf > 0) {
+      spdlog::info("{}: real time x{}: the worst step ended {:.1f} ms after its due time{}", ctx_.name, rtf,
+                   1e3 * std::max(0.0, max_lag_s), max_lag_s > dt_s / rtf ? " (behind real time)" : " (kept real time)");
+    }
+    return step == steps || all_finished() ? 0 : 1;
   }
 
  private:
-  void on_air(const msg::LiveAir& a, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (!drops_.admit(dds::check(a), info, "live air") || a.aircraft_id() != options_.aircraft_id) return;
+  struct Aircraft {
+    std::string id;
+    updraft::Rng rng;
+    physics::RouteFlight flight;
+  };
+
+  bool all_finished() const {
+    return std::all_of(aircraft_.begin(), aircraft_.end(), [](const Aircraft& a) { return a.flight.finished(); });
+  }
+
+  void on_air(const msg::LiveAirBatch& a, const eprosima::fastdds::dds::SampleInfo& info) {
+    if (!drops_.admit(dds::check(a), info, "live air") || a.fleet() != ctx_.instance) return;
+    if (a.aircraft_id().size() != aircraft_.size()) return;  // not an answer to our positions
     {
       std::lock_guard lock(mutex_);
-      answers_[a.step()] = {a.vertical_m_s(), a.wind_east_m_s(), a.wind_north_m_s()};
+      answers_[a.step()] = a;
     }
     cv_.notify_all();
   }
 
-  std::optional<physics::AirAt> wait_air(std::uint32_t step, std::chrono::milliseconds timeout) {
+  std::optional<msg::LiveAirBatch> wait_air(std::uint32_t step, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);
     if (!cv_.wait_for(lock, timeout, [&] { return answers_.count(step) > 0; })) return std::nullopt;
-    const auto a = answers_[step];
+    auto a = std::move(answers_[step]);
     answers_.erase(answers_.begin(), answers_.upper_bound(step));
     return a;
   }
 
   dds::ServiceContext& ctx_;
   const LiveOptions options_;
-  updraft::Rng rng_;
   const physics::SensorModel sensors_;
-  physics::RouteFlight flight_;
+  const std::vector<physics::RouteLeg> route_;
+  std::vector<Aircraft> aircraft_;
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::map<std::uint32_t, physics::AirAt> answers_;
+  std::map<std::uint32_t, msg::LiveAirBatch> answers_;
   dds::DropLog drops_;
-  dds::Writer<msg::GliderPosition> positions_;
+  dds::Presence presence_;
+  dds::Writer<msg::GliderPositionBatch> positions_;
   dds::Writer<msg::LiveFlightState> states_;
-  dds::Reader<msg::LiveAir> air_;  // last: destroyed first
+  dds::Reader<msg::LiveAirBatch> air_;  // last: destroyed first
 };
 
 }  // namespace
@@ -204,6 +251,13 @@ int main(int argc, char** argv) {
   app.add_option("--aircraft-id", live_options.aircraft_id, "live: this aircraft's id")->capture_default_str();
   app.add_option("--alpha-deg", live_options.alpha_deg, "live: angle of attack flown (the model's)")->capture_default_str();
   app.add_option("--start-north-m", live_options.start_north_m, "live: start this far north of the origin");
+  app.add_option("--fleet", live_options.fleet, "live: fly this many aircraft (ids <prefix><first> ...), glider_spacing_m apart")
+      ->check(CLI::Range(1u, 100000u));
+  app.add_option("--id-prefix", live_options.id_prefix, "live, fleet: aircraft id prefix")->capture_default_str();
+  app.add_option("--first", live_options.first, "live, fleet: number of the first aircraft")->capture_default_str();
+  app.add_option("--real-time-factor", live_options.real_time_factor,
+                 "live: simulated seconds per wall second (0 = as fast as the air is answered; default: the live block's)")
+      ->check(CLI::Range(0.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
   return updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
     return live ? LiveGlider(ctx, live_options).run() : Glider(ctx).run();

@@ -34,8 +34,9 @@ const std::map<std::string, EchoTopic>& topics() {
   static const std::map<std::string, EchoTopic> table{
       {"detections", echo_topic<msg::ThermalDetection>()},
       {"live_flight_states", echo_topic<msg::LiveFlightState>()},
-      {"live_air", echo_topic<msg::LiveAir>()},
-      {"positions", echo_topic<msg::GliderPosition>()},
+      {"live_air", echo_topic<msg::LiveAirBatch>({"*"})},
+      {"positions", echo_topic<msg::GliderPositionBatch>()},
+      {"thermal_field", echo_topic<msg::LiveThermalField>()},
       {"presence", echo_topic<sweep::ServiceStatus>()},
       {"sweep_progress", echo_topic<sweep::SweepProgress>()},
       {"work_orders", echo_topic<sweep::WorkOrder>({"*"})},

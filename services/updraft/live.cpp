@@ -12,12 +12,14 @@
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
+#include "dds/wire.h"
 #include "experiment/output.h"
 #include "experiment/scoring.h"
 #include "experiment/sweep.h"
 #include "learning/classifier.h"
 #include "util/error.h"
 #include "util/subprocess.h"
+#include "web.h"
 
 namespace updraft::cli {
 namespace fs = std::filesystem;
@@ -71,13 +73,31 @@ int run_live(const LiveOptions& options) {
   if (options.ros_naming) {
     naming = dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName, msg::ThermalDetectionPubSubType().getName());
   }
-  dds::Reader<msg::LiveAir> air(participant, [&](const msg::LiveAir& a, const auto&) {
-    std::lock_guard lock(mutex);
-    tracks[a.aircraft_id()].truth.push_back({static_cast<double>(a.time_us()) / 1e6, a.vertical_m_s()});
-  });
+  dds::DropLog drops;
+  // The air's truth goes to each glider process's partition: read them all.
+  dds::Reader<msg::LiveAirBatch> air(
+      participant,
+      [&](const msg::LiveAirBatch& a, const auto& info) {
+        if (!drops.admit(dds::check(a), info, "live air")) return;
+        std::lock_guard lock(mutex);
+        for (std::size_t i = 0; i < a.aircraft_id().size() && i < a.vertical_m_s().size(); ++i) {
+          tracks[a.aircraft_id()[i]].truth.push_back({static_cast<double>(a.time_us()) / 1e6, a.vertical_m_s()[i]});
+        }
+      },
+      {"*"});
+  std::unique_ptr<WebServer> web;
+  if (options.web_port > 0) {
+    WebOptions w;
+    w.port = options.web_port;
+    w.bind = options.web_bind;
+    w.ros_naming = options.ros_naming;
+    web = std::make_unique<WebServer>(participant, w);
+    spdlog::info("live: web view at {}", web->url());
+  }
   dds::Reader<msg::ThermalDetection> detections(
       participant,
-      [&](const msg::ThermalDetection& d, const auto&) {
+      [&](const msg::ThermalDetection& d, const auto& info) {
+        if (!drops.admit(dds::check(d), info, "a detection")) return;
         std::lock_guard lock(mutex);
         auto& t = tracks[d.aircraft_id()];
         t.detections.push_back({static_cast<double>(d.measured_time_us()) / 1e6, static_cast<learning::Verdict>(d.verdict())});
@@ -99,13 +119,14 @@ int run_live(const LiveOptions& options) {
   if (options.ros_naming) detector_args.push_back("--ros-naming");
   auto detector = start("detector", detector_args);
   if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);
+  // All gliders in one fleet process (one sample per step each way, however many fly).
   std::vector<std::unique_ptr<Subprocess>> gliders;
-  for (unsigned i = 0; i < options.gliders; ++i) {
-    const std::string id = fmt::format("g{}", i + 1);
-    gliders.push_back(start(id, {bin + "/updraft-glider", "--live", "--aircraft-id", id, "--alpha-deg",
-                                 fmt::format("{}", model.provenance.alpha_deg), "--start-north-m",
-                                 fmt::format("{}", i * spec.proto.live().glider_spacing_m())}));
+  std::vector<std::string> glider_args{bin + "/updraft-glider", "--live", "--fleet", std::to_string(options.gliders),
+                                       "--alpha-deg", fmt::format("{}", model.provenance.alpha_deg), "--name", "gliders"};
+  if (options.real_time_factor) {
+    glider_args.insert(glider_args.end(), {"--real-time-factor", fmt::format("{}", *options.real_time_factor)});
   }
+  gliders.push_back(start("gliders", glider_args));
   spdlog::info("live: {} glider(s) at alpha {} deg, model {}; logs in {}", options.gliders, model.provenance.alpha_deg,
                model.model_id, logs);
   int failed = 0;

@@ -17,6 +17,9 @@ struct LiveOptions {
   std::string qos;
   bool ros_naming = false;
   bool plots = true;
+  std::optional<double> real_time_factor;  ///< overrides the live block's
+  int web_port = 0;  ///< >0: serve the live web view here while flying
+  std::string web_bind = "127.0.0.1";
 };
 
 int run_live(const LiveOptions& options);

@@ -21,6 +21,7 @@
 #include "echo.h"
 #include "launch.h"
 #include "live.h"
+#include "web.h"
 #include "util/progress.h"
 
 namespace {
@@ -120,12 +121,28 @@ int main(int argc, char** argv) {
   bool live_no_plots = false;
   live->add_option("experiment", live_options.experiment, "experiment file (its live { } block)")->capture_default_str();
   live->add_option("--model", live_options.model, "model checkpoint (default: train one on the quick preset first)");
-  live->add_option("--gliders", live_options.gliders, "gliders flying at once")->capture_default_str()->check(CLI::Range(1u, 64u));
+  live->add_option("--gliders", live_options.gliders, "gliders flying at once (one fleet process)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 100000u));
   live->add_option("--out", live_options.out_dir, "output folder (default out/<experiment name>-live)");
   live->add_option("--domain", live_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   live->add_option("--qos", live_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
   live->add_flag("--no-plots", live_no_plots, "skip the flight plot");
+  live->add_option("--web", live_options.web_port, "serve the live web view on this port while flying")
+      ->check(CLI::Range(1, 65535));
+  live->add_option("--real-time-factor", live_options.real_time_factor,
+                   "simulated seconds per wall second (0 = as fast as possible; default: the live block's)")
+      ->check(CLI::Range(0.0, 1000.0));
+  live->add_option("--web-bind", live_options.web_bind, "address the web view listens on")->capture_default_str();
+
+  auto* web = app.add_subcommand("web", "serve a live web view of what a DDS domain carries (gliders, thermals, sweeps)");
+  updraft::cli::WebOptions web_options;
+  web->add_option("--port", web_options.port, "port")->capture_default_str()->check(CLI::Range(1, 65535));
+  web->add_option("--bind", web_options.bind, "address to listen on (localhost unless told otherwise)")->capture_default_str();
+  web->add_option("--domain", web_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  web->add_option("--qos", web_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  web->add_flag("--ros-naming", web_options.ros_naming, "read detections under ROS 2 names");
 
   auto* profile = app.add_subcommand("dds-profile", "write a Fast DDS profiles file for unicast discovery of a host list");
   updraft::dds::UnicastProfileOptions profile_options;
@@ -148,6 +165,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   try {
     if (*echo) return updraft::cli::echo(echo_options);
+    if (*web) return updraft::cli::run_web(web_options);
     if (*live) {
       live_options.plots = !live_no_plots;
       return updraft::cli::run_live(live_options);
