@@ -34,7 +34,7 @@ updraft_test(experiment_test
   LIBS updraft_experiment)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
-          common/util/supervisor_test.cpp
+          common/util/supervisor_test.cpp common/util/histogram_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
 set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)

@@ -45,6 +45,9 @@ inline std::string sender_instance(const eprosima::fastdds::dds::SampleInfo& inf
 }
 
 /// The process instance of a remote writer named by its handle (liveliness statuses).
+/// Seconds from a DDS time stamp (SampleInfo's source or reception timestamp).
+inline double seconds_of(const eprosima::fastrtps::rtps::Time_t& t) { return static_cast<double>(t.seconds()) + 1e-9 * t.nanosec(); }
+
 inline std::string instance_of_handle(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
   eprosima::fastrtps::rtps::GUID_t guid;
   eprosima::fastrtps::rtps::iHandle2GUID(guid, handle);
@@ -81,6 +84,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
 
   /// False when the sample could not be written (readers lagged past max_blocking_time).
   bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  /// The same, stamped with `source_time` rather than now: what every reader finds in
+  /// SampleInfo::source_timestamp (a detection carries its input's, see detections.idl).
+  bool write(const T& sample, const eprosima::fastrtps::Time_t& source_time) {
+    return writer_->write_w_timestamp(const_cast<T*>(&sample), eprosima::fastdds::dds::HANDLE_NIL, source_time) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
 
   /// Asserts this writer's liveliness (for MANUAL_BY_TOPIC profiles).
   void assert_liveliness() { writer_->assert_liveliness(); }

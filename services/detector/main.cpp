@@ -48,7 +48,7 @@ class Detector {
   }
 
   int run() {
-    inbox_.serve([this](const msg::LiveFlightState& s) { detect(s); });
+    inbox_.serve([this](const Received& r) { detect(r.state, r.source_time); });
     spdlog::info("published {} detections; dropped {} flight states", published_, drops_.total());
     return 0;
   }
@@ -59,11 +59,22 @@ class Detector {
     std::uint64_t time_us;
   };
 
+  struct Received {
+    msg::LiveFlightState state;
+    eprosima::fastrtps::Time_t source_time;  ///< when its writer wrote it
+  };
+
   void on_state(const msg::LiveFlightState& s, const eprosima::fastdds::dds::SampleInfo& info) {
-    if (drops_.admit(dds::check(s), info, "a flight state")) inbox_.push(s);
+    if (!drops_.admit(dds::check(s), info, "a flight state")) return;
+    eprosima::fastrtps::Time_t source_time;
+    source_time.seconds = info.source_timestamp.seconds();
+    source_time.nanosec = info.source_timestamp.nanosec();
+    inbox_.push({s, source_time});
   }
 
-  void detect(const msg::LiveFlightState& s) {
+  /// A detection is stamped with the source time of the newest flight state in its window:
+  /// a reader's reception time minus it is the latency from measurement to detection.
+  void detect(const msg::LiveFlightState& s, const eprosima::fastrtps::Time_t& source_time) {
     const auto& spec = model_.classifier.spec;
     auto& window = windows_[s.aircraft_id()];
     if (!window.empty() && s.time_us() <= window.back().time_us) window.clear();  // a new flight, or out of order
@@ -83,7 +94,7 @@ class Detector {
     d.output(y);
     d.confidence(std::abs(y));
     d.model_id(model_.model_id);
-    if (detections_.write(d)) {
+    if (detections_.write(d, source_time)) {
       ++published_;
     } else {
       spdlog::warn("detection for {} at {} us not written (readers lagging)", s.aircraft_id(), s.time_us());
@@ -96,7 +107,7 @@ class Detector {
   dds::DropLog drops_;
   std::map<std::string, std::deque<Measured>> windows_;
   std::uint64_t published_ = 0;
-  dds::Inbox<msg::LiveFlightState> inbox_{ctx_.stop};
+  dds::Inbox<Received> inbox_{ctx_.stop};
   dds::Writer<msg::ThermalDetection> detections_;
   dds::Reader<msg::LiveFlightState> states_;  // last: destroyed first
 };

@@ -17,6 +17,7 @@
 #include "dds/wire.h"
 #include "experiment/live.h"
 #include "util/error.h"
+#include "util/histogram.h"
 #include "util/units.h"
 
 namespace {
@@ -141,7 +142,7 @@ class LiveGlider {
       spdlog::warn("{}: nobody reads the flight states yet; flying anyway", ctx_.name);
     }
     const auto wall_start = std::chrono::steady_clock::now();
-    double max_lag_s = 0.0;
+    updraft::DurationHistogram lag;  // how late each step ended past its due time
     std::uint32_t step = 0;
     msg::GliderPositionBatch p;
     p.fleet(ctx_.instance);
@@ -177,7 +178,7 @@ class LiveGlider {
       if (rtf > 0) {
         const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                           std::chrono::duration<double>((t_s + dt_s) / rtf));
-        max_lag_s = std::max(max_lag_s, std::chrono::duration<double>(std::chrono::steady_clock::now() - due).count());
+        lag.add(std::chrono::duration<double>(std::chrono::steady_clock::now() - due).count());
         std::this_thread::sleep_until(due);
       }
     }
@@ -189,8 +190,12 @@ class LiveGlider {
                  wall_s > 0 ? static_cast<double>(step) * static_cast<double>(aircraft_.size()) / wall_s : 0.0, last.x_m,
                  last.y_m, last.z_m);
     if (rtf > 0) {
-      spdlog::info("{}: real time x{}: the worst step ended {:.1f} ms after its due time{}", ctx_.name, rtf,
-                   1e3 * std::max(0.0, max_lag_s), max_lag_s > dt_s / rtf ? " (behind real time)" : " (kept real time)");
+      // Held: 99 % of the steps ended within their own slot, and the flight took its time.
+      const double slot_s = dt_s / rtf;
+      const bool held = lag.quantile_s(0.99) < slot_s && wall_s < (last.t_s + dt_s) / rtf + slot_s;
+      spdlog::info("{}: real time x{}: steps ended late by p50 {:.1f} ms, p99 {:.1f} ms, worst {:.1f} ms ({})", ctx_.name,
+                   rtf, 1e3 * lag.quantile_s(0.5), 1e3 * lag.quantile_s(0.99), 1e3 * lag.max_s(),
+                   held ? "kept real time" : "behind real time");
     }
     return step == steps || all_finished() ? 0 : 1;
   }

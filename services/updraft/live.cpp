@@ -18,6 +18,7 @@
 #include "experiment/sweep.h"
 #include "learning/classifier.h"
 #include "util/error.h"
+#include "util/histogram.h"
 #include "util/subprocess.h"
 #include "web.h"
 
@@ -68,6 +69,7 @@ int run_live(const LiveOptions& options) {
   dds::Participant participant(domain, qos, "updraft-live");
   std::mutex mutex;
   std::map<std::string, Track> tracks;
+  DurationHistogram latency;  // flight state written -> its detection received here
   auto last_detection = std::chrono::steady_clock::now();
   std::optional<dds::TopicNaming> naming;
   if (options.ros_naming) {
@@ -99,6 +101,8 @@ int run_live(const LiveOptions& options) {
       [&](const msg::ThermalDetection& d, const auto& info) {
         if (!drops.admit(dds::check(d), info, "a detection")) return;
         std::lock_guard lock(mutex);
+        // The detector stamps a detection with its newest input's source time (detections.idl).
+        latency.add(dds::seconds_of(info.reception_timestamp) - dds::seconds_of(info.source_timestamp));
         auto& t = tracks[d.aircraft_id()];
         t.detections.push_back({static_cast<double>(d.measured_time_us()) / 1e6, static_cast<learning::Verdict>(d.verdict())});
         t.outputs.push_back(d.output());
@@ -153,7 +157,15 @@ int run_live(const LiveOptions& options) {
   report["model_id"] = model.model_id;
   report["alpha_deg"] = model.provenance.alpha_deg;
   report["core_threshold_m_s"] = spec.proto.live().core_threshold_m_s();
+  report["gliders"] = options.gliders;
   std::lock_guard lock(mutex);
+  report["latency_s"] = {{"detections", latency.count()},
+                         {"p50", latency.quantile_s(0.5)},
+                         {"p99", latency.quantile_s(0.99)},
+                         {"max", latency.max_s()}};
+  spdlog::info("live: {} detections; latency from flight state to detection p50 {:.1f} ms, p99 {:.1f} ms, worst {:.1f} ms",
+               latency.count(), 1e3 * latency.quantile_s(0.5), 1e3 * latency.quantile_s(0.99), 1e3 * latency.max_s());
+  std::size_t all_encounters = 0, all_missed = 0, all_false_alarms = 0;
   for (auto& [id, t] : tracks) {
     std::sort(t.truth.begin(), t.truth.end(), [](auto& a, auto& b) { return a.t_s < b.t_s; });
     const auto score = experiment::score_flight(t.truth, t.detections, {spec.proto.live().core_threshold_m_s()});
@@ -180,9 +192,18 @@ int run_live(const LiveOptions& options) {
       csv << fmt::format("{},{},{},{}\n", ts, t.truth.empty() ? 0.0 : t.truth[j].vertical_m_s, t.outputs[k],
                          static_cast<int>(t.detections[k].verdict));
     }
-    spdlog::info("{}: {} encounters, {} missed, {} false alarms ({:.1f} per hour), mean delay {:.1f} s", id,
-                 score.encounters.size(), score.missed, score.false_alarms, score.false_alarms_per_hour,
-                 score.mean_delay_s);
+    all_encounters += score.encounters.size();
+    all_missed += score.missed;
+    all_false_alarms += score.false_alarms;
+    if (tracks.size() <= 16) {
+      spdlog::info("{}: {} encounters, {} missed, {} false alarms ({:.1f} per hour), mean delay {:.1f} s", id,
+                   score.encounters.size(), score.missed, score.false_alarms, score.false_alarms_per_hour,
+                   score.mean_delay_s);
+    }
+  }
+  if (tracks.size() > 16) {
+    spdlog::info("{} aircraft: {} encounters, {} missed, {} false alarms (each aircraft in score.json)", tracks.size(),
+                 all_encounters, all_missed, all_false_alarms);
   }
   std::ofstream(fs::path(out_dir) / "score.json") << report.dump(2) << "\n";
   if (options.plots && !tracks.empty()) {
@@ -192,10 +213,12 @@ int run_live(const LiveOptions& options) {
     o.output = SpawnOptions::Output::kLogFile;
     o.log_file = logs + "/plot.log";
     if (Subprocess({"/usr/bin/python3", script, first}, o).wait(std::chrono::minutes(5)) != 0) {
-      spdlog::warn("plotting failed; see {}/plot.log", logs);
+      spdlog::warn("plotting failed; see {}/logs/plot.log", out_dir);
     }
   }
-  fs::remove_all(logs);
+  // The services' logs go with the results (the glider's says whether it kept real time).
+  fs::remove_all(fs::path(out_dir) / "logs");
+  fs::rename(logs, fs::path(out_dir) / "logs");
   spdlog::info("live run scored; results in {}", out_dir);
   return 0;
 }

@@ -3,6 +3,10 @@
 //   raw:      flight state --> a bare echo process (same QoS, same UDP transport) --> back
 // Latency p50/p99 over sequential round trips, and throughput of a burst, as ratios.
 // Usage: live_bench --model MODEL.pb --experiment EXP [--domain D] [--states N]
+//        live_bench --fleet N [--seconds S] --experiment EXP [--domain D]
+//            raw Fast DDS at a fleet's rate: N flight states every 0.1 s, one per aircraft,
+//            to the echo and back; prints whether the echo kept up and the latency, for
+//            comparing with `updraft live --gliders N` (scripts/bench-live --fleet)
 //        live_bench --echo --experiment EXP --domain D    (the raw echo, started by the above)
 #include <signal.h>
 #include <spdlog/spdlog.h>
@@ -12,9 +16,11 @@
 #include <condition_variable>
 #include <cstdio>
 #include <mutex>
+#include <thread>
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
+#include "util/histogram.h"
 #include "util/subprocess.h"
 
 namespace udds = updraft::dds;
@@ -97,12 +103,82 @@ Figures measure(Arrivals& a, Send send, std::size_t n, std::size_t warmup) {
   return {pct(0.5), pct(0.99), static_cast<double>(a.count - before) / s};
 }
 
-int echo_main(udds::Participant& p, udds::StopSignal& stop) {
-  udds::Writer<msg::LiveFlightState> back(p, {}, udds::profile::kLive, kRawBack);
-  udds::Reader<msg::LiveFlightState> in(p, [&](const msg::LiveFlightState& s, const auto&) { back.write(s); }, {}, {},
-                                       udds::profile::kLive, kRawOut);
-  while (!stop.wait_for(200ms)) {
+/// N states per 0.1 s step for `seconds`, paced by the wall clock; every echoed state's
+/// latency from its source timestamp to its reception here.
+int fleet_main(udds::Participant& p, const std::string& bin, const std::string& experiment, int domain, unsigned n,
+               double seconds) {
+  updraft::Subprocess echo_process({bin + "/live_bench", "--echo", "--experiment", experiment, "--domain",
+                                    std::to_string(domain)});
+  std::mutex mutex;
+  updraft::DurationHistogram latency;
+  std::size_t received = 0;
+  udds::Writer<msg::LiveFlightState> out(p, {}, udds::profile::kLiveStates, kRawOut);
+  udds::Reader<msg::LiveFlightState> back(
+      p,
+      [&](const msg::LiveFlightState&, const auto& info) {
+        std::lock_guard lock(mutex);
+        ++received;
+        latency.add(udds::seconds_of(info.reception_timestamp) - udds::seconds_of(info.source_timestamp));
+      },
+      {}, {}, udds::profile::kLiveStates, kRawBack);
+  if (!out.wait_for_readers(1, 30s) || !back.wait_for_writers(1, 30s)) {
+    std::fprintf(stderr, "live_bench: endpoints did not match\n");
+    return 1;
   }
+  std::vector<std::string> ids;
+  for (unsigned i = 0; i < n; ++i) ids.push_back(fmt::format("g{}", i + 1));
+  const auto steps = static_cast<unsigned>(std::llround(seconds / 0.1));
+  updraft::DurationHistogram lag;
+  const auto t0 = Clock::now();
+  std::uint64_t written = 0;
+  for (unsigned k = 0; k < steps; ++k) {
+    for (const auto& id : ids) {
+      auto s = state((k + 1) * 100000ull, 1.0);
+      s.aircraft_id(id);
+      written += out.write(s) ? 1 : 0;
+    }
+    const auto due = t0 + std::chrono::microseconds((k + 1) * 100000ull);
+    lag.add(std::chrono::duration<double>(Clock::now() - due).count());
+    std::this_thread::sleep_until(due);
+  }
+  // What is still on its way: until nothing came for a second (10 s at most).
+  std::size_t last = 0;
+  for (int i = 0; i < 10; ++i) {
+    std::this_thread::sleep_for(1s);
+    std::lock_guard lock(mutex);
+    if (received == last) break;
+    last = received;
+  }
+  echo_process.stop(10s);
+  std::lock_guard lock(mutex);
+  const bool held = lag.quantile_s(0.99) < 0.1 && received == static_cast<std::size_t>(steps) * n;
+  std::printf("raw fleet %u: %llu written, %zu echoed back; step lag p99 %.1f ms; latency p50 %.1f ms, p99 %.1f ms, "
+              "worst %.1f ms; %s\n",
+              n, static_cast<unsigned long long>(written), received, 1e3 * lag.quantile_s(0.99),
+              1e3 * latency.quantile_s(0.5), 1e3 * latency.quantile_s(0.99), 1e3 * latency.max_s(),
+              held ? "kept real time" : "behind real time");
+  return 0;
+}
+
+int echo_main(udds::Participant& p, udds::StopSignal& stop) {
+  // As the detector does: the listener hands each sample to the service's thread, which
+  // writes it back (stamped with its source time, as a detection is).
+  struct Received {
+    msg::LiveFlightState state;
+    eprosima::fastrtps::Time_t source_time;
+  };
+  udds::Inbox<Received> inbox(stop);
+  udds::Writer<msg::LiveFlightState> back(p, {}, udds::profile::kLiveStates, kRawBack);
+  udds::Reader<msg::LiveFlightState> in(
+      p,
+      [&](const msg::LiveFlightState& s, const auto& info) {
+        eprosima::fastrtps::Time_t t;
+        t.seconds = info.source_timestamp.seconds();
+        t.nanosec = info.source_timestamp.nanosec();
+        inbox.push({s, t});
+      },
+      {}, {}, udds::profile::kLiveStates, kRawOut);
+  inbox.serve([&](const Received& r) { back.write(r.state, r.source_time); });
   return 0;
 }
 
@@ -114,6 +190,10 @@ int main(int argc, char** argv) {
   int domain = 95;
   std::size_t n = 2000;
   bool echo = false;
+  unsigned fleet = 0;
+  double seconds = 10.0;
+  app.add_option("--fleet", fleet, "raw Fast DDS at the rate of this many gliders at 10 Hz");
+  app.add_option("--seconds", seconds, "with --fleet: for this long");
   app.add_option("--model", model);
   app.add_option("--experiment", experiment)->required();
   app.add_option("--domain", domain);
@@ -124,6 +204,7 @@ int main(int argc, char** argv) {
   udds::StopSignal stop;
   udds::Participant p(domain, udds::resolve_profiles_file(""), echo ? "bench-echo" : "bench");
   if (echo) return echo_main(p, stop);
+  if (fleet > 0) return fleet_main(p, updraft::executable_dir(), experiment, domain, fleet, seconds);
 
   const std::string bin = updraft::executable_dir();
   const std::string d = std::to_string(domain);
@@ -131,9 +212,9 @@ int main(int argc, char** argv) {
   updraft::Subprocess detector_process({bin + "/updraft-detector", experiment, "--model", model, "--domain", d,
                                         "--log-level", "warn"});
   Arrivals raw, pipe;
-  udds::Writer<msg::LiveFlightState> raw_out(p, {}, udds::profile::kLive, kRawOut);
+  udds::Writer<msg::LiveFlightState> raw_out(p, {}, udds::profile::kLiveStates, kRawOut);
   udds::Reader<msg::LiveFlightState> raw_back(p, [&](const msg::LiveFlightState& s, const auto&) { raw.arrived(s.time_us()); },
-                                             {}, {}, udds::profile::kLive, kRawBack);
+                                             {}, {}, udds::profile::kLiveStates, kRawBack);
   udds::Writer<msg::LiveFlightState> states(p);
   udds::Reader<msg::ThermalDetection> detections(p, [&](const msg::ThermalDetection& det, const auto&) {
     pipe.arrived(det.measured_time_us());

@@ -61,6 +61,13 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   }
   EXPECT_TRUE(fs::is_regular_file(out + "/flight_g1.csv"));
   EXPECT_TRUE(fs::is_regular_file(out + "/flight_g1.png"));
+  // Every detection's latency, from its newest flight state's source timestamp (stamped by
+  // the detector) to its reception here; the services' logs kept with the results.
+  EXPECT_EQ(score["latency_s"]["detections"], 2 * (2000 - 8 + 1));
+  EXPECT_GT(score["latency_s"]["p50"].get<double>(), 0.0);
+  EXPECT_LE(score["latency_s"]["p50"].get<double>(), score["latency_s"]["p99"].get<double>());
+  EXPECT_LT(score["latency_s"]["p99"].get<double>(), 1.0);
   EXPECT_FALSE(fs::exists(out + ".logs"));
+  EXPECT_THAT(read_file(out + "/logs/gliders.log"), ::testing::HasSubstr("(kept real time)"));
   EXPECT_THAT(err, ::testing::HasSubstr("training one first"));
 }
