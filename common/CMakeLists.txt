@@ -42,3 +42,7 @@ add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.
 target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment updraft_farm spdlog::spdlog CLI11::CLI11
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
+add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
+target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)

@@ -32,6 +32,9 @@ updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
           common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
   LIBS updraft_experiment)
+updraft_test(detection_test
+  SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp
+  LIBS updraft_detection)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
           common/util/supervisor_test.cpp common/util/histogram_test.cpp

@@ -1,0 +1,312 @@
+#include "detection/detectors.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <fmt/format.h>
+#include <set>
+
+#include "util/error.h"
+#include "util/units.h"
+
+namespace updraft::detection {
+
+namespace {
+
+/// First-order low pass on an irregularly sampled signal; starts at its first input.
+class LowPass {
+ public:
+  explicit LowPass(double tau_s) : tau_s_(tau_s) {}
+  double update(double x, double dt_s) {
+    if (!started_) {
+      y_ = x;
+      started_ = true;
+    } else {
+      y_ += dt_s / (tau_s_ + dt_s) * (x - y_);
+    }
+    return y_;
+  }
+  void reset() { started_ = false; }
+
+ private:
+  double tau_s_;
+  double y_ = 0.0;
+  bool started_ = false;
+};
+
+learning::Verdict by_threshold(double netto_m_s, double threshold_m_s) {
+  if (netto_m_s > threshold_m_s) return learning::Verdict::kRising;
+  if (netto_m_s < -threshold_m_s) return learning::Verdict::kSinking;
+  return learning::Verdict::kUncertain;
+}
+
+/// Netto scores into (-1, 1) like a network output: tanh(netto / 1 m/s).
+double netto_output(double netto_m_s) { return std::tanh(netto_m_s); }
+
+class NeuronDetector final : public Detector {
+ public:
+  NeuronDetector(const learning::Model& model, double tolerance) : model_(model), tolerance_(tolerance) {}
+
+  std::optional<Call> observe(const Observation& o) override {
+    const auto& spec = model_.classifier.spec;
+    if (!window_.empty() && o.t_s <= last_t_s_) window_.clear();  // a new flight, or out of order
+    last_t_s_ = o.t_s;
+    window_.push_back(o.m);
+    if (window_.size() > spec.window) window_.pop_front();
+    if (window_.size() < spec.window) return std::nullopt;
+    std::vector<physics::FlightMeasurement> samples(window_.begin(), window_.end());
+    Eigen::VectorXd x(static_cast<Eigen::Index>(spec.input_count()));
+    learning::fill_inputs(spec, samples.data(), x);
+    // What was not measured is set to its training mean: it scales to 0 and adds nothing.
+    const auto f_count = static_cast<Eigen::Index>(spec.features.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i) {
+      if (std::isfinite(x(i))) continue;
+      x(i) = model_.classifier.scaling.mean(i);
+      missing_.insert(learning::feature_name(spec.features[static_cast<std::size_t>(i % f_count)]));
+    }
+    Call c;
+    c.output = model_.classifier.output(x);
+    c.verdict = learning::classify(c.output, tolerance_);
+    return c;
+  }
+
+  std::string id() const override { return model_.model_id; }
+  std::vector<std::string> missing_inputs() const override { return {missing_.begin(), missing_.end()}; }
+
+ private:
+  const learning::Model& model_;
+  double tolerance_;
+  std::deque<physics::FlightMeasurement> window_;
+  double last_t_s_ = 0.0;
+  std::set<std::string> missing_;
+};
+
+class NettoDetector final : public Detector {
+ public:
+  NettoDetector(const SinkPolar& polar, NettoOptions options)
+      : kinematics_(polar), options_(options), filter_(options.tau_s) {}
+
+  std::optional<Call> observe(const Observation& o) override {
+    const auto m = kinematics_.update(o);
+    if (!m) {
+      filter_.reset();
+      return std::nullopt;
+    }
+    Call c;
+    c.netto_m_s = filter_.update(m->netto_m_s, m->dt_s);
+    c.verdict = by_threshold(c.netto_m_s, options_.threshold_m_s);
+    c.output = netto_output(c.netto_m_s);
+    return c;
+  }
+
+  std::string id() const override {
+    return fmt::format("netto(threshold {} m/s, tau {} s)", options_.threshold_m_s, options_.tau_s);
+  }
+
+ private:
+  Kinematics kinematics_;
+  NettoOptions options_;
+  LowPass filter_;
+};
+
+class EkfDetector final : public Detector {
+ public:
+  EkfDetector(const SinkPolar& polar, EkfOptions options)
+      : kinematics_(polar), options_(options), trigger_(options.tau_s) {}
+
+  std::optional<Call> observe(const Observation& o) override {
+    const auto m = kinematics_.update(o);
+    if (!m) {
+      trigger_.reset();
+      filter_.reset();
+      return std::nullopt;
+    }
+    Call c;
+    c.netto_m_s = trigger_.update(m->netto_m_s, m->dt_s);
+    c.output = netto_output(c.netto_m_s);
+    if (filter_) {
+      filter_->step(m->dt_s, o.x_m, o.y_m, m->netto_m_s);
+      thermalling_s_ += m->dt_s;
+      if (!healthy() || (thermalling_s_ >= options_.min_thermalling_s && expected_climb_m_s(o) < 0.0)) {
+        filter_.reset();
+        armed_ = false;  // re-armed when the low-passed netto falls below the trigger
+      }
+    } else if (armed_ && c.netto_m_s > options_.trigger_m_s) {
+      start(o, m->track_rad);
+    }
+    if (c.netto_m_s < options_.trigger_m_s) armed_ = true;
+    if (filter_) {
+      const auto& x = filter_->state();
+      c.verdict = learning::Verdict::kRising;
+      c.thermal = ThermalEstimate{x(2), x(3), x(0), x(1), filter_->covariance()};
+    } else {
+      c.verdict = c.netto_m_s < -options_.trigger_m_s ? learning::Verdict::kSinking : learning::Verdict::kUncertain;
+    }
+    c.thermalling = filter_.has_value();
+    return c;
+  }
+
+  std::string id() const override {
+    return fmt::format("ekf(trigger {} m/s, q {} {}, r {} m/s)", options_.trigger_m_s, options_.q_strength,
+                       options_.q_other, options_.r_m_s);
+  }
+
+ private:
+  void start(const Observation& o, double track_rad) {
+    ThermalEkf::Vector x0(options_.initial_strength_m_s, options_.initial_radius_m,
+                          o.x_m + options_.distance_ahead_m * std::sin(track_rad),
+                          o.y_m + options_.distance_ahead_m * std::cos(track_rad));
+    const ThermalEkf::Matrix p0 =
+        Eigen::Vector4d(options_.initial_strength_var, options_.initial_radius_var, options_.initial_position_var,
+                        options_.initial_position_var)
+            .asDiagonal();
+    const ThermalEkf::Matrix q =
+        Eigen::Vector4d(options_.q_strength, options_.q_other, options_.q_other, options_.q_other).asDiagonal();
+    filter_.emplace(x0, p0, q, options_.r_m_s * options_.r_m_s);
+    thermalling_s_ = 0.0;
+  }
+
+  /// What circling at the controller's bank would climb in the estimated thermal: its
+  /// lift on a circle of that bank's radius around the centre, less the circling sink.
+  double expected_climb_m_s(const Observation& o) const {
+    const auto& x = filter_->state();
+    const double v = o.m.airspeed_m_s;
+    const double radius_m = v * v / (kGravity_m_s2 * std::tan(options_.circling_bank_rad));
+    const double lift = x(0) * std::exp(-(radius_m * radius_m) / (x(1) * x(1)));
+    return lift - kinematics_.polar().sink_m_s(v, options_.circling_bank_rad, 1.0);
+  }
+
+  bool healthy() const {
+    const auto& x = filter_->state();
+    return x.allFinite() && filter_->covariance().allFinite() && x(1) > 1.0;
+  }
+
+  Kinematics kinematics_;
+  EkfOptions options_;
+  LowPass trigger_;
+  std::optional<ThermalEkf> filter_;
+  double thermalling_s_ = 0.0;
+  bool armed_ = true;
+};
+
+class LocatorDetector final : public Detector {
+ public:
+  LocatorDetector(const SinkPolar& polar, LocatorOptions options)
+      : kinematics_(polar), options_(options), filter_(options.netto.tau_s) {}
+
+  std::optional<Call> observe(const Observation& o) override {
+    const auto m = kinematics_.update(o);
+    if (!m) {
+      filter_.reset();
+      points_.clear();
+      return std::nullopt;
+    }
+    Call c;
+    c.netto_m_s = filter_.update(m->netto_m_s, m->dt_s);
+    c.verdict = by_threshold(c.netto_m_s, options_.netto.threshold_m_s);
+    c.output = netto_output(c.netto_m_s);
+    while (!points_.empty() && o.t_s - points_.front().t_s > options_.window_s) points_.pop_front();
+    if (!m->circling) return c;
+    points_.push_back({o.t_s, o.x_m, o.y_m, m->netto_m_s});
+    double sw = 0.0, sx = 0.0, sy = 0.0, sl = 0.0;
+    std::size_t lifting = 0;
+    for (const auto& p : points_) {
+      if (p.netto_m_s <= 0.0) continue;
+      const double w = p.netto_m_s * std::exp(-(o.t_s - p.t_s) / options_.recency_s);
+      sw += w;
+      sx += w * p.x_m;
+      sy += w * p.y_m;
+      sl += w * p.netto_m_s;
+      ++lifting;
+    }
+    if (lifting < options_.min_points || !(sw > 0.0)) return c;
+    ThermalEstimate e;
+    e.x_m = sx / sw;
+    e.y_m = sy / sw;
+    e.strength_m_s = sl / sw;
+    double sd2 = 0.0;
+    for (const auto& p : points_) {
+      if (p.netto_m_s <= 0.0) continue;
+      const double w = p.netto_m_s * std::exp(-(o.t_s - p.t_s) / options_.recency_s);
+      sd2 += w * ((p.x_m - e.x_m) * (p.x_m - e.x_m) + (p.y_m - e.y_m) * (p.y_m - e.y_m));
+    }
+    e.radius_m = std::sqrt(sd2 / sw);  // the spread of the lift it flew through, not a fit
+    c.thermal = e;
+    return c;
+  }
+
+  std::string id() const override {
+    return fmt::format("locator(threshold {} m/s, window {} s, recency {} s)", options_.netto.threshold_m_s,
+                       options_.window_s, options_.recency_s);
+  }
+
+ private:
+  struct Point {
+    double t_s, x_m, y_m, netto_m_s;
+  };
+  Kinematics kinematics_;
+  LocatorOptions options_;
+  LowPass filter_;
+  std::deque<Point> points_;
+};
+
+}  // namespace
+
+double ThermalEkf::expected(double x_m, double y_m) const {
+  const double dx = x_m - x_(2), dy = y_m - x_(3);
+  return x_(0) * std::exp(-(dx * dx + dy * dy) / (x_(1) * x_(1)));
+}
+
+Eigen::RowVector4d ThermalEkf::jacobian(double x_m, double y_m) const {
+  const double dx = x_m - x_(2), dy = y_m - x_(3);
+  const double r2 = x_(1) * x_(1);
+  const double d2 = dx * dx + dy * dy;
+  const double e = std::exp(-d2 / r2);
+  const double h = x_(0) * e;
+  Eigen::RowVector4d j;
+  j << e, h * 2.0 * d2 / (r2 * x_(1)), h * 2.0 * dx / r2, h * 2.0 * dy / r2;
+  return j;
+}
+
+double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s) {
+  p_ += q_ * dt_s;
+  const Eigen::RowVector4d h = jacobian(x_m, y_m);
+  const double s = (h * p_ * h.transpose())(0, 0) + r_;
+  const Eigen::Vector4d k = p_ * h.transpose() / s;
+  const double innovation = z_m_s - expected(x_m, y_m);
+  x_ += k * innovation;
+  p_ = (Matrix::Identity() - k * h) * p_;
+  p_ = 0.5 * (p_ + p_.transpose()).eval();  // keep it symmetric against rounding
+  return innovation;
+}
+
+Method method_from_name(const std::string& name) {
+  for (Method m : all_methods())
+    if (method_name(m) == name) return m;
+  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator", name));
+}
+
+std::string method_name(Method m) {
+  switch (m) {
+    case Method::kNeuron: return "neuron";
+    case Method::kNetto: return "netto";
+    case Method::kEkf: return "ekf";
+    case Method::kLocator: return "locator";
+  }
+  return "?";
+}
+
+std::vector<Method> all_methods() { return {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator}; }
+
+std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar& polar) {
+  switch (options.method) {
+    case Method::kNeuron:
+      if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");
+      return std::make_unique<NeuronDetector>(*options.model, options.certainty_tolerance);
+    case Method::kNetto: return std::make_unique<NettoDetector>(polar, options.netto);
+    case Method::kEkf: return std::make_unique<EkfDetector>(polar, options.ekf);
+    case Method::kLocator: return std::make_unique<LocatorDetector>(polar, options.locator);
+  }
+  throw InputError("unknown detector method");
+}
+
+}  // namespace updraft::detection

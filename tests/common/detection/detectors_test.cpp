@@ -1,0 +1,228 @@
+#include "detection/detectors.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "util/error.h"
+#include "util/units.h"
+
+using namespace updraft;
+using namespace updraft::detection;
+using learning::Verdict;
+
+namespace {
+
+SinkPolar ask21() {
+  return SinkPolar::from_points({{{80.0 / 3.6, 0.70}, {100.0 / 3.6, 0.82}, {140.0 / 3.6, 1.60}}});
+}
+
+/// Straight east at 25 m/s, 1 s apart, in air rising at w(t): the vario reads w - sink.
+Observation straight(const SinkPolar& p, double t_s, double w_m_s) {
+  Observation o;
+  o.t_s = t_s;
+  o.x_m = 25.0 * t_s;
+  o.m.airspeed_m_s = 25.0;
+  o.m.vertical_speed_m_s = w_m_s - p.sink_m_s(25.0);
+  return o;
+}
+
+}  // namespace
+
+TEST(NettoDetector, LowPassAndThresholdByHand) {
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kNetto;
+  options.netto = {0.5, 3.0};
+  auto d = make_detector(options, p);
+  // GIVEN still air, then from t = 2 s air rising at 1 m/s, 1 s steps, tau 3 s: the filter
+  // moves 1/4 of the way each step: 0.25, 0.4375, 0.578 -> rising at the third step in lift.
+  EXPECT_FALSE(d->observe(straight(p, 0, 0)));
+  EXPECT_EQ(d->observe(straight(p, 1, 0))->verdict, Verdict::kUncertain);
+  const auto c1 = d->observe(straight(p, 2, 1));
+  EXPECT_NEAR(c1->netto_m_s, 0.25, 1e-9);
+  EXPECT_EQ(c1->verdict, Verdict::kUncertain);
+  EXPECT_NEAR(d->observe(straight(p, 3, 1))->netto_m_s, 0.4375, 1e-9);
+  const auto c3 = d->observe(straight(p, 4, 1));
+  EXPECT_NEAR(c3->netto_m_s, 1.0 - 0.75 * 0.75 * 0.75, 1e-9);
+  EXPECT_EQ(c3->verdict, Verdict::kRising);
+  EXPECT_NEAR(c3->output, std::tanh(c3->netto_m_s), 1e-12);
+  // Sinking air at -2 m/s pulls it below -0.5.
+  std::optional<Call> c;
+  for (int t = 5; t < 12; ++t) c = d->observe(straight(p, t, -2));
+  EXPECT_EQ(c->verdict, Verdict::kSinking);
+  EXPECT_FALSE(c->thermal);
+}
+
+TEST(ThermalEkf, JacobianMatchesFiniteDifferences) {
+  ThermalEkf f({2.5, 70.0, 30.0, -20.0}, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero(), 0.2);
+  const double ax = 75.0, ay = 10.0;
+  const auto j = f.jacobian(ax, ay);
+  for (int i = 0; i < 4; ++i) {
+    ThermalEkf::Vector up = f.state(), down = f.state();
+    const double h = 1e-5 * std::max(1.0, std::abs(up(i)));
+    up(i) += h;
+    down(i) -= h;
+    ThermalEkf fu(up, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero(), 0.2);
+    ThermalEkf fd(down, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero(), 0.2);
+    EXPECT_NEAR(j(i), (fu.expected(ax, ay) - fd.expected(ax, ay)) / (2 * h), 1e-7) << "state " << i;
+  }
+}
+
+TEST(ThermalEkf, OneUpdateShrinksTheMeasuredDirectionAsKalmanSays) {
+  // For a scalar update, the variance along the measurement, H P H', becomes
+  // H P H' r / (H P H' + r), and the state moves by K times the innovation.
+  const Eigen::Matrix4d p0 = Eigen::Vector4d(0.0049, 400, 400, 400).asDiagonal();
+  ThermalEkf f({2.0, 80.0, 50.0, 0.0}, p0, Eigen::Matrix4d::Zero(), 0.45 * 0.45);
+  const auto h = f.jacobian(0.0, 0.0);
+  const double before = (h * p0 * h.transpose())(0, 0);
+  const double predicted = f.expected(0.0, 0.0);
+  const double innovation = f.step(1.0, 0.0, 0.0, 1.0);
+  EXPECT_NEAR(innovation, 1.0 - predicted, 1e-12);
+  const double after = (h * f.covariance() * h.transpose())(0, 0);
+  const double r = 0.45 * 0.45;
+  EXPECT_NEAR(after, before * r / (before + r), 1e-9);
+  const Eigen::Vector4d k = p0 * h.transpose() / (before + r);
+  EXPECT_NEAR((f.state() - Eigen::Vector4d(2.0, 80.0, 50.0, 0.0) - k * innovation).norm(), 0.0, 1e-9);
+}
+
+TEST(EkfDetector, TriggersCentresAndLeavesAFadedThermal) {
+  // GIVEN a Gaussian thermal W = 2.5 m/s, R = 100 m at (120, 40), netto measured exactly, an
+  // aircraft flying east along y = 0 at 20 m/s that circles at 40 deg of bank (the
+  // filter's own circle, r = 48.6 m) once the filter triggers, first where it triggered,
+  // then around the filter's estimate (as ArduSoar steers): the estimate must find the
+  // centre, and the filter must end thermalling once the thermal has died (t = 200 s).
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kEkf;
+  auto d = make_detector(options, p);
+  const double xc = 120.0, yc = 40.0, w0 = 2.5, r0 = 100.0, v = 20.0, dt = 0.2;
+  const double bank = options.ekf.circling_bank_rad;
+  const double r = v * v / (kGravity_m_s2 * std::tan(bank));
+  auto air = [&](double x, double y, double t) {
+    const double fade = t < 200.0 ? 1.0 : 0.0;
+    return fade * w0 * std::exp(-((x - xc) * (x - xc) + (y - yc) * (y - yc)) / (r0 * r0));
+  };
+  double x = -200.0, y = 0.0, t = 0.0, heading = M_PI / 2;
+  bool circling = false, left = false;
+  double trigger_t = -1.0, error_m = 1e9, left_t = -1.0;
+  double cx = 0.0, cy = 0.0;
+  for (int i = 0; i < 3000 && !left; ++i, t += dt) {
+    Observation o;
+    o.t_s = t;
+    o.x_m = x;
+    o.y_m = y;
+    o.m.airspeed_m_s = v;
+    o.m.vertical_speed_m_s = air(x, y, t) - p.sink_m_s(v, circling ? bank : 0.0, 1.0);
+    const auto c = d->observe(o);
+    if (c && c->thermalling) {
+      if (*c->thermalling && !circling) {
+        circling = true;
+        trigger_t = t;
+        cx = x + r * std::cos(heading);  // centre of a right turn, r to the side
+        cy = y - r * std::sin(heading);
+      }
+      if (!*c->thermalling && circling) {
+        left = true;
+        left_t = t;
+      }
+      if (c->thermal) {
+        EXPECT_EQ(c->verdict, Verdict::kRising);
+        if (t > 150.0 && t < 200.0) error_m = std::hypot(c->thermal->x_m - xc, c->thermal->y_m - yc);
+        if (t - trigger_t > 20.0) {
+          cx = c->thermal->x_m;
+          cy = c->thermal->y_m;
+        }
+      }
+    }
+    if (circling && !left) {
+      const double ang = std::atan2(x - cx, y - cy) + v / r * dt;
+      x = cx + r * std::sin(ang);
+      y = cy + r * std::cos(ang);
+      heading = ang + M_PI / 2;
+    } else {
+      x += v * dt;
+    }
+  }
+  // Triggered on the way in: low-passed netto above 0.7 m/s before passing the centre.
+  EXPECT_GT(trigger_t, 0.0);
+  EXPECT_LT(trigger_t, (xc + 200.0) / v);
+  EXPECT_LT(error_m, 10.0) << "centre error late in the thermal's life";
+  EXPECT_GT(left_t, 200.0) << "left a living thermal";
+  EXPECT_LT(left_t, 260.0) << "stayed long after the thermal died";
+}
+
+TEST(LocatorDetector, WeightsPositionsByLiftAndRecency) {
+  // GIVEN circling points at the same instant... two lifting points at x = 0 (1 m/s) and
+  // x = 40 (3 m/s), equal age: the centroid is (1*0 + 3*40) / 4 = 30. Build it from a
+  // circle flown in a field whose lift grows eastward, and check the estimate lies east.
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kLocator;
+  options.locator.recency_s = 1e9;  // no decay: pure lift weighting
+  auto d = make_detector(options, p);
+  const double v = 20.0, r = 60.0, dt = 0.5;
+  const double bank = std::atan(v * v / (r * 9.80665));
+  std::optional<Call> c;
+  double sw = 0.0, sx = 0.0, sy = 0.0;
+  for (int i = 0; i < 40; ++i) {  // 20 s: 1.06 turns; lift = 1 + x / 60 (0 ... 2 m/s)
+    const double ang = v / r * dt * i;
+    Observation o;
+    o.t_s = dt * i;
+    o.x_m = r * std::sin(ang);
+    o.y_m = r * std::cos(ang);
+    o.m.airspeed_m_s = v;
+    const double lift = 1.0 + o.x_m / 60.0;
+    o.m.vertical_speed_m_s = lift - p.sink_m_s(v, bank, 1.0);
+    c = d->observe(o);
+    if (i >= 2 && lift > 0.0) {  // the second observation has no turn rate yet: straight
+      sw += lift;
+      sx += lift * o.x_m;
+      sy += lift * o.y_m;
+    }
+  }
+  ASSERT_TRUE(c && c->thermal);
+  EXPECT_NEAR(c->thermal->x_m, sx / sw, 1e-6);
+  EXPECT_NEAR(c->thermal->y_m, sy / sw, 1e-6);
+  EXPECT_GT(c->thermal->x_m, 10.0);
+  EXPECT_FALSE(c->thermal->covariance);
+}
+
+TEST(NeuronDetector, RunsOnWhatThereIsAndSaysWhatIsMissing) {
+  learning::Model model;
+  model.model_id = "m-test";
+  model.classifier.spec.features = {learning::Feature::kVerticalSpeed, learning::Feature::kAngleOfAttack};
+  model.classifier.spec.window = 2;
+  model.classifier.scaling.mean = Eigen::Vector4d(0.0, 0.05, 0.0, 0.05);
+  model.classifier.scaling.scale = Eigen::Vector4d(1.0, 1.0, 1.0, 1.0);
+  model.classifier.neuron = learning::TanhNeuron(Eigen::Vector4d(0.5, 10.0, 1.0, 10.0), 0.1);
+  DetectorOptions options;
+  options.method = Method::kNeuron;
+  options.model = model;
+  auto d = make_detector(options, ask21());
+  Observation o;
+  o.m.vertical_speed_m_s = 0.2;
+  o.m.alpha_rad = kNotMeasured;
+  EXPECT_FALSE(d->observe(o));
+  o.t_s = 1.0;
+  o.m.vertical_speed_m_s = 0.6;
+  const auto c = d->observe(o);
+  ASSERT_TRUE(c);
+  // Alpha set to its mean scales to 0: output = tanh(0.5 * 0.2 + 1.0 * 0.6 + 0.1)
+  EXPECT_NEAR(c->output, std::tanh(0.8), 1e-12);
+  EXPECT_EQ(d->missing_inputs(), std::vector<std::string>{learning::feature_name(learning::Feature::kAngleOfAttack)});
+  EXPECT_EQ(d->id(), "m-test");
+}
+
+TEST(Detectors, MethodsByName) {
+  for (Method m : all_methods()) EXPECT_EQ(method_from_name(method_name(m)), m);
+  try {
+    method_from_name("magic");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("allowed: neuron, netto, ekf, locator"), std::string::npos);
+  }
+  DetectorOptions neuron;
+  neuron.method = Method::kNeuron;
+  EXPECT_THROW(make_detector(neuron, ask21()), InputError);
+}
