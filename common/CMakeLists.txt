@@ -46,3 +46,7 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 # Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
 add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
 target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
+
+# Flight logs (IGC) and how detectors are scored on a real flight, without truth.
+add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
+target_link_libraries(updraft_flightlog PUBLIC updraft_detection)

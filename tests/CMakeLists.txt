@@ -35,6 +35,9 @@ updraft_test(experiment_test
 updraft_test(detection_test
   SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp
   LIBS updraft_detection)
+updraft_test(flightlog_test
+  SOURCES common/flightlog/igc_test.cpp
+  LIBS updraft_flightlog)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
           common/util/supervisor_test.cpp common/util/histogram_test.cpp

@@ -26,9 +26,6 @@ namespace updraft::cli {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-namespace {
-
-/// Trains the quick preset in process and returns its exported model's path.
 std::string train_default_model(const std::string& out_root) {
   const std::string preset = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
   const auto spec = experiment::load_experiment(preset);
@@ -43,6 +40,8 @@ std::string train_default_model(const std::string& out_root) {
   experiment::write_output_folder(spec, outcome, dir, o);
   return dir + "/model.pb";
 }
+
+namespace {
 
 struct Track {
   std::vector<experiment::TruthSample> truth;

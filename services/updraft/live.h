@@ -24,4 +24,7 @@ struct LiveOptions {
 
 int run_live(const LiveOptions& options);
 
+/// Trains the quick preset in process into `out_root`/quick-model and returns its model's path.
+std::string train_default_model(const std::string& out_root);
+
 }  // namespace updraft::cli

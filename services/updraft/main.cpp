@@ -20,6 +20,7 @@
 #include "util/error.h"
 #include "echo.h"
 #include "launch.h"
+#include "flight.h"
 #include "live.h"
 #include "web.h"
 #include "util/progress.h"
@@ -157,6 +158,27 @@ int main(int argc, char** argv) {
   profile->add_option("--base", profile_base, "profiles file to start from")->capture_default_str()->check(CLI::ExistingFile);
   profile->add_option("--out", profile_out, "write here (default: standard output)");
 
+  auto* flight = app.add_subcommand("flight", "run every detector on a real flight log (IGC) and score them against the pilot's climbs");
+  updraft::cli::FlightOptions flight_options;
+  bool flight_no_plots = false;
+  flight->add_option("igc", flight_options.igc, "IGC flight log")->required()->check(CLI::ExistingFile);
+  flight->add_option("--model", flight_options.model, "neuron checkpoint (default: train one on the quick preset first)")
+      ->check(CLI::ExistingFile);
+  flight->add_option("--polar", flight_options.polar, "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points")
+      ->capture_default_str();
+  flight->add_option("--out", flight_options.out_dir, "output folder (default out/flight-<log name>)");
+  flight->add_flag("--no-plots", flight_no_plots, "skip the flight plot");
+
+  auto* replay = app.add_subcommand("replay", "publish a flight log (IGC) as live flight states, with its own timestamps");
+  updraft::cli::ReplayOptions replay_options;
+  replay->add_option("igc", replay_options.igc, "IGC flight log")->required()->check(CLI::ExistingFile);
+  replay->add_option("--speed", replay_options.speed, "log seconds per wall second (0 = as fast as possible)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100000.0));
+  replay->add_option("--aircraft-id", replay_options.aircraft_id, "aircraft id (default: the log's competition id)");
+  replay->add_option("--domain", replay_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  replay->add_option("--qos", replay_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -166,6 +188,11 @@ int main(int argc, char** argv) {
   try {
     if (*echo) return updraft::cli::echo(echo_options);
     if (*web) return updraft::cli::run_web(web_options);
+    if (*flight) {
+      flight_options.plots = !flight_no_plots;
+      return updraft::cli::run_flight(flight_options);
+    }
+    if (*replay) return updraft::cli::run_replay(replay_options);
     if (*live) {
       live_options.plots = !live_no_plots;
       return updraft::cli::run_live(live_options);

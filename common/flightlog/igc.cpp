@@ -1,0 +1,202 @@
+#include "flightlog/igc.h"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "util/error.h"
+#include "util/units.h"
+
+namespace updraft::flightlog {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::int64_t kDay_us = 86400LL * 1000000LL;
+
+/// Days from 1970-01-01 to y-m-d (proleptic Gregorian; H. Hinnant's algorithm).
+std::int64_t days_from_civil(int y, int m, int d) {
+  y -= m <= 2;
+  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
+  const unsigned yoe = static_cast<unsigned>(y - era * 400);
+  const unsigned doy = (153 * static_cast<unsigned>(m + (m > 2 ? -3 : 9)) + 2) / 5 + static_cast<unsigned>(d) - 1;
+  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
+}
+
+class LineReader {
+ public:
+  LineReader(const std::string& name, int line, const std::string& text) : name_(name), line_(line), text_(text) {}
+
+  [[noreturn]] void fail(const std::string& why) const { throw InputError(fmt::format("{}:{}: {}", name_, line_, why)); }
+
+  /// Digits at 1-based bytes [first, first + count): a number, or an error naming `field`.
+  long digits(unsigned first, unsigned count, const char* field) const {
+    if (text_.size() < first - 1 + count) fail(fmt::format("{} (bytes {}-{}) missing: record has {} bytes", field, first, first + count - 1, text_.size()));
+    long v = 0;
+    for (unsigned i = 0; i < count; ++i) {
+      const char c = text_[first - 1 + i];
+      if (c < '0' || c > '9') fail(fmt::format("{}: '{}' is not a digit (byte {})", field, c, first + i));
+      v = v * 10 + (c - '0');
+    }
+    return v;
+  }
+
+  /// A signed value in [first, last]: digits, with an optional leading '-'.
+  long signed_field(unsigned first, unsigned last, const std::string& field) const {
+    if (text_.size() < last) fail(fmt::format("{} (bytes {}-{}) missing: record has {} bytes", field, first, last, text_.size()));
+    const bool negative = text_[first - 1] == '-';
+    const unsigned start = negative ? first + 1 : first;
+    if (start > last) fail(fmt::format("{}: no digits", field));
+    const long v = digits(start, last - start + 1, field.c_str());
+    return negative ? -v : v;
+  }
+
+  char at(unsigned byte, const char* field) const {
+    if (text_.size() < byte) fail(fmt::format("{} (byte {}) missing", field, byte));
+    return text_[byte - 1];
+  }
+
+ private:
+  const std::string& name_;
+  int line_;
+  const std::string& text_;
+};
+
+void parse_date(Flight& f, const std::string& s, const LineReader& r) {
+  // "HFDTE020911" (2.x) or "HFDTEDATE:020911,01" (newer recorders).
+  std::string rest = s.substr(5);
+  if (rest.rfind("DATE:", 0) == 0) rest = rest.substr(5);
+  if (rest.size() < 6) r.fail("HFDTE: the date needs DDMMYY");
+  for (int i = 0; i < 6; ++i)
+    if (rest[static_cast<std::size_t>(i)] < '0' || rest[static_cast<std::size_t>(i)] > '9') r.fail(fmt::format("HFDTE: '{}' is not DDMMYY", rest.substr(0, 6)));
+  f.day = std::stoi(rest.substr(0, 2));
+  f.month = std::stoi(rest.substr(2, 2));
+  const int yy = std::stoi(rest.substr(4, 2));
+  f.year = yy < 80 ? 2000 + yy : 1900 + yy;
+  if (f.day < 1 || f.day > 31 || f.month < 1 || f.month > 12) r.fail(fmt::format("HFDTE: '{}' is no date (DDMMYY)", rest.substr(0, 6)));
+}
+
+void parse_extensions(Flight& f, const std::string& s, const LineReader& r) {
+  const long n = r.digits(2, 2, "I record count");
+  if (s.size() < 3 + 7 * static_cast<std::size_t>(n)) r.fail(fmt::format("I record declares {} extensions but has {} bytes, needs {}", n, s.size(), 3 + 7 * n));
+  for (long i = 0; i < n; ++i) {
+    const unsigned at = 4 + 7 * static_cast<unsigned>(i);
+    Extension e;
+    e.first = static_cast<unsigned>(r.digits(at, 2, "I record start byte"));
+    e.last = static_cast<unsigned>(r.digits(at + 2, 2, "I record finish byte"));
+    e.code = s.substr(at + 3, 3);
+    if (e.first < 36 || e.last < e.first) r.fail(fmt::format("I record: {} at bytes {}-{}; extensions start at byte 36 and end after they start", e.code, e.first, e.last));
+    f.extensions.push_back(e);
+  }
+}
+
+Fix parse_fix(const Flight& f, const std::string& s, const LineReader& r) {
+  if (s.size() < 35) r.fail(fmt::format("B record has {} bytes, needs at least 35", s.size()));
+  Fix x;
+  const long hh = r.digits(2, 2, "hours"), mm = r.digits(4, 2, "minutes"), ss = r.digits(6, 2, "seconds");
+  if (hh > 23 || mm > 59 || ss > 59) r.fail(fmt::format("time {:02}{:02}{:02} is not HHMMSS", hh, mm, ss));
+  const long lat_d = r.digits(8, 2, "latitude degrees"), lat_mm = r.digits(10, 5, "latitude minutes");
+  const char ns = r.at(15, "latitude N/S");
+  const long lon_d = r.digits(16, 3, "longitude degrees"), lon_mm = r.digits(19, 5, "longitude minutes");
+  const char ew = r.at(24, "longitude E/W");
+  if (ns != 'N' && ns != 'S') r.fail(fmt::format("latitude hemisphere '{}' is neither N nor S", ns));
+  if (ew != 'E' && ew != 'W') r.fail(fmt::format("longitude hemisphere '{}' is neither E nor W", ew));
+  x.latitude_deg = (lat_d + lat_mm / 60000.0) * (ns == 'S' ? -1 : 1);
+  x.longitude_deg = (lon_d + lon_mm / 60000.0) * (ew == 'W' ? -1 : 1);
+  if (lat_mm >= 60000 || lon_mm >= 60000 || std::abs(x.latitude_deg) > 90.0 || std::abs(x.longitude_deg) > 180.0)
+    r.fail(fmt::format("position {:.5f}, {:.5f} deg is off the globe", x.latitude_deg, x.longitude_deg));
+  const char validity = r.at(25, "fix validity");
+  if (validity != 'A' && validity != 'V') r.fail(fmt::format("fix validity '{}' is neither A nor V", validity));
+  x.valid_3d = validity == 'A';
+  x.pressure_altitude_m = static_cast<double>(r.signed_field(26, 30, "pressure altitude"));
+  x.gnss_altitude_m = static_cast<double>(r.signed_field(31, 35, "GNSS altitude"));
+  for (const auto& e : f.extensions) {
+    if (s.size() < e.last) continue;  // recorders may omit trailing extensions
+    x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
+  }
+  x.utc_us = (days_from_civil(f.year, f.month, f.day) * 86400LL + hh * 3600 + mm * 60 + ss) * 1000000LL;
+  return x;
+}
+
+double extension(const Flight& f, const Fix& x, const char* code, unsigned* width) {
+  const auto it = x.extensions.find(code);
+  if (it == x.extensions.end()) return kNaN;
+  for (const auto& e : f.extensions)
+    if (e.code == code) *width = e.last - e.first + 1;
+  return static_cast<double>(it->second);
+}
+
+double speed_m_s(const Flight& f, const Fix& x, const char* code) {
+  unsigned width = 0;
+  const double v = extension(f, x, code, &width);
+  return (width >= 5 ? v / 100.0 : v) / 3.6;
+}
+
+}  // namespace
+
+Flight parse_igc(const std::string& text, const std::string& name) {
+  Flight f;
+  f.path = name;
+  std::istringstream in(text);
+  std::string s;
+  int line = 0;
+  bool have_date = false;
+  std::int64_t day_offset_us = 0;
+  while (std::getline(in, s)) {
+    ++line;
+    if (!s.empty() && s.back() == '\r') s.pop_back();
+    if (s.empty()) continue;
+    const LineReader r(name, line, s);
+    if (s.rfind("HFDTE", 0) == 0) {
+      parse_date(f, s, r);
+      have_date = true;
+    } else if (s.rfind("HFGTY", 0) == 0) {
+      const auto colon = s.find(':');
+      f.glider_type = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
+    } else if (s.rfind("HFCID", 0) == 0) {
+      const auto colon = s.find(':');
+      f.competition_id = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
+    } else if (s[0] == 'I') {
+      parse_extensions(f, s, r);
+    } else if (s[0] == 'B') {
+      if (!have_date) r.fail("B record before the date (HFDTE)");
+      Fix x = parse_fix(f, s, r);
+      x.line = line;
+      x.utc_us += day_offset_us;
+      if (!f.fixes.empty() && x.utc_us < f.fixes.back().utc_us - kDay_us / 2) {  // past midnight UTC
+        day_offset_us += kDay_us;
+        x.utc_us += kDay_us;
+      }
+      f.fixes.push_back(std::move(x));
+    }
+  }
+  if (f.fixes.empty()) throw InputError(fmt::format("{}: no fixes (B records)", name));
+  return f;
+}
+
+Flight read_igc(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_igc(text.str(), path);
+}
+
+double true_airspeed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "TAS"); }
+double ground_speed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "GSP"); }
+
+double true_track_rad(const Flight& f, const Fix& x) {
+  unsigned width = 0;
+  return deg_to_rad(extension(f, x, "TRT", &width));
+}
+
+double te_vario_m_s(const Flight& f, const Fix& x) {
+  unsigned width = 0;
+  const double v = extension(f, x, "VAT", &width);
+  return width >= 4 ? v / 100.0 : v / 10.0;
+}
+
+}  // namespace updraft::flightlog

@@ -1,0 +1,35 @@
+#pragma once
+/// `updraft flight FILE.igc`: every detector on a real flight log, scored against the
+/// pilot's circling climbs, into a report folder. `updraft replay FILE.igc`: the log as
+/// live flight states on DDS, with its own timestamps, for the detector and any subscriber.
+
+#include <optional>
+#include <string>
+
+#include "detection/sink_polar.h"
+
+namespace updraft::cli {
+
+struct FlightOptions {
+  std::string igc;
+  std::string model;  ///< neuron checkpoint; empty = train one first (quick preset)
+  /// km/h:m/s x 3; Discus 2b at 312 kg, from XCSoar's polar store (the log names no type).
+  std::string polar = "105:0.66,150:1.05,200:2.00";
+  std::string out_dir;
+  bool plots = true;
+};
+int run_flight(const FlightOptions& options);
+
+struct ReplayOptions {
+  std::string igc;
+  double speed = 1.0;  ///< log seconds per wall second; 0 = as fast as possible
+  std::string aircraft_id;  ///< default: the log's competition id, else its file name
+  std::optional<int> domain;
+  std::string qos;
+};
+int run_replay(const ReplayOptions& options);
+
+/// "80:0.70,100:0.82,140:1.60" (km/h:m/s) into a sink polar; InputError naming --polar.
+detection::SinkPolar parse_polar_option(const std::string& text);
+
+}  // namespace updraft::cli
