@@ -49,6 +49,7 @@ UPDRAFT_TOPIC(msg, GliderPositionBatch, "updraft/live/positions", profile::kLive
 UPDRAFT_TOPIC(msg, LiveAirBatch, "updraft/live/air", profile::kLiveStates)
 UPDRAFT_TOPIC(msg, LiveThermalField, "updraft/live/thermal_field", profile::kState)
 UPDRAFT_TOPIC(msg, ThermalDetection, "updraft/detections", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, ThermalEstimate, "updraft/thermals", profile::kLiveStates)
 
 #undef UPDRAFT_TOPIC
 

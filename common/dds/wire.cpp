@@ -163,14 +163,22 @@ Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec
 
 Refusal check(const msg::LiveFlightState& s) {
   if (s.aircraft_id().empty() || s.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
-  const std::pair<double, const char*> fields[] = {
-      {s.airspeed_m_s(), "airspeed_m_s"},         {s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"},
-      {s.ground_speed_m_s(), "ground_speed_m_s"}, {s.vertical_speed_m_s(), "vertical_speed_m_s"},
-      {s.alpha_rad(), "alpha_rad"},               {s.lift_to_drag(), "lift_to_drag"},
-      {s.glide_angle_rad(), "glide_angle_rad"},   {s.flight_path_angle_rad(), "flight_path_angle_rad"},
-  };
-  for (const auto& [v, name] : fields) {
+  // What every detector needs must be measured; the rest may be NaN, "not measured" (a
+  // flight log has no angle of attack), but never infinite or out of range.
+  const std::pair<double, const char*> required[] = {
+      {s.airspeed_m_s(), "airspeed_m_s"}, {s.ground_speed_m_s(), "ground_speed_m_s"},
+      {s.vertical_speed_m_s(), "vertical_speed_m_s"}};
+  const std::pair<double, const char*> optional[] = {
+      {s.horizontal_airspeed_m_s(), "horizontal_airspeed_m_s"}, {s.alpha_rad(), "alpha_rad"},
+      {s.lift_to_drag(), "lift_to_drag"}, {s.glide_angle_rad(), "glide_angle_rad"},
+      {s.flight_path_angle_rad(), "flight_path_angle_rad"}};
+  for (const auto& [v, name] : required) {
     if (!std::isfinite(v)) return fmt::format("{} is not finite", name);
+    if (std::abs(v) > kMaxSpeed_m_s) return fmt::format("{} = {} is outside +-{}", name, v, kMaxSpeed_m_s);
+  }
+  for (const auto& [v, name] : optional) {
+    if (std::isnan(v)) continue;
+    if (!std::isfinite(v)) return fmt::format("{} is infinite (NaN means not measured)", name);
     if (std::abs(v) > kMaxSpeed_m_s) return fmt::format("{} = {} is outside +-{}", name, v, kMaxSpeed_m_s);
   }
   for (double v : {s.x_m(), s.y_m(), s.z_m()}) {
@@ -186,6 +194,19 @@ Refusal check(const msg::ThermalDetection& d) {
   if (!std::isfinite(d.confidence()) || d.confidence() < 0.0 || d.confidence() > 1.0) {
     return fmt::format("confidence = {} is outside [0, 1]", d.confidence());
   }
+  return std::nullopt;
+}
+
+Refusal check(const msg::ThermalEstimate& e) {
+  if (e.aircraft_id().empty() || e.aircraft_id().size() > 128) return std::string("aircraft_id must have 1 ... 128 characters");
+  if (e.method().empty() || e.method().size() > 64) return std::string("method must have 1 ... 64 characters");
+  for (const auto& [v, name] : {std::pair{e.x_m(), "x_m"}, std::pair{e.y_m(), "y_m"}})
+    if (!std::isfinite(v)) return fmt::format("{} is not finite", name);
+  if (!std::isfinite(e.strength_m_s()) || std::abs(e.strength_m_s()) > kMaxSpeed_m_s)
+    return fmt::format("strength_m_s = {} is outside +-{}", e.strength_m_s(), kMaxSpeed_m_s);
+  if (!std::isfinite(e.radius_m()) || e.radius_m() < 0.0) return fmt::format("radius_m = {} is not a finite radius >= 0", e.radius_m());
+  for (std::size_t i = 0; i < e.covariance().size(); ++i)
+    if (std::isinf(e.covariance()[i])) return fmt::format("covariance[{}] is infinite", i);
   return std::nullopt;
 }
 

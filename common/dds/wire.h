@@ -30,6 +30,7 @@ Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec
               const std::string& sender);
 Refusal check(const msg::LiveFlightState& s);
 Refusal check(const msg::ThermalDetection& d);
+Refusal check(const msg::ThermalEstimate& e);
 Refusal check(const msg::GliderPositionBatch& s);
 Refusal check(const msg::LiveAirBatch& s);
 Refusal check(const msg::LiveThermalField& s);

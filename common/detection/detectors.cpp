@@ -297,7 +297,10 @@ std::string method_name(Method m) {
 
 std::vector<Method> all_methods() { return {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator}; }
 
-std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar& polar) {
+std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar* polar_or_null) {
+  if (options.method != Method::kNeuron && !polar_or_null)
+    throw InputError(fmt::format("the {} detector needs the aircraft's sink polar", method_name(options.method)));
+  const SinkPolar& polar = *polar_or_null;
   switch (options.method) {
     case Method::kNeuron:
       if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");

@@ -104,8 +104,11 @@ struct DetectorOptions {
 };
 
 /// One detector for one aircraft. Throws InputError when the method lacks what it needs
-/// (the neuron without a model).
-std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar& polar);
+/// (the neuron without a model, the others without a polar; the neuron needs none).
+std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar* polar);
+inline std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar& polar) {
+  return make_detector(options, &polar);
+}
 
 /// ArduSoar's thermal filter alone: state [W, R, x, y], measurement netto at the aircraft
 /// h = W exp(-((x_a - x)^2 + (y_a - y)^2) / R^2).

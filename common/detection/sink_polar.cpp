@@ -48,8 +48,18 @@ SinkPolar SinkPolar::from_aircraft(const physics::Aircraft& aircraft) {
   std::vector<std::array<double, 2>> points;
   const double lo = aircraft.min_alpha_rad(), hi = aircraft.max_alpha_rad();
   constexpr int kSteps = 200;
+  // Up to the stall only: past the lift maximum the polar turns back on itself.
+  double stall_alpha = lo, cl_max = -1e9;
   for (int i = 0; i <= kSteps; ++i) {
     const double alpha = lo + (hi - lo) * i / kSteps;
+    if (aircraft.covers(alpha) && aircraft.lift_coefficient(alpha) > cl_max) {
+      cl_max = aircraft.lift_coefficient(alpha);
+      stall_alpha = alpha;
+    }
+  }
+  for (int i = 0; i <= kSteps; ++i) {
+    const double alpha = lo + (hi - lo) * i / kSteps;
+    if (alpha > stall_alpha) break;
     if (!aircraft.covers(alpha) || !(aircraft.lift_coefficient(alpha) > 0.05)) continue;
     try {
       const auto g = physics::steady_glide(aircraft, alpha, {}, 0.0);

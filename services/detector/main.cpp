@@ -1,67 +1,106 @@
-// updraft-detector: runs a trained network on live flight states and publishes one
-// thermal detection per aircraft and step on "updraft/detections". It reads only what the
-// aircraft measures, never the air's truth.
+// updraft-detector: runs one detection method on live flight states and publishes one
+// thermal detection per aircraft and step on "updraft/detections", and the thermal's
+// estimate on "updraft/thermals" where the method makes one. It reads only what the
+// aircraft measures, never the air's truth. The methods live in common/detection.
 #include <spdlog/spdlog.h>
 
-#include <deque>
 #include <map>
+#include <memory>
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "detection/detectors.h"
 #include "learning/classifier.h"
-#include "learning/metrics.h"
+#include "util/error.h"
 
 namespace {
 
 namespace dds = updraft::dds;
 namespace msg = updraft::msg;
+namespace detection = updraft::detection;
 namespace learning = updraft::learning;
-namespace physics = updraft::physics;
 
 struct DetectorOptions {
+  std::string method = "neuron";
   std::string model;
+  std::string polar;  ///< "KMH:SINK,KMH:SINK,KMH:SINK"; empty = fitted to the experiment's aircraft
   bool ros_naming = false;
 };
 
+template <class T>
 std::optional<dds::TopicNaming> naming_for(const DetectorOptions& o) {
   if (!o.ros_naming) return std::nullopt;
-  return dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName,
-                         msg::ThermalDetectionPubSubType().getName());
+  return dds::ros_naming(dds::Topic<T>::kName, typename dds::Topic<T>::PubSubType().getName());
+}
+
+/// The neuron needs no polar; the others take --polar or the experiment's aircraft's.
+std::optional<detection::SinkPolar> polar_of(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
+  if (o.polar.empty() && o.method == "neuron") return std::nullopt;
+  if (o.polar.empty()) return detection::SinkPolar::from_aircraft(spec.aircraft);
+  std::array<detection::PolarPoint, 3> p;
+  double v[6];
+  char tail = 0;
+  if (std::sscanf(o.polar.c_str(), "%lf:%lf,%lf:%lf,%lf:%lf%c", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &tail) != 6)
+    throw updraft::InputError(fmt::format("--polar '{}': three AIRSPEED_KMH:SINK_M_S points, comma-separated", o.polar));
+  for (int i = 0; i < 3; ++i) p[static_cast<std::size_t>(i)] = {v[2 * i] / 3.6, v[2 * i + 1]};
+  return detection::SinkPolar::from_points(p, "--polar");
+}
+
+detection::DetectorOptions detector_options(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
+  detection::DetectorOptions d;
+  d.method = detection::method_from_name(o.method);
+  d.certainty_tolerance = spec.proto.sweep().certainty_tolerance();
+  if (!o.model.empty()) d.model = learning::load_checkpoint(o.model);
+  return d;
 }
 
 class Detector {
  public:
   Detector(dds::ServiceContext& ctx, const DetectorOptions& options)
       : ctx_(ctx),
-        model_(learning::load_checkpoint(options.model)),
-        tolerance_(ctx.spec.proto.sweep().certainty_tolerance()),
-        detections_(ctx.participant, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming_for(options)),
+        options_(detector_options(options, ctx.spec)),
+        polar_(polar_of(options, ctx.spec)),
+        probe_(detection::make_detector(options_, polar_ ? &*polar_ : nullptr)),
+        detections_(ctx.participant, {}, dds::Topic<msg::ThermalDetection>::kProfile,
+                    naming_for<msg::ThermalDetection>(options)),
+        thermals_(ctx.participant, {}, dds::Topic<msg::ThermalEstimate>::kProfile,
+                  naming_for<msg::ThermalEstimate>(options)),
         states_(ctx.participant, [this](const msg::LiveFlightState& s, const auto& info) { on_state(s, info); }) {
     if (options.ros_naming) {
-      const auto n = *naming_for(options);
+      const auto n = *naming_for<msg::ThermalDetection>(options);
       spdlog::info("ROS 2 naming: detections on topic {} as type {}", n.topic, n.type);
     }
-    spdlog::info("model {} ({} inputs: {} features x {} samples), certain within {} of +-1", model_.model_id,
-                 model_.classifier.spec.input_count(), model_.classifier.spec.features.size(),
-                 model_.classifier.spec.window, tolerance_);
+    spdlog::info("method {}: {}", options.method, probe_->id());
+    if (options_.model) {
+      const auto& spec = options_.model->classifier.spec;
+      spdlog::info("model {} ({} inputs: {} features x {} samples), certain within {} of +-1",
+                   options_.model->model_id, spec.input_count(), spec.features.size(), spec.window,
+                   options_.certainty_tolerance);
+    }
+    if (polar_) {
+      const auto [a, b, c] = polar_->coefficients();
+      spdlog::info("sink polar {:.5f} V^2 {:+.4f} V {:+.3f} m/s: minimum sink {:.2f} m/s at {:.1f} m/s", a, b, c,
+                   polar_->min_sink_m_s(), polar_->min_sink_airspeed_m_s());
+    }
   }
 
   int run() {
     inbox_.serve([this](const Received& r) { detect(r.state, r.source_time); });
-    spdlog::info("published {} detections; dropped {} flight states", published_, drops_.total());
+    spdlog::info("published {} detections and {} thermal estimates; dropped {} flight states", published_,
+                 estimates_, drops_.total());
     return 0;
   }
 
  private:
-  struct Measured {
-    physics::FlightMeasurement m;
-    std::uint64_t time_us;
-  };
-
   struct Received {
     msg::LiveFlightState state;
     eprosima::fastrtps::Time_t source_time;  ///< when its writer wrote it
+  };
+  struct PerAircraft {
+    std::unique_ptr<detection::Detector> detector;
+    std::uint64_t last_time_us = 0;
+    std::size_t missing_reported = 0;
   };
 
   void on_state(const msg::LiveFlightState& s, const eprosima::fastdds::dds::SampleInfo& info) {
@@ -72,43 +111,68 @@ class Detector {
     inbox_.push({s, source_time});
   }
 
-  /// A detection is stamped with the source time of the newest flight state in its window:
-  /// a reader's reception time minus it is the latency from measurement to detection.
+  /// A detection is stamped with the source time of the newest flight state it used: a
+  /// reader's reception time minus it is the latency from measurement to detection.
   void detect(const msg::LiveFlightState& s, const eprosima::fastrtps::Time_t& source_time) {
-    const auto& spec = model_.classifier.spec;
-    auto& window = windows_[s.aircraft_id()];
-    if (!window.empty() && s.time_us() <= window.back().time_us) window.clear();  // a new flight, or out of order
-    window.push_back({dds::measurement_of(s), s.time_us()});
-    if (window.size() > spec.window) window.pop_front();
-    if (window.size() < spec.window) return;  // the network needs a full window
-    std::vector<physics::FlightMeasurement> samples;
-    for (const auto& w : window) samples.push_back(w.m);
-    Eigen::VectorXd x(static_cast<Eigen::Index>(spec.input_count()));
-    learning::fill_inputs(spec, samples.data(), x);
-    const double y = model_.classifier.output(x);
+    auto& a = aircraft_[s.aircraft_id()];
+    if (!a.detector || s.time_us() <= a.last_time_us) a.detector = detection::make_detector(options_, polar_ ? &*polar_ : nullptr);  // a new flight
+    a.last_time_us = s.time_us();
+    detection::Observation o;
+    o.t_s = static_cast<double>(s.time_us()) * 1e-6;
+    o.x_m = s.x_m();
+    o.y_m = s.y_m();
+    o.z_m = s.z_m();
+    o.m = dds::measurement_of(s);
+    o.te_compensated = true;  // see LiveFlightState.vertical_speed_m_s
+    const auto call = a.detector->observe(o);
+    const auto missing = a.detector->missing_inputs();
+    if (missing.size() > a.missing_reported) {
+      std::string list;
+      for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
+      spdlog::info("aircraft {} lacks {}: the {} method runs without", s.aircraft_id(), list,
+                   detection::method_name(options_.method));
+      a.missing_reported = missing.size();
+    }
+    if (!call) return;
     msg::ThermalDetection d;
     d.aircraft_id(s.aircraft_id());
     d.time_us(s.time_us());
     d.measured_time_us(s.time_us());
-    d.verdict(static_cast<std::uint8_t>(learning::classify(y, tolerance_)));
-    d.output(y);
-    d.confidence(std::abs(y));
-    d.model_id(model_.model_id);
+    d.verdict(static_cast<std::uint8_t>(call->verdict));
+    d.output(call->output);
+    d.confidence(std::abs(call->output));
+    d.model_id(a.detector->id());
     if (detections_.write(d, source_time)) {
       ++published_;
     } else {
       spdlog::warn("detection for {} at {} us not written (readers lagging)", s.aircraft_id(), s.time_us());
     }
+    if (!call->thermal) return;
+    msg::ThermalEstimate e;
+    e.aircraft_id(s.aircraft_id());
+    e.time_us(s.time_us());
+    e.method(detection::method_name(options_.method));
+    e.x_m(call->thermal->x_m);
+    e.y_m(call->thermal->y_m);
+    e.strength_m_s(call->thermal->strength_m_s);
+    e.radius_m(call->thermal->radius_m);
+    for (int i = 0; i < 16; ++i)
+      e.covariance()[static_cast<std::size_t>(i)] =
+          call->thermal->covariance ? (*call->thermal->covariance)(i / 4, i % 4) : detection::kNotMeasured;
+    if (!dds::check(e) && thermals_.write(e, source_time)) ++estimates_;
   }
 
   dds::ServiceContext& ctx_;
-  const learning::Model model_;
-  const double tolerance_;
+  const detection::DetectorOptions options_;
+  const std::optional<detection::SinkPolar> polar_;
+  const std::unique_ptr<detection::Detector> probe_;  ///< checks the options at start
   dds::DropLog drops_;
-  std::map<std::string, std::deque<Measured>> windows_;
+  std::map<std::string, PerAircraft> aircraft_;
   std::uint64_t published_ = 0;
+  std::uint64_t estimates_ = 0;
   dds::Inbox<Received> inbox_{ctx_.stop};
   dds::Writer<msg::ThermalDetection> detections_;
+  dds::Writer<msg::ThermalEstimate> thermals_;
   dds::Reader<msg::LiveFlightState> states_;  // last: destroyed first
 };
 
@@ -119,11 +183,17 @@ int main(int argc, char** argv) {
   DetectorOptions detector;
   CLI::App app{"updraft-detector: live thermal detections from flight states"};
   updraft::dds::add_service_options(app, options);
-  app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb)")
-      ->required()
+  app.add_option("--method", detector.method, "neuron (the paper's, needs --model), netto, ekf or locator")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator"}));
+  app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb), for --method neuron")
       ->check(CLI::ExistingFile);
+  app.add_option("--polar", detector.polar,
+                 "speed polar for the netto-based methods, three AIRSPEED_KMH:SINK_M_S points "
+                 "(default: fitted to the experiment's aircraft)");
   app.add_flag("--ros-naming", detector.ros_naming,
-               "publish detections as ROS 2 expects: topic rt/updraft/detections, type updraft::msg::dds_::ThermalDetection_");
+               "publish as ROS 2 expects: topics rt/updraft/detections and rt/updraft/thermals, types "
+               "updraft::msg::dds_::ThermalDetection_ and ThermalEstimate_");
   CLI11_PARSE(app, argc, argv);
   return updraft::dds::run_service("updraft-detector", options,
                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });

@@ -33,6 +33,7 @@ const std::map<std::string, EchoTopic>& topics() {
   // Routed sweep topics go to one partition per receiving instance: read them all.
   static const std::map<std::string, EchoTopic> table{
       {"detections", echo_topic<msg::ThermalDetection>()},
+      {"thermals", echo_topic<msg::ThermalEstimate>()},
       {"live_flight_states", echo_topic<msg::LiveFlightState>()},
       {"live_air", echo_topic<msg::LiveAirBatch>({"*"})},
       {"positions", echo_topic<msg::GliderPositionBatch>()},

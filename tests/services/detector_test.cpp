@@ -19,6 +19,7 @@
 #include <signal.h>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <thread>
 #include "detections.h"
 #include "detectionsPubSubTypes.h"
@@ -196,7 +197,7 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   detector.signal(SIGTERM);
   ASSERT_EQ(detector.wait(30s), 0);
   EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
-  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections; dropped 1 flight states"));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections and 0 thermal estimates; dropped 1 flight states"));
   // The stand-alone subscriber (the README's example) got every detection too.
   ASSERT_EQ(subscriber.wait(30s), 0);
   const std::string lines = subscriber.stdout_text();
@@ -238,4 +239,53 @@ TEST(Detector, RosNamingFollowsTheConvention) {
   EXPECT_TRUE(peer.take(1, 500ms).empty());
   detector.signal(SIGTERM);
   EXPECT_EQ(detector.wait(30s), 0);
+}
+
+TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
+  // GIVEN the thermal EKF detector with a standard-class polar, and two shell subscribers
+  const std::string domain = std::to_string(kDomain + 1);
+  const std::string igc = UPDRAFT_SOURCE_DIR "/../shared/data/flights/olsztyn.igc";
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--polar", "105:0.66,150:1.05,200:2.00",
+                       "--domain", domain});
+  Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});
+  Subprocess thermals({kBin + "/updraft", "echo", "thermals", "--domain", domain, "--count", "20"});
+  for (auto* p : {&detections, &thermals})
+    ASSERT_TRUE(p->wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
+        << p->stderr_text();
+  // WHEN the log is replayed as fast as it goes
+  std::string out, err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "0", "--domain", domain}, &out, &err), 0) << err;
+  EXPECT_THAT(err, HasSubstr("as aircraft BL"));  // the log's competition id
+  // THEN detections carry the log's own times (2011-09-02 UTC) and the method's id, and the
+  // EKF's estimates of the thermals it circled arrive on updraft/thermals
+  ASSERT_EQ(detections.wait(60s), 0) << detections.stderr_text();
+  ASSERT_EQ(thermals.wait(60s), 0) << thermals.stderr_text();
+  const std::uint64_t day_us = 15219ULL * 86400ULL * 1000000ULL;  // 2011-09-02 00:00 UTC
+  std::size_t lines = 0;
+  std::istringstream d_lines(detections.stdout_text());
+  for (std::string line; std::getline(d_lines, line);) {
+    if (line.empty()) continue;
+    ++lines;
+    EXPECT_THAT(line, HasSubstr("\"aircraft_id\":\"BL\""));
+    EXPECT_THAT(line, HasSubstr("\"model_id\":\"ekf(trigger 0.7 m/s"));
+    const auto at = line.find("\"time_us\":");
+    ASSERT_NE(at, std::string::npos) << line;
+    const auto t_us = std::stoull(line.substr(at + 10));
+    EXPECT_GE(t_us, day_us + 10ULL * 3600ULL * 1000000ULL) << line;  // the log starts 10:24 UTC
+    EXPECT_LT(t_us, day_us + 86400ULL * 1000000ULL) << line;
+  }
+  EXPECT_EQ(lines, 400u);
+  std::size_t estimates = 0;
+  std::istringstream t_lines(thermals.stdout_text());
+  for (std::string line; std::getline(t_lines, line);) {
+    if (line.empty()) continue;
+    ++estimates;
+    EXPECT_THAT(line, HasSubstr("\"method\":\"ekf\""));
+    EXPECT_THAT(line, HasSubstr("\"radius_m\":"));
+  }
+  EXPECT_EQ(estimates, 20u);
+  detector.signal(SIGTERM);
+  ASSERT_EQ(detector.wait(30s), 0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("method ekf: ekf(trigger 0.7 m/s"));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped 0 flight states"));  // NaN alpha is "not measured"
 }
