@@ -244,7 +244,7 @@ TEST(Detector, RosNamingFollowsTheConvention) {
 TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
   // GIVEN the thermal EKF detector with a standard-class polar, and two shell subscribers
   const std::string domain = std::to_string(kDomain + 1);
-  const std::string igc = UPDRAFT_SOURCE_DIR "/../shared/data/flights/olsztyn.igc";
+  const std::string igc = UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc";
   Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--polar", "105:0.66,150:1.05,200:2.00",
                        "--domain", domain});
   Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});

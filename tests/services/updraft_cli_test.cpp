@@ -115,3 +115,62 @@ TEST(UpdraftCli, InterruptedSweepLeavesNoFolder) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_TRUE(fs::is_empty(tmp.path()));
 }
+
+TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
+  // GIVEN the real flight and a model from the quick sweep
+  TempDir tmp;
+  std::string err;
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", tmp.path() + "/q",
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const std::string igc = UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc";
+  const std::string out = tmp.path() + "/flight";
+  // WHEN `updraft flight` scores it
+  ASSERT_EQ(run_command({kUpdraft, "flight", igc, "--model", tmp.path() + "/q/model.pb", "--out", out, "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN the report and its data agree: the climbs found, each method's calls per climb, and
+  // one row per observation with every method's verdict
+  const std::string json = read_file(out + "/score.json");
+  const std::string csv = read_file(out + "/track.csv");
+  const std::string md = read_file(out + "/report.md");
+  std::size_t rows = 0, climbing_rows = 0;
+  std::istringstream lines(csv);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_EQ(header,
+            "time_s,x_m,y_m,z_m,airspeed_m_s,vario_m_s,netto_m_s,circling,climb,verdict_netto,output_netto,"
+            "verdict_ekf,output_ekf,verdict_locator,output_locator,verdict_neuron,output_neuron");
+  int last_climb = -1, climbs = 0;
+  while (std::getline(lines, line)) {
+    ++rows;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    const int climb = std::stoi(f[8]);
+    if (climb >= 0) ++climbing_rows;
+    if (climb > last_climb) {
+      EXPECT_EQ(climb, last_climb + 1);
+      ++climbs;
+      last_climb = climb;
+    }
+  }
+  EXPECT_GT(rows, 2400u);  // 2 469 fixes, the first has no rate yet
+  EXPECT_GE(climbs, 20);   // the pilot circled about 30 times
+  EXPECT_LE(climbs, 35);
+  EXPECT_GT(climbing_rows, 300u);
+  EXPECT_THAT(json, HasSubstr(fmt::format("\"observations\": {}", rows)));
+  EXPECT_THAT(md, HasSubstr(fmt::format("{} circling climbs found", climbs)));
+  for (const char* m : {"| netto | ", "| ekf | ", "| locator | ", "| neuron | "}) EXPECT_THAT(md, HasSubstr(m));
+  EXPECT_THAT(md, HasSubstr("alpha_rad"));  // the neuron says what the log lacks
+
+  // A bad polar is one line naming the option.
+  EXPECT_EQ(run_command({kUpdraft, "flight", igc, "--polar", "80:0.7,100", "--out", out + "2", "--no-plots",
+                         "--model", tmp.path() + "/q/model.pb"},
+                        nullptr, &err),
+            2);
+  EXPECT_THAT(err, HasSubstr("--polar: '100' is not AIRSPEED_KMH:SINK_M_S"));
+}

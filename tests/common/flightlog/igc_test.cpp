@@ -98,7 +98,7 @@ TEST(Igc, NamesTheLineAndFieldOfAMalformedRecord) {
 }
 
 TEST(Igc, ReadsTheRealFlight) {
-  const auto f = read_igc(UPDRAFT_SOURCE_DIR "/../shared/data/flights/olsztyn.igc");
+  const auto f = read_igc(UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc");
   EXPECT_EQ(f.fixes.size(), 2469u);
   const double hours = static_cast<double>(f.fixes.back().utc_us - f.fixes.front().utc_us) * 1e-6 / 3600.0;
   EXPECT_NEAR(hours, 4.9, 0.1);
