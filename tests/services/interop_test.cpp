@@ -139,7 +139,7 @@ TEST_F(Interop, ACycloneWritersFlightStatesBecomeDetectionsThatEchoPrints) {
   EXPECT_THAT(json, ::testing::ContainsRegex("\"time_us\":4000000,[^}]*\"verdict\":2"));  // rising, window all lift
   detector.signal(SIGTERM);
   ASSERT_EQ(detector.wait(30s), 0);
-  EXPECT_THAT(detector.stderr_text(), HasSubstr(fmt::format("published {} detections; dropped 0", expected)));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr(fmt::format("published {} detections and 0 thermal estimates; dropped 0", expected)));
 }
 
 TEST_F(Interop, WithTypeInformationAnnouncedCycloneSeesNothingWhileFastDdsReadersDo) {
