@@ -5,7 +5,7 @@ target_link_libraries(updraft_util PUBLIC fmt::fmt spdlog::spdlog)
 
 add_library(updraft_physics STATIC
   physics/atmosphere.cpp physics/interpolation.cpp physics/polar.cpp
-  physics/glide.cpp physics/sensors.cpp physics/thermals.cpp physics/flight.cpp)
+  physics/glide.cpp physics/sensors.cpp physics/thermals.cpp physics/flight.cpp physics/turbulence.cpp)
 target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_physics PUBLIC fmt::fmt)
 
@@ -21,11 +21,16 @@ set_source_files_properties(learning/kernel/kernel_avx2.cpp PROPERTIES COMPILE_O
 set_source_files_properties(learning/kernel/kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-Wno-uninitialized;-Wno-maybe-uninitialized")
 # (GCC 12 warns inside its own avx512fintrin.h about _mm512_undefined_pd: a false alarm.)
 
+# Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
+add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
+target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
+
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
-  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp)
+  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
+  experiment/compare.cpp)
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_proto updraft_util spdlog::spdlog
+target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_proto updraft_util spdlog::spdlog
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -43,9 +48,6 @@ target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment updraft_
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
-add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
-target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
 add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)

@@ -22,7 +22,7 @@ endfunction()
 
 updraft_test(physics_test
   SOURCES common/physics/atmosphere_test.cpp common/physics/interpolation_test.cpp
-          common/physics/polar_test.cpp common/physics/glide_test.cpp common/physics/thermals_test.cpp common/physics/flight_test.cpp
+          common/physics/polar_test.cpp common/physics/glide_test.cpp common/physics/thermals_test.cpp common/physics/flight_test.cpp common/physics/turbulence_test.cpp
   LIBS updraft_physics)
 updraft_test(learning_test
   SOURCES common/learning/neuron_test.cpp common/learning/metrics_test.cpp common/learning/classifier_test.cpp
@@ -31,6 +31,7 @@ updraft_test(learning_test
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
           common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
+          common/experiment/compare_test.cpp
   LIBS updraft_experiment)
 updraft_test(detection_test
   SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp

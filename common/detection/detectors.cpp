@@ -111,22 +111,24 @@ class NettoDetector final : public Detector {
 class EkfDetector final : public Detector {
  public:
   EkfDetector(const SinkPolar& polar, EkfOptions options)
-      : kinematics_(polar), options_(options), trigger_(options.tau_s) {}
+      : kinematics_(polar), options_(options), trigger_(options.tau_s), speed_(options.tau_s) {}
 
   std::optional<Call> observe(const Observation& o) override {
     const auto m = kinematics_.update(o);
     if (!m) {
       trigger_.reset();
+      speed_.reset();
       filter_.reset();
       return std::nullopt;
     }
     Call c;
     c.netto_m_s = trigger_.update(m->netto_m_s, m->dt_s);
     c.output = netto_output(c.netto_m_s);
+    airspeed_m_s_ = speed_.update(o.m.airspeed_m_s, m->dt_s);
     if (filter_) {
       filter_->step(m->dt_s, o.x_m, o.y_m, m->netto_m_s);
       thermalling_s_ += m->dt_s;
-      if (!healthy() || (thermalling_s_ >= options_.min_thermalling_s && expected_climb_m_s(o) < 0.0)) {
+      if (!healthy() || (thermalling_s_ >= options_.min_thermalling_s && expected_climb_m_s() < 0.0)) {
         filter_.reset();
         armed_ = false;  // re-armed when the low-passed netto falls below the trigger
       }
@@ -166,10 +168,11 @@ class EkfDetector final : public Detector {
   }
 
   /// What circling at the controller's bank would climb in the estimated thermal: its
-  /// lift on a circle of that bank's radius around the centre, less the circling sink.
-  double expected_climb_m_s(const Observation& o) const {
+  /// lift on a circle of that bank's radius around the centre, less the circling sink, at
+  /// the low-passed airspeed (a noisy airspeed would make the sink jump).
+  double expected_climb_m_s() const {
     const auto& x = filter_->state();
-    const double v = o.m.airspeed_m_s;
+    const double v = airspeed_m_s_;
     const double radius_m = v * v / (kGravity_m_s2 * std::tan(options_.circling_bank_rad));
     const double lift = x(0) * std::exp(-(radius_m * radius_m) / (x(1) * x(1)));
     return lift - kinematics_.polar().sink_m_s(v, options_.circling_bank_rad, 1.0);
@@ -183,6 +186,8 @@ class EkfDetector final : public Detector {
   Kinematics kinematics_;
   EkfOptions options_;
   LowPass trigger_;
+  LowPass speed_;
+  double airspeed_m_s_ = 0.0;
   std::optional<ThermalEkf> filter_;
   double thermalling_s_ = 0.0;
   bool armed_ = true;

@@ -285,6 +285,11 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   if (!lv.has("seed")) live->set_seed(spec.proto.sweep().seed());
   lv.number("core_threshold_m_s", 0, 20, "m/s", 1.0, true);
   lv.number("glider_spacing_m", 0, 1e4, "m", 200.0);
+  lv.number("turbulence_sigma_m_s", 0, 10, "m/s", 0.0);
+  lv.number("turbulence_length_m", 1, 1e5, "m", 533.0, true);
+  lv.number("circling_bank_deg", 5, 60, "deg", 40.0, true);
+  lv.number("min_circling_s", 0, 3600, "s", 30.0);
+  lv.number("exit_after_s", 0, 3600, "s", 20.0);
   if (live->route_size() == 0) {
     auto* a = live->add_route();
     a->set_heading_deg(90);

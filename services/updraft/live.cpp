@@ -27,9 +27,12 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 std::string train_default_model(const std::string& out_root) {
-  const std::string preset = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
+  return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto", out_root);
+}
+
+std::string train_model(const std::string& preset, const std::string& out_root) {
   const auto spec = experiment::load_experiment(preset);
-  spdlog::info("no --model: training one first ({} runs of the quick preset)", spec.total_runs());
+  spdlog::info("no --model: training one first ({} runs of {})", spec.total_runs(), spec.name());
   experiment::SweepOutputs outputs;
   std::atomic<bool> never{false};
   experiment::run_all_in_process(spec, outputs, {}, never);

@@ -26,5 +26,7 @@ int run_live(const LiveOptions& options);
 
 /// Trains the quick preset in process into `out_root`/quick-model and returns its model's path.
 std::string train_default_model(const std::string& out_root);
+/// Trains `experiment` in process into `out_root`/<name>-model and returns its model's path.
+std::string train_model(const std::string& experiment, const std::string& out_root);
 
 }  // namespace updraft::cli

@@ -20,6 +20,7 @@
 #include "util/error.h"
 #include "echo.h"
 #include "launch.h"
+#include "compare.h"
 #include "flight.h"
 #include "live.h"
 #include "web.h"
@@ -179,6 +180,17 @@ int main(int argc, char** argv) {
   replay->add_option("--domain", replay_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   replay->add_option("--qos", replay_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
 
+  auto* compare = app.add_subcommand("compare", "every detector on the same simulated flights (noise, gusts, closed loop), one table");
+  updraft::cli::CompareCliOptions compare_options;
+  compare_options.experiment = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-allen.textproto";
+  bool compare_no_plots = false;
+  compare->add_option("experiment", compare_options.experiment, "experiment file (its live { } block)")->capture_default_str();
+  compare->add_option("--model", compare_options.model, "neuron checkpoint (default: train one on the experiment first)")
+      ->check(CLI::ExistingFile);
+  compare->add_option("--gliders", compare_options.gliders, "gliders per method")->capture_default_str()->check(CLI::Range(1u, 1000u));
+  compare->add_option("--out", compare_options.out_dir, "output folder (default out/<experiment name>-compare)");
+  compare->add_flag("--no-plots", compare_no_plots, "skip the plot");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -193,6 +205,10 @@ int main(int argc, char** argv) {
       return updraft::cli::run_flight(flight_options);
     }
     if (*replay) return updraft::cli::run_replay(replay_options);
+    if (*compare) {
+      compare_options.plots = !compare_no_plots;
+      return updraft::cli::run_compare(compare_options);
+    }
     if (*live) {
       live_options.plots = !live_no_plots;
       return updraft::cli::run_live(live_options);

@@ -174,3 +174,29 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
             2);
   EXPECT_THAT(err, HasSubstr("--polar: '100' is not AIRSPEED_KMH:SINK_M_S"));
 }
+
+TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
+  // GIVEN the shipped scenario (it trains its own neuron first)
+  TempDir tmp;
+  std::string err;
+  const std::string out = tmp.path() + "/cmp";
+  // WHEN compared with 2 gliders per method
+  ASSERT_EQ(run_command({kUpdraft, "compare", kPresets + "/scenario-allen.textproto", "--gliders", "2", "--out", out,
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN both tables list every method, and the JSON agrees with the flights it counts
+  const std::string md = read_file(out + "/comparison.md");
+  const std::string json = read_file(out + "/comparison.json");
+  EXPECT_THAT(md, HasSubstr("## Open loop"));
+  EXPECT_THAT(md, HasSubstr("## Closed loop"));
+  for (const char* m : {"| neuron | ", "| netto | ", "| ekf | ", "| locator | "}) {
+    const auto first = md.find(m);
+    ASSERT_NE(first, std::string::npos) << m;
+    EXPECT_NE(md.find(m, first + 1), std::string::npos) << m << " in both tables";
+  }
+  EXPECT_THAT(json, HasSubstr("\"flights\": 2"));
+  EXPECT_THAT(json, HasSubstr("\"altitude_gain_m_per_h\""));
+  EXPECT_THAT(err, HasSubstr("training one first (8 runs of scenario-allen)"));
+}

@@ -1,0 +1,60 @@
+#pragma once
+/// Every detector on the same simulated flights: the experiment's thermal field (its live
+/// block), its sensor noise, Dryden gusts, and, in closed loop, gliders that circle when
+/// their detector says so (as ArduSoar does) and leave when the lift fades. The same
+/// seeds for every method; scored against the air's truth. Pure: no DDS, no clock.
+
+#include <string>
+#include <vector>
+
+#include "detection/detectors.h"
+#include "experiment/config.h"
+#include "experiment/scoring.h"
+
+namespace updraft::experiment {
+
+struct MethodComparison {
+  std::string method;
+  std::string id;
+  std::size_t flights = 0;
+  double hours = 0.0;
+  std::size_t encounters = 0;
+  std::size_t missed = 0;
+  double mean_delay_s = 0.0;  ///< over detected encounters, all flights
+  double max_delay_s = 0.0;
+  double false_alarms_per_hour = 0.0;
+  std::size_t estimates = 0;             ///< thermal estimates made (ekf, locator)
+  std::size_t estimates_near = 0;        ///< of them, made within two radii of a thermal
+  double median_centre_error_m = NAN;    ///< of those, estimate to that thermal's centre
+  double mean_nees = NAN;                ///< position NEES (2 dof: 2 when consistent), ekf
+  double altitude_gain_m_per_h = NAN;    ///< closed loop: (end - start) altitude per flight hour
+  double circling_fraction = NAN;        ///< closed loop: share of the time spent circling
+};
+
+/// One glider's flight for plots: per step.
+struct FlightTrace {
+  std::vector<double> t_s, x_m, y_m, z_m, true_w_m_s, gust_m_s;
+  std::vector<int> verdict;  ///< -1 before the first call
+  std::vector<bool> circling;
+};
+
+struct Comparison {
+  std::vector<MethodComparison> methods;
+  /// The first glider's flight per method (closed loop: each its own; open loop: all the
+  /// same path, so the traces differ only in the verdicts).
+  std::vector<FlightTrace> first_flight;
+  double straight_glide_gain_m_per_h = 0.0;  ///< what gliding straight on loses
+  bool closed_loop = false;
+};
+
+struct CompareOptions {
+  unsigned gliders = 4;
+  double alpha_rad = 0.0;  ///< angle of attack flown (the neuron's, usually)
+  detection::DetectorOptions detector;  ///< base parameters (the neuron's model)
+  std::vector<detection::Method> methods;
+  bool closed_loop = false;  ///< the pilot follows each method's advice (else all fly the route)
+};
+
+Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options);
+
+}  // namespace updraft::experiment
