@@ -1,5 +1,7 @@
 #include "experiment/output.h"
 
+#include "experiment/study.h"
+
 #include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
 #include <unistd.h>
@@ -129,37 +131,25 @@ std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcom
   auto interval = [](const results::Zone& z) {
     return z.found() ? fmt::format("[{:+.3f}, {:+.3f}]", z.lo_m_s(), z.hi_m_s()) : std::string("none");
   };
-  double max_w = -1, min_w = 1e9, max_alpha = 0, min_alpha = 0, sum_centre = 0;
-  double above = 0, below = 0;
   for (const auto& a : r.alpha()) {
     const auto& z = a.zone_median();
     md << fmt::format("| {} | {} | {:.3f} | {:+.3f} | {} | {:.3f} |\n", a.alpha_deg(), interval(z), z.width_m_s(),
                       z.centre_m_s(), interval(a.zone_misclassified()), a.zone_misclassified().width_m_s());
-    if (z.width_m_s() > max_w) { max_w = z.width_m_s(); max_alpha = a.alpha_deg(); }
-    if (z.width_m_s() < min_w) { min_w = z.width_m_s(); min_alpha = a.alpha_deg(); }
-    sum_centre += z.centre_m_s();
-    above += std::max(0.0, z.hi_m_s());
-    below += std::max(0.0, -z.lo_m_s());
   }
-  const double n_alpha = static_cast<double>(r.alpha_size());
+  const auto zs = summarise_zones(spec, r);
   md << "\n## Headline figures beside the paper's\n\n";
   md << "| finding | paper | measured here |\n|:---|:---|:---|\n";
-  md << fmt::format("| maximum zone width | 0.6 m/s | {:.3f} m/s at alpha {} deg (ratio {:.2f}) |\n", max_w,
-                    max_alpha, max_w / 0.6);
-  const double step = spec.proto.sweep().w_eval_step_m_s();
-  const double spread = max_w - min_w;
+  md << fmt::format("| maximum zone width | 0.6 m/s | {:.3f} m/s at alpha {} deg (ratio {:.2f}) |\n", zs.max_width_m_s,
+                    zs.max_alpha_deg, zs.max_width_m_s / 0.6);
   const std::string varies =
-      spread <= 2 * step + 1e-12 ? fmt::format("essentially not: spread {:.3f} m/s, within two grid steps", spread)
-                                 : fmt::format("yes: spread {:.3f} m/s", spread);
-  md << fmt::format("| width varies with alpha | yes | {:.3f} ... {:.3f} m/s (narrowest at {} deg); {} |\n", min_w,
-                    max_w, min_alpha, varies);
-  const double mean_centre = sum_centre / n_alpha;
-  const std::string asym = std::abs(mean_centre) <= 0.5 * step + 1e-12 && std::abs(above - below) / n_alpha <= step
-                               ? "symmetric to within half a grid step"
-                               : "asymmetric";
+      !zs.varies_with_alpha ? fmt::format("essentially not: spread {:.3f} m/s, within two grid steps", zs.spread_m_s)
+                            : fmt::format("yes: spread {:.3f} m/s", zs.spread_m_s);
+  md << fmt::format("| width varies with alpha | yes | {:.3f} ... {:.3f} m/s (narrowest at {} deg); {} |\n",
+                    zs.min_width_m_s, zs.max_width_m_s, zs.min_alpha_deg, varies);
+  const std::string asym = zs.asymmetric ? "asymmetric" : "symmetric to within half a grid step";
   md << fmt::format("| zone not symmetric about w = 0 | yes | mean centre {:+.3f} m/s; mean extent above 0: {:.3f} "
                     "m/s, below 0: {:.3f} m/s; {} |\n",
-                    mean_centre, above / n_alpha, below / n_alpha, asym);
+                    zs.mean_centre_m_s, zs.mean_above_m_s, zs.mean_below_m_s, asym);
   const auto& noise = spec.noise;
   if (noise.airspeed_m_s == 0 && noise.ground_speed_m_s == 0 && noise.vertical_speed_m_s == 0 && noise.alpha_rad == 0) {
     md << "\nWith ideal sensors, at a fixed angle of attack only V_Y and gamma change with w; every other input is "
@@ -169,7 +159,7 @@ std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcom
           "low ground speed) and from the random training sets. The paper reports a clear dependence and an "
           "asymmetry; where this run shows little of either, that is a measured difference, not a fitted one.\n";
   }
-  const double ratio = max_w / 0.6;
+  const double ratio = zs.max_width_m_s / 0.6;
   if (ratio > 2.0 || ratio < 0.5) {
     md << fmt::format(
         "\nThe measured maximum width differs from the paper's 0.6 m/s by more than a factor of two ({:.2f}x). "

@@ -21,6 +21,7 @@
 #include "echo.h"
 #include "launch.h"
 #include "compare.h"
+#include "study.h"
 #include "flight.h"
 #include "live.h"
 #include "web.h"
@@ -191,6 +192,16 @@ int main(int argc, char** argv) {
   compare->add_option("--out", compare_options.out_dir, "output folder (default out/<experiment name>-compare)");
   compare->add_flag("--no-plots", compare_no_plots, "skip the plot");
 
+  auto* study = app.add_subcommand("study", "sweep every variant of a study and compare their zones of uncertainty");
+  updraft::cli::StudyOptions study_options;
+  study_options.study = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/studies/paper-zone.textproto";
+  bool study_no_plots = false;
+  study->add_option("study", study_options.study, "study file (schema: Study in idl/experiment.proto)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  study->add_option("--out", study_options.out_dir, "output folder (default out/<study name>)");
+  study->add_flag("--no-plots", study_no_plots, "skip the plots");
+
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;
   report->add_option("folder", report_dir, "output folder of a sweep")->required()->check(CLI::ExistingDirectory);
@@ -205,6 +216,10 @@ int main(int argc, char** argv) {
       return updraft::cli::run_flight(flight_options);
     }
     if (*replay) return updraft::cli::run_replay(replay_options);
+    if (*study) {
+      study_options.plots = !study_no_plots;
+      return updraft::cli::run_study(study_options);
+    }
     if (*compare) {
       compare_options.plots = !compare_no_plots;
       return updraft::cli::run_compare(compare_options);

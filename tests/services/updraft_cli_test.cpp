@@ -200,3 +200,29 @@ TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
   EXPECT_THAT(json, HasSubstr("\"altitude_gain_m_per_h\""));
   EXPECT_THAT(err, HasSubstr("training one first (8 runs of scenario-allen)"));
 }
+
+TEST(UpdraftCli, AStudySweepsEveryVariantAndResumes) {
+  TempDir tmp;
+  std::string err;
+  const std::string study = UPDRAFT_TEST_DATA_DIR "/studies/tiny.textproto";
+  const std::string out = tmp.path() + "/study";
+  // WHEN the tiny study runs
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", out, "--no-plots"}, nullptr, &err), 0) << err;
+  // THEN each variant has a whole output folder, and the base is the base experiment's sweep
+  for (const char* v : {"base", "skewed", "vy-only"})
+    for (const char* f : {"results.pb", "report.md", "model.pb"}) EXPECT_TRUE(fs::exists(out + "/" + v + "/" + f)) << v << f;
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", tmp.path() + "/q",
+                         "--no-plots"},
+                        nullptr, &err),
+            0);
+  EXPECT_EQ(read_file(out + "/base/results.pb"), read_file(tmp.path() + "/q/results.pb"));
+  EXPECT_NE(read_file(out + "/skewed/results.pb"), read_file(out + "/base/results.pb"));
+  const std::string md = read_file(out + "/study.md");
+  for (const char* row : {"| base | – | `(base)` |", "| skewed | training w |", "| vy-only | inputs |"})
+    EXPECT_THAT(md, HasSubstr(row));
+  EXPECT_THAT(md, HasSubstr("## Which variants reproduce the paper's findings"));
+  // A second run keeps what is done.
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", out, "--no-plots"}, nullptr, &err), 0) << err;
+  EXPECT_THAT(err, HasSubstr("skewed already swept, kept"));
+  EXPECT_EQ(read_file(out + "/study.md"), md);
+}

@@ -1,0 +1,153 @@
+#include "experiment/study.h"
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "experiment.pb.h"
+#include "util/error.h"
+
+namespace updraft::experiment {
+
+namespace {
+
+namespace pb = google::protobuf;
+
+std::string read_text(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open {}", path, what));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// Where `overrides` sets a repeated field, the base's list is cleared first, so that the
+/// variant's list replaces it rather than being appended (MergeFrom appends).
+void clear_replaced_lists(pb::Message& base, const pb::Message& overrides) {
+  const auto* r = overrides.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(overrides, &fields);
+  for (const auto* f : fields) {
+    if (f->is_repeated()) {
+      base.GetReflection()->ClearField(&base, f);
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      clear_replaced_lists(*base.GetReflection()->MutableMessage(&base, f), r->GetMessage(overrides, f));
+    }
+  }
+}
+
+class Collector : public pb::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {
+    if (first.empty()) first = fmt::format("line {} column {}: {}", line + 1, column + 1, message);
+  }
+  std::string first;
+};
+
+}  // namespace
+
+StudySpec load_study(const std::string& path) {
+  config::Study study;
+  {
+    const std::string text = read_text(path, "study file");
+    pb::TextFormat::Parser parser;
+    Collector errors;
+    parser.RecordErrorsTo(&errors);
+    if (!parser.ParseFromString(text, &study)) throw InputError(fmt::format("{}: {}", path, errors.first));
+  }
+  if (!study.has_base()) throw InputError(fmt::format("{}: base: missing (the experiment file the study varies)", path));
+  const auto dir = std::filesystem::path(path).parent_path();
+  const std::string base_path = (dir / study.base()).string();
+  const std::string base_text = read_text(base_path, "base experiment (study field base)");
+  config::Experiment base;
+  if (!pb::TextFormat::ParseFromString(base_text, &base))
+    throw InputError(fmt::format("{}: base {} does not parse (run it alone for the line)", path, base_path));
+  const std::string base_dir = std::filesystem::path(base_path).parent_path().string();
+
+  StudySpec s;
+  s.name = study.has_name() ? study.name() : std::filesystem::path(path).stem().string();
+  s.source = path;
+  auto make = [&](const std::string& axis, const std::string& name, const std::string& overrides) {
+    config::Experiment merged = base;
+    if (!overrides.empty()) {
+      config::Experiment change;
+      pb::TextFormat::Parser parser;
+      Collector errors;
+      parser.RecordErrorsTo(&errors);
+      if (!parser.ParseFromString(overrides, &change))
+        throw InputError(fmt::format("{}: variant {}: overrides: {}", path, name, errors.first));
+      clear_replaced_lists(merged, change);
+      merged.MergeFrom(change);
+    }
+    std::string text;
+    pb::TextFormat::PrintToString(merged, &text);
+    StudyVariantSpec v;
+    v.axis = axis;
+    v.name = name;
+    v.overrides = overrides;
+    try {
+      v.spec = parse_experiment(text, fmt::format("{} (variant {})", path, name), base_dir);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: variant {}: {}", path, name, e.what()));
+    }
+    s.variants.push_back(std::move(v));
+  };
+  make("", "base", "");
+  std::set<std::string> names{"base"};
+  static const std::regex kName("[A-Za-z0-9_-]{1,64}");
+  for (int a = 0; a < study.axis_size(); ++a) {
+    const auto& axis = study.axis(a);
+    if (!axis.has_name()) throw InputError(fmt::format("{}: axis[{}].name: missing", path, a));
+    for (int i = 0; i < axis.variant_size(); ++i) {
+      const auto& v = axis.variant(i);
+      if (!std::regex_match(v.name(), kName))
+        throw InputError(fmt::format("{}: axis {} variant[{}].name: '{}' must be 1 ... 64 of A-Z a-z 0-9 - _", path,
+                                     axis.name(), i, v.name()));
+      if (!names.insert(v.name()).second)
+        throw InputError(fmt::format("{}: axis {} variant {}: the name is used twice", path, axis.name(), v.name()));
+      make(axis.name(), v.name(), v.overrides());
+    }
+  }
+  return s;
+}
+
+ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r) {
+  ZoneSummary z;
+  if (r.alpha_size() == 0) return z;
+  z.max_width_m_s = -1.0;
+  z.min_width_m_s = 1e300;
+  double sum_centre = 0.0, above = 0.0, below = 0.0;
+  for (const auto& a : r.alpha()) {
+    const auto& zone = a.zone_median();
+    if (zone.width_m_s() > z.max_width_m_s) {
+      z.max_width_m_s = zone.width_m_s();
+      z.max_alpha_deg = a.alpha_deg();
+    }
+    if (zone.width_m_s() < z.min_width_m_s) {
+      z.min_width_m_s = zone.width_m_s();
+      z.min_alpha_deg = a.alpha_deg();
+    }
+    sum_centre += zone.centre_m_s();
+    above += std::max(0.0, zone.hi_m_s());
+    below += std::max(0.0, -zone.lo_m_s());
+  }
+  const double n = static_cast<double>(r.alpha_size());
+  const double step = spec.proto.sweep().w_eval_step_m_s();
+  z.spread_m_s = z.max_width_m_s - z.min_width_m_s;
+  z.mean_centre_m_s = sum_centre / n;
+  z.mean_above_m_s = above / n;
+  z.mean_below_m_s = below / n;
+  z.width_near_paper = std::abs(z.max_width_m_s - 0.6) <= 0.25 * 0.6;
+  z.varies_with_alpha = z.spread_m_s > 2 * step + 1e-12;
+  z.asymmetric = !(std::abs(z.mean_centre_m_s) <= 0.5 * step + 1e-12 && std::abs(above - below) / n <= step);
+  return z;
+}
+
+}  // namespace updraft::experiment

@@ -1,0 +1,98 @@
+#include "experiment/study.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "support/subprocess.h"
+#include "util/error.h"
+
+using namespace updraft;
+using namespace updraft::experiment;
+using updraft::test::TempDir;
+
+namespace {
+
+std::string error_of(const std::string& text, const TempDir& tmp) {
+  const std::string path = tmp.path() + "/s.textproto";
+  std::ofstream(path) << text;
+  try {
+    load_study(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST(Study, VariantsChangeOnlyWhatTheySayAndListsAreReplaced) {
+  const auto s = load_study(UPDRAFT_TEST_DATA_DIR "/studies/tiny.textproto");
+  ASSERT_EQ(s.variants.size(), 3u);
+  EXPECT_EQ(s.name, "tiny");
+  const auto& base = s.variants[0].spec;
+  const auto& skewed = s.variants[1].spec;
+  const auto& vy = s.variants[2].spec;
+  EXPECT_EQ(s.variants[0].name, "base");
+  EXPECT_EQ(s.variants[1].axis, "training w");
+  EXPECT_EQ(skewed.proto.training().w_min_m_s(), -3.0);
+  EXPECT_EQ(skewed.proto.training().w_max_m_s(), 1.0);
+  // Everything else as the base: the same training length, sensors and sweep.
+  EXPECT_EQ(skewed.proto.training().epochs(), base.proto.training().epochs());
+  EXPECT_EQ(skewed.proto.sweep().seed(), base.proto.sweep().seed());
+  EXPECT_EQ(skewed.features, base.features);
+  // A repeated field set by a variant replaces the base's list (not appended to it).
+  ASSERT_EQ(vy.features.features.size(), 1u);
+  EXPECT_EQ(vy.features.features[0], learning::Feature::kVerticalSpeed);
+  EXPECT_EQ(vy.features.window, 4u);
+  EXPECT_EQ(base.features.features.size(), 8u);
+  // The base's polar file resolves next to the base, not the study.
+  EXPECT_EQ(base.aircraft.name, vy.aircraft.name);
+}
+
+TEST(Study, BadStudiesNameTheFileAndTheVariant) {
+  TempDir tmp;
+  const std::string base = "base: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto\"\n";
+  EXPECT_NE(error_of("name: \"x\"", tmp).find("base: missing"), std::string::npos);
+  EXPECT_NE(error_of(base + "axis { name: \"a\" variant { name: \"v\" overrides: \"training { epochs: -1 }\" } }", tmp)
+                .find("variant v: overrides: line 1"),
+            std::string::npos);
+  const auto range = error_of(base + "axis { name: \"a\" variant { name: \"v\" overrides: \"training { learning_rate: -1 }\" } }", tmp);
+  EXPECT_NE(range.find("variant v:"), std::string::npos) << range;
+  EXPECT_NE(range.find("training.learning_rate"), std::string::npos) << range;
+  EXPECT_NE(error_of(base + "axis { name: \"a\" variant { name: \"v\" } variant { name: \"v\" } }", tmp).find("used twice"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "axis { name: \"a\" variant { name: \"a/b\" } }", tmp).find("must be 1 ... 64"),
+            std::string::npos);
+  EXPECT_NE(error_of("base: \"nowhere.textproto\"", tmp).find("cannot open base experiment"), std::string::npos);
+}
+
+TEST(Study, ZoneSummaryByHand) {
+  // GIVEN three alphas with zones [-0.2, 0.2], [-0.3, 0.4], [-0.25, 0.25] on a 0.05 grid
+  const auto s = load_study(UPDRAFT_TEST_DATA_DIR "/studies/tiny.textproto");
+  const auto& spec = s.variants[0].spec;
+  results::SweepResults r;
+  const double zones[3][2] = {{-0.2, 0.2}, {-0.3, 0.4}, {-0.25, 0.25}};
+  for (int i = 0; i < 3; ++i) {
+    auto* a = r.add_alpha();
+    a->set_alpha_deg(i);
+    auto* z = a->mutable_zone_median();
+    z->set_found(true);
+    z->set_lo_m_s(zones[i][0]);
+    z->set_hi_m_s(zones[i][1]);
+    z->set_width_m_s(zones[i][1] - zones[i][0]);
+    z->set_centre_m_s((zones[i][0] + zones[i][1]) / 2);
+  }
+  const auto z = summarise_zones(spec, r);
+  EXPECT_NEAR(z.max_width_m_s, 0.7, 1e-12);
+  EXPECT_EQ(z.max_alpha_deg, 1.0);
+  EXPECT_NEAR(z.min_width_m_s, 0.4, 1e-12);
+  EXPECT_NEAR(z.spread_m_s, 0.3, 1e-12);
+  EXPECT_NEAR(z.mean_centre_m_s, 0.05 / 3, 1e-12);
+  EXPECT_NEAR(z.mean_above_m_s, 0.85 / 3, 1e-12);
+  EXPECT_NEAR(z.mean_below_m_s, 0.75 / 3, 1e-12);
+  EXPECT_TRUE(z.width_near_paper);    // 0.7 is within 25 % of 0.6
+  EXPECT_TRUE(z.varies_with_alpha);   // 0.3 > two steps of 0.05
+  EXPECT_FALSE(z.asymmetric);         // centre 0.017 < half a step; extents differ by 0.033 < a step
+}
