@@ -20,10 +20,11 @@ def main():
         if r["variant"] not in variants:
             variants.append(r["variant"])
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
-    for v in variants:
+    colours = plt.cm.tab20.colors  # one colour per variant, up to 20
+    for i, v in enumerate(variants):
         rs = [r for r in rows if r["variant"] == v]
         a = [float(r["alpha_deg"]) for r in rs]
-        style = dict(lw=2.2, color="black") if v == "base" else dict(lw=1.0)
+        style = dict(lw=2.2, color="black") if v == "base" else dict(lw=1.0, color=colours[i % len(colours)])
         ax1.plot(a, [float(r["width_m_s"]) for r in rs], marker="o", ms=3, label=v, **style)
         ax2.plot(a, [float(r["centre_m_s"]) for r in rs], marker="o", ms=3, label=v, **style)
     ax1.axhline(0.6, color="tab:red", ls="--", lw=0.8, label="paper: 0.6 m/s")
