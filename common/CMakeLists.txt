@@ -10,7 +10,7 @@ target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_physics PUBLIC fmt::fmt)
 
 add_library(updraft_learning STATIC
-  learning/features.cpp learning/neuron.cpp learning/metrics.cpp learning/classifier.cpp learning/lockstep.cpp
+  learning/features.cpp learning/neuron.cpp learning/mlp.cpp learning/metrics.cpp learning/classifier.cpp learning/lockstep.cpp
   learning/kernel/kernel_portable.cpp learning/kernel/kernel_scalar_fma.cpp learning/kernel/kernel_avx2.cpp
   learning/kernel/kernel_avx512.cpp)
 target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eigen3::Eigen)

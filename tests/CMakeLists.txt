@@ -26,7 +26,7 @@ updraft_test(physics_test
   LIBS updraft_physics)
 updraft_test(learning_test
   SOURCES common/learning/neuron_test.cpp common/learning/metrics_test.cpp common/learning/classifier_test.cpp
-          common/learning/lockstep_test.cpp
+          common/learning/lockstep_test.cpp common/learning/mlp_test.cpp
   LIBS updraft_learning)
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp

@@ -91,6 +91,15 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
 
+  /// Waits until every matched reliable reader has acknowledged what was written, or the
+  /// timeout passes (before a process exits, so its last samples are not lost with it).
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+    const eprosima::fastrtps::Duration_t d(static_cast<std::int32_t>(ns / 1000000000),
+                                           static_cast<std::uint32_t>(ns % 1000000000));
+    return writer_->wait_for_acknowledgments(d) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
   /// Asserts this writer's liveliness (for MANUAL_BY_TOPIC profiles).
   void assert_liveliness() { writer_->assert_liveliness(); }
 

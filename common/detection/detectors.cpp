@@ -44,7 +44,8 @@ double netto_output(double netto_m_s) { return std::tanh(netto_m_s); }
 
 class NeuronDetector final : public Detector {
  public:
-  NeuronDetector(const learning::Model& model, double tolerance) : model_(model), tolerance_(tolerance) {}
+  NeuronDetector(std::shared_ptr<const learning::Model> model, double tolerance)
+      : model_ptr_(std::move(model)), model_(*model_ptr_), tolerance_(tolerance) {}
 
   std::optional<Call> observe(const Observation& o) override {
     const auto& spec = model_.classifier.spec;
@@ -73,6 +74,7 @@ class NeuronDetector final : public Detector {
   std::vector<std::string> missing_inputs() const override { return {missing_.begin(), missing_.end()}; }
 
  private:
+  std::shared_ptr<const learning::Model> model_ptr_;
   const learning::Model& model_;
   double tolerance_;
   std::deque<physics::FlightMeasurement> window_;
@@ -111,13 +113,14 @@ class NettoDetector final : public Detector {
 class EkfDetector final : public Detector {
  public:
   EkfDetector(const SinkPolar& polar, EkfOptions options)
-      : kinematics_(polar), options_(options), trigger_(options.tau_s), speed_(options.tau_s) {}
+      : kinematics_(polar), options_(options), trigger_(options.tau_s), speed_(options.tau_s), climb_(options.climb_tau_s) {}
 
   std::optional<Call> observe(const Observation& o) override {
     const auto m = kinematics_.update(o);
     if (!m) {
       trigger_.reset();
       speed_.reset();
+      climb_.reset();
       filter_.reset();
       return std::nullopt;
     }
@@ -125,10 +128,17 @@ class EkfDetector final : public Detector {
     c.netto_m_s = trigger_.update(m->netto_m_s, m->dt_s);
     c.output = netto_output(c.netto_m_s);
     airspeed_m_s_ = speed_.update(o.m.airspeed_m_s, m->dt_s);
+    const double climb_m_s = climb_.update(m->te_climb_m_s, m->dt_s);
+    density_ratio_ = m->density_ratio;
     if (filter_) {
-      filter_->step(m->dt_s, o.x_m, o.y_m, m->netto_m_s);
+      const bool wind = measured(o.wind_east_m_s) && measured(o.wind_north_m_s);
+      filter_->step(m->dt_s, o.x_m, o.y_m, m->netto_m_s, wind ? o.wind_east_m_s * m->dt_s : 0.0,
+                    wind ? o.wind_north_m_s * m->dt_s : 0.0);
+      filter_->clamp_radius(options_.min_radius_m);
       thermalling_s_ += m->dt_s;
-      if (!healthy() || (thermalling_s_ >= options_.min_thermalling_s && expected_climb_m_s() < 0.0)) {
+      const bool weak = expected_climb_m_s() < options_.mccready_m_s;
+      const bool lost = climb_m_s < 0.0 || o.z_m < start_z_m_;
+      if (!healthy() || (thermalling_s_ >= options_.min_thermalling_s && (weak || lost))) {
         filter_.reset();
         armed_ = false;  // re-armed when the low-passed netto falls below the trigger
       }
@@ -148,8 +158,8 @@ class EkfDetector final : public Detector {
   }
 
   std::string id() const override {
-    return fmt::format("ekf(trigger {} m/s, q {} {}, r {} m/s)", options_.trigger_m_s, options_.q_strength,
-                       options_.q_other, options_.r_m_s);
+    return fmt::format("ekf(trigger {} m/s, McCready {} m/s, q {} {}, r {} m/s)", options_.trigger_m_s,
+                       options_.mccready_m_s, options_.q_strength_sd, options_.q_other_sd, options_.r_m_s);
   }
 
  private:
@@ -161,10 +171,11 @@ class EkfDetector final : public Detector {
         Eigen::Vector4d(options_.initial_strength_var, options_.initial_radius_var, options_.initial_position_var,
                         options_.initial_position_var)
             .asDiagonal();
-    const ThermalEkf::Matrix q =
-        Eigen::Vector4d(options_.q_strength, options_.q_other, options_.q_other, options_.q_other).asDiagonal();
+    const double q1 = options_.q_strength_sd * options_.q_strength_sd, q2 = options_.q_other_sd * options_.q_other_sd;
+    const ThermalEkf::Matrix q = Eigen::Vector4d(q1, q2, q2, q2).asDiagonal();
     filter_.emplace(x0, p0, q, options_.r_m_s * options_.r_m_s);
     thermalling_s_ = 0.0;
+    start_z_m_ = o.z_m;
   }
 
   /// What circling at the controller's bank would climb in the estimated thermal: its
@@ -175,7 +186,7 @@ class EkfDetector final : public Detector {
     const double v = airspeed_m_s_;
     const double radius_m = v * v / (kGravity_m_s2 * std::tan(options_.circling_bank_rad));
     const double lift = x(0) * std::exp(-(radius_m * radius_m) / (x(1) * x(1)));
-    return lift - kinematics_.polar().sink_m_s(v, options_.circling_bank_rad, 1.0);
+    return lift - kinematics_.polar().sink_m_s(v, options_.circling_bank_rad, density_ratio_);
   }
 
   bool healthy() const {
@@ -187,7 +198,10 @@ class EkfDetector final : public Detector {
   EkfOptions options_;
   LowPass trigger_;
   LowPass speed_;
+  LowPass climb_;
   double airspeed_m_s_ = 0.0;
+  double density_ratio_ = 1.0;
+  double start_z_m_ = 0.0;
   std::optional<ThermalEkf> filter_;
   double thermalling_s_ = 0.0;
   bool armed_ = true;
@@ -210,6 +224,12 @@ class LocatorDetector final : public Detector {
     c.verdict = by_threshold(c.netto_m_s, options_.netto.threshold_m_s);
     c.output = netto_output(c.netto_m_s);
     while (!points_.empty() && o.t_s - points_.front().t_s > options_.window_s) points_.pop_front();
+    if (measured(o.wind_east_m_s) && measured(o.wind_north_m_s)) {
+      for (auto& p : points_) {  // where the air each climbed in has drifted to by now
+        p.x_m += o.wind_east_m_s * m->dt_s;
+        p.y_m += o.wind_north_m_s * m->dt_s;
+      }
+    }
     if (!m->circling) return c;
     points_.push_back({o.t_s, o.x_m, o.y_m, m->netto_m_s});
     double sw = 0.0, sx = 0.0, sy = 0.0, sl = 0.0;
@@ -272,7 +292,9 @@ Eigen::RowVector4d ThermalEkf::jacobian(double x_m, double y_m) const {
   return j;
 }
 
-double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s) {
+double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s, double drift_east_m, double drift_north_m) {
+  x_(2) += drift_east_m;
+  x_(3) += drift_north_m;
   p_ += q_ * dt_s;
   const Eigen::RowVector4d h = jacobian(x_m, y_m);
   const double s = (h * p_ * h.transpose())(0, 0) + r_;
@@ -285,9 +307,9 @@ double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s) {
 }
 
 Method method_from_name(const std::string& name) {
-  for (Method m : all_methods())
+  for (Method m : {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator, Method::kMlp})
     if (method_name(m) == name) return m;
-  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator", name));
+  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator, mlp", name));
 }
 
 std::string method_name(Method m) {
@@ -296,6 +318,7 @@ std::string method_name(Method m) {
     case Method::kNetto: return "netto";
     case Method::kEkf: return "ekf";
     case Method::kLocator: return "locator";
+    case Method::kMlp: return "mlp";
   }
   return "?";
 }
@@ -303,16 +326,21 @@ std::string method_name(Method m) {
 std::vector<Method> all_methods() { return {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator}; }
 
 std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar* polar_or_null) {
-  if (options.method != Method::kNeuron && !polar_or_null)
+  if (options.method != Method::kNeuron && options.method != Method::kMlp && !polar_or_null)
     throw InputError(fmt::format("the {} detector needs the aircraft's sink polar", method_name(options.method)));
-  const SinkPolar& polar = *polar_or_null;
   switch (options.method) {
     case Method::kNeuron:
       if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");
-      return std::make_unique<NeuronDetector>(*options.model, options.certainty_tolerance);
-    case Method::kNetto: return std::make_unique<NettoDetector>(polar, options.netto);
-    case Method::kEkf: return std::make_unique<EkfDetector>(polar, options.ekf);
-    case Method::kLocator: return std::make_unique<LocatorDetector>(polar, options.locator);
+      return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
+                                              options.certainty_tolerance);
+    case Method::kMlp:
+      if (!options.model || !options.model->classifier.mlp)
+        throw InputError("the mlp detector needs a checkpoint with a hidden layer (a sweep with network { hidden_units: N })");
+      return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
+                                              options.certainty_tolerance);
+    case Method::kNetto: return std::make_unique<NettoDetector>(*polar_or_null, options.netto);
+    case Method::kEkf: return std::make_unique<EkfDetector>(*polar_or_null, options.ekf);
+    case Method::kLocator: return std::make_unique<LocatorDetector>(*polar_or_null, options.locator);
   }
   throw InputError("unknown detector method");
 }

@@ -10,6 +10,7 @@
 /// Pure: no clock, no I/O; one instance per aircraft, observations in time order.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -56,10 +57,12 @@ class Detector {
   virtual std::vector<std::string> missing_inputs() const { return {}; }
 };
 
-enum class Method { kNeuron, kNetto, kEkf, kLocator };
-/// "neuron", "netto", "ekf", "locator"; throws InputError naming the allowed ones.
+enum class Method { kNeuron, kNetto, kEkf, kLocator, kMlp };
+/// "neuron", "netto", "ekf", "locator", "mlp"; throws InputError naming the allowed ones.
+/// "neuron" runs whatever network its checkpoint holds; "mlp" insists on a hidden layer.
 Method method_from_name(const std::string& name);
 std::string method_name(Method m);
+/// The four that need no special checkpoint: neuron, netto, ekf, locator.
 std::vector<Method> all_methods();
 
 struct NettoOptions {
@@ -69,11 +72,19 @@ struct NettoOptions {
 
 struct EkfOptions {
   // ArduPilot AP_Soaring defaults (SOAR_Q1, SOAR_Q2, SOAR_R, SOAR_VSPEED and the
-  // controller's initial state and covariance); process noise here per second of flight.
-  double q_strength = 0.001;
-  double q_other = 0.03;
+  // controller's initial state and covariance). Q1 and Q2 are standard deviations that
+  // AP_Soaring squares and adds once per filter update; here they are squared and added
+  // per second of flight, so that logs with fixes seconds apart get the same noise rate.
+  double q_strength_sd = 0.001;
+  double q_other_sd = 0.03;
   double r_m_s = 0.45;                 ///< netto measurement noise (standard deviation)
   double trigger_m_s = 0.7;            ///< low-passed netto above which thermalling starts
+  // After min_thermalling_s, thermalling ends (as AP_Soaring's LoiterStatus does) when the
+  // climb expected on the circle falls below the McCready setting (THERMAL_WEAK), or the
+  // aircraft's low-passed climb is negative or it is below where it started (ALT_LOST).
+  double mccready_m_s = 0.0;           ///< AP_Soaring: a polynomial in altitude; here a constant
+  double climb_tau_s = 10.0;           ///< low pass on the aircraft's total-energy climb
+  double min_radius_m = 40.0;          ///< the radius estimate is kept at least this (AP_Soaring)
   double initial_strength_m_s = 2.0;
   double initial_radius_m = 80.0;
   double initial_strength_var = 0.0049;
@@ -118,9 +129,12 @@ class ThermalEkf {
   using Matrix = Eigen::Matrix4d;
   ThermalEkf(Vector x0, Matrix p0, Matrix q_per_s, double r_var) : x_(x0), p_(p0), q_(q_per_s), r_(r_var) {}
 
-  /// Random-walk prediction over dt_s, then the update with netto `z_m_s` measured at
-  /// (x_m, y_m). Returns the innovation.
-  double step(double dt_s, double x_m, double y_m, double z_m_s);
+  /// Random-walk prediction over dt_s (the centre moved by the drift, metres east and
+  /// north), then the update with netto `z_m_s` measured at (x_m, y_m). Returns the
+  /// innovation.
+  double step(double dt_s, double x_m, double y_m, double z_m_s, double drift_east_m = 0.0, double drift_north_m = 0.0);
+  /// Keeps the radius estimate at least `r_m`.
+  void clamp_radius(double r_m) { x_(1) = std::max(x_(1), r_m); }
   /// The measurement model and its Jacobian at the current state.
   double expected(double x_m, double y_m) const;
   Eigen::RowVector4d jacobian(double x_m, double y_m) const;

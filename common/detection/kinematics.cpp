@@ -18,6 +18,8 @@ double wrap_pi(double a) {
 std::optional<Motion> Kinematics::update(const Observation& o) {
   if (!measured(o.m.airspeed_m_s) || !(o.m.airspeed_m_s > 0.0) || !measured(o.m.vertical_speed_m_s))
     throw InputError(fmt::format("observation at t = {} s: airspeed and vertical speed must be measured", o.t_s));
+  if (!std::isfinite(o.x_m) || !std::isfinite(o.y_m) || !std::isfinite(o.z_m) || !std::isfinite(o.t_s))
+    throw InputError(fmt::format("observation at t = {} s: time and position must be finite", o.t_s));
   if (last_ && (o.t_s <= last_->t_s || o.t_s - last_->t_s > options_.max_gap_s)) last_.reset();
   if (!last_) {
     last_ = o;
@@ -46,6 +48,7 @@ std::optional<Motion> Kinematics::update(const Observation& o) {
   if (!o.te_compensated) m.te_climb_m_s += (v * v - last_->m.airspeed_m_s * last_->m.airspeed_m_s) / (2.0 * kGravity_m_s2 * m.dt_s);
   const double sigma = physics::IsaAtmosphere::density_kg_m3(std::clamp(o.z_m, 0.0, physics::IsaAtmosphere::kMaxAltitude_m)) /
                        physics::IsaAtmosphere::kSeaLevelDensity_kg_m3;
+  m.density_ratio = sigma;
   m.polar_sink_m_s = polar_.sink_m_s(v, m.bank_rad, sigma);
   m.netto_m_s = m.te_climb_m_s + m.polar_sink_m_s;
   last_track_rad_ = m.track_rad;

@@ -18,6 +18,7 @@ struct Motion {
   double bank_rad = 0.0;           ///< of a coordinated turn at that rate: atan(V omega / g)
   double te_climb_m_s = 0.0;       ///< total-energy climb of the aircraft
   double polar_sink_m_s = 0.0;     ///< the polar's sink at this airspeed, bank and height
+  double density_ratio = 1.0;      ///< rho / rho0 at this height (ISA)
   double netto_m_s = 0.0;          ///< te_climb + polar_sink: the air's vertical speed
   bool circling = false;           ///< |bank| above the circling threshold
 };
@@ -34,7 +35,7 @@ class Kinematics {
   explicit Kinematics(SinkPolar polar, KinematicsOptions options = {}) : polar_(polar), options_(options) {}
 
   /// nullopt for the first observation after a (re)start: a rate needs two. Throws
-  /// InputError if the observation lacks airspeed or vertical speed.
+  /// InputError if the observation lacks airspeed, vertical speed or a finite position.
   std::optional<Motion> update(const Observation& o);
   void reset() { last_.reset(); }
   const SinkPolar& polar() const { return polar_; }

@@ -25,6 +25,10 @@ struct Observation {
   /// Track over ground, clockwise from north, when the recorder gives it; NaN = derive it
   /// from successive positions.
   double track_rad = kNotMeasured;
+  /// The wind where it is known (a simulation, or an autopilot's estimate); thermals drift
+  /// with it, and the EKF and the locator move their centres along. NaN = unknown: no drift.
+  double wind_east_m_s = kNotMeasured;
+  double wind_north_m_s = kNotMeasured;
 };
 
 inline bool measured(double v) { return std::isfinite(v); }

@@ -127,8 +127,10 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
         const double gust = f.gusts.next();
         physics::GlideState s;
         if (out.closed_loop) {
-          s = p.circling ? physics::steady_turn(spec.aircraft, options.alpha_rad, bank, {w_thermal + gust, 0.0}, z)
-                         : physics::steady_glide(spec.aircraft, options.alpha_rad, {w_thermal + gust, 0.0}, z);
+          const double tail_m_s =
+              live.wind_east_m_s() * std::sin(p.heading_rad) + live.wind_north_m_s() * std::cos(p.heading_rad);
+          s = p.circling ? physics::steady_turn(spec.aircraft, options.alpha_rad, bank, {w_thermal + gust, tail_m_s}, z)
+                         : physics::steady_glide(spec.aircraft, options.alpha_rad, {w_thermal + gust, tail_m_s}, z);
         } else {
           s = route.step(dt, {w_thermal + gust, live.wind_east_m_s(), live.wind_north_m_s()});
         }
@@ -139,6 +141,8 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
         obs.z_m = z;
         obs.m = sensors.measure(s, f.sensor_rng);
         obs.te_compensated = true;  // quasi-steady: the airspeed does not change
+        obs.wind_east_m_s = live.wind_east_m_s();  // known here, as an autopilot estimates it
+        obs.wind_north_m_s = live.wind_north_m_s();
         const auto call = f.detector->observe(obs);
         truth.push_back({t, w_thermal});
         if (call) calls.push_back({t, call->verdict});
@@ -199,9 +203,9 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
         if (p.circling) {
           circling_time_s += dt;
           p.circling_s += dt;
-          if (call && call->thermal) {  // steer the circle onto the estimate, at most at airspeed
+          if (call && call->thermal) {  // steer the circle onto the estimate, at most at half the airspeed
             const double dx = call->thermal->x_m - p.cx_m, dy = call->thermal->y_m - p.cy_m;
-            const double d = std::hypot(dx, dy), step = std::min(d, s.horizontal_airspeed_m_s * dt);
+            const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
             if (d > 0) {
               p.cx_m += dx / d * step;
               p.cy_m += dy / d * step;

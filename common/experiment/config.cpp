@@ -214,6 +214,7 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   spec.features.window = static_cast<unsigned>(ft.number("window", 1, 1024, "samples"));
 
   top.nested("network").number("init_weight_range", 0, 10, "", std::nullopt, true);
+  top.nested("network").number("hidden_units", 0, 256, "units", 0.0);
 
   // Training.
   Checker tr = top.nested("training");

@@ -210,8 +210,35 @@ void train_block(const ExperimentSpec& spec, Block& b, learning::Isa isa) {
 
 }  // namespace
 
+namespace {
+
+/// A run of the network with a hidden layer: trained alone (the lock-step kernels are for
+/// the single neuron), on the same standardised data, targets, initial-weight stream and
+/// sample order as a lock-step run.
+learning::Classifier train_mlp_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& teacher_m_s,
+                                   const std::vector<physics::FlightMeasurement>& flown) {
+  const std::size_t samples = spec.proto.training().dataset_size();
+  if (teacher_m_s.size() != samples) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
+  learning::Classifier c;
+  c.spec = spec.features;
+  Eigen::MatrixXd x = input_matrix(spec.features, flown, samples);
+  c.scaling = learning::Standardiser::fit(x);
+  c.scaling.apply_in_place(x);
+  std::vector<double> targets(samples);
+  for (std::size_t s = 0; s < samples; ++s) targets[s] = learning::target_for(teacher_m_s[s]);
+  learning::TanhMlp mlp(x.rows(), static_cast<Eigen::Index>(spec.proto.network().hidden_units()));
+  Rng weights_rng(run_stream_seed(spec, key, "weights"));
+  mlp.randomise(weights_rng, spec.proto.network().init_weight_range());
+  mlp.train(x, targets, shared_order(spec), spec.proto.training().learning_rate());
+  c.mlp = std::move(mlp);
+  return c;
+}
+
+}  // namespace
+
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
                                const std::vector<physics::FlightMeasurement>& flown) {
+  if (spec.proto.network().hidden_units() > 0) return train_mlp_run(spec, key, air_w_m_s, flown);
   Block& b = build_block(spec, {RunData{key, &air_w_m_s, &flown, nullptr}}, false);
   train_block(spec, b, learning::default_isa());
   learning::Classifier c;
@@ -228,16 +255,29 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
   Eigen::MatrixXd x = input_matrix(classifier.spec, control_flown, samples);
   classifier.scaling.apply_in_place(x);
   std::vector<double> y(static_cast<std::size_t>(x.cols()));
-  for (Eigen::Index i = 0; i < x.cols(); ++i) y[static_cast<std::size_t>(i)] = classifier.neuron.output(x.col(i));
+  for (Eigen::Index i = 0; i < x.cols(); ++i) y[static_cast<std::size_t>(i)] = classifier.output_scaled(x.col(i));
   return y;
 }
 
 std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs,
                                                     const LaneOptions& options) {
-  const learning::Isa isa = options.isa ? *options.isa : learning::default_isa();
-  const std::size_t per_block = std::max(1u, options.lanes);
   std::vector<std::vector<double>> out;
   out.reserve(runs.size());
+  if (spec.proto.network().hidden_units() > 0) {  // run by run
+    for (const auto& r : runs) {
+      if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size())
+        throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
+      const auto c = train_mlp_run(spec, r.key, *r.teacher_m_s, *r.flown);
+      Eigen::MatrixXd x = *r.control_inputs;
+      c.scaling.apply_in_place(x);
+      std::vector<double> outputs(static_cast<std::size_t>(x.cols()));
+      for (Eigen::Index i = 0; i < x.cols(); ++i) outputs[static_cast<std::size_t>(i)] = c.output_scaled(x.col(i));
+      out.push_back(std::move(outputs));
+    }
+    return out;
+  }
+  const learning::Isa isa = options.isa ? *options.isa : learning::default_isa();
+  const std::size_t per_block = std::max(1u, options.lanes);
   std::vector<double> y;
   for (std::size_t from = 0; from < runs.size(); from += per_block) {
     const std::vector<RunData> group(runs.begin() + static_cast<long>(from),

@@ -1,5 +1,6 @@
 #include "flightlog/igc.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
@@ -113,9 +114,20 @@ Fix parse_fix(const Flight& f, const std::string& s, const LineReader& r) {
   x.valid_3d = validity == 'A';
   x.pressure_altitude_m = static_cast<double>(r.signed_field(26, 30, "pressure altitude"));
   x.gnss_altitude_m = static_cast<double>(r.signed_field(31, 35, "GNSS altitude"));
+  // The extensions decoded here must be numbers; others (three-letter codes this reader
+  // does not use, some space-padded) are kept only where they are numbers.
+  static const char* const kDecoded[] = {"TAS", "GSP", "TRT", "VAT"};
   for (const auto& e : f.extensions) {
     if (s.size() < e.last) continue;  // recorders may omit trailing extensions
-    x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
+    const bool decoded = std::find(std::begin(kDecoded), std::end(kDecoded), e.code) != std::end(kDecoded);
+    if (decoded) {
+      x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
+    } else {
+      try {
+        x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
+      } catch (const InputError&) {
+      }
+    }
   }
   x.utc_us = (days_from_civil(f.year, f.month, f.day) * 86400LL + hh * 3600 + mm * 60 + ss) * 1000000LL;
   return x;
@@ -153,10 +165,10 @@ Flight parse_igc(const std::string& text, const std::string& name) {
     if (s.rfind("HFDTE", 0) == 0) {
       parse_date(f, s, r);
       have_date = true;
-    } else if (s.rfind("HFGTY", 0) == 0) {
+    } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "GTY") == 0) {  // HFGTY, HPGTY, HOGTY
       const auto colon = s.find(':');
       f.glider_type = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
-    } else if (s.rfind("HFCID", 0) == 0) {
+    } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "CID") == 0) {
       const auto colon = s.find(':');
       f.competition_id = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
     } else if (s[0] == 'I') {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <optional>
 
+#include <fmt/format.h>
+
 #include "detection/kinematics.h"
 
 namespace updraft::flightlog {
@@ -17,9 +19,18 @@ Track track_of(const Flight& flight) {
   const auto& first = flight.fixes.front();
   const double lat0 = deg_to_rad(first.latitude_deg), lon0 = deg_to_rad(first.longitude_deg);
   bool no_tas = false, no_vat = false, no_gsp = false;
+  std::size_t repeated = 0, invalid = 0;
   std::optional<detection::Observation> prev;
   for (std::size_t i = 0; i < flight.fixes.size(); ++i) {
     const auto& f = flight.fixes[i];
+    if (!f.valid_3d) {  // 'V': no valid GNSS fix
+      ++invalid;
+      continue;
+    }
+    if (!t.utc_us.empty() && f.utc_us <= t.utc_us.back()) {  // a repeated or out-of-order B record
+      ++repeated;
+      continue;
+    }
     detection::Observation o;
     o.t_s = static_cast<double>(f.utc_us - first.utc_us) * 1e-6;
     o.x_m = kEarthRadius_m * std::cos(lat0) * (deg_to_rad(f.longitude_deg) - lon0);
@@ -39,7 +50,13 @@ Track track_of(const Flight& flight) {
     }
     prev = o;  // the raw position, for the rates of the next fix
     double tas = true_airspeed_m_s(flight, f);
-    if (!std::isfinite(tas)) { tas = gs; no_tas = true; }
+    if (!std::isfinite(tas)) {
+      // Ground speed stands in for airspeed, but its changes are the wind's as much as the
+      // aircraft's: no total-energy correction from it.
+      tas = gs;
+      no_tas = true;
+      o.te_compensated = true;
+    }
     o.m.airspeed_m_s = tas;
     o.m.ground_speed_m_s = gs;
     o.m.vertical_speed_m_s = vz;
@@ -52,7 +69,11 @@ Track track_of(const Flight& flight) {
     t.observations.push_back(o);
     t.utc_us.push_back(f.utc_us);
   }
-  if (no_tas) t.notes.push_back("no true airspeed (TAS): ground speed stands in for it (no wind correction)");
+  if (invalid) t.notes.push_back(fmt::format("{} fixes without a valid GNSS position (validity V) left out", invalid));
+  if (repeated) t.notes.push_back(fmt::format("{} fixes repeating or going back in time left out", repeated));
+  if (no_tas)
+    t.notes.push_back("no true airspeed (TAS): ground speed stands in for it (no wind correction, no total-energy "
+                      "correction from its changes)");
   if (no_vat) t.notes.push_back("no total-energy variometer (VAT): the climb from altitude differences stands in");
   if (no_gsp) t.notes.push_back("no ground speed (GSP): from successive positions");
   t.notes.push_back("no angle of attack, L/D or glide angle: detectors that use them run without (neuron: set to their training mean)");

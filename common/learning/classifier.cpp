@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <tuple>
 #include <fstream>
 
 #include "model.pb.h"
@@ -17,7 +18,8 @@ static_assert(static_cast<int>(Feature::kFlightPathAngle) == config::FLIGHT_PATH
 
 model::Checkpoint to_proto(const Model& m) {
   model::Checkpoint c;
-  c.set_format_version(kCheckpointFormatVersion);
+  const auto& mlp = m.classifier.mlp;
+  c.set_format_version(mlp ? kCheckpointFormatVersionMlp : kCheckpointFormatVersion);
   c.set_model_id(m.model_id);
   for (Feature f : m.classifier.spec.features) c.add_feature(static_cast<config::Feature>(f));
   c.set_window(m.classifier.spec.window);
@@ -26,9 +28,18 @@ model::Checkpoint to_proto(const Model& m) {
     c.add_input_mean(s.mean(i));
     c.add_input_scale(s.scale(i));
   }
-  const auto& w = m.classifier.neuron.weights();
-  for (Eigen::Index i = 0; i < w.size(); ++i) c.add_weight(w(i));
-  c.set_bias(m.classifier.neuron.bias());
+  if (mlp) {
+    c.set_hidden_units(static_cast<std::uint32_t>(mlp->hidden()));
+    for (Eigen::Index r = 0; r < mlp->hidden(); ++r)
+      for (Eigen::Index i = 0; i < mlp->inputs(); ++i) c.add_hidden_weight(mlp->hidden_weights()(r, i));
+    for (Eigen::Index r = 0; r < mlp->hidden(); ++r) c.add_hidden_bias(mlp->hidden_bias()(r));
+    for (Eigen::Index r = 0; r < mlp->hidden(); ++r) c.add_weight(mlp->output_weights()(r));
+    c.set_bias(mlp->output_bias());
+  } else {
+    const auto& w = m.classifier.neuron.weights();
+    for (Eigen::Index i = 0; i < w.size(); ++i) c.add_weight(w(i));
+    c.set_bias(m.classifier.neuron.bias());
+  }
   auto* p = c.mutable_provenance();
   p->set_experiment_name(m.provenance.experiment_name);
   p->set_sweep_seed(m.provenance.sweep_seed);
@@ -62,10 +73,15 @@ Model load_checkpoint(const std::string& path) {
   if (!in) throw InputError(fmt::format("{}: cannot open model checkpoint", path));
   model::Checkpoint c;
   if (!c.ParseFromIstream(&in)) throw InputError(fmt::format("{}: not a model checkpoint (Protobuf parse failed)", path));
-  if (c.format_version() != kCheckpointFormatVersion) {
-    throw InputError(fmt::format("{}: format_version {} is not supported (this build reads {})", path,
-                                 c.format_version(), kCheckpointFormatVersion));
+  if (c.format_version() != kCheckpointFormatVersion && c.format_version() != kCheckpointFormatVersionMlp) {
+    throw InputError(fmt::format("{}: format_version {} is not supported (this build reads {} and {})", path,
+                                 c.format_version(), kCheckpointFormatVersion, kCheckpointFormatVersionMlp));
   }
+  const bool with_hidden = c.format_version() == kCheckpointFormatVersionMlp;
+  if (with_hidden != (c.hidden_units() > 0))
+    throw InputError(fmt::format("{}: field hidden_units is {} in a format_version {} checkpoint (version 2 needs > 0, "
+                                 "version 1 none)", path, c.hidden_units(), c.format_version()));
+  if (c.hidden_units() > 4096) throw InputError(fmt::format("{}: field hidden_units {} is over 4096", path, c.hidden_units()));
   Model m;
   m.model_id = c.model_id();
   if (c.feature_size() == 0) throw InputError(fmt::format("{}: field feature is empty", path));
@@ -78,10 +94,13 @@ Model load_checkpoint(const std::string& path) {
   if (c.window() < 1) throw InputError(fmt::format("{}: field window must be >= 1", path));
   m.classifier.spec.window = c.window();
   const auto n = static_cast<int>(m.classifier.spec.input_count());
-  for (auto [name, size] : {std::pair{"input_mean", c.input_mean_size()}, std::pair{"input_scale", c.input_scale_size()},
-                            std::pair{"weight", c.weight_size()}}) {
-    if (size != n) {
-      throw InputError(fmt::format("{}: field {} has {} values, the feature spec needs {}", path, name, size, n));
+  const int h = static_cast<int>(c.hidden_units());
+  for (auto [name, size, need] :
+       {std::tuple{"input_mean", c.input_mean_size(), n}, std::tuple{"input_scale", c.input_scale_size(), n},
+        std::tuple{"weight", c.weight_size(), with_hidden ? h : n}, std::tuple{"hidden_weight", c.hidden_weight_size(), h * n},
+        std::tuple{"hidden_bias", c.hidden_bias_size(), h}}) {
+    if (size != need) {
+      throw InputError(fmt::format("{}: field {} has {} values, the network needs {}", path, name, size, need));
     }
   }
   auto check_finite = [&](const char* name, double v, int i) {
@@ -90,18 +109,34 @@ Model load_checkpoint(const std::string& path) {
   auto& cl = m.classifier;
   cl.scaling.mean.resize(n);
   cl.scaling.scale.resize(n);
-  Eigen::VectorXd w(n);
+  Eigen::VectorXd w(with_hidden ? h : n);
+  for (int i = 0; i < w.size(); ++i) {
+    check_finite("weight", c.weight(i), i);
+    w(i) = c.weight(i);
+  }
   for (int i = 0; i < n; ++i) {
     check_finite("input_mean", c.input_mean(i), i);
     check_finite("input_scale", c.input_scale(i), i);
-    check_finite("weight", c.weight(i), i);
     if (!(c.input_scale(i) > 0.0)) throw InputError(fmt::format("{}: field input_scale[{}] must be > 0", path, i));
     cl.scaling.mean(i) = c.input_mean(i);
     cl.scaling.scale(i) = c.input_scale(i);
-    w(i) = c.weight(i);
   }
   check_finite("bias", c.bias(), 0);
-  cl.neuron = TanhNeuron(std::move(w), c.bias());
+  if (with_hidden) {
+    Eigen::MatrixXd w1(h, n);
+    Eigen::VectorXd b1(h);
+    for (int r = 0; r < h; ++r) {
+      for (int i = 0; i < n; ++i) {
+        check_finite("hidden_weight", c.hidden_weight(r * n + i), r * n + i);
+        w1(r, i) = c.hidden_weight(r * n + i);
+      }
+      check_finite("hidden_bias", c.hidden_bias(r), r);
+      b1(r) = c.hidden_bias(r);
+    }
+    cl.mlp = TanhMlp(std::move(w1), std::move(b1), std::move(w), c.bias());
+  } else {
+    cl.neuron = TanhNeuron(std::move(w), c.bias());
+  }
   const auto& p = c.provenance();
   m.provenance = {p.experiment_name(), p.sweep_seed(), p.alpha_deg(), p.run_index(), p.selection()};
   if (content_id(c) != m.model_id) {

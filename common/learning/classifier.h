@@ -6,6 +6,9 @@
 #include <string>
 
 #include "learning/features.h"
+#include <optional>
+
+#include "learning/mlp.h"
 #include "learning/neuron.h"
 
 namespace updraft::learning {
@@ -13,10 +16,15 @@ namespace updraft::learning {
 struct Classifier {
   FeatureSpec spec;
   Standardiser scaling;
-  TanhNeuron neuron;
+  TanhNeuron neuron;           ///< the paper's network, unless
+  std::optional<TanhMlp> mlp;  ///< a hidden layer was trained (then neuron is unused)
 
   /// Network output in (-1, 1) for one raw (unscaled) input vector.
-  double output(const Eigen::VectorXd& raw_inputs) const { return neuron.output(scaling.apply(raw_inputs)); }
+  double output(const Eigen::VectorXd& raw_inputs) const { return output_scaled(scaling.apply(raw_inputs)); }
+  /// The same for standardised inputs.
+  double output_scaled(const Eigen::Ref<const Eigen::VectorXd>& x) const {
+    return mlp ? mlp->output(x) : neuron.output(x);
+  }
 };
 
 struct Provenance {
@@ -33,7 +41,11 @@ struct Model {
   Provenance provenance;
 };
 
+/// Version 1: the single neuron (weight, bias). Version 2: a hidden layer (hidden_units,
+/// hidden_weight, hidden_bias; weight and bias are then the output unit's). A neuron is
+/// still written as version 1, so its checkpoint's bytes do not change.
 constexpr std::uint32_t kCheckpointFormatVersion = 1;
+constexpr std::uint32_t kCheckpointFormatVersionMlp = 2;
 
 /// Fills model_id from the classifier's content and writes the checkpoint to `path`.
 void save_checkpoint(Model& model, const std::string& path);

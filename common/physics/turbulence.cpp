@@ -1,5 +1,6 @@
 #include "physics/turbulence.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -12,27 +13,29 @@ DrydenVertical::DrydenVertical(double sigma_m_s, double length_m, double airspee
   const double tau_s = length_m / airspeed_m_s;
   a_ = std::exp(-dt_s / tau_s);
   b_ = std::sqrt(3.0) * tau_s / dt_s;
-  // Stationary variance of y = x2 + b (x2 - x2_prev)-like output, found by iterating the
-  // covariance of the linear system [x1, x2] driven by unit white noise (exact for the
-  // discretised filter; converges geometrically since a < 1).
-  // State: x1' = a x1 + (1 - a) u;  x2' = a x2 + (1 - a) x1';  y = x2 + b (x1' - x2') (1 - a)
-  double p11 = 0, p12 = 0, p22 = 0;
+  // Stationary covariance of the two lags driven by unit white noise u, in closed form:
+  // x1' = a x1 + c u;  x2' = a x2 + c x1' = a x2 + c a x1 + c^2 u  (c = 1 - a), so
+  // p11 (1 - a^2) = c^2;  p12 (1 - a^2) = c a^2 p11 + c^3;
+  // p22 (1 - a^2) = (c a)^2 p11 + 2 c a^2 p12 + c^4.
   const double c = 1.0 - a_;
-  for (int i = 0; i < 200000; ++i) {
-    // x1' = a x1 + c u ; x2' = a x2 + c (a x1 + c u) = a x2 + c a x1 + c^2 u
-    const double n11 = a_ * a_ * p11 + c * c;
-    const double n12 = a_ * (c * a_) * p11 + a_ * a_ * p12 + c * c * c;
-    const double n22 = (c * a_) * (c * a_) * p11 + 2.0 * (c * a_) * a_ * p12 + a_ * a_ * p22 + c * c * c * c;
-    const bool done = std::abs(n11 - p11) < 1e-15 && std::abs(n22 - p22) < 1e-15 && std::abs(n12 - p12) < 1e-15;
-    p11 = n11;
-    p12 = n12;
-    p22 = n22;
-    if (done) break;
-  }
+  const double d = 1.0 - a_ * a_;
+  const double p11 = c * c / d;
+  const double p12 = (c * a_ * a_ * p11 + c * c * c) / d;
+  const double p22 = ((c * a_) * (c * a_) * p11 + 2.0 * c * a_ * a_ * p12 + c * c * c * c) / d;
   // y = x2 + k (x1 - x2) with k = b c: the numerator's lead, the difference of the lags.
   const double k = b_ * c;
   const double var_y = (1 - k) * (1 - k) * p22 + 2.0 * k * (1 - k) * p12 + k * k * p11;
   gain_ = var_y > 0.0 ? sigma_m_s_ / std::sqrt(var_y) : 0.0;
+  // Start from the stationary distribution, not from rest (else the first L/V or two
+  // would be calmer than sigma).
+  if (sigma_m_s_ > 0.0) {
+    const double l11 = std::sqrt(p11);
+    const double l21 = p12 / l11;
+    const double l22 = std::sqrt(std::max(0.0, p22 - l21 * l21));
+    const double z1 = rng_.normal(), z2 = rng_.normal();
+    x1_ = l11 * z1;
+    x2_ = l21 * z1 + l22 * z2;
+  }
 }
 
 double DrydenVertical::next() {

@@ -36,7 +36,7 @@ std::optional<dds::TopicNaming> naming_for(const DetectorOptions& o) {
 
 /// The neuron needs no polar; the others take --polar or the experiment's aircraft's.
 std::optional<detection::SinkPolar> polar_of(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
-  if (o.polar.empty() && o.method == "neuron") return std::nullopt;
+  if (o.polar.empty() && (o.method == "neuron" || o.method == "mlp")) return std::nullopt;
   if (o.polar.empty()) return detection::SinkPolar::from_aircraft(spec.aircraft);
   std::array<detection::PolarPoint, 3> p;
   double v[6];
@@ -183,9 +183,9 @@ int main(int argc, char** argv) {
   DetectorOptions detector;
   CLI::App app{"updraft-detector: live thermal detections from flight states"};
   updraft::dds::add_service_options(app, options);
-  app.add_option("--method", detector.method, "neuron (the paper's, needs --model), netto, ekf or locator")
+  app.add_option("--method", detector.method, "neuron (the paper's network, needs --model), netto, ekf, locator, or mlp (a --model with a hidden layer)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator"}));
+      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp"}));
   app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb), for --method neuron")
       ->check(CLI::ExistingFile);
   app.add_option("--polar", detector.polar,

@@ -111,8 +111,9 @@ class Farm {
     log_.remove();
     report(Clock::now(), true);
     spdlog::info("sweep {} complete; results in {}", ctx_.spec.name(), out_dir_);
-    // Let late readers (updraft run) get the final progress sample.
-    progress_.wait_for_readers(1, 0ms);
+    // The final progress sample must reach its readers (updraft run, a web view) before this
+    // process and its writer go: a reliable writer deleted with unacknowledged samples drops them.
+    if (!progress_.wait_for_acknowledgments(2000ms)) spdlog::warn("the final progress sample was not acknowledged in 2 s");
     return coordinator_.integrity_errors() == 0 ? 0 : 3;
   }
 

@@ -26,7 +26,7 @@ int run_compare(const CompareCliOptions& options) {
   const auto spec = experiment::load_experiment(options.experiment);
   const std::string dir = options.out_dir.empty() ? "out/" + spec.name() + "-compare" : options.out_dir;
   const std::string model_path =
-      options.model.empty() ? train_model(options.experiment, fs::path(dir).parent_path().string()) : options.model;
+      options.model.empty() ? train_model(options.experiment, model_root(dir)) : options.model;
   experiment::CompareOptions o;
   o.gliders = options.gliders;
   o.detector.model = learning::load_checkpoint(model_path);

@@ -163,7 +163,7 @@ int run_flight(const FlightOptions& options) {
   std::vector<detection::Method> methods = {detection::Method::kNetto, detection::Method::kEkf,
                                             detection::Method::kLocator, detection::Method::kNeuron};
   const std::string model_path =
-      options.model.empty() ? train_default_model(fs::path(dir).parent_path().string()) : options.model;
+      options.model.empty() ? train_default_model(model_root(dir)) : options.model;
   base.model = learning::load_checkpoint(model_path);
   const auto e = flightlog::evaluate_flight(flight, polar, methods, base);
   fs::create_directories(dir);

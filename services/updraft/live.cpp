@@ -26,6 +26,11 @@ namespace updraft::cli {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
+std::string model_root(const std::string& out_dir) {
+  const auto parent = fs::path(out_dir).parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
 std::string train_default_model(const std::string& out_root) {
   return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto", out_root);
 }
@@ -59,7 +64,7 @@ int run_live(const LiveOptions& options) {
   const auto spec = experiment::load_experiment(options.experiment);
   const std::string out_dir = options.out_dir.empty() ? "out/" + spec.name() + "-live" : options.out_dir;
   const std::string model_path =
-      options.model.empty() ? train_default_model(fs::path(out_dir).parent_path().string()) : options.model;
+      options.model.empty() ? train_default_model(model_root(out_dir)) : options.model;
   const auto model = learning::load_checkpoint(model_path);
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);

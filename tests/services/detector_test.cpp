@@ -19,6 +19,7 @@
 #include <signal.h>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 #include "detections.h"
@@ -281,7 +282,14 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
     if (line.empty()) continue;
     ++estimates;
     EXPECT_THAT(line, HasSubstr("\"method\":\"ekf\""));
-    EXPECT_THAT(line, HasSubstr("\"radius_m\":"));
+    // A thermal the flight circled: within the flight's area (it spans about 70 x 35 km
+    // around its first fix), lift at its centre, and a radius no smaller than AP_Soaring's.
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_LT(std::abs(j["x_m"].get<double>()), 50000.0) << line;
+    EXPECT_LT(std::abs(j["y_m"].get<double>()), 30000.0) << line;
+    EXPECT_GT(j["strength_m_s"].get<double>(), 0.0) << line;
+    EXPECT_GE(j["radius_m"].get<double>(), 40.0) << line;
+    EXPECT_GT(j["covariance"][0].get<double>(), 0.0) << line;  // var(W)
   }
   EXPECT_EQ(estimates, 20u);
   detector.signal(SIGTERM);

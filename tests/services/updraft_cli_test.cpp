@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "experiment/config.h"
 #include "physics/glide.h"
@@ -166,6 +167,17 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
   EXPECT_THAT(md, HasSubstr(fmt::format("{} circling climbs found", climbs)));
   for (const char* m : {"| netto | ", "| ekf | ", "| locator | ", "| neuron | "}) EXPECT_THAT(md, HasSubstr(m));
   EXPECT_THAT(md, HasSubstr("alpha_rad"));  // the neuron says what the log lacks
+  // Computed scores: the netto variometer calls most of the pilot's climbs before they
+  // start, and says "rising" in only part of the flight.
+  const auto score = nlohmann::json::parse(json);
+  ASSERT_EQ(score["climbs"].size(), static_cast<std::size_t>(climbs));
+  const auto& netto = score["methods"]["netto"];
+  EXPECT_GE(netto["climbs_called"].get<int>(), climbs * 3 / 4);
+  EXPECT_GT(netto["median_lead_s"].get<double>(), 0.0);
+  EXPECT_GT(netto["rising_fraction_of_calls"].get<double>(), 0.2);
+  EXPECT_LT(netto["rising_fraction_of_calls"].get<double>(), 0.8);
+  EXPECT_GT(netto["rising_fraction_while_climbing"].get<double>(), 0.8);
+  for (const auto& c : score["climbs"]) EXPECT_GT(c["gain_m"].get<double>(), 30.0);
 
   // A bad polar is one line naming the option.
   EXPECT_EQ(run_command({kUpdraft, "flight", igc, "--polar", "80:0.7,100", "--out", out + "2", "--no-plots",
@@ -196,8 +208,19 @@ TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
     ASSERT_NE(first, std::string::npos) << m;
     EXPECT_NE(md.find(m, first + 1), std::string::npos) << m << " in both tables";
   }
-  EXPECT_THAT(json, HasSubstr("\"flights\": 2"));
-  EXPECT_THAT(json, HasSubstr("\"altitude_gain_m_per_h\""));
+  const auto j = nlohmann::json::parse(json);
+  for (const char* loop : {"open_loop", "closed_loop"})
+    for (const char* m : {"neuron", "netto", "ekf", "locator"}) {
+      EXPECT_EQ(j[loop]["methods"][m]["flights"], 2) << loop << " " << m;
+      EXPECT_GT(j[loop]["methods"][m]["hours"].get<double>(), 0.0) << loop << " " << m;
+    }
+  // Computed: gliding the course loses height; circling on the netto variometer's calls
+  // in the scenario's thermals does better, and the EKF finds centres near the true ones.
+  const double straight = j["closed_loop"]["straight_glide_gain_m_per_h"].get<double>();
+  EXPECT_LT(straight, 0.0);
+  EXPECT_GT(j["closed_loop"]["methods"]["netto"]["altitude_gain_m_per_h"].get<double>(), straight);
+  EXPECT_LT(j["closed_loop"]["methods"]["ekf"]["median_centre_error_m"].get<double>(), 100.0);
+  EXPECT_TRUE(j["open_loop"]["methods"]["netto"]["altitude_gain_m_per_h"].is_null());
   EXPECT_THAT(err, HasSubstr("training one first (8 runs of scenario-allen)"));
 }
 

@@ -86,12 +86,79 @@ TEST(ThermalEkf, OneUpdateShrinksTheMeasuredDirectionAsKalmanSays) {
   EXPECT_NEAR((f.state() - Eigen::Vector4d(2.0, 80.0, 50.0, 0.0) - k * innovation).norm(), 0.0, 1e-9);
 }
 
+TEST(ThermalEkf, PredictionAddsQTimesTheStepAndMovesTheCentreByTheDrift) {
+  // GIVEN the aircraft 2 km from the estimated centre, where the Jacobian is ~0 (no update)
+  const Eigen::Matrix4d p0 = Eigen::Vector4d(0.0049, 400, 400, 400).asDiagonal();
+  const Eigen::Matrix4d q = Eigen::Vector4d(1e-6, 9e-4, 9e-4, 9e-4).asDiagonal();
+  ThermalEkf f({2.0, 80.0, 0.0, 0.0}, p0, q, 0.45 * 0.45);
+  // WHEN 2.5 s pass with the centre drifting 7.5 m east and 2.5 m north
+  f.step(2.5, 2000.0, 0.0, 0.0, 7.5, 2.5);
+  // THEN P grew by Q dt exactly and the centre moved by the drift
+  EXPECT_NEAR((f.covariance() - (p0 + 2.5 * q)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(f.state()(2), 7.5, 1e-12);
+  EXPECT_NEAR(f.state()(3), 2.5, 1e-12);
+  EXPECT_NEAR(f.state()(0), 2.0, 1e-12);
+}
+
+TEST(EkfDetector, FollowsAThermalDriftingWithTheWind) {
+  // GIVEN a Gaussian thermal W = 2.5 m/s, R = 100 m drifting east at 3 m/s, the aircraft
+  // circling around the filter's estimate (as ArduSoar steers), the wind known
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kEkf;
+  const double v = 20.0, dt = 0.2, wind = 3.0, bank = options.ekf.circling_bank_rad;
+  const double r = v * v / (kGravity_m_s2 * std::tan(bank));
+  auto run = [&](bool tell_wind) {
+    auto d = make_detector(options, p);
+    double x = -100.0, y = 0.0, cx = 0.0, cy = 0.0, t = 0.0, err = 1e9;
+    bool circling = false;
+    for (int i = 0; i < 2500; ++i, t += dt) {
+      const double xc = 100.0 + wind * t;  // the thermal's centre now
+      Observation o;
+      o.t_s = t;
+      o.x_m = x;
+      o.y_m = y;
+      o.m.airspeed_m_s = v;
+      o.m.vertical_speed_m_s = 2.5 * std::exp(-((x - xc) * (x - xc) + y * y) / 1e4) - p.sink_m_s(v, circling ? bank : 0.0, 1.0);
+      if (tell_wind) {
+        o.wind_east_m_s = wind;
+        o.wind_north_m_s = 0.0;
+      }
+      const auto c = d->observe(o);
+      if (c && c->thermalling && *c->thermalling && !circling) {
+        circling = true;
+        cx = x;
+        cy = y - r;
+      }
+      if (c && c->thermal && circling) {
+        cx = c->thermal->x_m;
+        cy = c->thermal->y_m;
+        if (t > 300) err = std::hypot(c->thermal->x_m - xc, c->thermal->y_m);
+      }
+      if (c && c->thermalling && !*c->thermalling && circling) break;  // left the thermal
+      if (circling) {
+        cx += wind * dt;
+        const double ang = std::atan2(x - cx, y - cy) + v / r * dt;
+        x = cx + r * std::sin(ang);
+        y = cy + r * std::cos(ang);
+      } else {
+        x += (v + wind) * dt;
+      }
+    }
+    return std::pair{t, err};
+  };
+  const auto [t_known, err_known] = run(true);
+  // THEN with the wind known it stays with the thermal for the whole 500 s, within 20 m
+  EXPECT_GT(t_known, 499.0);
+  EXPECT_LT(err_known, 20.0);
+}
+
 TEST(EkfDetector, TriggersCentresAndLeavesAFadedThermal) {
   // GIVEN a Gaussian thermal W = 2.5 m/s, R = 100 m at (120, 40), netto measured exactly, an
   // aircraft flying east along y = 0 at 20 m/s that circles at 40 deg of bank (the
-  // filter's own circle, r = 48.6 m) once the filter triggers, first where it triggered,
-  // then around the filter's estimate (as ArduSoar steers): the estimate must find the
-  // centre, and the filter must end thermalling once the thermal has died (t = 200 s).
+  // filter's own circle, r = 48.6 m) around the filter's estimate once it triggers (as
+  // ArduSoar steers): the estimate must find the centre, and the filter must end
+  // thermalling once the thermal has died (t = 200 s) and the climb turned to sink.
   const auto p = ask21();
   DetectorOptions options;
   options.method = Method::kEkf;
@@ -129,10 +196,8 @@ TEST(EkfDetector, TriggersCentresAndLeavesAFadedThermal) {
       if (c->thermal) {
         EXPECT_EQ(c->verdict, Verdict::kRising);
         if (t > 150.0 && t < 200.0) error_m = std::hypot(c->thermal->x_m - xc, c->thermal->y_m - yc);
-        if (t - trigger_t > 20.0) {
-          cx = c->thermal->x_m;
-          cy = c->thermal->y_m;
-        }
+        cx = c->thermal->x_m;  // the loiter point follows the estimate (ArduSoar)
+        cy = c->thermal->y_m;
       }
     }
     if (circling && !left) {
@@ -150,6 +215,47 @@ TEST(EkfDetector, TriggersCentresAndLeavesAFadedThermal) {
   EXPECT_LT(error_m, 10.0) << "centre error late in the thermal's life";
   EXPECT_GT(left_t, 200.0) << "left a living thermal";
   EXPECT_LT(left_t, 260.0) << "stayed long after the thermal died";
+}
+
+TEST(LocatorDetector, OlderLiftCountsLessAndDriftsWithTheWind) {
+  // GIVEN a circle flown at 0.5 s steps in sinking air but for two instants of 1 m/s lift,
+  // 20 s apart, recency 20 s: weights exp(-20/20) and 1, so the centroid sits
+  // f = 1 / (1 + e^-1) = 0.731 of the way from the older point to the newer
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kLocator;
+  options.locator.min_points = 2;
+  const double v = 20.0, r = 60.0, w = v / r, dt = 0.5;
+  const double bank = std::atan(v * v / (r * kGravity_m_s2));
+  auto fly = [&](double wind) {
+    auto d = make_detector(options, p);
+    std::optional<Call> c;
+    for (int i = 0; i <= 42; ++i) {  // lift at i = 2 (t = 1 s) and i = 42 (t = 21 s)
+      Observation o;
+      o.t_s = dt * i;
+      o.x_m = r * std::sin(w * o.t_s);
+      o.y_m = r * std::cos(w * o.t_s);
+      o.m.airspeed_m_s = v;
+      const double lift = (i == 2 || i == 42) ? 1.0 : -0.5;
+      o.m.vertical_speed_m_s = lift - p.sink_m_s(v, bank, 1.0);
+      o.wind_east_m_s = wind;
+      o.wind_north_m_s = 0.0;
+      c = d->observe(o);
+    }
+    return c;
+  };
+  const double xa = r * std::sin(w * 1.0), ya = r * std::cos(w * 1.0);
+  const double xb = r * std::sin(w * 21.0), yb = r * std::cos(w * 21.0);
+  const double f = 1.0 / (1.0 + std::exp(-1.0));
+  const auto c = fly(0.0);
+  ASSERT_TRUE(c && c->thermal);
+  EXPECT_NEAR(c->thermal->x_m, xa + f * (xb - xa), 1e-6);
+  EXPECT_NEAR(c->thermal->y_m, ya + f * (yb - ya), 1e-6);
+  // WHEN the air moves east at 2 m/s: the older lift has drifted 40 m east by then
+  const auto cw = fly(2.0);
+  ASSERT_TRUE(cw && cw->thermal);
+  EXPECT_NEAR(cw->thermal->x_m, (xa + 40.0) + f * (xb - xa - 40.0), 1e-6);
+  EXPECT_NEAR(cw->thermal->y_m, ya + f * (yb - ya), 1e-6);
 }
 
 TEST(LocatorDetector, WeightsPositionsByLiftAndRecency) {
@@ -220,8 +326,13 @@ TEST(Detectors, MethodsByName) {
     method_from_name("magic");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("allowed: neuron, netto, ekf, locator"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("allowed: neuron, netto, ekf, locator, mlp"), std::string::npos);
   }
+  EXPECT_EQ(method_from_name("mlp"), Method::kMlp);
+  DetectorOptions mlp;
+  mlp.method = Method::kMlp;
+  mlp.model = learning::Model{};  // a single-neuron checkpoint
+  EXPECT_THROW(make_detector(mlp, nullptr), InputError);
   DetectorOptions neuron;
   neuron.method = Method::kNeuron;
   EXPECT_THROW(make_detector(neuron, ask21()), InputError);

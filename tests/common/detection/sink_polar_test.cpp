@@ -87,6 +87,22 @@ TEST(SinkPolar, FitsTheAircraftsOwnGlides) {
   EXPECT_NEAR(p.min_sink_m_s(), best_sink, 0.05);
 }
 
+TEST(SinkPolar, TurningSinkAgreesWithTheAircraftsOwnSteadyTurn) {
+  // Independent of the formula: the aircraft model's own coordinated turn (physics::
+  // steady_turn) at the same lift coefficient gives the airspeed and sink that the fitted
+  // polar's n^1.5 sink(V / sqrt(n)) must reproduce, to the fit's accuracy.
+  const auto ac = parabolic_aircraft();
+  const auto p = SinkPolar::from_aircraft(ac);
+  for (double bank_deg : {20.0, 35.0, 45.0}) {
+    for (int a = 3; a <= 8; ++a) {
+      const auto turn = physics::steady_turn(ac, deg_to_rad(a), deg_to_rad(bank_deg), {}, 0.0);
+      EXPECT_NEAR(p.sink_m_s(turn.airspeed_m_s, deg_to_rad(bank_deg), 1.0), turn.sink_rate_m_s,
+                  0.08 * turn.sink_rate_m_s)
+          << "bank " << bank_deg << " alpha " << a;
+    }
+  }
+}
+
 TEST(Kinematics, StraightGlideInStillAirHasNoNetto) {
   const auto p = ask21();
   Kinematics k(p);

@@ -83,11 +83,30 @@ TEST(Compare, ClosedLoopCirclingInTheThermalBeatsGlidingOn) {
   // Circling in the thermal it estimates, the EKF finds its centre.
   EXPECT_GT(ekf.estimates_near, 100u);
   EXPECT_LT(ekf.median_centre_error_m, 30.0);
-  EXPECT_TRUE(std::isfinite(ekf.mean_nees));
+  EXPECT_GT(ekf.mean_nees, 0.0);  // a quadratic form of a positive-definite covariance
   // Deterministic: the same seeds give the same numbers.
   const auto again = compare_detectors(spec, polar, options_for(true));
   EXPECT_EQ(again.methods[1].altitude_gain_m_per_h, ekf.altitude_gain_m_per_h);
   EXPECT_EQ(again.methods[1].median_centre_error_m, ekf.median_centre_error_m);
+}
+
+TEST(Compare, InWindTheCentresDriftAndTheEstimatesFollow) {
+  // GIVEN the same thermal drifting east at 3 m/s with the wind
+  std::string windy = kOneThermal;
+  windy.replace(windy.find("closed_loop: true"), 17, "wind_east_m_s: 3 closed_loop: true");
+  const auto spec = scenario(windy);
+  const auto polar = detection::SinkPolar::from_aircraft(spec.aircraft);
+  const auto c = compare_detectors(spec, polar, options_for(true));
+  // THEN circling gliders that move their circle with the estimates climb in it, and the
+  // estimates stay on the drifting centre
+  for (std::size_t m : {1u, 2u}) {  // ekf, locator
+    EXPECT_GT(c.methods[m].altitude_gain_m_per_h, 0.0) << c.methods[m].method;
+    EXPECT_GT(c.methods[m].estimates_near, 100u) << c.methods[m].method;
+  }
+  EXPECT_LT(c.methods[1].median_centre_error_m, 30.0);  // the EKF: on the centre
+  // The locator's centroid stays inside the small circles this aircraft flies (a few
+  // metres across), so it finds the thermal's lift, not its centre: within two radii.
+  EXPECT_LT(c.methods[2].median_centre_error_m, 120.0);
 }
 
 TEST(Compare, NoiseAndGustsCostTheNettoVariometerFalseAlarms) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "experiment/sweep.h"
 #include "learning/metrics.h"
@@ -97,4 +99,40 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
   ASSERT_EQ(alone.size(), in_block[5].size());
   EXPECT_EQ(0, std::memcmp(alone.data(), in_block[5].data(), alone.size() * sizeof(double)));
   EXPECT_EQ(execute_run(spec, key), in_block[5]);
+}
+
+TEST(Run, AHiddenLayerTrainsRunByRunAndItsExportComputesTheSweepsOutputs) {
+  // GIVEN the quick preset with the paper's "more complex network": 4 hidden tanh units
+  std::ifstream in(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  s.replace(s.find("network {"), 9, "network {\n  hidden_units: 4");
+  const auto spec = parse_experiment(s, "quick+mlp", std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments");
+  ASSERT_EQ(spec.proto.network().hidden_units(), 4u);
+  const RunKey key{2, 1};
+  // WHEN one run is trained in a group and alone
+  const auto control_flown = control_flight(spec, key.alpha_index);
+  const auto control = input_matrix(spec.features, control_flown, spec.w_eval_m_s.size());
+  std::vector<AirSet> air;
+  std::vector<std::vector<physics::FlightMeasurement>> flown;
+  for (std::uint32_t r = 0; r < 3; ++r) {
+    air.push_back(generate_air(spec, {key.alpha_index, r}, DataSet::kTraining));
+    flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
+  }
+  std::vector<RunData> runs;
+  for (std::uint32_t r = 0; r < 3; ++r) runs.push_back({{key.alpha_index, r}, &air[r].vertical_m_s, &flown[r], &control});
+  const auto grouped = train_and_evaluate(spec, runs);
+  const auto c = regenerate_classifier(spec, key);
+  // THEN the exported network is the hidden-layer one and gives the sweep's bits
+  ASSERT_TRUE(c.mlp);
+  EXPECT_EQ(c.mlp->hidden(), 4);
+  EXPECT_EQ(c.mlp->inputs(), static_cast<Eigen::Index>(spec.features.input_count()));
+  EXPECT_EQ(evaluate_run(c, control_flown, spec.w_eval_m_s.size()), grouped[1]);
+  EXPECT_EQ(execute_run(spec, key), grouped[1]);
+  // It learned the task: sinking at -2 m/s, rising at +2 m/s (the grid's ends).
+  EXPECT_LT(grouped[1].front(), -0.5);
+  EXPECT_GT(grouped[1].back(), 0.5);
+  // And it is not the single neuron's answer.
+  EXPECT_NE(execute_run(quick(), key), grouped[1]);
 }

@@ -47,8 +47,9 @@ TEST(Study, VariantsChangeOnlyWhatTheySayAndListsAreReplaced) {
   EXPECT_EQ(vy.features.features[0], learning::Feature::kVerticalSpeed);
   EXPECT_EQ(vy.features.window, 4u);
   EXPECT_EQ(base.features.features.size(), 8u);
-  // The base's polar file resolves next to the base, not the study.
-  EXPECT_EQ(base.aircraft.name, vy.aircraft.name);
+  // The base's polar file resolves next to the base, not next to the study.
+  EXPECT_TRUE(std::filesystem::exists(base.polar_path)) << base.polar_path;
+  EXPECT_NE(base.polar_path.find("/deploy/aircraft/"), std::string::npos) << base.polar_path;
 }
 
 TEST(Study, BadStudiesNameTheFileAndTheVariant) {
@@ -95,4 +96,28 @@ TEST(Study, ZoneSummaryByHand) {
   EXPECT_TRUE(z.width_near_paper);    // 0.7 is within 25 % of 0.6
   EXPECT_TRUE(z.varies_with_alpha);   // 0.3 > two steps of 0.05
   EXPECT_FALSE(z.asymmetric);         // centre 0.017 < half a step; extents differ by 0.033 < a step
+
+  // The other way round: zones all [-0.4, 0.1] (width 0.5, centre -0.15): asymmetric, not
+  // varying; and all [-0.6, 0.6] (width 1.2): far from the paper's 0.6.
+  for (auto& a : *r.mutable_alpha()) {
+    auto* zone = a.mutable_zone_median();
+    zone->set_lo_m_s(-0.4);
+    zone->set_hi_m_s(0.1);
+    zone->set_width_m_s(0.5);
+    zone->set_centre_m_s(-0.15);
+  }
+  const auto shifted = summarise_zones(spec, r);
+  EXPECT_TRUE(shifted.asymmetric);
+  EXPECT_FALSE(shifted.varies_with_alpha);
+  EXPECT_TRUE(shifted.width_near_paper);  // 0.5 is within 25 % of 0.6
+  for (auto& a : *r.mutable_alpha()) {
+    auto* zone = a.mutable_zone_median();
+    zone->set_lo_m_s(-0.6);
+    zone->set_hi_m_s(0.6);
+    zone->set_width_m_s(1.2);
+    zone->set_centre_m_s(0.0);
+  }
+  const auto wide = summarise_zones(spec, r);
+  EXPECT_FALSE(wide.width_near_paper);
+  EXPECT_FALSE(wide.asymmetric);
 }

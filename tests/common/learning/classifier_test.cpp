@@ -78,7 +78,7 @@ TEST(Checkpoint, InconsistentOrCorruptedContentIsRefused) {
   Model m = sample_model();
   save_checkpoint(m, path);
   rewrite(path, [](model::Checkpoint& c) { c.add_weight(1.0); });
-  EXPECT_THAT(load_error(path), HasSubstr("field weight has 5 values, the feature spec needs 4"));
+  EXPECT_THAT(load_error(path), HasSubstr("field weight has 5 values, the network needs 4"));
   save_checkpoint(m, path);
   rewrite(path, [](model::Checkpoint& c) { c.set_weight(1, std::nan("")); });
   EXPECT_THAT(load_error(path), HasSubstr("field weight[1] is not finite"));
