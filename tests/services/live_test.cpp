@@ -20,12 +20,13 @@ namespace fs = std::filesystem;
 TEST(Live, TwoGlidersFindTheKnownThermal) {
   TempDir tmp;
   const std::string out = tmp.path() + "/live";
-  // The quick preset flown at 20 x real time (200 s of flight in about 10 s), so that a
-  // subscriber started beside it surely matches before the thermal.
+  // The quick preset flown at 10 x real time (200 s of flight in about 20 s), so that a
+  // subscriber started beside it surely matches before the thermal, with 10 ms per step
+  // (at 20 x, 5 ms slots were sometimes missed on 2 busy cores).
   std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
-  text.replace(text.find("real_time_factor: 0"), 19, "real_time_factor: 20");
+  text.replace(text.find("real_time_factor: 0"), 19, "real_time_factor: 10");
   text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
-  const std::string experiment = tmp.path() + "/quick-rt20.textproto";
+  const std::string experiment = tmp.path() + "/quick-rt10.textproto";
   std::ofstream(experiment) << text;
   // A subscriber process that knows only detections.idl, under ROS 2 names.
   updraft::test::Subprocess subscriber({UPDRAFT_BIN_DIR "/detections_subscriber", "178", "--ros"});
@@ -37,7 +38,7 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   while ((rc = live.wait(50ms)) == -1 && std::chrono::steady_clock::now() - t0 < 300s) subscriber.stdout_text();
   const std::string err = live.stderr_text();
   ASSERT_EQ(rc, 0) << err;
-  EXPECT_GE(std::chrono::steady_clock::now() - t0, 9s);  // paced by the real-time factor
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 19s);  // paced by the real-time factor
   subscriber.signal(SIGTERM);
   EXPECT_EQ(subscriber.wait(30s), 0);
   const std::string seen = subscriber.stdout_text();
@@ -68,6 +69,7 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   EXPECT_LE(score["latency_s"]["p50"].get<double>(), score["latency_s"]["p99"].get<double>());
   EXPECT_LT(score["latency_s"]["p99"].get<double>(), 1.0);
   EXPECT_FALSE(fs::exists(out + ".logs"));
-  EXPECT_THAT(read_file(out + "/logs/gliders.log"), ::testing::HasSubstr("(kept real time)"));
+  const std::string gliders = read_file(out + "/logs/gliders.log");
+  EXPECT_THAT(gliders, ::testing::HasSubstr("(kept real time)")) << gliders;
   EXPECT_THAT(err, ::testing::HasSubstr("training one first"));
 }
