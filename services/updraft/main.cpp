@@ -201,6 +201,10 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   study->add_option("--out", study_options.out_dir, "output folder (default out/<study name>)");
   study->add_flag("--no-plots", study_no_plots, "skip the plots");
+  study->add_option("--workers", study_options.workers,
+                    "sweep each variant over DDS through the farm with this many workers (default: in process)")
+      ->check(CLI::Range(1u, 256u));
+  study->add_option("--domain", study_options.domain, "DDS domain id for --workers (default: $UPDRAFT_DOMAIN_ID, else 0)");
 
   auto* report = app.add_subcommand("report", "redraw the plots of an output folder");
   std::string report_dir;

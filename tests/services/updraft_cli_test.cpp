@@ -238,8 +238,16 @@ TEST(UpdraftCli, AStudySweepsEveryVariantAndResumes) {
                          "--no-plots"},
                         nullptr, &err),
             0);
-  EXPECT_EQ(read_file(out + "/base/results.pb"), read_file(tmp.path() + "/q/results.pb"));
-  EXPECT_NE(read_file(out + "/skewed/results.pb"), read_file(out + "/base/results.pb"));
+  // The same sweep: every byte but the polar file's name, which the study's own copy of the
+  // experiment (in .experiments/) gives relative to itself.
+  auto without_polar_name = [](const std::string& bytes) {
+    updraft::results::SweepResults r;
+    EXPECT_TRUE(r.ParseFromString(bytes));
+    r.mutable_experiment()->mutable_aircraft()->clear_polar_file();
+    return r.SerializeAsString();
+  };
+  EXPECT_EQ(without_polar_name(read_file(out + "/base/results.pb")), without_polar_name(read_file(tmp.path() + "/q/results.pb")));
+  EXPECT_NE(without_polar_name(read_file(out + "/skewed/results.pb")), without_polar_name(read_file(out + "/base/results.pb")));
   const std::string md = read_file(out + "/study.md");
   for (const char* row : {"| base | – | `(base)` |", "| skewed | training w |", "| vy-only | inputs |"})
     EXPECT_THAT(md, HasSubstr(row));
@@ -248,4 +256,26 @@ TEST(UpdraftCli, AStudySweepsEveryVariantAndResumes) {
   ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", out, "--no-plots"}, nullptr, &err), 0) << err;
   EXPECT_THAT(err, HasSubstr("skewed already swept, kept"));
   EXPECT_EQ(read_file(out + "/study.md"), md);
+}
+
+TEST(UpdraftCli, AStudyThroughTheFarmGivesTheInProcessBytes) {
+  // GIVEN the tiny study swept in process
+  TempDir tmp;
+  std::string err;
+  const std::string study = UPDRAFT_TEST_DATA_DIR "/studies/tiny.textproto";
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/a", "--no-plots"}, nullptr, &err), 0) << err;
+  // WHEN it is swept again over DDS, each variant through the farm with 2 workers
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/b", "--no-plots", "--workers", "2",
+                         "--domain", "193"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN every variant's results are byte-identical, and the farm said it computed them
+  for (const char* v : {"base", "skewed", "vy-only"}) {
+    EXPECT_EQ(read_file(tmp.path() + "/a/" + v + "/results.pb"), read_file(tmp.path() + "/b/" + v + "/results.pb")) << v;
+    EXPECT_THAT(read_file(tmp.path() + "/b/" + v + "/report.md"), HasSubstr("over DDS by")) << v;
+  }
+  EXPECT_THAT(read_file(tmp.path() + "/b/study.md"), HasSubstr("swept over DDS through the farm, 2 workers"));
+  // ... and the variants' experiment files are there for the farm's processes to read
+  EXPECT_TRUE(fs::exists(tmp.path() + "/b/.experiments/skewed.textproto"));
 }
