@@ -126,7 +126,8 @@ int run_live(const LiveOptions& options) {
     return std::make_unique<Subprocess>(argv, o);
   };
   auto atmosphere = start("atmosphere", {bin + "/updraft-atmosphere", "--live"});
-  std::vector<std::string> detector_args{bin + "/updraft-detector", "--model", model_path};
+  std::vector<std::string> detector_args{bin + "/updraft-detector", "--model", model_path, "--method", options.method};
+  if (!options.polar.empty()) detector_args.insert(detector_args.end(), {"--polar", options.polar});
   if (options.ros_naming) detector_args.push_back("--ros-naming");
   auto detector = start("detector", detector_args);
   if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);

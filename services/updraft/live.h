@@ -11,6 +11,8 @@ namespace updraft::cli {
 struct LiveOptions {
   std::string experiment;
   std::string model;  ///< checkpoint; empty = train one first (quick preset)
+  std::string method = "neuron";  ///< the detector's --method
+  std::string polar;              ///< the detector's --polar (empty: fitted to the aircraft)
   std::string out_dir;
   unsigned gliders = 1;
   std::optional<int> domain;

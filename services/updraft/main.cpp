@@ -131,6 +131,11 @@ int main(int argc, char** argv) {
   live->add_option("--domain", live_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   live->add_option("--qos", live_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
+  live->add_option("--method", live_options.method, "the detector's method: neuron, netto, ekf, locator or mlp")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp"}));
+  live->add_option("--polar", live_options.polar,
+                   "speed polar for netto, ekf and locator: three AIRSPEED_KMH:SINK_M_S points (default: fitted to the aircraft)");
   live->add_flag("--no-plots", live_no_plots, "skip the flight plot");
   live->add_option("--web", live_options.web_port, "serve the live web view on this port while flying")
       ->check(CLI::Range(1, 65535));

@@ -73,3 +73,28 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   EXPECT_THAT(gliders, ::testing::HasSubstr("(kept real time)")) << gliders;
   EXPECT_THAT(err, ::testing::HasSubstr("training one first"));
 }
+
+TEST(Live, TheThermalEkfFliesLiveToo) {
+  // GIVEN the quick preset's flight as fast as it goes, the detector running the EKF
+  TempDir tmp;
+  const std::string out = tmp.path() + "/live";
+  std::string err;
+  ASSERT_EQ(run_command({UPDRAFT_BIN_DIR "/updraft", "live", UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto",
+                         "--gliders", "2", "--out", out, "--domain", "179", "--method", "ekf", "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN the detector ran the EKF, estimated the thermal, and both gliders' encounters
+  // with the known thermal were called, with no false alarm in the still air around it
+  const std::string detector = read_file(out + "/logs/detector.log");
+  EXPECT_THAT(detector, ::testing::HasSubstr("method ekf: ekf(trigger 0.7 m/s")) << detector;
+  EXPECT_THAT(detector, ::testing::ContainsRegex("published [0-9]+ detections and [1-9][0-9]* thermal estimates")) << detector;
+  const auto score = nlohmann::json::parse(read_file(out + "/score.json"));
+  for (const char* id : {"g1", "g2"}) {
+    const auto& a = score["aircraft"][id];
+    ASSERT_EQ(a["encounters"].size(), 1u) << id << score.dump();
+    EXPECT_TRUE(a["encounters"][0]["detected"]) << id;
+    EXPECT_EQ(a["missed_thermals"], 0) << id;
+    EXPECT_EQ(a["false_alarms"], 0) << id;
+  }
+}
