@@ -155,3 +155,30 @@ TEST(RealFlight, FindsCirclingClimbsByHand) {
   for (auto& k : calls) k.verdict = learning::Verdict::kUncertain;
   EXPECT_FALSE(score_real_flight(t, climbs, mask, netto, calls).climbs[0].called);
 }
+
+TEST(RealFlight, WithoutAirspeedOrTeVarioItSaysSoAndAddsNoClimbFromGroundSpeed) {
+  // GIVEN a log with positions and altitudes only (no I record), with a repeated fix and an
+  // invalid one
+  const auto f = parse_igc("HFDTE020911\n"
+                           "B1000005300000N02000000EA0100001000\n"
+                           "B1000085300100N02000000EA0100801008\n"  // 185 m north, +8 m in 8 s
+                           "B1000085300100N02000000EA0100801008\n"  // the same again
+                           "B1000165300200N02000000EV0101601016\n"  // no valid GNSS fix
+                           "B1000245300300N02000000EA0102401024\n",
+                           "t.igc");
+  const auto t = track_of(f);
+  // THEN the repeated and invalid fixes are left out, the climb is from the altitudes, and
+  // ground speed stands in for airspeed without a total-energy correction from it
+  ASSERT_EQ(t.observations.size(), 2u);  // the first fix has no rate yet
+  EXPECT_NEAR(t.observations[0].m.vertical_speed_m_s, 1.0, 1e-9);
+  EXPECT_NEAR(t.observations[0].m.airspeed_m_s, t.observations[0].m.ground_speed_m_s, 1e-12);
+  EXPECT_NEAR(t.observations[0].m.ground_speed_m_s, 0.1 / 60.0 * M_PI / 180.0 * 6371000.0 / 8.0, 1e-6);
+  EXPECT_TRUE(t.observations[0].te_compensated);  // i.e. nothing added to the climb
+  EXPECT_NEAR(t.observations[1].m.vertical_speed_m_s, 1.0, 1e-9);  // 16 m in the 16 s since the last kept fix
+  std::string notes;
+  for (const auto& n : t.notes) notes += n + "\n";
+  EXPECT_NE(notes.find("no true airspeed (TAS)"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("no total-energy variometer (VAT)"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("1 fixes repeating or going back in time left out"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("1 fixes without a valid GNSS position"), std::string::npos) << notes;
+}
