@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   DataReaderQos qos = DATAREADER_QOS_DEFAULT;
   qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
   qos.history().kind = KEEP_ALL_HISTORY_QOS;  // a burst of detections must not overwrite itself
+  // Also what the detector wrote just before it learnt of this reader (it keeps the last
+  // 1000): discovery is not symmetric, and a VOLATILE reader would miss those.
+  qos.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
   DataReader* reader = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT)->create_datareader(topic, qos);
 
   static const char* const kVerdicts[] = {"sinking", "uncertain", "rising"};
