@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "experiment/live.h"
 #include "physics/flight.h"
 #include "physics/sensors.h"
 #include "physics/thermals.h"
@@ -14,23 +15,6 @@
 namespace updraft::experiment {
 
 namespace {
-
-physics::ThermalField field_of(const ExperimentSpec& spec) {
-  const auto& live = spec.proto.live();
-  physics::ThermalFieldConfig c;
-  c.model = live.thermal_model() == config::Live::GAUSSIAN ? physics::ThermalModel::kGaussian
-            : live.thermal_model() == config::Live::GEDEON ? physics::ThermalModel::kGedeon
-                                                           : physics::ThermalModel::kAllen;
-  c.convective_velocity_m_s = live.convective_velocity_m_s();
-  c.layer_depth_m = live.layer_depth_m();
-  c.area_m2 = 4.0 * live.field_half_width_m() * live.field_half_width_m();
-  c.wind_east_m_s = live.wind_east_m_s();
-  c.wind_north_m_s = live.wind_north_m_s();
-  if (live.thermal_size() == 0) return physics::ThermalField::random(c, live.random_thermals(), live.field_half_width_m(), live.seed());
-  std::vector<physics::Updraft> u;
-  for (const auto& t : live.thermal()) u.push_back({t.x_m(), t.y_m(), t.strength(), t.radius()});
-  return physics::ThermalField(c, u);
-}
 
 /// The kinematic pilot of the closed loop: the route's straight legs over and over (a
 /// course; its circles are left out), or circling right at a fixed bank around a centre
@@ -65,7 +49,8 @@ struct Flyer {
 
 Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
   const auto& live = spec.proto.live();
-  const auto field = field_of(spec);
+  const auto field = make_thermal_field(spec);
+  const auto legs = make_route(spec);
   const double dt = live.step_s();
   const auto steps = static_cast<std::size_t>(std::llround(live.duration_s() / dt));
   const physics::SensorModel sensors(spec.aircraft, spec.noise);
@@ -93,24 +78,7 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
               Rng(derive_seed(seed, name_key("sensors")))};
       mc.id = f.detector->id();
       const double y0 = -live.glider_spacing_m() * g;  // open loop: start positions like updraft live's fleet
-      physics::RouteFlight route(spec.aircraft, options.alpha_rad,
-                                 [&] {
-                                   std::vector<physics::RouteLeg> legs;
-                                   for (const auto& l : live.route()) {
-                                     physics::RouteLeg r;
-                                     if (l.bank_deg() == 0.0) {
-                                       r.kind = physics::RouteLeg::Kind::kStraight;
-                                       r.heading_rad = deg_to_rad(l.heading_deg());
-                                       r.length_m = l.length_m();
-                                     } else {
-                                       r.kind = physics::RouteLeg::Kind::kCircle;
-                                       r.bank_rad = deg_to_rad(l.bank_deg());
-                                       r.turns = l.turns();
-                                     }
-                                     legs.push_back(r);
-                                   }
-                                   return legs;
-                                 }(),
+      physics::RouteFlight route(spec.aircraft, options.alpha_rad, legs,
                                  {0.0, 0.0, y0, live.start_altitude_m(), heading0, 0.0});
       Pilot p{0.0, y0, live.start_altitude_m(), heading0};
       std::vector<TruthSample> truth;

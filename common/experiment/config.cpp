@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "util/error.h"
+#include "util/text_file.h"
 #include "util/units.h"
 
 namespace updraft::experiment {
@@ -323,13 +324,18 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   return spec;
 }
 
+std::optional<std::string> parse_text_format(const std::string& text, gpb::Message& message) {
+  gpb::TextFormat::Parser parser;
+  CollectFirstError errors;
+  parser.RecordErrorsTo(&errors);
+  if (parser.ParseFromString(text, &message)) return std::nullopt;
+  return errors.first.empty() ? std::string("does not parse") : errors.first;
+}
+
 ExperimentSpec load_experiment(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open experiment file", path));
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = read_text_file(path, "experiment file");
   const auto base = std::filesystem::path(path).parent_path().string();
-  return parse_experiment(text.str(), path, base.empty() ? "." : base);
+  return parse_experiment(text, path, base.empty() ? "." : base);
 }
 
 }  // namespace updraft::experiment

@@ -3,7 +3,10 @@
 /// validated once with messages naming the file, line and field, defaults filled in, and
 /// turned into the models the sweep needs.
 
+#include <optional>
 #include <string>
+
+#include <google/protobuf/message.h>
 #include <vector>
 
 #include "experiment.pb.h"
@@ -29,6 +32,10 @@ struct ExperimentSpec {
   std::uint32_t runs() const { return proto.sweep().runs(); }
   std::size_t total_runs() const { return alpha_deg.size() * runs(); }
 };
+
+/// Parses Protobuf text format into `message`: nullopt, or the first error as
+/// "line:column: reason".
+std::optional<std::string> parse_text_format(const std::string& text, google::protobuf::Message& message);
 
 /// Reads and validates `path`. Throws InputError with one line naming what is wrong.
 ExperimentSpec load_experiment(const std::string& path);

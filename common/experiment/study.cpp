@@ -1,6 +1,5 @@
 #include "experiment/study.h"
 
-#include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
@@ -13,20 +12,13 @@
 
 #include "experiment.pb.h"
 #include "util/error.h"
+#include "util/text_file.h"
 
 namespace updraft::experiment {
 
 namespace {
 
 namespace pb = google::protobuf;
-
-std::string read_text(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open {}", path, what));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 /// Where `overrides` sets a repeated field, the base's list is cleared first, so that the
 /// variant's list replaces it rather than being appended (MergeFrom appends).
@@ -43,32 +35,19 @@ void clear_replaced_lists(pb::Message& base, const pb::Message& overrides) {
   }
 }
 
-class Collector : public pb::io::ErrorCollector {
- public:
-  void AddError(int line, int column, const std::string& message) override {
-    if (first.empty()) first = fmt::format("line {} column {}: {}", line + 1, column + 1, message);
-  }
-  std::string first;
-};
-
 }  // namespace
 
 StudySpec load_study(const std::string& path) {
   config::Study study;
-  {
-    const std::string text = read_text(path, "study file");
-    pb::TextFormat::Parser parser;
-    Collector errors;
-    parser.RecordErrorsTo(&errors);
-    if (!parser.ParseFromString(text, &study)) throw InputError(fmt::format("{}: {}", path, errors.first));
-  }
+  if (const auto error = parse_text_format(read_text_file(path, "study file"), study))
+    throw InputError(fmt::format("{}:{}", path, *error));
   if (!study.has_base()) throw InputError(fmt::format("{}: base: missing (the experiment file the study varies)", path));
   const auto dir = std::filesystem::path(path).parent_path();
   const std::string base_path = (dir / study.base()).string();
-  const std::string base_text = read_text(base_path, "base experiment (study field base)");
+  const std::string base_text = read_text_file(base_path, "base experiment (study field base)");
   config::Experiment base;
-  if (!pb::TextFormat::ParseFromString(base_text, &base))
-    throw InputError(fmt::format("{}: base {} does not parse (run it alone for the line)", path, base_path));
+  if (const auto error = parse_text_format(base_text, base))
+    throw InputError(fmt::format("{}: base: {}:{}", path, base_path, *error));
   const std::string base_dir = std::filesystem::path(base_path).parent_path().string();
 
   StudySpec s;
@@ -78,11 +57,8 @@ StudySpec load_study(const std::string& path) {
     config::Experiment merged = base;
     if (!overrides.empty()) {
       config::Experiment change;
-      pb::TextFormat::Parser parser;
-      Collector errors;
-      parser.RecordErrorsTo(&errors);
-      if (!parser.ParseFromString(overrides, &change))
-        throw InputError(fmt::format("{}: variant {}: overrides: {}", path, name, errors.first));
+      if (const auto error = parse_text_format(overrides, change))
+        throw InputError(fmt::format("{}: variant {}: overrides: {}", path, name, *error));
       clear_replaced_lists(merged, change);
       merged.MergeFrom(change);
     }
@@ -92,11 +68,8 @@ StudySpec load_study(const std::string& path) {
     v.axis = axis;
     v.name = name;
     v.overrides = overrides;
-    try {
-      v.spec = parse_experiment(text, fmt::format("{} (variant {})", path, name), base_dir);
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: variant {}: {}", path, name, e.what()));
-    }
+    // Errors name the study file and the variant, as the experiment's source.
+    v.spec = parse_experiment(text, fmt::format("{} (variant {})", path, name), base_dir);
     s.variants.push_back(std::move(v));
   };
   make("", "base", "");

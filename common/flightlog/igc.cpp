@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "util/error.h"
+#include "util/text_file.h"
 #include "util/units.h"
 
 namespace updraft::flightlog {
@@ -189,13 +190,7 @@ Flight parse_igc(const std::string& text, const std::string& name) {
   return f;
 }
 
-Flight read_igc(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_igc(text.str(), path);
-}
+Flight read_igc(const std::string& path) { return parse_igc(read_text_file(path, "flight log"), path); }
 
 double true_airspeed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "TAS"); }
 double ground_speed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "GSP"); }

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "util/error.h"
+#include "util/text_file.h"
 #include "util/units.h"
 
 namespace updraft::physics {
@@ -129,13 +130,7 @@ PolarTable parse_polar_text(const std::string& text, const std::string& source) 
   return table;
 }
 
-PolarTable read_polar_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open polar file", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_polar_text(text.str(), path);
-}
+PolarTable read_polar_file(const std::string& path) { return parse_polar_text(read_text_file(path, "polar file"), path); }
 
 PolarTable finite_wing(const PolarTable& airfoil, double aspect_ratio, double span_efficiency) {
   if (airfoil.kind == PolarKind::kPlane) return airfoil;

@@ -57,10 +57,10 @@ TEST(Study, BadStudiesNameTheFileAndTheVariant) {
   const std::string base = "base: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto\"\n";
   EXPECT_NE(error_of("name: \"x\"", tmp).find("base: missing"), std::string::npos);
   EXPECT_NE(error_of(base + "axis { name: \"a\" variant { name: \"v\" overrides: \"training { epochs: -1 }\" } }", tmp)
-                .find("variant v: overrides: line 1"),
+                .find("variant v: overrides: 1:"),
             std::string::npos);
   const auto range = error_of(base + "axis { name: \"a\" variant { name: \"v\" overrides: \"training { learning_rate: -1 }\" } }", tmp);
-  EXPECT_NE(range.find("variant v:"), std::string::npos) << range;
+  EXPECT_NE(range.find("(variant v)"), std::string::npos) << range;
   EXPECT_NE(range.find("training.learning_rate"), std::string::npos) << range;
   EXPECT_NE(error_of(base + "axis { name: \"a\" variant { name: \"v\" } variant { name: \"v\" } }", tmp).find("used twice"),
             std::string::npos);
