@@ -72,6 +72,7 @@ class NeuronDetector final : public Detector {
 
   std::string id() const override { return model_.model_id; }
   std::vector<std::string> missing_inputs() const override { return {missing_.begin(), missing_.end()}; }
+  std::size_t missing_count() const override { return missing_.size(); }
 
  private:
   std::shared_ptr<const learning::Model> model_ptr_;

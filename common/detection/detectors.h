@@ -55,6 +55,8 @@ class Detector {
   /// Inputs the method would use that the observations lack (reported once, see
   /// missing_inputs_seen): it runs on what there is.
   virtual std::vector<std::string> missing_inputs() const { return {}; }
+  /// How many there are (cheap, for a check on every observation).
+  virtual std::size_t missing_count() const { return 0; }
 };
 
 enum class Method { kNeuron, kNetto, kEkf, kLocator, kMlp };

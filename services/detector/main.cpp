@@ -125,8 +125,8 @@ class Detector {
     o.m = dds::measurement_of(s);
     o.te_compensated = true;  // see LiveFlightState.vertical_speed_m_s
     const auto call = a.detector->observe(o);
-    const auto missing = a.detector->missing_inputs();
-    if (missing.size() > a.missing_reported) {
+    if (a.detector->missing_count() > a.missing_reported) {
+      const auto missing = a.detector->missing_inputs();
       std::string list;
       for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
       spdlog::info("aircraft {} lacks {}: the {} method runs without", s.aircraft_id(), list,
