@@ -253,9 +253,10 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
   for (auto* p : {&detections, &thermals})
     ASSERT_TRUE(p->wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
         << p->stderr_text();
-  // WHEN the log is replayed as fast as it goes
+  // WHEN the log is replayed 5 000 times faster than it was flown (4.9 h in 3.5 s: not in
+  // one burst, which readers still completing discovery could miss)
   std::string out, err;
-  ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "0", "--domain", domain}, &out, &err), 0) << err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "5000", "--domain", domain}, &out, &err), 0) << err;
   EXPECT_THAT(err, HasSubstr("as aircraft BL"));  // the log's competition id
   // THEN detections carry the log's own times (2011-09-02 UTC) and the method's id, and the
   // EKF's estimates of the thermals it circled arrive on updraft/thermals
