@@ -28,7 +28,7 @@ target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
-  experiment/compare.cpp experiment/study.cpp)
+  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_proto updraft_util spdlog::spdlog
                       nlohmann_json::nlohmann_json)

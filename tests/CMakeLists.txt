@@ -57,7 +57,7 @@ target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
 target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
-  SOURCES common/dds/dynamic_test.cpp
+  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test

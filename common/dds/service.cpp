@@ -17,13 +17,22 @@
 namespace updraft::dds {
 
 void add_service_options(CLI::App& app, ServiceOptions& options) {
-  app.add_option("experiment", options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  app.add_option("experiment", options.experiments,
+                 "experiment file (Protobuf text format); several are swept together as one plan, each into "
+                 "<out>/<file stem>")
+      ->capture_default_str();
   app.add_option("--name", options.name, "this process's name, for logs and presence (default <host>-<pid>); a "
                                          "restarted process may reuse it: it is a new instance all the same");
   app.add_option("--domain", options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   app.add_option("--qos", options.qos, "Fast DDS XML profiles (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml)");
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+}
+
+bool one_experiment(const ServiceOptions& options, const std::string& mode) {
+  if (options.experiments.size() == 1) return true;
+  fmt::print(stderr, "error: {} takes one experiment file, not {}\n", mode, options.experiments.size());
+  return false;
 }
 
 StopSignal::StopSignal() {
@@ -82,6 +91,13 @@ std::string sweep_id_of(const experiment::ExperimentSpec& spec) {
   return fmt::format("s-{:016x}", name_key(bytes));
 }
 
+std::string sweep_id_of(const experiment::SweepPlan& plan) {
+  if (plan.size() == 1) return sweep_id_of(plan.variant(0));
+  std::string bytes;
+  for (std::size_t v = 0; v < plan.size(); ++v) bytes += sweep_id_of(plan.variant(v)) + "/" + plan.name(v) + "\n";
+  return fmt::format("s-{:016x}", name_key(bytes));
+}
+
 std::string default_process_id() {
   char host[256] = {};
   gethostname(host, sizeof host - 1);
@@ -101,13 +117,14 @@ int run_service(const std::string& name, const ServiceOptions& options,
   spdlog::set_level(spdlog::level::from_str(options.log_level));
   try {
     StopSignal stop;
-    const auto spec = experiment::load_experiment(options.experiment);
+    const auto plan = experiment::load_plan(options.experiments);
     const int domain = resolve_domain_id(options.domain);
     Participant participant(domain, resolve_profiles_file(options.qos), options.name.empty() ? name : options.name);
-    ServiceContext ctx{spec, sweep_id_of(spec), participant, stop,
+    ServiceContext ctx{plan, plan.variant(0), sweep_id_of(plan), participant, stop,
                        options.name.empty() ? default_process_id() : options.name, participant.instance()};
-    spdlog::info("{} {}: instance {}, experiment {} (sweep {}), DDS domain {}", name, ctx.name, ctx.instance, spec.name(),
-                 ctx.sweep_id, domain);
+    spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}", name, ctx.name, ctx.instance,
+                 ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "", ctx.sweep_id,
+                 domain);
     const int rc = body(ctx);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);

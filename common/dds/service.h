@@ -14,15 +14,19 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "dds/participant.h"
 #include "experiment/config.h"
+#include "experiment/plan.h"
 
 namespace updraft::dds {
 
 /// Options every service takes.
 struct ServiceOptions {
-  std::string experiment = "deploy/experiments/paper.textproto";
+  /// One experiment, or several swept together as one plan (experiment/plan.h); live
+  /// modes take one.
+  std::vector<std::string> experiments{"deploy/experiments/paper.textproto"};
   std::string name;  ///< operator-given name; default <host>-<pid>
   std::optional<int> domain;
   std::string qos;
@@ -30,6 +34,9 @@ struct ServiceOptions {
 };
 
 void add_service_options(CLI::App& app, ServiceOptions& options);
+
+/// Live modes fly one experiment: false (and a line on stderr naming `mode`) when given several.
+bool one_experiment(const ServiceOptions& options, const std::string& mode);
 
 /// SIGINT/SIGTERM turned into a stop request that threads can wait on. Construct it before
 /// any other thread starts: it blocks those signals so that only its own thread takes them.
@@ -113,8 +120,10 @@ class Inbox {
   std::deque<T> items_;
 };
 
-/// What a service body gets: the validated experiment, its sweep id and the participant.
+/// What a service body gets: the validated plan (its first experiment as `spec`, the one
+/// live modes use), its sweep id and the participant.
 struct ServiceContext {
+  const experiment::SweepPlan& plan;
   const experiment::ExperimentSpec& spec;
   std::string sweep_id;
   Participant& participant;
@@ -130,6 +139,8 @@ int run_service(const std::string& name, const ServiceOptions& options,
 
 /// Content hash of an experiment (the parsed file and its polar's bytes): "s-" + 16 hex.
 std::string sweep_id_of(const experiment::ExperimentSpec& spec);
+/// Of a plan: its one experiment's, or a hash of its variants' ids and names, in order.
+std::string sweep_id_of(const experiment::SweepPlan& plan);
 
 /// "<host>-<pid>", the default id of a process.
 std::string default_process_id();

@@ -18,25 +18,37 @@ Refusal check_sweep(const std::string& sweep, const std::string& sweep_id) {
   return std::nullopt;
 }
 
-Refusal check_runs(const std::vector<sweep::RunRef>& runs, const experiment::ExperimentSpec& spec) {
+/// All runs in range and of one variant, whose index goes to `variant`.
+Refusal check_runs(const std::vector<sweep::RunRef>& runs, const experiment::SweepPlan& plan, std::size_t& variant) {
   if (runs.empty()) return std::string("no runs");
   if (runs.size() > kMaxRunsPerOrder) return fmt::format("{} runs, more than the {} an order may carry", runs.size(), kMaxRunsPerOrder);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    if (runs[i].alpha_index() >= spec.alpha_deg.size()) {
-      return fmt::format("runs[{}].alpha_index {} out of range (0 ... {})", i, runs[i].alpha_index(), spec.alpha_deg.size() - 1);
+    if (runs[i].alpha_index() >= plan.alphas()) {
+      return fmt::format("runs[{}].alpha_index {} out of range (0 ... {})", i, runs[i].alpha_index(), plan.alphas() - 1);
     }
-    if (runs[i].run_index() >= spec.runs()) {
-      return fmt::format("runs[{}].run_index {} out of range (0 ... {})", i, runs[i].run_index(), spec.runs() - 1);
+    const std::size_t v = plan.variant_of(runs[i].alpha_index());
+    if (i == 0) variant = v;
+    if (v != variant) {
+      return fmt::format("runs[{}] is of variant {} ({}), runs[0] of {} ({}): an order is of one variant", i, v,
+                         plan.name(v), variant, plan.name(variant));
+    }
+    const auto runs_of_variant = plan.variant(v).runs();
+    if (runs[i].run_index() >= runs_of_variant) {
+      return fmt::format("runs[{}].run_index {} out of range (0 ... {})", i, runs[i].run_index(), runs_of_variant - 1);
     }
   }
   return std::nullopt;
 }
 
-Refusal check_alphas(const std::vector<std::uint32_t>& alphas, const experiment::ExperimentSpec& spec) {
-  if (alphas.size() > spec.alpha_deg.size()) return fmt::format("{} control alphas, the sweep has {}", alphas.size(), spec.alpha_deg.size());
+/// Control alphas of the runs' variant, each at most once.
+Refusal check_alphas(const std::vector<std::uint32_t>& alphas, const experiment::SweepPlan& plan, std::size_t variant) {
+  const std::size_t first = plan.first_alpha(variant);
+  const std::size_t n = plan.variant(variant).alpha_deg.size();
+  if (alphas.size() > n) return fmt::format("{} control alphas, the variant has {}", alphas.size(), n);
   for (std::size_t i = 0; i < alphas.size(); ++i) {
-    if (alphas[i] >= spec.alpha_deg.size()) {
-      return fmt::format("control_alphas[{}] = {} out of range (0 ... {})", i, alphas[i], spec.alpha_deg.size() - 1);
+    if (alphas[i] < first || alphas[i] >= first + n) {
+      return fmt::format("control_alphas[{}] = {} out of range ({} ... {}, the runs' variant {})", i, alphas[i], first,
+                         first + n - 1, plan.name(variant));
     }
   }
   return std::nullopt;
@@ -83,23 +95,25 @@ Refusal check(const sweep::ServiceStatus& s, const std::string& sender) {
   return std::nullopt;
 }
 
-Refusal check(const sweep::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::WorkOrder& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender) {
   if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
   if (auto r = check_route(s.route())) return r;
   if (auto r = check_sender(s.route().farm(), "route.farm", sender)) return r;
-  if (auto r = check_runs(s.runs(), spec)) return r;
-  return check_alphas(s.control_alphas(), spec);
+  std::size_t v = 0;
+  if (auto r = check_runs(s.runs(), plan, v)) return r;
+  return check_alphas(s.control_alphas(), plan, v);
 }
 
-Refusal check(const sweep::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::AirBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender) {
   if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
   if (auto r = check_route(s.route())) return r;
   if (auto r = check_sender(s.route().atmosphere(), "route.atmosphere", sender)) return r;
-  if (auto r = check_runs(s.runs(), spec)) return r;
-  if (auto r = check_alphas(s.control_alphas(), spec)) return r;
-  if (auto r = check_shape(s.training_samples(), s.control_samples(), spec)) return r;
+  std::size_t v = 0;
+  if (auto r = check_runs(s.runs(), plan, v)) return r;
+  if (auto r = check_alphas(s.control_alphas(), plan, v)) return r;
+  if (auto r = check_shape(s.training_samples(), s.control_samples(), plan.variant(v))) return r;
   const std::size_t n = s.runs().size() * s.training_samples() + s.control_alphas().size() * s.control_samples();
   if (s.vertical_air_m_s().size() != n || s.horizontal_air_m_s().size() != n) {
     return fmt::format("{} vertical and {} horizontal air samples, the order needs {}", s.vertical_air_m_s().size(),
@@ -109,13 +123,15 @@ Refusal check(const sweep::AirBatch& s, const experiment::ExperimentSpec& spec, 
   return check_values(s.horizontal_air_m_s(), kMaxAir_m_s, "horizontal_air_m_s");
 }
 
-Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::FlightStateBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender) {
   if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
   if (auto r = check_route(s.route())) return r;
   if (auto r = check_sender(s.route().glider(), "route.glider", sender)) return r;
-  if (auto r = check_runs(s.runs(), spec)) return r;
-  if (auto r = check_alphas(s.control_alphas(), spec)) return r;
+  std::size_t v = 0;
+  if (auto r = check_runs(s.runs(), plan, v)) return r;
+  if (auto r = check_alphas(s.control_alphas(), plan, v)) return r;
+  const auto& spec = plan.variant(v);
   if (auto r = check_shape(s.training_samples(), s.control_samples(), spec)) return r;
   if (s.window() != spec.features.window) return fmt::format("window {} (the experiment's is {})", s.window(), spec.features.window);
   if (s.states_per_sample() != s.window() && s.states_per_sample() != 1) {
@@ -144,12 +160,14 @@ Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec
   return std::nullopt;
 }
 
-Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::RunResults& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender) {
   if (auto r = check_sweep(s.sweep_id(), sweep_id)) return r;
   if (auto r = check_route(s.route())) return r;
   if (auto r = check_sender(s.route().worker(), "route.worker", sender)) return r;
-  if (auto r = check_runs(s.runs(), spec)) return r;
+  std::size_t v = 0;
+  if (auto r = check_runs(s.runs(), plan, v)) return r;
+  const auto& spec = plan.variant(v);
   if (s.grid_points() != spec.w_eval_m_s.size()) {
     return fmt::format("grid_points {}, the control grid has {}", s.grid_points(), spec.w_eval_m_s.size());
   }
@@ -292,8 +310,14 @@ std::vector<sweep::RunRef> refs_of(const std::vector<experiment::RunKey>& runs) 
   return out;
 }
 
-void fill_air(sweep::AirBatch& b, const experiment::ExperimentSpec& spec) {
+std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment::SweepPlan& plan) {
+  return plan.variant_of(runs.at(0).alpha_index());
+}
+
+void fill_air(sweep::AirBatch& b, const experiment::SweepPlan& plan) {
   using experiment::DataSet;
+  const std::size_t v = variant_of(b.runs(), plan);
+  const auto& spec = plan.variant(v);
   b.training_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kTraining)));
   b.control_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kControl)));
   auto& w = b.vertical_air_m_s();
@@ -304,12 +328,13 @@ void fill_air(sweep::AirBatch& b, const experiment::ExperimentSpec& spec) {
     w.insert(w.end(), air.vertical_m_s.begin(), air.vertical_m_s.end());
     h.insert(h.end(), air.horizontal_m_s.begin(), air.horizontal_m_s.end());
   };
-  for (const auto& k : runs_of(b.runs())) append(experiment::generate_air(spec, k, DataSet::kTraining));
-  for (std::uint32_t a : b.control_alphas()) append(experiment::generate_air(spec, {a, 0}, DataSet::kControl));
+  for (const auto& k : runs_of(b.runs())) append(experiment::generate_air(spec, plan.local(k), DataSet::kTraining));
+  for (std::uint32_t a : b.control_alphas()) append(experiment::generate_air(spec, plan.local({a, 0}), DataSet::kControl));
 }
 
-void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::ExperimentSpec& spec) {
+void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::SweepPlan& plan) {
   using experiment::DataSet;
+  const auto& spec = plan.variant(variant_of(air.runs(), plan));
   out.training_samples(air.training_samples());
   out.control_samples(air.control_samples());
   out.window(spec.features.window);
@@ -347,7 +372,7 @@ void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const
   auto fly_slice = [&](const experiment::RunKey& key, DataSet set, std::size_t from, std::size_t n) {
     slice.vertical_m_s.assign(w.begin() + static_cast<long>(from), w.begin() + static_cast<long>(from + n));
     slice.horizontal_m_s.assign(h.begin() + static_cast<long>(from), h.begin() + static_cast<long>(from + n));
-    append(experiment::fly(spec, key, set, slice));
+    append(experiment::fly(spec, plan.local(key), set, slice));
   };
   const auto runs = runs_of(air.runs());
   out.teacher_vertical_air_m_s().assign(w.begin(), w.begin() + static_cast<long>(runs.size() * ts));

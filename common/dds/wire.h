@@ -10,23 +10,26 @@
 
 #include "dds/pubsub.h"
 #include "dds/topics.h"
+#include "experiment/plan.h"
 #include "experiment/run.h"
 #include "farm/coordinator.h"
 #include "farm/worker_book.h"
 
 namespace updraft::dds {
 
+/// Sweep samples are checked against the plan: their alpha indices count over its variants,
+/// and all runs and control sets of one sample are of one variant, whose shapes apply.
 /// `sender`: the instance that wrote the sample (sender_instance(info)); a sample names the
 /// instance that sent it (status.instance, route.farm for orders, route.atmosphere for air,
 /// route.glider for flight states, route.worker for results) and must be telling the truth.
 Refusal check(const sweep::ServiceStatus& s, const std::string& sender);
-Refusal check(const sweep::WorkOrder& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::WorkOrder& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender);
-Refusal check(const sweep::AirBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::AirBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender);
-Refusal check(const sweep::FlightStateBatch& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::FlightStateBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender);
-Refusal check(const sweep::RunResults& s, const experiment::ExperimentSpec& spec, const std::string& sweep_id,
+Refusal check(const sweep::RunResults& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
               const std::string& sender);
 Refusal check(const msg::LiveFlightState& s);
 Refusal check(const msg::ThermalDetection& d);
@@ -39,10 +42,13 @@ farm::Member member_of(const sweep::ServiceStatus& s);
 std::vector<experiment::RunKey> runs_of(const std::vector<sweep::RunRef>& refs);
 std::vector<sweep::RunRef> refs_of(const std::vector<experiment::RunKey>& runs);
 
-/// The air's truth for an order: its runs' training sets, then its control sets.
-void fill_air(sweep::AirBatch& batch, const experiment::ExperimentSpec& spec);
+/// The air's truth for an order: its runs' training sets, then its control sets (check()
+/// the order first).
+void fill_air(sweep::AirBatch& batch, const experiment::SweepPlan& plan);
 /// Flies an order's air: fills the teacher and the measured states (check() the air first).
-void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::ExperimentSpec& spec);
+void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::SweepPlan& plan);
+/// The variant of a checked sample's runs.
+std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment::SweepPlan& plan);
 /// What a worker needs from a flight-state batch (check() it first).
 farm::OrderData order_data_of(const sweep::FlightStateBatch& b);
 

@@ -8,23 +8,48 @@ namespace updraft::farm {
 
 using experiment::RunKey;
 
+namespace {
+std::vector<std::size_t> first_runs(const std::vector<std::uint32_t>& runs_per_alpha) {
+  std::vector<std::size_t> out;
+  std::size_t n = 0;
+  for (std::uint32_t r : runs_per_alpha) {
+    out.push_back(n);
+    n += r;
+  }
+  out.push_back(n);
+  return out;
+}
+}  // namespace
+
 Coordinator::Coordinator(std::size_t alphas, std::uint32_t runs_per_alpha, CoordinatorOptions options)
-    : alphas_(alphas),
-      runs_per_alpha_(runs_per_alpha),
+    : Coordinator(std::vector<std::uint32_t>(alphas, runs_per_alpha), std::vector<std::size_t>(alphas, 0), options) {}
+
+Coordinator::Coordinator(std::vector<std::uint32_t> runs_per_alpha, std::vector<std::size_t> group_of_alpha,
+                         CoordinatorOptions options)
+    : runs_per_alpha_(std::move(runs_per_alpha)),
+      group_of_alpha_(std::move(group_of_alpha)),
+      first_run_(first_runs(runs_per_alpha_)),
       options_(options),
-      outputs_(alphas, std::vector<std::vector<double>>(runs_per_alpha)),
-      done_(alphas * runs_per_alpha, false),
-      counted_by_(alphas * runs_per_alpha),
-      holders_(alphas * runs_per_alpha) {
+      done_(first_run_.back(), false),
+      counted_by_(first_run_.back()),
+      holders_(first_run_.back()) {
   if (options_.chunk < 1 || options_.orders_per_worker < 1) throw std::invalid_argument("Coordinator: chunk and depth >= 1");
+  if (group_of_alpha_.size() != runs_per_alpha_.size() || !std::is_sorted(group_of_alpha_.begin(), group_of_alpha_.end())) {
+    throw std::invalid_argument("Coordinator: one non-decreasing group per alpha");
+  }
+  outputs_.reserve(runs_per_alpha_.size());
+  for (std::uint32_t r : runs_per_alpha_) outputs_.emplace_back(r);
   // The queue is a vector whose back is its front: runs go out alpha-major, in order.
   pending_.reserve(done_.size());
-  for (std::size_t a = alphas; a-- > 0;) {
-    for (std::uint32_t r = runs_per_alpha; r-- > 0;) pending_.push_back({a, r});
+  for (std::size_t a = runs_per_alpha_.size(); a-- > 0;) {
+    for (std::uint32_t r = runs_per_alpha_[a]; r-- > 0;) pending_.push_back({a, r});
   }
 }
 
 void Coordinator::restore(const RunKey& key, std::vector<double> outputs) {
+  if (key.alpha_index >= runs_per_alpha_.size() || key.run_index >= runs_per_alpha_[key.alpha_index]) {
+    throw std::out_of_range("Coordinator::restore: no such run");
+  }
   const std::size_t i = index(key);
   if (done_.at(i)) return;
   done_[i] = true;
@@ -70,7 +95,9 @@ void Coordinator::take_back(std::uint64_t order_id, Reissue& into) {
 
 ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id, const RunKey& key,
                                   std::vector<double> outputs, Time now) {
-  if (key.alpha_index >= alphas_ || key.run_index >= runs_per_alpha_) return {Verdict::kNotHolder, {}};
+  if (key.alpha_index >= runs_per_alpha_.size() || key.run_index >= runs_per_alpha_[key.alpha_index]) {
+    return {Verdict::kNotHolder, {}};
+  }
   const std::size_t i = index(key);
   const auto& holdings = holders_[i];
   const bool holds = std::any_of(holdings.begin(), holdings.end(),
@@ -89,7 +116,7 @@ ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id
   counted_by_[i] = worker;
   contributors_.insert(worker);
   auto& control = has_control_[worker];
-  control.resize(alphas_, false);
+  control.resize(runs_per_alpha_.size(), false);
   control[key.alpha_index] = true;
   // Strike the run off the outstanding order(s) that hold it; an order with nothing left is
   // complete, and its time tells the timeout how long orders take.
@@ -159,6 +186,7 @@ std::vector<Order> Coordinator::assign(Time now) {
       Order order;
       while (order.runs.size() < size && !pending_.empty()) {
         const RunKey k = pending_.back();
+        if (!order.runs.empty() && group_of_alpha_[k.alpha_index] != group_of_alpha_[order.runs.front().alpha_index]) break;
         pending_.pop_back();
         if (!done_[index(k)]) order.runs.push_back(k);
       }

@@ -7,7 +7,8 @@
 /// Rules:
 /// - Orders are addressed along a route (atmosphere -> glider -> worker instances), at most
 ///   `orders_per_worker` outstanding per worker, `chunk` runs each, rounded to a multiple of
-///   the worker's lanes.
+///   the worker's lanes. Alphas may come in groups (the variants of a study, each with its
+///   own runs per alpha): an order never holds runs of two groups.
 /// - A member whose liveliness is lost takes its outstanding orders with it: their runs not
 ///   yet in go back to the front of the queue. So does an order overdue by the timeout.
 /// - A result counts only from a worker instance that holds or has held the run under that
@@ -72,6 +73,10 @@ struct Reissue {
 class Coordinator {
  public:
   Coordinator(std::size_t alphas, std::uint32_t runs_per_alpha, CoordinatorOptions options = {});
+  /// Alphas with their own number of runs each, in groups (group_of_alpha: one per alpha,
+  /// non-decreasing) that no order mixes.
+  Coordinator(std::vector<std::uint32_t> runs_per_alpha, std::vector<std::size_t> group_of_alpha,
+              CoordinatorOptions options = {});
 
   /// A run persisted by an earlier coordinator (resume): done, never handed out.
   void restore(const experiment::RunKey& key, std::vector<double> outputs);
@@ -116,13 +121,14 @@ class Coordinator {
     Time issued;
     std::size_t remaining;
   };
-  std::size_t index(const experiment::RunKey& k) const { return k.alpha_index * runs_per_alpha_ + k.run_index; }
+  std::size_t index(const experiment::RunKey& k) const { return first_run_[k.alpha_index] + k.run_index; }
   void take_back(std::uint64_t order_id, Reissue& into);
   const Member* pick(Role role, const std::string& prefer_host) const;
   unsigned load(const Instance& i) const;
 
-  const std::size_t alphas_;
-  const std::uint32_t runs_per_alpha_;
+  const std::vector<std::uint32_t> runs_per_alpha_;
+  const std::vector<std::size_t> group_of_alpha_;
+  std::vector<std::size_t> first_run_;  ///< per alpha: index() of its run 0
   const CoordinatorOptions options_;
   PresenceBook presence_;
   std::vector<std::vector<std::vector<double>>> outputs_;

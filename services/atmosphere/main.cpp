@@ -32,7 +32,7 @@ class Atmosphere {
         orders_(
             ctx.participant,
             [this](const sweep::WorkOrder& o, const auto& info) {
-              if (drops_.admit(dds::check(o, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "a work order") &&
+              if (drops_.admit(dds::check(o, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "a work order") &&
                   drops_.admit(destination(o.route()), info, "a work order")) {
                 inbox_.push(o);
               }
@@ -62,7 +62,7 @@ class Atmosphere {
     batch.order_id(o.order_id());
     batch.runs(o.runs());
     batch.control_alphas(o.control_alphas());
-    dds::fill_air(batch, ctx_.spec);
+    dds::fill_air(batch, ctx_.plan);
     if (!air_.write(o.route().glider(), batch)) {
       spdlog::warn("air for order {} not written; the farm re-issues it when overdue", o.order_id());
       return;
@@ -164,6 +164,7 @@ int main(int argc, char** argv) {
   bool live = false;
   app.add_flag("--live", live, "live mode: air at the gliders' positions from the experiment's thermal field");
   CLI11_PARSE(app, argc, argv);
+  if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   return updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
     return live ? LiveAtmosphere(ctx).run() : Atmosphere(ctx).run();
   });

@@ -195,6 +195,7 @@ int main(int argc, char** argv) {
                "publish as ROS 2 expects: topics rt/updraft/detections and rt/updraft/thermals, types "
                "updraft::msg::dds_::ThermalDetection_ and ThermalEstimate_");
   CLI11_PARSE(app, argc, argv);
+  if (!updraft::dds::one_experiment(options, "updraft-detector")) return 2;
   return updraft::dds::run_service("updraft-detector", options,
                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
 }

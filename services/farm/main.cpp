@@ -1,9 +1,11 @@
 // updraft-farm: the sweep coordinator's shell. Wires farm::Coordinator (assignment,
 // liveliness loss, re-issue, ownership of results, duplicates) to DDS: presence in, orders
 // out to the atmosphere of each route, results in from the workers, every counted result
-// appended to the run log; then aggregates and writes the output folder.
+// appended to its variant's run log; then aggregates and writes each variant's output folder
+// as soon as all its runs are in (a plan of one experiment: one folder, <out> itself).
 #include <spdlog/spdlog.h>
 
+#include <memory>
 #include <variant>
 
 #include "dds/presence.h"
@@ -47,9 +49,7 @@ class Farm {
       : ctx_(ctx),
         options_(options),
         out_dir_(options.out_dir.empty() ? "out/" + ctx.spec.name() : options.out_dir),
-        coordinator_(ctx.spec.alpha_deg.size(), ctx.spec.runs(), options.coordinator),
-        log_(out_dir_ + ".state", ctx.spec, ctx.sweep_id,
-             [this](std::size_t a, std::uint32_t r, std::vector<double> y) { coordinator_.restore({a, r}, std::move(y)); }),
+        coordinator_(ctx.plan.runs_per_alpha(), ctx.plan.variant_of_alpha(), options.coordinator),
         presence_(ctx.participant, farm::Role::kFarm, ctx.name, ctx.sweep_id),
         orders_(ctx.participant, "atmosphere"),
         progress_(ctx.participant),
@@ -57,24 +57,42 @@ class Farm {
         results_(
             ctx.participant,
             [this](const sweep::RunResults& r, const auto& info) {
-              if (drops_.admit(dds::check(r, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
+              if (drops_.admit(dds::check(r, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
                   drops_.admit(destination(r.route()), info, "run results")) {
                 inbox_.push(Incoming{r, dds::writer_id(info)});
               }
             },
             {dds::partition_of("farm", ctx.instance)}) {
-    if (coordinator_.done() > 0) {
-      spdlog::info("resuming from {}: {} of {} runs persisted", log_.dir(), coordinator_.done(), coordinator_.total());
+    // Each variant resumes from its own run log, keyed by its own experiment, so a plan
+    // that differs from the last one (a study with some variants done) still resumes.
+    const auto& plan = ctx.plan;
+    variants_.reserve(plan.size());
+    for (std::size_t v = 0; v < plan.size(); ++v) {
+      Variant& var = variants_.emplace_back();
+      var.out_dir = experiment::variant_out_dir(plan, v, out_dir_);
+      var.log = std::make_unique<experiment::RunLog>(
+          var.out_dir + ".state", plan.variant(v), dds::sweep_id_of(plan.variant(v)),
+          [this, v, &var](std::size_t a, std::uint32_t r, std::vector<double> y) {
+            coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y));
+            ++var.done;
+          });
+      var.restored = var.done;
+      if (var.done > 0) {
+        spdlog::info("resuming from {}: {} of {} runs persisted", var.log->dir(), var.done, plan.variant(v).total_runs());
+      }
     }
-    spdlog::info("farm {}: {} runs to do, output {}", ctx.name, coordinator_.total() - coordinator_.done(), out_dir_);
+    spdlog::info("farm {}: {} runs to do{}, output {}", ctx.name, coordinator_.total() - coordinator_.done(),
+                 plan.size() > 1 ? fmt::format(" over {} experiments swept together", plan.size()) : "", out_dir_);
   }
 
   int run() {
     started_ = Clock::now();
     started_done_ = coordinator_.done();
+    write_finished_variants();
     while (!ctx_.stop.stop_requested() && !coordinator_.complete()) {
       presence_.assert_alive();
       for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
+      write_finished_variants();
       const auto now = Clock::now();
       if (const auto r = coordinator_.expire(now); !r.orders.empty()) {
         spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", r.orders.size(),
@@ -93,7 +111,8 @@ class Farm {
       ctx_.stop.wait_for(100ms);
     }
     if (!coordinator_.complete()) {
-      spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator_.done(), coordinator_.total(), log_.dir());
+      spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator_.done(), coordinator_.total(),
+                   ctx_.plan.size() == 1 ? variants_.front().log->dir() : out_dir_ + "/*.state");
       return 130;
     }
     const double collected_s = std::chrono::duration<double>(Clock::now() - first_order_).count();
@@ -103,12 +122,7 @@ class Farm {
                  coordinator_.total() - started_done_, collected_s,
                  collected_s > 0 ? static_cast<double>(coordinator_.total() - started_done_) / collected_s : 0.0,
                  updraft::process_cpu_s());
-    auto outcome = experiment::finish_sweep(ctx_.spec, coordinator_.outputs());
-    experiment::OutputOptions out;
-    out.plots = options_.plots;
-    out.how_computed = fmt::format("over DDS by {} worker process(es)", coordinator_.contributors().size());
-    experiment::write_output_folder(ctx_.spec, outcome, out_dir_, out);
-    log_.remove();
+    write_finished_variants();
     report(Clock::now(), true);
     spdlog::info("sweep {} complete; results in {}", ctx_.spec.name(), out_dir_);
     // The final progress sample must reach its readers (updraft run, a web view) before this
@@ -119,6 +133,43 @@ class Farm {
 
  private:
   using Item = std::variant<dds::PresenceEvent, Incoming>;
+
+  /// One experiment of the plan: its output folder, run log and runs in.
+  struct Variant {
+    std::string out_dir;
+    std::unique_ptr<experiment::RunLog> log;
+    std::size_t done = 0;
+    std::size_t restored = 0;  ///< of `done`, read back from the run log at start
+    bool written = false;
+  };
+
+  /// Aggregates and writes every variant whose runs are all in, once, and removes its log.
+  void write_finished_variants() {
+    const auto& plan = ctx_.plan;
+    for (std::size_t v = 0; v < plan.size(); ++v) {
+      Variant& var = variants_[v];
+      const auto& spec = plan.variant(v);
+      if (var.written || var.done < spec.total_runs()) continue;
+      const auto& all = coordinator_.outputs();
+      const auto first = all.begin() + static_cast<long>(plan.first_alpha(v));
+      const experiment::SweepOutputs outputs(first, first + static_cast<long>(spec.alpha_deg.size()));
+      auto outcome = experiment::finish_sweep(spec, outputs);
+      experiment::OutputOptions out;
+      out.plots = options_.plots;
+      out.how_computed = plan.size() == 1
+                             ? fmt::format("over DDS by {} worker process(es)", coordinator_.contributors().size())
+                             : fmt::format("over DDS by {} worker process(es), one of {} experiments swept together",
+                                           coordinator_.contributors().size(), plan.size());
+      if (var.restored > 0) {
+        out.how_computed += fmt::format(" ({} of the {} runs resumed from the run log of an earlier farm)", var.restored,
+                                        spec.total_runs());
+      }
+      experiment::write_output_folder(spec, outcome, var.out_dir, out);
+      var.log->remove();
+      var.written = true;
+      if (plan.size() > 1) spdlog::info("{}: all {} runs in; results in {}", plan.name(v), spec.total_runs(), var.out_dir);
+    }
+  }
 
   /// Results must name this farm as theirs.
   dds::Refusal destination(const sweep::OrderRoute& route) const {
@@ -165,14 +216,19 @@ class Farm {
     const auto runs = dds::runs_of(r.runs());
     const std::size_t n = r.grid_points();
     const auto& worker = r.route().worker();
+    const std::size_t v = dds::variant_of(r.runs(), ctx_.plan);
+    Variant& var = variants_[v];
     for (std::size_t i = 0; i < runs.size(); ++i) {
       std::vector<double> y(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
       const auto& k = runs[i];
       const auto outcome = coordinator_.result(worker, r.order_id(), k, y, now);
       switch (outcome.verdict) {
-        case farm::Verdict::kCounted:
-          log_.append(k.alpha_index, k.run_index, y);
+        case farm::Verdict::kCounted: {
+          const auto local = ctx_.plan.local(k);
+          var.log->append(local.alpha_index, local.run_index, y);
+          ++var.done;
           break;
+        }
         case farm::Verdict::kSame:
           ++same_;
           break;
@@ -188,7 +244,7 @@ class Farm {
           break;
       }
     }
-    log_.flush();
+    var.log->flush();
   }
 
   void send(const farm::Order& o) {
@@ -262,7 +318,7 @@ class Farm {
   int last_decile_ = -1;
   dds::DropLog drops_;
   dds::Inbox<Item> inbox_{ctx_.stop};
-  experiment::RunLog log_;
+  std::vector<Variant> variants_;
   dds::Presence presence_;
   dds::RoutedWriter<sweep::WorkOrder> orders_;
   dds::Writer<sweep::SweepProgress> progress_;

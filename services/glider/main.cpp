@@ -41,7 +41,7 @@ class Glider {
         air_(
             ctx.participant,
             [this](const sweep::AirBatch& b, const auto& info) {
-              if (drops_.admit(dds::check(b, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info, "an air batch") &&
+              if (drops_.admit(dds::check(b, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "an air batch") &&
                   drops_.admit(destination(b.route()), info, "an air batch")) {
                 inbox_.push(b);
               }
@@ -71,7 +71,7 @@ class Glider {
     out.order_id(b.order_id());
     out.runs(b.runs());
     out.control_alphas(b.control_alphas());
-    dds::fill_flight(out, b, ctx_.spec);
+    dds::fill_flight(out, b, ctx_.plan);
     if (!states_.write(b.route().worker(), out)) {
       spdlog::warn("flight states for order {} not written; the farm re-issues it when overdue", b.order_id());
       return;
@@ -264,6 +264,7 @@ int main(int argc, char** argv) {
                  "live: simulated seconds per wall second (0 = as fast as the air is answered; default: the live block's)")
       ->check(CLI::Range(0.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
+  if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   return updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
     return live ? LiveGlider(ctx, live_options).run() : Glider(ctx).run();
   });

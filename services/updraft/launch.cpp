@@ -57,7 +57,8 @@ std::string describe_exit(int code) {
 
 int run_distributed(const RunOptions& options) {
   dds::StopSignal stop;
-  const auto spec = experiment::load_experiment(options.experiment);
+  const auto plan = experiment::load_plan(options.experiments);
+  const auto& spec = plan.variant(0);
   const std::string out_dir = options.out_dir.empty() ? "out/" + spec.name() : options.out_dir;
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);
@@ -67,8 +68,10 @@ int run_distributed(const RunOptions& options) {
 
   std::vector<Child> children;
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
-    Child c{name, {bin + "/" + exe, options.experiment, "--domain", std::to_string(domain), "--qos", qos, "--name", name},
-            logs + "/" + name + ".log", exe == "updraft-farm", nullptr, RestartBudget(options.restarts), std::nullopt};
+    Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe == "updraft-farm", nullptr,
+            RestartBudget(options.restarts), std::nullopt};
+    c.argv.insert(c.argv.end(), options.experiments.begin(), options.experiments.end());
+    c.argv.insert(c.argv.end(), {"--domain", std::to_string(domain), "--qos", qos, "--name", name});
     c.argv.insert(c.argv.end(), extra.begin(), extra.end());
     fs::remove(c.log);
     children.push_back(std::move(c));
@@ -89,7 +92,7 @@ int run_distributed(const RunOptions& options) {
   std::mutex progress_mutex;
   sweep::SweepProgress latest;
   bool have_progress = false;
-  const std::string sweep_id = dds::sweep_id_of(spec);
+  const std::string sweep_id = dds::sweep_id_of(plan);
   dds::Reader<sweep::SweepProgress> progress(participant, [&](const sweep::SweepProgress& p, const auto&) {
     if (p.sweep_id() != sweep_id) return;
     std::lock_guard lock(progress_mutex);
@@ -98,7 +101,8 @@ int run_distributed(const RunOptions& options) {
   });
 
   for (auto& c : children) start(c);
-  spdlog::info("sweep {}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {}; logs in {}", spec.name(),
+  spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {}; logs in {}",
+               spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
                options.atmospheres, options.gliders, options.workers, domain, logs);
 
   ProgressBar bar("sweep " + spec.name());
@@ -179,7 +183,8 @@ int run_distributed(const RunOptions& options) {
     spdlog::info("sweep {} done after {} restart(s); results in {}; logs of the restarted children kept in {}", spec.name(),
                  restarts, out_dir, logs);
   } else if (result == 130) {
-    spdlog::warn("interrupted; finished runs are kept in {}.state (run again to resume); logs in {}", out_dir, logs);
+    spdlog::warn("interrupted; finished runs are kept in {} (run again to resume); logs in {}",
+                 plan.size() == 1 ? out_dir + ".state" : out_dir + "/*.state", logs);
   } else {
     spdlog::error("{}logs in {}", failure, logs);
   }

@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "experiment/run.h"
 #include "util/supervisor.h"
@@ -13,7 +14,7 @@
 namespace updraft::cli {
 
 struct RunOptions {
-  std::string experiment;
+  std::vector<std::string> experiments;  ///< one sweep of them all (experiment/plan.h)
   std::string out_dir;
   unsigned workers = 2;
   unsigned gliders = 1;

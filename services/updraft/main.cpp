@@ -93,9 +93,12 @@ int main(int argc, char** argv) {
 
   auto* run = app.add_subcommand("run", "run the sweep as separate DDS processes on this machine");
   updraft::cli::RunOptions run_options;
-  run_options.experiment = kDefaultExperiment;
+  run_options.experiments = {kDefaultExperiment};
   bool run_no_plots = false;
-  run->add_option("experiment", run_options.experiment, "experiment file (Protobuf text format)")->capture_default_str();
+  run->add_option("experiment", run_options.experiments,
+                  "experiment file (Protobuf text format); several are swept together, sharded as one sweep, each "
+                  "into <out>/<file stem>")
+      ->capture_default_str();
   run->add_option("--workers", run_options.workers, "worker processes kept alive")->capture_default_str()->check(CLI::Range(1u, 256u));
   run->add_option("--gliders", run_options.gliders, "glider processes")->capture_default_str()->check(CLI::Range(1u, 64u));
   run->add_option("--atmospheres", run_options.atmospheres, "atmosphere processes")->capture_default_str()->check(CLI::Range(1u, 64u));
@@ -105,7 +108,7 @@ int main(int argc, char** argv) {
   run->add_option("--max-restarts", max_restarts, "restarts of one child per minute before giving up")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1000u));
-  run->add_option("--out", run_options.out_dir, "output folder (default out/<experiment name>)");
+  run->add_option("--out", run_options.out_dir, "output folder (default out/<first experiment's name>)");
   run->add_option("--domain", run_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");

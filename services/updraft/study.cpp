@@ -71,35 +71,53 @@ int run_study(const StudyOptions& options) {
   std::vector<experiment::ExperimentSpec> specs;  // as the variant files say
   specs.reserve(study.variants.size());
   for (const auto& v : study.variants) specs.push_back(experiment::load_experiment(write_variant_file(v, root)));
+  // Variants already swept into their folders with exactly their experiment are kept; with
+  // --workers, all the others go through the farm as one sweep, sharded together (each
+  // variant resumes from its own run log in <out>/<variant>.state).
+  std::vector<std::optional<results::SweepResults>> done(study.variants.size());
+  std::vector<std::string> to_sweep;
+  for (std::size_t i = 0; i < study.variants.size(); ++i) {
+    const auto& v = study.variants[i];
+    done[i] = finished(specs[i], root + "/" + v.name);
+    if (done[i]) {
+      spdlog::info("study {}: {} already swept, kept ({}/{})", study.name, v.name, root, v.name);
+    } else {
+      to_sweep.push_back(specs[i].source);
+    }
+  }
+  if (options.workers > 0 && !to_sweep.empty()) {
+    std::size_t runs = 0;
+    for (std::size_t i = 0; i < specs.size(); ++i) runs += done[i] ? 0 : specs[i].total_runs();
+    spdlog::info("study {}: {} variant(s), {} runs, as one sweep through the farm with {} workers", study.name,
+                 to_sweep.size(), runs, options.workers);
+    RunOptions run;
+    run.experiments = to_sweep;
+    run.out_dir = root;
+    run.workers = options.workers;
+    run.lanes = options.lanes;
+    run.domain = options.domain;
+    run.plots = options.plots;
+    if (const int rc = run_distributed(run); rc != 0) {
+      spdlog::warn("study {}: the sweep stopped (exit {}); run the study again to resume it", study.name, rc);
+      return rc;
+    }
+  }
   for (std::size_t i = 0; i < study.variants.size(); ++i) {
     const auto& v = study.variants[i];
     const auto& spec = specs[i];
     const std::string dir = root + "/" + v.name;
-    if (auto r = finished(spec, dir)) {
-      spdlog::info("study {}: {} already swept, kept ({})", study.name, v.name, dir);
-      rows.push_back({&v, *r, experiment::summarise_zones(spec, *r), true});
+    if (done[i]) {
+      rows.push_back({&v, *done[i], experiment::summarise_zones(spec, *done[i]), true});
       continue;
     }
-    spdlog::info("study {}: {} ({} runs{}){}{}", study.name, v.name, spec.total_runs(),
-                 options.workers ? fmt::format(", {} workers", options.workers) : "", v.overrides.empty() ? "" : ": ",
-                 v.overrides);
     if (options.workers > 0) {
-      RunOptions run;
-      run.experiment = spec.source;
-      run.out_dir = dir;
-      run.workers = options.workers;
-      run.lanes = options.lanes;
-      run.domain = options.domain;
-      run.plots = options.plots;
-      if (const int rc = run_distributed(run); rc != 0) {
-        spdlog::warn("study {}: variant {} stopped (exit {}); run the study again to resume it", study.name, v.name, rc);
-        return rc;
-      }
       const auto r = finished(spec, dir);
       if (!r) throw InputError(fmt::format("{}: the farm wrote no results for this experiment", dir));
       rows.push_back({&v, *r, experiment::summarise_zones(spec, *r), false});
       continue;
     }
+    spdlog::info("study {}: {} ({} runs){}{}", study.name, v.name, spec.total_runs(), v.overrides.empty() ? "" : ": ",
+                 v.overrides);
     experiment::SweepOutputs outputs;
     experiment::run_all_in_process(spec, outputs, {}, never, {options.lanes, isa});
     auto outcome = experiment::finish_sweep(spec, outputs);
@@ -148,7 +166,7 @@ int run_study(const StudyOptions& options) {
                     "(its mean centre beyond half a grid step, or its extents above and below 0 differing by a "
                     "step).\n\n",
                     study.variants.front().spec.source,
-                    options.workers ? fmt::format("swept over DDS through the farm, {} workers", options.workers)
+                    options.workers ? fmt::format("swept over DDS through the farm as one sweep, {} workers", options.workers)
                                     : std::string("swept in process"));
   md << "| variant | axis | overrides | max width (m/s) at alpha | spread over alpha (m/s) | mean centre (m/s) | "
         "extent above / below 0 (m/s) | ≈ 0.6 at most | varies with alpha | asymmetric |\n";

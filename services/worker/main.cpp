@@ -36,7 +36,7 @@ class Worker {
         flights_(
             ctx.participant,
             [this](const sweep::FlightStateBatch& b, const auto& info) {
-              if (drops_.admit(dds::check(b, ctx_.spec, ctx_.sweep_id, dds::sender_instance(info)), info,
+              if (drops_.admit(dds::check(b, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info,
                                "a flight-state batch") &&
                   drops_.admit(destination(b.route()), info, "a flight-state batch")) {
                 inbox_.push(dds::order_data_of(b));
@@ -97,6 +97,10 @@ class Worker {
   /// Trains and evaluates an order lane group by lane group, asserting liveliness between
   /// groups; false when a stop was requested.
   bool compute(const farm::OrderData& o) {
+    // An order is of one variant (checked at the wire); its runs train as that variant's
+    // experiment under their own keys, so the bits are those of the variant swept alone.
+    const std::size_t v = ctx_.plan.variant_of(o.runs.front().alpha_index);
+    const auto& spec = ctx_.plan.variant(v);
     sweep::RunResults out;
     out.sweep_id(ctx_.sweep_id);
     out.route().farm(o.farm);
@@ -105,15 +109,16 @@ class Worker {
     out.route().worker(ctx_.instance);
     out.order_id(o.order_id);
     out.runs(dds::refs_of(o.runs));
-    out.grid_points(static_cast<std::uint32_t>(ctx_.spec.w_eval_m_s.size()));
+    out.grid_points(static_cast<std::uint32_t>(spec.w_eval_m_s.size()));
     for (std::size_t from = 0; from < o.runs.size(); from += lanes_) {
       if (ctx_.stop.stop_requested()) return false;
       presence_.assert_alive();
       std::vector<experiment::RunData> group;
       for (std::size_t i = from; i < std::min(o.runs.size(), from + lanes_); ++i) {
-        group.push_back({o.runs[i], &o.teacher_m_s[i], &o.flown[i], &control_inputs(o.runs[i].alpha_index)});
+        group.push_back({ctx_.plan.local(o.runs[i]), &o.teacher_m_s[i], &o.flown[i],
+                         &control_inputs(spec, o.runs[i].alpha_index)});
       }
-      for (auto& y : experiment::train_and_evaluate(ctx_.spec, group, {lanes_, std::nullopt})) {
+      for (auto& y : experiment::train_and_evaluate(spec, group, {lanes_, std::nullopt})) {
         out.outputs().insert(out.outputs().end(), y.begin(), y.end());
       }
     }
@@ -122,11 +127,12 @@ class Worker {
     return true;
   }
 
-  /// The raw inputs of an alpha's control set, built once from what the book holds.
-  const Eigen::MatrixXd& control_inputs(std::size_t alpha_index) {
+  /// The raw inputs of an alpha's control set (plan-wide alpha index, of `spec`'s variant),
+  /// built once from what the book holds.
+  const Eigen::MatrixXd& control_inputs(const experiment::ExperimentSpec& spec, std::size_t alpha_index) {
     auto it = control_inputs_.find(alpha_index);
     if (it == control_inputs_.end()) {
-      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(ctx_.spec.features, *book_.control(alpha_index), ctx_.spec.w_eval_m_s.size())).first;
+      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(spec.features, *book_.control(alpha_index), spec.w_eval_m_s.size())).first;
     }
     return it->second;
   }

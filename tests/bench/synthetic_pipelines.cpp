@@ -101,10 +101,11 @@ int main(int argc, char** argv) {
   udds::add_service_options(app, options);
   app.add_option("--pipelines", pipelines, "synthetic pipelines")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (!udds::one_experiment(options, "synthetic_pipelines")) return 2;
   spdlog::set_level(spdlog::level::warn);
   try {
     udds::StopSignal stop;
-    const auto spec = updraft::experiment::load_experiment(options.experiment);
+    const auto spec = updraft::experiment::load_experiment(options.experiments.front());
     const std::string sweep_id = udds::sweep_id_of(spec);
     const int domain = udds::resolve_domain_id(options.domain);
     const std::string qos = udds::resolve_profiles_file(options.qos);

@@ -69,7 +69,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "matched a detections writer\n");
       }
     }
-    if (!reader->wait_for_unread_message({0, 100'000'000})) continue;
+    // A pause, not a gate: take whatever is there even when the wait timed out (its
+    // notification can be missed when samples arrive while the previous take runs).
+    reader->wait_for_unread_message({0, 100'000'000});
     updraft::msg::ThermalDetection d;
     SampleInfo info;
     while (reader->take_next_sample(&d, &info) == ReturnCode_t::RETCODE_OK) {

@@ -200,8 +200,10 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
   EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections and 0 thermal estimates; dropped 1 flight states"));
   // The stand-alone subscriber (the README's example) got every detection too.
-  ASSERT_EQ(subscriber.wait(30s), 0);
+  const int subscriber_rc = subscriber.wait(30s);
   const std::string lines = subscriber.stdout_text();
+  ASSERT_EQ(subscriber_rc, 0) << std::count(lines.begin(), lines.end(), '\n') << " lines:\n" << lines
+                              << subscriber.stderr_text();
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 33);
   EXPECT_THAT(lines, HasSubstr("g1 t=0.700 s sinking"));
   EXPECT_THAT(lines, HasSubstr("g1 t=3.900 s rising"));

@@ -435,4 +435,65 @@ TEST_F(DistributedSweep, CtrlCStopsEveryChildAndKeepsTheFinishedRuns) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVariant) {
+  domain_ = domain_for(32);
+  // GIVEN a study of the medium experiment (7 x 300 runs) and two variants, one of them with
+  // another data shape (window 4): 6300 runs
+  write_experiment(300);
+  const std::string study = tmp_.path() + "/resume.textproto";
+  std::ofstream(study) << "name: \"resume\"\nbase: \"" << experiment_ << "\"\n"
+                       << "axis { name: \"training w\" variant { name: \"skewed\" overrides: \"training { w_min_m_s: -3 "
+                          "w_max_m_s: 1 }\" } }\n"
+                       << "axis { name: \"inputs\" variant { name: \"vy-only\" overrides: \"features { feature: "
+                          "[VERTICAL_SPEED] window: 4 }\" } }\n";
+  const std::string out = tmp_.path() + "/study";
+  const std::vector<std::string> argv{kBin + "/updraft", "study", study, "--out", out, "--no-plots", "--workers", "2",
+                                      "--domain", std::to_string(domain_)};
+  {
+    // WHEN it runs through the farm and is interrupted past a third of its runs
+    procs_.push_back(std::make_unique<Subprocess>(argv, env()));
+    Subprocess& first = *procs_.back();
+    ASSERT_TRUE(first.wait_for_stderr([](const std::string& e) { return progress_of(e, "sweep medium: ") >= 2500; }, 180s))
+        << first.stderr_text();
+    // THEN it was one sweep of all three variants, not one per variant
+    EXPECT_THAT(first.stderr_text(), HasSubstr("3 variant(s), 6300 runs, as one sweep through the farm with 2 workers"));
+    EXPECT_THAT(first.stderr_text(), HasSubstr("and 2 more experiment(s), 6300 runs"));
+    first.signal(SIGINT);
+    EXPECT_EQ(first.wait(60s), 130) << first.stderr_text();
+  }
+  // ... each unfinished variant keeps its runs in a log of its own
+  std::size_t logged = 0;
+  for (const char* v : {"base", "skewed", "vy-only"}) {
+    const std::string log = out + "/" + v + ".state/runs.log";
+    if (fs::exists(log)) logged += fs::file_size(log);
+  }
+  EXPECT_GT(logged, 0u);
+  // WHEN it runs again, to the end
+  procs_.push_back(std::make_unique<Subprocess>(argv, env()));
+  Subprocess& second = *procs_.back();
+  ASSERT_EQ(second.wait(300s), 0) << second.stderr_text();
+  // THEN every variant's results are the bytes of the study swept in process, and a variant
+  // that was under way says how many of its runs came from the earlier farm's log
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "study", study, "--out", tmp_.path() + "/in-process", "--no-plots"}, nullptr,
+                        &err),
+            0)
+      << err;
+  int resumed = 0;
+  for (const char* v : {"base", "skewed", "vy-only"}) {
+    EXPECT_EQ(read_file(out + "/" + v + "/results.pb"), read_file(tmp_.path() + "/in-process/" + v + "/results.pb")) << v;
+    const std::string report = read_file(out + "/" + v + "/report.md");
+    EXPECT_THAT(report, HasSubstr("one of")) << v;
+    std::smatch m;
+    if (std::regex_search(report, m, std::regex("\\((\\d+) of the 2100 runs resumed from the run log"))) {
+      EXPECT_GT(std::stoi(m[1]), 0);
+      EXPECT_LT(std::stoi(m[1]), 2100);
+      ++resumed;
+    }
+    EXPECT_FALSE(fs::exists(out + "/" + v + ".state")) << v;
+  }
+  EXPECT_GE(resumed, 1);
+  EXPECT_THAT(read_file(out + "/study.md"), HasSubstr("as one sweep, 2 workers"));
+}
+
 }  // namespace

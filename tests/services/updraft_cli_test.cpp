@@ -264,18 +264,20 @@ TEST(UpdraftCli, AStudyThroughTheFarmGivesTheInProcessBytes) {
   std::string err;
   const std::string study = UPDRAFT_TEST_DATA_DIR "/studies/tiny.textproto";
   ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/a", "--no-plots"}, nullptr, &err), 0) << err;
-  // WHEN it is swept again over DDS, each variant through the farm with 2 workers
+  // WHEN it is swept again over DDS, all variants as one sweep through the farm, 2 workers
   ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/b", "--no-plots", "--workers", "2",
                          "--domain", "193"},
                         nullptr, &err),
             0)
       << err;
   // THEN every variant's results are byte-identical, and the farm said it computed them
+  // together
   for (const char* v : {"base", "skewed", "vy-only"}) {
     EXPECT_EQ(read_file(tmp.path() + "/a/" + v + "/results.pb"), read_file(tmp.path() + "/b/" + v + "/results.pb")) << v;
-    EXPECT_THAT(read_file(tmp.path() + "/b/" + v + "/report.md"), HasSubstr("over DDS by")) << v;
+    EXPECT_THAT(read_file(tmp.path() + "/b/" + v + "/report.md"), HasSubstr("one of 3 experiments swept together")) << v;
   }
-  EXPECT_THAT(read_file(tmp.path() + "/b/study.md"), HasSubstr("swept over DDS through the farm, 2 workers"));
+  EXPECT_THAT(err, HasSubstr("3 variant(s), 168 runs, as one sweep through the farm with 2 workers"));
+  EXPECT_THAT(read_file(tmp.path() + "/b/study.md"), HasSubstr("swept over DDS through the farm as one sweep, 2 workers"));
   // ... and the variants' experiment files are there for the farm's processes to read
   EXPECT_TRUE(fs::exists(tmp.path() + "/b/.experiments/skewed.textproto"));
 }

@@ -329,3 +329,77 @@ TEST_F(CoordinatorTest, ALossOfAnUnknownOrDeadInstanceChangesNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+/// GIVEN a plan of two variants swept together: variant 0 with 2 alphas x 5 runs, variant 1
+/// with 1 alpha x 3 runs (plan-wide alphas 0, 1 | 2), orders of 4, one atmosphere and glider.
+Coordinator two_variants() {
+  CoordinatorOptions o;
+  o.chunk = 4;
+  o.orders_per_worker = 2;
+  Coordinator c({5, 5, 3}, {0, 0, 1}, o);
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), Time{});
+  c.member_seen(member(Role::kGlider, "gl", "g1"), Time{});
+  return c;
+}
+
+std::size_t variant_of(std::size_t alpha) { return alpha < 2 ? 0 : 1; }
+
+}  // namespace
+
+TEST(CoordinatorPlan, VariantsAreShardedTogetherButNoOrderMixesThem) {
+  Coordinator c = two_variants();
+  c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
+  c.member_seen(member(Role::kWorker, "w", "w2"), Time{});
+  // WHEN the two workers' pipelines are filled
+  const auto orders = c.assign(Time{});
+  // THEN the 13 runs go out in plan order, cut where the variant changes: 4 + 4 + 2 of
+  // variant 0, then variant 1's 3, in flight at the same time as variant 0's
+  ASSERT_EQ(orders.size(), 4u);
+  std::vector<std::size_t> sizes;
+  std::set<std::size_t> in_flight;
+  for (const auto& o : orders) {
+    sizes.push_back(o.runs.size());
+    const std::size_t v = variant_of(o.runs.front().alpha_index);
+    in_flight.insert(v);
+    for (const auto& k : o.runs) EXPECT_EQ(variant_of(k.alpha_index), v) << "order " << o.id << " mixes variants";
+    for (auto a : o.control_alphas) EXPECT_EQ(variant_of(a), v) << "order " << o.id << " asks another variant's control set";
+  }
+  EXPECT_THAT(sizes, ::testing::ElementsAre(4u, 4u, 2u, 3u));
+  EXPECT_EQ(in_flight, (std::set<std::size_t>{0, 1}));
+  EXPECT_EQ(orders[3].runs.back(), (RunKey{2, 2}));
+  EXPECT_EQ(c.total(), 13u);
+}
+
+TEST(CoordinatorPlan, EachAlphaHasItsOwnNumberOfRuns) {
+  Coordinator c = two_variants();
+  c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
+  std::vector<Order> held;
+  for (int guard = 0; guard < 20 && !c.complete(); ++guard) {
+    for (const auto& o : c.assign(Time{})) held.push_back(o);
+    for (const auto& o : held) {
+      for (const auto& k : o.runs) c.result(o.route.worker, o.id, k, outputs_of(k), Time{});
+    }
+    held.clear();
+  }
+  ASSERT_TRUE(c.complete());
+  // Alpha 2 (variant 1) has runs 0 ... 2 only: a result for run 3 or 4 is nobody's.
+  EXPECT_EQ(c.outputs()[2].size(), 3u);
+  EXPECT_EQ(c.outputs()[1].size(), 5u);
+  EXPECT_EQ(c.outputs()[2][2], outputs_of({2, 2}));
+  EXPECT_EQ(c.result("w1", 1, {2, 3}, outputs_of({2, 3}), Time{}).verdict, Verdict::kNotHolder);
+  EXPECT_THROW(c.restore({2, 4}, outputs_of({2, 4})), std::out_of_range);
+}
+
+TEST(CoordinatorPlan, AVariantRestoredWholeIsNeverHandedOut) {
+  Coordinator c = two_variants();
+  for (std::size_t a = 0; a < 2; ++a)
+    for (std::uint32_t r = 0; r < 5; ++r) c.restore({a, r}, outputs_of({a, r}));
+  c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
+  const auto orders = c.assign(Time{});
+  ASSERT_EQ(orders.size(), 1u);
+  EXPECT_EQ(orders[0].runs.size(), 3u);
+  EXPECT_EQ(orders[0].runs.front(), (RunKey{2, 0}));
+  EXPECT_THAT(orders[0].control_alphas, ::testing::ElementsAre(2u));
+}

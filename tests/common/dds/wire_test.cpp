@@ -1,0 +1,156 @@
+// The wire checks and conversions of sweep samples against a plan of two experiments swept
+// together: plan-wide alpha indices, one variant per sample, that variant's shapes, and the
+// same air and flight bits as the variant swept alone. No DDS traffic.
+#include "dds/wire.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <google/protobuf/text_format.h>
+
+#include <cstring>
+
+#include "dds/service.h"
+#include "util/error.h"
+
+namespace {
+
+namespace dds = updraft::dds;
+namespace sweep = updraft::sweep;
+namespace experiment = updraft::experiment;
+using updraft::InputError;
+using ::testing::HasSubstr;
+
+const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+const std::string kInstance = "0123456789abcdef01234567";
+
+/// GIVEN the quick preset (7 alphas x 8 runs, window 8) and a variant of it that reads the
+/// vertical speed alone over 4 samples, swept together: plan-wide alphas 0 ... 6 | 7 ... 13.
+experiment::SweepPlan plan_of_two() {
+  const auto quick = experiment::load_experiment(kQuick);
+  auto proto = quick.proto;
+  proto.mutable_features()->clear_feature();
+  proto.mutable_features()->add_feature(updraft::config::VERTICAL_SPEED);
+  proto.mutable_features()->set_window(4);
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(proto, &text);
+  std::vector<experiment::ExperimentSpec> specs{experiment::load_experiment(kQuick),
+                                                experiment::parse_experiment(text, "/x/vy-only.textproto",
+                                                                             UPDRAFT_SOURCE_DIR "/deploy/experiments")};
+  return experiment::SweepPlan(std::move(specs));
+}
+
+experiment::SweepPlan plan_of_one(const experiment::ExperimentSpec& spec) { return experiment::SweepPlan({spec}); }
+
+sweep::WorkOrder order(const std::vector<std::pair<unsigned, unsigned>>& runs, std::vector<std::uint32_t> control,
+                       const std::string& sweep_id) {
+  sweep::WorkOrder o;
+  o.sweep_id(sweep_id);
+  for (auto* id : {&o.route().farm(), &o.route().atmosphere(), &o.route().glider(), &o.route().worker()}) *id = kInstance;
+  o.order_id(1);
+  for (auto [a, r] : runs) {
+    sweep::RunRef ref;
+    ref.alpha_index(a);
+    ref.run_index(r);
+    o.runs().push_back(ref);
+  }
+  o.control_alphas(std::move(control));
+  return o;
+}
+
+sweep::AirBatch air_for(const sweep::WorkOrder& o, const experiment::SweepPlan& plan) {
+  sweep::AirBatch b;
+  b.sweep_id(o.sweep_id());
+  b.route(o.route());
+  b.order_id(o.order_id());
+  b.runs(o.runs());
+  b.control_alphas(o.control_alphas());
+  dds::fill_air(b, plan);
+  return b;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+TEST(SweepPlan, AlphasCountOverTheVariantsInOrder) {
+  const auto plan = plan_of_two();
+  EXPECT_EQ(plan.size(), 2u);
+  EXPECT_EQ(plan.name(0), "quick");
+  EXPECT_EQ(plan.name(1), "vy-only");
+  EXPECT_EQ(plan.alphas(), 14u);
+  EXPECT_EQ(plan.first_alpha(1), 7u);
+  EXPECT_EQ(plan.variant_of(6), 0u);
+  EXPECT_EQ(plan.variant_of(7), 1u);
+  EXPECT_EQ(plan.local({9, 3}), (experiment::RunKey{2, 3}));
+  EXPECT_EQ(plan.global(1, {2, 3}), (experiment::RunKey{9, 3}));
+  EXPECT_EQ(plan.total_runs(), 112u);
+  EXPECT_EQ(experiment::variant_out_dir(plan, 1, "out/s"), "out/s/vy-only");
+  EXPECT_EQ(experiment::variant_out_dir(plan_of_one(plan.variant(0)), 0, "out/q"), "out/q");
+}
+
+TEST(SweepPlan, TwoExperimentsOfOneNameAreRefused) {
+  const auto spec = experiment::load_experiment(kQuick);
+  try {
+    experiment::SweepPlan({spec, spec});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("two experiments of one sweep named quick"));
+  }
+}
+
+TEST(SweepPlan, ASweepIdNamesTheWholePlan) {
+  const auto plan = plan_of_two();
+  const auto one = plan_of_one(plan.variant(0));
+  EXPECT_EQ(dds::sweep_id_of(one), dds::sweep_id_of(plan.variant(0))) << "a plan of one keeps its experiment's id";
+  EXPECT_NE(dds::sweep_id_of(plan), dds::sweep_id_of(one));
+  EXPECT_NE(dds::sweep_id_of(plan), dds::sweep_id_of(plan_of_one(plan.variant(1))));
+}
+
+TEST(WireChecks, AnOrderOfOneVariantPassesOneMixingTwoIsRefused) {
+  const auto plan = plan_of_two();
+  const std::string id = dds::sweep_id_of(plan);
+  EXPECT_EQ(dds::check(order({{7, 0}, {13, 7}}, {7, 13}, id), plan, id, kInstance), std::nullopt);
+  const auto mixed = dds::check(order({{6, 7}, {7, 0}}, {}, id), plan, id, kInstance);
+  ASSERT_TRUE(mixed);
+  EXPECT_THAT(*mixed, HasSubstr("runs[1] is of variant 1 (vy-only), runs[0] of 0 (quick)"));
+  const auto control = dds::check(order({{7, 0}}, {6}, id), plan, id, kInstance);
+  ASSERT_TRUE(control);
+  EXPECT_THAT(*control, HasSubstr("control_alphas[0] = 6 out of range (7 ... 13, the runs' variant vy-only)"));
+  const auto beyond = dds::check(order({{14, 0}}, {}, id), plan, id, kInstance);
+  ASSERT_TRUE(beyond);
+  EXPECT_THAT(*beyond, HasSubstr("runs[0].alpha_index 14 out of range (0 ... 13)"));
+}
+
+TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
+  const auto plan = plan_of_two();
+  const auto alone = plan_of_one(plan.variant(1));
+  const std::string id = dds::sweep_id_of(plan);
+  // WHEN variant 1's runs (2, 3) and (4, 0) and its control set at alpha 2 go over the plan
+  const auto o = order({{9, 3}, {11, 0}}, {9}, id);
+  const auto air = air_for(o, plan);
+  // THEN the air is what the variant swept alone gives at its own keys
+  const auto air_alone = air_for(order({{2, 3}, {4, 0}}, {2}, dds::sweep_id_of(alone)), alone);
+  EXPECT_TRUE(same_bits(air.vertical_air_m_s(), air_alone.vertical_air_m_s()));
+  EXPECT_TRUE(same_bits(air.horizontal_air_m_s(), air_alone.horizontal_air_m_s()));
+  EXPECT_EQ(dds::check(air, plan, id, kInstance), std::nullopt);
+  // ... and so is what the aircraft measures through it, in the variant's window of 4
+  sweep::FlightStateBatch flight, flight_alone;
+  flight.sweep_id(id);
+  flight.route(o.route());
+  flight.runs(o.runs());
+  flight.control_alphas(o.control_alphas());
+  dds::fill_flight(flight, air, plan);
+  dds::fill_flight(flight_alone, air_alone, alone);
+  EXPECT_EQ(flight.window(), 4u);
+  EXPECT_TRUE(same_bits(flight.vertical_speed_m_s(), flight_alone.vertical_speed_m_s()));
+  EXPECT_TRUE(same_bits(flight.teacher_vertical_air_m_s(), flight_alone.teacher_vertical_air_m_s()));
+  EXPECT_EQ(dds::check(flight, plan, id, kInstance), std::nullopt);
+  // A batch in variant 0's window, but naming variant 1's runs, is refused.
+  flight.window(8);
+  const auto refused = dds::check(flight, plan, id, kInstance);
+  ASSERT_TRUE(refused);
+  EXPECT_THAT(*refused, HasSubstr("window 8 (the experiment's is 4)"));
+}
+
+}  // namespace
