@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "dds/security.h"
 #include "detectionsTypeObject.h"
 #include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
@@ -54,8 +55,9 @@ bool announce_types_from_environment() {
   return v && std::string(v) == "1";
 }
 
-Participant::Participant(int domain_id, const std::string& profiles_file, const std::string& name)
-    : domain_id_(domain_id), announce_types_(announce_types_from_environment()) {
+Participant::Participant(int domain_id, const std::string& profiles_file, const std::string& name,
+                         const SecurityFiles* security)
+    : domain_id_(domain_id), announce_types_(announce_types_from_environment()), secure_(security != nullptr) {
   auto* factory = DomainParticipantFactory::get_instance();
   if (!std::filesystem::is_regular_file(profiles_file)) {
     throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));
@@ -72,8 +74,23 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     throw InputError(fmt::format("{}: has no participant profile 'updraft.participant'", profiles_file));
   }
   qos.name(name);
+  if (security) {
+    const char* server = std::getenv("ROS_DISCOVERY_SERVER");
+    if ((server && *server) ||
+        qos.wire_protocol().builtin.discovery_config.discoveryProtocol != eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE) {
+      throw InputError("DDS-Security does not work with a Discovery Server in Fast DDS 2.9.1: use unicast initial peers "
+                       "(updraft dds-profile --peers) or multicast, and unset ROS_DISCOVERY_SERVER");
+    }
+    check_security_files(*security);
+    for (const auto& [key, value] : security_properties(*security)) qos.properties().properties().emplace_back(key, value);
+  }
   participant_ = factory->create_participant(domain_id, qos);
-  if (!participant_) throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}", domain_id));
+  if (!participant_) {
+    throw std::runtime_error(security ? fmt::format("Fast DDS refused the security configuration on domain {} (its own "
+                                                    "log above); the files passed updraft's checks",
+                                                    domain_id)
+                                      : fmt::format("cannot create a DDS participant on domain {}", domain_id));
+  }
 }
 
 Participant::~Participant() {

@@ -30,15 +30,23 @@ std::string resolve_profiles_file(const std::string& from_command_line);
 /// readers and Fast DDS 2.9.1's Discovery Server do not survive. Default off.
 bool announce_types_from_environment();
 
+struct SecurityFiles;
+
 class Participant {
  public:
-  Participant(int domain_id, const std::string& profiles_file, const std::string& name);
+  /// With `security`, the files are checked first (check_security_files: one line naming
+  /// the file and the reason) and the participant authenticates, is access-controlled and
+  /// encrypts (DDS-Security's builtin plugins). Fast DDS 2.9.1's security does not work
+  /// with a Discovery Server: refused, use unicast initial peers.
+  Participant(int domain_id, const std::string& profiles_file, const std::string& name,
+              const SecurityFiles* security = nullptr);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   int domain_id() const { return domain_id_; }
+  bool secure() const { return secure_; }
   /// This process instance: the participant's GUID prefix, new at every start.
   std::string instance() const;
   /// The topic of that name, registering its type the first time.
@@ -48,6 +56,7 @@ class Participant {
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   int domain_id_ = 0;
   bool announce_types_ = false;
+  bool secure_ = false;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };

@@ -15,6 +15,7 @@
 /// A host needs its own hosts/<host>/ and the top-level public files, never ca/.
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -74,6 +75,9 @@ SecurityFiles security_files(const std::string& dir, const std::string& role, co
 /// the permissions grant the certificate's subject and are valid at `now`. Throws InputError.
 void check_security_files(const SecurityFiles& files,
                           std::chrono::system_clock::time_point now = std::chrono::system_clock::now());
+
+/// The files of `role` when `dir` is given, else nullopt (plain DDS).
+std::optional<SecurityFiles> security_for(const std::string& dir, const std::string& role, const std::string& host = "");
 
 /// Participant properties for the three builtin plugins with these files.
 std::vector<std::pair<std::string, std::string>> security_properties(const SecurityFiles& files);

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "dds/security.h"
 #include "util/error.h"
 #include "util/rng.h"
 
@@ -25,6 +26,9 @@ void add_service_options(CLI::App& app, ServiceOptions& options) {
                                          "restarted process may reuse it: it is a new instance all the same");
   app.add_option("--domain", options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   app.add_option("--qos", options.qos, "Fast DDS XML profiles (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml)");
+  app.add_option("--security", options.security,
+                 "PKI folder (updraft pki init): authenticate, access-control and encrypt with this role's identity");
+  app.add_option("--security-host", options.security_host, "the host whose identity to use (default: this machine's name)");
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
 }
@@ -119,12 +123,15 @@ int run_service(const std::string& name, const ServiceOptions& options,
     StopSignal stop;
     const auto plan = experiment::load_plan(options.experiments);
     const int domain = resolve_domain_id(options.domain);
-    Participant participant(domain, resolve_profiles_file(options.qos), options.name.empty() ? name : options.name);
+    // The role is the service's: updraft-farm -> farm.
+    const auto security = security_for(options.security, name.substr(name.find('-') + 1), options.security_host);
+    Participant participant(domain, resolve_profiles_file(options.qos), options.name.empty() ? name : options.name,
+                            security ? &*security : nullptr);
     ServiceContext ctx{plan, plan.variant(0), sweep_id_of(plan), participant, stop,
                        options.name.empty() ? default_process_id() : options.name, participant.instance()};
-    spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}", name, ctx.name, ctx.instance,
+    spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}{}", name, ctx.name, ctx.instance,
                  ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "", ctx.sweep_id,
-                 domain);
+                 domain, security ? fmt::format(", secure as {}", security->identity_certificate) : "");
     const int rc = body(ctx);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);

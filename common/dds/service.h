@@ -31,6 +31,10 @@ struct ServiceOptions {
   std::optional<int> domain;
   std::string qos;
   std::string log_level = "info";
+  /// A PKI folder (`updraft pki init`): this process then runs under DDS-Security with the
+  /// identity and permissions of its role on `security_host` (default: this machine).
+  std::string security;
+  std::string security_host;
 };
 
 void add_service_options(CLI::App& app, ServiceOptions& options);

@@ -50,6 +50,9 @@ Refusal check_alphas(const std::vector<std::uint32_t>& alphas, const experiment:
       return fmt::format("control_alphas[{}] = {} out of range ({} ... {}, the runs' variant {})", i, alphas[i], first,
                          first + n - 1, plan.name(variant));
     }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (alphas[j] == alphas[i]) return fmt::format("control_alphas[{}] = {} repeats control_alphas[{}]", i, alphas[i], j);
+    }
   }
   return std::nullopt;
 }

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
+#include <google/protobuf/util/message_differencer.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -226,6 +227,15 @@ void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, cons
   if (fs::exists(target)) fs::rename(target, old);
   fs::rename(staging, target);
   fs::remove_all(old);
+}
+
+std::optional<results::SweepResults> finished_sweep(const ExperimentSpec& spec, const std::string& out_dir) {
+  std::ifstream in(out_dir + "/results.pb", std::ios::binary);
+  if (!in) return std::nullopt;
+  results::SweepResults r;
+  if (!r.ParseFromIstream(&in)) return std::nullopt;
+  if (!google::protobuf::util::MessageDifferencer::Equals(r.experiment(), spec.proto)) return std::nullopt;
+  return r;
 }
 
 }  // namespace updraft::experiment

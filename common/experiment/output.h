@@ -3,6 +3,7 @@
 /// report.md and the PNG plots. Written into a staging folder that is renamed into place
 /// only when complete, so an interrupted run never leaves a folder that looks finished.
 
+#include <optional>
 #include <string>
 
 #include "experiment/sweep.h"
@@ -26,6 +27,10 @@ void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, cons
                          const OutputOptions& options);
 
 /// (Re)draws the PNG plots of an existing output folder from its results.json.
+/// The results in `out_dir` when that folder is complete and was swept from exactly this
+/// experiment (a study, or a plan of several experiments, keeps such a folder), else nullopt.
+std::optional<results::SweepResults> finished_sweep(const ExperimentSpec& spec, const std::string& out_dir);
+
 void draw_plots(const std::string& folder, const OutputOptions& options);
 
 /// The report text (report.md) for the results.

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 
 #include "util/error.h"
 
@@ -47,8 +48,11 @@ SweepPlan load_plan(const std::vector<std::string>& experiment_paths) {
   return SweepPlan(std::move(specs));
 }
 
-std::string variant_out_dir(const SweepPlan& plan, std::size_t v, const std::string& out_dir) {
-  if (plan.size() == 1) return out_dir;
+std::string variant_out_dir(const SweepPlan& plan, std::size_t v, const std::string& out_dir, bool folder_per_experiment) {
+  if (!folder_per_experiment) {
+    if (plan.size() > 1) throw std::invalid_argument("variant_out_dir: several experiments need a folder each");
+    return out_dir;
+  }
   return (std::filesystem::path(out_dir) / plan.name(v)).string();
 }
 

@@ -50,8 +50,9 @@ class SweepPlan {
 /// Loads each experiment file in order (load_experiment's errors).
 SweepPlan load_plan(const std::vector<std::string>& experiment_paths);
 
-/// Where variant `v`'s output folder goes: `out_dir` itself for a plan of one experiment,
-/// else `out_dir`/<variant name>. Its run log lives beside it, in <folder>.state.
-std::string variant_out_dir(const SweepPlan& plan, std::size_t v, const std::string& out_dir);
+/// Where variant `v`'s output folder goes: `out_dir`/<variant name> with
+/// `folder_per_experiment`, else `out_dir` itself (a plan of one experiment only). Its run
+/// log lives beside it, in <folder>.state.
+std::string variant_out_dir(const SweepPlan& plan, std::size_t v, const std::string& out_dir, bool folder_per_experiment);
 
 }  // namespace updraft::experiment

@@ -46,16 +46,17 @@ Coordinator::Coordinator(std::vector<std::uint32_t> runs_per_alpha, std::vector<
   }
 }
 
-void Coordinator::restore(const RunKey& key, std::vector<double> outputs) {
+bool Coordinator::restore(const RunKey& key, std::vector<double> outputs) {
   if (key.alpha_index >= runs_per_alpha_.size() || key.run_index >= runs_per_alpha_[key.alpha_index]) {
     throw std::out_of_range("Coordinator::restore: no such run");
   }
   const std::size_t i = index(key);
-  if (done_.at(i)) return;
+  if (done_.at(i)) return false;
   done_[i] = true;
   ++done_count_;
   outputs_[key.alpha_index][key.run_index] = std::move(outputs);
   pending_.erase(std::remove(pending_.begin(), pending_.end(), key), pending_.end());
+  return true;
 }
 
 PresenceBook::Change Coordinator::member_seen(const Member& m, Time now) { return presence_.seen(m, now); }

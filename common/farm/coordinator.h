@@ -78,8 +78,9 @@ class Coordinator {
   Coordinator(std::vector<std::uint32_t> runs_per_alpha, std::vector<std::size_t> group_of_alpha,
               CoordinatorOptions options = {});
 
-  /// A run persisted by an earlier coordinator (resume): done, never handed out.
-  void restore(const experiment::RunKey& key, std::vector<double> outputs);
+  /// A run persisted by an earlier coordinator (resume): done, never handed out. False when
+  /// it was done already (a record logged twice).
+  bool restore(const experiment::RunKey& key, std::vector<double> outputs);
 
   PresenceBook::Change member_seen(const Member& m, Time now);
   PresenceBook::Change member_alive(const Instance& instance, Time now);

@@ -31,6 +31,8 @@ struct FarmOptions {
   std::string out_dir;
   farm::CoordinatorOptions coordinator;
   bool plots = true;
+  /// Each experiment into <out>/<file stem>/ (always so for several).
+  bool folder_per_experiment = false;
   /// Hand out no work until this many workers are alive, or `await_for` has passed (a
   /// launcher that starts N workers wants all N to share the sweep from the start).
   unsigned await_workers = 0;
@@ -69,12 +71,11 @@ class Farm {
     variants_.reserve(plan.size());
     for (std::size_t v = 0; v < plan.size(); ++v) {
       Variant& var = variants_.emplace_back();
-      var.out_dir = experiment::variant_out_dir(plan, v, out_dir_);
+      var.out_dir = experiment::variant_out_dir(plan, v, out_dir_, options.folder_per_experiment);
       var.log = std::make_unique<experiment::RunLog>(
           var.out_dir + ".state", plan.variant(v), dds::sweep_id_of(plan.variant(v)),
           [this, v, &var](std::size_t a, std::uint32_t r, std::vector<double> y) {
-            coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y));
-            ++var.done;
+            if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) ++var.done;
           });
       var.restored = var.done;
       if (var.done > 0) {
@@ -88,11 +89,9 @@ class Farm {
   int run() {
     started_ = Clock::now();
     started_done_ = coordinator_.done();
-    write_finished_variants();
     while (!ctx_.stop.stop_requested() && !coordinator_.complete()) {
       presence_.assert_alive();
       for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
-      write_finished_variants();
       const auto now = Clock::now();
       if (const auto r = coordinator_.expire(now); !r.orders.empty()) {
         spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", r.orders.size(),
@@ -143,7 +142,9 @@ class Farm {
     bool written = false;
   };
 
-  /// Aggregates and writes every variant whose runs are all in, once, and removes its log.
+  /// Aggregates and writes every variant (all its runs are in), and removes its log. At the
+  /// end only: a folder with plots takes seconds, and a farm that stops asserting its
+  /// liveliness mid-sweep would be taken for lost.
   void write_finished_variants() {
     const auto& plan = ctx_.plan;
     for (std::size_t v = 0; v < plan.size(); ++v) {
@@ -175,6 +176,13 @@ class Farm {
   dds::Refusal destination(const sweep::OrderRoute& route) const {
     if (route.farm() != ctx_.instance) return fmt::format("addressed to farm {}, this is {}", route.farm(), ctx_.instance);
     return std::nullopt;
+  }
+
+  /// "(alpha 2, run 3)", and the experiment's name when the plan has several.
+  std::string describe_run(const experiment::RunKey& k) const {
+    const auto local = ctx_.plan.local(k);
+    const std::string of = ctx_.plan.size() > 1 ? " of " + ctx_.plan.name(ctx_.plan.variant_of(k.alpha_index)) : "";
+    return fmt::format("(alpha {}, run {}{})", local.alpha_index, local.run_index, of);
   }
 
   std::string who(const farm::Instance& i) const {
@@ -233,13 +241,11 @@ class Farm {
           ++same_;
           break;
         case farm::Verdict::kIntegrityError:
-          spdlog::error("integrity error: run (alpha {}, run {}) from {} differs from the result counted from {}",
-                        k.alpha_index, k.run_index, who(worker),
-                        outcome.counted_from.empty() ? "the run log" : who(outcome.counted_from));
+          spdlog::error("integrity error: run {} from {} differs from the result counted from {}", describe_run(k),
+                        who(worker), outcome.counted_from.empty() ? "the run log" : who(outcome.counted_from));
           break;
         case farm::Verdict::kNotHolder:
-          drops_.admit(fmt::format("run (alpha {}, run {}) is not held by {} under order {}", k.alpha_index, k.run_index,
-                                   who(worker), r.order_id()),
+          drops_.admit(fmt::format("run {} is not held by {} under order {}", describe_run(k), who(worker), r.order_id()),
                        in.writer, "a run result");
           break;
       }
@@ -351,9 +357,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--await-s", await_s, "... or this many seconds have passed")->capture_default_str()->check(CLI::Range(0u, 3600u));
   app.add_flag("--no-plots", no_plots, "skip the PNG plots");
+  app.add_flag("--folder-per-experiment", farm.folder_per_experiment,
+               "each experiment into <out>/<file stem>/ (always so with several)");
   CLI11_PARSE(app, argc, argv);
   farm.await_for = std::chrono::seconds(await_s);
   farm.plots = !no_plots;
+  if (options.experiments.size() > 1) farm.folder_per_experiment = true;
   farm.coordinator.min_order_timeout = std::chrono::seconds(timeout_s);
   return updraft::dds::run_service("updraft-farm", options,
                                    [&](updraft::dds::ServiceContext& ctx) { return Farm(ctx, farm).run(); });

@@ -9,6 +9,7 @@
 
 #include "dds/dynamic.h"
 #include "dds/pubsub.h"
+#include "dds/security.h"
 #include "dds/service.h"
 #include "util/error.h"
 
@@ -62,8 +63,9 @@ int echo(const EchoOptions& options) {
     throw InputError(fmt::format("echo: unknown topic '{}'; known: {}", options.topic, echo_topics()));
   }
   dds::StopSignal stop;
+  const auto security = dds::security_for(options.security, "subscriber");
   dds::Participant participant(dds::resolve_domain_id(options.domain), dds::resolve_profiles_file(options.qos),
-                               "updraft-echo");
+                               "updraft-echo", security ? &*security : nullptr);
   const EchoTopic& t = it->second;
   dds::TopicNaming naming{t.topic, ""};
   if (options.ros_naming) naming = dds::ros_naming(t.topic, t.type);

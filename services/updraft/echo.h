@@ -12,6 +12,7 @@ struct EchoOptions {
   std::string qos;
   long count = -1;  ///< stop after this many samples; -1 = until Ctrl-C
   bool ros_naming = false;
+  std::string security;  ///< PKI folder: read (replay: write) under DDS-Security
 };
 
 /// The topic names `updraft echo` knows, for the help text.

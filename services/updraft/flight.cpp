@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dds/pubsub.h"
+#include "dds/security.h"
 #include "dds/service.h"
 #include "flightlog/evaluate.h"
 #include "launch.h"
@@ -189,13 +190,14 @@ int run_flight(const FlightOptions& options) {
 
 int run_replay(const ReplayOptions& options) {
   dds::StopSignal stop;
+  const auto security = dds::security_for(options.security, "glider");
   const auto flight = flightlog::read_igc(options.igc);
   const auto track = flightlog::track_of(flight);
   std::string id = options.aircraft_id;
   if (id.empty()) id = flight.competition_id.empty() ? fs::path(options.igc).stem().string() : flight.competition_id;
   for (const auto& n : track.notes) spdlog::info("{}: {}", options.igc, n);
   dds::Participant participant(dds::resolve_domain_id(options.domain), dds::resolve_profiles_file(options.qos),
-                               "updraft-replay");
+                               "updraft-replay", security ? &*security : nullptr);
   dds::Writer<msg::LiveFlightState> writer(participant);
   // Late subscribers get recent history from the live QoS; waiting a little for the first
   // lets a detector started at the same time see the flight from its start.

@@ -26,6 +26,7 @@ struct ReplayOptions {
   std::string aircraft_id;  ///< default: the log's competition id, else its file name
   std::optional<int> domain;
   std::string qos;
+  std::string security;  ///< PKI folder: read (replay: write) under DDS-Security
 };
 int run_replay(const ReplayOptions& options);
 

@@ -10,8 +10,10 @@
 #include <mutex>
 
 #include "dds/pubsub.h"
+#include "dds/security.h"
 #include "dds/service.h"
 #include "experiment/config.h"
+#include "experiment/output.h"
 #include "util/progress.h"
 #include "util/subprocess.h"
 
@@ -57,12 +59,32 @@ std::string describe_exit(int code) {
 
 int run_distributed(const RunOptions& options) {
   dds::StopSignal stop;
-  const auto plan = experiment::load_plan(options.experiments);
+  const bool per_experiment = options.folder_per_experiment.value_or(options.experiments.size() > 1);
+  const std::string out_dir =
+      options.out_dir.empty() ? "out/" + experiment::load_experiment(options.experiments.front()).name() : options.out_dir;
+  std::vector<std::string> experiments;
+  for (const auto& path : options.experiments) {
+    const auto spec = experiment::load_experiment(path);
+    const auto name = experiment::SweepPlan({spec}).name(0);
+    if (per_experiment && experiment::finished_sweep(spec, out_dir + "/" + name)) {
+      spdlog::info("{}: already swept into {}/{}, kept", path, out_dir, name);
+      continue;
+    }
+    experiments.push_back(path);
+  }
+  if (experiments.empty()) {
+    spdlog::info("every experiment is swept already; results in {}", out_dir);
+    return 0;
+  }
+  const auto plan = experiment::load_plan(experiments);
   const auto& spec = plan.variant(0);
-  const std::string out_dir = options.out_dir.empty() ? "out/" + spec.name() : options.out_dir;
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);
   const std::string logs = out_dir + ".logs";
+  if (!options.security.empty() && !fs::exists(fs::path(options.security) / "identity_ca.pem")) {
+    dds::pki_init(options.security, {});
+    spdlog::info("made a PKI for this machine in {} (its CA keys in {}/ca)", options.security, options.security);
+  }
   fs::create_directories(logs);
   const std::string bin = executable_dir();
 
@@ -70,8 +92,9 @@ int run_distributed(const RunOptions& options) {
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
     Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe == "updraft-farm", nullptr,
             RestartBudget(options.restarts), std::nullopt};
-    c.argv.insert(c.argv.end(), options.experiments.begin(), options.experiments.end());
+    c.argv.insert(c.argv.end(), experiments.begin(), experiments.end());
     c.argv.insert(c.argv.end(), {"--domain", std::to_string(domain), "--qos", qos, "--name", name});
+    if (!options.security.empty()) c.argv.insert(c.argv.end(), {"--security", options.security});
     c.argv.insert(c.argv.end(), extra.begin(), extra.end());
     fs::remove(c.log);
     children.push_back(std::move(c));
@@ -79,6 +102,7 @@ int run_distributed(const RunOptions& options) {
   // The farm waits (up to 10 s) for the workers started here, so that all share the sweep.
   std::vector<std::string> farm_args{"--out", out_dir, "--await-workers", std::to_string(options.workers)};
   if (!options.plots) farm_args.push_back("--no-plots");
+  if (per_experiment) farm_args.push_back("--folder-per-experiment");
   if (options.chunk > 0) farm_args.insert(farm_args.end(), {"--chunk", std::to_string(options.chunk)});
   add("farm", "updraft-farm", farm_args);
   for (unsigned i = 0; i < options.atmospheres; ++i) add(fmt::format("atmosphere-{}", i + 1), "updraft-atmosphere", {});
@@ -88,7 +112,8 @@ int run_distributed(const RunOptions& options) {
   }
 
   // Progress comes from the farm over DDS, like any other tool would read it.
-  dds::Participant participant(domain, qos, "updraft-run");
+  const auto security = dds::security_for(options.security, "subscriber");
+  dds::Participant participant(domain, qos, "updraft-run", security ? &*security : nullptr);
   std::mutex progress_mutex;
   sweep::SweepProgress latest;
   bool have_progress = false;
@@ -184,7 +209,7 @@ int run_distributed(const RunOptions& options) {
                  restarts, out_dir, logs);
   } else if (result == 130) {
     spdlog::warn("interrupted; finished runs are kept in {} (run again to resume); logs in {}",
-                 plan.size() == 1 ? out_dir + ".state" : out_dir + "/*.state", logs);
+                 per_experiment ? out_dir + "/*.state" : out_dir + ".state", logs);
   } else {
     spdlog::error("{}logs in {}", failure, logs);
   }

@@ -15,6 +15,9 @@ namespace updraft::cli {
 
 struct RunOptions {
   std::vector<std::string> experiments;  ///< one sweep of them all (experiment/plan.h)
+  /// Each experiment into <out>/<file stem>/ (default: so when there are several); an
+  /// experiment whose folder already holds its results is not swept again.
+  std::optional<bool> folder_per_experiment;
   std::string out_dir;
   unsigned workers = 2;
   unsigned gliders = 1;
@@ -24,6 +27,9 @@ struct RunOptions {
   std::optional<int> domain;
   std::string qos;
   bool plots = true;
+  /// PKI folder: every process runs under DDS-Security (made here first if it holds no
+  /// PKI yet, for this machine only).
+  std::string security;
   RestartPolicy restarts;
 };
 

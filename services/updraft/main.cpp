@@ -14,6 +14,7 @@
 
 #include "dds/participant.h"
 #include "dds/profile_gen.h"
+#include "dds/security.h"
 #include "experiment/config.h"
 #include "experiment/output.h"
 #include "experiment/sweep.h"
@@ -112,6 +113,33 @@ int main(int argc, char** argv) {
   run->add_option("--domain", run_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");
+  run->add_option("--secure", run_options.security,
+                  "run every process under DDS-Security with the PKI in this folder (default <out>.pki, made if "
+                  "missing)")
+      ->expected(0, 1);
+
+  auto* pki = app.add_subcommand("pki", "certificates and signed permissions for DDS-Security");
+  pki->require_subcommand(1);
+  updraft::dds::PkiOptions pki_options;
+  std::string pki_dir, pki_role, pki_host;
+  auto* pki_init = pki->add_subcommand("init", "make the identity CA, the permissions CA, governance, and an identity "
+                                               "with permissions for every role on every host");
+  pki_init->add_option("folder", pki_dir, "new PKI folder")->required();
+  pki_init->add_option("--hosts", pki_options.hosts, "host names (default: this machine's)")->delimiter(',');
+  pki_init->add_option("--days", pki_options.days, "validity of the identities and permissions")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 36500));
+  auto* pki_issue = pki->add_subcommand("issue", "issue one more identity and its permissions with a folder's CAs");
+  pki_issue->add_option("folder", pki_dir, "PKI folder")->required()->check(CLI::ExistingDirectory);
+  pki_issue->add_option("--role", pki_role, "farm, atmosphere, glider, worker, detector or subscriber")->required();
+  pki_issue->add_option("--host", pki_host, "host name (default: this machine's)");
+  pki_issue->add_option("--days", pki_options.days, "validity")->capture_default_str()->check(CLI::Range(1, 36500));
+  pki_issue->add_option("--backdate-days", pki_options.backdate_days, "validity starts this many days ago")
+      ->check(CLI::Range(0, 36500));
+  auto* pki_check = pki->add_subcommand("check", "check one role's files as a process would, before Fast DDS does");
+  pki_check->add_option("folder", pki_dir, "PKI folder")->required()->check(CLI::ExistingDirectory);
+  pki_check->add_option("--role", pki_role, "the role")->required();
+  pki_check->add_option("--host", pki_host, "host name (default: this machine's)");
 
   auto* echo = app.add_subcommand("echo", "print every sample of one of updraft's topics as a JSON line");
   updraft::cli::EchoOptions echo_options;
@@ -120,6 +148,7 @@ int main(int argc, char** argv) {
   echo->add_option("--qos", echo_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   echo->add_option("--count", echo_options.count, "stop after this many samples");
   echo->add_flag("--ros-naming", echo_options.ros_naming, "the topic under ROS 2 names (rt/ prefix, dds_ type)");
+  echo->add_option("--security", echo_options.security, "PKI folder: read as the subscriber role, under DDS-Security");
 
   auto* live = app.add_subcommand("live", "fly gliders through a thermal field and score live detections");
   updraft::cli::LiveOptions live_options;
@@ -188,6 +217,7 @@ int main(int argc, char** argv) {
   replay->add_option("--aircraft-id", replay_options.aircraft_id, "aircraft id (default: the log's competition id)");
   replay->add_option("--domain", replay_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   replay->add_option("--qos", replay_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  replay->add_option("--security", replay_options.security, "PKI folder: publish as the glider role, under DDS-Security");
 
   auto* compare = app.add_subcommand("compare", "every detector on the same simulated flights (noise, gusts, closed loop), one table");
   updraft::cli::CompareCliOptions compare_options;
@@ -240,7 +270,28 @@ int main(int argc, char** argv) {
       live_options.plots = !live_no_plots;
       return updraft::cli::run_live(live_options);
     }
+    if (*pki_init) {
+      updraft::dds::pki_init(pki_dir, pki_options);
+      spdlog::info("PKI in {}: keep {}/ca private; a host needs the top-level files and its own hosts/<host>/", pki_dir,
+                   pki_dir);
+      return 0;
+    }
+    if (*pki_issue) {
+      updraft::dds::pki_issue(pki_dir, pki_role, pki_host, pki_options);
+      spdlog::info("issued {} on {} in {}", pki_role, pki_host.empty() ? "this host" : pki_host, pki_dir);
+      return 0;
+    }
+    if (*pki_check) {
+      const auto files = updraft::dds::security_files(pki_dir, pki_role, pki_host);
+      updraft::dds::check_security_files(files);
+      std::printf("%s: good for role %s\n", files.identity_certificate.c_str(), pki_role.c_str());
+      return 0;
+    }
     if (*run) {
+      if (run->count("--secure") > 0 && run_options.security.empty()) {
+        const auto first = updraft::experiment::load_experiment(run_options.experiments.front());
+        run_options.security = (run_options.out_dir.empty() ? default_out_dir(first) : run_options.out_dir) + ".pki";
+      }
       run_options.plots = !run_no_plots;
       run_options.restarts.max_restarts_per_minute = max_restarts;
       return updraft::cli::run_distributed(run_options);

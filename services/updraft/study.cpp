@@ -1,7 +1,6 @@
 #include "study.h"
 
 #include <google/protobuf/text_format.h>
-#include <google/protobuf/util/message_differencer.h>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
@@ -40,17 +39,6 @@ std::string write_variant_file(const experiment::StudyVariantSpec& v, const std:
   return path;
 }
 
-/// The results of a variant already swept into `dir` with exactly this experiment, if any:
-/// a study resumes variant by variant.
-std::optional<results::SweepResults> finished(const experiment::ExperimentSpec& spec, const std::string& dir) {
-  std::ifstream in(dir + "/results.pb", std::ios::binary);
-  if (!in) return std::nullopt;
-  results::SweepResults r;
-  if (!r.ParseFromIstream(&in)) return std::nullopt;
-  if (!google::protobuf::util::MessageDifferencer::Equals(r.experiment(), spec.proto)) return std::nullopt;
-  return r;
-}
-
 const char* yes_no(bool b) { return b ? "yes" : "no"; }
 
 }  // namespace
@@ -78,7 +66,7 @@ int run_study(const StudyOptions& options) {
   std::vector<std::string> to_sweep;
   for (std::size_t i = 0; i < study.variants.size(); ++i) {
     const auto& v = study.variants[i];
-    done[i] = finished(specs[i], root + "/" + v.name);
+    done[i] = experiment::finished_sweep(specs[i], root + "/" + v.name);
     if (done[i]) {
       spdlog::info("study {}: {} already swept, kept ({}/{})", study.name, v.name, root, v.name);
     } else {
@@ -93,6 +81,7 @@ int run_study(const StudyOptions& options) {
     RunOptions run;
     run.experiments = to_sweep;
     run.out_dir = root;
+    run.folder_per_experiment = true;  // <out>/<variant>/, even when one variant is left
     run.workers = options.workers;
     run.lanes = options.lanes;
     run.domain = options.domain;
@@ -111,7 +100,7 @@ int run_study(const StudyOptions& options) {
       continue;
     }
     if (options.workers > 0) {
-      const auto r = finished(spec, dir);
+      const auto r = experiment::finished_sweep(spec, dir);
       if (!r) throw InputError(fmt::format("{}: the farm wrote no results for this experiment", dir));
       rows.push_back({&v, *r, experiment::summarise_zones(spec, *r), false});
       continue;

@@ -10,6 +10,7 @@
 #include <signal.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -461,13 +462,11 @@ TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVarian
     first.signal(SIGINT);
     EXPECT_EQ(first.wait(60s), 130) << first.stderr_text();
   }
-  // ... each unfinished variant keeps its runs in a log of its own
-  std::size_t logged = 0;
-  for (const char* v : {"base", "skewed", "vy-only"}) {
-    const std::string log = out + "/" + v + ".state/runs.log";
-    if (fs::exists(log)) logged += fs::file_size(log);
-  }
-  EXPECT_GT(logged, 0u);
+  // ... nothing is written before the end; each variant keeps its runs in a log of its own:
+  // the base's complete, the next one's begun
+  EXPECT_TRUE(fs::exists(out + "/base.state/runs.log"));
+  EXPECT_TRUE(fs::exists(out + "/skewed.state/runs.log"));
+  EXPECT_FALSE(fs::exists(out + "/base/results.pb"));
   // WHEN it runs again, to the end
   procs_.push_back(std::make_unique<Subprocess>(argv, env()));
   Subprocess& second = *procs_.back();
@@ -479,20 +478,18 @@ TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVarian
                         &err),
             0)
       << err;
-  int resumed = 0;
+  std::map<std::string, int> resumed;
   for (const char* v : {"base", "skewed", "vy-only"}) {
     EXPECT_EQ(read_file(out + "/" + v + "/results.pb"), read_file(tmp_.path() + "/in-process/" + v + "/results.pb")) << v;
     const std::string report = read_file(out + "/" + v + "/report.md");
-    EXPECT_THAT(report, HasSubstr("one of")) << v;
+    EXPECT_THAT(report, HasSubstr("one of 3 experiments swept together")) << v;
     std::smatch m;
-    if (std::regex_search(report, m, std::regex("\\((\\d+) of the 2100 runs resumed from the run log"))) {
-      EXPECT_GT(std::stoi(m[1]), 0);
-      EXPECT_LT(std::stoi(m[1]), 2100);
-      ++resumed;
-    }
+    resumed[v] = std::regex_search(report, m, std::regex("\\((\\d+) of the 2100 runs resumed from the run log")) ? std::stoi(m[1]) : 0;
     EXPECT_FALSE(fs::exists(out + "/" + v + ".state")) << v;
   }
-  EXPECT_GE(resumed, 1);
+  EXPECT_EQ(resumed["base"], 2100) << "the base was all in its log: nothing of it computed again";
+  EXPECT_GT(resumed["skewed"], 0);
+  EXPECT_LT(resumed["skewed"], 2100);
   EXPECT_THAT(read_file(out + "/study.md"), HasSubstr("as one sweep, 2 workers"));
 }
 

@@ -280,4 +280,17 @@ TEST(UpdraftCli, AStudyThroughTheFarmGivesTheInProcessBytes) {
   EXPECT_THAT(read_file(tmp.path() + "/b/study.md"), HasSubstr("swept over DDS through the farm as one sweep, 2 workers"));
   // ... and the variants' experiment files are there for the farm's processes to read
   EXPECT_TRUE(fs::exists(tmp.path() + "/b/.experiments/skewed.textproto"));
+  // WHEN one variant's folder is gone and the study runs again through the farm
+  fs::remove_all(tmp.path() + "/b/vy-only");
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/b", "--no-plots", "--workers", "2",
+                         "--domain", "193"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN the others are kept and that one alone is swept, into its own folder all the same
+  EXPECT_THAT(err, HasSubstr("base already swept, kept"));
+  EXPECT_THAT(err, HasSubstr("skewed already swept, kept"));
+  EXPECT_THAT(err, HasSubstr("1 variant(s), 56 runs, as one sweep through the farm"));
+  EXPECT_EQ(read_file(tmp.path() + "/a/vy-only/results.pb"), read_file(tmp.path() + "/b/vy-only/results.pb"));
+  EXPECT_FALSE(fs::exists(tmp.path() + "/b/results.pb"));
 }

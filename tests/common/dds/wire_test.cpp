@@ -24,14 +24,20 @@ using ::testing::HasSubstr;
 const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
 const std::string kInstance = "0123456789abcdef01234567";
 
-/// GIVEN the quick preset (7 alphas x 8 runs, window 8) and a variant of it that reads the
-/// vertical speed alone over 4 samples, swept together: plan-wide alphas 0 ... 6 | 7 ... 13.
+/// GIVEN the quick preset (7 alphas x 8 runs, window 8, training w in +-2 m/s, grid step
+/// 0.05 m/s) and a variant of it with another shape everywhere (vertical speed alone over 4
+/// samples, 5 runs, training w in -3 ... 1 m/s, grid step 0.1 m/s), swept together:
+/// plan-wide alphas 0 ... 6 | 7 ... 13.
 experiment::SweepPlan plan_of_two() {
   const auto quick = experiment::load_experiment(kQuick);
   auto proto = quick.proto;
   proto.mutable_features()->clear_feature();
   proto.mutable_features()->add_feature(updraft::config::VERTICAL_SPEED);
   proto.mutable_features()->set_window(4);
+  proto.mutable_sweep()->set_runs(5);
+  proto.mutable_sweep()->set_w_eval_step_m_s(0.1);
+  proto.mutable_training()->set_w_min_m_s(-3.0);
+  proto.mutable_training()->set_w_max_m_s(1.0);
   std::string text;
   google::protobuf::TextFormat::PrintToString(proto, &text);
   std::vector<experiment::ExperimentSpec> specs{experiment::load_experiment(kQuick),
@@ -84,9 +90,11 @@ TEST(SweepPlan, AlphasCountOverTheVariantsInOrder) {
   EXPECT_EQ(plan.variant_of(7), 1u);
   EXPECT_EQ(plan.local({9, 3}), (experiment::RunKey{2, 3}));
   EXPECT_EQ(plan.global(1, {2, 3}), (experiment::RunKey{9, 3}));
-  EXPECT_EQ(plan.total_runs(), 112u);
-  EXPECT_EQ(experiment::variant_out_dir(plan, 1, "out/s"), "out/s/vy-only");
-  EXPECT_EQ(experiment::variant_out_dir(plan_of_one(plan.variant(0)), 0, "out/q"), "out/q");
+  EXPECT_EQ(plan.total_runs(), 56u + 35u);
+  EXPECT_EQ(experiment::variant_out_dir(plan, 1, "out/s", true), "out/s/vy-only");
+  EXPECT_EQ(experiment::variant_out_dir(plan_of_one(plan.variant(0)), 0, "out/q", false), "out/q");
+  EXPECT_EQ(experiment::variant_out_dir(plan_of_one(plan.variant(1)), 0, "out/s", true), "out/s/vy-only");
+  EXPECT_THROW(experiment::variant_out_dir(plan, 0, "out/s", false), std::invalid_argument);
 }
 
 TEST(SweepPlan, TwoExperimentsOfOneNameAreRefused) {
@@ -110,7 +118,14 @@ TEST(SweepPlan, ASweepIdNamesTheWholePlan) {
 TEST(WireChecks, AnOrderOfOneVariantPassesOneMixingTwoIsRefused) {
   const auto plan = plan_of_two();
   const std::string id = dds::sweep_id_of(plan);
-  EXPECT_EQ(dds::check(order({{7, 0}, {13, 7}}, {7, 13}, id), plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(dds::check(order({{7, 0}, {13, 4}}, {7, 13}, id), plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(dds::check(order({{6, 7}}, {6}, id), plan, id, kInstance), std::nullopt);
+  const auto runs = dds::check(order({{13, 5}}, {}, id), plan, id, kInstance);
+  ASSERT_TRUE(runs) << "variant 1 has 5 runs per alpha, not variant 0's 8";
+  EXPECT_THAT(*runs, HasSubstr("runs[0].run_index 5 out of range (0 ... 4)"));
+  const auto twice = dds::check(order({{7, 0}}, {7, 7}, id), plan, id, kInstance);
+  ASSERT_TRUE(twice);
+  EXPECT_THAT(*twice, HasSubstr("control_alphas[1] = 7 repeats control_alphas[0]"));
   const auto mixed = dds::check(order({{6, 7}, {7, 0}}, {}, id), plan, id, kInstance);
   ASSERT_TRUE(mixed);
   EXPECT_THAT(*mixed, HasSubstr("runs[1] is of variant 1 (vy-only), runs[0] of 0 (quick)"));
@@ -131,6 +146,9 @@ TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   const auto air = air_for(o, plan);
   // THEN the air is what the variant swept alone gives at its own keys
   const auto air_alone = air_for(order({{2, 3}, {4, 0}}, {2}, dds::sweep_id_of(alone)), alone);
+  const auto quick = plan_of_one(plan.variant(0));
+  const auto air_of_quick = air_for(order({{2, 3}, {4, 0}}, {2}, dds::sweep_id_of(quick)), quick);
+  ASSERT_FALSE(same_bits(air_alone.vertical_air_m_s(), air_of_quick.vertical_air_m_s())) << "the variants' air must differ";
   EXPECT_TRUE(same_bits(air.vertical_air_m_s(), air_alone.vertical_air_m_s()));
   EXPECT_TRUE(same_bits(air.horizontal_air_m_s(), air_alone.horizontal_air_m_s()));
   EXPECT_EQ(dds::check(air, plan, id, kInstance), std::nullopt);
@@ -151,6 +169,19 @@ TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   const auto refused = dds::check(flight, plan, id, kInstance);
   ASSERT_TRUE(refused);
   EXPECT_THAT(*refused, HasSubstr("window 8 (the experiment's is 4)"));
+  // Results are of the variant's grid (41 points at 0.1 m/s, not quick's 81).
+  sweep::RunResults results;
+  results.sweep_id(id);
+  results.route(o.route());
+  results.runs(o.runs());
+  results.grid_points(41);
+  results.outputs(std::vector<double>(2 * 41, 0.5));
+  EXPECT_EQ(dds::check(results, plan, id, kInstance), std::nullopt);
+  results.grid_points(81);
+  results.outputs(std::vector<double>(2 * 81, 0.5));
+  const auto grid = dds::check(results, plan, id, kInstance);
+  ASSERT_TRUE(grid);
+  EXPECT_THAT(*grid, HasSubstr("grid_points 81, the control grid has 41"));
 }
 
 }  // namespace

@@ -332,13 +332,13 @@ TEST_F(CoordinatorTest, ALossOfAnUnknownOrDeadInstanceChangesNothing) {
 
 namespace {
 
-/// GIVEN a plan of two variants swept together: variant 0 with 2 alphas x 5 runs, variant 1
-/// with 1 alpha x 3 runs (plan-wide alphas 0, 1 | 2), orders of 4, one atmosphere and glider.
+/// GIVEN a plan of two variants swept together: variant 0 with 2 alphas x 3 runs, variant 1
+/// with 1 alpha x 5 runs (plan-wide alphas 0, 1 | 2), orders of 4, one atmosphere and glider.
 Coordinator two_variants() {
   CoordinatorOptions o;
   o.chunk = 4;
   o.orders_per_worker = 2;
-  Coordinator c({5, 5, 3}, {0, 0, 1}, o);
+  Coordinator c({3, 3, 5}, {0, 0, 1}, o);
   c.member_seen(member(Role::kAtmosphere, "atm", "a1"), Time{});
   c.member_seen(member(Role::kGlider, "gl", "g1"), Time{});
   return c;
@@ -354,8 +354,8 @@ TEST(CoordinatorPlan, VariantsAreShardedTogetherButNoOrderMixesThem) {
   c.member_seen(member(Role::kWorker, "w", "w2"), Time{});
   // WHEN the two workers' pipelines are filled
   const auto orders = c.assign(Time{});
-  // THEN the 13 runs go out in plan order, cut where the variant changes: 4 + 4 + 2 of
-  // variant 0, then variant 1's 3, in flight at the same time as variant 0's
+  // THEN the 11 runs go out in plan order, cut where the variant changes: 4 + 2 of
+  // variant 0, then 4 + 1 of variant 1, in flight at the same time as variant 0's
   ASSERT_EQ(orders.size(), 4u);
   std::vector<std::size_t> sizes;
   std::set<std::size_t> in_flight;
@@ -366,40 +366,51 @@ TEST(CoordinatorPlan, VariantsAreShardedTogetherButNoOrderMixesThem) {
     for (const auto& k : o.runs) EXPECT_EQ(variant_of(k.alpha_index), v) << "order " << o.id << " mixes variants";
     for (auto a : o.control_alphas) EXPECT_EQ(variant_of(a), v) << "order " << o.id << " asks another variant's control set";
   }
-  EXPECT_THAT(sizes, ::testing::ElementsAre(4u, 4u, 2u, 3u));
+  EXPECT_THAT(sizes, ::testing::ElementsAre(4u, 2u, 4u, 1u));
   EXPECT_EQ(in_flight, (std::set<std::size_t>{0, 1}));
-  EXPECT_EQ(orders[3].runs.back(), (RunKey{2, 2}));
-  EXPECT_EQ(c.total(), 13u);
+  EXPECT_EQ(orders[0].runs.back(), (RunKey{1, 0}));
+  EXPECT_EQ(orders[1].runs.back(), (RunKey{1, 2}));
+  EXPECT_EQ(orders[3].runs.back(), (RunKey{2, 4}));
+  EXPECT_EQ(c.total(), 11u);
 }
 
 TEST(CoordinatorPlan, EachAlphaHasItsOwnNumberOfRuns) {
   Coordinator c = two_variants();
   c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
-  std::vector<Order> held;
+  std::uint64_t holds_2_0 = 0;
   for (int guard = 0; guard < 20 && !c.complete(); ++guard) {
-    for (const auto& o : c.assign(Time{})) held.push_back(o);
-    for (const auto& o : held) {
-      for (const auto& k : o.runs) c.result(o.route.worker, o.id, k, outputs_of(k), Time{});
+    for (const auto& o : c.assign(Time{})) {
+      for (const auto& k : o.runs) {
+        if (k == RunKey{2, 0}) holds_2_0 = o.id;
+        c.result(o.route.worker, o.id, k, outputs_of(k), Time{});
+      }
     }
-    held.clear();
   }
   ASSERT_TRUE(c.complete());
-  // Alpha 2 (variant 1) has runs 0 ... 2 only: a result for run 3 or 4 is nobody's.
-  EXPECT_EQ(c.outputs()[2].size(), 3u);
-  EXPECT_EQ(c.outputs()[1].size(), 5u);
-  EXPECT_EQ(c.outputs()[2][2], outputs_of({2, 2}));
-  EXPECT_EQ(c.result("w1", 1, {2, 3}, outputs_of({2, 3}), Time{}).verdict, Verdict::kNotHolder);
-  EXPECT_THROW(c.restore({2, 4}, outputs_of({2, 4})), std::out_of_range);
+  EXPECT_EQ(c.outputs()[1].size(), 3u);
+  EXPECT_EQ(c.outputs()[2].size(), 5u);
+  EXPECT_EQ(c.outputs()[1][2], outputs_of({1, 2}));
+  EXPECT_EQ(c.outputs()[2][4], outputs_of({2, 4}));
+  // Alpha 1 has runs 0 ... 2 only: (1, 3) is nobody's, though its slot would follow (1, 2)
+  // where (2, 0) is, held under `holds_2_0`.
+  EXPECT_EQ(c.result("w1", holds_2_0, {1, 3}, outputs_of({1, 3}), Time{}).verdict, Verdict::kNotHolder);
+  EXPECT_THROW(c.restore({1, 3}, outputs_of({1, 3})), std::out_of_range);
 }
 
-TEST(CoordinatorPlan, AVariantRestoredWholeIsNeverHandedOut) {
+TEST(CoordinatorPlan, ARestoredVariantLeavesTheOtherAndOrdersAreStillCutAtTheBoundary) {
   Coordinator c = two_variants();
+  // Variant 0 is in the run log but for run (1, 2); a record logged twice counts once.
   for (std::size_t a = 0; a < 2; ++a)
-    for (std::uint32_t r = 0; r < 5; ++r) c.restore({a, r}, outputs_of({a, r}));
+    for (std::uint32_t r = 0; r < 3; ++r)
+      if (!(a == 1 && r == 2)) EXPECT_TRUE(c.restore({a, r}, outputs_of({a, r})));
+  EXPECT_FALSE(c.restore({0, 1}, outputs_of({0, 1})));
+  EXPECT_EQ(c.done(), 5u);
   c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
   const auto orders = c.assign(Time{});
-  ASSERT_EQ(orders.size(), 1u);
-  EXPECT_EQ(orders[0].runs.size(), 3u);
-  EXPECT_EQ(orders[0].runs.front(), (RunKey{2, 0}));
-  EXPECT_THAT(orders[0].control_alphas, ::testing::ElementsAre(2u));
+  ASSERT_EQ(orders.size(), 2u);
+  EXPECT_THAT(orders[0].runs, ::testing::ElementsAre(RunKey{1, 2}));
+  EXPECT_THAT(orders[0].control_alphas, ::testing::ElementsAre(1u));
+  EXPECT_EQ(orders[1].runs.size(), 4u);
+  EXPECT_EQ(orders[1].runs.front(), (RunKey{2, 0}));
+  EXPECT_THAT(orders[1].control_alphas, ::testing::ElementsAre(2u));
 }
