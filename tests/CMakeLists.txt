@@ -57,7 +57,7 @@ target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
 target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
-  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp
+  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test
@@ -149,3 +149,10 @@ target_link_libraries(web_test PRIVATE updraft_experiment updraft_test_support n
 target_compile_definitions(web_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(web_test updraft)
 gtest_discover_tests(web_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+# DDS-Security: a PKI made by `updraft pki`, secure processes, plain and forging intruders.
+add_executable(secure_test services/security_test.cpp)
+target_link_libraries(secure_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_compile_definitions(secure_test PRIVATE ${UPDRAFT_TEST_DEFINES})
+add_dependencies(secure_test updraft foreign_writer)
+gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

@@ -54,6 +54,8 @@ std::string openssl_error() {
 }
 
 const char* const kIdentityCa = "identity_ca.pem";
+/// Validity starts this long before now: hosts whose clocks are a little behind.
+constexpr long kClockSlack_s = 3600;
 const char* const kPermissionsCa = "permissions_ca.pem";
 const char* const kGovernance = "governance.p7s";
 
@@ -137,7 +139,8 @@ Cert make_cert(const std::string& organization, const std::string& common_name, 
   BIGNUM* bn = BN_bin2bn(serial, sizeof serial, nullptr);
   BN_to_ASN1_INTEGER(bn, X509_get_serialNumber(cert.get()));
   BN_free(bn);
-  X509_gmtime_adj(X509_getm_notBefore(cert.get()), -static_cast<long>(backdate_days) * 86400L);
+  // An hour's slack before now, for hosts whose clocks are a little behind.
+  X509_gmtime_adj(X509_getm_notBefore(cert.get()), -static_cast<long>(backdate_days) * 86400L - kClockSlack_s);
   X509_gmtime_adj(X509_getm_notAfter(cert.get()), static_cast<long>(days - backdate_days) * 86400L);
   X509_set_pubkey(cert.get(), key);
   X509_NAME* name = X509_get_subject_name(cert.get());
@@ -313,10 +316,11 @@ std::string permissions_xml(const std::string& role, const std::string& host, co
   auto* grant = dds->InsertNewChildElement("permissions")->InsertNewChildElement("grant");
   grant->SetAttribute("name", (role + "." + host).c_str());
   grant->InsertNewChildElement("subject_name")->SetText(subject_of(role, host, o.organization).c_str());
-  const std::time_t from = std::time(nullptr) - static_cast<std::time_t>(o.backdate_days) * 86400;
+  const std::time_t from = std::time(nullptr) - static_cast<std::time_t>(o.backdate_days) * 86400 - kClockSlack_s;
   auto* validity = grant->InsertNewChildElement("validity");
   validity->InsertNewChildElement("not_before")->SetText(iso_time(from).c_str());
-  validity->InsertNewChildElement("not_after")->SetText(iso_time(from + static_cast<std::time_t>(o.days) * 86400).c_str());
+  validity->InsertNewChildElement("not_after")
+      ->SetText(iso_time(from + kClockSlack_s + static_cast<std::time_t>(o.days) * 86400).c_str());
   auto* allow = grant->InsertNewChildElement("allow_rule");
   auto* range = allow->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
   range->InsertNewChildElement("min")->SetText(0);
@@ -372,12 +376,17 @@ void pki_init(const std::string& dir_text, const PkiOptions& options) {
   for (const auto& h : hosts) check_host_name(h);
   // The CAs outlive what they sign by their own validity (ten times it, at least ten years).
   const int ca_days = std::max(3650, 10 * options.days);
+  // Each PKI's CAs have names of their own, so that another PKI's certificate is "not
+  // issued here", not a signature that fails under a CA of the same name.
+  unsigned char tag[4];
+  RAND_bytes(tag, sizeof tag);
+  const std::string id = fmt::format("{:02x}{:02x}{:02x}{:02x}", tag[0], tag[1], tag[2], tag[3]);
   const Key identity_key = make_key();
-  const Cert identity_ca = make_cert(options.organization, "updraft identity CA", identity_key.get(), nullptr, nullptr,
-                                     ca_days, options.backdate_days, true);
+  const Cert identity_ca = make_cert(options.organization, "updraft identity CA " + id, identity_key.get(), nullptr,
+                                     nullptr, ca_days, options.backdate_days, true);
   const Key permissions_key = make_key();
-  const Cert permissions_ca = make_cert(options.organization, "updraft permissions CA", permissions_key.get(), nullptr,
-                                        nullptr, ca_days, options.backdate_days, true);
+  const Cert permissions_ca = make_cert(options.organization, "updraft permissions CA " + id, permissions_key.get(),
+                                        nullptr, nullptr, ca_days, options.backdate_days, true);
   write_file(dir / "ca" / "identity_ca.key", pem_of(identity_key.get()), true);
   write_file(dir / "ca" / "permissions_ca.key", pem_of(permissions_key.get()), true);
   write_file(dir / kIdentityCa, pem_of(identity_ca.get()));

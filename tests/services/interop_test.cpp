@@ -165,4 +165,28 @@ TEST_F(Interop, WithTypeInformationAnnouncedCycloneSeesNothingWhileFastDdsReader
   EXPECT_THAT(cyclone.stderr_text(), ::testing::Not(HasSubstr("matched")));
 }
 
+TEST_F(Interop, UnderDdsSecurityACycloneReaderWithoutACertificateSeesNothing) {
+  // GIVEN a live flight with every process under DDS-Security (netto detector: no model)
+  const std::string pki = tmp_.path() + "/pki";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki}, nullptr, &err), 0) << err;
+  Subprocess& cyclone = start({kBin + "/cyclone_detections_reader", "9", "1", "--timeout-s", "8"});
+  Subprocess& echo = start({kBin + "/updraft", "echo", "detections", "--domain", "9", "--count", "3", "--security", pki});
+  for (const auto& argv : {std::vector<std::string>{kBin + "/updraft-detector", kQuick, "--method", "netto"},
+                           std::vector<std::string>{kBin + "/updraft-atmosphere", kQuick, "--live"},
+                           std::vector<std::string>{kBin + "/updraft-glider", kQuick, "--live"}}) {
+    auto full = argv;
+    full.insert(full.end(), {"--domain", "9", "--security", pki});
+    start(full);
+  }
+  // THEN a subscriber with its certificate reads detections, the Cyclone reader none, and
+  // it matched no writer at all (the secure ones do not let it in)
+  ASSERT_EQ(echo.wait(90s), 0) << echo.stderr_text();
+  EXPECT_THAT(echo.stdout_text(), HasSubstr("\"aircraft_id\":\"g1\""));
+  EXPECT_EQ(cyclone.wait(60s), 1) << cyclone.stdout_text();
+  EXPECT_THAT(cyclone.stderr_text(), HasSubstr("no detection for 8 s (0 of 1)"));
+  EXPECT_THAT(cyclone.stderr_text(), ::testing::Not(HasSubstr("matched")));
+  EXPECT_EQ(cyclone.stdout_text(), "");
+}
+
 }  // namespace

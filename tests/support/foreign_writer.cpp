@@ -7,6 +7,11 @@
 //   MODE: "garbage" (everything) or "forge" (only the plausible forgery);
 //   FARM, ATMOSPHERE, GLIDER: the instances (GUID prefixes) the services logged;
 //   (ALPHA, RUN): a run not done yet, for the plausible forgery.
+// Environment: FOREIGN_MATCH_S, seconds to wait for updraft's readers (default 20);
+//   FOREIGN_SECURITY="IDENTITY_CA,CERT,KEY,PERMISSIONS_CA,GOVERNANCE,PERMISSIONS": join
+//   under DDS-Security with these files, set by hand with the builtin plugins' properties;
+//   FOREIGN_SECURITY_PLUGINS: which of them, "auth,access,crypto" by default ("auth,crypto":
+//   authenticated, but presenting no permissions). Exit 3: a writer was refused locally.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -20,6 +25,7 @@
 #include <limits>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "sweep.h"
 #include "sweepPubSubTypes.h"
@@ -33,6 +39,7 @@ DataWriter* make_writer(DomainParticipant* p, const char* topic_name, const std:
   TypeSupport type(new PubSubType());
   type.register_type(p);
   Topic* topic = p->create_topic(topic_name, type.get_type_name(), TOPIC_QOS_DEFAULT);
+  if (!topic) return nullptr;  // access control: a topic this identity may not use
   PublisherQos pqos = PUBLISHER_QOS_DEFAULT;
   pqos.partition().push_back(partition.c_str());
   Publisher* pub = p->create_publisher(pqos);
@@ -81,13 +88,55 @@ int main(int argc, char** argv) {
   const auto forged_alpha = static_cast<std::uint32_t>(std::atoi(argv[7]));
   const auto forged_run = static_cast<std::uint32_t>(std::atoi(argv[8]));
   auto* factory = DomainParticipantFactory::get_instance();
-  DomainParticipant* p = factory->create_participant(domain, PARTICIPANT_QOS_DEFAULT);
+  DomainParticipantQos pqos = PARTICIPANT_QOS_DEFAULT;
+  if (const char* files = std::getenv("FOREIGN_SECURITY")) {
+    std::vector<std::string> f;
+    std::string rest = files;
+    for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest.erase(0, at + 1)) f.push_back(rest.substr(0, at));
+    f.push_back(rest);
+    if (f.size() != 6) {
+      std::fprintf(stderr, "foreign_writer: FOREIGN_SECURITY needs 6 files\n");
+      return 2;
+    }
+    const char* which = std::getenv("FOREIGN_SECURITY_PLUGINS");
+    const std::string plugins = which ? which : "auth,access,crypto";
+    auto& props = pqos.properties().properties();
+    if (plugins.find("auth") != std::string::npos) {
+      props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f[0]);
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f[1]);
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f[2]);
+    }
+    if (plugins.find("access") != std::string::npos) {
+      props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f[3]);
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f[4]);
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f[5]);
+    }
+    if (plugins.find("crypto") != std::string::npos) props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
+  DomainParticipant* p = factory->create_participant(domain, pqos);
+  if (!p) {
+    std::fprintf(stderr, "foreign_writer: no participant\n");
+    return 1;
+  }
   const std::string me = own_instance(p);
   DataWriter* results = make_writer<updraft::sweep::RunResultsPubSubType>(p, "updraft/run_results", "farm." + farm);
   DataWriter* orders = make_writer<updraft::sweep::WorkOrderPubSubType>(p, "updraft/work_orders", "atmosphere." + atmosphere);
   DataWriter* air = make_writer<updraft::sweep::AirBatchPubSubType>(p, "updraft/air_samples", "glider." + glider);
-  if (!wait_matched(results, 1, 20) || !wait_matched(orders, 1, 20) || !wait_matched(air, 1, 20)) {
+  if (!results || !orders || !air) {
+    std::fprintf(stderr, "foreign_writer: writer refused:%s%s%s\n", results ? "" : " run_results", orders ? "" : " work_orders",
+                 air ? "" : " air_samples");
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+    return 3;
+  }
+  const char* match_env = std::getenv("FOREIGN_MATCH_S");
+  const int match_s = match_env ? std::atoi(match_env) : 20;
+  if (!wait_matched(results, 1, match_s) || !wait_matched(orders, 1, match_s) || !wait_matched(air, 1, match_s)) {
     std::fprintf(stderr, "foreign_writer: no updraft readers matched\n");
+    p->delete_contained_entities();
+    factory->delete_participant(p);
     return 1;
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
