@@ -20,7 +20,7 @@ Presence::Presence(Participant& participant, farm::Role role, const std::string&
                    unsigned lanes)
     : self_{role, name, participant.instance(), host_name(), static_cast<std::uint32_t>(getpid()), lanes},
       writer_(participant) {
-  sweep::ServiceStatus s;
+  sweep::ServiceStatus& s = status_;
   s.role(static_cast<std::uint8_t>(role));
   s.name(self_.name);
   s.instance(self_.instance);
@@ -29,6 +29,15 @@ Presence::Presence(Participant& participant, farm::Role role, const std::string&
   s.sweep_id(sweep_id);
   s.lanes(lanes);
   if (!writer_.write(s)) throw std::runtime_error("cannot announce this process on " + std::string(Topic<sweep::ServiceStatus>::kName));
+  announced_ = std::chrono::steady_clock::now();
+}
+
+void Presence::assert_alive() {
+  writer_.assert_liveliness();
+  const auto now = std::chrono::steady_clock::now();
+  if (now - announced_ < std::chrono::seconds(5)) return;
+  announced_ = now;
+  writer_.write(status_);  // KEEP_LAST: the same sample again, never blocking for long
 }
 
 PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, DropLog& drops,

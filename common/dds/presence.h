@@ -4,6 +4,7 @@
 /// that dies, hangs or is paused is reported lost once its lease runs out. The watch side
 /// turns samples and liveliness changes into member events keyed by instance.
 
+#include <chrono>
 #include <functional>
 #include <string>
 
@@ -17,11 +18,15 @@ class Presence {
   Presence(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
            unsigned lanes = 1);
   /// Call from the work loop (MANUAL_BY_TOPIC liveliness): a hung loop is a dead process.
-  void assert_alive() { writer_.assert_liveliness(); }
+  /// Every few seconds it also writes the status again, so that a reader that missed the
+  /// first one (its match came late, or the sample was lost) still learns who this is.
+  void assert_alive();
   const farm::Member& self() const { return self_; }
 
  private:
   farm::Member self_;
+  sweep::ServiceStatus status_;
+  std::chrono::steady_clock::time_point announced_;
   Writer<sweep::ServiceStatus> writer_;
 };
 

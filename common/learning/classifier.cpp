@@ -5,6 +5,7 @@
 #include <cmath>
 #include <tuple>
 #include <fstream>
+#include <sstream>
 
 #include "model.pb.h"
 #include "util/error.h"
@@ -71,8 +72,14 @@ void save_checkpoint(Model& model, const std::string& path) {
 Model load_checkpoint(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open model checkpoint", path));
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return parse_checkpoint(bytes.str(), path);
+}
+
+Model parse_checkpoint(const std::string& bytes, const std::string& path) {
   model::Checkpoint c;
-  if (!c.ParseFromIstream(&in)) throw InputError(fmt::format("{}: not a model checkpoint (Protobuf parse failed)", path));
+  if (!c.ParseFromString(bytes)) throw InputError(fmt::format("{}: not a model checkpoint (Protobuf parse failed)", path));
   if (c.format_version() != kCheckpointFormatVersion && c.format_version() != kCheckpointFormatVersionMlp) {
     throw InputError(fmt::format("{}: format_version {} is not supported (this build reads {} and {})", path,
                                  c.format_version(), kCheckpointFormatVersion, kCheckpointFormatVersionMlp));

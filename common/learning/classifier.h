@@ -52,5 +52,7 @@ void save_checkpoint(Model& model, const std::string& path);
 /// Throws InputError naming the file and field on a wrong format version, inconsistent
 /// sizes or non-finite numbers.
 Model load_checkpoint(const std::string& path);
+/// The same from a checkpoint's bytes; `source` names it in messages.
+Model parse_checkpoint(const std::string& bytes, const std::string& source);
 
 }  // namespace updraft::learning

@@ -29,4 +29,17 @@ RestartBudget::Decision RestartBudget::on_exit(int exit_code, Clock::time_point 
   return d;
 }
 
+bool UnseenChildWatch::restart_now(const std::string& waiting_for, std::optional<Clock::time_point> running_since,
+                                   Clock::time_point now) {
+  if (waiting_for != role_) {
+    role_ = waiting_for;
+    since_ = now;
+    fired_ = false;
+  }
+  if (role_.empty() || fired_ || !running_since || *running_since > since_) return false;
+  if (now - since_ < grace_) return false;
+  fired_ = true;
+  return true;
+}
+
 }  // namespace updraft

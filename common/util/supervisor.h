@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <deque>
+#include <optional>
 #include <string>
 
 namespace updraft {
@@ -37,6 +38,30 @@ class RestartBudget {
   RestartPolicy policy_;
   std::deque<Clock::time_point> recent_;  ///< restarts granted in the last minute
   unsigned total_ = 0;
+};
+
+/// A child that runs but that the coordinator does not see: under DDS-Security in Fast DDS
+/// 2.9.1 a pair of participants now and then never completes its authentication handshake
+/// (seen here about once in ten secure starts; no retry follows), and the sweep waits for a
+/// process that is up. Feed it what the sweep waits for ("" for nothing) at each progress
+/// sample; it says, once per episode, when that wait has outlasted `grace` while a child
+/// of that role has been running all along, so that the child is restarted (a new
+/// participant, new handshakes).
+class UnseenChildWatch {
+ public:
+  using Clock = std::chrono::steady_clock;
+  explicit UnseenChildWatch(std::chrono::milliseconds grace = std::chrono::seconds(20)) : grace_(grace) {}
+
+  /// True when the children of role `waiting_for` that started before the wait began
+  /// should be restarted now; `running_since` is the earliest start of a running child of
+  /// that role (nullopt: none runs, nothing to restart).
+  bool restart_now(const std::string& waiting_for, std::optional<Clock::time_point> running_since, Clock::time_point now);
+
+ private:
+  std::chrono::milliseconds grace_;
+  std::string role_;
+  Clock::time_point since_{};
+  bool fired_ = false;
 };
 
 }  // namespace updraft

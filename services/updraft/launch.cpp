@@ -32,6 +32,8 @@ struct Child {
   std::unique_ptr<Subprocess> process;
   RestartBudget budget;
   std::optional<Clock::time_point> restart_at;
+  std::string role;  ///< as the sweep's progress names it: farm, atmosphere, glider, worker
+  Clock::time_point started{};
 };
 
 std::string tail_of(const std::string& path, std::size_t lines) {
@@ -49,6 +51,7 @@ void start(Child& c) {
   o.log_file = c.log;
   c.process = std::make_unique<Subprocess>(c.argv, o);
   c.restart_at.reset();
+  c.started = Clock::now();
 }
 
 std::string describe_exit(int code) {
@@ -91,7 +94,7 @@ int run_distributed(const RunOptions& options) {
   std::vector<Child> children;
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
     Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe == "updraft-farm", nullptr,
-            RestartBudget(options.restarts), std::nullopt};
+            RestartBudget(options.restarts), std::nullopt, exe.substr(exe.find('-') + 1)};
     c.argv.insert(c.argv.end(), experiments.begin(), experiments.end());
     c.argv.insert(c.argv.end(), {"--domain", std::to_string(domain), "--qos", qos, "--name", name});
     if (!options.security.empty()) c.argv.insert(c.argv.end(), {"--security", options.security});
@@ -132,6 +135,7 @@ int run_distributed(const RunOptions& options) {
 
   ProgressBar bar("sweep " + spec.name());
   std::string waiting_for;
+  UnseenChildWatch unseen;
   int result = -1;
   std::string failure;
   while (result < 0) {
@@ -168,6 +172,25 @@ int run_distributed(const RunOptions& options) {
       }
     }
     std::lock_guard lock(progress_mutex);
+    if (have_progress) {
+      // A child that runs while the farm waits for its role (see UnseenChildWatch).
+      std::optional<Clock::time_point> running_since;
+      for (const auto& c : children) {
+        if (c.role == latest.waiting_for() && c.process && !c.restart_at && c.process->running()) {
+          running_since = running_since ? std::min(*running_since, c.started) : c.started;
+        }
+      }
+      if (unseen.restart_now(latest.waiting_for(), running_since, now)) {
+        bar.interrupt();
+        for (auto& c : children) {
+          if (c.role != latest.waiting_for() || !c.process || c.restart_at || !c.process->running()) continue;
+          spdlog::warn("the farm has not seen the {} for 20 s, though {} runs: restarting it (a DDS match that never "
+                       "completed)",
+                       c.role, c.name);
+          c.process->signal(SIGTERM);
+        }
+      }
+    }
     if (have_progress && latest.waiting_for() != waiting_for) {
       waiting_for = latest.waiting_for();
       bar.interrupt();

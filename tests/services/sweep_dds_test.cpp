@@ -493,4 +493,27 @@ TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVarian
   EXPECT_THAT(read_file(out + "/study.md"), HasSubstr("as one sweep, 2 workers"));
 }
 
+TEST_F(DistributedSweep, AChildTheFarmCannotSeeWhileItRunsIsRestarted) {
+  domain_ = domain_for(33);
+  write_experiment(2000);  // long enough to still be under way 20 s after the glider stops answering
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& cmd = start_run({"--workers", "1", "--out", out});
+  ASSERT_TRUE(cmd.wait_for_stderr([](const std::string& e) { return progress_of(e, "sweep medium: ") > 0; }, 120s))
+      << cmd.stderr_text();
+  // WHEN the glider stops taking part while its process still runs (stopped: no liveliness,
+  // as a participant whose DDS match never completed looks to the farm)
+  const auto gliders = children_of(cmd.pid(), "updraft-glider");
+  ASSERT_EQ(gliders.size(), 1u);
+  ::kill(gliders[0], SIGSTOP);
+  // THEN after 20 s of waiting for it, updraft run restarts it, and the sweep ends whole
+  ASSERT_TRUE(cmd.wait_for_stderr(
+      [](const std::string& e) { return e.find("the farm has not seen the glider for 20 s, though glider-1 runs") != std::string::npos; },
+      90s))
+      << cmd.stderr_text();
+  ::kill(gliders[0], SIGCONT);  // a stopped process takes its SIGTERM once it runs again
+  ASSERT_EQ(cmd.wait(300s), 0) << cmd.stderr_text();
+  EXPECT_THAT(cmd.stderr_text(), HasSubstr("glider-1 exited with code 0; restarting"));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+}
+
 }  // namespace

@@ -6,6 +6,7 @@
 
 using updraft::RestartBudget;
 using updraft::RestartPolicy;
+using updraft::UnseenChildWatch;
 using namespace std::chrono_literals;
 
 TEST(RestartBudget, BackOffDoublesUpToItsBoundThenTheBudgetIsSpent) {
@@ -39,4 +40,30 @@ TEST(RestartBudget, BadInputIsNeverRestarted) {
   const auto d = b.on_exit(2, RestartBudget::Clock::time_point{});
   EXPECT_FALSE(d.restart);
   EXPECT_NE(d.why.find("bad input"), std::string::npos);
+}
+
+TEST(UnseenChildWatch, AChildRunningThroughAWaitForItsRoleIsRestartedOncePastTheGrace) {
+  using C = UnseenChildWatch::Clock;
+  const C::time_point t0{};
+  UnseenChildWatch w(20s);
+  const std::optional<C::time_point> started = t0;
+  EXPECT_FALSE(w.restart_now("", started, t0));
+  EXPECT_FALSE(w.restart_now("glider", started, t0 + 1s));   // the wait begins
+  EXPECT_FALSE(w.restart_now("glider", started, t0 + 20s));  // 19 s: within the grace
+  EXPECT_TRUE(w.restart_now("glider", started, t0 + 22s));
+  EXPECT_FALSE(w.restart_now("glider", started, t0 + 40s)) << "once per episode";
+  // A new episode (the glider was seen, then is missing again) may fire again.
+  EXPECT_FALSE(w.restart_now("", started, t0 + 41s));
+  EXPECT_FALSE(w.restart_now("glider", started, t0 + 42s));
+  EXPECT_TRUE(w.restart_now("glider", started, t0 + 63s));
+}
+
+TEST(UnseenChildWatch, NoChildOfTheRoleOrOneStartedDuringTheWaitIsLeftAlone) {
+  using C = UnseenChildWatch::Clock;
+  const C::time_point t0{};
+  UnseenChildWatch w(20s);
+  EXPECT_FALSE(w.restart_now("worker", std::nullopt, t0));
+  EXPECT_FALSE(w.restart_now("worker", std::nullopt, t0 + 30s)) << "none runs: nothing to restart (the supervisor starts it)";
+  // Started 5 s into the wait (a restart already under way): its own handshakes may still come.
+  EXPECT_FALSE(w.restart_now("worker", t0 + 5s, t0 + 40s));
 }
