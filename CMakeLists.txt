@@ -3,6 +3,8 @@ project(updraft VERSION 0.1.0 LANGUAGES CXX)
 
 option(UPDRAFT_BUILD_TESTS "Build the unit and integration tests" ON)
 option(UPDRAFT_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(UPDRAFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/sanitize)" OFF)
+option(UPDRAFT_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,6 +27,17 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # host, so fused multiply-adds are written out where they are meant (learning/lockstep.h).
 add_compile_options(-ffp-contract=off)
 add_compile_definitions(UPDRAFT_VERSION="${PROJECT_VERSION}")
+if(UPDRAFT_SANITIZE)
+  # Every finding stops the process: a test that trips one fails.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(UPDRAFT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "UPDRAFT_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(idl)
 add_subdirectory(common)

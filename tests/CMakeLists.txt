@@ -156,3 +156,7 @@ target_link_libraries(secure_test PRIVATE updraft_test_support GTest::gtest GTes
 target_compile_definitions(secure_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(secure_test updraft foreign_writer)
 gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+
+if(UPDRAFT_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
+#include <tuple>
 
 namespace updraft::farm {
 
@@ -125,6 +126,9 @@ ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id
     auto it = outstanding_.find(h.order_id);
     if (it == outstanding_.end() || it->second.remaining == 0) continue;
     if (--it->second.remaining == 0) {
+      const Route& r = it->second.order.route;
+      link_failures_.erase({r.atmosphere, r.glider});
+      link_failures_.erase({r.glider, r.worker});
       const double took_s = std::chrono::duration<double>(now - it->second.issued).count();
       ++turnarounds_;
       mean_turnaround_s_ += (took_s - mean_turnaround_s_) / static_cast<double>(std::min<std::size_t>(turnarounds_, 50));
@@ -147,7 +151,12 @@ Reissue Coordinator::expire(Time now) {
   for (const auto& [id, o] : outstanding_) {
     if (now - o.issued > timeout) overdue.push_back(id);
   }
-  for (auto it = overdue.rbegin(); it != overdue.rend(); ++it) take_back(*it, out);
+  for (auto it = overdue.rbegin(); it != overdue.rend(); ++it) {
+    const Route& r = outstanding_.at(*it).order.route;
+    ++link_failures_[{r.atmosphere, r.glider}];
+    ++link_failures_[{r.glider, r.worker}];
+    take_back(*it, out);
+  }
   std::reverse(out.orders.begin(), out.orders.end());
   return out;
 }
@@ -157,15 +166,20 @@ unsigned Coordinator::load(const Instance& i) const {
   return it == load_.end() ? 0 : it->second;
 }
 
-const Member* Coordinator::pick(Role role, const std::string& prefer_host) const {
+unsigned Coordinator::failures(const Instance& a, const Instance& b) const {
+  const auto it = link_failures_.find({a, b});
+  return it == link_failures_.end() ? 0 : it->second;
+}
+
+const Member* Coordinator::pick(Role role, const std::string& prefer_host, const Instance& peer) const {
   const Member* best = nullptr;
-  bool best_local = false;
+  auto key = [&](const Member* m) {
+    // The glider is upstream of the worker; the atmosphere upstream of the glider.
+    const unsigned f = failures(m->instance, peer);
+    return std::tuple{f, m->host == prefer_host ? 0 : 1, load(m->instance)};
+  };
   for (const Member* m : presence_.alive_of(role)) {
-    const bool local = m->host == prefer_host;
-    if (!best || (local && !best_local) || (local == best_local && load(m->instance) < load(best->instance))) {
-      best = m;
-      best_local = local;
-    }
+    if (!best || key(m) < key(best)) best = m;
   }
   return best;
 }
@@ -176,12 +190,20 @@ std::vector<Order> Coordinator::assign(Time now) {
   if (workers.empty() || presence_.alive_count(Role::kGlider) == 0 || presence_.alive_count(Role::kAtmosphere) == 0) {
     return out;
   }
+  // A worker some live glider reaches (no overdue order through that link).
+  auto reachable = [&](const Member& w) {
+    const auto gliders = presence_.alive_of(Role::kGlider);
+    return std::any_of(gliders.begin(), gliders.end(), [&](const Member* g) { return failures(g->instance, w.instance) == 0; });
+  };
   // One order per worker per round, so that a shared queue is shared fairly.
   for (bool progress = true; progress && !pending_.empty();) {
     progress = false;
     for (const Member* w : workers) {
       if (pending_.empty()) break;
       if (load(w->instance) >= options_.orders_per_worker) continue;
+      if (!reachable(*w) && std::any_of(workers.begin(), workers.end(), [&](const Member* o) { return reachable(*o); })) {
+        continue;  // no glider reaches it, while some worker is reached: let that one work
+      }
       const unsigned lanes = std::max(1u, w->lanes);
       const std::size_t size = std::max<std::size_t>(lanes, options_.chunk / lanes * lanes);
       Order order;
@@ -193,9 +215,9 @@ std::vector<Order> Coordinator::assign(Time now) {
       }
       if (order.runs.empty()) break;
       // The glider on the worker's host if there is one, then the atmosphere on the
-      // glider's; least loaded among equals.
-      const Member* glider = pick(Role::kGlider, w->host);
-      const Member* atmosphere = pick(Role::kAtmosphere, glider->host);
+      // glider's; least loaded among equals; links that failed last.
+      const Member* glider = pick(Role::kGlider, w->host, w->instance);
+      const Member* atmosphere = pick(Role::kAtmosphere, glider->host, glider->instance);
       order.id = next_order_id_++;
       order.route = {atmosphere->instance, glider->instance, w->instance};
       const auto control = has_control_.find(w->instance);

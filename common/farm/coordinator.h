@@ -11,6 +11,10 @@
 ///   own runs per alpha): an order never holds runs of two groups.
 /// - A member whose liveliness is lost takes its outstanding orders with it: their runs not
 ///   yet in go back to the front of the queue. So does an order overdue by the timeout.
+/// - An overdue order marks the links of its route (atmosphere -> glider, glider -> worker)
+///   as failing: two live members that do not reach each other (a DDS match that never
+///   completed) would otherwise get the same order again and again. Routes avoid failing
+///   links while another route has none; a link that carries an order through is good again.
 /// - A result counts only from a worker instance that holds or has held the run under that
 ///   order id; anything else is refused. The first result of a run counts; a later one from
 ///   another holder is compared byte for byte (the computation is deterministic) and a
@@ -111,6 +115,8 @@ class Coordinator {
   std::size_t integrity_errors() const { return integrity_errors_; }
   /// The current order timeout.
   std::chrono::milliseconds order_timeout() const;
+  /// Overdue orders through the link from `upstream` to `downstream` since it last carried one.
+  unsigned link_failures(const Instance& upstream, const Instance& downstream) const { return failures(upstream, downstream); }
 
  private:
   struct Holding {
@@ -124,7 +130,10 @@ class Coordinator {
   };
   std::size_t index(const experiment::RunKey& k) const { return first_run_[k.alpha_index] + k.run_index; }
   void take_back(std::uint64_t order_id, Reissue& into);
-  const Member* pick(Role role, const std::string& prefer_host) const;
+  /// The member of `role` for a link from/to `peer`: fewest failures of that link, then on
+  /// `prefer_host`, then least loaded.
+  const Member* pick(Role role, const std::string& prefer_host, const Instance& peer) const;
+  unsigned failures(const Instance& a, const Instance& b) const;
   unsigned load(const Instance& i) const;
 
   const std::vector<std::uint32_t> runs_per_alpha_;
@@ -142,6 +151,7 @@ class Coordinator {
   std::map<Instance, unsigned> load_;                     ///< outstanding orders through each member
   std::map<Instance, std::vector<bool>> has_control_;     ///< per worker: alphas it has returned a result for
   std::set<Instance> contributors_;
+  std::map<std::pair<Instance, Instance>, unsigned> link_failures_;  ///< (upstream, downstream)
   std::size_t integrity_errors_ = 0;
   std::uint64_t next_order_id_ = 1;
   double mean_turnaround_s_ = 0.0;

@@ -414,3 +414,61 @@ TEST(CoordinatorPlan, ARestoredVariantLeavesTheOtherAndOrdersAreStillCutAtTheBou
   EXPECT_EQ(orders[1].runs.front(), (RunKey{2, 0}));
   EXPECT_THAT(orders[1].control_alphas, ::testing::ElementsAre(2u));
 }
+
+TEST_F(CoordinatorTest, AWorkerTheGliderDoesNotReachGetsNoMoreOrdersWhileAnotherIsReached) {
+  // GIVEN two workers, one of which never gets what the glider sends it (their DDS match
+  // never completed: both are alive to the farm)
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  std::vector<Order> to_w1;
+  for (const auto& o : assign()) {
+    if (o.route.worker == "w1") to_w1.push_back(o);
+    else deliver(o);
+  }
+  ASSERT_FALSE(to_w1.empty());
+  // WHEN w1's orders are overdue
+  t_ += 31s;
+  const auto r = c_.expire(t_);
+  EXPECT_EQ(r.orders.size(), to_w1.size());
+  EXPECT_EQ(c_.link_failures("g1", "w1"), to_w1.size());
+  EXPECT_EQ(c_.link_failures("g1", "w2"), 0u);
+  // THEN what is left goes to w2 alone, and the sweep ends there
+  for (int guard = 0; guard < 100 && !c_.complete(); ++guard) {
+    for (const auto& o : c_.assign(t_)) {
+      EXPECT_EQ(o.route.worker, "w2") << "order " << o.id << " sent to the unreached worker again";
+      deliver(o);
+    }
+  }
+  EXPECT_TRUE(c_.complete());
+  EXPECT_EQ(c_.link_failures("a1", "g1"), 0u) << "the atmosphere-glider link carried orders since: good again";
+}
+
+TEST_F(CoordinatorTest, WithNoOtherRouteAFailingLinkIsTriedAgain) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const auto first = assign();
+  ASSERT_FALSE(first.empty());
+  t_ += 31s;
+  c_.expire(t_);
+  EXPECT_GT(c_.link_failures("g1", "w1"), 0u);
+  // The only worker is still given the work (the timeout may have been a passing fault) ...
+  const auto again = c_.assign(t_);
+  ASSERT_FALSE(again.empty());
+  EXPECT_EQ(again.front().route.worker, "w1");
+  // ... and once an order gets through, the link counts as good.
+  deliver(again.front());
+  EXPECT_EQ(c_.link_failures("g1", "w1"), 0u);
+}
+
+TEST_F(CoordinatorTest, AGliderThatReachesTheWorkerIsPreferredToOneThatDoesNot) {
+  c_.member_seen(member(Role::kGlider, "gl", "g2"), t_);
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const auto first = assign();
+  ASSERT_EQ(first.size(), 2u);
+  // Both orders went out (one through each glider, least loaded); the one through g1 is lost.
+  for (const auto& o : first) {
+    if (o.route.glider == "g2") deliver(o);
+  }
+  t_ += 31s;
+  c_.expire(t_);
+  for (const auto& o : c_.assign(t_)) EXPECT_EQ(o.route.glider, "g2");
+}

@@ -1,0 +1,87 @@
+// libFuzzer: every topic's samples as a foreign writer could send them. The first byte
+// picks the type; the rest is the serialized payload (encapsulation header, then CDR) as
+// it comes off the wire. What deserializes goes through the same check() the services
+// run before they use a sample (a plan of the quick preset for the sweep's types).
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include "dds/service.h"
+#include "dds/wire.h"
+
+namespace {
+
+namespace dds = updraft::dds;
+
+const updraft::experiment::SweepPlan& plan() {
+  static const auto p = updraft::experiment::load_plan({UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto"});
+  return p;
+}
+
+const std::string& sweep_id() {
+  static const std::string id = dds::sweep_id_of(plan());
+  return id;
+}
+
+const std::string kSender = "0123456789abcdef01234567";
+
+/// Deserializes `T` from the payload; false when it does not deserialize.
+template <class T>
+bool read(const std::uint8_t* data, std::size_t size, T& sample) {
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
+  std::memcpy(payload.data, data, size);
+  payload.length = static_cast<std::uint32_t>(size);
+  typename dds::Topic<T>::PubSubType type;
+  try {
+    return type.deserialize(&payload, &sample);
+  } catch (...) {  // Fast CDR throws on a payload shorter than it says
+    return false;
+  }
+}
+
+template <class T>
+void sweep_sample(const std::uint8_t* data, std::size_t size) {
+  T s;
+  if (read(data, size, s)) (void)dds::check(s, plan(), sweep_id(), kSender);
+}
+
+template <class T>
+void live_sample(const std::uint8_t* data, std::size_t size) {
+  T s;
+  if (read(data, size, s)) (void)dds::check(s);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  const std::uint8_t kind = data[0];
+  ++data;
+  --size;
+  switch (kind % 11) {
+    case 0: sweep_sample<updraft::sweep::WorkOrder>(data, size); break;
+    case 1: sweep_sample<updraft::sweep::AirBatch>(data, size); break;
+    case 2: {
+      updraft::sweep::FlightStateBatch b;
+      // A batch that passes its check must also convert to what a worker holds.
+      if (read(data, size, b) && !dds::check(b, plan(), sweep_id(), kSender)) (void)dds::order_data_of(b);
+      break;
+    }
+    case 3: sweep_sample<updraft::sweep::RunResults>(data, size); break;
+    case 4: {
+      updraft::sweep::ServiceStatus s;
+      if (read(data, size, s)) (void)dds::check(s, kSender);
+      break;
+    }
+    case 5: live_sample<updraft::msg::LiveFlightState>(data, size); break;
+    case 6: live_sample<updraft::msg::ThermalDetection>(data, size); break;
+    case 7: live_sample<updraft::msg::ThermalEstimate>(data, size); break;
+    case 8: live_sample<updraft::msg::GliderPositionBatch>(data, size); break;
+    case 9: live_sample<updraft::msg::LiveAirBatch>(data, size); break;
+    case 10: live_sample<updraft::msg::LiveThermalField>(data, size); break;
+  }
+  return 0;
+}
