@@ -90,8 +90,12 @@ const std::map<std::string, RoleGrants>& all_grants() {
         {{"updraft/presence", ""}, {"updraft/flight_states", "worker.*"}}}},
       {"detector",
        {{{"updraft/detections", ""}, {"updraft/thermals", ""}}, {{"updraft/live/flight_states", ""}}}},
+      // Reads what a tool shows or scores (detections, estimates, progress, and the live
+      // flight's truth for `updraft live` and the web view); writes nothing.
       {"subscriber",
-       {{}, {{"updraft/detections", ""}, {"updraft/thermals", ""}, {"updraft/sweep_progress", ""}}}},
+       {{},
+        {{"updraft/detections", ""}, {"updraft/thermals", ""}, {"updraft/sweep_progress", ""},
+         {"updraft/live/flight_states", ""}, {"updraft/live/thermal_field", ""}, {"updraft/live/air", "glider.*"}}}},
   };
   return grants;
 }

@@ -37,6 +37,8 @@ class LineReader {
   /// Digits at 1-based bytes [first, first + count): a number, or an error naming `field`.
   long digits(unsigned first, unsigned count, const char* field) const {
     if (text_.size() < first - 1 + count) fail(fmt::format("{} (bytes {}-{}) missing: record has {} bytes", field, first, first + count - 1, text_.size()));
+    // 18 digits always fit a long; a wider field is no number this reader could hold.
+    if (count > 18) fail(fmt::format("{} (bytes {}-{}): {} digits, more than the 18 a number here may have", field, first, first + count - 1, count));
     long v = 0;
     for (unsigned i = 0; i < count; ++i) {
       const char c = text_[first - 1 + i];

@@ -36,7 +36,7 @@ const std::map<std::string, EchoTopic>& topics() {
       {"detections", echo_topic<msg::ThermalDetection>()},
       {"thermals", echo_topic<msg::ThermalEstimate>()},
       {"live_flight_states", echo_topic<msg::LiveFlightState>()},
-      {"live_air", echo_topic<msg::LiveAirBatch>({"*"})},
+      {"live_air", echo_topic<msg::LiveAirBatch>({"glider.*"})},
       {"positions", echo_topic<msg::GliderPositionBatch>()},
       {"thermal_field", echo_topic<msg::LiveThermalField>()},
       {"presence", echo_topic<sweep::ServiceStatus>()},

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dds/pubsub.h"
+#include "dds/security.h"
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/output.h"
@@ -73,7 +74,8 @@ int run_live(const LiveOptions& options) {
   fs::create_directories(logs);
 
   // Record the truth and the detections, as any other program on the domain could.
-  dds::Participant participant(domain, qos, "updraft-live");
+  const auto security = dds::security_for(options.security, "subscriber");
+  dds::Participant participant(domain, qos, "updraft-live", security ? &*security : nullptr);
   std::mutex mutex;
   std::map<std::string, Track> tracks;
   DurationHistogram latency;  // flight state written -> its detection received here
@@ -93,7 +95,7 @@ int run_live(const LiveOptions& options) {
           tracks[a.aircraft_id()[i]].truth.push_back({static_cast<double>(a.time_us()) / 1e6, a.vertical_m_s()[i]});
         }
       },
-      {"*"});
+      {"glider.*"});  // every fleet's partition (and what permissions grant)
   std::unique_ptr<WebServer> web;
   if (options.web_port > 0) {
     WebOptions w;
@@ -118,6 +120,7 @@ int run_live(const LiveOptions& options) {
       {}, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming);
 
   std::vector<std::string> common{options.experiment, "--domain", std::to_string(domain), "--qos", qos};
+  if (!options.security.empty()) common.insert(common.end(), {"--security", options.security});
   auto start = [&](const std::string& name, std::vector<std::string> argv) {
     argv.insert(argv.begin() + 1, common.begin(), common.end());
     SpawnOptions o;

@@ -22,6 +22,7 @@ struct LiveOptions {
   std::optional<double> real_time_factor;  ///< overrides the live block's
   int web_port = 0;  ///< >0: serve the live web view here while flying
   std::string web_bind = "127.0.0.1";
+  std::string security;  ///< PKI folder: every process under DDS-Security (this one as subscriber)
 };
 
 int run_live(const LiveOptions& options);

@@ -162,6 +162,9 @@ int main(int argc, char** argv) {
   live->add_option("--out", live_options.out_dir, "output folder (default out/<experiment name>-live)");
   live->add_option("--domain", live_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   live->add_option("--qos", live_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
+  live->add_option("--secure", live_options.security,
+                   "every process under DDS-Security with the PKI in this folder (updraft pki init)")
+      ->check(CLI::ExistingDirectory);
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
   live->add_option("--method", live_options.method, "the detector's method: neuron, netto, ekf, locator or mlp")
       ->capture_default_str()

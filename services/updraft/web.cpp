@@ -69,7 +69,7 @@ struct WebServer::Impl {
                 }
               });
             },
-            {"*"}),
+            {"glider.*"}),
         thermals(participant,
                  [this](const msg::LiveThermalField& f, const auto& info) {
                    if (!drops.admit(dds::check(f), info, "a thermal field")) return;

@@ -14,7 +14,7 @@
 
 namespace {
 
-namespace dds = updraft::dds;
+namespace wire = updraft::dds;
 
 const updraft::experiment::SweepPlan& plan() {
   static const auto p = updraft::experiment::load_plan({UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto"});
@@ -22,7 +22,7 @@ const updraft::experiment::SweepPlan& plan() {
 }
 
 const std::string& sweep_id() {
-  static const std::string id = dds::sweep_id_of(plan());
+  static const std::string id = wire::sweep_id_of(plan());
   return id;
 }
 
@@ -31,10 +31,11 @@ const std::string kSender = "0123456789abcdef01234567";
 /// Deserializes `T` from the payload; false when it does not deserialize.
 template <class T>
 bool read(const std::uint8_t* data, std::size_t size, T& sample) {
+  if (size == 0) return false;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
   std::memcpy(payload.data, data, size);
   payload.length = static_cast<std::uint32_t>(size);
-  typename dds::Topic<T>::PubSubType type;
+  typename wire::Topic<T>::PubSubType type;
   try {
     return type.deserialize(&payload, &sample);
   } catch (...) {  // Fast CDR throws on a payload shorter than it says
@@ -45,13 +46,13 @@ bool read(const std::uint8_t* data, std::size_t size, T& sample) {
 template <class T>
 void sweep_sample(const std::uint8_t* data, std::size_t size) {
   T s;
-  if (read(data, size, s)) (void)dds::check(s, plan(), sweep_id(), kSender);
+  if (read(data, size, s)) (void)wire::check(s, plan(), sweep_id(), kSender);
 }
 
 template <class T>
 void live_sample(const std::uint8_t* data, std::size_t size) {
   T s;
-  if (read(data, size, s)) (void)dds::check(s);
+  if (read(data, size, s)) (void)wire::check(s);
 }
 
 }  // namespace
@@ -67,13 +68,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 2: {
       updraft::sweep::FlightStateBatch b;
       // A batch that passes its check must also convert to what a worker holds.
-      if (read(data, size, b) && !dds::check(b, plan(), sweep_id(), kSender)) (void)dds::order_data_of(b);
+      if (read(data, size, b) && !wire::check(b, plan(), sweep_id(), kSender)) (void)wire::order_data_of(b);
       break;
     }
     case 3: sweep_sample<updraft::sweep::RunResults>(data, size); break;
     case 4: {
       updraft::sweep::ServiceStatus s;
-      if (read(data, size, s)) (void)dds::check(s, kSender);
+      if (read(data, size, s)) (void)wire::check(s, kSender);
       break;
     }
     case 5: live_sample<updraft::msg::LiveFlightState>(data, size); break;

@@ -12,11 +12,11 @@
 
 namespace {
 
-namespace dds = updraft::dds;
+namespace wire = updraft::dds;
 
 template <class T>
 void write_seed(const std::string& dir, int kind, const char* name, T sample) {
-  typename dds::Topic<T>::PubSubType type;
+  typename wire::Topic<T>::PubSubType type;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
   if (!type.serialize(&sample, &payload)) {
     std::fprintf(stderr, "wire_seeds: %s does not serialize\n", name);
@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   }
   const std::string dir = argv[1];
   const auto plan = updraft::experiment::load_plan({UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto"});
-  const std::string id = dds::sweep_id_of(plan);
+  const std::string id = wire::sweep_id_of(plan);
   const std::string me = "0123456789abcdef01234567";
   updraft::sweep::OrderRoute route;
   route.farm(me);
@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   air.order_id(7);
   air.runs({ref});
   air.control_alphas({2});
-  dds::fill_air(air, plan);
+  wire::fill_air(air, plan);
   write_seed(dir, 1, "air_batch", air);
 
   updraft::sweep::FlightStateBatch flight;
@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
   flight.order_id(7);
   flight.runs({ref});
   flight.control_alphas({2});
-  dds::fill_flight(flight, air, plan);
+  wire::fill_flight(flight, air, plan);
   write_seed(dir, 2, "flight_state_batch", flight);
 
   updraft::sweep::RunResults results;
@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
   write_seed(dir, 4, "service_status", status);
 
   updraft::physics::FlightMeasurement m{14.0, 13.9, 13.9, -0.6, 0.05, 22.0, 0.045, -0.045};
-  write_seed(dir, 5, "live_flight_state", dds::live_state("g1", 1'000'000, 10.0, 20.0, 500.0, m));
+  write_seed(dir, 5, "live_flight_state", wire::live_state("g1", 1'000'000, 10.0, 20.0, 500.0, m));
 
   updraft::msg::ThermalDetection d;
   d.aircraft_id("g1");

@@ -81,7 +81,8 @@ TEST_F(Pki, EachRoleMayWriteOnlyItsOwnTopics) {
   }
   std::set<std::string> reads;
   for (const auto& g : dds::grants_of("subscriber").subscribe) reads.insert(g.topic);
-  EXPECT_EQ(reads, (std::set<std::string>{"updraft/detections", "updraft/thermals", "updraft/sweep_progress"}));
+  EXPECT_EQ(reads, (std::set<std::string>{"updraft/detections", "updraft/thermals", "updraft/sweep_progress",
+                                          "updraft/live/flight_states", "updraft/live/thermal_field", "updraft/live/air"}));
   EXPECT_THROW(dds::grants_of("admin"), InputError);
 }
 

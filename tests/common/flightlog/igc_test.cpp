@@ -95,6 +95,10 @@ TEST(Igc, NamesTheLineAndFieldOfAMalformedRecord) {
   EXPECT_EQ(message_of(h), "t.igc: no fixes (B records)");
   EXPECT_EQ(message_of("HFDTE321311\n"), "t.igc:1: HFDTE: '321311' is no date (DDMMYY)");
   EXPECT_EQ(message_of("HFDTE020911\nI023638FXA\n"), "t.igc:2: I record declares 2 extensions but has 10 bytes, needs 17");
+  // Found by fuzzing (tests/fuzz/igc_fuzz.cpp): an extension 30 digits wide overflowed the
+  // number it was read into (undefined behaviour) instead of being refused.
+  EXPECT_EQ(message_of("HFDTE020911\nI013665TAS\nB1024075346078N02025105EA00896008860123456789012345678901234567890\n"),
+            "t.igc:3: TAS (bytes 36-65): 30 digits, more than the 18 a number here may have");
 }
 
 TEST(Igc, ReadsTheRealFlight) {
