@@ -12,10 +12,11 @@
 #include "updraft.h"
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    fprintf(stderr, "usage: cyclone_flight_writer DOMAIN STATES.csv\n");
+  if (argc != 3 && argc != 4) {
+    fprintf(stderr, "usage: cyclone_flight_writer DOMAIN STATES.csv [MATCH_SECONDS]\n");
     return 2;
   }
+  const int match_s = argc == 4 ? atoi(argv[3]) : 60;
   FILE* in = fopen(argv[2], "r");
   if (!in) {
     fprintf(stderr, "cyclone: cannot open %s\n", argv[2]);
@@ -35,14 +36,14 @@ int main(int argc, char** argv) {
     fprintf(stderr, "cyclone: cannot create the writer\n");
     return 1;
   }
-  /* Wait (60 s at most) for the detector's reader. */
+  /* Wait (60 s at most, or MATCH_SECONDS) for the detector's reader. */
   dds_set_status_mask(writer, DDS_PUBLICATION_MATCHED_STATUS);
   const dds_entity_t ws = dds_create_waitset(participant);
   dds_waitset_attach(ws, writer, writer);
   dds_publication_matched_status_t m = {0};
   while (m.current_count == 0) {
-    if (dds_waitset_wait(ws, NULL, 0, DDS_SECS(60)) <= 0) {
-      fprintf(stderr, "cyclone: no reader matched in 60 s\n");
+    if (dds_waitset_wait(ws, NULL, 0, DDS_SECS(match_s)) <= 0) {
+      fprintf(stderr, "cyclone: no reader matched in %d s\n", match_s);
       return 1;
     }
     dds_get_publication_matched_status(writer, &m);

@@ -189,4 +189,38 @@ TEST_F(Interop, UnderDdsSecurityACycloneReaderWithoutACertificateSeesNothing) {
   EXPECT_EQ(cyclone.stdout_text(), "");
 }
 
+TEST_F(Interop, UnderDdsSecurityACycloneWriterWithoutACertificateGetsNothingDetected) {
+  // GIVEN a secure detector (netto: no model), and what the aircraft measures in lift, as in
+  // the plain test above
+  const std::string pki = tmp_.path() + "/pki";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki}, nullptr, &err), 0) << err;
+  const auto spec = updraft::experiment::load_experiment(kQuick);
+  const auto still = updraft::physics::steady_glide(spec.aircraft, 0.0, {}, 0.0);
+  const updraft::physics::SensorModel sensors(spec.aircraft, spec.noise);
+  updraft::Rng rng(1);
+  const std::string csv = tmp_.path() + "/states.csv";
+  {
+    std::ofstream out(csv);
+    for (int k = 0; k < 40; ++k) {
+      const auto m = sensors.measure(updraft::physics::in_air(still, {1.5, 0.0}), rng);
+      out << fmt::format("c1,{},{},0,500,{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
+                         (k + 1) * 100000, 10.0 * k, m.airspeed_m_s, m.horizontal_airspeed_m_s, m.ground_speed_m_s,
+                         m.vertical_speed_m_s, m.alpha_rad, m.lift_to_drag, m.glide_angle_rad, m.flight_path_angle_rad);
+    }
+  }
+  Subprocess& detector = start({kBin + "/updraft-detector", kQuick, "--method", "netto", "--domain", "9", "--security", pki});
+  ASSERT_TRUE(detector.wait_for_stderr([](const std::string& e) { return e.find("secure as") != std::string::npos; }, 30s))
+      << detector.stderr_text();
+  // WHEN a Cyclone DDS program without a certificate publishes them (it waits for a reader
+  // to match, and none of ours does)
+  std::string out;
+  EXPECT_EQ(run_command(cluster_->in(0, {kBin + "/cyclone_flight_writer", "9", csv, "8"}), &out, &err, 90s), 1) << err;
+  EXPECT_THAT(err, HasSubstr("no reader matched in 8 s"));
+  // THEN the detector took none of them: no detection, nothing even refused
+  detector.signal(SIGTERM);
+  ASSERT_EQ(detector.wait(30s), 0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 0 detections and 0 thermal estimates; dropped 0 flight states"));
+}
+
 }  // namespace
