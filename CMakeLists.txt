@@ -36,7 +36,9 @@ if(UPDRAFT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "UPDRAFT_FUZZ needs clang: configure with CC=clang CXX=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
+  # Coverage for libFuzzer's guidance goes only where the fuzz targets parse and check
+  # (common/CMakeLists.txt): everywhere it kept Eigen from inlining and slowed the sanitizer
+  # suite, which runs from the same build, several times over.
 endif()
 
 add_subdirectory(idl)

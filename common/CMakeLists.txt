@@ -20,6 +20,14 @@ set_source_files_properties(learning/kernel/kernel_scalar_fma.cpp PROPERTIES COM
 set_source_files_properties(learning/kernel/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 set_source_files_properties(learning/kernel/kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-Wno-uninitialized;-Wno-maybe-uninitialized")
 # (GCC 12 warns inside its own avx512fintrin.h about _mm512_undefined_pd: a false alarm.)
+if(UPDRAFT_SANITIZE)
+  # Under the sanitizers the AVX2 and AVX-512 instantiations of the one kernel template run
+  # uninstrumented: checks in the hot loop made every sweep 10 x slower. The same template is
+  # checked instrumented as the portable and scalar-FMA kernels (lockstep_test runs every
+  # instruction set against the others, bit for bit).
+  set_property(SOURCE learning/kernel/kernel_avx2.cpp learning/kernel/kernel_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+               "-fno-sanitize=all")
+endif()
 
 # Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
 add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
@@ -53,3 +61,10 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
 add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
 target_link_libraries(updraft_flightlog PUBLIC updraft_detection)
+
+if(UPDRAFT_FUZZ)
+  # libFuzzer's coverage where the fuzz targets (tests/fuzz) parse and check.
+  set_property(SOURCE experiment/config.cpp experiment/plan.cpp physics/polar.cpp learning/classifier.cpp
+               flightlog/igc.cpp flightlog/real_flight.cpp dds/wire.cpp
+               APPEND PROPERTY COMPILE_OPTIONS "-fsanitize=fuzzer-no-link")
+endif()

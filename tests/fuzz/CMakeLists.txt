@@ -5,6 +5,7 @@ function(updraft_fuzzer name)
   add_executable(${name}_fuzz ${name}_fuzz.cpp)
   target_link_libraries(${name}_fuzz PRIVATE ${F_LIBS})
   target_compile_definitions(${name}_fuzz PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(${name}_fuzz PRIVATE -fsanitize=fuzzer-no-link)
   target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
 endfunction()
 
