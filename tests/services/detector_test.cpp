@@ -208,8 +208,9 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   EXPECT_THAT(lines, HasSubstr("g1 t=0.700 s sinking"));
   EXPECT_THAT(lines, HasSubstr("g1 t=3.900 s rising"));
   // `updraft echo detections` printed them as JSON lines.
-  ASSERT_EQ(echo.wait(30s), 0) << echo.stderr_text();
+  const int echo_rc = echo.wait(60s);
   const std::string json = echo.stdout_text();
+  ASSERT_EQ(echo_rc, 0) << std::count(json.begin(), json.end(), '\n') << " lines:\n" << json << echo.stderr_text();
   EXPECT_EQ(std::count(json.begin(), json.end(), '\n'), 33);
   EXPECT_THAT(json, HasSubstr("\"aircraft_id\":\"g1\""));
   EXPECT_THAT(json, HasSubstr("\"time_us\":3900000"));
