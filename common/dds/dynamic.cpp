@@ -88,6 +88,9 @@ DynamicReader::DynamicReader(Participant& participant, const std::string& topic_
                              const std::vector<std::string>& partitions, OnSample on_sample)
     : participant_(participant), type_(dynamic_type(idl_type_name)), on_sample_(std::move(on_sample)) {
   using namespace eprosima::fastdds::dds;
+  // The sample to take into exists before the reader: its listener may run at once (a
+  // TRANSIENT_LOCAL writer's history arrives as soon as it matches).
+  sample_ = DynamicDataFactory::get_instance()->create_data(type_);
   auto* pubsub = new DynamicPubSubType(type_);
   pubsub->setName((registered_type_name.empty() ? idl_type_name : registered_type_name).c_str());
   auto* topic = participant.topic(topic_name, pubsub);
@@ -99,9 +102,9 @@ DynamicReader::DynamicReader(Participant& participant, const std::string& topic_
                                                         StatusMask::data_available() << StatusMask::subscription_matched());
   if (!reader_) {
     participant.get()->delete_subscriber(subscriber_);
+    DynamicDataFactory::get_instance()->delete_data(sample_);
     throw std::runtime_error(fmt::format("cannot create a reader for {} with QoS profile '{}'", topic_name, profile));
   }
-  sample_ = DynamicDataFactory::get_instance()->create_data(type_);
 }
 
 DynamicReader::~DynamicReader() {
