@@ -163,8 +163,11 @@ TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
   EXPECT_EQ(plain.stdout_text(), "") << "a reader without a certificate got samples";
   // ... and with a secure worker the sweep ends with the in-process bytes, nothing dropped
   // (nothing of the foreign writer's even reached the farm)
-  start("updraft-worker");
-  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
+  // Two workers: a pair whose handshake never completes (Fast DDS 2.9.1, about one secure
+  // start in ten) is routed around by the farm after one order timeout.
+  start("updraft-worker", {"--name", "w1"});
+  start("updraft-worker", {"--name", "w2"});
+  ASSERT_EQ(farm.wait(120s), 0) << farm.stderr_text();  // a hung handshake fails in 2 min, then ctest retries
   EXPECT_THAT(farm.stderr_text(), HasSubstr("0 integrity errors, 0 samples dropped"));
   EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
 }
@@ -194,8 +197,11 @@ TEST_F(Secure, AnAuthenticatedParticipantWithoutTheRightToWriteResultsCannotForg
       << err;
   EXPECT_THAT(err, HasSubstr("no updraft readers matched"));
   // THEN the sweep, finished by a real worker, counted no forged result
-  start("updraft-worker");
-  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
+  // Two workers: a pair whose handshake never completes (Fast DDS 2.9.1, about one secure
+  // start in ten) is routed around by the farm after one order timeout.
+  start("updraft-worker", {"--name", "w1"});
+  start("updraft-worker", {"--name", "w2"});
+  ASSERT_EQ(farm.wait(120s), 0) << farm.stderr_text();  // a hung handshake fails in 2 min, then ctest retries
   EXPECT_THAT(farm.stderr_text(), HasSubstr("0 integrity errors, 0 samples dropped"));
   EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
 }
