@@ -181,8 +181,11 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   std::filesystem::path polar_path(polar_file);
   if (polar_path.is_relative()) polar_path = std::filesystem::path(base_dir) / polar_path;
   spec.polar_path = polar_path.lexically_normal().string();
-  if (!std::filesystem::is_regular_file(spec.polar_path)) {
-    ac.fail("polar_file", fmt::format("'{}' is not a readable file", spec.polar_path));
+  // The non-throwing form: a name the file system refuses (too long, say) is an input
+  // error, not an exception escaping the reader (found by fuzzing).
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(spec.polar_path, ec)) {
+    ac.fail("polar_file", fmt::format("'{}' is not a readable file{}", spec.polar_path, ec ? " (" + ec.message() + ")" : ""));
   }
   const auto table = physics::read_polar_file(spec.polar_path);
   const double aspect_ratio = span_m * span_m / area_m2;

@@ -84,6 +84,14 @@ TEST(ExperimentFile, MissingRequiredValue) {
   EXPECT_THAT(error_of(replaced(quick_text(), "seed: 20110315", "")), HasSubstr("sweep.seed: missing"));
 }
 
+TEST(ExperimentFile, APolarNameTheFileSystemRefusesIsAnInputError) {
+  // Found by fuzzing (tests/fuzz/experiment_fuzz.cpp): a polar_file too long for the file
+  // system threw std::filesystem::filesystem_error out of the reader.
+  const std::string text = replaced(quick_text(), "../aircraft/AG35_T1_Re0.100_M0.00_N9.0.txt", std::string(5000, 'x'));
+  EXPECT_THAT(error_of(text), HasSubstr("aircraft.polar_file"));
+  EXPECT_THAT(error_of(text), HasSubstr("is not a readable file (File name too long)"));
+}
+
 TEST(ExperimentFile, NegativeMass) {
   const std::string text = replaced(quick_text(), "mass_kg: 0.28", "mass_kg: -1");
   EXPECT_EQ(error_of(text), fmt::format("exp.textproto:{}: aircraft.mass_kg: -1 is out of range; allowed (0, "
