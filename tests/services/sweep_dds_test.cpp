@@ -487,9 +487,12 @@ TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVarian
     resumed[v] = std::regex_search(report, m, std::regex("\\((\\d+) of the 2100 runs resumed from the run log")) ? std::stoi(m[1]) : 0;
     EXPECT_FALSE(fs::exists(out + "/" + v + ".state")) << v;
   }
-  EXPECT_EQ(resumed["base"], 2100) << "the base was all in its log: nothing of it computed again";
-  EXPECT_GT(resumed["skewed"], 0);
-  EXPECT_LT(resumed["skewed"], 2100);
+  // What was in the logs when interrupted (past 2500 runs, fewer than all) was not computed
+  // again: the base (the first 2100) was in its log by then, but for what was in flight.
+  const int total = resumed["base"] + resumed["skewed"] + resumed["vy-only"];
+  EXPECT_GE(resumed["base"], 2100 - 256) << "the base was (nearly) all in its log: not computed again";
+  EXPECT_GE(total, 2500 - 256) << "at most the runs in flight (2 workers x 2 orders x 64) were lost to the interrupt";
+  EXPECT_LT(total, 6300);
   EXPECT_THAT(read_file(out + "/study.md"), HasSubstr("as one sweep, 2 workers"));
 }
 
