@@ -266,17 +266,28 @@ std::string verified_content(const std::string& path, X509* ca, const std::strin
   return bio_text(out.get());
 }
 
-std::string governance_xml() {
-  tinyxml2::XMLDocument doc;
+/// A DDS-Security XML document's <dds> root, for the OMG schema `xsd`.
+tinyxml2::XMLElement* dds_root(tinyxml2::XMLDocument& doc, const char* xsd) {
   doc.InsertEndChild(doc.NewDeclaration());
   auto* dds = doc.NewElement("dds");
   dds->SetAttribute("xmlns:xsi", "http://www.w3.org/2001/XMLSchema-instance");
-  dds->SetAttribute("xsi:noNamespaceSchemaLocation", "http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd");
+  dds->SetAttribute("xsi:noNamespaceSchemaLocation", (std::string("http://www.omg.org/spec/DDS-SECURITY/20170901/") + xsd).c_str());
   doc.InsertEndChild(dds);
-  auto* rule = dds->InsertNewChildElement("domain_access_rules")->InsertNewChildElement("domain_rule");
-  auto* range = rule->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
+  return dds;
+}
+
+/// <domains> with every domain id RTPS maps to ports, 0 ... 232.
+void add_all_domains(tinyxml2::XMLElement* parent) {
+  auto* range = parent->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
   range->InsertNewChildElement("min")->SetText(0);
   range->InsertNewChildElement("max")->SetText(232);
+}
+
+std::string governance_xml() {
+  tinyxml2::XMLDocument doc;
+  auto* dds = dds_root(doc, "omg_shared_ca_governance.xsd");
+  auto* rule = dds->InsertNewChildElement("domain_access_rules")->InsertNewChildElement("domain_rule");
+  add_all_domains(rule);
   // Only authenticated participants with valid permissions join; discovery and liveliness
   // are encrypted, and so is every topic's data and metadata.
   rule->InsertNewChildElement("allow_unauthenticated_participants")->SetText("false");
@@ -312,11 +323,7 @@ void add_rules(tinyxml2::XMLElement* allow, const char* kind, const std::vector<
 std::string permissions_xml(const std::string& role, const std::string& host, const PkiOptions& o) {
   const RoleGrants& grants = grants_of(role);
   tinyxml2::XMLDocument doc;
-  doc.InsertEndChild(doc.NewDeclaration());
-  auto* dds = doc.NewElement("dds");
-  dds->SetAttribute("xmlns:xsi", "http://www.w3.org/2001/XMLSchema-instance");
-  dds->SetAttribute("xsi:noNamespaceSchemaLocation", "http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd");
-  doc.InsertEndChild(dds);
+  auto* dds = dds_root(doc, "omg_shared_ca_permissions.xsd");
   auto* grant = dds->InsertNewChildElement("permissions")->InsertNewChildElement("grant");
   grant->SetAttribute("name", (role + "." + host).c_str());
   grant->InsertNewChildElement("subject_name")->SetText(subject_of(role, host, o.organization).c_str());
@@ -326,9 +333,7 @@ std::string permissions_xml(const std::string& role, const std::string& host, co
   validity->InsertNewChildElement("not_after")
       ->SetText(iso_time(from + kClockSlack_s + static_cast<std::time_t>(o.days) * 86400).c_str());
   auto* allow = grant->InsertNewChildElement("allow_rule");
-  auto* range = allow->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
-  range->InsertNewChildElement("min")->SetText(0);
-  range->InsertNewChildElement("max")->SetText(232);
+  add_all_domains(allow);
   add_rules(allow, "publish", grants.publish);
   add_rules(allow, "subscribe", grants.subscribe);
   grant->InsertNewChildElement("default")->SetText("DENY");

@@ -100,6 +100,21 @@ class Secure : public ::testing::Test {
         << err;
     return read_file(out + "/results.pb");
   }
+  struct Sweep {
+    Subprocess& farm;
+    Subprocess& atmosphere;
+    Subprocess& glider;
+  };
+  /// A secure farm, atmosphere and glider, up and waiting for a worker.
+  Sweep start_secure_sweep() {
+    Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots"});
+    Subprocess& atm = start("updraft-atmosphere");
+    Subprocess& glider = start("updraft-glider");
+    wait_logged(farm, "joined");
+    wait_logged(atm, "secure as");
+    wait_logged(glider, "secure as");
+    return {farm, atm, glider};
+  }
   static std::string sweep_id_in(const std::string& log) {
     std::smatch m;
     return std::regex_search(log, m, std::regex("\\(sweep (s-[0-9a-f]{16})\\)")) ? m[1].str() : "";
@@ -140,12 +155,7 @@ TEST_F(Secure, UpdraftRunSecureGivesTheInProcessBytes) {
 
 TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
   // GIVEN a secure farm, atmosphere and glider, waiting for a worker
-  Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots"});
-  Subprocess& atm = start("updraft-atmosphere");
-  Subprocess& glider = start("updraft-glider");
-  wait_logged(farm, "joined");
-  wait_logged(atm, "secure as");
-  wait_logged(glider, "secure as");
+  auto [farm, atm, glider] = start_secure_sweep();
   sweep_id_ = sweep_id_in(farm.stderr_text());
   ASSERT_FALSE(sweep_id_.empty());
   // WHEN a subscriber with its certificate and a plain one read the progress, and a plain
@@ -174,12 +184,7 @@ TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
 
 TEST_F(Secure, AnAuthenticatedParticipantWithoutTheRightToWriteResultsCannotForgeOne) {
   domain_ = 207;
-  Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots"});
-  Subprocess& atm = start("updraft-atmosphere");
-  Subprocess& glider = start("updraft-glider");
-  wait_logged(farm, "joined");
-  wait_logged(atm, "secure as");
-  wait_logged(glider, "secure as");
+  auto [farm, atm, glider] = start_secure_sweep();
   sweep_id_ = sweep_id_in(farm.stderr_text());
   std::string out, err;
   // WHEN a program with the subscriber's identity and permissions tries to write a plausible
