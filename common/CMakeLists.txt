@@ -38,8 +38,9 @@ add_library(updraft_experiment STATIC
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
   experiment/compare.cpp experiment/study.cpp experiment/plan.cpp)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_proto updraft_util spdlog::spdlog
-                      nlohmann_json::nlohmann_json)
+                      nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

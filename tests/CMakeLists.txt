@@ -31,7 +31,7 @@ updraft_test(learning_test
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
           common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
-          common/experiment/compare_test.cpp common/experiment/study_test.cpp
+          common/experiment/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp
   LIBS updraft_experiment)
 updraft_test(detection_test
   SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp
@@ -41,7 +41,7 @@ updraft_test(flightlog_test
   LIBS updraft_flightlog)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
-          common/util/supervisor_test.cpp common/util/histogram_test.cpp
+          common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
 set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)
@@ -57,7 +57,7 @@ target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
 target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
-  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp
+  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test

@@ -44,7 +44,7 @@ StopSignal::StopSignal() {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  pthread_sigmask(SIG_BLOCK, &set, &previous_mask_);
   thread_ = std::thread([this, set] {
     timespec timeout{0, 100'000'000};
     while (!quit_thread_.load()) {
@@ -60,6 +60,7 @@ StopSignal::StopSignal() {
 StopSignal::~StopSignal() {
   quit_thread_.store(true);
   thread_.join();
+  pthread_sigmask(SIG_SETMASK, &previous_mask_, nullptr);
 }
 
 void StopSignal::request_stop() {

@@ -4,6 +4,7 @@
 /// SIGINT/SIGTERM or done -> orderly stop.
 
 #include <CLI/CLI.hpp>
+#include <signal.h>
 
 #include <atomic>
 #include <chrono>
@@ -44,6 +45,8 @@ bool one_experiment(const ServiceOptions& options, const std::string& mode);
 
 /// SIGINT/SIGTERM turned into a stop request that threads can wait on. Construct it before
 /// any other thread starts: it blocks those signals so that only its own thread takes them.
+/// Destroyed, it gives the constructing thread its signal mask back (a Ctrl-C after a farm
+/// sweep inside `updraft study` stops the study again).
 class StopSignal {
  public:
   StopSignal();
@@ -61,6 +64,7 @@ class StopSignal {
  private:
   std::atomic<bool> stop_{false};
   std::atomic<bool> quit_thread_{false};
+  sigset_t previous_mask_;  ///< the constructing thread's mask, restored on destruction
   std::mutex mutex_;
   std::condition_variable cv_;
   bool notified_ = false;

@@ -1,6 +1,7 @@
 #include "farm/coordinator.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cstring>
 #include <stdexcept>
 #include <tuple>
@@ -56,8 +57,48 @@ bool Coordinator::restore(const RunKey& key, std::vector<double> outputs) {
   done_[i] = true;
   ++done_count_;
   outputs_[key.alpha_index][key.run_index] = std::move(outputs);
-  pending_.erase(std::remove(pending_.begin(), pending_.end(), key), pending_.end());
+  pending_dirty_ = true;  // its queue entry goes at the next assign, with all the others: O(1) here
   return true;
+}
+
+void Coordinator::purge_pending() {
+  if (!pending_dirty_) return;
+  pending_.erase(std::remove_if(pending_.begin(), pending_.end(), [&](const RunKey& k) { return done_[index(k)]; }),
+                 pending_.end());
+  pending_dirty_ = false;
+}
+
+std::size_t Coordinator::draining() const {
+  return static_cast<std::size_t>(
+      std::count_if(outstanding_.begin(), outstanding_.end(), [](const auto& kv) { return kv.second.remaining == 0; }));
+}
+
+std::size_t Coordinator::instances_kept() const {
+  std::set<Instance> kept;
+  for (const auto& [i, n] : load_) kept.insert(i);
+  for (const auto& [i, c] : has_control_) kept.insert(i);
+  for (const auto& [link, n] : link_failures_) {
+    kept.insert(link.first);
+    kept.insert(link.second);
+  }
+  return std::max(kept.size(), presence_.size());
+}
+
+void Coordinator::forget(const std::vector<Instance>& instances) {
+  if (instances.empty()) return;
+  const std::set<Instance> gone(instances.begin(), instances.end());
+  for (const Instance& i : gone) {
+    load_.erase(i);
+    has_control_.erase(i);
+  }
+  for (auto it = link_failures_.begin(); it != link_failures_.end();) {
+    it = gone.count(it->first.first) || gone.count(it->first.second) ? link_failures_.erase(it) : std::next(it);
+  }
+  for (auto& h : holders_) {
+    const auto before = h.size();
+    h.erase(std::remove_if(h.begin(), h.end(), [&](const Holding& x) { return gone.count(x.worker) > 0; }), h.end());
+    holdings_ -= before - h.size();
+  }
 }
 
 PresenceBook::Change Coordinator::member_seen(const Member& m, Time now) { return presence_.seen(m, now); }
@@ -91,6 +132,7 @@ void Coordinator::take_back(std::uint64_t order_id, Reissue& into) {
       ++into.runs;
     }
   }
+  in_orders_ -= it->second.remaining;
   into.orders.push_back(order_id);
   outstanding_.erase(it);
 }
@@ -105,11 +147,26 @@ ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id
   const bool holds = std::any_of(holdings.begin(), holdings.end(),
                                  [&](const Holding& h) { return h.worker == worker && h.order_id == order_id; });
   if (!holds) return {Verdict::kNotHolder, {}};
+  // Its own worker answered the order: whatever was left of it is done (a draining order
+  // frees its route now).
+  auto finish_if_answered = [&] {
+    auto it = outstanding_.find(order_id);
+    if (it == outstanding_.end() || it->second.remaining != 0 || it->second.order.route.worker != worker) return;
+    const Route& r = it->second.order.route;
+    link_failures_.erase({r.atmosphere, r.glider});
+    link_failures_.erase({r.glider, r.worker});
+    const double took_s = std::chrono::duration<double>(now - it->second.issued).count();
+    ++turnarounds_;
+    mean_turnaround_s_ += (took_s - mean_turnaround_s_) / static_cast<double>(std::min<std::size_t>(turnarounds_, 50));
+    Reissue none;
+    take_back(order_id, none);  // nothing is left to re-queue: it only frees the route
+  };
   if (done_[i]) {
     const auto& counted = outputs_[key.alpha_index][key.run_index];
     const bool same = counted.size() == outputs.size() &&
                       std::memcmp(counted.data(), outputs.data(), outputs.size() * sizeof(double)) == 0;
     if (!same) ++integrity_errors_;
+    finish_if_answered();
     return {same ? Verdict::kSame : Verdict::kIntegrityError, counted_by_[i]};
   }
   done_[i] = true;
@@ -120,22 +177,18 @@ ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id
   auto& control = has_control_[worker];
   control.resize(runs_per_alpha_.size(), false);
   control[key.alpha_index] = true;
-  // Strike the run off the outstanding order(s) that hold it; an order with nothing left is
-  // complete, and its time tells the timeout how long orders take.
+  // Strike the run off the outstanding order that holds it (at most one: an order taken
+  // back leaves outstanding_). The order is complete when its own worker has answered for
+  // all of it; if the runs were counted from a late earlier holder instead, it drains: its
+  // worker is still computing it, so its route stays loaded until it answers (or is lost,
+  // or the order is overdue).
   for (const Holding& h : holdings) {
     auto it = outstanding_.find(h.order_id);
     if (it == outstanding_.end() || it->second.remaining == 0) continue;
-    if (--it->second.remaining == 0) {
-      const Route& r = it->second.order.route;
-      link_failures_.erase({r.atmosphere, r.glider});
-      link_failures_.erase({r.glider, r.worker});
-      const double took_s = std::chrono::duration<double>(now - it->second.issued).count();
-      ++turnarounds_;
-      mean_turnaround_s_ += (took_s - mean_turnaround_s_) / static_cast<double>(std::min<std::size_t>(turnarounds_, 50));
-      Reissue none;
-      take_back(h.order_id, none);  // nothing is left to re-queue: it only frees the route
-    }
+    --it->second.remaining;
+    --in_orders_;
   }
+  finish_if_answered();
   return {Verdict::kCounted, {}};
 }
 
@@ -145,6 +198,7 @@ std::chrono::milliseconds Coordinator::order_timeout() const {
 }
 
 Reissue Coordinator::expire(Time now) {
+  forget(presence_.forget_lost(now, options_.forget_lost_after));
   Reissue out;
   const auto timeout = order_timeout();
   std::vector<std::uint64_t> overdue;
@@ -185,6 +239,7 @@ const Member* Coordinator::pick(Role role, const std::string& prefer_host, const
 }
 
 std::vector<Order> Coordinator::assign(Time now) {
+  purge_pending();
   std::vector<Order> out;
   const auto workers = presence_.alive_of(Role::kWorker);
   if (workers.empty() || presence_.alive_count(Role::kGlider) == 0 || presence_.alive_count(Role::kAtmosphere) == 0) {
@@ -228,7 +283,9 @@ std::vector<Order> Coordinator::assign(Time now) {
           order.control_alphas.push_back(a);
         }
         holders_[index(k)].push_back({w->instance, order.id});
+        ++holdings_;
       }
+      in_orders_ += order.runs.size();
       for (const Instance* m : {&order.route.atmosphere, &order.route.glider, &order.route.worker}) ++load_[*m];
       outstanding_.emplace(order.id, Outstanding{order, now, order.runs.size()});
       out.push_back(std::move(order));

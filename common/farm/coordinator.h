@@ -39,6 +39,9 @@ struct CoordinatorOptions {
   /// an order took so far): a lost sample without a lost member is re-issued, not waited for.
   std::chrono::milliseconds min_order_timeout{30'000};
   double timeout_turnarounds = 20.0;
+  /// A member lost this long ago is forgotten, with everything kept of it (its holdings,
+  /// load, links, control sets): a late result from it is then refused, not compared.
+  std::chrono::milliseconds forget_lost_after{60'000};
 };
 
 /// The instances that carry an order, end to end.
@@ -95,7 +98,7 @@ class Coordinator {
   ResultOutcome result(const Instance& worker, std::uint64_t order_id, const experiment::RunKey& key,
                        std::vector<double> outputs, Time now);
 
-  /// Re-issues the orders overdue at `now`.
+  /// Re-issues the orders overdue at `now`, and forgets members lost long ago.
   Reissue expire(Time now);
   /// The orders to send now, filling every live worker's pipeline from the queue.
   std::vector<Order> assign(Time now);
@@ -103,8 +106,17 @@ class Coordinator {
   std::size_t total() const { return done_.size(); }
   std::size_t done() const { return done_count_; }
   bool complete() const { return done_count_ == done_.size(); }
-  std::size_t pending() const { return pending_.size(); }
+  /// Runs waiting to be handed out.
+  std::size_t pending() const { return done_.size() - done_count_ - in_orders_; }
   std::size_t outstanding() const { return outstanding_.size(); }
+  /// Orders that hold nothing left to do but whose worker has not answered yet.
+  std::size_t draining() const;
+  /// What is kept per instance (presence, load, control sets, links) and of holdings: for
+  /// checks that memory stays bounded.
+  std::size_t instances_kept() const;
+  std::size_t holdings_kept() const { return holdings_; }
+  /// Worker, atmosphere or glider instance that load_ counts an order against.
+  unsigned load_of(const Instance& i) const { return load(i); }
   /// outputs[alpha][run] of every run done so far (empty where not done).
   const std::vector<std::vector<std::vector<double>>>& outputs() const { return outputs_; }
   const PresenceBook& presence() const { return presence_; }
@@ -126,10 +138,14 @@ class Coordinator {
   struct Outstanding {
     Order order;
     Time issued;
-    std::size_t remaining;
+    std::size_t remaining;  ///< its runs not yet counted (0: draining, see the rules)
   };
   std::size_t index(const experiment::RunKey& k) const { return first_run_[k.alpha_index] + k.run_index; }
   void take_back(std::uint64_t order_id, Reissue& into);
+  /// Drops what is kept of forgotten instances.
+  void forget(const std::vector<Instance>& instances);
+  /// Drops the queue's entries of runs done since (restore() leaves them, for O(1) a run).
+  void purge_pending();
   /// The member of `role` for a link from/to `peer`: fewest failures of that link, then on
   /// `prefer_host`, then least loaded.
   const Member* pick(Role role, const std::string& prefer_host, const Instance& peer) const;
@@ -146,7 +162,10 @@ class Coordinator {
   std::vector<Instance> counted_by_;
   std::vector<std::vector<Holding>> holders_;
   std::size_t done_count_ = 0;
-  std::vector<experiment::RunKey> pending_;  ///< a queue; front = back of the vector (see assign)
+  std::vector<experiment::RunKey> pending_;  ///< a queue; front = back of the vector (see assign); may hold done runs
+  bool pending_dirty_ = false;               ///< restored runs are still in pending_
+  std::size_t in_orders_ = 0;                ///< the sum of the outstanding orders' `remaining`
+  std::size_t holdings_ = 0;
   std::map<std::uint64_t, Outstanding> outstanding_;
   std::map<Instance, unsigned> load_;                     ///< outstanding orders through each member
   std::map<Instance, std::vector<bool>> has_control_;     ///< per worker: alphas it has returned a result for

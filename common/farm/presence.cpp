@@ -49,6 +49,7 @@ PresenceBook::Change PresenceBook::lost(const Instance& instance, Time now) {
   auto it = members_.find(instance);
   if (it == members_.end() || !it->second.alive) return Change::kNone;
   it->second.alive = false;
+  it->second.lost_at = now;
   const Role role = it->second.member.role;
   if (alive_count(role) == 0) absent_since_[static_cast<std::size_t>(role)] = now;
   return Change::kLost;
@@ -79,6 +80,19 @@ std::size_t PresenceBook::alive_count(Role role) const {
   return static_cast<std::size_t>(std::count_if(members_.begin(), members_.end(), [&](const auto& kv) {
     return kv.second.alive && kv.second.member.role == role;
   }));
+}
+
+std::vector<Instance> PresenceBook::forget_lost(Time now, std::chrono::milliseconds after) {
+  std::vector<Instance> out;
+  for (auto it = members_.begin(); it != members_.end();) {
+    if (!it->second.alive && now - it->second.lost_at > after) {
+      out.push_back(it->first);
+      it = members_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return out;
 }
 
 std::optional<Time> PresenceBook::absent_since(Role role) const { return absent_since_[static_cast<std::size_t>(role)]; }

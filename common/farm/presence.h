@@ -60,11 +60,18 @@ class PresenceBook {
   /// none ever was (then `first_seen` of the book is the reference).
   std::optional<Time> absent_since(Role role) const;
 
+  /// Forgets the members lost for longer than `after` (so that a book of a long sweep with
+  /// restarts does not grow without end) and returns them. A forgotten instance that
+  /// speaks again is a stranger: its presence sample makes it a new member.
+  std::vector<Instance> forget_lost(Time now, std::chrono::milliseconds after);
+  std::size_t size() const { return members_.size(); }
+
  private:
   struct Entry {
     Member member;
     bool alive = true;
     std::uint64_t order = 0;  ///< join order
+    Time lost_at{};           ///< when it was last lost
   };
   std::map<Instance, Entry> members_;
   std::uint64_t next_order_ = 0;

@@ -22,8 +22,6 @@ namespace updraft {
 
 namespace {
 
-int decode(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
-
 std::vector<std::string> merged_environment(const std::map<std::string, std::string>& extra) {
   std::map<std::string, std::string> merged;
   for (char** e = environ; *e; ++e) {
@@ -44,7 +42,10 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
   int out_pipe[2] = {-1, -1};
   int err_pipe[2] = {-1, -1};
   if (options.output == Output::kCapture && (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0)) {
-    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    const int error = errno;
+    for (int fd : {out_pipe[0], out_pipe[1]})  // the first pipe, when only the second failed
+      if (fd >= 0) close(fd);
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(error));
   }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -99,13 +100,17 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
 }
 
 Subprocess::~Subprocess() {
-  if (pid_ > 0 && !exited_) {
-    kill(group_ ? -pid_ : pid_, SIGKILL);
-    int status = 0;
-    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+  if (pid_ > 0) {
+    // A child with its own group is reaped last: until then its pid is taken (a zombie holds
+    // it), so the group it names is still ours and not some later process's.
+    if (!exited_) kill(group_ ? -pid_ : pid_, SIGKILL);
+    if (group_) kill(-pid_, SIGKILL);  // what is left in its group
+    if (!reaped_) {
+      int status = 0;
+      while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+      }
     }
   }
-  if (pid_ > 0 && group_) kill(-pid_, SIGKILL);  // what is left in its group
   if (out_fd_ >= 0) close(out_fd_);
   if (err_fd_ >= 0) close(err_fd_);
 }
@@ -116,33 +121,52 @@ void Subprocess::signal(int sig) const {
 
 bool Subprocess::running() {
   if (exited_) return false;
-  int status = 0;
-  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+  // The leader of its own group is not reaped here (see the destructor): WNOWAIT reads its
+  // status and leaves the zombie.
+  siginfo_t info{};
+  const int flags = WEXITED | WNOHANG | (group_ ? WNOWAIT : 0);
+  int rc = 0;
+  while ((rc = waitid(P_PID, static_cast<id_t>(pid_), &info, flags)) < 0 && errno == EINTR) {
+  }
+  if (rc < 0) {
+    // ECHILD: not ours to wait for any more (reaped elsewhere). It is not running, and its
+    // exit status is lost.
     exited_ = true;
-    exit_code_ = decode(status);
+    reaped_ = true;
+    exit_code_ = -1;
     return false;
   }
-  return true;
+  if (info.si_pid != pid_) return true;  // still running
+  exited_ = true;
+  reaped_ = !group_;
+  exit_code_ = info.si_code == CLD_EXITED ? info.si_status : 128 + info.si_status;
+  return false;
 }
 
 void Subprocess::pump(int timeout_ms) {
-  if (out_fd_ < 0) {
+  if (out_fd_ < 0 && err_fd_ < 0) {
     if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
     return;
   }
-  // Drain whatever is there (up to 1 MiB a call), waiting at most `timeout_ms` for the first byte.
+  // Drain whatever is there (up to 1 MiB a call), waiting at most `timeout_ms` for the first
+  // byte. A pipe at its end (the child closed it, or exited) is closed here: poll would
+  // report it ready for ever, and a wait on it would spin.
   char buf[16384];
   for (int round = 0; round < 64; ++round) {
-    pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};
+    pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};  // a negative fd is ignored
+    if (out_fd_ < 0 && err_fd_ < 0) return;
     if (poll(fds, 2, round == 0 ? timeout_ms : 0) <= 0) return;
     bool got = false;
     for (int i = 0; i < 2; ++i) {
-      if (fds[i].revents & (POLLIN | POLLHUP)) {
-        const ssize_t n = read(fds[i].fd, buf, sizeof buf);
-        if (n > 0) {
-          (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
-          got = true;
-        }
+      if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      int& fd = i == 0 ? out_fd_ : err_fd_;
+      const ssize_t n = read(fd, buf, sizeof buf);
+      if (n > 0) {
+        (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
+        got = true;
+      } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
+        close(fd);
+        fd = -1;
       }
     }
     if (!got) return;
@@ -155,7 +179,7 @@ int Subprocess::wait(std::chrono::milliseconds timeout) {
     if (std::chrono::steady_clock::now() > deadline) return -1;
     pump(20);
   }
-  for (int i = 0; i < 50 && out_fd_ >= 0; ++i) {  // what is left in the pipes
+  for (int i = 0; i < 50 && (out_fd_ >= 0 || err_fd_ >= 0); ++i) {  // what is left in the pipes
     const auto before = out_.size() + err_.size();
     pump(0);
     if (out_.size() + err_.size() == before) break;

@@ -34,7 +34,8 @@ class Subprocess {
   int pid() const { return pid_; }
   /// Sends `sig` to the child (to its process group if it has its own).
   void signal(int sig) const;
-  /// Reaps without blocking; false once it has ended.
+  /// Reaps without blocking; false once it has ended (also when it was reaped elsewhere:
+  /// then exit_code() is -1).
   bool running();
   /// The exit code once ended: the status, or 128 + signal.
   std::optional<int> exit_code() const { return exited_ ? std::optional<int>(exit_code_) : std::nullopt; }
@@ -58,6 +59,7 @@ class Subprocess {
   int out_fd_ = -1;
   int err_fd_ = -1;
   bool exited_ = false;
+  bool reaped_ = false;  ///< its zombie is gone (a group leader stays one until destroyed)
   int exit_code_ = -1;
   std::string out_;
   std::string err_;

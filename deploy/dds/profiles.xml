@@ -150,6 +150,12 @@
     <!-- Live streams (flight states, detections): reliable, a deep enough history that a
          reader a little behind loses nothing, no durability (old detections are stale). -->
     <data_writer profile_name="updraft.live">
+      <times>
+        <!-- Samples lost on a busy host are repaired at the next heartbeat: the default 3 s
+             period let a detector stopped soon after its last detections take the repair of
+             them with it (seen as an `updraft echo` that got 25 of 33 and waited forever). -->
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
@@ -169,6 +175,12 @@
          A reader that joins late gets up to the last 1000 samples: use time_us to skip
          what is stale. -->
     <data_writer profile_name="updraft.live_states">
+      <times>
+        <!-- Samples lost on a busy host are repaired at the next heartbeat: the default 3 s
+             period let a detector stopped soon after its last detections take the repair of
+             them with it (seen as an `updraft echo` that got 25 of 33 and waited forever). -->
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>

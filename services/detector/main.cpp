@@ -87,6 +87,11 @@ class Detector {
 
   int run() {
     inbox_.serve([this](const Received& r) { detect(r.state, r.source_time); });
+    // Stopped: what was published still reaches every matched reader (a sample lost on a
+    // busy host is repaired from the writer's history, which goes with the process).
+    const bool acked = detections_.wait_for_acknowledgments(std::chrono::seconds(2)) &&
+                       thermals_.wait_for_acknowledgments(std::chrono::seconds(1));
+    if (!acked) spdlog::warn("stopping before every reader acknowledged the last detections (2 s)");
     spdlog::info("published {} detections and {} thermal estimates; dropped {} flight states", published_,
                  estimates_, drops_.total());
     return 0;

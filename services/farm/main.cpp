@@ -78,6 +78,10 @@ class Farm {
             if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) ++var.done;
           });
       var.restored = var.done;
+      if (var.log->cut_bytes() > 0) {
+        spdlog::warn("{}: a torn or corrupt tail of {} bytes was cut off; the runs in it are computed again",
+                     var.log->path(), var.log->cut_bytes());
+      }
       if (var.done > 0) {
         spdlog::info("resuming from {}: {} of {} runs persisted", var.log->dir(), var.done, plan.variant(v).total_runs());
       }

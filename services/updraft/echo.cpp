@@ -14,6 +14,7 @@
 #include "util/error.h"
 
 namespace updraft::cli {
+using dds::Inbox;
 namespace {
 
 /// What `updraft echo NAME` reads: the topic, its IDL type, QoS profile and partitions.
@@ -69,20 +70,25 @@ int echo(const EchoOptions& options) {
   const EchoTopic& t = it->second;
   dds::TopicNaming naming{t.topic, ""};
   if (options.ros_naming) naming = dds::ros_naming(t.topic, t.type);
-  std::atomic<long> printed{0};
+  // The listener only converts and queues; printing (a blocking write to a pipe that may be
+  // slow) happens on this thread, so a slow consumer never holds up the reader.
+  Inbox<nlohmann::ordered_json> inbox(stop);
   dds::DynamicReader reader(participant, naming.topic, t.type, naming.type, t.profile, t.partitions,
-                            [&](const nlohmann::ordered_json& sample) {
-                              if (options.count >= 0 && printed.load() >= options.count) return;
-                              std::fputs((sample.dump() + "\n").c_str(), stdout);
-                              std::fflush(stdout);
-                              if (++printed == options.count) stop.request_stop();
-                            });
+                            [&](const nlohmann::ordered_json& sample) { inbox.push(sample); });
+  long printed = 0;
   bool announced = false;
-  while (!stop.wait_for(std::chrono::milliseconds(100))) {
+  while (!stop.stop_requested() && (options.count < 0 || printed < options.count)) {
     if (!announced && reader.matched() > 0) {
       announced = true;
       spdlog::info("echo {}: matched {} writer(s)", naming.topic, reader.matched());
     }
+    for (const auto& sample : inbox.take()) {
+      if (options.count >= 0 && printed >= options.count) break;
+      std::fputs((sample.dump() + "\n").c_str(), stdout);
+      ++printed;
+    }
+    std::fflush(stdout);
+    stop.wait_for(std::chrono::milliseconds(100));
   }
   return 0;
 }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <utility>
 
 #include "dds/pubsub.h"
 #include "dds/security.h"
@@ -28,12 +29,8 @@ struct Child {
   std::string name;
   std::vector<std::string> argv;
   std::string log;
-  bool is_farm = false;
-  std::unique_ptr<Subprocess> process;
-  RestartBudget budget;
-  std::optional<Clock::time_point> restart_at;
   std::string role;  ///< as the sweep's progress names it: farm, atmosphere, glider, worker
-  Clock::time_point started{};
+  std::unique_ptr<Subprocess> process;
 };
 
 std::string tail_of(const std::string& path, std::size_t lines) {
@@ -50,12 +47,6 @@ void start(Child& c) {
   o.output = SpawnOptions::Output::kLogFile;
   o.log_file = c.log;
   c.process = std::make_unique<Subprocess>(c.argv, o);
-  c.restart_at.reset();
-  c.started = Clock::now();
-}
-
-std::string describe_exit(int code) {
-  return code > 128 ? fmt::format("signal {} ({})", code - 128, strsignal(code - 128)) : fmt::format("code {}", code);
 }
 
 }  // namespace
@@ -93,8 +84,7 @@ int run_distributed(const RunOptions& options) {
 
   std::vector<Child> children;
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
-    Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe == "updraft-farm", nullptr,
-            RestartBudget(options.restarts), std::nullopt, exe.substr(exe.find('-') + 1)};
+    Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe.substr(exe.find('-') + 1), nullptr};
     c.argv.insert(c.argv.end(), experiments.begin(), experiments.end());
     c.argv.insert(c.argv.end(), {"--domain", std::to_string(domain), "--qos", qos, "--name", name});
     if (!options.security.empty()) c.argv.insert(c.argv.end(), {"--security", options.security});
@@ -128,71 +118,95 @@ int run_distributed(const RunOptions& options) {
     have_progress = true;
   });
 
-  for (auto& c : children) start(c);
+  // The supervision is a state machine (util/supervisor.h): this loop only feeds it what
+  // happened and carries out what it decides.
+  std::vector<SupervisedChild> specs;
+  for (const auto& c : children) specs.push_back({c.name, c.role, c.role == "farm"});
+  SupervisorOptions supervision;
+  supervision.restarts = options.restarts;
+  Supervisor supervisor(specs, supervision);
+  auto child = [&](const std::string& name) -> Child& {
+    for (auto& c : children)
+      if (c.name == name) return c;
+    throw std::logic_error("no child " + name);
+  };
+  ProgressBar bar("sweep " + spec.name());
+  int result = -1;
+  std::string failure;
+  std::vector<std::pair<std::string, int>> exits;  // started children that could not start
+  auto carry_out = [&](const std::vector<Supervisor::Action>& actions) {
+    for (const auto& a : actions) {
+      switch (a.kind) {
+        case Supervisor::Action::Kind::kStart: {
+          Child& c = child(a.child);
+          if (a.restart > 0) {
+            bar.interrupt();
+            spdlog::warn("{}: {}", c.name, a.why);
+            std::ofstream(c.log, std::ios::app) << fmt::format("--- updraft run: {}\n", a.why);
+          }
+          try {
+            start(c);
+          } catch (const std::exception& e) {
+            std::ofstream(c.log, std::ios::app) << e.what() << "\n";
+            exits.emplace_back(c.name, 127);
+          }
+          break;
+        }
+        case Supervisor::Action::Kind::kSignal: {
+          Child& c = child(a.child);
+          if (a.why != "stopping") {
+            bar.interrupt();
+            spdlog::warn("{}", a.why);
+          }
+          if (c.process) c.process->signal(a.signal);
+          break;
+        }
+        case Supervisor::Action::Kind::kLog:
+          bar.interrupt();
+          spdlog::warn("{}", a.why);
+          break;
+        case Supervisor::Action::Kind::kFinish:
+          result = a.exit_code;
+          if (a.exit_code == 3) failure = fmt::format("the farm found integrity errors:\n{}", tail_of(child("farm").log, 8));
+          if (!supervisor.cause().empty())
+            failure = fmt::format("{}. Its last lines:\n{}", a.why, tail_of(child(supervisor.cause()).log, 8));
+          break;
+      }
+    }
+  };
+  carry_out(supervisor.start(Clock::now()));
   spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {}; logs in {}",
                spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
                options.atmospheres, options.gliders, options.workers, domain, logs);
 
-  ProgressBar bar("sweep " + spec.name());
   std::string waiting_for;
-  UnseenChildWatch unseen;
-  int result = -1;
-  std::string failure;
+  bool interrupted = false;
   while (result < 0) {
-    if (stop.wait_for(100ms)) {
-      result = 130;
-      break;
+    if (stop.wait_for(100ms) && !interrupted) {
+      interrupted = true;
+      carry_out(supervisor.stop(130, "interrupted", Clock::now()));
     }
     const auto now = Clock::now();
     for (auto& c : children) {
-      if (c.restart_at) {
-        if (now >= *c.restart_at) {
-          std::ofstream(c.log, std::ios::app) << fmt::format("--- updraft run: restart {} of {}\n", c.budget.restarts(), c.name);
-          start(c);
-        }
-        continue;
-      }
-      if (c.process->running()) continue;
+      if (!c.process || !supervisor.running(c.name) || c.process->running()) continue;
       const int code = *c.process->exit_code();
-      if (c.is_farm && (code == 0 || code == 3)) {  // done (3: done, with integrity errors)
-        result = code;
-        if (code == 3) failure = fmt::format("the farm found integrity errors:\n{}", tail_of(c.log, 8));
-        break;
-      }
-      const auto d = c.budget.on_exit(code, now);
-      bar.interrupt();
-      if (d.restart) {
-        spdlog::warn("{} exited with {}; {}", c.name, describe_exit(code), d.why);
-        c.restart_at = d.at;
-      } else {
-        result = code == 0 ? 1 : code;
-        failure = fmt::format("{} exited with {} and is not restarted: {}. Its last lines:\n{}", c.name, describe_exit(code),
-                              d.why, tail_of(c.log, 8));
-        break;
-      }
+      carry_out(supervisor.exited(c.name, code, now));
     }
-    std::lock_guard lock(progress_mutex);
-    if (have_progress) {
-      // A child that runs while the farm waits for its role (see UnseenChildWatch).
-      std::optional<Clock::time_point> running_since;
-      for (const auto& c : children) {
-        if (c.role == latest.waiting_for() && c.process && !c.restart_at && c.process->running()) {
-          running_since = running_since ? std::min(*running_since, c.started) : c.started;
-        }
-      }
-      if (unseen.restart_now(latest.waiting_for(), running_since, now)) {
-        bar.interrupt();
-        for (auto& c : children) {
-          if (c.role != latest.waiting_for() || !c.process || c.restart_at || !c.process->running()) continue;
-          spdlog::warn("the farm has not seen the {} for 20 s, though {} runs: restarting it (a DDS match that never "
-                       "completed)",
-                       c.role, c.name);
-          c.process->signal(SIGTERM);
-        }
-      }
+    for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
+    carry_out(supervisor.tick(now));
+    sweep::SweepProgress p;
+    bool have = false;
+    {
+      std::lock_guard lock(progress_mutex);
+      have = have_progress;
+      p = latest;
     }
-    if (have_progress && latest.waiting_for() != waiting_for) {
-      waiting_for = latest.waiting_for();
+    if (!have) continue;
+    // The farm says what it needs; the supervisor decides what to do about it.
+    // (A farm that is down says nothing: its last sample is stale.)
+    carry_out(supervisor.need(supervisor.running("farm") ? p.waiting_for() : std::string(), now));
+    if (p.waiting_for() != waiting_for) {
+      waiting_for = p.waiting_for();
       bar.interrupt();
       if (waiting_for.empty()) {
         spdlog::info("sweep {}: going on", spec.name());
@@ -200,30 +214,14 @@ int run_distributed(const RunOptions& options) {
         spdlog::warn("sweep {}: waiting for the {} (none alive)", spec.name(), waiting_for);
       }
     }
-    if (have_progress) {
-      std::string extra = fmt::format(" workers {}", latest.workers_alive());
-      if (!latest.waiting_for().empty()) extra += fmt::format(", waiting for the {}", latest.waiting_for());
-      bar.update(latest.runs_done(), latest.runs_total(), extra);
-    }
+    std::string extra = fmt::format(" workers {}", p.workers_alive());
+    if (!p.waiting_for().empty()) extra += fmt::format(", waiting for the {}", p.waiting_for());
+    bar.update(p.runs_done(), p.runs_total(), extra);
   }
   bar.finish();
+  if (interrupted) result = 130;
 
-  // Stop everything at once: SIGTERM to all, then SIGKILL what is left after 10 s.
-  for (auto& c : children) {
-    if (c.process) c.process->signal(SIGTERM);
-  }
-  const auto deadline = Clock::now() + 10s;
-  for (auto& c : children) {
-    if (!c.process) continue;
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (c.process->wait(std::max(left, 0ms)) < 0) {
-      spdlog::warn("{} did not stop; killing it", c.name);
-      c.process->signal(SIGKILL);
-      c.process->wait(10s);
-    }
-  }
-  unsigned restarts = 0;
-  for (const auto& c : children) restarts += c.budget.restarts();
+  const unsigned restarts = supervisor.restarts();
   if (result == 0 && restarts == 0) {
     fs::remove_all(logs);
     spdlog::info("sweep {} done; results in {}", spec.name(), out_dir);

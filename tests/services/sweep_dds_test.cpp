@@ -508,14 +508,16 @@ TEST_F(DistributedSweep, AChildTheFarmCannotSeeWhileItRunsIsRestarted) {
   const auto gliders = children_of(cmd.pid(), "updraft-glider");
   ASSERT_EQ(gliders.size(), 1u);
   ::kill(gliders[0], SIGSTOP);
-  // THEN after 20 s of waiting for it, updraft run restarts it, and the sweep ends whole
+  // THEN after 20 s of waiting for it, updraft run stops it to restart it
   ASSERT_TRUE(cmd.wait_for_stderr(
       [](const std::string& e) { return e.find("the farm has not seen the glider for 20 s, though glider-1 runs") != std::string::npos; },
       90s))
       << cmd.stderr_text();
-  ::kill(gliders[0], SIGCONT);  // a stopped process takes its SIGTERM once it runs again
+  // AND it stays wedged (stopped, it cannot take the SIGTERM): it is killed 5 s later and
+  // restarted, and the sweep ends whole
   ASSERT_EQ(cmd.wait(300s), 0) << cmd.stderr_text();
-  EXPECT_THAT(cmd.stderr_text(), HasSubstr("glider-1 exited with code 0; restarting"));
+  EXPECT_THAT(cmd.stderr_text(), HasSubstr("glider-1 did not stop after SIGTERM; killing it"));
+  EXPECT_THAT(cmd.stderr_text(), HasSubstr("glider-1 exited with signal 9 (Killed); restarting"));
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 

@@ -328,6 +328,93 @@ TEST_F(CoordinatorTest, ALossOfAnUnknownOrDeadInstanceChangesNothing) {
   EXPECT_TRUE(c_.member_lost("w1", t_).orders.empty()) << "lost twice: nothing more to take back";
 }
 
+
+TEST_F(CoordinatorTest, ALateFirstHolderDoesNotFreeTheRouteOfTheOrderStillBeingComputed) {
+  // GIVEN an order to w1 that went overdue and was re-issued to w2
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const Order first = assign().front();
+  c_.member_lost("w1", t_);  // paused: its orders go back
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  const auto again = assign();
+  ASSERT_FALSE(again.empty());
+  const Order second = again.front();
+  ASSERT_EQ(second.runs, first.runs);
+  EXPECT_EQ(c_.load_of("w2"), 2u);
+  // WHEN w1 comes back and delivers the first order's runs before w2 has answered
+  c_.member_alive("w1", t_);
+  for (const auto& v : deliver(first)) EXPECT_EQ(v, Verdict::kCounted);
+  // THEN w2's order holds nothing left to do, yet still loads w2 (it is computing it):
+  // w2 gets no order beyond its depth
+  EXPECT_EQ(c_.draining(), 1u);
+  EXPECT_EQ(c_.load_of("w2"), 2u);
+  for (const auto& o : assign()) EXPECT_NE(o.route.worker, "w2");
+  // AND once w2 answers, its bytes are compared and its route is free again
+  for (const auto& v : deliver(second)) EXPECT_EQ(v, Verdict::kSame);
+  EXPECT_EQ(c_.draining(), 0u);
+  EXPECT_EQ(c_.load_of("w2"), 1u);
+  finish();
+  EXPECT_TRUE(c_.complete());
+  EXPECT_EQ(c_.integrity_errors(), 0u);
+}
+
+TEST_F(CoordinatorTest, ADrainingOrderWhoseWorkerIsLostIsDroppedNotReissued) {
+  c_.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const Order first = assign().front();
+  c_.member_lost("w1", t_);
+  c_.member_seen(member(Role::kWorker, "w", "w2"), t_);
+  assign();
+  c_.member_alive("w1", t_);
+  deliver(first);
+  ASSERT_EQ(c_.draining(), 1u);
+  const auto back = c_.member_lost("w2", t_);
+  EXPECT_EQ(c_.draining(), 0u);
+  EXPECT_EQ(c_.load_of("w2"), 0u);
+  EXPECT_EQ(c_.pending() + c_.done() + 4 * c_.outstanding(), 20u);  // the draining order's runs are done: not re-queued
+}
+
+TEST_F(CoordinatorTest, MembersLostLongAgoAreForgottenSoMemoryStaysBounded) {
+  // GIVEN a long sweep through which 200 workers come, take an order, and die
+  Coordinator c(1, 100'000, options());
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+  c.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  Time now = t_;
+  std::size_t most_kept = 0, most_holdings = 0;
+  for (int i = 0; i < 200; ++i) {
+    const std::string w = "w" + std::to_string(i);
+    c.member_seen(member(Role::kWorker, "w", w), now);
+    for (const auto& o : c.assign(now)) {
+      c.result(w, o.id, o.runs.front(), outputs_of(o.runs.front()), now);  // one result, then it dies
+    }
+    c.member_lost(w, now);
+    now += 10s;
+    c.expire(now);
+    most_kept = std::max(most_kept, c.instances_kept());
+    most_holdings = std::max(most_holdings, c.holdings_kept());
+  }
+  // THEN what is kept is that of the last minute's members (6 workers, the atmosphere and
+  // the glider), not of all 200
+  EXPECT_LE(most_kept, 9u);
+  EXPECT_LE(most_holdings, 7u * 2 * 4);
+  // AND a forgotten worker's late result is refused, not counted nor compared
+  EXPECT_EQ(c.result("w0", 1, {0, 1}, outputs_of({0, 1}), now).verdict, Verdict::kNotHolder);
+}
+
+TEST_F(CoordinatorTest, RestoringAMillionRunsTakesOnePassNotOnePerRun) {
+  // (Before, each restore erased its run from the queue: 1e6 runs took hours; now well
+  // under a second. The test's time-out is the check.)
+  Coordinator c(1000, 1000, options());
+  for (std::size_t a = 0; a < 1000; ++a)
+    for (std::uint32_t r = 0; r < 1000; ++r)
+      if (r != 7) c.restore({a, r}, {});
+  EXPECT_EQ(c.done(), 999'000u);
+  EXPECT_EQ(c.pending(), 1000u);
+  c.member_seen(member(Role::kAtmosphere, "atm", "a1"), t_);
+  c.member_seen(member(Role::kGlider, "gl", "g1"), t_);
+  c.member_seen(member(Role::kWorker, "w", "w1"), t_);
+  const auto orders = c.assign(t_);
+  ASSERT_EQ(orders.size(), 2u);
+  for (const auto& k : orders[0].runs) EXPECT_EQ(k.run_index, 7u);
+}
 }  // namespace
 
 namespace {
