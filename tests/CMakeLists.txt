@@ -1,10 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(updraft_test_support STATIC support/test_files.cpp support/netns.cpp)
+add_library(updraft_test_support STATIC support/test_files.cpp support/netns.cpp support/sweeps.cpp)
 target_include_directories(updraft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(updraft_test_support PUBLIC updraft_util fmt::fmt)
-target_compile_definitions(updraft_test_support PUBLIC UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(updraft_test_support PUBLIC updraft_util fmt::fmt GTest::gtest)
+target_compile_definitions(updraft_test_support PUBLIC UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UPDRAFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 
 set(UPDRAFT_TEST_DEFINES
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -12,12 +13,17 @@ set(UPDRAFT_TEST_DEFINES
   UPDRAFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # One executable per source folder, mirroring the tree.
+# LABEL: unit (default: no process of ours, seconds), process (starts updraft processes),
+# root (network namespaces, a Slurm cluster): `ctest -L unit` runs in seconds.
 function(updraft_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_LABEL)
+    set(T_LABEL unit)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ${UPDRAFT_TEST_DEFINES})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 LABELS ${T_LABEL})
 endfunction()
 
 updraft_test(physics_test
@@ -41,7 +47,7 @@ updraft_test(flightlog_test
   LIBS updraft_flightlog)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
-          common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp
+          common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp common/util/recent_map_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
 set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)
@@ -62,7 +68,8 @@ updraft_test(dds_test
 
 updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp
-  LIBS updraft_experiment)
+  LIBS updraft_experiment
+  LABEL process)
 add_dependencies(cli_test updraft)
 
 if(UPDRAFT_BUILD_BENCHMARKS)
@@ -86,14 +93,14 @@ add_executable(sweep_dds_test services/sweep_dds_test.cpp)
 target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(sweep_dds_test updraft foreign_writer)
-gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS process)
 
 # Several hosts: network namespaces on a bridge (root); serial, like the other process tests.
 add_executable(multihost_test services/multihost_test.cpp)
 target_link_libraries(multihost_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(multihost_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(multihost_test updraft)
-gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS root)
 
 # Slurm: a single-node cluster on localhost runs deploy/slurm's batch script (root).
 add_executable(slurm_test services/slurm_test.cpp)
@@ -101,7 +108,7 @@ target_link_libraries(slurm_test PRIVATE updraft_test_support GTest::gtest GTest
 target_compile_definitions(slurm_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 target_include_directories(slurm_test PRIVATE ${PROJECT_SOURCE_DIR}/common)
 add_dependencies(slurm_test updraft)
-gtest_discover_tests(slurm_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+gtest_discover_tests(slurm_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS root)
 
 # The README's minimal subscriber: built and run by the detector test.
 add_executable(detections_subscriber examples/detections_subscriber.cpp)
@@ -112,7 +119,7 @@ target_link_libraries(detector_test PRIVATE updraft_experiment updraft_idl updra
                       GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(detector_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(detector_test updraft updraft-detector detections_subscriber)
-gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS process)
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(live_test services/live_test.cpp)
@@ -120,12 +127,13 @@ target_link_libraries(live_test PRIVATE updraft_test_support nlohmann_json::nloh
                       GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(live_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(live_test updraft)
-gtest_discover_tests(live_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+gtest_discover_tests(live_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS process)
 
 # Kubernetes manifests, checked offline (no cluster here): structure and cross-references.
 add_test(NAME K8sManifests.AreCompleteAndConsistent
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/k8s_test.py ${PROJECT_SOURCE_DIR}/deploy
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+set_tests_properties(K8sManifests.AreCompleteAndConsistent PROPERTIES LABELS unit)
 
 # Another vendor: Eclipse Cyclone DDS programs in C, their types generated here from our IDL
 # by Cyclone's own idlc (never by our code generator), run against updraft's processes.
@@ -141,21 +149,21 @@ add_executable(interop_test services/interop_test.cpp)
 target_link_libraries(interop_test PRIVATE updraft_experiment updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(interop_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(interop_test updraft updraft-detector cyclone_detections_reader cyclone_flight_writer)
-gtest_discover_tests(interop_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+gtest_discover_tests(interop_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS root)
 
 # The live web view in a real browser (headless Chromium through Selenium), inside a namespace.
 add_executable(web_test services/web_test.cpp)
 target_link_libraries(web_test PRIVATE updraft_experiment updraft_test_support nlohmann_json::nlohmann_json GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(web_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(web_test updraft)
-gtest_discover_tests(web_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+gtest_discover_tests(web_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS root)
 
 # DDS-Security: a PKI made by `updraft pki`, secure processes, plain and forging intruders.
 add_executable(secure_test services/security_test.cpp)
 target_link_libraries(secure_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(secure_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(secure_test updraft foreign_writer)
-gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS process)
 
 if(UPDRAFT_FUZZ)
   add_subdirectory(fuzz)

@@ -26,3 +26,12 @@ std::uint64_t DropLog::total() const {
 }
 
 }  // namespace updraft::dds
+
+namespace updraft::dds {
+
+void check_deleted(const eprosima::fastrtps::types::ReturnCode_t& rc, const char* what, const char* topic) {
+  if (rc != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+    spdlog::warn("the {} of {} could not be deleted (Fast DDS return code {})", what, topic, rc());
+}
+
+}  // namespace updraft::dds

@@ -1,5 +1,7 @@
 #include "dds/dynamic.h"
 
+#include "dds/pubsub.h"
+
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastrtps/types/DynamicDataFactory.h>
@@ -109,8 +111,8 @@ DynamicReader::DynamicReader(Participant& participant, const std::string& topic_
 
 DynamicReader::~DynamicReader() {
   reader_->set_listener(nullptr);
-  subscriber_->delete_datareader(reader_);
-  participant_.get()->delete_subscriber(subscriber_);
+  check_deleted(subscriber_->delete_datareader(reader_), "reader", "a dynamically typed topic");
+  check_deleted(participant_.get()->delete_subscriber(subscriber_), "subscriber", "a dynamically typed topic");
   DynamicDataFactory::get_instance()->delete_data(sample_);
 }
 

@@ -32,6 +32,10 @@
 
 namespace updraft::dds {
 
+/// Logs a DDS entity that could not be deleted (a destructor cannot throw; the entity then
+/// lives on until its participant goes, which deletes what it contains).
+void check_deleted(const eprosima::fastrtps::types::ReturnCode_t& rc, const char* what, const char* topic);
+
 /// A printable id of the writer that sent a sample (its GUID).
 inline std::string writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
   std::ostringstream s;
@@ -76,8 +80,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   }
 
   ~Writer() override {
-    publisher_->delete_datawriter(writer_);
-    participant_.get()->delete_publisher(publisher_);
+    check_deleted(publisher_->delete_datawriter(writer_), "writer", Topic<T>::kName);
+    check_deleted(participant_.get()->delete_publisher(publisher_), "publisher", Topic<T>::kName);
   }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -160,8 +164,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   ~Reader() override {
     // Deleting the reader first stops callbacks before the callback objects go.
     reader_->set_listener(nullptr);
-    subscriber_->delete_datareader(reader_);
-    participant_.get()->delete_subscriber(subscriber_);
+    check_deleted(subscriber_->delete_datareader(reader_), "reader", Topic<T>::kName);
+    check_deleted(participant_.get()->delete_subscriber(subscriber_), "subscriber", Topic<T>::kName);
   }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;

@@ -138,7 +138,7 @@ Cert make_cert(const std::string& organization, const std::string& common_name, 
   Cert cert(X509_new());
   X509_set_version(cert.get(), 2);
   unsigned char serial[8];
-  RAND_bytes(serial, sizeof serial);
+  if (RAND_bytes(serial, sizeof serial) != 1) throw std::runtime_error("no random bytes for a certificate serial (RAND_bytes)");
   serial[0] &= 0x7f;
   BIGNUM* bn = BN_bin2bn(serial, sizeof serial, nullptr);
   BN_to_ASN1_INTEGER(bn, X509_get_serialNumber(cert.get()));
@@ -388,7 +388,7 @@ void pki_init(const std::string& dir_text, const PkiOptions& options) {
   // Each PKI's CAs have names of their own, so that another PKI's certificate is "not
   // issued here", not a signature that fails under a CA of the same name.
   unsigned char tag[4];
-  RAND_bytes(tag, sizeof tag);
+  if (RAND_bytes(tag, sizeof tag) != 1) throw std::runtime_error("no random bytes for the CA names (RAND_bytes)");
   const std::string id = fmt::format("{:02x}{:02x}{:02x}{:02x}", tag[0], tag[1], tag[2], tag[3]);
   const Key identity_key = make_key();
   const Cert identity_ca = make_cert(options.organization, "updraft identity CA " + id, identity_key.get(), nullptr,

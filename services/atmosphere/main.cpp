@@ -99,9 +99,18 @@ class LiveAtmosphere {
   }
 
   int run() {
-    inbox_.serve([this](const msg::GliderPositionBatch& p) { answer(p); }, [this] { presence_.assert_alive(); });
-    spdlog::info("answered {} position batches ({} aircraft positions), dropped {}", answered_, positions_answered_,
-                 drops_.total());
+    inbox_.serve([this](const msg::GliderPositionBatch& p) { answer(p); },
+                 [this] {
+                   presence_.assert_alive();
+                   // A fleet that left takes its partition's writer with it (fleets come and go).
+                   if (const std::size_t n = air_.release_unmatched(); n > 0) {
+                     freed_ += n;
+                     spdlog::info("freed {} fleet writer(s) whose reader left; {} kept", n, air_.size());
+                   }
+                 });
+    spdlog::info("answered {} position batches ({} aircraft positions), dropped {}; {} fleet writer(s) kept, {} freed "
+                 "after their fleet left",
+                 answered_, positions_answered_, drops_.total(), air_.size(), freed_);
     return 0;
   }
 
@@ -136,7 +145,7 @@ class LiveAtmosphere {
       f.radius_m().push_back(v.radius_m);
       f.peak_m_s().push_back(v.peak_m_s);
     }
-    thermals_.write(f);
+    if (!thermals_.write(f)) spdlog::warn("the thermal field at {} us was not written (readers lagging)", time_us);
     field_published_us_ = time_us;
   }
 
@@ -147,6 +156,7 @@ class LiveAtmosphere {
   std::uint64_t answered_ = 0;
   std::uint64_t positions_answered_ = 0;
   std::uint64_t field_published_us_ = 0;
+  std::size_t freed_ = 0;
   msg::LiveAirBatch air_sample_;
   dds::Inbox<msg::GliderPositionBatch> inbox_{ctx_.stop};
   dds::Presence presence_;

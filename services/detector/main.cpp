@@ -13,6 +13,7 @@
 #include "detection/detectors.h"
 #include "learning/classifier.h"
 #include "util/error.h"
+#include "util/recent_map.h"
 
 namespace {
 
@@ -119,7 +120,12 @@ class Detector {
   /// A detection is stamped with the source time of the newest flight state it used: a
   /// reader's reception time minus it is the latency from measurement to detection.
   void detect(const msg::LiveFlightState& s, const eprosima::fastrtps::Time_t& source_time) {
-    auto& a = aircraft_[s.aircraft_id()];
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_forget_ > std::chrono::seconds(10)) {
+      aircraft_.forget_idle(now);
+      last_forget_ = now;
+    }
+    auto& a = aircraft_.use(s.aircraft_id(), now);
     if (!a.detector || s.time_us() <= a.last_time_us) a.detector = detection::make_detector(options_, polar_ ? &*polar_ : nullptr);  // a new flight
     a.last_time_us = s.time_us();
     detection::Observation o;
@@ -172,7 +178,11 @@ class Detector {
   const std::optional<detection::SinkPolar> polar_;
   const std::unique_ptr<detection::Detector> probe_;  ///< checks the options at start
   dds::DropLog drops_;
-  std::map<std::string, PerAircraft> aircraft_;
+  /// Per aircraft id; ids come from any writer, so bounded: an aircraft not heard of for
+  /// 5 min is forgotten (a new flight if it comes back), and past 100 000 the one heard of
+  /// longest ago makes room.
+  updraft::RecentMap<PerAircraft> aircraft_{100'000, std::chrono::minutes(5)};
+  std::chrono::steady_clock::time_point last_forget_{};
   std::uint64_t published_ = 0;
   std::uint64_t estimates_ = 0;
   dds::Inbox<Received> inbox_{ctx_.stop};

@@ -305,7 +305,7 @@ class Farm {
     p.waiting_for(missing ? farm::role_name(*missing) : "");
     p.integrity_errors(static_cast<std::uint32_t>(coordinator_.integrity_errors()));
     p.dropped(drops_.total());
-    progress_.write(p);
+    if (!progress_.write(p)) spdlog::warn("a progress sample was not written (its readers lag)");
     const int decile = static_cast<int>(10 * p.runs_done() / std::max<std::uint32_t>(1, p.runs_total()));
     if (decile != last_decile_) {
       last_decile_ = decile;

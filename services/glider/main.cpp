@@ -162,7 +162,7 @@ class LiveGlider {
       }
       std::optional<msg::LiveAirBatch> air;
       for (int attempt = 0; attempt < 10 && !air && !ctx_.stop.stop_requested(); ++attempt) {
-        positions_.write(p);
+        if (!positions_.write(p)) spdlog::warn("positions of step {} not written (the atmosphere lags); trying again", step);
         air = wait_air(step, std::chrono::milliseconds(attempt == 0 ? 1000 : 3000));
       }
       if (!air) break;
@@ -172,8 +172,9 @@ class LiveGlider {
         const auto truth = a.flight.step(dt_s, {air->vertical_m_s()[i], air->wind_east_m_s(), air->wind_north_m_s()});
         const auto m = sensors_.measure(truth, a.rng);
         const auto& now = a.flight.pose();
-        states_.write(dds::live_state(a.id, static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)), now.x_m, now.y_m,
-                                      now.z_m, m));
+        if (!states_.write(dds::live_state(a.id, static_cast<std::uint64_t>(std::llround(now.t_s * 1e6)), now.x_m, now.y_m,
+                                           now.z_m, m)))
+          ++unwritten_;
       }
       if (rtf > 0) {
         const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -197,6 +198,10 @@ class LiveGlider {
                    rtf, 1e3 * lag.quantile_s(0.5), 1e3 * lag.quantile_s(0.99), 1e3 * lag.max_s(),
                    held ? "kept real time" : "behind real time");
     }
+    if (unwritten_ > 0) spdlog::warn("{}: {} flight states not written (readers lagging)", ctx_.name, unwritten_);
+    // What was written still reaches every matched reader (see updraft-detector).
+    if (!states_.wait_for_acknowledgments(std::chrono::seconds(2)))
+      spdlog::warn("{}: stopping before every reader acknowledged the last flight states (2 s)", ctx_.name);
     return step == steps || all_finished() ? 0 : 1;
   }
 
@@ -234,6 +239,7 @@ class LiveGlider {
   const physics::SensorModel sensors_;
   const std::vector<physics::RouteLeg> route_;
   std::vector<Aircraft> aircraft_;
+  std::uint64_t unwritten_ = 0;  ///< flight states the writer refused (readers lagging)
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::uint32_t, msg::LiveAirBatch> answers_;

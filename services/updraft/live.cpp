@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -79,7 +80,8 @@ int run_live(const LiveOptions& options) {
   std::mutex mutex;
   std::map<std::string, Track> tracks;
   DurationHistogram latency;  // flight state written -> its detection received here
-  auto last_detection = std::chrono::steady_clock::now();
+  // When the last detection came, written by the reader's thread and read by this one.
+  std::atomic<std::chrono::steady_clock::rep> last_detection{std::chrono::steady_clock::now().time_since_epoch().count()};
   std::optional<dds::TopicNaming> naming;
   if (options.ros_naming) {
     naming = dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName, msg::ThermalDetectionPubSubType().getName());
@@ -115,7 +117,7 @@ int run_live(const LiveOptions& options) {
         auto& t = tracks[d.aircraft_id()];
         t.detections.push_back({static_cast<double>(d.measured_time_us()) / 1e6, static_cast<learning::Verdict>(d.verdict())});
         t.outputs.push_back(d.output());
-        last_detection = std::chrono::steady_clock::now();
+        last_detection.store(std::chrono::steady_clock::now().time_since_epoch().count());
       },
       {}, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming);
 
@@ -152,7 +154,11 @@ int run_live(const LiveOptions& options) {
     failed += *g->exit_code() != 0 ? 1 : 0;
   }
   // The last detections are on their way: wait until none came for a second (10 s at most).
-  for (int i = 0; i < 100 && std::chrono::steady_clock::now() - last_detection < 1s; ++i) std::this_thread::sleep_for(100ms);
+  auto since_last = [&] {
+    return std::chrono::steady_clock::now() -
+           std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(last_detection.load()));
+  };
+  for (int i = 0; i < 100 && since_last() < 1s; ++i) std::this_thread::sleep_for(100ms);
   for (auto* p : {atmosphere.get(), detector.get()}) p->signal(SIGTERM);
   for (auto* p : {atmosphere.get(), detector.get()}) p->stop(10s);
   if (stop.stop_requested()) return 130;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <signal.h>
 #include <sstream>
+#include <thread>
 
 #include "support/subprocess.h"
 
@@ -97,4 +98,41 @@ TEST(Live, TheThermalEkfFliesLiveToo) {
     EXPECT_EQ(a["missed_thermals"], 0) << id;
     EXPECT_EQ(a["false_alarms"], 0) << id;
   }
+}
+
+TEST(Live, TheAtmosphereFreesTheWriterOfEveryFleetThatLeft) {
+  // GIVEN a live atmosphere that outlives the fleets it serves (a 5 s flight each)
+  TempDir tmp;
+  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  text.replace(text.find("duration_s: 200"), 15, "duration_s: 5");
+  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
+  const std::string experiment = tmp.path() + "/quick-5s.textproto";
+  std::ofstream(experiment) << text;
+  const std::string domain = "177";
+  updraft::test::Subprocess atmosphere({UPDRAFT_BIN_DIR "/updraft-atmosphere", experiment, "--live", "--domain", domain});
+  // (A reader of the flight states, so that a fleet does not wait for one before it flies.)
+  updraft::test::Subprocess states({UPDRAFT_BIN_DIR "/updraft", "echo", "live_flight_states", "--domain", domain});
+  // WHEN two fleets fly one after the other, and each has left
+  int freed = 0;
+  for (const char* name : {"fleet-a", "fleet-b"}) {
+    std::string err;
+    ASSERT_EQ(run_command({UPDRAFT_BIN_DIR "/updraft-glider", experiment, "--live", "--fleet", "2", "--name", name,
+                           "--alpha-deg", "1", "--domain", domain},
+                          nullptr, &err),
+              0)
+        << err;
+    // THEN the atmosphere frees the writer of that fleet's partition once its reader is gone
+    ++freed;
+    ASSERT_TRUE(atmosphere.wait_for_stderr(
+        [&](const std::string& e) {
+          std::size_t n = 0;
+          for (auto at = e.find("whose reader left; 0 kept"); at != std::string::npos; at = e.find("whose reader left; 0 kept", at + 1)) ++n;
+          return n >= static_cast<std::size_t>(freed);
+        },
+        30s))
+        << atmosphere.stderr_text();
+  }
+  atmosphere.signal(SIGTERM);
+  ASSERT_EQ(atmosphere.wait(30s), 0) << atmosphere.stderr_text();
+  EXPECT_THAT(atmosphere.stderr_text(), ::testing::HasSubstr("0 fleet writer(s) kept, 2 freed after their fleet left"));
 }

@@ -16,6 +16,7 @@
 #include "support/netns.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
+#include "support/sweeps.h"
 
 using namespace std::chrono_literals;
 using updraft::test::contributors;
@@ -74,15 +75,7 @@ class MultiHost : public ::testing::Test {
     return farm;
   }
 
-  std::string reference() {
-    const std::string dir = tmp_.path() + "/reference";
-    std::string err;
-    EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", dir, "--no-plots"}, nullptr,
-                          &err, 300s),
-              0)
-        << err;
-    return read_file(dir + "/results.pb");
-  }
+  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
   void wait_logged(Subprocess& p, const std::string& pattern, std::chrono::seconds timeout = 60s) {
     const std::regex re(pattern);
@@ -135,8 +128,7 @@ TEST_F(MultiHost, MulticastDiscoveryAcrossThreeHostsSurvivesALinkCut) {
   // THEN the results are in-process's, nothing counted twice, both hosts' workers counted
   const std::string log = farm.stderr_text();
   EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
-  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
-  EXPECT_EQ(contributors(out()), 2);
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 2, 2));
 }
 
 TEST_F(MultiHost, UnicastDiscoveryFromAHostListWithMulticastOff) {
@@ -156,8 +148,7 @@ TEST_F(MultiHost, UnicastDiscoveryFromAHostListWithMulticastOff) {
       << err;
   Subprocess& farm = start_sweep({"--qos", profile});
   ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
-  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
-  EXPECT_EQ(contributors(out()), 2);
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 2, 2));
 }
 
 TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
@@ -201,8 +192,7 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
   const std::string log = late.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("worker c2: (\\d+) runs done"))) << log;
   EXPECT_GT(std::stoi(m[1]), 0);
-  EXPECT_EQ(read_file(out() + "/results.pb"), reference());
-  EXPECT_EQ(contributors(out()), 3);
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 3, 3));
 }
 
 }  // namespace

@@ -14,9 +14,11 @@
 
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
+#include "support/sweeps.h"
 
 using namespace std::chrono_literals;
 using updraft::test::instance_in;
+using updraft::test::shm_files;
 using updraft::test::read_file;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
@@ -34,13 +36,6 @@ std::string host_name() {
   return host;
 }
 
-std::set<std::string> shm_files() {
-  std::set<std::string> out;
-  for (const auto& e : fs::directory_iterator("/dev/shm")) {
-    if (e.path().filename().string().find("fastrtps") != std::string::npos) out.insert(e.path().filename());
-  }
-  return out;
-}
 
 class Secure : public ::testing::Test {
  protected:
@@ -93,13 +88,7 @@ class Secure : public ::testing::Test {
     err = w.stderr_text();
     return rc;
   }
-  std::string reference() {
-    const std::string out = tmp_.path() + "/reference";
-    std::string err;
-    EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", out, "--no-plots"}, nullptr, &err), 0)
-        << err;
-    return read_file(out + "/results.pb");
-  }
+  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
   struct Sweep {
     Subprocess& farm;
     Subprocess& atmosphere;
@@ -149,12 +138,10 @@ TEST_F(Secure, UpdraftRunSecureGivesTheInProcessBytes) {
   // THEN the bytes are the in-process sweep's
   EXPECT_THAT(err, HasSubstr("made a PKI for this machine in " + out + ".pki"));
   EXPECT_TRUE(fs::exists(out + ".pki/hosts/" + host_name() + "/worker/cert.pem"));
-  EXPECT_EQ(read_file(out + "/results.pb"), reference());
   // At least one worker; both, unless one's handshake with the glider never completed (Fast
   // DDS 2.9.1, see README "Security") and the farm routed around it. Sharing over workers is
   // the plain EqualityTest's to show.
-  EXPECT_GE(updraft::test::contributors(out), 1);
-  EXPECT_LE(updraft::test::contributors(out), 2);
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 1, 2));
 }
 
 TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {

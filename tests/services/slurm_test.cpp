@@ -14,6 +14,7 @@
 
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
+#include "support/sweeps.h"
 #include "util/rng.h"
 
 using namespace std::chrono_literals;
@@ -141,15 +142,7 @@ class SlurmCluster : public ::testing::Test {
 
   std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
 
-  std::string reference() {
-    const std::string dir = tmp_.path() + "/reference";
-    std::string err;
-    EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", dir, "--no-plots"}, nullptr,
-                          &err, 300s),
-              0)
-        << err;
-    return read_file(dir + "/results.pb");
-  }
+  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
   TempDir tmp_;
   std::string host_;
@@ -167,8 +160,7 @@ TEST_F(SlurmCluster, ABatchJobSweepsByteIdenticalToInProcess) {
   EXPECT_THAT(log, HasSubstr("all 21000 runs in"));
   EXPECT_THAT(log, ::testing::ContainsRegex("worker w" + id + "-0 \\(instance [0-9a-f]+\\) joined"));
   EXPECT_THAT(log, ::testing::ContainsRegex("worker w" + id + "-1 \\(instance [0-9a-f]+\\) joined"));
-  EXPECT_EQ(read_file(out + "/results.pb"), reference());
-  EXPECT_EQ(updraft::test::contributors(out), 2);
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2));
 }
 
 TEST_F(SlurmCluster, ACancelledJobResumesFromItsRunLogWhenSubmittedAgain) {

@@ -18,6 +18,7 @@
 
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
+#include "support/sweeps.h"
 
 using namespace std::chrono_literals;
 using updraft::test::read_file;
@@ -27,6 +28,10 @@ using updraft::test::TempDir;
 using updraft::test::contributors;
 using updraft::test::instance_in;
 using updraft::test::progress_of;
+using updraft::test::children_of;
+using updraft::test::cmdline_of;
+using updraft::test::shm_files;
+using updraft::test::swept_like_in_process;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
@@ -34,40 +39,6 @@ namespace {
 
 const std::string kBin = UPDRAFT_BIN_DIR;
 const std::string kSource = UPDRAFT_SOURCE_DIR;
-
-std::set<std::string> shm_files() {
-  std::set<std::string> out;
-  for (const auto& e : fs::directory_iterator("/dev/shm")) {
-    if (e.path().filename().string().find("fastrtps") != std::string::npos) out.insert(e.path().filename());
-  }
-  return out;
-}
-
-std::string cmdline_of(int pid) {
-  std::string s = read_file("/proc/" + std::to_string(pid) + "/cmdline");
-  std::replace(s.begin(), s.end(), '\0', ' ');
-  return s;
-}
-
-/// The running children of `parent` whose command line contains `needle`.
-std::vector<int> children_of(int parent, const std::string& needle = "") {
-  std::vector<int> out;
-  for (const auto& proc : fs::directory_iterator("/proc")) {
-    const std::string pid = proc.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    const std::string stat = read_file(proc.path() / "stat");
-    const auto close = stat.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(stat.substr(close + 2));
-    char state = 0;
-    int ppid = 0;
-    rest >> state >> ppid;
-    if (ppid == parent && state != 'Z' && cmdline_of(std::stoi(pid)).find(needle) != std::string::npos) {
-      out.push_back(std::stoi(pid));
-    }
-  }
-  return out;
-}
 
 /// A domain id of its own for each test, away from the other test binaries' (150 ... 199).
 int domain_for(int n) { return 150 + n; }
@@ -115,17 +86,7 @@ class DistributedSweep : public ::testing::Test {
   }
 
   /// The in-process results of the same experiment, for comparison.
-  std::string reference() {
-    const std::string out = tmp_.path() + "/reference";
-    if (!fs::exists(out)) {
-      std::string err;
-      EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", experiment_, "--out", out, "--no-plots"},
-                            nullptr, &err),
-                0)
-          << err;
-    }
-    return read_file(out + "/results.pb");
-  }
+  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
   void wait_progress(Subprocess& farm, int at_least) {
     ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= at_least; }, 120s))
@@ -153,13 +114,10 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   const std::string out = tmp_.path() + "/dds";
   Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out});
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
-  EXPECT_EQ(read_file(out + "/results.pb"), reference());
-  EXPECT_TRUE(fs::is_regular_file(out + "/report.md"));
+  // The in-process bytes, and more than one worker really shared the work.
+  EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
   EXPECT_FALSE(fs::exists(out + ".state"));
   EXPECT_FALSE(fs::exists(out + ".logs"));
-  // More than one worker really shared the work.
-  EXPECT_GE(contributors(out), std::min(workers, 2)) << read_file(out + "/report.md");
-  EXPECT_LE(contributors(out), workers);
 }
 
 INSTANTIATE_TEST_SUITE_P(Workers, EqualityTest, ::testing::Values(1, 2, 4));
