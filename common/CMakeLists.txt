@@ -59,6 +59,12 @@ target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_experiment updraft_
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 
+# Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
+# reports themselves (study, comparison, flight).
+add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp)
+target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
+target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
 add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
 target_link_libraries(updraft_flightlog PUBLIC updraft_detection)

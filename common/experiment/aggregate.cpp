@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "learning/metrics.h"
 #include "physics/glide.h"
 #include "util/units.h"
@@ -46,15 +48,18 @@ results::AlphaResult aggregate_alpha(const ExperimentSpec& spec, std::size_t alp
   r.set_runs(static_cast<std::uint32_t>(outputs_by_run.size()));
   std::vector<bool> uncertain(w_grid.size());
   std::vector<bool> misclassified_often(w_grid.size());
+  std::vector<bool> mean_uncertain(w_grid.size());
+  std::vector<bool> band_uncertain(w_grid.size());
   std::vector<double> delta(outputs_by_run.size());
   std::vector<double> outputs(outputs_by_run.size());
   for (std::size_t j = 0; j < w_grid.size(); ++j) {
     const double t = learning::target_for(w_grid[j]);
-    double sum = 0.0;
+    double sum = 0.0, sum_y = 0.0;
     std::size_t wrong = 0;
     for (std::size_t k = 0; k < outputs_by_run.size(); ++k) {
       const double y = outputs_by_run[k].at(j);
       outputs[k] = y;
+      sum_y += y;
       delta[k] = learning::relative_error_pct(y, t);
       sum += delta[k];
       wrong += learning::misclassified(y, t) ? 1 : 0;
@@ -79,10 +84,36 @@ results::AlphaResult aggregate_alpha(const ExperimentSpec& spec, std::size_t alp
     m->set_output_median(median_y);
     uncertain[j] = std::abs(median_y - t) > tolerance;
     misclassified_often[j] = m->misclassification_rate() > threshold;
+    mean_uncertain[j] = std::abs(sum_y / n - t) > tolerance;
+    band_uncertain[j] = std::abs(learning::percentile_sorted(outputs, 5) - t) > tolerance ||
+                        std::abs(learning::percentile_sorted(outputs, 95) - t) > tolerance;
   }
   fill_zone(learning::zone_hull(w_grid, uncertain), r.mutable_zone_median());
   fill_zone(learning::zone_hull(w_grid, misclassified_often), r.mutable_zone_misclassified());
+  fill_zone(learning::zone_hull(w_grid, mean_uncertain), r.mutable_zone_mean());
+  fill_zone(learning::zone_hull(w_grid, band_uncertain), r.mutable_zone_band());
   return r;
+}
+
+const results::Zone& headline_zone(const ExperimentSpec& spec, const results::AlphaResult& a) {
+  switch (spec.proto.sweep().zone_definition()) {
+    case config::Sweep::MEAN_UNCERTAIN: return a.zone_mean();
+    case config::Sweep::BAND_UNCERTAIN: return a.zone_band();
+    case config::Sweep::MISCLASSIFIED: return a.zone_misclassified();
+    default: return a.zone_median();
+  }
+}
+
+std::string zone_definition_text(const ExperimentSpec& spec) {
+  const double tol = spec.proto.sweep().certainty_tolerance();
+  switch (spec.proto.sweep().zone_definition()) {
+    case config::Sweep::MEAN_UNCERTAIN: return fmt::format("the mean output over the runs is not within {} of its target", tol);
+    case config::Sweep::BAND_UNCERTAIN:
+      return fmt::format("the 5th or 95th percentile of the outputs over the runs is not within {} of its target", tol);
+    case config::Sweep::MISCLASSIFIED:
+      return fmt::format("more than {} % of the runs give the wrong sign", 100 * spec.proto.sweep().misclassification_threshold());
+    default: return fmt::format("the median output over the runs is not within {} of its target", tol);
+  }
 }
 
 double run_zone_width_m_s(const ExperimentSpec& spec, const std::vector<double>& outputs) {

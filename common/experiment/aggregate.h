@@ -2,6 +2,7 @@
 /// Statistics over the R repeated runs, shared by the in-process sweep and the farm
 /// coordinator so that both write the same numbers.
 
+#include <string>
 #include <vector>
 
 #include "experiment/config.h"
@@ -18,6 +19,11 @@ results::GlidePoint glide_point(const ExperimentSpec& spec, double alpha_rad);
 /// `outputs_by_run[r][j]` is run r's output at spec.w_eval_m_s[j].
 results::AlphaResult aggregate_alpha(const ExperimentSpec& spec, std::size_t alpha_index,
                                      const std::vector<std::vector<double>>& outputs_by_run);
+
+/// The zone the experiment's zone_definition names (sweep.zone_definition), of one alpha.
+const results::Zone& headline_zone(const ExperimentSpec& spec, const results::AlphaResult& a);
+/// That definition in words, for reports.
+std::string zone_definition_text(const ExperimentSpec& spec);
 
 /// Width of one run's own zone (|y - t| > tolerance hull), in m/s.
 double run_zone_width_m_s(const ExperimentSpec& spec, const std::vector<double>& outputs);

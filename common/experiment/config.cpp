@@ -92,6 +92,19 @@ class Checker {
     return r->GetString(*msg_, fd);
   }
 
+  /// An enum field, if set, holds one of its enum's values (proto3 lets any number through).
+  void known_enum(const std::string& field) const {
+    const auto* fd = descriptor(field);
+    const auto* r = msg_->GetReflection();
+    if (!r->HasField(*msg_, fd)) return;
+    const int v = r->GetEnumValue(*msg_, fd);
+    if (fd->enum_type()->FindValueByNumber(v)) return;
+    std::string names;
+    for (int i = 0; i < fd->enum_type()->value_count(); ++i)
+      names += (i ? ", " : "") + fd->enum_type()->value(i)->name();
+    fail(field, fmt::format("{} is not one of {}", v, names));
+  }
+
   void require_message(const std::string& field) const {
     if (!msg_->GetReflection()->HasField(*msg_, descriptor(field))) {
       fail(field, fmt::format("missing; the {} {{ ... }} block is required", field));
@@ -217,8 +230,14 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   }
   spec.features.window = static_cast<unsigned>(ft.number("window", 1, 1024, "samples"));
 
-  top.nested("network").number("init_weight_range", 0, 10, "", std::nullopt, true);
-  top.nested("network").number("hidden_units", 0, 256, "units", 0.0);
+  Checker nw = top.nested("network");
+  nw.number("init_weight_range", 0, 10, "", std::nullopt, true);
+  nw.number("hidden_units", 0, 256, "units", 0.0);
+  nw.known_enum("input_scaling");
+  nw.known_enum("init");
+  if (spec.proto.network().init() == config::Network::ZERO && spec.proto.network().hidden_units() > 0)
+    nw.fail("init", "ZERO leaves every hidden unit the same for ever (they get the same updates); use it with the "
+                    "single neuron only (hidden_units 0)");
 
   // Training.
   Checker tr = top.nested("training");
@@ -228,6 +247,15 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   const double w_min = tr.number("w_min_m_s", -50, 50, "m/s");
   const double w_max = tr.number("w_max_m_s", -50, 50, "m/s");
   if (!(w_max > w_min)) tr.fail("w_max_m_s", fmt::format("{} must be greater than w_min_m_s {}", w_max, w_min));
+  tr.known_enum("w_distribution");
+  tr.known_enum("sample_order");
+  if (spec.proto.training().w_distribution() == config::Training::NORMAL) {
+    tr.number("w_mean_m_s", w_min, w_max, "m/s (within w_min_m_s ... w_max_m_s)", 0.5 * (w_min + w_max));
+    tr.number("w_sd_m_s", 0, 50, "m/s", 0.25 * (w_max - w_min), true);
+  } else {
+    for (const char* f : {"w_mean_m_s", "w_sd_m_s"})
+      if (tr.has(f)) tr.fail(f, "is for w_distribution: NORMAL only");
+  }
 
   // Sweep.
   Checker sw = top.nested("sweep");
@@ -243,6 +271,7 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   if (!sw.has("seed")) sw.fail("seed", "missing; required, any unsigned 64-bit integer");
   sw.number("certainty_tolerance", 0, 1, "", 0.05, true, true);
   sw.number("misclassification_threshold", 0, 1, "", 0.05, false, true);
+  sw.known_enum("zone_definition");
   try {
     spec.alpha_deg = make_grid(a_min, a_max, a_step, "alpha grid");
   } catch (const InputError& e2) {

@@ -44,7 +44,8 @@ std::string zones_csv(const results::SweepResults& r) {
   std::string out = "alpha_deg,definition,found,lo_m_s,hi_m_s,width_m_s,centre_m_s\n";
   for (const auto& a : r.alpha()) {
     for (auto [name, z] : {std::pair{"median_uncertain", &a.zone_median()},
-                           std::pair{"misclassified", &a.zone_misclassified()}}) {
+                           std::pair{"misclassified", &a.zone_misclassified()}, std::pair{"mean_uncertain", &a.zone_mean()},
+                           std::pair{"band_uncertain", &a.zone_band()}}) {
       out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g}\n", a.alpha_deg(), name, z->found() ? 1 : 0,
                          z->lo_m_s(), z->hi_m_s(), z->width_m_s(), z->centre_m_s());
     }
@@ -122,20 +123,25 @@ std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcom
                     peak_ld, peak_ld_alpha);
 
   md << "## Zone of uncertainty against angle of attack (paper Fig. 6)\n\n";
-  md << fmt::format("Median definition: the w-interval where the median output over the runs is farther than {} "
-                    "from its target. Misclassification definition: where more than {:.0f} % of the runs give the "
-                    "wrong sign. w evaluated from {} to {} m/s in steps of {} m/s.\n\n",
+  md << fmt::format("Four definitions of the zone, each the w-interval where: the median output over the runs is "
+                    "farther than {0} from its target (median); the mean output is (mean); the 5th or 95th percentile "
+                    "of the outputs is (band: the central 90 % of runs); more than {1:.0f} % of the runs give the "
+                    "wrong sign (misclassified). The headline figures below read the one the experiment names "
+                    "(sweep.zone_definition): {2}. w evaluated from {3} to {4} m/s in steps of {5} m/s.\n\n",
                     spec.proto.sweep().certainty_tolerance(), spec.proto.sweep().misclassification_threshold() * 100,
-                    spec.w_eval_m_s.front(), spec.w_eval_m_s.back(), spec.proto.sweep().w_eval_step_m_s());
-  md << "| alpha (deg) | median zone (m/s) | width | centre | misclassified zone (m/s) | width |\n";
-  md << "|---:|:---|---:|---:|:---|---:|\n";
+                    zone_definition_text(spec), spec.w_eval_m_s.front(), spec.w_eval_m_s.back(),
+                    spec.proto.sweep().w_eval_step_m_s());
+  md << "| alpha (deg) | median zone (m/s) | width | centre | mean zone | width | band zone | width | misclassified zone | width |\n";
+  md << "|---:|:---|---:|---:|:---|---:|:---|---:|:---|---:|\n";
   auto interval = [](const results::Zone& z) {
     return z.found() ? fmt::format("[{:+.3f}, {:+.3f}]", z.lo_m_s(), z.hi_m_s()) : std::string("none");
   };
   for (const auto& a : r.alpha()) {
     const auto& z = a.zone_median();
-    md << fmt::format("| {} | {} | {:.3f} | {:+.3f} | {} | {:.3f} |\n", a.alpha_deg(), interval(z), z.width_m_s(),
-                      z.centre_m_s(), interval(a.zone_misclassified()), a.zone_misclassified().width_m_s());
+    md << fmt::format("| {} | {} | {:.3f} | {:+.3f} | {} | {:.3f} | {} | {:.3f} | {} | {:.3f} |\n", a.alpha_deg(),
+                      interval(z), z.width_m_s(), z.centre_m_s(), interval(a.zone_mean()), a.zone_mean().width_m_s(),
+                      interval(a.zone_band()), a.zone_band().width_m_s(), interval(a.zone_misclassified()),
+                      a.zone_misclassified().width_m_s());
   }
   const auto zs = summarise_zones(spec, r);
   md << "\n## Headline figures beside the paper's\n\n";

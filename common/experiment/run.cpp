@@ -1,6 +1,7 @@
 #include "experiment/run.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "learning/metrics.h"
@@ -16,6 +17,30 @@ std::uint64_t run_stream_seed(const ExperimentSpec& spec, const RunKey& key, con
   return derive_seed(s, name_key(stream));
 }
 
+std::uint64_t training_stream_seed(const ExperimentSpec& spec, const RunKey& key, const char* stream) {
+  if (!spec.proto.training().pooled_alphas()) return run_stream_seed(spec, key, stream);
+  std::uint64_t s = derive_seed(spec.proto.sweep().seed(), name_key("pooled alphas"));
+  s = derive_seed(s, key.run_index);
+  return derive_seed(s, name_key(stream));
+}
+
+std::vector<std::uint32_t> training_alphas(const ExperimentSpec& spec, const RunKey& key) {
+  const std::size_t n = spec.proto.training().dataset_size();
+  if (!spec.proto.training().pooled_alphas()) return std::vector<std::uint32_t>(n, static_cast<std::uint32_t>(key.alpha_index));
+  Rng rng(training_stream_seed(spec, key, "pool_alpha"));
+  std::vector<std::uint32_t> out(n);
+  for (auto& a : out) a = static_cast<std::uint32_t>(rng.below(spec.alpha_deg.size()));
+  return out;
+}
+
+learning::InputScaling input_scaling(const ExperimentSpec& spec) {
+  return static_cast<learning::InputScaling>(spec.proto.network().input_scaling());
+}
+
+learning::WeightInit weight_init(const ExperimentSpec& spec) {
+  return static_cast<learning::WeightInit>(spec.proto.network().init());
+}
+
 std::size_t air_samples(const ExperimentSpec& spec, DataSet set) {
   return set == DataSet::kControl ? spec.w_eval_m_s.size() : spec.proto.training().dataset_size();
 }
@@ -26,9 +51,20 @@ AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) 
     air.vertical_m_s = spec.w_eval_m_s;
   } else {
     const auto& tr = spec.proto.training();
-    Rng rng(run_stream_seed(spec, key, "training_air"));
+    Rng rng(training_stream_seed(spec, key, "training_air"));
     air.vertical_m_s.resize(tr.dataset_size());
-    for (double& v : air.vertical_m_s) v = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
+    if (tr.w_distribution() == config::Training::NORMAL) {
+      // Truncated to the range by drawing again (the mean lies within it, so this ends).
+      for (double& v : air.vertical_m_s) {
+        int tries = 0;
+        do {
+          v = tr.w_mean_m_s() + tr.w_sd_m_s() * rng.normal();
+          if (++tries > 1'000'000) throw std::invalid_argument("generate_air: the normal hardly ever falls in the w range");
+        } while (v < tr.w_min_m_s() || v > tr.w_max_m_s());
+      }
+    } else {
+      for (double& v : air.vertical_m_s) v = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
+    }
   }
   air.horizontal_m_s.assign(air.vertical_m_s.size(), spec.proto.air().wind_along_track_m_s());
   return air;
@@ -37,19 +73,27 @@ AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) 
 std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
                                             const AirSet& air) {
   const RunKey stream_key = set == DataSet::kControl ? RunKey{key.alpha_index, 0} : key;
-  Rng rng(run_stream_seed(spec, stream_key, set == DataSet::kTraining ? "training_sensors" : "control_sensors"));
+  Rng rng(set == DataSet::kTraining ? training_stream_seed(spec, stream_key, "training_sensors")
+                                    : run_stream_seed(spec, stream_key, "control_sensors"));
   const physics::SensorModel sensors(spec.aircraft, spec.noise);
-  const double alpha_rad = spec.alpha_rad(key.alpha_index);
   const double altitude_m = spec.proto.air().altitude_m();
-  // The glide through still air is the same for every sample of the set; only the air's
-  // motion differs (physics::in_air gives the same bits as a full steady_glide).
-  const auto still = physics::steady_glide(spec.aircraft, alpha_rad, {}, altitude_m);
+  // The glide through still air is the same for every sample at one alpha; only the air's
+  // motion differs (physics::in_air gives the same bits as a full steady_glide). Pooled
+  // training samples each have an alpha of their own.
+  const std::vector<std::uint32_t> alphas =
+      set == DataSet::kTraining && spec.proto.training().pooled_alphas()
+          ? training_alphas(spec, key)
+          : std::vector<std::uint32_t>(air.vertical_m_s.size(), static_cast<std::uint32_t>(key.alpha_index));
+  if (alphas.size() != air.vertical_m_s.size()) throw std::invalid_argument("fly: the air does not fit the data set");
+  std::vector<std::optional<physics::GlideState>> still(spec.alpha_deg.size());
   // Ideal sensors draw nothing: one measurement per sample stands for the whole window.
   const std::size_t per_sample = states_per_sample(spec);
   std::vector<physics::FlightMeasurement> out;
   out.reserve(air.vertical_m_s.size() * per_sample);
   for (std::size_t i = 0; i < air.vertical_m_s.size(); ++i) {
-    const auto truth = physics::in_air(still, {air.vertical_m_s[i], air.horizontal_m_s[i]});
+    auto& glide = still[alphas[i]];
+    if (!glide) glide = physics::steady_glide(spec.aircraft, spec.alpha_rad(alphas[i]), {}, altitude_m);
+    const auto truth = physics::in_air(*glide, {air.vertical_m_s[i], air.horizontal_m_s[i]});
     for (std::size_t k = 0; k < per_sample; ++k) out.push_back(sensors.measure(truth, rng));
   }
   return out;
@@ -157,12 +201,12 @@ Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs,
     const RunData& r = runs[l];
     if (r.teacher_m_s->size() != samples) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
     input_matrix(fs, *r.flown, raw[l], samples);
-    b.scaling.push_back(learning::Standardiser::fit(raw[l]));
+    b.scaling.push_back(learning::Standardiser::fit(raw[l], input_scaling(spec)));
     train_raw.push_back(&raw[l]);
     for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = learning::target_for((*r.teacher_m_s)[s]);
     learning::TanhNeuron n(static_cast<Eigen::Index>(inputs));
-    Rng weights_rng(run_stream_seed(spec, r.key, "weights"));
-    n.randomise(weights_rng, spec.proto.network().init_weight_range());
+    Rng weights_rng(training_stream_seed(spec, r.key, "weights"));
+    n.randomise(weights_rng, spec.proto.network().init_weight_range(), weight_init(spec));
     for (std::size_t i = 0; i < inputs; ++i) b.net.w[i * lanes + l] = n.weights()(static_cast<Eigen::Index>(i));
     b.net.b[l] = n.bias();
     if (with_control) {
@@ -193,13 +237,16 @@ const std::vector<std::uint32_t>& shared_order(const ExperimentSpec& spec) {
     std::uint64_t seed = 0;
     unsigned epochs = 0;
     std::size_t samples = 0;
+    bool shuffled = true;
     std::vector<std::uint32_t> order;
   };
   thread_local Cached cache;
   const auto& tr = spec.proto.training();
   const std::uint64_t seed = order_seed(spec);
-  if (cache.order.empty() || cache.seed != seed || cache.epochs != tr.epochs() || cache.samples != tr.dataset_size()) {
-    cache = {seed, tr.epochs(), tr.dataset_size(), learning::epoch_order(seed, tr.epochs(), tr.dataset_size())};
+  const bool shuffled = tr.sample_order() == config::Training::SHUFFLED;
+  if (cache.order.empty() || cache.seed != seed || cache.epochs != tr.epochs() || cache.samples != tr.dataset_size() ||
+      cache.shuffled != shuffled) {
+    cache = {seed, tr.epochs(), tr.dataset_size(), shuffled, learning::epoch_order(seed, tr.epochs(), tr.dataset_size(), shuffled)};
   }
   return cache.order;
 }
@@ -222,13 +269,13 @@ learning::Classifier train_mlp_run(const ExperimentSpec& spec, const RunKey& key
   learning::Classifier c;
   c.spec = spec.features;
   Eigen::MatrixXd x = input_matrix(spec.features, flown, samples);
-  c.scaling = learning::Standardiser::fit(x);
+  c.scaling = learning::Standardiser::fit(x, input_scaling(spec));
   c.scaling.apply_in_place(x);
   std::vector<double> targets(samples);
   for (std::size_t s = 0; s < samples; ++s) targets[s] = learning::target_for(teacher_m_s[s]);
   learning::TanhMlp mlp(x.rows(), static_cast<Eigen::Index>(spec.proto.network().hidden_units()));
-  Rng weights_rng(run_stream_seed(spec, key, "weights"));
-  mlp.randomise(weights_rng, spec.proto.network().init_weight_range());
+  Rng weights_rng(training_stream_seed(spec, key, "weights"));
+  mlp.randomise(weights_rng, spec.proto.network().init_weight_range(), weight_init(spec));
   mlp.train(x, targets, shared_order(spec), spec.proto.training().learning_rate());
   c.mlp = std::move(mlp);
   return c;

@@ -22,6 +22,15 @@ enum class DataSet : std::uint8_t { kTraining = 0, kControl = 1 };
 /// The random streams of one run; each names its use so the streams never overlap.
 std::uint64_t run_stream_seed(const ExperimentSpec& spec, const RunKey& key, const char* stream);
 
+/// The seed of a training stream ("training_air", "training_sensors", "weights",
+/// "pool_alpha"): run_stream_seed's, or, with pooled alphas, one of the run index alone, so
+/// that every alpha's run r trains the same network on the same samples.
+std::uint64_t training_stream_seed(const ExperimentSpec& spec, const RunKey& key, const char* stream);
+
+/// The alpha (index into the grid) each training sample of a run is flown at: the run's
+/// own, or, with pooled alphas, drawn at random per sample from the whole grid.
+std::vector<std::uint32_t> training_alphas(const ExperimentSpec& spec, const RunKey& key);
+
 /// The air's truth for a data set, one entry per sample.
 struct AirSet {
   std::vector<double> vertical_m_s;    ///< w, positive up

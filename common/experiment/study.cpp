@@ -3,14 +3,17 @@
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
 
 #include "experiment.pb.h"
+#include "experiment/aggregate.h"
 #include "util/error.h"
 #include "util/text_file.h"
 
@@ -37,6 +40,15 @@ void clear_replaced_lists(pb::Message& base, const pb::Message& overrides) {
 
 }  // namespace
 
+std::optional<std::string> apply_overrides(config::Experiment& base, const std::string& overrides) {
+  if (overrides.empty()) return std::nullopt;
+  config::Experiment change;
+  if (auto error = parse_text_format(overrides, change)) return error;
+  clear_replaced_lists(base, change);
+  base.MergeFrom(change);
+  return std::nullopt;
+}
+
 StudySpec load_study(const std::string& path) {
   config::Study study;
   if (const auto error = parse_text_format(read_text_file(path, "study file"), study))
@@ -55,13 +67,8 @@ StudySpec load_study(const std::string& path) {
   s.source = path;
   auto make = [&](const std::string& axis, const std::string& name, const std::string& overrides) {
     config::Experiment merged = base;
-    if (!overrides.empty()) {
-      config::Experiment change;
-      if (const auto error = parse_text_format(overrides, change))
-        throw InputError(fmt::format("{}: variant {}: overrides: {}", path, name, *error));
-      clear_replaced_lists(merged, change);
-      merged.MergeFrom(change);
-    }
+    if (const auto error = apply_overrides(merged, overrides))
+      throw InputError(fmt::format("{}: variant {}: overrides: {}", path, name, *error));
     std::string text;
     pb::TextFormat::PrintToString(merged, &text);
     StudyVariantSpec v;
@@ -75,6 +82,7 @@ StudySpec load_study(const std::string& path) {
   make("", "base", "");
   std::set<std::string> names{"base"};
   static const std::regex kName("[A-Za-z0-9_-]{1,64}");
+  std::map<std::string, const config::StudyAxis*> axes;
   for (int a = 0; a < study.axis_size(); ++a) {
     const auto& axis = study.axis(a);
     if (!axis.has_name()) throw InputError(fmt::format("{}: axis[{}].name: missing", path, a));
@@ -87,6 +95,46 @@ StudySpec load_study(const std::string& path) {
         throw InputError(fmt::format("{}: axis {} variant {}: the name is used twice", path, axis.name(), v.name()));
       make(axis.name(), v.name(), v.overrides());
     }
+    if (!axes.emplace(axis.name(), &axis).second)
+      throw InputError(fmt::format("{}: axis {}: the name is used twice", path, axis.name()));
+  }
+  for (int g = 0; g < study.grid_size(); ++g) {
+    const auto& grid = study.grid(g);
+    if (!grid.has_name()) throw InputError(fmt::format("{}: grid[{}].name: missing", path, g));
+    if (grid.axis_size() < 2) throw InputError(fmt::format("{}: grid {}: name two axes or more", path, grid.name()));
+    std::vector<const config::StudyAxis*> on;
+    for (const auto& a : grid.axis()) {
+      const auto it = axes.find(a);
+      if (it == axes.end()) throw InputError(fmt::format("{}: grid {}: no axis named '{}'", path, grid.name(), a));
+      if (it->second->variant_size() == 0) throw InputError(fmt::format("{}: grid {}: axis {} has no variant", path, grid.name(), a));
+      on.push_back(it->second);
+    }
+    // Every combination, the last axis varying fastest.
+    std::vector<int> pick(on.size(), 0);
+    for (bool more = true; more;) {
+      std::string name;
+      for (std::size_t k = 0; k < on.size(); ++k) name += (k ? "__" : "") + on[k]->variant(pick[k]).name();
+      if (name.size() > 128) throw InputError(fmt::format("{}: grid {}: variant {} has a name over 128 characters", path, grid.name(), name));
+      if (!names.insert(name).second)
+        throw InputError(fmt::format("{}: grid {} variant {}: the name is used twice", path, grid.name(), name));
+      // Applied one axis after the other, so that a later axis's list replaces an earlier's.
+      std::string merged_overrides;
+      config::Experiment change;
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        if (const auto error = apply_overrides(change, on[k]->variant(pick[k]).overrides()))
+          throw InputError(fmt::format("{}: grid {} variant {}: overrides: {}", path, grid.name(), name, *error));
+      }
+      pb::TextFormat::Printer printer;
+      printer.SetSingleLineMode(true);
+      printer.PrintToString(change, &merged_overrides);
+      make(grid.name(), name, merged_overrides);
+      std::size_t k = on.size();
+      while (k-- > 0) {
+        if (++pick[k] < on[k]->variant_size()) break;
+        pick[k] = 0;
+        if (k == 0) more = false;
+      }
+    }
   }
   return s;
 }
@@ -98,7 +146,7 @@ ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResu
   z.min_width_m_s = 1e300;
   double sum_centre = 0.0, above = 0.0, below = 0.0;
   for (const auto& a : r.alpha()) {
-    const auto& zone = a.zone_median();
+    const auto& zone = headline_zone(spec, a);
     if (zone.width_m_s() > z.max_width_m_s) {
       z.max_width_m_s = zone.width_m_s();
       z.max_alpha_deg = a.alpha_deg();
@@ -121,6 +169,17 @@ ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResu
   z.varies_with_alpha = z.spread_m_s > 2 * step + 1e-12;
   z.asymmetric = !(std::abs(z.mean_centre_m_s) <= 0.5 * step + 1e-12 && std::abs(above - below) / n <= step);
   return z;
+}
+
+double PaperDistance::total() const { return std::sqrt(width * width + spread * spread + centre * centre); }
+
+PaperDistance distance_to_paper(const ExperimentSpec& spec, const ZoneSummary& z) {
+  const double step = spec.proto.sweep().w_eval_step_m_s();
+  PaperDistance d;
+  d.width = std::abs(z.max_width_m_s - 0.6) / 0.6;
+  d.spread = z.varies_with_alpha ? 0.0 : std::max(0.0, 2 * step - z.spread_m_s) / (2 * step);
+  d.centre = z.asymmetric ? 0.0 : std::max(0.0, 0.5 * step - std::abs(z.mean_centre_m_s)) / (0.5 * step);
+  return d;
 }
 
 }  // namespace updraft::experiment

@@ -3,6 +3,7 @@
 /// each variant a change to the base; per variant the zone's headline figures and which
 /// of the paper's three findings it reproduces.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,11 @@ struct StudySpec {
   std::vector<StudyVariantSpec> variants;  ///< the base first, then each axis's variants
 };
 
+/// `base` changed by `overrides` (a fragment of an Experiment in text format), as a study
+/// variant changes its base: fields it sets replace the base's, a list it sets replaces the
+/// base's list. nullopt, or the parse error ("line:column: reason").
+std::optional<std::string> apply_overrides(config::Experiment& base, const std::string& overrides);
+
 /// Reads a study file. Throws InputError naming the file and the variant for a bad field,
 /// an unknown base, a duplicate or malformed variant name, or overrides that do not parse
 /// or make an invalid experiment (the experiment's own message, prefixed by the variant).
@@ -41,5 +47,19 @@ struct ZoneSummary {
   bool asymmetric = false;       ///< centre beyond half a grid step, or extents differ by a step
 };
 ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r);
+
+/// How far a variant is from the paper's three findings, each term relative to what the
+/// finding asks:
+///  - width: |max width - 0.6 m/s| / 0.6 m/s (the one figure the paper gives; the finding
+///    counts within 0.25 as reproduced);
+///  - spread: (two grid steps - spread over alpha) / two grid steps, when below;
+///  - centre: (half a grid step - |mean centre|) / half a grid step, when below (the
+///    finding's other way to be asymmetric, extents differing by a step, also gives 0).
+/// The paper gives a number only for the width; for the other two only that they hold.
+struct PaperDistance {
+  double width = 0.0, spread = 0.0, centre = 0.0;
+  double total() const;  ///< the Euclidean norm of the three
+};
+PaperDistance distance_to_paper(const ExperimentSpec& spec, const ZoneSummary& z);
 
 }  // namespace updraft::experiment

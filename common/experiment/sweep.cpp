@@ -13,7 +13,7 @@ RunKey select_export_run(const ExperimentSpec& spec, const std::vector<results::
                          const SweepOutputs& outputs) {
   std::size_t best = 0;
   for (std::size_t i = 1; i < per_alpha.size(); ++i) {
-    if (per_alpha[i].zone_median().width_m_s() < per_alpha[best].zone_median().width_m_s()) best = i;
+    if (headline_zone(spec, per_alpha[i]).width_m_s() < headline_zone(spec, per_alpha[best]).width_m_s()) best = i;
   }
   const auto& runs = outputs.at(best);
   std::vector<std::pair<double, std::uint32_t>> widths;

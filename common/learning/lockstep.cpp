@@ -144,13 +144,17 @@ double neuron_output(const double* w, double b, const double* x, std::size_t inp
   return y;
 }
 
-std::vector<std::uint32_t> epoch_order(std::uint64_t seed, unsigned epochs, std::size_t samples) {
+std::vector<std::uint32_t> epoch_order(std::uint64_t seed, unsigned epochs, std::size_t samples, bool shuffled) {
   Rng rng(seed);
   std::vector<std::uint32_t> out;
   out.reserve(static_cast<std::size_t>(epochs) * samples);
   std::vector<std::uint32_t> order(samples);
   for (unsigned e = 0; e < epochs; ++e) {
     std::iota(order.begin(), order.end(), 0U);
+    if (!shuffled) {
+      out.insert(out.end(), order.begin(), order.end());
+      continue;
+    }
     // Fisher-Yates with our own draws, so the order is the same on every platform.
     for (std::size_t i = samples; i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
     out.insert(out.end(), order.begin(), order.end());

@@ -93,7 +93,8 @@ double tanh_fixed(double a);
 double neuron_output(const double* w, double b, const double* x, std::size_t inputs);
 
 /// The shared visiting order: for each epoch a fresh Fisher-Yates permutation of the
-/// samples from a generator seeded by `seed` alone.
-std::vector<std::uint32_t> epoch_order(std::uint64_t seed, unsigned epochs, std::size_t samples);
+/// samples from a generator seeded by `seed` alone; or, not `shuffled`, the samples in the
+/// order they were drawn, every epoch.
+std::vector<std::uint32_t> epoch_order(std::uint64_t seed, unsigned epochs, std::size_t samples, bool shuffled = true);
 
 }  // namespace updraft::learning

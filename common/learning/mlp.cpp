@@ -15,12 +15,13 @@ TanhMlp::TanhMlp(Eigen::MatrixXd hidden_weights, Eigen::VectorXd hidden_bias, Ei
     throw std::invalid_argument("TanhMlp: hidden bias and output weights must have one entry per hidden unit");
 }
 
-void TanhMlp::randomise(Rng& rng, double range) {
+void TanhMlp::randomise(Rng& rng, double range, WeightInit init) {
+  const bool glorot = init == WeightInit::kGlorotUniform;
   for (Eigen::Index r = 0; r < w1_.rows(); ++r)
-    for (Eigen::Index c = 0; c < w1_.cols(); ++c) w1_(r, c) = rng.uniform(-range, range);
-  for (Eigen::Index r = 0; r < b1_.size(); ++r) b1_(r) = rng.uniform(-range, range);
-  for (Eigen::Index r = 0; r < w2_.size(); ++r) w2_(r) = rng.uniform(-range, range);
-  b2_ = rng.uniform(-range, range);
+    for (Eigen::Index c = 0; c < w1_.cols(); ++c) w1_(r, c) = initial_weight(rng, init, range, w1_.cols(), w1_.rows());
+  for (Eigen::Index r = 0; r < b1_.size(); ++r) b1_(r) = glorot ? 0.0 : initial_weight(rng, init, range, w1_.cols(), w1_.rows());
+  for (Eigen::Index r = 0; r < w2_.size(); ++r) w2_(r) = initial_weight(rng, init, range, w2_.size(), 1);
+  b2_ = glorot ? 0.0 : initial_weight(rng, init, range, w2_.size(), 1);
 }
 
 double TanhMlp::output(const Eigen::Ref<const Eigen::VectorXd>& x) const {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "learning/neuron.h"
 #include "util/rng.h"
 
 namespace updraft::learning {
@@ -17,9 +18,9 @@ class TanhMlp {
   TanhMlp(Eigen::Index inputs, Eigen::Index hidden);
   TanhMlp(Eigen::MatrixXd hidden_weights, Eigen::VectorXd hidden_bias, Eigen::VectorXd output_weights, double output_bias);
 
-  /// Hidden weights (row by row), hidden biases, output weights, output bias, each uniform
-  /// in [-range, range], in that order.
-  void randomise(Rng& rng, double range);
+  /// Hidden weights (row by row), hidden biases, output weights, output bias, each drawn by
+  /// `init` (default uniform in [-range, range]; Glorot: per layer, biases 0), in that order.
+  void randomise(Rng& rng, double range, WeightInit init = WeightInit::kUniformRange);
   /// tanh(b2 + w2 . tanh(W1 x + b1)) for standardised inputs x.
   double output(const Eigen::Ref<const Eigen::VectorXd>& x) const;
   /// One gradient step on (x, target) with learning rate eta; returns the output before it.

@@ -8,8 +8,47 @@
 
 namespace updraft::learning {
 
-Standardiser Standardiser::fit(const Eigen::MatrixXd& samples) {
+double initial_weight(Rng& rng, WeightInit init, double range, Eigen::Index fan_in, Eigen::Index fan_out) {
+  switch (init) {
+    case WeightInit::kUniformRange: return rng.uniform(-range, range);
+    case WeightInit::kNormal: return range * rng.normal();
+    case WeightInit::kZero: return 0.0;
+    case WeightInit::kGlorotUniform: {
+      const double limit = std::sqrt(6.0 / static_cast<double>(fan_in + fan_out));
+      return rng.uniform(-limit, limit);
+    }
+  }
+  throw std::invalid_argument("initial_weight: unknown initialisation");
+}
+
+namespace {
+
+/// Min-max: the centre and half-range of each input over the samples.
+Standardiser fit_min_max(const Eigen::MatrixXd& samples) {
+  Standardiser s;
+  s.mean.resize(samples.rows());
+  s.scale.resize(samples.rows());
+  for (Eigen::Index i = 0; i < samples.rows(); ++i) {
+    const double lo = samples.row(i).minCoeff(), hi = samples.row(i).maxCoeff();
+    const double half = 0.5 * (hi - lo);
+    const bool constant = !(half > 1e-12 * std::max(1.0, std::abs(lo)));
+    s.mean(i) = constant ? samples(i, 0) : lo + half;
+    s.scale(i) = constant ? 1.0 : half;
+  }
+  return s;
+}
+
+}  // namespace
+
+Standardiser Standardiser::fit(const Eigen::MatrixXd& samples, InputScaling kind) {
   if (samples.cols() < 1) throw std::invalid_argument("Standardiser::fit: no samples");
+  if (kind == InputScaling::kRaw) {
+    Standardiser s;
+    s.mean = Eigen::VectorXd::Zero(samples.rows());
+    s.scale = Eigen::VectorXd::Ones(samples.rows());
+    return s;
+  }
+  if (kind == InputScaling::kMinMax) return fit_min_max(samples);
   const Eigen::Index rows = samples.rows(), n = samples.cols();
   // Per input, plain sums over the samples in order (walking the matrix column by column,
   // which is the order in memory, with one running sum per input).
@@ -59,9 +98,9 @@ Eigen::VectorXd Standardiser::apply(const Eigen::VectorXd& x) const {
   return out;
 }
 
-void TanhNeuron::randomise(Rng& rng, double range) {
-  for (Eigen::Index i = 0; i < weights_.size(); ++i) weights_(i) = rng.uniform(-range, range);
-  bias_ = rng.uniform(-range, range);
+void TanhNeuron::randomise(Rng& rng, double range, WeightInit init) {
+  for (Eigen::Index i = 0; i < weights_.size(); ++i) weights_(i) = initial_weight(rng, init, range, weights_.size(), 1);
+  bias_ = init == WeightInit::kGlorotUniform ? 0.0 : initial_weight(rng, init, range, weights_.size(), 1);
 }
 
 double TanhNeuron::output(const Eigen::Ref<const Eigen::VectorXd>& x) const {

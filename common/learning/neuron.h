@@ -16,6 +16,15 @@ namespace updraft::learning {
 /// bits on every host; a multiplication by the reciprocal, not a division per value). An
 /// input that is constant over the training set gets scale 1, so it maps to 0 and carries no
 /// weight, instead of dividing by zero.
+/// How inputs are scaled before the network (values match config::Network::InputScaling).
+enum class InputScaling { kStandardised = 0, kRaw = 1, kMinMax = 2 };
+
+/// How initial weights are drawn (values match config::Network::WeightInit).
+enum class WeightInit { kUniformRange = 0, kNormal = 1, kZero = 2, kGlorotUniform = 3 };
+
+/// Draws one initial weight of a layer with `fan_in` inputs and `fan_out` outputs.
+double initial_weight(Rng& rng, WeightInit init, double range, Eigen::Index fan_in, Eigen::Index fan_out);
+
 struct Standardiser {
   Eigen::VectorXd mean;
   Eigen::VectorXd scale;
@@ -23,8 +32,10 @@ struct Standardiser {
   /// 1 / scale(i), the factor every value of input i is multiplied by.
   double factor(Eigen::Index i) const { return 1.0 / scale(i); }
 
-  /// `samples`: one sample per column.
-  static Standardiser fit(const Eigen::MatrixXd& samples);
+  /// `samples`: one sample per column. Standardised: as above. Raw: mean 0, scale 1 (the
+  /// inputs as they are). Min-max: centre (min + max) / 2 and half-range (max - min) / 2,
+  /// so that the training range maps onto [-1, 1]; a constant input maps to 0 either way.
+  static Standardiser fit(const Eigen::MatrixXd& samples, InputScaling kind = InputScaling::kStandardised);
   void apply_in_place(Eigen::MatrixXd& samples) const;
   Eigen::VectorXd apply(const Eigen::VectorXd& x) const;
 };
@@ -35,8 +46,9 @@ class TanhNeuron {
   explicit TanhNeuron(Eigen::Index inputs) : weights_(Eigen::VectorXd::Zero(inputs)) {}
   TanhNeuron(Eigen::VectorXd weights, double bias) : weights_(std::move(weights)), bias_(bias) {}
 
-  /// Weights, then the bias, each uniform in [-range, range], in input order.
-  void randomise(Rng& rng, double range);
+  /// Weights, then the bias, each drawn by `init` (default uniform in [-range, range]), in
+  /// input order.
+  void randomise(Rng& rng, double range, WeightInit init = WeightInit::kUniformRange);
 
   /// tanh(b + w.x) with the lock-step kernels' arithmetic (learning::neuron_output).
   double output(const Eigen::Ref<const Eigen::VectorXd>& x) const;

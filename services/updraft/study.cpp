@@ -6,7 +6,6 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 
 #include "experiment/output.h"
 #include "experiment/study.h"
@@ -14,7 +13,8 @@
 #include "experiment/sweep.h"
 #include "learning/lockstep.h"
 #include "util/error.h"
-#include "util/subprocess.h"
+#include "report/study_report.h"
+#include "report/tables.h"
 
 namespace updraft::cli {
 namespace fs = std::filesystem;
@@ -38,8 +38,6 @@ std::string write_variant_file(const experiment::StudyVariantSpec& v, const std:
   if (!(out << header << text)) throw InputError(path + ": cannot write");
   return path;
 }
-
-const char* yes_no(bool b) { return b ? "yes" : "no"; }
 
 }  // namespace
 
@@ -117,88 +115,17 @@ int run_study(const StudyOptions& options) {
     rows.push_back({&v, outcome.results, experiment::summarise_zones(spec, outcome.results), false});
   }
 
-  {
-    std::ofstream csv(root + "/zones.csv");
-    csv << "variant,axis,alpha_deg,width_m_s,centre_m_s,lo_m_s,hi_m_s\n";
-    for (const auto& row : rows)
-      for (const auto& a : row.r.alpha())
-        csv << fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f}\n", row.v->name, row.v->axis, a.alpha_deg(),
-                           a.zone_median().width_m_s(), a.zone_median().centre_m_s(), a.zone_median().lo_m_s(),
-                           a.zone_median().hi_m_s());
-  }
-  nlohmann::json j;
-  j["study"] = study.source;
-  for (const auto& row : rows) {
-    const auto& z = row.z;
-    j["variants"].push_back({{"name", row.v->name},
-                             {"axis", row.v->axis},
-                             {"overrides", row.v->overrides},
-                             {"max_width_m_s", z.max_width_m_s},
-                             {"max_width_alpha_deg", z.max_alpha_deg},
-                             {"spread_m_s", z.spread_m_s},
-                             {"mean_centre_m_s", z.mean_centre_m_s},
-                             {"mean_above_m_s", z.mean_above_m_s},
-                             {"mean_below_m_s", z.mean_below_m_s},
-                             {"width_near_paper", z.width_near_paper},
-                             {"varies_with_alpha", z.varies_with_alpha},
-                             {"asymmetric", z.asymmetric}});
-  }
-  std::ofstream(root + "/study.json") << j.dump(2) << "\n";
-
-  std::ofstream md(root + "/study.md");
-  md << "# Study: " << study.name << "\n\n";
-  md << fmt::format("Base experiment: `{}`; each variant changes one thing (its overrides, in the experiment's "
-                    "text format); each has its own folder here with report.md, "
-                    "results.pb and plots ({}). Zone = the median definition (where the median output over the runs is "
-                    "not certain). The paper's findings, as tested here: the maximum width is within 25 % of 0.6 m/s; "
-                    "the width varies with alpha by more than two grid steps; the zone is asymmetric about w = 0 "
-                    "(its mean centre beyond half a grid step, or its extents above and below 0 differing by a "
-                    "step).\n\n",
-                    study.variants.front().spec.source,
-                    options.workers ? fmt::format("swept over DDS through the farm as one sweep, {} workers", options.workers)
-                                    : std::string("swept in process"));
-  md << "| variant | axis | overrides | max width (m/s) at alpha | spread over alpha (m/s) | mean centre (m/s) | "
-        "extent above / below 0 (m/s) | ≈ 0.6 at most | varies with alpha | asymmetric |\n";
-  md << "|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& row : rows) {
-    const auto& z = row.z;
-    md << fmt::format("| {} | {} | `{}` | {:.3f} at {} deg | {:.3f} | {:+.3f} | {:.3f} / {:.3f} | {} | {} | {} |\n",
-                      row.v->name, row.v->axis.empty() ? "–" : row.v->axis,
-                      row.v->overrides.empty() ? "(base)" : row.v->overrides, z.max_width_m_s, z.max_alpha_deg,
-                      z.spread_m_s, z.mean_centre_m_s, z.mean_above_m_s, z.mean_below_m_s, yes_no(z.width_near_paper),
-                      yes_no(z.varies_with_alpha), yes_no(z.asymmetric));
-  }
-  auto who = [&](auto pred) {
-    std::string s;
-    for (const auto& row : rows)
-      if (pred(row.z)) s += (s.empty() ? "" : ", ") + row.v->name;
-    return s.empty() ? std::string("none of the variants") : s;
-  };
-  md << "\n## Which variants reproduce the paper's findings\n\n";
-  md << "- maximum width ≈ 0.6 m/s: " << who([](const auto& z) { return z.width_near_paper; }) << "\n";
-  md << "- width varies with alpha: " << who([](const auto& z) { return z.varies_with_alpha; }) << "\n";
-  md << "- zone asymmetric about 0: " << who([](const auto& z) { return z.asymmetric; }) << "\n";
-  md << "- all three at once: "
-     << who([](const auto& z) { return z.width_near_paper && z.varies_with_alpha && z.asymmetric; }) << "\n";
-  md << "\nFiles: `study.json`, `zones.csv` (per variant and alpha), `study.png` (zone width and centre against "
-        "alpha, per variant), and one folder per variant.\n";
-  md.close();
-
-  if (options.plots) {
-    SpawnOptions so;
-    so.output = SpawnOptions::Output::kLogFile;
-    so.log_file = root + "/plot.log";
-    if (Subprocess({"/usr/bin/python3", std::string(UPDRAFT_SOURCE_DIR) + "/scripts/plot_study.py", root}, so)
-            .wait(std::chrono::minutes(5)) != 0) {
-      spdlog::warn("the study plot failed; see {}/plot.log", root);
-    } else {
-      fs::remove(root + "/plot.log");
-    }
-  }
+  std::vector<report::StudyRow> report_rows;
+  for (const auto& row : rows) report_rows.push_back({row.v, row.r, row.z});
+  report::write_study_report(study, report_rows, root,
+                             options.workers ? fmt::format("over DDS through the farm as one sweep, {} workers", options.workers)
+                                             : std::string("in process"));
+  if (options.plots) report::plot("plot_study.py", {root}, root);
   for (const auto& row : rows)
     spdlog::info("  {:18} max {:.3f} m/s, spread {:.3f}, centre {:+.3f}: 0.6 {}, varies {}, asymmetric {}",
                  row.v->name, row.z.max_width_m_s, row.z.spread_m_s, row.z.mean_centre_m_s,
-                 yes_no(row.z.width_near_paper), yes_no(row.z.varies_with_alpha), yes_no(row.z.asymmetric));
+                 report::yes_no(row.z.width_near_paper), report::yes_no(row.z.varies_with_alpha),
+                 report::yes_no(row.z.asymmetric));
   spdlog::info("study report in {}/study.md", root);
   return 0;
 }

@@ -249,7 +249,7 @@ TEST(UpdraftCli, AStudySweepsEveryVariantAndResumes) {
   EXPECT_EQ(without_polar_name(read_file(out + "/base/results.pb")), without_polar_name(read_file(tmp.path() + "/q/results.pb")));
   EXPECT_NE(without_polar_name(read_file(out + "/skewed/results.pb")), without_polar_name(read_file(out + "/base/results.pb")));
   const std::string md = read_file(out + "/study.md");
-  for (const char* row : {"| base | – | `(base)` |", "| skewed | training w |", "| vy-only | inputs |"})
+  for (const char* row : {"| base | – | (base) |", "| skewed | training w |", "| vy-only | inputs |"})
     EXPECT_THAT(md, HasSubstr(row));
   EXPECT_THAT(md, HasSubstr("## Which variants reproduce the paper's findings"));
   // A second run keeps what is done.

@@ -121,3 +121,64 @@ TEST(Study, ZoneSummaryByHand) {
   EXPECT_FALSE(wide.width_near_paper);
   EXPECT_FALSE(wide.asymmetric);
 }
+
+TEST(Study, AGridTriesEveryCombinationOfItsAxes) {
+  // GIVEN two axes of two and three variants, and a grid over both
+  TempDir tmp;
+  const std::string path = tmp.path() + "/grid.textproto";
+  std::ofstream(path) << "name: \"g\"\nbase: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto\"\n"
+                      << "axis { name: \"w\" variant { name: \"w1\" overrides: \"training { w_min_m_s: -1 }\" }"
+                         " variant { name: \"w3\" overrides: \"training { w_min_m_s: -3 }\" } }\n"
+                      << "axis { name: \"eta\" variant { name: \"e1\" overrides: \"training { learning_rate: 0.001 }\" }"
+                         " variant { name: \"e2\" overrides: \"training { learning_rate: 0.002 }\" }"
+                         " variant { name: \"e3\" overrides: \"training { learning_rate: 0.003 } features { window: 2 }\" } }\n"
+                      << "grid { name: \"w x eta\" axis: [\"w\", \"eta\"] }\n";
+  const auto s = load_study(path);
+  // THEN: the base, 2 + 3 one at a time, and 2 x 3 together
+  ASSERT_EQ(s.variants.size(), 1u + 5u + 6u);
+  const auto& last = s.variants.back();
+  EXPECT_EQ(last.name, "w3__e3");
+  EXPECT_EQ(last.axis, "w x eta");
+  EXPECT_EQ(last.spec.proto.training().w_min_m_s(), -3.0);
+  EXPECT_EQ(last.spec.proto.training().learning_rate(), 0.003);
+  EXPECT_EQ(last.spec.features.window, 2u);
+  EXPECT_EQ(last.spec.features.features, s.variants[0].spec.features.features);
+  EXPECT_EQ(last.spec.proto.training().w_max_m_s(), s.variants[0].spec.proto.training().w_max_m_s());
+  EXPECT_EQ(s.variants[6].name, "w1__e1");
+  EXPECT_EQ(s.variants[6].spec.proto.training().learning_rate(), 0.001);
+  EXPECT_EQ(s.variants[6].spec.proto.training().w_min_m_s(), -1.0);
+}
+
+TEST(Study, AGridNamesOnlyAxesItHas) {
+  TempDir tmp;
+  const std::string base = "base: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto\"\n";
+  const std::string axis = "axis { name: \"a\" variant { name: \"v\" overrides: \"training { epochs: 3 }\" } }\n";
+  EXPECT_NE(error_of(base + axis + "grid { name: \"g\" axis: [\"a\", \"nope\"] }", tmp).find("grid g: no axis named 'nope'"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + axis + "grid { name: \"g\" axis: [\"a\"] }", tmp).find("grid g: name two axes or more"),
+            std::string::npos);
+}
+
+TEST(Study, TheDistanceToThePaperIsEachFindingsShortfall) {
+  const auto spec = load_experiment(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  const double step = spec.proto.sweep().w_eval_step_m_s();
+  ZoneSummary z;
+  z.max_width_m_s = 0.6;
+  z.spread_m_s = 3 * step;
+  z.varies_with_alpha = true;
+  z.mean_centre_m_s = -step;
+  z.asymmetric = true;
+  EXPECT_EQ(distance_to_paper(spec, z).total(), 0.0) << "all three reproduced, the width exactly";
+  z.max_width_m_s = 0.66;
+  EXPECT_NEAR(distance_to_paper(spec, z).total(), 0.1, 1e-12) << "reproduced, 10 % off the width";
+  z.max_width_m_s = 0.45;  // 0.15 off 0.6
+  z.spread_m_s = 0.5 * step;
+  z.varies_with_alpha = false;  // 1.5 steps of the 2 wanted missing
+  z.mean_centre_m_s = 0.0;
+  z.asymmetric = false;  // all of the half step missing
+  const auto d = distance_to_paper(spec, z);
+  EXPECT_DOUBLE_EQ(d.width, 0.25);
+  EXPECT_DOUBLE_EQ(d.spread, 0.75);
+  EXPECT_DOUBLE_EQ(d.centre, 1.0);
+  EXPECT_DOUBLE_EQ(d.total(), std::sqrt(0.25 * 0.25 + 0.75 * 0.75 + 1.0));
+}

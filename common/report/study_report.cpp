@@ -1,0 +1,191 @@
+#include "report/study_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "experiment/aggregate.h"
+#include "report/tables.h"
+
+namespace updraft::report {
+
+namespace {
+
+std::string who(const std::vector<StudyRow>& rows, bool (*pred)(const experiment::ZoneSummary&)) {
+  std::string s;
+  std::size_t n = 0;
+  for (const auto& r : rows)
+    if (pred(r.zones)) {
+      s += (s.empty() ? "" : ", ") + r.variant->name;
+      ++n;
+    }
+  return s.empty() ? std::string("none of the variants") : fmt::format("{} of {}: {}", n, rows.size(), s);
+}
+
+/// The row that does best on one measure (highest `score`), for a finding nobody reproduces.
+const StudyRow* best_on(const std::vector<StudyRow>& rows, double (*score)(const StudyRow&)) {
+  const StudyRow* best = nullptr;
+  for (const auto& r : rows)
+    if (!best || score(r) > score(*best)) best = &r;
+  return best;
+}
+
+}  // namespace
+
+std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows,
+                                const std::string& how) {
+  std::ostringstream md;
+  md << "# Study: " << study.name << "\n\n";
+  const auto& base = study.variants.front().spec;
+  md << fmt::format(
+      "Base experiment: `{}`; each variant changes it by its overrides (the experiment's text format): one axis "
+      "at a time, and grids of several axes together. Each has its own folder here with report.md, results.pb and "
+      "plots; swept {}. Zone: as each variant's sweep.zone_definition says (the base: {}). The paper's findings, as "
+      "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than two grid "
+      "steps; the zone is asymmetric about w = 0 (its mean centre beyond half a grid step, or its extents above and "
+      "below 0 differing by a step).\n\n",
+      base.source, how, experiment::zone_definition_text(base));
+  MarkdownTable t({"variant", "axis", "overrides", "max width (m/s) at alpha", "spread over alpha (m/s)",
+                   "mean centre (m/s)", "extent above / below 0 (m/s)", "≈ 0.6 at most", "varies with alpha",
+                   "asymmetric", "distance to the paper"},
+                  "lllrrrrcccr");
+  for (const auto& r : rows) {
+    const auto& z = r.zones;
+    const auto d = experiment::distance_to_paper(r.variant->spec, z);
+    t.row({r.variant->name, r.variant->axis.empty() ? "–" : r.variant->axis,
+           r.variant->overrides.empty() ? "(base)" : "`" + r.variant->overrides + "`",
+           fmt::format("{:.3f} at {} deg", z.max_width_m_s, z.max_alpha_deg), fmt::format("{:.3f}", z.spread_m_s),
+           fmt::format("{:+.3f}", z.mean_centre_m_s), fmt::format("{:.3f} / {:.3f}", z.mean_above_m_s, z.mean_below_m_s),
+           yes_no(z.width_near_paper), yes_no(z.varies_with_alpha), yes_no(z.asymmetric), fmt::format("{:.2f}", d.total())});
+  }
+  md << t.str();
+
+  md << "\n## Which variants reproduce the paper's findings\n\n";
+  md << "- maximum width ≈ 0.6 m/s: " << who(rows, [](const auto& z) { return z.width_near_paper; }) << "\n";
+  md << "- width varies with alpha: " << who(rows, [](const auto& z) { return z.varies_with_alpha; }) << "\n";
+  md << "- zone asymmetric about 0: " << who(rows, [](const auto& z) { return z.asymmetric; }) << "\n";
+  md << "- all three at once: "
+     << who(rows, [](const auto& z) { return z.width_near_paper && z.varies_with_alpha && z.asymmetric; }) << "\n";
+
+  // The closest variant, with its distance in each term.
+  const StudyRow* closest = nullptr;
+  double closest_d = std::numeric_limits<double>::infinity();
+  for (const auto& r : rows) {
+    const double d = experiment::distance_to_paper(r.variant->spec, r.zones).total();
+    if (d < closest_d) {
+      closest_d = d;
+      closest = &r;
+    }
+  }
+  md << "\n## The variant closest to all three\n\n";
+  md << "Distance: per finding, relative to what it asks: the maximum width's distance from the paper's 0.6 m/s, "
+        "over 0.6 m/s; the spread over alpha short of two grid steps, over two steps (0 above); the mean centre "
+        "short of half a grid step from 0, over half a step (0 beyond, or where the extents above and below 0 "
+        "differ by a step). The paper gives a number only for the width; for the spread and the asymmetry only "
+        "that they exist, so a variant that shows them is as close as it can be. The distance is the norm of the "
+        "three.\n\n";
+  std::vector<const StudyRow*> all_three;
+  for (const auto& r : rows)
+    if (r.zones.width_near_paper && r.zones.varies_with_alpha && r.zones.asymmetric) all_three.push_back(&r);
+  std::sort(all_three.begin(), all_three.end(), [](const StudyRow* a, const StudyRow* b) {
+    return experiment::distance_to_paper(a->variant->spec, a->zones).total() <
+           experiment::distance_to_paper(b->variant->spec, b->zones).total();
+  });
+  if (closest) {
+    const auto d = experiment::distance_to_paper(closest->variant->spec, closest->zones);
+    const auto& z = closest->zones;
+    md << fmt::format("**{}** ({}): distance {:.2f}: maximum width {:.3f} m/s at alpha {} deg against the paper's 0.6 "
+                      "(term {:.2f}); spread over alpha {:.3f} m/s (term {:.2f}); mean centre {:+.3f} m/s (term "
+                      "{:.2f}).\n",
+                      closest->variant->name,
+                      closest->variant->overrides.empty() ? "the base" : "`" + closest->variant->overrides + "`",
+                      d.total(), z.max_width_m_s, z.max_alpha_deg, d.width, z.spread_m_s, d.spread, z.mean_centre_m_s,
+                      d.centre);
+    if (all_three.size() > 1) {
+      md << "\nAll that reproduce the three findings, closest first:";
+      for (const auto* r : all_three)
+        md << fmt::format(" {} ({:.2f}, {:.3f} m/s);", r->variant->name,
+                          experiment::distance_to_paper(r->variant->spec, r->zones).total(), r->zones.max_width_m_s);
+      md << "\n";
+    }
+  }
+
+  // A finding no variant reproduces: which came nearest, and what holds it back.
+  const bool any_width = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.width_near_paper; });
+  const bool any_spread = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.varies_with_alpha; });
+  const bool any_asym = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.asymmetric; });
+  if (!rows.empty() && (!any_width || !any_spread || !any_asym)) {
+    md << "\n## What no variant reproduces\n\n";
+    const double step = base.proto.sweep().w_eval_step_m_s();
+    if (!any_width) {
+      const auto* b = best_on(rows, [](const StudyRow& r) { return -std::abs(r.zones.max_width_m_s - 0.6); });
+      md << fmt::format(
+          "- **Maximum width ≈ 0.6 m/s.** The nearest is {} with {:.3f} m/s. The width is set by how steep the trained "
+          "tanh is around its decision point, which grows with the training length and falls with the noise on the "
+          "inputs; the variants that move it (noise, epochs, learning rate, data) move it past 0.6 m/s or short of it "
+          "together with the other findings.\n",
+          b->variant->name, b->zones.max_width_m_s);
+    }
+    if (!any_spread) {
+      const auto* b = best_on(rows, [](const StudyRow& r) { return r.zones.spread_m_s; });
+      md << fmt::format(
+          "- **The width varies with alpha.** The largest spread over alpha is {:.3f} m/s ({}), against the {:.3f} "
+          "m/s (two grid steps) the finding asks. Each alpha's network is trained and judged on inputs at that "
+          "alpha alone: the angle changes the steady glide only by offsets (V_s, V, K, theta are constants at one "
+          "alpha), which the scaling of the inputs removes, so every alpha poses nearly the same problem in w; only "
+          "gamma = atan2(V_Y, V_G) bends differently with the ground speed, a second-order effect.\n",
+          b->zones.spread_m_s, b->variant->name, 2 * step);
+    }
+    if (!any_asym) {
+      const auto* b = best_on(rows, [](const StudyRow& r) { return std::abs(r.zones.mean_centre_m_s); });
+      md << fmt::format(
+          "- **The zone is asymmetric about w = 0.** The largest mean centre is {:+.3f} m/s ({}), against the "
+          "{:.3f} m/s (half a grid step) the finding asks. The teacher changes sign at w = 0 and the training w "
+          "are spread on both sides, so the trained decision point sits near 0; what skews the training "
+          "distribution skews the zone.\n",
+          b->zones.mean_centre_m_s, b->variant->name, 0.5 * step);
+    }
+  }
+  md << "\nFiles: `study.json`, `zones.csv` (per variant and alpha, the headline zone), `study.png` (zone width and "
+        "centre against alpha, per variant), and one folder per variant.\n";
+  return md.str();
+}
+
+void write_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows, const std::string& root,
+                        const std::string& how) {
+  {
+    CsvWriter csv(root + "/zones.csv", {"variant", "axis", "alpha_deg", "width_m_s", "centre_m_s", "lo_m_s", "hi_m_s"});
+    for (const auto& r : rows)
+      for (const auto& a : r.results.alpha()) {
+        const auto& z = experiment::headline_zone(r.variant->spec, a);
+        csv.row({r.variant->name, r.variant->axis, fmt::format("{}", a.alpha_deg()), fmt::format("{:.4f}", z.width_m_s()),
+                 fmt::format("{:.4f}", z.centre_m_s()), fmt::format("{:.4f}", z.lo_m_s()), fmt::format("{:.4f}", z.hi_m_s())});
+      }
+    csv.close();
+  }
+  nlohmann::json j;
+  j["study"] = study.source;
+  j["variants"] = nlohmann::json::array();
+  for (const auto& r : rows) {
+    const auto& z = r.zones;
+    const auto d = experiment::distance_to_paper(r.variant->spec, z);
+    j["variants"].push_back({{"name", r.variant->name},
+                             {"axis", r.variant->axis},
+                             {"overrides", r.variant->overrides},
+                             {"max_width_m_s", z.max_width_m_s},
+                             {"max_width_alpha_deg", z.max_alpha_deg},
+                             {"spread_m_s", z.spread_m_s},
+                             {"mean_centre_m_s", z.mean_centre_m_s},
+                             {"mean_above_m_s", z.mean_above_m_s},
+                             {"mean_below_m_s", z.mean_below_m_s},
+                             {"width_near_paper", z.width_near_paper},
+                             {"varies_with_alpha", z.varies_with_alpha},
+                             {"asymmetric", z.asymmetric},
+                             {"distance_to_paper", {{"width", d.width}, {"spread", d.spread}, {"centre", d.centre}, {"total", d.total()}}}});
+  }
+  write_json(root + "/study.json", j);
+  write_text(root + "/study.md", render_study_report(study, rows, how));
+}
+
+}  // namespace updraft::report
