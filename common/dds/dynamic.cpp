@@ -119,7 +119,8 @@ DynamicReader::~DynamicReader() {
 void DynamicReader::on_data_available(eprosima::fastdds::dds::DataReader* reader) {
   eprosima::fastdds::dds::SampleInfo info;
   while (reader->take_next_sample(sample_, &info) == ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data && on_sample_) on_sample_(to_json(sample_, type_));
+    if (info.valid_data && on_sample_)
+      on_sample_(to_json(sample_, type_), writer_id(info), info.sample_identity.sequence_number().to64long());
   }
 }
 

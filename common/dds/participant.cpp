@@ -2,13 +2,16 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 
 #include "dds/security.h"
+#include "farm/handshake_watch.h"
 #include "detectionsTypeObject.h"
 #include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
@@ -55,9 +58,55 @@ bool announce_types_from_environment() {
   return v && std::string(v) == "1";
 }
 
+/// What the participant hears of its peers' discovery and authentication, for the
+/// handshake watch. Called on Fast DDS's threads.
+class Participant::Watcher : public DomainParticipantListener {
+ public:
+  void on_participant_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    const std::string peer = instance_id(info.info.m_guid.guidPrefix);
+    const bool secure = !info.info.identity_token_.class_id().empty();
+    std::lock_guard lock(mutex);
+    switch (info.status) {
+      case Status::DISCOVERED_PARTICIPANT:
+        spdlog::debug("participant {} discovered{}", peer, secure ? " (secure: handshake starts)" : "");
+        watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now());
+        break;
+      case Status::REMOVED_PARTICIPANT:
+      case Status::DROPPED_PARTICIPANT: watch.removed(peer); break;
+      default: break;
+    }
+  }
+  void onParticipantAuthentication(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    const std::string peer = instance_id(info.guid.guidPrefix);
+    spdlog::debug("participant {} {}", peer,
+                  info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT
+                      ? "authenticated"
+                      : "refused by authentication");
+    std::lock_guard lock(mutex);
+    watch.settled(peer);
+  }
+  mutable std::mutex mutex;
+  farm::HandshakeWatch watch;
+};
+
+std::optional<std::string> Participant::stalled_peer(std::chrono::milliseconds bound) const {
+  if (!secure_) return std::nullopt;
+  std::lock_guard lock(watcher_->mutex);
+  return watcher_->watch.stalled(farm::HandshakeWatch::Clock::now(), bound);
+}
+
+std::size_t Participant::handshakes_settled() const {
+  std::lock_guard lock(watcher_->mutex);
+  return watcher_->watch.settled_count();
+}
+
 Participant::Participant(int domain_id, const std::string& profiles_file, const std::string& name,
                          const SecurityFiles* security)
-    : domain_id_(domain_id), announce_types_(announce_types_from_environment()), secure_(security != nullptr) {
+    : watcher_(std::make_unique<Watcher>()),
+      domain_id_(domain_id),
+      announce_types_(announce_types_from_environment()),
+      secure_(security != nullptr) {
   auto* factory = DomainParticipantFactory::get_instance();
   if (!std::filesystem::is_regular_file(profiles_file)) {
     throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));
@@ -84,7 +133,9 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     check_security_files(*security);
     for (const auto& [key, value] : security_properties(*security)) qos.properties().properties().emplace_back(key, value);
   }
-  participant_ = factory->create_participant(domain_id, qos);
+  // The listener hears participant discovery and authentication only (StatusMask none: no
+  // entity's status reaches it).
+  participant_ = factory->create_participant(domain_id, qos, watcher_.get(), StatusMask::none());
   if (!participant_) {
     throw std::runtime_error(security ? fmt::format("Fast DDS refused the security configuration on domain {} (its own "
                                                     "log above); the files passed updraft's checks",
@@ -95,6 +146,7 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
 
 Participant::~Participant() {
   if (participant_) {
+    participant_->set_listener(nullptr);
     participant_->delete_contained_entities();
     DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }

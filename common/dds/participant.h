@@ -7,7 +7,9 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/GuidPrefix_t.hpp>
 
+#include <chrono>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -52,7 +54,16 @@ class Participant {
   /// The topic of that name, registering its type the first time.
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
 
+  /// A secure peer (its participant's GUID prefix) whose DDS-Security handshake with this
+  /// participant has not ended `bound` after it was discovered (farm/handshake_watch.h);
+  /// nullopt without security.
+  std::optional<std::string> stalled_peer(std::chrono::milliseconds bound) const;
+  /// Secure peers whose handshake has ended (authorised or refused).
+  std::size_t handshakes_settled() const;
+
  private:
+  class Watcher;
+  std::unique_ptr<Watcher> watcher_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   int domain_id_ = 0;
   bool announce_types_ = false;

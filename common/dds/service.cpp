@@ -8,6 +8,8 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cstdlib>
+#include <deque>
 #include <fstream>
 #include <sstream>
 
@@ -51,6 +53,7 @@ StopSignal::StopSignal() {
       const int sig = sigtimedwait(&set, nullptr, &timeout);
       if (sig == SIGINT || sig == SIGTERM) {
         spdlog::info("{} received: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
+        signalled_.store(true);
         request_stop();
       }
     }
@@ -69,6 +72,11 @@ void StopSignal::request_stop() {
     stop_.store(true);
   }
   cv_.notify_all();
+}
+
+void StopSignal::reset() {
+  std::lock_guard lock(mutex_);
+  if (!signalled_.load()) stop_.store(false);
 }
 
 void StopSignal::notify() {
@@ -109,6 +117,66 @@ std::string default_process_id() {
   return fmt::format("{}-{}", host, getpid());
 }
 
+RenewalPolicy RenewalPolicy::from_environment() {
+  RenewalPolicy p;
+  if (const char* v = std::getenv("UPDRAFT_HANDSHAKE_TIMEOUT_S"); v && *v) {
+    char* end = nullptr;
+    const double s = std::strtod(v, &end);
+    if (*end != '\0' || !(s > 0.0) || s > 3600.0)
+      throw InputError(fmt::format("UPDRAFT_HANDSHAKE_TIMEOUT_S='{}': allowed (0, 3600] seconds", v));
+    p.handshake_bound = std::chrono::milliseconds(static_cast<long long>(s * 1000.0));
+  }
+  return p;
+}
+
+int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
+                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy) {
+  std::deque<std::chrono::steady_clock::time_point> renewals;
+  for (;;) {
+    const auto participant = make();
+    std::atomic<bool> renew{false};
+    std::atomic<bool> done{false};
+    // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups).
+    std::thread watchdog;
+    if (participant->secure()) {
+      watchdog = std::thread([&] {
+        while (!done.load() && !stop.stop_requested()) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(250));
+          const auto peer = participant->stalled_peer(policy.handshake_bound);
+          if (!peer) continue;
+          const auto now = std::chrono::steady_clock::now();
+          while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
+          if (renewals.size() >= policy.max_per_minute) {
+            spdlog::warn("the DDS-Security handshake with participant {} has not finished in {:.1f} s; {} new "
+                         "participants in the last minute already, so going on with this one",
+                         *peer, std::chrono::duration<double>(policy.handshake_bound).count(), renewals.size());
+            break;
+          }
+          renewals.push_back(now);
+          spdlog::warn("the DDS-Security handshake with participant {} has not finished in {:.1f} s (Fast DDS 2.9.1 "
+                       "leaves some pairs hanging): starting again with a new participant",
+                       *peer, std::chrono::duration<double>(policy.handshake_bound).count());
+          renew.store(true);
+          stop.request_stop();
+          break;
+        }
+      });
+    }
+    int rc = 1;
+    try {
+      rc = body(*participant);
+    } catch (...) {
+      done.store(true);
+      if (watchdog.joinable()) watchdog.join();
+      throw;
+    }
+    done.store(true);
+    if (watchdog.joinable()) watchdog.join();
+    if (!renew.load() || stop.signalled()) return rc;
+    stop.reset();
+  }
+}
+
 int run_service(const std::string& name, const ServiceOptions& options,
                 const std::function<int(ServiceContext&)>& body) {
   // Flight-state batches and lock-step blocks are megabytes each, made and freed all the
@@ -126,14 +194,23 @@ int run_service(const std::string& name, const ServiceOptions& options,
     const int domain = resolve_domain_id(options.domain);
     // The role is the service's: updraft-farm -> farm.
     const auto security = security_for(options.security, name.substr(name.find('-') + 1), options.security_host);
-    Participant participant(domain, resolve_profiles_file(options.qos), options.name.empty() ? name : options.name,
-                            security ? &*security : nullptr);
-    ServiceContext ctx{plan, plan.variant(0), sweep_id_of(plan), participant, stop,
-                       options.name.empty() ? default_process_id() : options.name, participant.instance()};
-    spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}{}", name, ctx.name, ctx.instance,
-                 ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "", ctx.sweep_id,
-                 domain, security ? fmt::format(", secure as {}", security->identity_certificate) : "");
-    const int rc = body(ctx);
+    const std::string profiles = resolve_profiles_file(options.qos);
+    const auto make = [&] {
+      return std::make_unique<Participant>(domain, profiles, options.name.empty() ? name : options.name,
+                                           security ? &*security : nullptr);
+    };
+    const int rc = with_participant_renewal(
+        stop, make,
+        [&](Participant& participant) {
+          ServiceContext ctx{plan, plan.variant(0), sweep_id_of(plan), participant, stop,
+                             options.name.empty() ? default_process_id() : options.name, participant.instance()};
+          spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}{}", name, ctx.name, ctx.instance,
+                       ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "",
+                       ctx.sweep_id, domain,
+                       security ? fmt::format(", secure as {}", security->identity_certificate) : "");
+          return body(ctx);
+        },
+        RenewalPolicy::from_environment());
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     spdlog::info("{}: stopped; CPU {:.2f} s user, {:.2f} s system", name,

@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -56,6 +57,10 @@ class StopSignal {
 
   bool stop_requested() const { return stop_.load(); }
   void request_stop();
+  /// True once SIGINT or SIGTERM arrived (a stop the process was asked for, not one it made).
+  bool signalled() const { return signalled_.load(); }
+  /// Clears a stop the process made itself (to start its work again); a signal stays.
+  void reset();
   /// Waits up to `timeout`; true when stop was requested.
   bool wait_for(std::chrono::milliseconds timeout);
   /// Wakes waiters without stopping (new work arrived).
@@ -63,6 +68,7 @@ class StopSignal {
 
  private:
   std::atomic<bool> stop_{false};
+  std::atomic<bool> signalled_{false};
   std::atomic<bool> quit_thread_{false};
   sigset_t previous_mask_;  ///< the constructing thread's mask, restored on destruction
   std::mutex mutex_;
@@ -127,6 +133,24 @@ class Inbox {
   std::mutex mutex_;
   std::deque<T> items_;
 };
+
+/// The handshake watchdog of a secure process: how long a secure peer's handshake may stay
+/// unfinished before the process makes itself a new participant (farm/handshake_watch.h),
+/// and how many new participants it may make. The bound is UPDRAFT_HANDSHAKE_TIMEOUT_S
+/// (default 4 s: a handshake takes well under a second here, 1.1 s at most measured while
+/// a worker joined a running secure sweep).
+struct RenewalPolicy {
+  std::chrono::milliseconds handshake_bound{4000};
+  unsigned max_per_minute = 6;
+  static RenewalPolicy from_environment();
+};
+
+/// Runs `body(participant)` with a participant made by `make`, and, when a secure peer's
+/// handshake stalls past the bound, stops the body (`stop` is requested), throws the
+/// participant away and runs the body again with a new one, within the policy's budget.
+/// Returns the body's last exit code.
+int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
+                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy);
 
 /// What a service body gets: the validated plan (its first experiment as `spec`, the one
 /// live modes use), its sweep id and the participant.

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdio>
 #include <map>
+#include <memory>
 
 #include "dds/dynamic.h"
 #include "dds/pubsub.h"
@@ -65,31 +66,56 @@ int echo(const EchoOptions& options) {
   }
   dds::StopSignal stop;
   const auto security = dds::security_for(options.security, "subscriber");
-  dds::Participant participant(dds::resolve_domain_id(options.domain), dds::resolve_profiles_file(options.qos),
-                               "updraft-echo", security ? &*security : nullptr);
   const EchoTopic& t = it->second;
   dds::TopicNaming naming{t.topic, ""};
   if (options.ros_naming) naming = dds::ros_naming(t.topic, t.type);
-  // The listener only converts and queues; printing (a blocking write to a pipe that may be
-  // slow) happens on this thread, so a slow consumer never holds up the reader.
-  Inbox<nlohmann::ordered_json> inbox(stop);
-  dds::DynamicReader reader(participant, naming.topic, t.type, naming.type, t.profile, t.partitions,
-                            [&](const nlohmann::ordered_json& sample) { inbox.push(sample); });
   long printed = 0;
-  bool announced = false;
-  while (!stop.stop_requested() && (options.count < 0 || printed < options.count)) {
-    if (!announced && reader.matched() > 0) {
-      announced = true;
-      spdlog::info("echo {}: matched {} writer(s)", naming.topic, reader.matched());
-    }
-    for (const auto& sample : inbox.take()) {
-      if (options.count >= 0 && printed >= options.count) break;
-      std::fputs((sample.dump() + "\n").c_str(), stdout);
-      ++printed;
-    }
-    std::fflush(stdout);
-    stop.wait_for(std::chrono::milliseconds(100));
-  }
+  // Per writer, the last sequence number printed: a new participant (after a handshake that
+  // never finished, see dds::with_participant_renewal) gets a durable writer's history again,
+  // and what was printed is not printed twice.
+  std::map<std::string, std::int64_t> last_printed;
+  const auto make = [&] {
+    return std::make_unique<dds::Participant>(dds::resolve_domain_id(options.domain),
+                                              dds::resolve_profiles_file(options.qos), "updraft-echo",
+                                              security ? &*security : nullptr);
+  };
+  dds::with_participant_renewal(
+      stop, make,
+      [&](dds::Participant& participant) {
+        // The listener only converts and queues; printing (a blocking write to a pipe that may
+        // be slow) happens on this thread, so a slow consumer never holds up the reader.
+        struct Sample {
+          nlohmann::ordered_json json;
+          std::string writer;
+          std::int64_t sequence;
+        };
+        Inbox<Sample> inbox(stop);
+        dds::DynamicReader reader(participant, naming.topic, t.type, naming.type, t.profile, t.partitions,
+                                  [&](const nlohmann::ordered_json& sample, const std::string& writer, std::int64_t seq) {
+                                    inbox.push({sample, writer, seq});
+                                  });
+        bool announced = false;
+        while (!stop.stop_requested() && (options.count < 0 || printed < options.count)) {
+          if (!announced && reader.matched() > 0) {
+            announced = true;
+            spdlog::info("echo {}: matched {} writer(s)", naming.topic, reader.matched());
+          }
+          for (const auto& s : inbox.take()) {
+            if (options.count >= 0 && printed >= options.count) break;
+            auto [at, fresh] = last_printed.emplace(s.writer, s.sequence);
+            if (!fresh) {
+              if (s.sequence <= at->second) continue;
+              at->second = s.sequence;
+            }
+            std::fputs((s.json.dump() + "\n").c_str(), stdout);
+            ++printed;
+          }
+          std::fflush(stdout);
+          stop.wait_for(std::chrono::milliseconds(100));
+        }
+        return 0;
+      },
+      dds::RenewalPolicy::from_environment());
   return 0;
 }
 

@@ -106,17 +106,27 @@ int run_distributed(const RunOptions& options) {
 
   // Progress comes from the farm over DDS, like any other tool would read it.
   const auto security = dds::security_for(options.security, "subscriber");
-  dds::Participant participant(domain, qos, "updraft-run", security ? &*security : nullptr);
   std::mutex progress_mutex;
   sweep::SweepProgress latest;
   bool have_progress = false;
   const std::string sweep_id = dds::sweep_id_of(plan);
-  dds::Reader<sweep::SweepProgress> progress(participant, [&](const sweep::SweepProgress& p, const auto&) {
-    if (p.sweep_id() != sweep_id) return;
-    std::lock_guard lock(progress_mutex);
-    latest = p;
-    have_progress = true;
-  });
+  // Made anew when a secure handshake with it stalls (dds::with_participant_renewal has the
+  // same rule for the services).
+  std::unique_ptr<dds::Participant> participant;  // before the reader: destroyed after it
+  std::unique_ptr<dds::Reader<sweep::SweepProgress>> progress;
+  const auto renewal = dds::RenewalPolicy::from_environment();
+  auto connect = [&] {
+    progress.reset();
+    participant = std::make_unique<dds::Participant>(domain, qos, "updraft-run", security ? &*security : nullptr);
+    progress = std::make_unique<dds::Reader<sweep::SweepProgress>>(*participant, [&](const sweep::SweepProgress& p, const auto&) {
+      if (p.sweep_id() != sweep_id) return;
+      std::lock_guard lock(progress_mutex);
+      latest = p;
+      have_progress = true;
+    });
+  };
+  connect();
+  unsigned renewals = 0;
 
   // The supervision is a state machine (util/supervisor.h): this loop only feeds it what
   // happened and carries out what it decides.
@@ -194,6 +204,16 @@ int run_distributed(const RunOptions& options) {
     }
     for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
     carry_out(supervisor.tick(now));
+    if (renewals < renewal.max_per_minute) {
+      if (const auto peer = participant->stalled_peer(renewal.handshake_bound)) {
+        bar.interrupt();
+        spdlog::warn("updraft run: the DDS-Security handshake with participant {} has not finished; reading progress "
+                     "with a new participant",
+                     *peer);
+        ++renewals;
+        connect();
+      }
+    }
     sweep::SweepProgress p;
     bool have = false;
     {

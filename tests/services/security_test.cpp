@@ -173,6 +173,35 @@ TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
   EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
 }
 
+TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
+  // GIVEN a secure farm, atmosphere and glider, and a secure participant (the subscriber's
+  // identity) that announces itself and then stops dead: its handshake with each of them
+  // never ends, as a pair under Fast DDS 2.9.1 now and then does
+  domain_ = 209;
+  auto [farm, atm, glider] = start_secure_sweep();
+  procs_.push_back(std::make_unique<Subprocess>(std::vector<std::string>{kBin + "/foreign_writer", "freeze", std::to_string(domain_)},
+                                                std::map<std::string, std::string>{{"FOREIGN_SECURITY", files_of("subscriber")}}));
+  Subprocess& frozen = *procs_.back();
+  ASSERT_TRUE(frozen.wait_for_stderr([](const std::string& e) { return e.find("freezing") != std::string::npos; }, 30s))
+      << frozen.stderr_text();
+  // THEN each of them, 4 s after it discovered the frozen peer, makes itself a new
+  // participant (a new instance) and goes on
+  for (Subprocess* p : {&farm, &atm, &glider})
+    wait_logged(*p, "has not finished in 4.0 s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new "
+                    "participant");
+  // AND the sweep, with two secure workers, ends with the in-process bytes: the farm's new
+  // instance resumed from its run log and the others joined it
+  start("updraft-worker", {"--name", "w1"});
+  start("updraft-worker", {"--name", "w2"});
+  ASSERT_EQ(farm.wait(120s), 0) << farm.stderr_text();
+  EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
+  const std::string log = farm.stderr_text();
+  std::size_t instances = 0;
+  for (auto at = log.find(": instance "); at != std::string::npos; at = log.find(": instance ", at + 1)) ++instances;
+  EXPECT_EQ(instances, 2u) << "one participant before the stalled handshake, one after:\n" << log;
+  frozen.signal(SIGKILL);  // it cannot take a SIGTERM while stopped
+}
+
 TEST_F(Secure, AnAuthenticatedParticipantWithoutTheRightToWriteResultsCannotForgeOne) {
   domain_ = 207;
   auto [farm, atm, glider] = start_secure_sweep();

@@ -3,7 +3,8 @@
 // partitions of a running sweep's farm, atmosphere and glider: NaN, infinities,
 // out-of-range values, wrong lengths, another sweep's id, a result that claims to come from
 // another instance, and a plausible result for a run it does not hold.
-// Usage: foreign_writer MODE DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN
+// Usage: foreign_writer MODE DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN, or
+//        foreign_writer freeze DOMAIN (a secure participant that stops itself at once)
 //   MODE: "garbage" (everything) or "forge" (only the plausible forgery);
 //   FARM, ATMOSPHERE, GLIDER: the instances (GUID prefixes) the services logged;
 //   (ALPHA, RUN): a run not done yet, for the plausible forgery.
@@ -17,6 +18,10 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+
+#include <csignal>
+#include <memory>
 
 #include <chrono>
 #include <cmath>
@@ -72,9 +77,62 @@ std::string own_instance(DomainParticipant* p) {
   return out;
 }
 
+/// FOREIGN_SECURITY's files into the builtin plugins' properties; false (said on stderr)
+/// when they are not six.
+bool add_security(DomainParticipantQos& pqos) {
+  const char* files = std::getenv("FOREIGN_SECURITY");
+  if (!files) return true;
+  std::vector<std::string> f;
+  std::string rest = files;
+  for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest.erase(0, at + 1)) f.push_back(rest.substr(0, at));
+  f.push_back(rest);
+  if (f.size() != 6) {
+    std::fprintf(stderr, "foreign_writer: FOREIGN_SECURITY needs 6 files\n");
+    return false;
+  }
+  const char* which = std::getenv("FOREIGN_SECURITY_PLUGINS");
+  const std::string plugins = which ? which : "auth,access,crypto";
+  auto& props = pqos.properties().properties();
+  if (plugins.find("auth") != std::string::npos) {
+    props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f[0]);
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f[1]);
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f[2]);
+  }
+  if (plugins.find("access") != std::string::npos) {
+    props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f[3]);
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f[4]);
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f[5]);
+  }
+  if (plugins.find("crypto") != std::string::npos) props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  return true;
+}
+
 }  // namespace
 
+/// "freeze": a participant that stops itself (SIGSTOP) as soon as it has announced itself,
+/// before any handshake can finish: to its secure peers, a handshake that never ends.
+int freeze(int domain) {
+  DomainParticipantQos pqos = PARTICIPANT_QOS_DEFAULT;
+  // UDP only, as updraft's processes: a stopped (then killed) process leaves no /dev/shm file.
+  pqos.transport().use_builtin_transports = false;
+  pqos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  if (!add_security(pqos)) return 2;
+  DomainParticipant* p = DomainParticipantFactory::get_instance()->create_participant(domain, pqos);
+  if (!p) {
+    std::fprintf(stderr, "foreign_writer: no participant\n");
+    return 1;
+  }
+  std::fprintf(stderr, "foreign_writer: participant %s announced; freezing\n", own_instance(p).c_str());
+  std::fflush(stderr);
+  raise(SIGSTOP);
+  DomainParticipantFactory::get_instance()->delete_participant(p);
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "freeze") return freeze(std::atoi(argv[2]));
   if (argc != 10 || (std::string(argv[1]) != "garbage" && std::string(argv[1]) != "forge")) {
     std::fprintf(stderr, "usage: foreign_writer garbage|forge DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN\n");
     return 2;
@@ -89,32 +147,7 @@ int main(int argc, char** argv) {
   const auto forged_run = static_cast<std::uint32_t>(std::atoi(argv[8]));
   auto* factory = DomainParticipantFactory::get_instance();
   DomainParticipantQos pqos = PARTICIPANT_QOS_DEFAULT;
-  if (const char* files = std::getenv("FOREIGN_SECURITY")) {
-    std::vector<std::string> f;
-    std::string rest = files;
-    for (std::size_t at; (at = rest.find(',')) != std::string::npos; rest.erase(0, at + 1)) f.push_back(rest.substr(0, at));
-    f.push_back(rest);
-    if (f.size() != 6) {
-      std::fprintf(stderr, "foreign_writer: FOREIGN_SECURITY needs 6 files\n");
-      return 2;
-    }
-    const char* which = std::getenv("FOREIGN_SECURITY_PLUGINS");
-    const std::string plugins = which ? which : "auth,access,crypto";
-    auto& props = pqos.properties().properties();
-    if (plugins.find("auth") != std::string::npos) {
-      props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
-      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f[0]);
-      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f[1]);
-      props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f[2]);
-    }
-    if (plugins.find("access") != std::string::npos) {
-      props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
-      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f[3]);
-      props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f[4]);
-      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f[5]);
-    }
-    if (plugins.find("crypto") != std::string::npos) props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
-  }
+  if (!add_security(pqos)) return 2;
   DomainParticipant* p = factory->create_participant(domain, pqos);
   if (!p) {
     std::fprintf(stderr, "foreign_writer: no participant\n");
