@@ -36,11 +36,11 @@ target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
-  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp)
+  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
-target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_proto updraft_util spdlog::spdlog
-                      nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
+                      spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -61,12 +61,12 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 
 # Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
 # reports themselves (study, comparison, flight).
-add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp)
-target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
+add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp)
+target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_flightlog updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
-add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
+add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/igc_writer.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
 target_link_libraries(updraft_flightlog PUBLIC updraft_detection)
 
 if(UPDRAFT_FUZZ)

@@ -23,6 +23,7 @@
 #include "launch.h"
 #include "compare.h"
 #include "study.h"
+#include "simulate.h"
 #include "flight.h"
 #include "live.h"
 #include "web.h"
@@ -203,7 +204,9 @@ int main(int argc, char** argv) {
   auto* flight = app.add_subcommand("flight", "run every detector on a real flight log (IGC) and score them against the pilot's climbs");
   updraft::cli::FlightOptions flight_options;
   bool flight_no_plots = false;
-  flight->add_option("igc", flight_options.igc, "IGC flight log")->required()->check(CLI::ExistingFile);
+  flight->add_option("igc", flight_options.igc, "IGC flight log, or a folder of them (with their truth files, if simulated)")
+      ->required()
+      ->check(CLI::ExistingPath);
   flight->add_option("--model", flight_options.model, "neuron checkpoint (default: train one on the quick preset first)")
       ->check(CLI::ExistingFile);
   flight->add_option("--polar", flight_options.polar, "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points")
@@ -233,6 +236,24 @@ int main(int argc, char** argv) {
   compare->add_option("--out", compare_options.out_dir, "output folder (default out/<experiment name>-compare)");
   compare->add_flag("--no-plots", compare_no_plots, "skip the plot");
 
+  auto* simulate = app.add_subcommand("simulate", "simulated flights through a scenario's thermals, as IGC logs with their truth");
+  updraft::cli::SimulateOptions simulate_options;
+  simulate_options.scenario = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-xc.textproto";
+  simulate->add_option("scenario", simulate_options.scenario, "experiment file (its live { } block)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  simulate->add_option("--igc", simulate_options.igc_dir, "write the logs (and their truth) into this folder")->required();
+  simulate->add_option("--gliders", simulate_options.gliders, "flights")->capture_default_str()->check(CLI::Range(1u, 10000u));
+  simulate->add_option("--types", simulate_options.types,
+                       "glider types, in turn (discus-2b, ask-21, ka-8, ls-8-18m, uav; default the sailplanes)")
+      ->delimiter(',');
+  simulate->add_option("--intervals", simulate_options.intervals_s, "seconds between fixes (each a log of its own)")
+      ->delimiter(',')
+      ->capture_default_str();
+  simulate->add_option("--tas", simulate_options.tas, "the LX TAS/VAT extensions: with, without, both")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"with", "without", "both"}));
+
   auto* study = app.add_subcommand("study", "sweep every variant of a study and compare their zones of uncertainty");
   updraft::cli::StudyOptions study_options;
   study_options.study = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/studies/paper-zone.textproto";
@@ -261,6 +282,7 @@ int main(int argc, char** argv) {
       return updraft::cli::run_flight(flight_options);
     }
     if (*replay) return updraft::cli::run_replay(replay_options);
+    if (*simulate) return updraft::cli::run_simulate(simulate_options);
     if (*study) {
       study_options.plots = !study_no_plots;
       return updraft::cli::run_study(study_options);

@@ -294,3 +294,38 @@ TEST(UpdraftCli, AStudyThroughTheFarmGivesTheInProcessBytes) {
   EXPECT_EQ(read_file(tmp.path() + "/a/vy-only/results.pb"), read_file(tmp.path() + "/b/vy-only/results.pb"));
   EXPECT_FALSE(fs::exists(tmp.path() + "/b/results.pb"));
 }
+
+TEST(UpdraftCli, SimulatedLogsAreScoredAgainstTheirTruthAtEveryIntervalWithAndWithoutTas) {
+  // GIVEN two simulated flights written as IGC logs at 2 and 8 s, with and without TAS
+  TempDir tmp;
+  std::string err;
+  const std::string logs = tmp.path() + "/logs";
+  ASSERT_EQ(run_command({kUpdraft, "simulate", kPresets + "/scenario-xc.textproto", "--igc", logs, "--gliders", "2",
+                         "--intervals", "2,8"},
+                        nullptr, &err),
+            0)
+      << err;
+  ASSERT_TRUE(std::filesystem::is_regular_file(logs + "/scenario-xc-g1-discus-2b-2s.igc"));
+  ASSERT_TRUE(std::filesystem::is_regular_file(logs + "/scenario-xc-g1-discus-2b-2s.truth.json"));
+  ASSERT_TRUE(std::filesystem::is_regular_file(logs + "/scenario-xc-g2-ask-21-8s-notas.igc"));
+  // WHEN every detector runs on the folder
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", tmp.path() + "/q",
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const std::string out = tmp.path() + "/flights";
+  ASSERT_EQ(run_command({kUpdraft, "flight", logs, "--out", out, "--model", tmp.path() + "/q/model.pb"}, nullptr, &err), 0)
+      << err;
+  // THEN each log is scored against its truth, the climbs found are those the glider
+  // circled in, and the summary has every method at every interval, with and without TAS
+  const auto score = nlohmann::json::parse(read_file(out + "/scenario-xc-g1-discus-2b-2s/score.json"));
+  EXPECT_GT(score["truth"]["climbs_circled"].get<int>(), 0);
+  EXPECT_EQ(score["truth"]["climbs_found"], score["truth"]["climbs_circled"]);
+  EXPECT_GT(score["methods"]["netto"]["truth"]["encounters"].get<int>(), 0);
+  EXPECT_THAT(read_file(out + "/scenario-xc-g1-discus-2b-2s/report.md"), HasSubstr("## Against the truth"));
+  const std::string md = read_file(out + "/flights.md");
+  for (const char* row : {"| netto | 2 s | yes | 2 |", "| netto | 2 s | no | 2 |", "| ekf | 8 s | yes | 2 |",
+                          "| locator | 8 s | no | 2 |"})
+    EXPECT_THAT(md, HasSubstr(row)) << md;
+}

@@ -1,0 +1,104 @@
+#pragma once
+/// Simulated flights with truth: gliders of several types through an experiment's thermal
+/// field (its live block: Allen, Gaussian or Gedeon thermals drifting with the wind, Dryden
+/// gusts), flown by a pilot who feels the air and circles in lift as a good glider pilot
+/// does, centring by the seat of the pants, and leaving when the climb fades or at cloud
+/// base. Every step keeps the truth (the thermal's w at the glider, the gust). The flights
+/// are then recorded as a logger or an autopilot would (flightlog/igc_writer.h, and
+/// autopilot_observations below), so that a detector is scored on a simulated log exactly as
+/// on a real one, and against the truth too. Pure: seeded, no clock, no I/O.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "detection/observation.h"
+#include "detection/sink_polar.h"
+#include "experiment/config.h"
+#include "physics/thermals.h"
+
+namespace updraft::experiment {
+
+/// A glider type: its still-air sink polar and the speeds and bank its pilot flies.
+struct GliderType {
+  std::string name;  ///< "discus-2b", ...: letters, digits, '-'
+  detection::SinkPolar polar;
+  double cruise_m_s = 0.0;
+  double circling_m_s = 0.0;
+  double circling_bank_rad = 0.0;
+};
+
+/// Sailplanes from XCSoar's polar store (three points each, at the listed dry mass): a
+/// standard-class Discus 2b, the ASK 21 trainer, the club-class Ka 8 and the 18 m LS-8;
+/// flown at the speeds their pilots use (cruise near the speed of best glide in still air,
+/// circling a little above minimum sink at 40 deg of bank).
+std::vector<GliderType> sailplanes();
+/// The experiment's own aircraft (the paper's airframe) as a glider type: its polar fitted
+/// to the aircraft's steady glides, cruising at 1.3 and circling at 1.1 times its minimum-sink
+/// speed, at 40 deg of bank.
+GliderType aircraft_type(const ExperimentSpec& spec);
+/// By name among sailplanes() and "uav" (aircraft_type); InputError naming the choices.
+GliderType glider_type(const std::string& name, const ExperimentSpec& spec);
+
+/// How the simulated pilot flies. It feels the air (the true vertical air speed with the
+/// gusts, low-passed), never sees the thermals' centres.
+struct TruthPilot {
+  double feel_tau_s = 3.0;         ///< the low pass on what it feels
+  double enter_m_s = 1.2;          ///< it starts circling once it feels this much lift
+  double exit_climb_m_s = 0.3;     ///< it leaves once two full turns in a row climbed less, on average
+  unsigned trial_turns = 2;        ///< it gives a thermal this many turns to centre before judging it
+  double centring_gain = 6.0;      ///< shifts its circle toward stronger lift (m per (m/s) per s)
+  double ceiling_m = 1600.0;       ///< and at this height (cloud base)
+  double floor_m = 100.0;          ///< the flight ends below this (it lands)
+  double leg_m = 6000.0;           ///< course legs between turns onto a new heading
+  double rearm_s = 30.0;           ///< after leaving a thermal it does not circle again for this long
+};
+
+/// The pilot for a scenario: cloud base at 80 % of the convective layer (Allen's updrafts end
+/// at its top), landing below 150 m.
+TruthPilot scenario_pilot(const ExperimentSpec& spec);
+
+/// One step of a simulated flight (the truth of it).
+struct FlightStep {
+  double t_s = 0.0;
+  double x_m = 0.0, y_m = 0.0, z_m = 0.0;  ///< east, north, height
+  double heading_rad = 0.0;                ///< through the air, clockwise from north
+  double bank_rad = 0.0;
+  double airspeed_m_s = 0.0;
+  double ground_east_m_s = 0.0, ground_north_m_s = 0.0;
+  double w_thermal_m_s = 0.0;              ///< the field's vertical air speed here (no gust)
+  double gust_m_s = 0.0;                   ///< the Dryden gust
+  double climb_m_s = 0.0;                  ///< dz/dt = w + gust - sink (steady: total energy)
+  bool circling = false;
+};
+
+struct SimulatedFlight {
+  explicit SimulatedFlight(GliderType t) : type(std::move(t)) {}
+  std::string id;        ///< "<experiment>-g<k>-<type>"
+  std::string competition_id = "SIM";  ///< what a logger records as the glider's (HFCID)
+  GliderType type;
+  double step_s = 0.0;
+  double wind_east_m_s = 0.0, wind_north_m_s = 0.0;
+  std::vector<FlightStep> steps;
+};
+
+/// The live block's field flown by one glider of `type` from (x, y) at the live block's start
+/// altitude, for its duration at its step (ending early if it lands), seeded by `seed`.
+SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::ThermalField& field, const GliderType& type,
+                                const TruthPilot& pilot, double x_m, double y_m, std::uint64_t seed);
+
+/// Time-ordered circling episodes of a simulated flight (first and last step indices).
+struct Episode {
+  std::size_t first = 0, last = 0;
+  double gain_m(const SimulatedFlight& f) const;
+  double duration_s(const SimulatedFlight& f) const;
+};
+std::vector<Episode> circling_episodes(const SimulatedFlight& f);
+
+/// What an autopilot measures along the flight, every `interval_s`: position, height, true
+/// airspeed and a total-energy variometer with the experiment's sensor noise (airspeed and
+/// vertical speed), the wind known; other inputs not measured (NaN).
+std::vector<detection::Observation> autopilot_observations(const ExperimentSpec& spec, const SimulatedFlight& f,
+                                                           double interval_s, std::uint64_t seed);
+
+}  // namespace updraft::experiment
