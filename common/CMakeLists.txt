@@ -10,7 +10,7 @@ target_include_directories(updraft_physics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_physics PUBLIC fmt::fmt)
 
 add_library(updraft_learning STATIC
-  learning/features.cpp learning/neuron.cpp learning/mlp.cpp learning/metrics.cpp learning/classifier.cpp learning/lockstep.cpp
+  learning/features.cpp learning/neuron.cpp learning/mlp.cpp learning/conv.cpp learning/detector_model.cpp learning/metrics.cpp learning/classifier.cpp learning/lockstep.cpp
   learning/kernel/kernel_portable.cpp learning/kernel/kernel_scalar_fma.cpp learning/kernel/kernel_avx2.cpp
   learning/kernel/kernel_avx512.cpp)
 target_link_libraries(updraft_learning PUBLIC updraft_physics updraft_proto Eigen3::Eigen)
@@ -30,13 +30,13 @@ if(UPDRAFT_SANITIZE)
 endif()
 
 # Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
-add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/detectors.cpp)
+add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/learned_inputs.cpp detection/detectors.cpp)
 target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
-  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp)
+  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
@@ -61,7 +61,7 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 
 # Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
 # reports themselves (study, comparison, flight).
-add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp)
+add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp report/compare_report.cpp)
 target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_flightlog updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -32,18 +32,18 @@ updraft_test(physics_test
   LIBS updraft_physics)
 updraft_test(learning_test
   SOURCES common/learning/neuron_test.cpp common/learning/metrics_test.cpp common/learning/classifier_test.cpp
-          common/learning/lockstep_test.cpp common/learning/mlp_test.cpp
+          common/learning/lockstep_test.cpp common/learning/mlp_test.cpp common/learning/conv_test.cpp
   LIBS updraft_learning)
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
           common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
-          common/experiment/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp common/experiment/options_test.cpp common/experiment/simulate_test.cpp
+          common/experiment/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp common/experiment/options_test.cpp common/experiment/simulate_test.cpp common/experiment/bootstrap_test.cpp
   LIBS updraft_experiment)
 updraft_test(report_test
   SOURCES common/report/study_report_test.cpp
   LIBS updraft_report)
 updraft_test(detection_test
-  SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp
+  SOURCES common/detection/sink_polar_test.cpp common/detection/detectors_test.cpp common/detection/learned_inputs_test.cpp
   LIBS updraft_detection)
 updraft_test(flightlog_test
   SOURCES common/flightlog/igc_test.cpp

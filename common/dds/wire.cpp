@@ -171,15 +171,15 @@ Refusal check(const sweep::RunResults& s, const experiment::SweepPlan& plan, con
   std::size_t v = 0;
   if (auto r = check_runs(s.runs(), plan, v)) return r;
   const auto& spec = plan.variant(v);
-  if (s.grid_points() != spec.w_eval_m_s.size()) {
-    return fmt::format("grid_points {}, the control grid has {}", s.grid_points(), spec.w_eval_m_s.size());
+  if (s.grid_points() != experiment::outputs_per_run(spec)) {
+    return fmt::format("grid_points {}, the experiment's runs give {}", s.grid_points(), experiment::outputs_per_run(spec));
   }
   if (s.outputs().size() != s.runs().size() * s.grid_points()) {
     return fmt::format("{} outputs, {} runs x {} grid points need {}", s.outputs().size(), s.runs().size(),
                        s.grid_points(), s.runs().size() * s.grid_points());
   }
-  // tanh outputs lie in [-1, 1].
-  return check_values(s.outputs(), 1.0, "outputs");
+  // tanh outputs lie in [-1, 1]; a detector-training run's figures are finite.
+  return check_values(s.outputs(), experiment::output_bound(spec), "outputs");
 }
 
 Refusal check(const msg::LiveFlightState& s) {

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <set>
 
+#include "detection/learned_inputs.h"
 #include "util/error.h"
 #include "util/units.h"
 
@@ -275,6 +276,81 @@ class LocatorDetector final : public Detector {
   std::deque<Point> points_;
 };
 
+/// A detector learned from simulated flights with truth (experiment/learned.h): its model
+/// on the recent past (detection/learned_inputs.h) calls the air, with hysteresis; while the
+/// aircraft circles, the locator's centroid says where the thermal is (the learned model
+/// says whether, the locator where).
+class LearnedDetector final : public Detector {
+ public:
+  LearnedDetector(std::shared_ptr<const learning::Model> model, const SinkPolar& polar, LocatorOptions locator,
+                  EkfOptions ekf, Centring centring)
+      : model_ptr_(std::move(model)),
+        model_(*model_ptr_->detector),
+        kinematics_(polar),
+        locator_(polar, locator),
+        ekf_(polar, ekf),
+        ekf_min_radius_m_(ekf.min_radius_m),
+        centring_(centring),
+        summary_(static_cast<Eigen::Index>(kSummaryInputs)),
+        series_(static_cast<Eigen::Index>(kSeriesChannels * model_.series_length())) {
+    if (model_.summary_inputs() != kSummaryInputs)
+      throw InputError(fmt::format("learned model {}: {} summary inputs, this build computes {}", model_ptr_->model_id,
+                                   model_.summary_inputs(), kSummaryInputs));
+    if (model_.series_span_s > InputHistory::kHistory_s)
+      throw InputError(fmt::format("learned model {}: a series of {} s, more than the {} s of past kept",
+                                   model_ptr_->model_id, model_.series_span_s, InputHistory::kHistory_s));
+  }
+
+  std::optional<Call> observe(const Observation& o) override {
+    const auto located = locator_.observe(o);
+    const auto filtered = centring_ == Centring::kEkf ? ekf_.observe(o) : std::nullopt;
+    const auto m = kinematics_.update(o);
+    if (!m) {
+      history_.clear();
+      rising_ = false;
+      return std::nullopt;
+    }
+    history_.add(*m, o.m.airspeed_m_s, o.z_m);
+    if (history_.span_s() < kMinHistory_s) return std::nullopt;
+    history_.summary(summary_);
+    if (model_.kind == learning::DetectorKind::kConv) history_.series(series_, model_.series_span_s, model_.series_step_s);
+    Call c;
+    c.output = model_.output(summary_, series_);
+    c.netto_m_s = summary_(static_cast<Eigen::Index>(SummaryInput::kNetto2s));
+    rising_ = rising_ ? c.output >= model_.rising_off : c.output > model_.rising_on;
+    c.verdict = rising_ ? learning::Verdict::kRising
+                        : c.output < model_.sinking_below ? learning::Verdict::kSinking : learning::Verdict::kUncertain;
+    // The EKF's centre, unless its radius sits at the least it may have: a thermal narrower
+    // than its Gaussian can be (AP_Soaring keeps R >= 40 m), whose centre it then misplaces.
+    const bool ekf_fits = filtered && filtered->thermal && filtered->thermal->radius_m > ekf_min_radius_m_ + 1.0;
+    if (ekf_fits) {
+      c.thermal = filtered->thermal;
+    } else if (located && located->thermal) {
+      c.thermal = located->thermal;
+    }
+    return c;
+  }
+
+  std::string id() const override {
+    return fmt::format("learned({} {}, rising above {:.2f} until below {:.2f}, centring {})",
+                       learning::detector_kind_name(model_.kind), model_ptr_->model_id, model_.rising_on, model_.rising_off,
+                       centring_ == Centring::kEkf ? "ekf, else locator" : "locator");
+  }
+
+ private:
+  static constexpr double kMinHistory_s = 4.0;  ///< before its first call
+  std::shared_ptr<const learning::Model> model_ptr_;
+  const learning::DetectorModel& model_;
+  Kinematics kinematics_;
+  LocatorDetector locator_;
+  EkfDetector ekf_;
+  double ekf_min_radius_m_;
+  Centring centring_;
+  InputHistory history_;
+  Eigen::VectorXd summary_, series_;
+  bool rising_ = false;
+};
+
 }  // namespace
 
 double ThermalEkf::expected(double x_m, double y_m) const {
@@ -308,9 +384,9 @@ double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s, doubl
 }
 
 Method method_from_name(const std::string& name) {
-  for (Method m : {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator, Method::kMlp})
+  for (Method m : {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator, Method::kMlp, Method::kLearned})
     if (method_name(m) == name) return m;
-  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator, mlp", name));
+  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator, mlp, learned", name));
 }
 
 std::string method_name(Method m) {
@@ -320,6 +396,7 @@ std::string method_name(Method m) {
     case Method::kEkf: return "ekf";
     case Method::kLocator: return "locator";
     case Method::kMlp: return "mlp";
+    case Method::kLearned: return "learned";
   }
   return "?";
 }
@@ -332,6 +409,8 @@ std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const Si
   switch (options.method) {
     case Method::kNeuron:
       if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");
+      if (options.model->detector)
+        throw InputError(fmt::format("model {} is a learned detector: run it with --method learned", options.model->model_id));
       return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
                                               options.certainty_tolerance);
     case Method::kMlp:
@@ -339,6 +418,12 @@ std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const Si
         throw InputError("the mlp detector needs a checkpoint with a hidden layer (a sweep with network { hidden_units: N })");
       return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
                                               options.certainty_tolerance);
+    case Method::kLearned:
+      if (!options.model || !options.model->detector)
+        throw InputError("the learned detector needs a learned detector's checkpoint (--model, format version 3: made by a "
+                         "detector-training sweep, see deploy/experiments/learned.textproto)");
+      return std::make_unique<LearnedDetector>(std::make_shared<const learning::Model>(*options.model), *polar_or_null,
+                                               options.locator, options.ekf, options.learned_centring);
     case Method::kNetto: return std::make_unique<NettoDetector>(*polar_or_null, options.netto);
     case Method::kEkf: return std::make_unique<EkfDetector>(*polar_or_null, options.ekf);
     case Method::kLocator: return std::make_unique<LocatorDetector>(*polar_or_null, options.locator);

@@ -59,9 +59,10 @@ class Detector {
   virtual std::size_t missing_count() const { return 0; }
 };
 
-enum class Method { kNeuron, kNetto, kEkf, kLocator, kMlp };
-/// "neuron", "netto", "ekf", "locator", "mlp"; throws InputError naming the allowed ones.
-/// "neuron" runs whatever network its checkpoint holds; "mlp" insists on a hidden layer.
+enum class Method { kNeuron, kNetto, kEkf, kLocator, kMlp, kLearned };
+/// "neuron", "netto", "ekf", "locator", "mlp", "learned"; throws InputError naming the allowed
+/// ones. "neuron" runs whatever network its checkpoint holds; "mlp" insists on a hidden
+/// layer; "learned" on a learned detector's checkpoint (format version 3).
 Method method_from_name(const std::string& name);
 std::string method_name(Method m);
 /// The four that need no special checkpoint: neuron, netto, ekf, locator.
@@ -107,9 +108,13 @@ struct LocatorOptions {
   std::size_t min_points = 5;
 };
 
+/// Where the learned detector says the thermal is (it learns whether; this says where).
+enum class Centring { kLocator, kEkf };
+
 struct DetectorOptions {
   Method method = Method::kNetto;
-  std::optional<learning::Model> model;  ///< neuron: required
+  Centring learned_centring = Centring::kLocator;  ///< learned: the locator's estimate, or the EKF's
+  std::optional<learning::Model> model;  ///< neuron, mlp, learned: required
   double certainty_tolerance = 0.1;      ///< neuron: certain within this of +-1
   NettoOptions netto;
   EkfOptions ekf;

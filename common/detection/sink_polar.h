@@ -31,6 +31,9 @@ class SinkPolar {
   double sink_m_s(double airspeed_m_s, double bank_rad, double density_ratio) const;
 
   double min_sink_m_s() const;
+  /// The same polar with every sink scaled by `factor` > 0 (a detector's polar that is off
+  /// the aircraft's own, say).
+  SinkPolar scaled(double factor) const { return SinkPolar(a_ * factor, b_ * factor, c_ * factor); }
   double min_sink_airspeed_m_s() const { return -b_ / (2.0 * a_); }
   std::array<double, 3> coefficients() const { return {a_, b_, c_}; }
 

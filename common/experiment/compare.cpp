@@ -3,7 +3,11 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <atomic>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 #include "experiment/live.h"
 #include "physics/flight.h"
@@ -47,10 +51,14 @@ struct Flyer {
 
 }  // namespace
 
-Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
+namespace {
+
+/// One glider of one method, flown and scored; `trace` filled for the first glider.
+GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& field,
+                       const std::vector<physics::RouteLeg>& legs, const detection::SinkPolar& polar,
+                       const CompareOptions& options, detection::Method method, unsigned g, bool closed_loop,
+                       FlightTrace* trace, std::string* id) {
   const auto& live = spec.proto.live();
-  const auto field = make_thermal_field(spec);
-  const auto legs = make_route(spec);
   const double dt = live.step_s();
   const auto steps = static_cast<std::size_t>(std::llround(live.duration_s() / dt));
   const physics::SensorModel sensors(spec.aircraft, spec.noise);
@@ -58,180 +66,263 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
   const double bank = deg_to_rad(live.circling_bank_deg());
   const Course course(live);
   const double heading0 = course.legs.front().first;
+  detection::DetectorOptions o = options.detector;
+  o.method = method;
+  if (method == detection::Method::kLearned) o.model = options.learned_model;
+  const std::uint64_t seed = derive_seed(live.seed(), g);  // the same for every method
+  Flyer f{detection::make_detector(o, polar),
+          physics::DrydenVertical(live.turbulence_sigma_m_s(), live.turbulence_length_m(), still.airspeed_m_s, dt,
+                                  derive_seed(seed, name_key("gusts"))),
+          Rng(derive_seed(seed, name_key("sensors")))};
+  if (id) *id = f.detector->id();
+  const double y0 = -live.glider_spacing_m() * g;  // open loop: start positions like updraft live's fleet
+  physics::RouteFlight route(spec.aircraft, options.alpha_rad, legs, {0.0, 0.0, y0, live.start_altitude_m(), heading0, 0.0});
+  Pilot p{0.0, y0, live.start_altitude_m(), heading0};
+  std::vector<TruthSample> truth;
+  std::vector<DetectionSample> calls;
+  GliderScore gs;
+  double t = 0.0;
+  for (std::size_t k = 0; k < steps; ++k, t += dt) {
+    if (!closed_loop && route.finished()) break;
+    if (closed_loop && p.z_m <= 0.0) break;  // landed
+    const double x = closed_loop ? p.x_m : route.pose().x_m;
+    const double y = closed_loop ? p.y_m : route.pose().y_m;
+    const double z = closed_loop ? p.z_m : route.pose().z_m;
+    const double w_thermal = field.vertical_m_s(x, y, z, t);
+    const double gust = f.gusts.next();
+    physics::GlideState s;
+    if (closed_loop) {
+      const double tail_m_s = live.wind_east_m_s() * std::sin(p.heading_rad) + live.wind_north_m_s() * std::cos(p.heading_rad);
+      s = p.circling ? physics::steady_turn(spec.aircraft, options.alpha_rad, bank, {w_thermal + gust, tail_m_s}, z)
+                     : physics::steady_glide(spec.aircraft, options.alpha_rad, {w_thermal + gust, tail_m_s}, z);
+    } else {
+      s = route.step(dt, {w_thermal + gust, live.wind_east_m_s(), live.wind_north_m_s()});
+    }
+    detection::Observation obs;
+    obs.t_s = t;
+    obs.x_m = x;
+    obs.y_m = y;
+    obs.z_m = z;
+    obs.m = sensors.measure(s, f.sensor_rng);
+    obs.te_compensated = true;  // quasi-steady: the airspeed does not change
+    obs.wind_east_m_s = live.wind_east_m_s();  // known here, as an autopilot estimates it
+    obs.wind_north_m_s = live.wind_north_m_s();
+    const auto call = f.detector->observe(obs);
+    truth.push_back({t, w_thermal});
+    if (call) calls.push_back({t, call->verdict});
+    const bool says_rising = call && call->verdict == learning::Verdict::kRising;
+    if (w_thermal <= 0.0) {
+      gs.sink_s += dt;
+      if (says_rising) gs.rising_in_sink_s += dt;
+    }
+    // The thermal the glider is in (within two radii of its centre), if any.
+    const physics::ThermalField::View* in = nullptr;
+    double near = std::numeric_limits<double>::infinity();
+    const auto views = field.views(z, t);
+    for (const auto& v : views) {
+      const double d = std::hypot(x - v.x_m, y - v.y_m);
+      if (d < 2.0 * v.radius_m && d < near) {
+        near = d;
+        in = &v;
+      }
+    }
+    if (call && call->thermal) {
+      ++gs.estimates;
+      // Judged only near a thermal: there is a true centre to compare with.
+      if (in) {
+        const Eigen::Vector2d err(call->thermal->x_m - in->x_m, call->thermal->y_m - in->y_m);
+        gs.centre_errors_m.push_back(err.norm());
+        ++gs.estimates_near;
+        if (call->thermal->covariance) {
+          const Eigen::Matrix2d pos = call->thermal->covariance->block<2, 2>(2, 2);
+          gs.nees.push_back(err.dot(pos.ldlt().solve(err)));
+        }
+      }
+    }
+    if (trace) {
+      trace->t_s.push_back(t);
+      trace->x_m.push_back(x);
+      trace->y_m.push_back(y);
+      trace->z_m.push_back(z);
+      trace->true_w_m_s.push_back(w_thermal);
+      trace->gust_m_s.push_back(gust);
+      trace->verdict.push_back(call ? static_cast<int>(call->verdict) : -1);
+      trace->circling.push_back(p.circling);
+    }
+    if (!closed_loop) continue;
+    if (p.circling && in) {
+      // The ideal: a circle of this bank and speed centred on the thermal, at this sink.
+      const double r_m = s.horizontal_airspeed_m_s * s.horizontal_airspeed_m_s / (kGravity_m_s2 * std::tan(bank));
+      const double sink_m_s = (w_thermal + gust) - s.vertical_speed_m_s;
+      const double w_ideal = field.vertical_m_s(in->x_m + r_m, in->y_m, z, t);
+      gs.ideal_climb_m += (w_ideal - sink_m_s) * dt;
+      gs.climb_in_thermal_m += (w_thermal - sink_m_s) * dt;  // the gusts are neither's doing
+      gs.circling_in_thermal_s += dt;
+    }
+    // The pilot: advice from the method where it gives it, else enter on "rising" and
+    // leave after exit_after_s without it (once min_circling_s has passed).
+    p.since_rising_s = says_rising ? 0.0 : p.since_rising_s + dt;
+    bool want = p.circling;
+    if (call && call->thermalling) {
+      want = *call->thermalling;
+    } else if (!p.circling && says_rising) {
+      want = true;
+    } else if (p.circling && p.circling_s >= live.min_circling_s() && p.since_rising_s >= live.exit_after_s()) {
+      want = false;
+    }
+    const double r_m = s.horizontal_airspeed_m_s * s.horizontal_airspeed_m_s / (kGravity_m_s2 * std::tan(bank));
+    if (want && !p.circling) {  // roll in: the centre is r to the right
+      p.cx_m = p.x_m + r_m * std::cos(p.heading_rad);
+      p.cy_m = p.y_m - r_m * std::sin(p.heading_rad);
+      p.circling_s = 0.0;
+    }
+    if (!want && p.circling) p.heading_rad = course.legs[p.leg].first;  // roll out onto the course
+    p.circling = want;
+    if (p.circling) {
+      gs.circling_s += dt;
+      p.circling_s += dt;
+      if (call && call->thermal) {  // steer the circle onto the estimate, at most at half the airspeed
+        const double dx = call->thermal->x_m - p.cx_m, dy = call->thermal->y_m - p.cy_m;
+        const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
+        if (d > 0) {
+          p.cx_m += dx / d * step;
+          p.cy_m += dy / d * step;
+        }
+      }
+      p.cx_m += live.wind_east_m_s() * dt;
+      p.cy_m += live.wind_north_m_s() * dt;
+      const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
+      p.x_m = p.cx_m + r_m * std::sin(ang);
+      p.y_m = p.cy_m + r_m * std::cos(ang);
+      p.heading_rad = ang + M_PI / 2;
+    } else {
+      p.heading_rad = course.legs[p.leg].first;
+      p.x_m += (s.horizontal_airspeed_m_s * std::sin(p.heading_rad) + live.wind_east_m_s()) * dt;
+      p.y_m += (s.horizontal_airspeed_m_s * std::cos(p.heading_rad) + live.wind_north_m_s()) * dt;
+      p.leg_done_m += s.horizontal_airspeed_m_s * dt;
+      if (p.leg_done_m >= course.legs[p.leg].second) {
+        p.leg = (p.leg + 1) % course.legs.size();
+        p.leg_done_m = 0.0;
+      }
+    }
+    p.z_m += s.vertical_speed_m_s * dt;
+  }
+  ScoringOptions so;
+  so.core_threshold_m_s = live.core_threshold_m_s();
+  const auto score = score_flight(truth, calls, so);
+  gs.hours = truth.empty() ? 0.0 : (truth.back().t_s - truth.front().t_s) / 3600.0;
+  gs.encounters = score.encounters.size();
+  gs.missed = score.missed;
+  gs.false_alarms = score.false_alarms;
+  for (const auto& e : score.encounters)
+    if (e.detected) {
+      ++gs.detected;
+      gs.delay_sum_s += e.delay_s;
+      gs.max_delay_s = std::max(gs.max_delay_s, e.delay_s);
+    }
+  if (closed_loop) gs.gain_m = p.z_m - live.start_altitude_m();
+  return gs;
+}
 
+MethodComparison aggregate(std::string method, std::string id, std::vector<GliderScore> gliders, bool closed_loop,
+                           std::uint64_t seed) {
+  MethodComparison mc;
+  mc.method = std::move(method);
+  mc.id = std::move(id);
+  std::vector<double> hours, alarms, delays, detected, missed, encounters, sink, rising_sink, gain, climb, ideal;
+  std::vector<double> centre_errors, nees;
+  std::vector<double> nees_sum, nees_count;
+  double circling_s = 0.0;
+  for (const auto& g : gliders) {
+    ++mc.flights;
+    mc.hours += g.hours;
+    mc.encounters += g.encounters;
+    mc.missed += g.missed;
+    mc.estimates += g.estimates;
+    mc.estimates_near += g.estimates_near;
+    mc.max_delay_s = std::max(mc.max_delay_s, g.max_delay_s);
+    circling_s += g.circling_s;
+    hours.push_back(g.hours);
+    alarms.push_back(static_cast<double>(g.false_alarms));
+    delays.push_back(g.delay_sum_s);
+    detected.push_back(static_cast<double>(g.detected));
+    missed.push_back(static_cast<double>(g.missed));
+    encounters.push_back(static_cast<double>(g.encounters));
+    sink.push_back(g.sink_s);
+    rising_sink.push_back(g.rising_in_sink_s);
+    gain.push_back(g.gain_m);
+    climb.push_back(g.climb_in_thermal_m);
+    ideal.push_back(g.ideal_climb_m);
+    double ns = 0.0;
+    for (double v : g.nees) ns += v;
+    nees_sum.push_back(ns);
+    nees_count.push_back(static_cast<double>(g.nees.size()));
+    centre_errors.insert(centre_errors.end(), g.centre_errors_m.begin(), g.centre_errors_m.end());
+    nees.insert(nees.end(), g.nees.begin(), g.nees.end());
+  }
+  mc.false_alarms_per_hour_i = ratio_interval(alarms, hours, derive_seed(seed, 1));
+  mc.mean_delay_i = ratio_interval(delays, detected, derive_seed(seed, 2));
+  mc.missed_fraction_i = ratio_interval(missed, encounters, derive_seed(seed, 3));
+  mc.rising_in_sink_i = ratio_interval(rising_sink, sink, derive_seed(seed, 4));
+  mc.false_alarms_per_hour = mc.hours > 0 ? mc.false_alarms_per_hour_i.value : 0.0;
+  mc.mean_delay_s = std::isfinite(mc.mean_delay_i.value) ? mc.mean_delay_i.value : 0.0;
+  if (!centre_errors.empty()) {
+    std::sort(centre_errors.begin(), centre_errors.end());
+    mc.median_centre_error_m = learning::percentile_sorted(centre_errors, 50.0);
+  }
+  if (!nees.empty()) {
+    mc.nees_i = ratio_interval(nees_sum, nees_count, derive_seed(seed, 5));
+    mc.mean_nees = mc.nees_i.value;
+  }
+  if (closed_loop && mc.hours > 0) {
+    mc.altitude_gain_i = ratio_interval(gain, hours, derive_seed(seed, 6));
+    mc.altitude_gain_m_per_h = mc.altitude_gain_i.value;
+    mc.climb_fraction_i = ratio_interval(climb, ideal, derive_seed(seed, 7));
+    mc.circling_fraction = circling_s / (mc.hours * 3600.0);
+  }
+  mc.gliders = std::move(gliders);
+  return mc;
+}
+
+}  // namespace
+
+Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
+  const auto& live = spec.proto.live();
+  const auto field = make_thermal_field(spec);
+  const auto legs = make_route(spec);
+  const auto still = physics::steady_glide(spec.aircraft, options.alpha_rad, {}, live.start_altitude_m());
   Comparison out;
   out.closed_loop = options.closed_loop;
   out.straight_glide_gain_m_per_h = -still.sink_rate_m_s * 3600.0;
-  for (std::size_t mi = 0; mi < options.methods.size(); ++mi) {
-    const auto method = options.methods[mi];
-    MethodComparison mc;
-    mc.method = detection::method_name(method);
-    std::vector<double> delays, centre_errors, nees;
-    double circling_time_s = 0.0, gain_m = 0.0;
-    for (unsigned g = 0; g < options.gliders; ++g) {
-      detection::DetectorOptions o = options.detector;
-      o.method = method;
-      const std::uint64_t seed = derive_seed(live.seed(), g);  // the same for every method
-      Flyer f{detection::make_detector(o, polar),
-              physics::DrydenVertical(live.turbulence_sigma_m_s(), live.turbulence_length_m(), still.airspeed_m_s, dt,
-                                      derive_seed(seed, name_key("gusts"))),
-              Rng(derive_seed(seed, name_key("sensors")))};
-      mc.id = f.detector->id();
-      const double y0 = -live.glider_spacing_m() * g;  // open loop: start positions like updraft live's fleet
-      physics::RouteFlight route(spec.aircraft, options.alpha_rad, legs,
-                                 {0.0, 0.0, y0, live.start_altitude_m(), heading0, 0.0});
-      Pilot p{0.0, y0, live.start_altitude_m(), heading0};
-      std::vector<TruthSample> truth;
-      std::vector<DetectionSample> calls;
-      FlightTrace trace;
-      double t = 0.0;
-      for (std::size_t k = 0; k < steps; ++k, t += dt) {
-        if (!out.closed_loop && route.finished()) break;
-        if (out.closed_loop && p.z_m <= 0.0) break;  // landed
-        const double x = out.closed_loop ? p.x_m : route.pose().x_m;
-        const double y = out.closed_loop ? p.y_m : route.pose().y_m;
-        const double z = out.closed_loop ? p.z_m : route.pose().z_m;
-        const double w_thermal = field.vertical_m_s(x, y, z, t);
-        const double gust = f.gusts.next();
-        physics::GlideState s;
-        if (out.closed_loop) {
-          const double tail_m_s =
-              live.wind_east_m_s() * std::sin(p.heading_rad) + live.wind_north_m_s() * std::cos(p.heading_rad);
-          s = p.circling ? physics::steady_turn(spec.aircraft, options.alpha_rad, bank, {w_thermal + gust, tail_m_s}, z)
-                         : physics::steady_glide(spec.aircraft, options.alpha_rad, {w_thermal + gust, tail_m_s}, z);
-        } else {
-          s = route.step(dt, {w_thermal + gust, live.wind_east_m_s(), live.wind_north_m_s()});
+  const unsigned threads =
+      std::max(1u, std::min(options.threads ? options.threads : std::thread::hardware_concurrency(), options.gliders));
+  for (const auto method : options.methods) {
+    std::vector<GliderScore> gliders(options.gliders);
+    FlightTrace trace;
+    std::string id;
+    // Gliders are independent and each has its own seeds: any number of threads gives the
+    // same scores.
+    std::vector<std::thread> pool;
+    std::atomic<unsigned> next{0};
+    std::exception_ptr failure;
+    std::mutex failure_mutex;
+    for (unsigned w = 0; w < threads; ++w) {
+      pool.emplace_back([&] {
+        try {
+          for (unsigned g; (g = next.fetch_add(1)) < options.gliders;)
+            gliders[g] = fly_glider(spec, field, legs, polar, options, method, g, out.closed_loop,
+                                    g == 0 ? &trace : nullptr, g == 0 ? &id : nullptr);
+        } catch (...) {
+          std::lock_guard lock(failure_mutex);
+          failure = std::current_exception();
         }
-        detection::Observation obs;
-        obs.t_s = t;
-        obs.x_m = x;
-        obs.y_m = y;
-        obs.z_m = z;
-        obs.m = sensors.measure(s, f.sensor_rng);
-        obs.te_compensated = true;  // quasi-steady: the airspeed does not change
-        obs.wind_east_m_s = live.wind_east_m_s();  // known here, as an autopilot estimates it
-        obs.wind_north_m_s = live.wind_north_m_s();
-        const auto call = f.detector->observe(obs);
-        truth.push_back({t, w_thermal});
-        if (call) calls.push_back({t, call->verdict});
-        if (call && call->thermal) {
-          ++mc.estimates;
-          // Judged only near a thermal (the glider within two radii of its centre): there is
-          // a true centre to compare with. Estimates elsewhere chase noise or sink.
-          double near = std::numeric_limits<double>::infinity();
-          Eigen::Vector2d err(0, 0);
-          for (const auto& v : field.views(z, t)) {
-            const double d = std::hypot(x - v.x_m, y - v.y_m);
-            if (d < 2.0 * v.radius_m && d < near) {
-              near = d;
-              err = {call->thermal->x_m - v.x_m, call->thermal->y_m - v.y_m};
-            }
-          }
-          const double best = std::isfinite(near) ? err.norm() : near;
-          if (std::isfinite(best)) {
-            centre_errors.push_back(best);
-            ++mc.estimates_near;
-          }
-          if (call->thermal->covariance && std::isfinite(best)) {
-            const Eigen::Matrix2d pos = call->thermal->covariance->block<2, 2>(2, 2);
-            nees.push_back(err.dot(pos.ldlt().solve(err)));
-          }
-        }
-        if (g == 0) {
-          trace.t_s.push_back(t);
-          trace.x_m.push_back(x);
-          trace.y_m.push_back(y);
-          trace.z_m.push_back(z);
-          trace.true_w_m_s.push_back(w_thermal);
-          trace.gust_m_s.push_back(gust);
-          trace.verdict.push_back(call ? static_cast<int>(call->verdict) : -1);
-          trace.circling.push_back(p.circling);
-        }
-        if (!out.closed_loop) continue;
-        // The pilot: advice from the method where it gives it, else enter on "rising" and
-        // leave after exit_after_s without it (once min_circling_s has passed).
-        const bool rising = call && call->verdict == learning::Verdict::kRising;
-        p.since_rising_s = rising ? 0.0 : p.since_rising_s + dt;
-        bool want = p.circling;
-        if (call && call->thermalling) {
-          want = *call->thermalling;
-        } else if (!p.circling && rising) {
-          want = true;
-        } else if (p.circling && p.circling_s >= live.min_circling_s() && p.since_rising_s >= live.exit_after_s()) {
-          want = false;
-        }
-        const double r_m = s.horizontal_airspeed_m_s * s.horizontal_airspeed_m_s / (kGravity_m_s2 * std::tan(bank));
-        if (want && !p.circling) {  // roll in: the centre is r to the right
-          p.cx_m = p.x_m + r_m * std::cos(p.heading_rad);
-          p.cy_m = p.y_m - r_m * std::sin(p.heading_rad);
-          p.circling_s = 0.0;
-        }
-        if (!want && p.circling) p.heading_rad = course.legs[p.leg].first;  // roll out onto the course
-        p.circling = want;
-        if (p.circling) {
-          circling_time_s += dt;
-          p.circling_s += dt;
-          if (call && call->thermal) {  // steer the circle onto the estimate, at most at half the airspeed
-            const double dx = call->thermal->x_m - p.cx_m, dy = call->thermal->y_m - p.cy_m;
-            const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
-            if (d > 0) {
-              p.cx_m += dx / d * step;
-              p.cy_m += dy / d * step;
-            }
-          }
-          p.cx_m += live.wind_east_m_s() * dt;
-          p.cy_m += live.wind_north_m_s() * dt;
-          const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
-          p.x_m = p.cx_m + r_m * std::sin(ang);
-          p.y_m = p.cy_m + r_m * std::cos(ang);
-          p.heading_rad = ang + M_PI / 2;
-        } else {
-          p.heading_rad = course.legs[p.leg].first;
-          p.x_m += (s.horizontal_airspeed_m_s * std::sin(p.heading_rad) + live.wind_east_m_s()) * dt;
-          p.y_m += (s.horizontal_airspeed_m_s * std::cos(p.heading_rad) + live.wind_north_m_s()) * dt;
-          p.leg_done_m += s.horizontal_airspeed_m_s * dt;
-          if (p.leg_done_m >= course.legs[p.leg].second) {
-            p.leg = (p.leg + 1) % course.legs.size();
-            p.leg_done_m = 0.0;
-          }
-        }
-        p.z_m += s.vertical_speed_m_s * dt;
-      }
-      const double hours = truth.empty() ? 0.0 : (truth.back().t_s - truth.front().t_s) / 3600.0;
-      ScoringOptions so;
-      so.core_threshold_m_s = live.core_threshold_m_s();
-      const auto score = score_flight(truth, calls, so);
-      ++mc.flights;
-      mc.hours += hours;
-      mc.encounters += score.encounters.size();
-      mc.missed += score.missed;
-      mc.false_alarms_per_hour += static_cast<double>(score.false_alarms);  // summed, divided below
-      for (const auto& e : score.encounters)
-        if (e.detected) delays.push_back(e.delay_s);
-      if (out.closed_loop) gain_m += p.z_m - live.start_altitude_m();
-      if (g == 0) out.first_flight.push_back(std::move(trace));
+      });
     }
-    mc.false_alarms_per_hour = mc.hours > 0 ? mc.false_alarms_per_hour / mc.hours : 0.0;
-    if (!delays.empty()) {
-      double sum = 0;
-      for (double d : delays) sum += d;
-      mc.mean_delay_s = sum / static_cast<double>(delays.size());
-      mc.max_delay_s = *std::max_element(delays.begin(), delays.end());
-    }
-    if (!centre_errors.empty()) {
-      std::sort(centre_errors.begin(), centre_errors.end());
-      mc.median_centre_error_m = learning::percentile_sorted(centre_errors, 50.0);
-    }
-    if (!nees.empty()) {
-      double sum = 0;
-      for (double v : nees) sum += v;
-      mc.mean_nees = sum / static_cast<double>(nees.size());
-    }
-    if (out.closed_loop && mc.hours > 0) {
-      mc.altitude_gain_m_per_h = gain_m / mc.hours;
-      mc.circling_fraction = circling_time_s / (mc.hours * 3600.0);
-    }
-    out.methods.push_back(std::move(mc));
+    for (auto& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
+    out.methods.push_back(aggregate(detection::method_name(method), id, std::move(gliders), out.closed_loop,
+                                    derive_seed(live.seed(), name_key(detection::method_name(method)))));
+    out.first_flight.push_back(std::move(trace));
   }
   return out;
 }

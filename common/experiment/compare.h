@@ -8,10 +8,27 @@
 #include <vector>
 
 #include "detection/detectors.h"
+#include "experiment/bootstrap.h"
 #include "experiment/config.h"
 #include "experiment/scoring.h"
 
 namespace updraft::experiment {
+
+/// One glider's scores with one method.
+struct GliderScore {
+  double hours = 0.0;
+  std::size_t encounters = 0, missed = 0, detected = 0, false_alarms = 0;
+  double delay_sum_s = 0.0, max_delay_s = 0.0;
+  double gain_m = 0.0;                  ///< closed loop: end - start altitude
+  double circling_s = 0.0;
+  /// Closed loop, while circling within two radii of a thermal: the height gained, and what
+  /// a circle of the same bank centred on that thermal would have gained at the aircraft's
+  /// circling sink (the ideal climb).
+  double climb_in_thermal_m = 0.0, ideal_climb_m = 0.0, circling_in_thermal_s = 0.0;
+  double sink_s = 0.0, rising_in_sink_s = 0.0;  ///< time where the true w <= 0, and of it "rising"
+  std::size_t estimates = 0, estimates_near = 0;
+  std::vector<double> centre_errors_m, nees;
+};
 
 struct MethodComparison {
   std::string method;
@@ -29,6 +46,12 @@ struct MethodComparison {
   double mean_nees = NAN;                ///< position NEES (2 dof: 2 when consistent), ekf
   double altitude_gain_m_per_h = NAN;    ///< closed loop: (end - start) altitude per flight hour
   double circling_fraction = NAN;        ///< closed loop: share of the time spent circling
+  /// 95 % intervals, bootstrap over the gliders.
+  Interval false_alarms_per_hour_i, mean_delay_i, missed_fraction_i, rising_in_sink_i;
+  Interval altitude_gain_i;    ///< closed loop, m per hour
+  Interval climb_fraction_i;   ///< closed loop: climb in thermals over the ideal climb
+  Interval nees_i;             ///< ekf
+  std::vector<GliderScore> gliders;
 };
 
 /// One glider's flight for plots: per step.
@@ -48,9 +71,11 @@ struct Comparison {
 };
 
 struct CompareOptions {
-  unsigned gliders = 4;
+  unsigned gliders = 64;
+  unsigned threads = 0;    ///< 0: as many as the machine has cores (the scores do not depend on it)
   double alpha_rad = 0.0;  ///< angle of attack flown (the neuron's, usually)
   detection::DetectorOptions detector;  ///< base parameters (the neuron's model)
+  std::optional<learning::Model> learned_model;  ///< the learned method's model
   std::vector<detection::Method> methods;
   bool closed_loop = false;  ///< the pilot follows each method's advice (else all fly the route)
 };

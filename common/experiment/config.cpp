@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "experiment/simulate.h"
 #include "util/error.h"
 #include "util/text_file.h"
 #include "util/units.h"
@@ -141,6 +142,70 @@ class Checker {
   std::string source_;
   std::string prefix_;
 };
+
+}  // namespace
+
+namespace {
+
+/// The learned block: its training settings, and each source's scenario (an experiment file
+/// that is no detector-training experiment itself) with glider types the simulator knows.
+void check_learned(Checker lc, ExperimentSpec& spec, const std::string& base_dir) {
+  auto* l = spec.proto.mutable_learned();
+  lc.known_enum("model");
+  lc.number("hidden_units", 1, 256, "units", 12.0);
+  lc.number("conv_filters", 1, 64, "filters", 6.0);
+  const double span = lc.number("series_span_s", 4, 40, "s", 32.0);
+  lc.number("conv_kernel_s", 1, span, "s (within series_span_s)", 6.0);
+  lc.number("conv_pools", 1, 16, "segments", 4.0);
+  lc.number("label_w_m_s", -5, 10, "m/s", 0.5);
+  lc.number("epochs", 1, 1000, "", 6.0);
+  lc.number("learning_rate", 0, 1, "", 0.01, true);
+  lc.number("rising_fraction", 0, 1, "", 0.5, true, true);
+  lc.number("max_samples", 100, 5e6, "samples", 40000.0);
+  lc.number("polar_error", 0, 0.5, "(a share of the sink)", 0.1);
+  lc.number("false_alarm_cost_s", 0, 3600, "s", 30.0);
+  lc.number("miss_cost_s", 0, 36000, "s", 300.0);
+  lc.number("delay_cost", 0, 1000, "(seconds lost per second of delay)", 10.0);
+  lc.number("sink_cost", 0, 1000, "(seconds lost per second of \"rising\" in air that does not rise)", 1.0);
+  if (l->source_size() == 0) lc.fail("source", "missing; at least one source of training flights (a scenario file)");
+  for (int i = 0; i < l->source_size(); ++i) {
+    auto* src = l->mutable_source(i);
+    Checker sc(src, nullptr, spec.source, fmt::format("learned.source[{}].", i));
+    const std::string scenario = sc.text("scenario");
+    std::filesystem::path path(scenario);
+    if (path.is_relative()) path = std::filesystem::path(base_dir) / path;
+    const std::string resolved = path.lexically_normal().string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(resolved, ec))
+      sc.fail("scenario", fmt::format("'{}' is not a readable file", resolved));
+    const auto scenario_spec = load_experiment(resolved);
+    if (scenario_spec.learned())
+      sc.fail("scenario", fmt::format("'{}' trains a detector itself; a source is a scenario to fly", resolved));
+    if (!src->has_igc()) src->set_igc(true);
+    sc.number("tas_fraction", 0, 1, "", 0.5);
+    sc.number("flights", 1, 10000, "flights", 8.0);
+    sc.number("validation_flights", 1, 10000, "flights", 4.0);
+    sc.number("turbulence_sigma_max_m_s", scenario_spec.proto.live().turbulence_sigma_m_s(), 10,
+              "m/s (at least the scenario's turbulence_sigma_m_s)", scenario_spec.proto.live().turbulence_sigma_m_s());
+    sc.number("vario_noise_max_m_s", 0.1, 5, "m/s", 0.1);
+    for (int k = 0; k < src->fix_interval_s_size(); ++k) {
+      const double v = src->fix_interval_s(k);
+      if (!(v >= scenario_spec.proto.live().step_s() && v <= 60.0))
+        sc.fail("fix_interval_s", fmt::format("{} s is out of range; allowed {} (the scenario's step) ... 60 s", v,
+                                              scenario_spec.proto.live().step_s()));
+      if (src->igc() && std::abs(v - std::round(v)) > 1e-9)
+        sc.fail("fix_interval_s", fmt::format("{} s: an IGC log's fixes are whole seconds apart", v));
+    }
+    for (const auto& t : src->glider_type()) {
+      try {
+        (void)glider_type(t, scenario_spec);
+      } catch (const InputError& e) {
+        sc.fail("glider_type", e.what());
+      }
+    }
+    spec.learned_scenarios.push_back(resolved);
+  }
+}
 
 }  // namespace
 
@@ -283,6 +348,10 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
     sw.fail("w_eval_step_m_s", e2.what());
   }
 
+  if (spec.proto.has_learned() && spec.alpha_deg.size() != 1)
+    sw.fail("alpha_max_deg", fmt::format("a detector-training experiment (learned block) has one alpha, not {} "
+                                         "(alpha_min_deg = alpha_max_deg): its runs are models",
+                                         spec.alpha_deg.size()));
   // Every alpha of the grid must lie inside the polar and give a steady glide.
   for (double a_deg : spec.alpha_deg) {
     const double a_rad = deg_to_rad(a_deg);
@@ -298,6 +367,8 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
     }
   }
   (void)altitude_m;
+
+  if (spec.proto.has_learned()) check_learned(top.nested("learned"), spec, base_dir);
 
   // Live mode: always filled in (defaults), so that any experiment can be flown live.
   Checker lv = top.nested("live");

@@ -26,11 +26,17 @@ struct ExperimentSpec {
   learning::FeatureSpec features;
   std::vector<double> alpha_deg;  ///< sweep grid
   std::vector<double> w_eval_m_s; ///< control-set grid
+  /// A detector-training experiment (its learned block): each source's scenario file,
+  /// resolved against this file's folder.
+  std::vector<std::string> learned_scenarios;
 
   const std::string& name() const { return proto.name(); }
   double alpha_rad(std::size_t i) const;
   std::uint32_t runs() const { return proto.sweep().runs(); }
   std::size_t total_runs() const { return alpha_deg.size() * runs(); }
+  /// An experiment that trains a thermal detector (its learned block) rather than the
+  /// paper's zone sweep.
+  bool learned() const { return proto.has_learned(); }
 };
 
 /// Parses Protobuf text format into `message`: nullopt, or the first error as

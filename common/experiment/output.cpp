@@ -85,7 +85,55 @@ void draw_plots(const std::string& folder, const OutputOptions& options) {
   if (rc != 0) throw std::runtime_error(fmt::format("plotting failed ({} {} {} exited {})", options.python, script, folder, rc));
 }
 
+namespace {
+
+std::string render_learned_report(const ExperimentSpec& spec, const SweepOutcome& outcome, const OutputOptions& options) {
+  const auto& l = spec.proto.learned();
+  const auto& r = outcome.results.learned();
+  std::ostringstream md;
+  md << fmt::format("# updraft detector training: {}\n\n", spec.name());
+  md << fmt::format("Computed {} from `{}`: {} runs (models) of a {} detector, seed {}. Each run trains on the same {} "
+                    "training samples (balanced to {:.0f} % rising, where the true w >= {} m/s) from the sources' "
+                    "training flights, and is judged on {} validation samples ({:.1f} h of other flights, {} encounters "
+                    "with a core, w >= 1 m/s) by the "
+                    "soaring time a pilot following its calls would lose per hour: {} s per false alarm, {} times the "
+                    "delay of each core encounter, {} s per core missed, {} times each second of \"rising\" where the air "
+                    "does not rise. Its thresholds are set to the least of it.\n\n",
+                    options.how_computed, spec.source, spec.runs(),
+                    config::LearnedTraining::Model_Name(l.model()), spec.proto.sweep().seed(), r.training_samples(),
+                    100 * l.rising_fraction(), l.label_w_m_s(), r.validation_samples(), r.validation_hours(), r.validation_encounters(),
+                    l.false_alarm_cost_s(), l.delay_cost(), l.miss_cost_s(), l.sink_cost());
+  md << "## Sources\n\n";
+  for (int i = 0; i < l.source_size(); ++i) {
+    const auto& s = l.source(i);
+    std::string types, intervals;
+    for (const auto& t : s.glider_type()) types += (types.empty() ? "" : ", ") + t;
+    for (double v : s.fix_interval_s()) intervals += (intervals.empty() ? "" : ", ") + fmt::format("{:g}", v);
+    md << fmt::format("- `{}`: {} training and {} validation flights, {} ({}), recorded by {}{}\n",
+                      spec.learned_scenarios.at(static_cast<std::size_t>(i)), s.flights(), s.validation_flights(),
+                      types.empty() ? (s.igc() ? "the sailplanes" : "the scenario's aircraft") : types,
+                      intervals.empty() ? "default intervals" : "every " + intervals + " s",
+                      s.igc() ? "an IGC logger" : "an autopilot",
+                      s.igc() ? fmt::format(", {:.0f} % of the logs with TAS and TE vario", 100 * s.tas_fraction()) : "");
+  }
+  md << "\n## Runs\n\n| run | loss | accuracy | false alarms per hour | mean delay (s) | cores missed | rising in sink | rising above / until below | cost (s per hour) |\n";
+  md << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& run : r.run()) {
+    md << fmt::format("| {}{} | {:.4f} | {:.3f} | {:.1f} | {:.1f} | {:.0f} % | {:.1f} % | {:.1f} / {:.1f} | {:.0f} |\n",
+                      run.run_index(), run.run_index() == r.chosen_run() ? " (chosen)" : "", run.loss(), run.accuracy(),
+                      run.false_alarms_per_hour(), run.mean_delay_s(), 100 * run.missed_fraction(),
+                      100 * run.rising_in_sink_fraction(), run.rising_on(), run.rising_off(), run.cost_s_per_hour());
+  }
+  md << fmt::format("\n## Exported model\n\n`model.pb`, id `{}`: run {}; {}. Run it with `updraft-detector --method "
+                    "learned --model model.pb` (the aircraft's polar from `--polar` or the experiment).\n",
+                    outcome.model.model_id, outcome.model.provenance.run_index, outcome.model.provenance.selection);
+  return md.str();
+}
+
+}  // namespace
+
 std::string render_report(const ExperimentSpec& spec, const SweepOutcome& outcome, const OutputOptions& options) {
+  if (spec.learned()) return render_learned_report(spec, outcome, options);
   const auto& r = outcome.results;
   std::ostringstream md;
   md << fmt::format("# updraft sweep: {}\n\n", spec.name());
@@ -214,6 +262,9 @@ void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, cons
       throw std::runtime_error("results: JSON conversion failed");
     }
     write_file(staging / "results.json", json);
+    if (spec.learned()) {  // a detector: its model, results and report
+      write_file(staging / "report.md", render_report(spec, outcome, options));
+    } else {
     std::string glide = kGlideHeader;
     for (const auto& a : outcome.results.alpha()) glide += glide_csv_row(a.glide());
     write_file(staging / "glide.csv", glide);
@@ -224,6 +275,7 @@ void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, cons
     write_file(staging / "margins.csv", margins_csv(outcome.results));
     write_file(staging / "report.md", render_report(spec, outcome, options));
     if (options.plots) draw_plots(staging.string(), options);
+    }
   } catch (...) {
     fs::remove_all(staging);
     throw;

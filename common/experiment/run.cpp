@@ -4,6 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "experiment/learned.h"
 #include "learning/metrics.h"
 #include "util/rng.h"
 
@@ -42,11 +43,17 @@ learning::WeightInit weight_init(const ExperimentSpec& spec) {
 }
 
 std::size_t air_samples(const ExperimentSpec& spec, DataSet set) {
+  if (spec.learned()) return 0;
   return set == DataSet::kControl ? spec.w_eval_m_s.size() : spec.proto.training().dataset_size();
 }
 
+std::size_t outputs_per_run(const ExperimentSpec& spec) { return spec.learned() ? kLearnedMetrics : spec.w_eval_m_s.size(); }
+
+double output_bound(const ExperimentSpec& spec) { return spec.learned() ? 1e9 : 1.0; }
+
 AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) {
   AirSet air;
+  if (spec.learned()) return air;  // its runs simulate their own flights
   if (set == DataSet::kControl) {
     air.vertical_m_s = spec.w_eval_m_s;
   } else {
@@ -310,6 +317,10 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
                                                     const LaneOptions& options) {
   std::vector<std::vector<double>> out;
   out.reserve(runs.size());
+  if (spec.learned()) {  // each run a detector, trained and judged on the experiment's flights
+    for (const auto& r : runs) out.push_back(learned_run(spec, r.key.run_index));
+    return out;
+  }
   if (spec.proto.network().hidden_units() > 0) {  // run by run
     for (const auto& r : runs) {
       if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size())
@@ -347,6 +358,7 @@ learning::Classifier regenerate_classifier(const ExperimentSpec& spec, const Run
 }
 
 std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
+  if (spec.learned()) return learned_run(spec, key.run_index);
   const auto air = generate_air(spec, key, DataSet::kTraining);
   const auto flown = fly(spec, key, DataSet::kTraining, air);
   const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index), spec.w_eval_m_s.size());

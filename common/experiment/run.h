@@ -37,8 +37,16 @@ struct AirSet {
   std::vector<double> horizontal_m_s;  ///< wind along track, positive = tail wind
 };
 
-/// Expected number of air samples in a data set.
+/// Expected number of air samples in a data set (none for a detector-training experiment,
+/// whose runs simulate their own flights, experiment/learned.h).
 std::size_t air_samples(const ExperimentSpec& spec, DataSet set);
+
+/// The values of one run's result: its outputs over the control grid, or (a detector-
+/// training experiment) its validation figures.
+std::size_t outputs_per_run(const ExperimentSpec& spec);
+/// The largest magnitude a result's value may have: 1 for a tanh output; a detector-training
+/// run's figures (false alarms per hour, seconds) are finite and below 1e9.
+double output_bound(const ExperimentSpec& spec);
 
 /// The air's truth for a data set: training, w uniform in the training range (a fresh set
 /// per run); control, the evaluation grid (the same for every run of an alpha). The wind

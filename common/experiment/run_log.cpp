@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "experiment/run.h"
 #include "state.pb.h"
 #include "util/error.h"
 
@@ -74,7 +75,7 @@ bool is_format1(const std::string& path, state::StateHeader& header) {
 
 RunLogShape run_log_shape(const ExperimentSpec& spec, const std::string& sweep_id) {
   return {sweep_id, static_cast<std::uint32_t>(spec.alpha_deg.size()), spec.runs(),
-          static_cast<std::uint32_t>(spec.w_eval_m_s.size())};
+          static_cast<std::uint32_t>(outputs_per_run(spec))};
 }
 
 RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord& on_record, RunLogOptions options)

@@ -85,6 +85,8 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
   physics::DrydenVertical gusts(live.turbulence_sigma_m_s(), live.turbulence_length_m(), type.cruise_m_s, dt,
                                 derive_seed(seed, name_key("gusts")));
   const double half_width = live.field_half_width_m();
+  const double speed_gain = rng.uniform(pilot.speed_gain_min, pilot.speed_gain_max);
+  double cruise_m_s = type.cruise_m_s;
   double x = x_m, y = y_m, z = live.start_altitude_m();
   double heading = rng.uniform(0.0, 2.0 * M_PI);
   double leg_done_m = 0.0;
@@ -102,7 +104,11 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
     const double w = field.vertical_m_s(x, y, std::max(0.0, z), t);
     const double gust = gusts.next();
     feel += dt / (pilot.feel_tau_s + dt) * (w + gust - feel);
-    const double v = circling ? type.circling_m_s : type.cruise_m_s;
+    // Between thermals, the speed to fly: faster where it sinks.
+    const double target_m_s =
+        type.cruise_m_s * std::clamp(1.0 + speed_gain * std::max(0.0, -feel), 0.95, 1.6);
+    cruise_m_s += dt / (pilot.speed_tau_s + dt) * (target_m_s - cruise_m_s);
+    const double v = circling ? type.circling_m_s : cruise_m_s;
     const double bank = circling ? type.circling_bank_rad : 0.0;
     const double sink = type.polar.sink_m_s(v, bank, density_ratio(z));
     const double climb = w + gust - sink;

@@ -52,6 +52,12 @@ struct TruthPilot {
   double floor_m = 100.0;          ///< the flight ends below this (it lands)
   double leg_m = 6000.0;           ///< course legs between turns onto a new heading
   double rearm_s = 30.0;           ///< after leaving a thermal it does not circle again for this long
+  /// Speed to fly between thermals: faster in sinking air, as MacCready theory has a pilot do:
+  /// the cruise speed times (1 + speed_gain x the sink it feels, m/s), within 0.95 ... 1.6 times
+  /// it, eased toward over speed_tau_s; each flight's pilot takes a gain of its own, between
+  /// speed_gain_min and speed_gain_max.
+  double speed_gain_min = 0.1, speed_gain_max = 0.5;
+  double speed_tau_s = 5.0;
 };
 
 /// The pilot for a scenario: cloud base at 80 % of the convective layer (Allen's updrafts end

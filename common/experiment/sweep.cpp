@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "experiment/learned.h"
 #include "experiment/run.h"
 
 namespace updraft::experiment {
@@ -23,6 +24,16 @@ RunKey select_export_run(const ExperimentSpec& spec, const std::vector<results::
 }
 
 SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs) {
+  if (spec.learned()) {
+    auto learned = finish_learned(spec, outputs.at(0));
+    SweepOutcome out;
+    out.results = assemble_results(spec, {});
+    *out.results.mutable_learned() = std::move(learned.results);
+    out.model.detector = std::move(learned.model);
+    out.model.provenance = {spec.name(), spec.proto.sweep().seed(), 0.0, learned.chosen_run,
+                            "the run whose calls on the validation flights would cost a pilot the least soaring time"};
+    return out;
+  }
   std::vector<results::AlphaResult> per_alpha;
   for (std::size_t i = 0; i < spec.alpha_deg.size(); ++i) per_alpha.push_back(aggregate_alpha(spec, i, outputs.at(i)));
   const RunKey pick = select_export_run(spec, per_alpha, outputs);
@@ -40,6 +51,14 @@ bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const
   std::size_t done = 0;
   const std::size_t total = spec.total_runs();
   const std::uint32_t per_block = std::max(1u, lanes.lanes);
+  if (spec.learned()) {  // runs that simulate their own flights
+    for (std::uint32_t r = 0; r < spec.runs(); ++r) {
+      if (stop.load(std::memory_order_relaxed)) return false;
+      outputs[0][r] = learned_run(spec, r);
+      if (progress) progress(r + 1, total);
+    }
+    return true;
+  }
   for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
     const auto control = input_matrix(spec.features, control_flight(spec, a), spec.w_eval_m_s.size());  // the same for every run of this alpha
     for (std::uint32_t r0 = 0; r0 < spec.runs(); r0 += per_block) {

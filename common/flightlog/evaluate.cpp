@@ -8,6 +8,18 @@ FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPola
                                  const std::vector<detection::Method>& methods,
                                  const detection::DetectorOptions& base, const ClimbOptions& climb_options,
                                  const RealFlightOptions& options) {
+  std::vector<detection::DetectorOptions> detectors;
+  for (const auto m : methods) {
+    detection::DetectorOptions o = base;
+    o.method = m;
+    detectors.push_back(o);
+  }
+  return evaluate_flight(flight, polar, detectors, climb_options, options);
+}
+
+FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
+                                 const std::vector<detection::DetectorOptions>& detectors,
+                                 const ClimbOptions& climb_options, const RealFlightOptions& options) {
   FlightEvaluation e;
   e.track = track_of(flight);
   e.circling = circling_mask(e.track, climb_options);
@@ -36,12 +48,10 @@ FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPola
       e.netto_m_s.push_back(count ? sum / static_cast<double>(count) : detection::kNotMeasured);
     }
   }
-  for (const auto m : methods) {
-    detection::DetectorOptions o = base;
-    o.method = m;
+  for (const auto& o : detectors) {
     auto d = detection::make_detector(o, polar);
     MethodRun r;
-    r.method = detection::method_name(m);
+    r.method = detection::method_name(o.method);
     r.id = d->id();
     for (const auto& obs : e.track.observations) {
       if (const auto c = d->observe(obs)) {

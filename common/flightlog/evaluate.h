@@ -24,6 +24,12 @@ struct FlightEvaluation {
   std::vector<MethodRun> methods;
 };
 
+/// Runs each detector of `detectors` (its method and parameters) over the flight, in time
+/// order, and scores them.
+FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
+                                 const std::vector<detection::DetectorOptions>& detectors,
+                                 const ClimbOptions& climb_options = {}, const RealFlightOptions& options = {});
+
 /// Runs each method in `methods` over the flight (one detector each, in time order) with
 /// `base` for their parameters, and scores them.
 FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,

@@ -8,6 +8,7 @@
 #include "learning/features.h"
 #include <optional>
 
+#include "learning/detector_model.h"
 #include "learning/mlp.h"
 #include "learning/neuron.h"
 
@@ -37,8 +38,9 @@ struct Provenance {
 
 struct Model {
   std::string model_id;  ///< content hash of the checkpoint, "m-" + 16 hex digits
-  Classifier classifier;
+  Classifier classifier;  ///< the paper's network (format versions 1 and 2)
   Provenance provenance;
+  std::optional<DetectorModel> detector;  ///< a learned thermal detector (format version 3)
 };
 
 /// Version 1: the single neuron (weight, bias). Version 2: a hidden layer (hidden_units,
@@ -46,6 +48,8 @@ struct Model {
 /// still written as version 1, so its checkpoint's bytes do not change.
 constexpr std::uint32_t kCheckpointFormatVersion = 1;
 constexpr std::uint32_t kCheckpointFormatVersionMlp = 2;
+/// Version 3: a learned thermal detector (learned; the classifier's fields unused).
+constexpr std::uint32_t kCheckpointFormatVersionDetector = 3;
 
 /// Fills model_id from the classifier's content and writes the checkpoint to `path`.
 void save_checkpoint(Model& model, const std::string& path);

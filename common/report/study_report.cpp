@@ -188,4 +188,57 @@ void write_study_report(const experiment::StudySpec& study, const std::vector<St
   write_text(root + "/study.md", render_study_report(study, rows, how));
 }
 
+std::size_t write_learned_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows,
+                                       const std::string& root, const std::string& how) {
+  std::vector<std::size_t> order(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) order[i] = i;
+  auto chosen = [&](std::size_t i) -> const results::LearnedRun& {
+    const auto& l = rows[i].results.learned();
+    return l.run(static_cast<int>(l.chosen_run()));
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return chosen(a).cost_s_per_hour() < chosen(b).cost_s_per_hour(); });
+  MarkdownTable t({"variant", "axis", "overrides", "cost (s per hour)", "false alarms per hour", "mean delay (s)",
+                   "cores missed", "rising in sink", "loss", "thresholds"},
+                  "lllrrrrrrl");
+  nlohmann::json j;
+  j["study"] = study.source;
+  for (std::size_t i : order) {
+    const auto& r = rows[i];
+    const auto& c = chosen(i);
+    t.row({r.variant->name, r.variant->axis.empty() ? "–" : r.variant->axis,
+           r.variant->overrides.empty() ? "(base)" : "`" + r.variant->overrides + "`", fmt::format("{:.0f}", c.cost_s_per_hour()),
+           fmt::format("{:.1f}", c.false_alarms_per_hour()), fmt::format("{:.2f}", c.mean_delay_s()),
+           fmt::format("{:.0f} %", 100 * c.missed_fraction()), fmt::format("{:.1f} %", 100 * c.rising_in_sink_fraction()),
+           fmt::format("{:.4f}", c.loss()), fmt::format("{:.1f} / {:.1f}", c.rising_on(), c.rising_off())});
+    j["variants"].push_back({{"name", r.variant->name},
+                             {"axis", r.variant->axis},
+                             {"overrides", r.variant->overrides},
+                             {"chosen_run", r.results.learned().chosen_run()},
+                             {"cost_s_per_hour", c.cost_s_per_hour()},
+                             {"false_alarms_per_hour", c.false_alarms_per_hour()},
+                             {"mean_delay_s", c.mean_delay_s()},
+                             {"missed_fraction", c.missed_fraction()},
+                             {"rising_in_sink_fraction", c.rising_in_sink_fraction()},
+                             {"loss", c.loss()}});
+  }
+  const std::size_t best = order.empty() ? 0 : order.front();
+  j["best"] = rows.empty() ? "" : rows[best].variant->name;
+  std::ostringstream md;
+  md << "# Study: " << study.name << "\n\n";
+  md << fmt::format("A search over the settings of a learned thermal detector: base `{}`, each variant changed by its "
+                    "overrides (one axis at a time, and grids), swept {}. Every variant's runs are models trained on "
+                    "the same flights; a variant is judged by its best run on the validation flights: the soaring time "
+                    "a pilot following its calls would lose per hour (false alarms, delays, cores missed, circling in sink; see each "
+                    "variant's report.md). Best first.\n\n",
+                    study.variants.front().spec.source, how);
+  md << t.str();
+  if (!rows.empty())
+    md << fmt::format("\nBest: **{}**; its model is `model.pb` here (and in `{}/`).\n", rows[best].variant->name,
+                      rows[best].variant->name);
+  write_json(root + "/study.json", j);
+  write_text(root + "/study.md", md.str());
+  return best;
+}
+
 }  // namespace updraft::report

@@ -22,6 +22,12 @@ struct StudyRow {
 void write_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows, const std::string& root,
                         const std::string& how);
 
+/// The report of a study whose variants train detectors (their learned block): each
+/// variant's chosen run's validation figures, sorted by its cost, into study.md and
+/// study.json; returns the index of the best variant (the least cost).
+std::size_t write_learned_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows,
+                                       const std::string& root, const std::string& how);
+
 /// The text of study.md (for tests).
 std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows,
                                  const std::string& how);

@@ -1,16 +1,19 @@
 #pragma once
-/// `updraft compare [EXPERIMENT]`: every detector on the same simulated flights of the
-/// experiment's live block (noise, gusts, closed loop), one table and plots.
+/// `updraft compare [SCENARIO ...]`: every detector on the same simulated flights of each
+/// scenario's live block (noise, gusts, closed loop), one table per scenario, every score
+/// with its 95 % interval over the gliders.
 
 #include <string>
+#include <vector>
 
 namespace updraft::cli {
 
 struct CompareCliOptions {
-  std::string experiment;
-  std::string model;  ///< neuron; empty = train one on the experiment itself first
+  std::vector<std::string> experiments;  ///< scenarios, each its own section
+  std::string model;          ///< neuron; empty = train one on each scenario itself first
+  std::string learned_model;  ///< the learned detector; empty = train one (deploy/experiments/learned.textproto)
   std::string out_dir;
-  unsigned gliders = 4;
+  unsigned gliders = 64;
   bool plots = true;
 };
 

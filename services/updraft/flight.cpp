@@ -57,10 +57,10 @@ namespace {
 
 /// One log evaluated, with its truth where a truth file lies beside it.
 report::FlightResult evaluate_log(const std::string& path, const detection::SinkPolar& polar,
-                                  const detection::DetectorOptions& base, const std::vector<detection::Method>& methods) {
+                                  const std::vector<detection::DetectorOptions>& detectors) {
   report::FlightResult r;
   r.flight = flightlog::read_igc(path);
-  r.evaluation = flightlog::evaluate_flight(r.flight, polar, methods, base);
+  r.evaluation = flightlog::evaluate_flight(r.flight, polar, detectors);
   const std::string truth = experiment::truth_path_of(path);
   if (fs::is_regular_file(truth)) report::score_with_truth(r, experiment::read_truth(truth));
   return r;
@@ -87,14 +87,20 @@ int run_flight(const FlightOptions& options) {
   const bool folder = fs::is_directory(options.igc);
   const std::string dir = options.out_dir.empty() ? "out/flight-" + fs::path(options.igc).filename().stem().string()
                                                   : options.out_dir;
-  detection::DetectorOptions base;
-  std::vector<detection::Method> methods = {detection::Method::kNetto, detection::Method::kEkf,
-                                            detection::Method::kLocator, detection::Method::kNeuron};
-  const std::string model_path = options.model.empty() ? train_default_model(model_root(dir)) : options.model;
-  base.model = learning::load_checkpoint(model_path);
+  std::vector<detection::DetectorOptions> detectors;
+  for (const auto m : {detection::Method::kNetto, detection::Method::kEkf, detection::Method::kLocator,
+                       detection::Method::kNeuron, detection::Method::kLearned}) {
+    detection::DetectorOptions o;
+    o.method = m;
+    detectors.push_back(o);
+  }
+  detectors[3].model =
+      learning::load_checkpoint(options.model.empty() ? train_default_model(model_root(dir)) : options.model);
+  detectors[4].model = learning::load_checkpoint(options.learned_model.empty() ? train_learned_model(model_root(dir))
+                                                                               : options.learned_model);
   fs::create_directories(dir);
   if (!folder) {
-    const auto r = evaluate_log(options.igc, polar, base, methods);
+    const auto r = evaluate_log(options.igc, polar, detectors);
     report::write_flight_report(r, options.polar, dir);
     log_result(options.igc, r);
     if (options.plots) report::plot("plot_flight.py", {dir}, dir);
@@ -109,7 +115,7 @@ int run_flight(const FlightOptions& options) {
   if (logs.empty()) throw InputError(fmt::format("{}: no .igc files in the folder", options.igc));
   std::vector<report::FlightResult> results;
   for (const auto& path : logs) {
-    results.push_back(evaluate_log(path, polar, base, methods));
+    results.push_back(evaluate_log(path, polar, detectors));
     const std::string sub = (fs::path(dir) / fs::path(path).stem()).string();
     fs::create_directories(sub);
     report::write_flight_report(results.back(), options.polar, sub);

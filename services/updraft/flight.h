@@ -13,6 +13,7 @@ namespace updraft::cli {
 struct FlightOptions {
   std::string igc;
   std::string model;  ///< neuron checkpoint; empty = train one first (quick preset)
+  std::string learned_model;  ///< the learned detector; empty = train one (deploy/experiments/learned.textproto)
   /// km/h:m/s x 3; Discus 2b at 312 kg, from XCSoar's polar store (the log names no type).
   std::string polar = "105:0.66,150:1.05,200:2.00";
   std::string out_dir;

@@ -37,6 +37,10 @@ std::string train_default_model(const std::string& out_root) {
   return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto", out_root);
 }
 
+std::string train_learned_model(const std::string& out_root) {
+  return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/learned.textproto", out_root);
+}
+
 std::string train_model(const std::string& preset, const std::string& out_root) {
   const auto spec = experiment::load_experiment(preset);
   spdlog::info("no --model: training one first ({} runs of {})", spec.total_runs(), spec.name());

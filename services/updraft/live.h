@@ -32,6 +32,9 @@ int run_live(const LiveOptions& options);
 std::string model_root(const std::string& out_dir);
 /// Trains the quick preset in process into `out_root`/quick-model and returns its model's path.
 std::string train_default_model(const std::string& out_root);
+/// Trains the learned detector (deploy/experiments/learned.textproto) in process into
+/// `out_root`/learned-model and returns its model's path.
+std::string train_learned_model(const std::string& out_root);
 /// Trains `experiment` in process into `out_root`/<name>-model and returns its model's path.
 std::string train_model(const std::string& experiment, const std::string& out_root);
 

@@ -209,6 +209,9 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingPath);
   flight->add_option("--model", flight_options.model, "neuron checkpoint (default: train one on the quick preset first)")
       ->check(CLI::ExistingFile);
+  flight->add_option("--learned-model", flight_options.learned_model,
+                     "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
+      ->check(CLI::ExistingFile);
   flight->add_option("--polar", flight_options.polar, "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points")
       ->capture_default_str();
   flight->add_option("--out", flight_options.out_dir, "output folder (default out/flight-<log name>)");
@@ -227,10 +230,14 @@ int main(int argc, char** argv) {
 
   auto* compare = app.add_subcommand("compare", "every detector on the same simulated flights (noise, gusts, closed loop), one table");
   updraft::cli::CompareCliOptions compare_options;
-  compare_options.experiment = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-allen.textproto";
+  compare_options.experiments = {std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-allen.textproto"};
   bool compare_no_plots = false;
-  compare->add_option("experiment", compare_options.experiment, "experiment file (its live { } block)")->capture_default_str();
-  compare->add_option("--model", compare_options.model, "neuron checkpoint (default: train one on the experiment first)")
+  compare->add_option("experiment", compare_options.experiments, "scenario files (their live { } blocks), each a section")
+      ->capture_default_str();
+  compare->add_option("--model", compare_options.model, "neuron checkpoint (default: train one on each scenario first)")
+      ->check(CLI::ExistingFile);
+  compare->add_option("--learned-model", compare_options.learned_model,
+                      "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
       ->check(CLI::ExistingFile);
   compare->add_option("--gliders", compare_options.gliders, "gliders per method")->capture_default_str()->check(CLI::Range(1u, 1000u));
   compare->add_option("--out", compare_options.out_dir, "output folder (default out/<experiment name>-compare)");

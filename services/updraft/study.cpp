@@ -29,6 +29,9 @@ std::string write_variant_file(const experiment::StudyVariantSpec& v, const std:
   fs::create_directories(dir);
   config::Experiment proto = v.spec.proto;
   proto.mutable_aircraft()->set_polar_file(fs::relative(fs::absolute(v.spec.polar_path), fs::absolute(dir)).string());
+  for (int i = 0; i < proto.learned().source_size(); ++i)  // a detector-training variant's scenarios, likewise
+    proto.mutable_learned()->mutable_source(i)->set_scenario(
+        fs::relative(fs::absolute(v.spec.learned_scenarios.at(static_cast<std::size_t>(i))), fs::absolute(dir)).string());
   std::string text;
   google::protobuf::TextFormat::PrintToString(proto, &text);
   const std::string path = (dir / (v.name + ".textproto")).string();
@@ -117,9 +120,19 @@ int run_study(const StudyOptions& options) {
 
   std::vector<report::StudyRow> report_rows;
   for (const auto& row : rows) report_rows.push_back({row.v, row.r, row.z});
-  report::write_study_report(study, report_rows, root,
-                             options.workers ? fmt::format("over DDS through the farm as one sweep, {} workers", options.workers)
-                                             : std::string("in process"));
+  const std::string how =
+      options.workers ? fmt::format("over DDS through the farm as one sweep, {} workers", options.workers) : std::string("in process");
+  if (study.variants.front().spec.learned()) {
+    // A search over a detector's settings: the variants side by side, and the best one's
+    // model copied to the study's folder.
+    const std::size_t best = report::write_learned_study_report(study, report_rows, root, how);
+    fs::copy_file(root + "/" + study.variants[best].name + "/model.pb", root + "/model.pb",
+                  fs::copy_options::overwrite_existing);
+    spdlog::info("study {}: best variant {}; its model in {}/model.pb", study.name, study.variants[best].name, root);
+    spdlog::info("study report in {}/study.md", root);
+    return 0;
+  }
+  report::write_study_report(study, report_rows, root, how);
   if (options.plots) report::plot("plot_study.py", {root}, root);
   for (const auto& row : rows)
     spdlog::info("  {:18} max {:.3f} m/s, spread {:.3f}, centre {:+.3f}: 0.6 {}, varies {}, asymmetric {}",

@@ -109,7 +109,7 @@ class Worker {
     out.route().worker(ctx_.instance);
     out.order_id(o.order_id);
     out.runs(dds::refs_of(o.runs));
-    out.grid_points(static_cast<std::uint32_t>(spec.w_eval_m_s.size()));
+    out.grid_points(static_cast<std::uint32_t>(experiment::outputs_per_run(spec)));
     for (std::size_t from = 0; from < o.runs.size(); from += lanes_) {
       if (ctx_.stop.stop_requested()) return false;
       presence_.assert_alive();
@@ -132,7 +132,7 @@ class Worker {
   const Eigen::MatrixXd& control_inputs(const experiment::ExperimentSpec& spec, std::size_t alpha_index) {
     auto it = control_inputs_.find(alpha_index);
     if (it == control_inputs_.end()) {
-      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(spec.features, *book_.control(alpha_index), spec.w_eval_m_s.size())).first;
+      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(spec.features, *book_.control(alpha_index), experiment::air_samples(spec, experiment::DataSet::kControl))).first;
     }
     return it->second;
   }

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "experiment/config.h"
+#include "learning/classifier.h"
 #include "physics/glide.h"
 #include "results.pb.h"
 #include "support/subprocess.h"
@@ -144,7 +145,7 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
   std::getline(lines, header);
   EXPECT_EQ(header,
             "time_s,x_m,y_m,z_m,airspeed_m_s,vario_m_s,netto_m_s,circling,climb,verdict_netto,output_netto,"
-            "verdict_ekf,output_ekf,verdict_locator,output_locator,verdict_neuron,output_neuron");
+            "verdict_ekf,output_ekf,verdict_locator,output_locator,verdict_neuron,output_neuron,verdict_learned,output_learned");
   int last_climb = -1, climbs = 0;
   while (std::getline(lines, line)) {
     ++rows;
@@ -208,19 +209,28 @@ TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
     ASSERT_NE(first, std::string::npos) << m;
     EXPECT_NE(md.find(m, first + 1), std::string::npos) << m << " in both tables";
   }
-  const auto j = nlohmann::json::parse(json);
+  const auto all = nlohmann::json::parse(json);
+  const auto& j = all["scenarios"]["scenario-allen"];
+  EXPECT_EQ(j["gliders"], 2);
   for (const char* loop : {"open_loop", "closed_loop"})
-    for (const char* m : {"neuron", "netto", "ekf", "locator"}) {
+    for (const char* m : {"neuron", "netto", "ekf", "locator", "learned"}) {
       EXPECT_EQ(j[loop]["methods"][m]["flights"], 2) << loop << " " << m;
       EXPECT_GT(j[loop]["methods"][m]["hours"].get<double>(), 0.0) << loop << " " << m;
+      // Every interval holds its value.
+      const auto& fa = j[loop]["methods"][m]["false_alarms_per_hour"];
+      EXPECT_LE(fa["lo"].get<double>(), fa["value"].get<double>()) << loop << " " << m;
+      EXPECT_GE(fa["hi"].get<double>(), fa["value"].get<double>()) << loop << " " << m;
     }
   // Computed: gliding the course loses height; circling on the netto variometer's calls
   // in the scenario's thermals does better, and the EKF finds centres near the true ones.
   const double straight = j["closed_loop"]["straight_glide_gain_m_per_h"].get<double>();
   EXPECT_LT(straight, 0.0);
-  EXPECT_GT(j["closed_loop"]["methods"]["netto"]["altitude_gain_m_per_h"].get<double>(), straight);
+  EXPECT_GT(j["closed_loop"]["methods"]["netto"]["altitude_gain_m_per_h"]["value"].get<double>(), straight);
   EXPECT_LT(j["closed_loop"]["methods"]["ekf"]["median_centre_error_m"].get<double>(), 100.0);
-  EXPECT_TRUE(j["open_loop"]["methods"]["netto"]["altitude_gain_m_per_h"].is_null());
+  EXPECT_TRUE(j["open_loop"]["methods"]["netto"]["altitude_gain_m_per_h"]["value"].is_null());
+  EXPECT_TRUE(j["open_loop"]["methods"]["netto"]["mean_nees"]["value"].is_null());  // no estimate, no NEES
+  EXPECT_GT(j["open_loop"]["methods"]["ekf"]["mean_nees"]["value"].get<double>(), 0.0);
+  EXPECT_THAT(md, HasSubstr("| learned | "));
   EXPECT_THAT(err, HasSubstr("training one first (8 runs of scenario-allen)"));
 }
 
@@ -328,4 +338,103 @@ TEST(UpdraftCli, SimulatedLogsAreScoredAgainstTheirTruthAtEveryIntervalWithAndWi
   for (const char* row : {"| netto | 2 s | yes | 2 |", "| netto | 2 s | no | 2 |", "| ekf | 8 s | yes | 2 |",
                           "| locator | 8 s | no | 2 |"})
     EXPECT_THAT(md, HasSubstr(row)) << md;
+}
+
+TEST(UpdraftCli, ALearnedDetectorIsTrainedOnSimulatedFlightsTheSameThroughTheFarm) {
+  // GIVEN the shipped detector-training experiment (4 MLP models on simulated flights)
+  TempDir tmp;
+  std::string err;
+  const std::string learned = kPresets + "/learned.textproto";
+  // WHEN it is swept in process
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", learned, "--out", tmp.path() + "/a", "--no-plots"}, nullptr, &err),
+            0)
+      << err;
+  // THEN every run was judged on the validation flights, the chosen one costs the least, and
+  // model.pb is that run's model with its thresholds
+  updraft::results::SweepResults results;
+  ASSERT_TRUE(results.ParseFromString(read_file(tmp.path() + "/a/results.pb")));
+  const auto& l = results.learned();
+  ASSERT_EQ(l.run_size(), 4);
+  EXPECT_EQ(results.alpha_size(), 0);
+  EXPECT_GT(l.validation_hours(), 1.0);
+  EXPECT_GT(l.validation_encounters(), 10u);
+  std::uint32_t cheapest = 0;
+  for (int i = 0; i < l.run_size(); ++i) {
+    const auto& r = l.run(i);
+    EXPECT_EQ(r.run_index(), static_cast<std::uint32_t>(i));
+    EXPECT_GT(r.accuracy(), 0.8) << i;  // far better than chance on flights it never saw
+    EXPECT_GE(r.cost_s_per_hour(), 0.0);
+    if (r.cost_s_per_hour() < l.run(static_cast<int>(cheapest)).cost_s_per_hour()) cheapest = static_cast<std::uint32_t>(i);
+  }
+  EXPECT_EQ(l.chosen_run(), cheapest);
+  EXPECT_NE(l.run(0).loss(), l.run(1).loss()) << "the runs are different models";
+  const auto model = updraft::learning::load_checkpoint(tmp.path() + "/a/model.pb");
+  ASSERT_TRUE(model.detector);
+  EXPECT_EQ(model.detector->kind, updraft::learning::DetectorKind::kMlp);
+  EXPECT_EQ(model.detector->mlp->hidden(), 12);
+  EXPECT_EQ(model.provenance.run_index, cheapest);
+  EXPECT_EQ(model.detector->rising_on, l.run(static_cast<int>(cheapest)).rising_on());
+  EXPECT_EQ(model.detector->rising_off, l.run(static_cast<int>(cheapest)).rising_off());
+  EXPECT_THAT(read_file(tmp.path() + "/a/report.md"), HasSubstr(fmt::format("| {} (chosen) |", cheapest)));
+
+  // WHEN the same experiment runs through the farm: 2 workers, every run over DDS
+  ASSERT_EQ(run_command({kUpdraft, "run", learned, "--workers", "2", "--domain", "211", "--out", tmp.path() + "/b",
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN the results and the model are the same bytes
+  EXPECT_EQ(read_file(tmp.path() + "/a/results.pb"), read_file(tmp.path() + "/b/results.pb"));
+  EXPECT_EQ(read_file(tmp.path() + "/a/model.pb"), read_file(tmp.path() + "/b/model.pb"));
+
+  // WHEN the model runs on the real flight beside the hand-made detectors
+  const std::string out = tmp.path() + "/flight";
+  ASSERT_EQ(run_command({kUpdraft, "flight", UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc", "--learned-model",
+                         tmp.path() + "/a/model.pb", "--out", out, "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN it calls most of the pilot's climbs before the circling starts, and says "rising"
+  // in only part of the flight, like the netto variometer it learned from
+  const auto score = nlohmann::json::parse(read_file(out + "/score.json"));
+  const auto& m = score["methods"]["learned"];
+  const int climbs = static_cast<int>(score["climbs"].size());
+  EXPECT_GE(m["climbs_called"].get<int>(), climbs * 3 / 4);
+  EXPECT_GT(m["median_lead_s"].get<double>(), 0.0);
+  EXPECT_GT(m["rising_fraction_of_calls"].get<double>(), 0.2);
+  EXPECT_LT(m["rising_fraction_of_calls"].get<double>(), 0.8);
+  EXPECT_THAT(m["id"].get<std::string>(), HasSubstr(model.model_id));
+}
+
+TEST(UpdraftCli, ALearnedDetectorStudyKeepsTheBestVariantsModel) {
+  // GIVEN a study of three models of the learned detector
+  TempDir tmp;
+  std::string err;
+  const std::string out = tmp.path() + "/study";
+  // WHEN it runs
+  ASSERT_EQ(run_command({kUpdraft, "study", UPDRAFT_TEST_DATA_DIR "/studies/learned-tiny.textproto", "--out", out,
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN the study's model is the model of the variant whose chosen run costs the least
+  std::string best;
+  double least = 1e300;
+  for (const char* v : {"base", "neuron", "conv"}) {
+    updraft::results::SweepResults r;
+    ASSERT_TRUE(r.ParseFromString(read_file(out + "/" + v + "/results.pb"))) << v;
+    const double cost = r.learned().run(static_cast<int>(r.learned().chosen_run())).cost_s_per_hour();
+    if (cost < least) {
+      least = cost;
+      best = v;
+    }
+  }
+  EXPECT_EQ(read_file(out + "/model.pb"), read_file(out + "/" + best + "/model.pb"));
+  const auto j = nlohmann::json::parse(read_file(out + "/study.json"));
+  EXPECT_EQ(j["best"], best);
+  EXPECT_THAT(read_file(out + "/study.md"), HasSubstr(fmt::format("Best: **{}**", best)));
+  const auto conv = updraft::learning::load_checkpoint(out + "/conv/model.pb");
+  ASSERT_TRUE(conv.detector);
+  EXPECT_EQ(conv.detector->kind, updraft::learning::DetectorKind::kConv);
+  EXPECT_EQ(conv.detector->conv->filters(), 3u);
 }

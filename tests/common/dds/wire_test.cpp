@@ -181,7 +181,7 @@ TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   results.outputs(std::vector<double>(2 * 81, 0.5));
   const auto grid = dds::check(results, plan, id, kInstance);
   ASSERT_TRUE(grid);
-  EXPECT_THAT(*grid, HasSubstr("grid_points 81, the control grid has 41"));
+  EXPECT_THAT(*grid, HasSubstr("grid_points 81, the experiment's runs give 41"));
 }
 
 }  // namespace

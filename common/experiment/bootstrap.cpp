@@ -1,0 +1,56 @@
+#include "experiment/bootstrap.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "learning/metrics.h"
+#include "util/rng.h"
+
+namespace updraft::experiment {
+
+Interval bootstrap(std::size_t units, const std::function<double(const std::vector<std::size_t>&)>& statistic,
+                   std::uint64_t seed, unsigned resamples, double level) {
+  if (!(level > 0.0 && level < 1.0)) throw std::invalid_argument("bootstrap: level must lie in (0, 1)");
+  Interval out;
+  std::vector<std::size_t> all(units);
+  for (std::size_t i = 0; i < units; ++i) all[i] = i;
+  out.value = statistic(all);
+  if (units == 0) {
+    out.lo = out.hi = out.value;
+    return out;
+  }
+  Rng rng(seed);
+  std::vector<double> values;
+  values.reserve(resamples);
+  std::vector<std::size_t> picks(units);
+  for (unsigned b = 0; b < resamples; ++b) {
+    for (auto& p : picks) p = rng.below(units);
+    const double v = statistic(picks);
+    if (std::isfinite(v)) values.push_back(v);
+  }
+  if (values.empty()) {
+    out.lo = out.hi = out.value;
+    return out;
+  }
+  std::sort(values.begin(), values.end());
+  out.lo = learning::percentile_sorted(values, 100.0 * (1.0 - level) / 2.0);
+  out.hi = learning::percentile_sorted(values, 100.0 * (1.0 + level) / 2.0);
+  return out;
+}
+
+Interval ratio_interval(const std::vector<double>& num, const std::vector<double>& den, std::uint64_t seed) {
+  if (num.size() != den.size()) throw std::invalid_argument("ratio_interval: one numerator per denominator");
+  return bootstrap(num.size(),
+                   [&](const std::vector<std::size_t>& picks) {
+                     double a = 0.0, b = 0.0;
+                     for (auto i : picks) {
+                       a += num[i];
+                       b += den[i];
+                     }
+                     return b != 0.0 ? a / b : std::numeric_limits<double>::quiet_NaN();
+                   },
+                   seed);
+}
+
+}  // namespace updraft::experiment
