@@ -389,6 +389,8 @@ Method method_from_name(const std::string& name) {
   throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator, mlp, learned", name));
 }
 
+bool method_needs_model(Method m) { return m == Method::kNeuron || m == Method::kMlp || m == Method::kLearned; }
+
 std::string method_name(Method m) {
   switch (m) {
     case Method::kNeuron: return "neuron";

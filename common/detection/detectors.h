@@ -67,6 +67,11 @@ Method method_from_name(const std::string& name);
 std::string method_name(Method m);
 /// The four that need no special checkpoint: neuron, netto, ekf, locator.
 std::vector<Method> all_methods();
+/// Whether the method runs a checkpoint (--model): neuron, mlp, learned.
+bool method_needs_model(Method m);
+/// What updraft-detector and updraft live run unless told otherwise: the method that did best
+/// in `updraft compare` and on the real flight (README, "Which detector, and why").
+inline constexpr const char* kDefaultMethodName = "locator";
 
 struct NettoOptions {
   double threshold_m_s = 0.5;  ///< rising above +threshold, sinking below -threshold

@@ -282,9 +282,9 @@ void choose_thresholds(const ExperimentSpec& spec, const LearnedData& data, lear
   const auto outputs = validation_outputs(model, data);
   double best = std::numeric_limits<double>::infinity();
   for (int a = -6; a <= 9; ++a) {
-    const double on = 0.1 * a;
-    for (double hysteresis : {0.0, 0.2, 0.4, 0.6}) {
-      const double off = std::max(-0.95, on - hysteresis);
+    const double on = a / 10.0;
+    for (int hysteresis : {0, 2, 4, 6}) {  // tenths
+      const double off = std::max(-0.95, (a - hysteresis) / 10.0);
       const double cost = judge(spec, data, outputs, on, off).cost;
       if (cost < best) {
         best = cost;

@@ -23,7 +23,7 @@ namespace detection = updraft::detection;
 namespace learning = updraft::learning;
 
 struct DetectorOptions {
-  std::string method = "neuron";
+  std::string method = detection::kDefaultMethodName;
   std::string model;
   std::string polar;  ///< "KMH:SINK,KMH:SINK,KMH:SINK"; empty = fitted to the experiment's aircraft
   bool ros_naming = false;
@@ -37,7 +37,7 @@ std::optional<dds::TopicNaming> naming_for(const DetectorOptions& o) {
 
 /// The neuron needs no polar; the others take --polar or the experiment's aircraft's.
 std::optional<detection::SinkPolar> polar_of(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
-  if (o.polar.empty() && (o.method == "neuron" || o.method == "mlp")) return std::nullopt;
+  if (o.polar.empty() && (o.method == "neuron" || o.method == "mlp")) return std::nullopt;  // learned: netto needs one
   if (o.polar.empty()) return detection::SinkPolar::from_aircraft(spec.aircraft);
   std::array<detection::PolarPoint, 3> p;
   double v[6];
@@ -73,7 +73,12 @@ class Detector {
       spdlog::info("ROS 2 naming: detections on topic {} as type {}", n.topic, n.type);
     }
     spdlog::info("method {}: {}", options.method, probe_->id());
-    if (options_.model) {
+    if (options_.model && options_.model->detector) {
+      const auto& d = *options_.model->detector;
+      spdlog::info("model {}: a learned {} detector, rising above {:.2f} until below {:.2f}, sinking below {:.2f}",
+                   options_.model->model_id, learning::detector_kind_name(d.kind), d.rising_on, d.rising_off,
+                   d.sinking_below);
+    } else if (options_.model) {
       const auto& spec = options_.model->classifier.spec;
       spdlog::info("model {} ({} inputs: {} features x {} samples), certain within {} of +-1",
                    options_.model->model_id, spec.input_count(), spec.features.size(), spec.window,
@@ -198,10 +203,14 @@ int main(int argc, char** argv) {
   DetectorOptions detector;
   CLI::App app{"updraft-detector: live thermal detections from flight states"};
   updraft::dds::add_service_options(app, options);
-  app.add_option("--method", detector.method, "neuron (the paper's network, needs --model), netto, ekf, locator, or mlp (a --model with a hidden layer)")
+  app.add_option("--method", detector.method,
+                 "netto, ekf, locator, learned (a learned detector's --model), neuron (the paper's network, needs "
+                 "--model) or mlp (a --model with a hidden layer)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp"}));
-  app.add_option("--model", detector.model, "model checkpoint written by a sweep (model.pb), for --method neuron")
+      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));
+  app.add_option("--model", detector.model,
+                 "model checkpoint (model.pb): for learned, of a detector-training experiment (deploy/experiments/"
+                 "learned.textproto); for neuron and mlp, of the paper's sweep")
       ->check(CLI::ExistingFile);
   app.add_option("--polar", detector.polar,
                  "speed polar for the netto-based methods, three AIRSPEED_KMH:SINK_M_S points "
@@ -211,6 +220,14 @@ int main(int argc, char** argv) {
                "updraft::msg::dds_::ThermalDetection_ and ThermalEstimate_");
   CLI11_PARSE(app, argc, argv);
   if (!updraft::dds::one_experiment(options, "updraft-detector")) return 2;
+  if (detector.model.empty() && detection::method_needs_model(detection::method_from_name(detector.method))) {
+    fmt::print(stderr, "error: --method {} needs --model: {}\n", detector.method,
+                  detector.method == "learned" ? "a learned detector's model.pb (updraft sweep --in-process "
+                                                 "deploy/experiments/learned.textproto)"
+                                               : "the model.pb of a sweep (updraft sweep --in-process "
+                                                 "deploy/experiments/quick.textproto)");
+    return 2;
+  }
   return updraft::dds::run_service("updraft-detector", options,
                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
 }

@@ -69,9 +69,17 @@ int run_live(const LiveOptions& options) {
   dds::StopSignal stop;
   const auto spec = experiment::load_experiment(options.experiment);
   const std::string out_dir = options.out_dir.empty() ? "out/" + spec.name() + "-live" : options.out_dir;
-  const std::string model_path =
-      options.model.empty() ? train_default_model(model_root(out_dir)) : options.model;
-  const auto model = learning::load_checkpoint(model_path);
+  // The methods that run a checkpoint get one (trained first when none is given); the glider
+  // flies at the paper's network's angle of attack when it has one, else at its own default.
+  const auto method = detection::method_from_name(options.method);
+  std::string model_path = options.model;
+  if (model_path.empty() && detection::method_needs_model(method))
+    model_path = method == detection::Method::kLearned ? train_learned_model(model_root(out_dir))
+                                                       : train_default_model(model_root(out_dir));
+  std::optional<learning::Model> model;
+  if (!model_path.empty()) model = learning::load_checkpoint(model_path);
+  std::optional<double> alpha_deg;
+  if (model && !model->detector) alpha_deg = model->provenance.alpha_deg;
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);
   const std::string bin = executable_dir();
@@ -135,7 +143,8 @@ int run_live(const LiveOptions& options) {
     return std::make_unique<Subprocess>(argv, o);
   };
   auto atmosphere = start("atmosphere", {bin + "/updraft-atmosphere", "--live"});
-  std::vector<std::string> detector_args{bin + "/updraft-detector", "--model", model_path, "--method", options.method};
+  std::vector<std::string> detector_args{bin + "/updraft-detector", "--method", options.method};
+  if (model) detector_args.insert(detector_args.end(), {"--model", model_path});
   if (!options.polar.empty()) detector_args.insert(detector_args.end(), {"--polar", options.polar});
   if (options.ros_naming) detector_args.push_back("--ros-naming");
   auto detector = start("detector", detector_args);
@@ -143,13 +152,15 @@ int run_live(const LiveOptions& options) {
   // All gliders in one fleet process (one sample per step each way, however many fly).
   std::vector<std::unique_ptr<Subprocess>> gliders;
   std::vector<std::string> glider_args{bin + "/updraft-glider", "--live", "--fleet", std::to_string(options.gliders),
-                                       "--alpha-deg", fmt::format("{}", model.provenance.alpha_deg), "--name", "gliders"};
+                                       "--name", "gliders"};
+  if (alpha_deg) glider_args.insert(glider_args.end(), {"--alpha-deg", fmt::format("{}", *alpha_deg)});
   if (options.real_time_factor) {
     glider_args.insert(glider_args.end(), {"--real-time-factor", fmt::format("{}", *options.real_time_factor)});
   }
   gliders.push_back(start("gliders", glider_args));
-  spdlog::info("live: {} glider(s) at alpha {} deg, model {}; logs in {}", options.gliders, model.provenance.alpha_deg,
-               model.model_id, logs);
+  spdlog::info("live: {} glider(s){}, method {}{}; logs in {}", options.gliders,
+               alpha_deg ? fmt::format(" at alpha {} deg", *alpha_deg) : "", options.method,
+               model ? ", model " + model->model_id : "", logs);
   int failed = 0;
   for (auto& g : gliders) {
     while (g->running()) {
@@ -175,8 +186,9 @@ int run_live(const LiveOptions& options) {
   fs::create_directories(out_dir);
   nlohmann::json report;
   report["experiment"] = spec.name();
-  report["model_id"] = model.model_id;
-  report["alpha_deg"] = model.provenance.alpha_deg;
+  report["method"] = options.method;
+  report["model_id"] = model ? nlohmann::json(model->model_id) : nlohmann::json();
+  report["alpha_deg"] = alpha_deg ? nlohmann::json(*alpha_deg) : nlohmann::json();
   report["core_threshold_m_s"] = spec.proto.live().core_threshold_m_s();
   report["gliders"] = options.gliders;
   std::lock_guard lock(mutex);

@@ -1,17 +1,19 @@
 #pragma once
 /// `updraft live`: gliders fly the experiment's route through its thermal field, the
-/// detector runs a trained model on what they measure, and the detections are scored
-/// against the air's truth into an output folder.
+/// detector runs its method on what they measure, and the detections are scored against the
+/// air's truth into an output folder.
 
 #include <optional>
 #include <string>
+
+#include "detection/detectors.h"
 
 namespace updraft::cli {
 
 struct LiveOptions {
   std::string experiment;
-  std::string model;  ///< checkpoint; empty = train one first (quick preset)
-  std::string method = "neuron";  ///< the detector's --method
+  std::string model;  ///< checkpoint; empty = train one first where the method needs one
+  std::string method = detection::kDefaultMethodName;  ///< the detector's --method
   std::string polar;              ///< the detector's --polar (empty: fitted to the aircraft)
   std::string out_dir;
   unsigned gliders = 1;

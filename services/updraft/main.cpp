@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
   live_options.experiment = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
   bool live_no_plots = false;
   live->add_option("experiment", live_options.experiment, "experiment file (its live { } block)")->capture_default_str();
-  live->add_option("--model", live_options.model, "model checkpoint (default: train one on the quick preset first)");
+  live->add_option("--model", live_options.model, "model checkpoint for learned, neuron and mlp (default: train one first: deploy/experiments/learned.textproto, or the quick preset)");
   live->add_option("--gliders", live_options.gliders, "gliders flying at once (one fleet process)")
       ->capture_default_str()
       ->check(CLI::Range(1u, 100000u));
@@ -167,9 +167,9 @@ int main(int argc, char** argv) {
                    "every process under DDS-Security with the PKI in this folder (updraft pki init)")
       ->check(CLI::ExistingDirectory);
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
-  live->add_option("--method", live_options.method, "the detector's method: neuron, netto, ekf, locator or mlp")
+  live->add_option("--method", live_options.method, "the detector's method: netto, ekf, locator, learned, neuron or mlp")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp"}));
+      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));
   live->add_option("--polar", live_options.polar,
                    "speed polar for netto, ekf and locator: three AIRSPEED_KMH:SINK_M_S points (default: fitted to the aircraft)");
   live->add_flag("--no-plots", live_no_plots, "skip the flight plot");

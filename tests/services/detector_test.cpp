@@ -52,10 +52,10 @@ constexpr int kDomain = 170;
 /// Bare Fast DDS endpoints on the detector's topics, as another team's program would have.
 class ForeignPeer {
  public:
-  ForeignPeer() {
+  explicit ForeignPeer(int domain = kDomain) {
     registerupdraftTypes();
     registerdetectionsTypes();
-    p_ = DomainParticipantFactory::get_instance()->create_participant(kDomain, PARTICIPANT_QOS_DEFAULT);
+    p_ = DomainParticipantFactory::get_instance()->create_participant(domain, PARTICIPANT_QOS_DEFAULT);
     TypeSupport in(new updraft::msg::LiveFlightStatePubSubType());
     TypeSupport out(new updraft::msg::ThermalDetectionPubSubType());
     in.register_type(p_);
@@ -167,7 +167,7 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   TempDir tmp;
   const std::string model_path = train_quick_model(tmp);
   const auto model = updraft::learning::load_checkpoint(model_path);
-  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain)});
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain", std::to_string(kDomain)});
   ForeignPeer peer;
   ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
 
@@ -218,6 +218,92 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   EXPECT_THAT(json, HasSubstr("\"model_id\":\"" + model.model_id + "\""));
 }
 
+TEST(Detector, ALearnedDetectorCallsTheLiftLive) {
+  // GIVEN the learned detector trained by the shipped detector-training experiment
+  TempDir tmp;
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", UPDRAFT_SOURCE_DIR "/deploy/experiments/learned.textproto",
+                         "--out", tmp.path() + "/l", "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const std::string model_path = tmp.path() + "/l/model.pb";
+  const auto model = updraft::learning::load_checkpoint(model_path);
+  ASSERT_TRUE(model.detector);
+  // ... refused without its model, or with the paper's network in its place, in one line each
+  EXPECT_EQ(run_command({kBin + "/updraft-detector", kQuick, "--method", "learned", "--domain", std::to_string(kDomain + 2)},
+                        nullptr, &err),
+            2);
+  EXPECT_THAT(err, HasSubstr("--method learned needs --model"));
+  const std::string quick_model = train_quick_model(tmp);
+  EXPECT_NE(run_command({kBin + "/updraft-detector", kQuick, "--method", "learned", "--model", quick_model, "--domain",
+                         std::to_string(kDomain + 2)},
+                        nullptr, &err),
+            0);
+  EXPECT_THAT(err, HasSubstr("the learned detector needs a learned detector's checkpoint"));
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "learned", "--model", model_path, "--domain",
+                       std::to_string(kDomain + 2)});
+  ForeignPeer peer(kDomain + 2);
+  ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
+  // WHEN the UAV glides straight 20 s through sinking air (-1 m/s), then 20 s through a 2.5 m/s
+  // thermal (10 Hz), its position and height as it flies
+  const auto spec = updraft::experiment::load_experiment(kQuick);
+  const updraft::physics::SensorModel sensors(spec.aircraft, {});
+  updraft::Rng rng(1);
+  const int steps = 400;
+  double x_m = 0.0, z_m = 300.0;  // straight along x, climbing or sinking with the air
+  for (int k = 0; k < steps; ++k) {
+    const double w = k < 200 ? -1.0 : 2.5;
+    const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, updraft::deg_to_rad(3.0), {w, 0.0}, 0.0), rng);
+    updraft::msg::LiveFlightState s;
+    s.aircraft_id("g1");
+    s.time_us(static_cast<std::uint64_t>(k) * 100'000);
+    x_m += 0.1 * m.ground_speed_m_s;
+    z_m += 0.1 * m.vertical_speed_m_s;
+    s.x_m(x_m);
+    s.z_m(z_m);
+    s.airspeed_m_s(m.airspeed_m_s);
+    s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
+    s.ground_speed_m_s(m.ground_speed_m_s);
+    s.vertical_speed_m_s(m.vertical_speed_m_s);
+    s.alpha_rad(m.alpha_rad);
+    s.lift_to_drag(m.lift_to_drag);
+    s.glide_angle_rad(m.glide_angle_rad);
+    s.flight_path_angle_rad(m.flight_path_angle_rad);
+    ASSERT_TRUE(peer.write(s));
+  }
+  // THEN, once it has 4 s of past, every state gets a detection under the model's id, up to
+  // the last one's: never rising in the sink, and rising within 5 s of entering the lift
+  std::vector<updraft::msg::ThermalDetection> got;
+  const std::uint64_t last_us = static_cast<std::uint64_t>(steps - 1) * 100'000;
+  for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+       (got.empty() || got.back().time_us() < last_us) && std::chrono::steady_clock::now() < deadline;) {
+    const auto more = peer.take(steps, 500ms);
+    got.insert(got.end(), more.begin(), more.end());
+  }
+  ASSERT_FALSE(got.empty()) << detector.stderr_text();
+  ASSERT_EQ(got.back().time_us(), last_us) << detector.stderr_text();
+  EXPECT_GE(got.front().time_us(), 4'000'000u);
+  EXPECT_LE(got.front().time_us(), 4'300'000u);
+  EXPECT_EQ(got.size(), (last_us - got.front().time_us()) / 100'000 + 1) << "one detection per state, none lost";
+  double first_rising_s = -1.0;
+  for (const auto& d : got) {
+    EXPECT_THAT(d.model_id(), HasSubstr(model.model_id));
+    const double t_s = static_cast<double>(d.time_us()) / 1e6;
+    const bool rising = d.verdict() == updraft::msg::VERDICT_RISING;
+    if (t_s < 20.0) EXPECT_FALSE(rising) << t_s << " " << d.output();
+    if (rising && first_rising_s < 0) first_rising_s = t_s;
+    // (It is sure for 10 s; straight lift much longer than that is rare in what it learned
+    // from, where the aircraft circles a thermal once it is in one, and its output then falls.)
+    if (first_rising_s > 0 && t_s < first_rising_s + 10.0) EXPECT_TRUE(rising) << t_s << " " << d.output();
+  }
+  EXPECT_GE(first_rising_s, 20.0);
+  EXPECT_LT(first_rising_s, 25.0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("a learned mlp detector, rising above"));
+  detector.signal(SIGTERM);
+  ASSERT_EQ(detector.wait(30s), 0);
+}
+
 TEST(Echo, UnknownTopicIsOneErrorLine) {
   std::string err;
   EXPECT_EQ(run_command({kBin + "/updraft", "echo", "nonsense", "--domain", std::to_string(kDomain)}, nullptr, &err), 2);
@@ -228,8 +314,8 @@ TEST(Detector, RosNamingFollowsTheConvention) {
   TempDir tmp;
   const std::string model_path = train_quick_model(tmp);
   const auto model = updraft::learning::load_checkpoint(model_path);
-  Subprocess detector({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", std::to_string(kDomain),
-                       "--ros-naming"});
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain",
+                       std::to_string(kDomain), "--ros-naming"});
   Subprocess ros_subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--ros", "--count", "33"});
   ForeignPeer peer;
   ASSERT_TRUE(ros_subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));

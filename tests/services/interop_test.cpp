@@ -119,7 +119,7 @@ TEST_F(Interop, ACycloneWritersFlightStatesBecomeDetectionsThatEchoPrints) {
                          m.vertical_speed_m_s, m.alpha_rad, m.lift_to_drag, m.glide_angle_rad, m.flight_path_angle_rad);
     }
   }
-  Subprocess& detector = start({kBin + "/updraft-detector", kQuick, "--model", model_path, "--domain", "9"});
+  Subprocess& detector = start({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain", "9"});
   const std::size_t expected = 40 - model.classifier.spec.window + 1;
   Subprocess& echo = start({kBin + "/updraft", "echo", "detections", "--domain", "9", "--count", std::to_string(expected)});
   ASSERT_TRUE(echo.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
@@ -154,7 +154,7 @@ TEST_F(Interop, WithTypeInformationAnnouncedCycloneSeesNothingWhileFastDdsReader
   Subprocess& echo = start({kBin + "/updraft", "echo", "detections", "--domain", "9", "--count", "1"},
                            {{"UPDRAFT_ANNOUNCE_TYPES", "1"}});
   // A detector that announces types, fed by a glider flying the quick route.
-  start({kBin + "/updraft-detector", kQuick, "--model", tmp_.path() + "/q/model.pb", "--domain", "9"},
+  start({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", tmp_.path() + "/q/model.pb", "--domain", "9"},
         {{"UPDRAFT_ANNOUNCE_TYPES", "1"}});
   start({kBin + "/updraft-atmosphere", kQuick, "--live", "--domain", "9"}, {{"UPDRAFT_ANNOUNCE_TYPES", "1"}});
   start({kBin + "/updraft-glider", kQuick, "--live", "--domain", "9"}, {{"UPDRAFT_ANNOUNCE_TYPES", "1"}});

@@ -33,7 +33,7 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   updraft::test::Subprocess subscriber({UPDRAFT_BIN_DIR "/detections_subscriber", "178", "--ros"});
   const auto t0 = std::chrono::steady_clock::now();
   updraft::test::Subprocess live({UPDRAFT_BIN_DIR "/updraft", "live", experiment, "--gliders", "2", "--out", out,
-                                  "--domain", "178", "--ros-naming"});
+                                  "--domain", "178", "--ros-naming", "--method", "neuron"});
   // Keep reading the subscriber's output while the flight runs, so that it never blocks.
   int rc = -1;
   while ((rc = live.wait(50ms)) == -1 && std::chrono::steady_clock::now() - t0 < 300s) subscriber.stdout_text();

@@ -94,7 +94,7 @@ class Web : public ::testing::Test {
 TEST_F(Web, ABrowserWatchesGlidersFlyThroughTheThermal) {
   // GIVEN `updraft live` flying three gliders at 10 x real time, with its web view on
   const std::string model = quick_model();
-  Subprocess& live = start({kBin + "/updraft", "live", kQuick, "--model", model, "--gliders", "3", "--real-time-factor",
+  Subprocess& live = start({kBin + "/updraft", "live", kQuick, "--method", "neuron", "--model", model, "--gliders", "3", "--real-time-factor",
                             "10", "--web", "18080", "--out", tmp_.path() + "/live", "--domain", "11", "--no-plots"});
   ASSERT_TRUE(live.wait_for_stderr([](const std::string& e) { return e.find("glider(s) at alpha") != std::string::npos; },
                                    60s))
