@@ -286,6 +286,43 @@ MethodComparison aggregate(std::string method, std::string id, std::vector<Glide
 
 }  // namespace
 
+std::vector<EkfTuning> tune_ekf(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
+                                const std::vector<EkfNoise>& grid) {
+  std::vector<EkfTuning> out;
+  for (const auto& n : grid) {
+    CompareOptions o = options;
+    o.methods = {detection::Method::kEkf};
+    o.detector.ekf.q_strength_sd = n.q_strength_sd;
+    o.detector.ekf.q_other_sd = n.q_other_sd;
+    o.detector.ekf.r_m_s = n.r_m_s;
+    o.detector.ekf.initial_position_var = n.initial_position_var_m2;
+    EkfTuning t{n, {}, std::nullopt};
+    o.closed_loop = false;
+    t.open_loop = std::move(compare_detectors(spec, polar, o).methods.front());
+    if (spec.proto.live().closed_loop()) {
+      o.closed_loop = true;
+      t.closed_loop = std::move(compare_detectors(spec, polar, o).methods.front());
+    }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::optional<std::size_t> most_consistent(const std::vector<EkfTuning>& tunings) {
+  std::optional<std::size_t> best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < tunings.size(); ++i) {
+    const double nees = tunings[i].open_loop.mean_nees;
+    if (!(nees > 0.0)) continue;  // NaN: no estimate
+    const double distance = std::abs(std::log(nees / 2.0));
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = i;
+    }
+  }
+  return best;
+}
+
 Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
   const auto& live = spec.proto.live();
   const auto field = make_thermal_field(spec);

@@ -4,6 +4,7 @@
 /// their detector says so (as ArduSoar does) and leave when the lift fades. The same
 /// seeds for every method; scored against the air's truth. Pure: no DDS, no clock.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -81,5 +82,25 @@ struct CompareOptions {
 };
 
 Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options);
+
+/// The noises the thermal EKF assumes (EkfOptions): process noise per second, measurement
+/// noise, and the variance of its first guess of the centre.
+struct EkfNoise {
+  double q_strength_sd = 0.001, q_other_sd = 0.03, r_m_s = 0.45, initial_position_var_m2 = 400.0;
+};
+/// The thermal EKF with one setting of its noises, on the same flights as compare_detectors:
+/// how consistent it is (its NEES against the 2 of a consistent position estimate) and what
+/// it climbs.
+struct EkfTuning {
+  EkfNoise noise;
+  MethodComparison open_loop;
+  std::optional<MethodComparison> closed_loop;  ///< where the scenario flies closed loop
+};
+/// Every setting of `grid`, in order; the other EKF settings are options'.
+std::vector<EkfTuning> tune_ekf(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
+                                const std::vector<EkfNoise>& grid);
+/// The index of the most consistent setting: its open-loop mean NEES nearest 2 (in ratio,
+/// |log(NEES / 2)|); none for an empty list or where no setting made an estimate.
+std::optional<std::size_t> most_consistent(const std::vector<EkfTuning>& tunings);
 
 }  // namespace updraft::experiment

@@ -108,6 +108,48 @@ void write_compare_report(const std::vector<ScenarioComparison>& scenarios, cons
       }
       md << "(missed: a share of the encounters; rising in sink: a share of the time)\n\n" << t.str() << "\n";
     }
+    if (!sc.ekf_tuning.empty()) {
+      const auto best = experiment::most_consistent(sc.ekf_tuning);
+      md << "### The EKF's process noise\n\n";
+      md << "The thermal EKF on the same flights with other noises: process noise (q_strength_sd, q_other_sd: "
+            "standard deviations added per second, squared; ArduPilot's SOAR_Q1 and SOAR_Q2 are 0.001 and 0.03), "
+            "measurement noise r (SOAR_R 0.45 m/s) and the variance of its first guess of the centre (400 m2, as "
+            "AP_Soaring). A consistent filter's position NEES averages 2; above 2 it is surer of the centre than it "
+            "should be.\n\n";
+      std::vector<std::string> header{"q_strength_sd", "q_other_sd", "r (m/s)", "first guess variance (m2)",
+                                      "mean NEES (open loop)", "median centre error (m)",
+                                      "mean delay (s)", "false alarms per hour"};
+      if (sc.ekf_tuning.front().closed_loop) header.insert(header.end(), {"altitude gained per hour (m)", "climb against the ideal"});
+      MarkdownTable t(header);
+      auto& jt = js["ekf_tuning"];
+      jt = nlohmann::json::array();
+      for (std::size_t i = 0; i < sc.ekf_tuning.size(); ++i) {
+        const auto& e = sc.ekf_tuning[i];
+        std::vector<std::string> row{fmt::format("{:g}{}", e.noise.q_strength_sd, best && *best == i ? " (most consistent)" : ""),
+                                     fmt::format("{:g}", e.noise.q_other_sd), fmt::format("{:g}", e.noise.r_m_s),
+                                     fmt::format("{:g}", e.noise.initial_position_var_m2),
+                                     with_interval(e.open_loop.nees_i, "{:.1f}"),
+                                     cell(e.open_loop.median_centre_error_m, "{:.0f}"),
+                                     with_interval(e.open_loop.mean_delay_i, "{:.1f}"),
+                                     with_interval(e.open_loop.false_alarms_per_hour_i, "{:.1f}")};
+        nlohmann::json je{{"q_strength_sd", e.noise.q_strength_sd},
+                          {"q_other_sd", e.noise.q_other_sd},
+                          {"r_m_s", e.noise.r_m_s},
+                          {"initial_position_var_m2", e.noise.initial_position_var_m2},
+                          {"mean_nees", interval_json(e.open_loop.nees_i)},
+                          {"median_centre_error_m", number_or_null(e.open_loop.median_centre_error_m)},
+                          {"most_consistent", best && *best == i}};
+        if (e.closed_loop) {
+          row.push_back(with_interval(e.closed_loop->altitude_gain_i, "{:+.0f}"));
+          row.push_back(with_interval(e.closed_loop->climb_fraction_i, "{:.2f}"));
+          je["closed_loop_altitude_gain_m_per_h"] = interval_json(e.closed_loop->altitude_gain_i);
+          je["closed_loop_nees"] = interval_json(e.closed_loop->nees_i);
+        }
+        t.row(row);
+        jt.push_back(je);
+      }
+      md << t.str() << "\n";
+    }
     md << "Parameters:\n\n";
     for (const auto& m : sc.runs.front().methods) md << "- " << m.method << ": " << m.id << "\n";
     md << "\n";

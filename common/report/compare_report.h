@@ -14,6 +14,7 @@ struct ScenarioComparison {
   const experiment::ExperimentSpec* spec = nullptr;
   std::vector<experiment::Comparison> runs;  ///< open loop, then closed loop where the scenario has it
   unsigned gliders = 0;
+  std::vector<experiment::EkfTuning> ekf_tuning;  ///< the EKF at other process noises (may be empty)
 };
 
 /// Writes comparison.md, comparison.json and flights.csv (the first glider of each method,

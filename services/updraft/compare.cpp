@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdio>
 #include <filesystem>
 
 #include "experiment/compare.h"
@@ -21,6 +22,19 @@ int run_compare(const CompareCliOptions& options) {
   const std::string dir = options.out_dir.empty() ? "out/" + specs.front().name() + "-compare" : options.out_dir;
   const auto learned = learning::load_checkpoint(options.learned_model.empty() ? train_learned_model(model_root(dir))
                                                                                : options.learned_model);
+  std::vector<experiment::EkfNoise> ekf_grid;
+  for (const auto& q : options.ekf_q) {
+    if (q.empty()) continue;
+    experiment::EkfNoise n;
+    double v[4] = {n.q_strength_sd, n.q_other_sd, n.r_m_s, n.initial_position_var_m2};
+    char tail = 0;
+    const int got = std::sscanf(q.c_str(), "%lf:%lf:%lf:%lf%c", &v[0], &v[1], &v[2], &v[3], &tail);
+    if (got < 2 || got > 4 || !(v[0] >= 0.0 && v[0] <= 10.0) || !(v[1] >= 0.0 && v[1] <= 100.0) ||
+        !(v[2] > 0.0 && v[2] <= 10.0) || !(v[3] > 0.0 && v[3] <= 1e6))
+      throw InputError(fmt::format("--ekf-q '{}': Q_STRENGTH_SD:Q_OTHER_SD[:R_M_S[:FIRST_GUESS_VAR_M2]], 0 ... 10, "
+                                   "0 ... 100, (0, 10] and (0, 1e6]", q));
+    ekf_grid.push_back({v[0], v[1], v[2], v[3]});
+  }
   std::vector<report::ScenarioComparison> scenarios;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const auto& spec = specs[i];
@@ -51,6 +65,15 @@ int run_compare(const CompareCliOptions& options) {
                      c.closed_loop ? fmt::format(", {} m/h, climb {} of the ideal", report::with_interval(m.altitude_gain_i, "{:+.0f}"),
                                                  report::with_interval(m.climb_fraction_i, "{:.2f}"))
                                    : "");
+    if (!ekf_grid.empty()) {
+      sc.ekf_tuning = experiment::tune_ekf(spec, polar, o, ekf_grid);
+      for (const auto& e : sc.ekf_tuning)
+        spdlog::info("  ekf q {:g}/{:g} r {:g} p0 {:g}: NEES {} open loop{}", e.noise.q_strength_sd, e.noise.q_other_sd,
+                     e.noise.r_m_s, e.noise.initial_position_var_m2,
+                     report::with_interval(e.open_loop.nees_i, "{:.1f}"),
+                     e.closed_loop ? fmt::format(", {} m/h closed loop", report::with_interval(e.closed_loop->altitude_gain_i, "{:+.0f}"))
+                                   : "");
+    }
     scenarios.push_back(std::move(sc));
   }
   fs::create_directories(dir);

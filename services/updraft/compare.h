@@ -14,6 +14,7 @@ struct CompareCliOptions {
   std::string learned_model;  ///< the learned detector; empty = train one (deploy/experiments/learned.textproto)
   std::string out_dir;
   unsigned gliders = 64;
+  std::vector<std::string> ekf_q;  ///< "Q_STRENGTH_SD:Q_OTHER_SD" settings of the EKF to fly as well
   bool plots = true;
 };
 

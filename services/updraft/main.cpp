@@ -230,7 +230,11 @@ int main(int argc, char** argv) {
 
   auto* compare = app.add_subcommand("compare", "every detector on the same simulated flights (noise, gusts, closed loop), one table");
   updraft::cli::CompareCliOptions compare_options;
-  compare_options.experiments = {std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-allen.textproto"};
+  for (const char* s : {"sitl-1", "sitl-2", "sitl-3", "scenario-allen"})
+    compare_options.experiments.push_back(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/" + s + ".textproto");
+  // ArduPilot's noises, then more process noise, more measurement noise, a vaguer first guess.
+  compare_options.ekf_q = {"0.001:0.03", "0.001:1", "0.01:0.03", "0.001:0.03:0.8", "0.001:0.03:0.45:2500",
+                           "0.001:0.03:0.8:2500", "0.001:1:0.8:2500"};
   bool compare_no_plots = false;
   compare->add_option("experiment", compare_options.experiments, "scenario files (their live { } blocks), each a section")
       ->capture_default_str();
@@ -239,6 +243,9 @@ int main(int argc, char** argv) {
   compare->add_option("--learned-model", compare_options.learned_model,
                       "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
       ->check(CLI::ExistingFile);
+  compare->add_option("--ekf-q", compare_options.ekf_q,
+                      "the EKF's noises to try as well, each Q_STRENGTH_SD:Q_OTHER_SD[:R_M_S[:FIRST_GUESS_VAR_M2]] (\"\" for none)")
+      ->capture_default_str();
   compare->add_option("--gliders", compare_options.gliders, "gliders per method")->capture_default_str()->check(CLI::Range(1u, 1000u));
   compare->add_option("--out", compare_options.out_dir, "output folder (default out/<experiment name>-compare)");
   compare->add_flag("--no-plots", compare_no_plots, "skip the plot");

@@ -231,6 +231,12 @@ TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
   EXPECT_TRUE(j["open_loop"]["methods"]["netto"]["mean_nees"]["value"].is_null());  // no estimate, no NEES
   EXPECT_GT(j["open_loop"]["methods"]["ekf"]["mean_nees"]["value"].get<double>(), 0.0);
   EXPECT_THAT(md, HasSubstr("| learned | "));
+  // The EKF at every default setting of its noises, one named the most consistent.
+  ASSERT_EQ(j["ekf_tuning"].size(), 7u);
+  int consistent = 0;
+  for (const auto& e : j["ekf_tuning"]) consistent += e["most_consistent"].get<bool>() ? 1 : 0;
+  EXPECT_EQ(consistent, 1);
+  EXPECT_THAT(md, HasSubstr("### The EKF's process noise"));
   EXPECT_THAT(err, HasSubstr("training one first (8 runs of scenario-allen)"));
 }
 

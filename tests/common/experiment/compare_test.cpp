@@ -120,3 +120,34 @@ TEST(Compare, NoiseAndGustsCostTheNettoVariometerFalseAlarms) {
   EXPECT_EQ(a.methods[0].false_alarms_per_hour, 0.0);
   EXPECT_GT(b.methods[0].false_alarms_per_hour, 0.0);  // gusts above 0.5 m/s read as lift
 }
+
+TEST(Compare, TheEkfsNoisesAreTriedOnTheSameFlightsAndTheMostConsistentNamed) {
+  // GIVEN the one-thermal scenario and three settings of the EKF's noises, ArduPilot's first
+  const auto spec = scenario(kOneThermal);
+  const auto polar = detection::SinkPolar::from_aircraft(spec.aircraft);
+  const std::vector<EkfNoise> grid{{}, {0.001, 0.03, 0.45, 2500.0}, {0.001, 3.0, 2.0, 2500.0}};
+  // WHEN each flies the scenario
+  const auto tuned = tune_ekf(spec, polar, options_for(false), grid);
+  // THEN the first is the EKF of the comparison itself, to the bit, open and closed loop
+  ASSERT_EQ(tuned.size(), 3u);
+  const auto open = compare_detectors(spec, polar, options_for(false));
+  const auto closed = compare_detectors(spec, polar, options_for(true));
+  EXPECT_EQ(tuned[0].open_loop.mean_nees, open.methods[1].mean_nees);
+  ASSERT_TRUE(tuned[0].closed_loop);
+  EXPECT_EQ(tuned[0].closed_loop->altitude_gain_m_per_h, closed.methods[1].altitude_gain_m_per_h);
+  // ... and the noises change what the filter believes: a vaguer first guess and far more
+  // noise make it less sure of the centre (a smaller NEES)
+  for (const auto& t : tuned) EXPECT_GT(t.open_loop.mean_nees, 0.0);
+  EXPECT_LT(tuned[2].open_loop.mean_nees, tuned[0].open_loop.mean_nees);
+  // The most consistent is the one whose NEES is nearest 2 by ratio.
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < tuned.size(); ++i)
+    if (std::abs(std::log(tuned[i].open_loop.mean_nees / 2)) < std::abs(std::log(tuned[nearest].open_loop.mean_nees / 2)))
+      nearest = i;
+  EXPECT_EQ(most_consistent(tuned), nearest);
+  // A setting that made no estimate (NaN) is never the most consistent; nothing, no answer.
+  std::vector<EkfTuning> none(2);
+  none[1].open_loop.mean_nees = 8.0;
+  EXPECT_EQ(most_consistent(none), 1u);
+  EXPECT_EQ(most_consistent({}), std::nullopt);
+}
