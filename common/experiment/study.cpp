@@ -65,6 +65,7 @@ StudySpec load_study(const std::string& path) {
   StudySpec s;
   s.name = study.has_name() ? study.name() : std::filesystem::path(path).stem().string();
   s.source = path;
+  s.base = std::filesystem::path(base_path).lexically_normal().string();
   auto make = [&](const std::string& axis, const std::string& name, const std::string& overrides) {
     config::Experiment merged = base;
     if (const auto error = apply_overrides(merged, overrides))

@@ -22,6 +22,7 @@ struct StudyVariantSpec {
 struct StudySpec {
   std::string name;
   std::string source;
+  std::string base;  ///< the base experiment's file, as the study names it, relative to here
   std::vector<StudyVariantSpec> variants;  ///< the base first, then each axis's variants
 };
 

@@ -45,7 +45,7 @@ std::string render_study_report(const experiment::StudySpec& study, const std::v
       "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than two grid "
       "steps; the zone is asymmetric about w = 0 (its mean centre beyond half a grid step, or its extents above and "
       "below 0 differing by a step).\n\n",
-      base.source, how, experiment::zone_definition_text(base));
+      study.base, how, experiment::zone_definition_text(base));
   MarkdownTable t({"variant", "axis", "overrides", "max width (m/s) at alpha", "spread over alpha (m/s)",
                    "mean centre (m/s)", "extent above / below 0 (m/s)", "≈ 0.6 at most", "varies with alpha",
                    "asymmetric", "distance to the paper"},
@@ -231,7 +231,7 @@ std::size_t write_learned_study_report(const experiment::StudySpec& study, const
                     "the same flights; a variant is judged by its best run on the validation flights: the soaring time "
                     "a pilot following its calls would lose per hour (false alarms, delays, cores missed, circling in sink; see each "
                     "variant's report.md). Best first.\n\n",
-                    study.variants.front().spec.source, how);
+                    study.base, how);
   md << t.str();
   if (!rows.empty())
     md << fmt::format("\nBest: **{}**; its model is `model.pb` here (and in `{}/`).\n", rows[best].variant->name,
