@@ -171,3 +171,12 @@ gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN
 if(UPDRAFT_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# The coordination under a seeded nemesis, deterministically (tests/sim): a library, its
+# replay command (coordination_sim --seed N) and the tests CI runs.
+add_library(updraft_coordination_sim STATIC sim/coordination_sim.cpp)
+target_include_directories(updraft_coordination_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(updraft_coordination_sim PUBLIC updraft_farm updraft_experiment updraft_util fmt::fmt)
+add_executable(coordination_sim sim/coordination_sim_main.cpp)
+target_link_libraries(coordination_sim PRIVATE updraft_coordination_sim CLI11::CLI11)
+updraft_test(coordination_sim_test SOURCES sim/coordination_sim_test.cpp LIBS updraft_coordination_sim)

@@ -73,6 +73,11 @@ std::size_t Coordinator::draining() const {
       std::count_if(outstanding_.begin(), outstanding_.end(), [](const auto& kv) { return kv.second.remaining == 0; }));
 }
 
+std::size_t Coordinator::orders_through(const Instance& instance) const {
+  return static_cast<std::size_t>(std::count_if(outstanding_.begin(), outstanding_.end(),
+                                                [&](const auto& kv) { return kv.second.order.route.involves(instance); }));
+}
+
 std::size_t Coordinator::instances_kept() const {
   std::set<Instance> kept;
   for (const auto& [i, n] : load_) kept.insert(i);

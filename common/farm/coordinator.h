@@ -115,6 +115,8 @@ class Coordinator {
   /// checks that memory stays bounded.
   std::size_t instances_kept() const;
   std::size_t holdings_kept() const { return holdings_; }
+  /// Outstanding orders routed through `instance` (as atmosphere, glider or worker).
+  std::size_t orders_through(const Instance& instance) const;
   /// Worker, atmosphere or glider instance that load_ counts an order against.
   unsigned load_of(const Instance& i) const { return load(i); }
   /// outputs[alpha][run] of every run done so far (empty where not done).

@@ -1,0 +1,705 @@
+#include "sim/coordination_sim.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <queue>
+#include <set>
+#include <tuple>
+
+#include "experiment/run_log.h"
+#include "farm/coordinator.h"
+#include "farm/worker_book.h"
+#include "util/error.h"
+#include "util/rng.h"
+#include "util/supervisor.h"
+
+namespace updraft::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using experiment::RunKey;
+using farm::Instance;
+using farm::Role;
+
+// The farm's and the processes' timing, scaled down from the real one (the same rules):
+// presence every 100 ms and a 1.5 s lease, as updraft's services; orders overdue after
+// 3 s (30 s in updraft-farm), members forgotten 10 s after they are lost (60 s).
+constexpr double kHeartbeat_s = 0.1;
+constexpr double kLease_s = 1.5;
+constexpr double kTick_s = 0.1;
+constexpr double kComputePerRun_s = 0.05;
+constexpr double kHop_s = 0.002;
+constexpr double kMaxSpike_s = 3.0;  ///< the longest a message is held up
+constexpr double kForgetAfter_s = 10.0;
+/// A member gone this long has its orders taken back: its lease, the longest a message
+/// of it can still arrive, and the farm's tick.
+constexpr double kLossNoticed_s = kLease_s + kMaxSpike_s + 3 * kTick_s;
+
+struct RunResult {
+  RunKey key;
+  std::vector<double> outputs;
+};
+
+struct Message {
+  enum class Kind { kPresence, kOrder, kResults } kind = Kind::kPresence;
+  std::string to;        ///< process name
+  Instance to_instance;  ///< the incarnation it is for ("" = whichever is up)
+  farm::Member member;   ///< kPresence
+  Instance farm;         ///< kOrder, kResults: the farm instance it belongs to
+  farm::Order order;     ///< kOrder; kResults: its id
+  Instance from_worker;  ///< kResults
+  std::vector<RunResult> results;
+  bool forged = false;
+};
+
+struct Process {
+  std::string name;
+  Role role = Role::kWorker;
+  bool up = false, paused = false, term_pending = false;
+  Instance instance;
+  unsigned incarnation = 0;
+  double started_at = 0.0;
+  std::vector<Message> held;  ///< arrived while paused
+  // A worker's state: its book, what it computes, and the farm incarnation it serves.
+  std::unique_ptr<farm::WorkerBook> book;
+  std::optional<farm::OrderData> current;
+  bool done_while_paused = false;
+  unsigned farm_incarnation = 0;
+};
+
+unsigned incarnation_of(const Instance& i) { return static_cast<unsigned>(std::stoul(i.substr(i.find('#') + 1))); }
+std::string process_of(const Instance& i) { return i.substr(0, i.find('#')); }
+
+/// What a run computes: a function of its key alone, as the real training is.
+std::vector<double> expected_outputs(const RunKey& k, std::uint32_t grid_points) {
+  std::vector<double> v(grid_points);
+  for (std::uint32_t j = 0; j < grid_points; ++j)
+    v[j] = std::sin(0.7 * static_cast<double>(k.alpha_index) + 0.013 * k.run_index + 0.1 * j);
+  return v;
+}
+
+class Simulation {
+ public:
+  explicit Simulation(const SimOptions& o)
+      : o_(o), nemesis_(derive_seed(o.seed, 1)), network_(derive_seed(o.seed, 2)), supervisor_(children(o), policy()) {
+    total_runs_ = o.alphas * o.runs_per_alpha;
+    shape_ = {fmt::format("sim-{}", o.seed), static_cast<std::uint32_t>(o.alphas), o.runs_per_alpha, o.grid_points};
+    for (const auto& c : children(o)) {
+      Process p;
+      p.name = c.name;
+      p.role = role_of_name(c.name);
+      procs_.push_back(std::move(p));
+    }
+    fs::remove_all(o.dir);
+    fs::create_directories(o.dir);
+  }
+
+  SimResult run() {
+    act(supervisor_.start(time(0.0)));
+    at(0.0, [this] { farm_tick(); });
+    at(0.0, [this] { supervisor_tick(); });
+    schedule_fault();
+    at(o_.faults_for_s, [this] { heal(); });
+    while (!queue_.empty() && result_.ok && !finished_) {
+      Event e = queue_.top();
+      queue_.pop();
+      now_ = e.t;
+      ++result_.events;
+      e.fn();
+      if (now_ > o_.faults_for_s + o_.settle_bound_s + 1.0 && result_.ok && !finished_) {
+        fail(fmt::format("the sweep did not end within {} s after the faults stopped ({} of {} runs done)",
+                         o_.settle_bound_s, coordinator_ ? coordinator_->done() : 0, total_runs_));
+      }
+    }
+    if (result_.ok && !finished_) fail("the simulation ran out of events before the sweep ended");
+    if (result_.ok && exit_code_ != 0) fail(fmt::format("the run ended with code {} ({})", exit_code_, supervisor_.cause()));
+    if (result_.ok) final_checks();
+    return result_;
+  }
+
+ private:
+  struct Event {
+    double t;
+    std::uint64_t seq;
+    std::function<void()> fn;
+  };
+  struct Later {
+    bool operator()(const Event& a, const Event& b) const { return a.t != b.t ? a.t > b.t : a.seq > b.seq; }
+  };
+  struct Partition {
+    std::set<std::string> side;
+    double until;
+    bool one_way = false;  ///< only what leaves `side` is lost (a route that works one way)
+  };
+
+  static std::vector<SupervisedChild> children(const SimOptions& o) {
+    std::vector<SupervisedChild> c{{"farm", "farm", true}};
+    for (unsigned i = 1; i <= o.atmospheres; ++i) c.push_back({fmt::format("atmosphere-{}", i), "atmosphere", false});
+    for (unsigned i = 1; i <= o.gliders; ++i) c.push_back({fmt::format("glider-{}", i), "glider", false});
+    for (unsigned i = 1; i <= o.workers; ++i) c.push_back({fmt::format("worker-{}", i), "worker", false});
+    return c;
+  }
+  static SupervisorOptions policy() {
+    SupervisorOptions s;
+    s.restarts.max_restarts_per_minute = 1000;  // the nemesis crashes far more often than a cluster does
+    return s;
+  }
+  static Role role_of_name(const std::string& name) {
+    if (name == "farm") return Role::kFarm;
+    if (name.rfind("atmosphere", 0) == 0) return Role::kAtmosphere;
+    if (name.rfind("glider", 0) == 0) return Role::kGlider;
+    return Role::kWorker;
+  }
+
+  farm::Time time(double t_s) const {
+    return farm::Time{} + std::chrono::hours(1) + std::chrono::duration_cast<farm::Clock::duration>(std::chrono::duration<double>(t_s));
+  }
+  void at(double t_s, std::function<void()> fn) { queue_.push({t_s, seq_++, std::move(fn)}); }
+  void fail(const std::string& why) {
+    if (!result_.ok) return;
+    result_.ok = false;
+    result_.failure = fmt::format("t={:.3f} s, event {}: {}", now_, result_.events, why);
+  }
+  Process* find(const std::string& name) {
+    for (auto& p : procs_)
+      if (p.name == name) return &p;
+    return nullptr;
+  }
+  std::size_t index(const RunKey& k) const { return k.alpha_index * o_.runs_per_alpha + k.run_index; }
+
+  // --- the network --------------------------------------------------------------------
+  bool blocked(const std::string& a, const std::string& b) const {
+    for (const auto& p : partitions_) {
+      if (now_ >= p.until || p.side.count(a) == p.side.count(b)) continue;
+      if (!p.one_way || p.side.count(a)) return true;
+    }
+    return false;
+  }
+  void send(const std::string& from, const Message& m) {
+    if (blocked(from, m.to) || network_.uniform01() < loss_rate_) {
+      ++result_.messages_lost;
+      ++result_.faults;
+      return;
+    }
+    const int copies = network_.uniform01() < duplicate_rate_ ? 2 : 1;
+    if (copies == 2) {
+      ++result_.messages_duplicated;
+      ++result_.faults;
+    }
+    for (int c = 0; c < copies; ++c) {
+      double delay = kHop_s * (1.0 + 4.0 * network_.uniform01());
+      if (network_.uniform01() < spike_rate_) {  // held up: overtaken by later ones
+        delay += network_.uniform(0.2, kMaxSpike_s);
+        ++result_.messages_delayed;
+        ++result_.faults;
+      }
+      at(now_ + delay, [this, from, m] { deliver(from, m); });
+    }
+  }
+  void deliver(const std::string& from, const Message& m) {
+    Process* p = find(m.to);
+    if (!p || !p->up) return;
+    if (blocked(from, m.to)) {
+      ++result_.messages_lost;
+      ++result_.faults;
+      return;
+    }
+    if (!m.to_instance.empty() && m.to_instance != p->instance) return;  // for an incarnation that is gone
+    if (p->paused) {
+      p->held.push_back(m);
+      return;
+    }
+    handle(*p, m);
+  }
+
+  // --- processes ----------------------------------------------------------------------
+  void start_process(const std::string& name) {
+    Process& p = *find(name);
+    p.up = true;
+    p.paused = p.term_pending = p.done_while_paused = false;
+    p.held.clear();
+    p.current.reset();
+    ++p.incarnation;
+    p.instance = fmt::format("{}#{}", p.name, p.incarnation);
+    p.started_at = now_;
+    if (p.role == Role::kFarm) {
+      start_farm(p);
+    } else {
+      if (p.role == Role::kWorker) p.book = std::make_unique<farm::WorkerBook>();
+      heartbeat(p.name, p.incarnation);
+    }
+  }
+  void heartbeat(const std::string& name, unsigned incarnation) {
+    Process& p = *find(name);
+    if (!p.up || p.incarnation != incarnation) return;
+    if (!p.paused) {
+      Message m;
+      m.kind = Message::Kind::kPresence;
+      m.to = "farm";
+      m.member = {p.role, p.name, p.instance, p.role == Role::kWorker ? "host-b" : "host-a", p.incarnation, 4};
+      send(p.name, m);
+    }
+    at(now_ + kHeartbeat_s, [this, name, incarnation] { heartbeat(name, incarnation); });
+  }
+  /// The process ended (crash, signal or done): the supervisor hears of it at once.
+  void exit_process(Process& p, int code) {
+    if (!p.up) return;
+    p.up = false;
+    p.paused = false;
+    died_at_[p.instance] = now_;
+    paused_at_.erase(p.instance);
+    if (p.role == Role::kFarm) stop_farm();
+    act(supervisor_.exited(p.name, code, time(now_)));
+  }
+  void pause(Process& p, double for_s) {
+    p.paused = true;
+    const unsigned inc = p.incarnation;
+    paused_at_[p.instance] = now_;
+    at(now_ + for_s, [this, name = p.name, inc] { resume(name, inc); });
+  }
+  void resume(const std::string& name, unsigned incarnation) {
+    Process& p = *find(name);
+    if (!p.up || p.incarnation != incarnation || !p.paused) return;
+    p.paused = false;
+    p.started_at = std::max(p.started_at, now_);  // (for the farm: running again since now)
+    paused_at_.erase(p.instance);
+    if (p.term_pending) {
+      exit_process(p, 128 + SIGTERM);
+      return;
+    }
+    auto held = std::move(p.held);
+    p.held.clear();
+    for (const auto& m : held) {
+      if (!p.up || p.incarnation != incarnation) return;
+      handle(p, m);
+    }
+    if (p.done_while_paused) finish_compute(p);
+  }
+  void signal(const std::string& name, int sig) {
+    Process& p = *find(name);
+    if (!p.up) return;
+    if (sig == SIGKILL) {
+      exit_process(p, 128 + SIGKILL);
+    } else if (p.paused) {
+      p.term_pending = true;  // a stopped process acts on SIGTERM when it runs again
+    } else {
+      at(now_ + 0.01, [this, name, inc = p.incarnation] {
+        Process& q = *find(name);
+        if (q.up && q.incarnation == inc) exit_process(q, 128 + SIGTERM);
+      });
+    }
+  }
+  void act(const std::vector<Supervisor::Action>& actions) {
+    for (const auto& a : actions) {
+      switch (a.kind) {
+        case Supervisor::Action::Kind::kStart: start_process(a.child); break;
+        case Supervisor::Action::Kind::kSignal: signal(a.child, a.signal); break;
+        case Supervisor::Action::Kind::kFinish:
+          finished_ = true;
+          exit_code_ = a.exit_code;
+          break;
+        case Supervisor::Action::Kind::kLog: break;
+      }
+    }
+  }
+  void supervisor_tick() {
+    if (finished_) return;
+    act(supervisor_.tick(time(now_)));
+    at(now_ + kTick_s, [this] { supervisor_tick(); });
+  }
+
+  void handle(Process& p, const Message& m) {
+    switch (p.role) {
+      case Role::kFarm:
+        if (m.kind == Message::Kind::kPresence) farm_presence(m.member);
+        if (m.kind == Message::Kind::kResults) farm_results(m);
+        break;
+      case Role::kAtmosphere:
+      case Role::kGlider: {
+        if (m.kind != Message::Kind::kOrder) break;
+        // The order's next hop: the atmosphere's air goes to the glider, the glider's
+        // flight to the worker.
+        Message next = m;
+        next.to_instance = p.role == Role::kAtmosphere ? m.order.route.glider : m.order.route.worker;
+        next.to = process_of(next.to_instance);
+        at(now_ + kHop_s, [this, name = p.name, inc = p.incarnation, next] {
+          Process& q = *find(name);
+          if (q.up && q.incarnation == inc && !q.paused) send(name, next);
+        });
+        break;
+      }
+      case Role::kWorker: worker_order(p, m); break;
+      default: break;
+    }
+  }
+
+  // --- a worker -------------------------------------------------------------------------
+  void worker_order(Process& p, const Message& m) {
+    if (m.kind != Message::Kind::kOrder) return;
+    const unsigned farm_inc = incarnation_of(m.farm);
+    if (farm_inc < p.farm_incarnation) return;  // from a farm that has been replaced
+    if (farm_inc > p.farm_incarnation) {
+      if (p.farm_incarnation > 0) p.book->forget_farm(fmt::format("farm#{}", p.farm_incarnation));
+      p.farm_incarnation = farm_inc;
+    }
+    farm::OrderData d;
+    d.farm = m.farm;
+    d.atmosphere = m.order.route.atmosphere;
+    d.glider = m.order.route.glider;
+    d.order_id = m.order.id;
+    d.runs = m.order.runs;
+    d.teacher_m_s.resize(d.runs.size());
+    d.flown.resize(d.runs.size());
+    for (std::uint32_t a : m.order.control_alphas) d.control.push_back({a, std::vector<physics::FlightMeasurement>(1)});
+    if (p.book->accept(std::move(d)) == farm::WorkerBook::Intake::kDuplicate) return;
+    maybe_compute(p);
+  }
+  void maybe_compute(Process& p) {
+    if (p.current || p.paused || !p.up) return;
+    auto next = p.book->next();
+    if (!next) return;
+    // An order whose farm has been replaced since it was queued is dropped unread.
+    if (incarnation_of(next->farm) != p.farm_incarnation) return maybe_compute(p);
+    const double took = kComputePerRun_s * static_cast<double>(next->runs.size());
+    p.current = std::move(next);
+    at(now_ + took, [this, name = p.name, inc = p.incarnation] {
+      Process& q = *find(name);
+      if (!q.up || q.incarnation != inc || !q.current) return;
+      if (q.paused) {
+        q.done_while_paused = true;
+        return;
+      }
+      finish_compute(q);
+    });
+  }
+  void finish_compute(Process& p) {
+    p.done_while_paused = false;
+    if (!p.current) return;
+    Message m;
+    m.kind = Message::Kind::kResults;
+    m.to = "farm";
+    m.farm = p.current->farm;
+    m.order.id = p.current->order_id;
+    m.from_worker = p.instance;
+    for (const auto& k : p.current->runs) m.results.push_back({k, expected_outputs(k, o_.grid_points)});
+    p.current.reset();
+    send(p.name, m);
+    maybe_compute(p);
+  }
+
+  // --- the farm ---------------------------------------------------------------------------
+  void start_farm(Process& p) {
+    farm::CoordinatorOptions c;
+    c.chunk = 8;
+    c.orders_per_worker = 2;
+    c.min_order_timeout = std::chrono::milliseconds(3000);
+    c.forget_lost_after = std::chrono::milliseconds(static_cast<long long>(kForgetAfter_s * 1000));
+    coordinator_ = std::make_unique<farm::Coordinator>(o_.alphas, o_.runs_per_alpha, c);
+    farm_instance_ = p.instance;
+    last_heard_.clear();
+    lost_at_.clear();
+    assigned_.clear();
+    assigned_to_.clear();
+    logged_.assign(total_runs_, 0);
+    try {
+      log_ = std::make_unique<experiment::RunLog>(
+          o_.dir, shape_,
+          [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
+            const RunKey k{alpha, run};
+            if (outputs != expected_outputs(k, o_.grid_points))
+              fail(fmt::format("the run log gave run ({}, {}) other bytes than were computed", alpha, run));
+            if (logged_[index(k)]++ > 0) fail(fmt::format("the run log holds run ({}, {}) twice", alpha, run));
+            coordinator_->restore(k, std::move(outputs));
+          },
+          experiment::RunLogOptions{false});
+    } catch (const std::exception& e) {
+      fail(fmt::format("the farm could not reopen its run log: {}", e.what()));
+      return;
+    }
+    if (header_bytes_ == 0) header_bytes_ = fs::file_size(log_->path());
+    if (log_->cut_bytes() > 0) ++cut_logs_;
+  }
+  void stop_farm() {
+    coordinator_.reset();
+    log_.reset();
+  }
+  bool farm_running() {
+    Process* f = find("farm");
+    return f && f->up && !f->paused && coordinator_;
+  }
+  void farm_presence(const farm::Member& m) {
+    last_heard_[m.instance] = now_;
+    if (coordinator_->member_seen(m, time(now_)) != farm::PresenceBook::Change::kNone) lost_at_.erase(m.instance);
+  }
+  void log_run(const RunKey& k, const std::vector<double>& outputs) {
+    if (logged_[index(k)]++ > 0) fail(fmt::format("run ({}, {}) was logged twice", k.alpha_index, k.run_index));
+    log_->append(k.alpha_index, k.run_index, outputs);
+  }
+  void farm_results(const Message& m) {
+    if (m.farm != farm_instance_) return;  // another farm's order (the wire check refuses it)
+    for (const auto& r : m.results) {
+      const auto out = coordinator_->result(m.from_worker, m.order.id, r.key, r.outputs, time(now_));
+      if (m.forged) {
+        if (out.verdict != farm::Verdict::kNotHolder)
+          fail(fmt::format("a forged result for run ({}, {}) from {} under order {} was not refused", r.key.alpha_index,
+                           r.key.run_index, m.from_worker, m.order.id));
+        continue;
+      }
+      switch (out.verdict) {
+        case farm::Verdict::kCounted:
+          if (r.outputs != expected_outputs(r.key, o_.grid_points)) fail("a run counted with other bytes than computed");
+          log_run(r.key, r.outputs);
+          break;
+        case farm::Verdict::kSame:
+          ++result_.second_holders;
+          if (o_.sabotage == Sabotage::kLogDuplicates) log_run(r.key, r.outputs);
+          break;
+        case farm::Verdict::kIntegrityError:
+          fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", r.key.alpha_index, r.key.run_index));
+          break;
+        case farm::Verdict::kNotHolder: ++result_.refused; break;
+      }
+    }
+    log_->flush();
+    if (coordinator_->complete()) {
+      result_.finished_at_s = now_;
+      result_.settled_in_s = std::max(0.0, now_ - o_.faults_for_s);
+      exit_process(*find("farm"), 0);
+    }
+  }
+  void farm_tick() {
+    if (finished_) return;
+    at(now_ + kTick_s, [this] { farm_tick(); });
+    if (!farm_running()) return;
+    const auto t = time(now_);
+    if (o_.sabotage != Sabotage::kIgnoreLoss) {
+      for (const auto& [instance, heard] : last_heard_) {
+        if (now_ - heard > kLease_s && coordinator_->presence().is_alive(instance)) {
+          result_.reissued_orders += coordinator_->member_lost(instance, t).orders.size();
+          lost_at_[instance] = now_;
+          ++result_.members_lost;
+        }
+      }
+    }
+    result_.reissued_orders += coordinator_->expire(t).orders.size();
+    for (const auto& order : coordinator_->assign(t)) {
+      for (const auto& k : order.runs) {
+        assigned_.insert({order.route.worker, order.id, index(k)});
+        ++assigned_to_[order.route.worker];
+      }
+      Message m;
+      m.kind = Message::Kind::kOrder;
+      m.to_instance = order.route.atmosphere;
+      m.to = process_of(m.to_instance);
+      m.farm = farm_instance_;
+      m.order = order;
+      send("farm", m);
+    }
+    const auto waiting = coordinator_->waiting_for();
+    act(supervisor_.need(waiting ? farm::role_name(*waiting) : "", t));
+    check_invariants();
+  }
+
+  void check_invariants() {
+    if (!farm_running() || now_ - find("farm")->started_at < kLossNoticed_s) return;
+    // No order stays routed through an instance that died (or stopped) a lease ago.
+    for (auto it = died_at_.begin(); it != died_at_.end();) {
+      if (now_ - it->second > kLossNoticed_s + kForgetAfter_s) {
+        it = died_at_.erase(it);
+        continue;
+      }
+      if (now_ - it->second > kLossNoticed_s && coordinator_->orders_through(it->first) > 0)
+        fail(fmt::format("{} died {:.1f} s ago and still has {} order(s) routed through it", it->first, now_ - it->second,
+                         coordinator_->orders_through(it->first)));
+      ++it;
+    }
+    for (const auto& [instance, since] : paused_at_)
+      if (now_ - since > kLossNoticed_s && coordinator_->orders_through(instance) > 0)
+        fail(fmt::format("{} has been stopped for {:.1f} s and still has order(s) routed through it", instance, now_ - since));
+    // What is kept of instances and holdings: no more than of members alive or lost lately.
+    std::size_t kept = 0, holdings = 0;
+    for (const auto& [instance, heard] : last_heard_) {
+      const auto lost = lost_at_.find(instance);
+      const bool recent = lost == lost_at_.end() || now_ - lost->second <= kForgetAfter_s + 2 * kTick_s;
+      if (!recent) continue;
+      ++kept;
+      const auto a = assigned_to_.find(instance);
+      if (a != assigned_to_.end()) holdings += a->second;
+    }
+    if (coordinator_->instances_kept() > kept)
+      fail(fmt::format("the coordinator keeps {} instances; {} are alive or were lost in the last {} s",
+                       coordinator_->instances_kept(), kept, kForgetAfter_s));
+    if (coordinator_->holdings_kept() > holdings)
+      fail(fmt::format("the coordinator keeps {} holdings; those of members alive or lost lately are {}",
+                       coordinator_->holdings_kept(), holdings));
+  }
+
+  // --- the nemesis ------------------------------------------------------------------------
+  void schedule_fault() {
+    const double dt = -o_.mean_fault_interval_s * std::log(1.0 - nemesis_.uniform01());
+    if (now_ + dt >= o_.faults_for_s) return;
+    at(now_ + dt, [this] {
+      if (finished_ || healed_) return;
+      inject();
+      schedule_fault();
+    });
+  }
+  Process* pick_up(bool farm_too) {
+    std::vector<Process*> up;
+    for (auto& p : procs_)
+      if (p.up && (farm_too || p.role != Role::kFarm)) up.push_back(&p);
+    return up.empty() ? nullptr : up[nemesis_.below(up.size())];
+  }
+  void inject() {
+    ++result_.faults;
+    const double u = nemesis_.uniform01();
+    if (u < 0.22) {  // a process crashes; its supervisor restarts it under its name
+      if (Process* p = pick_up(false)) {
+        ++result_.crashes;
+        exit_process(*p, 128 + SIGKILL);
+      }
+    } else if (u < 0.25) {  // the farm crashes; the tail of its log may be torn or corrupt
+      Process* f = find("farm");
+      if (!f || !f->up) return;
+      ++result_.farm_crashes;
+      const std::string path = log_ ? log_->path() : "";
+      exit_process(*f, 128 + SIGKILL);
+      if (!path.empty()) damage_tail(path);
+    } else if (u < 0.46) {  // a process is stopped (SIGSTOP), often past its lease
+      Process* p = pick_up(true);
+      if (p && !p->paused) {
+        ++result_.pauses;
+        // Mostly a few seconds; now and then past the time a lost member is forgotten.
+        pause(*p, nemesis_.uniform01() < 0.1 ? nemesis_.uniform(8.0, 15.0) : nemesis_.uniform(0.3, 5.0));
+      }
+    } else if (u < 0.60) {  // the network splits in two for a while
+      Partition part;
+      for (const auto& p : procs_)
+        if (nemesis_.uniform01() < 0.5) part.side.insert(p.name);
+      part.until = now_ + nemesis_.uniform(0.3, 8.0);
+      part.one_way = nemesis_.uniform01() < 0.3;
+      partitions_.push_back(std::move(part));
+      ++result_.partitions;
+    } else if (u < 0.72) {  // a burst of loss
+      loss_rate_ = 0.3;
+      at(now_ + 2.0, [this] {
+        if (!healed_) loss_rate_ = kBaseLoss;
+      });
+    } else {  // a result from an instance that never held the run under that order
+      forge();
+    }
+  }
+  void damage_tail(const std::string& path) {
+    const auto size = fs::file_size(path);
+    const double u = nemesis_.uniform01();
+    if (size <= header_bytes_ + 8) return;
+    if (u < 0.5) {  // torn: the last bytes never reached the disk
+      const auto cut = 1 + nemesis_.below(std::min<std::uint64_t>(40, size - header_bytes_));
+      fs::resize_file(path, size - cut);
+      ++result_.torn_logs;
+    } else if (u < 0.75) {  // corrupt: a byte of the last record flipped
+      const auto at_byte = size - 1 - nemesis_.below(std::min<std::uint64_t>(24, size - header_bytes_));
+      std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekg(static_cast<std::streamoff>(at_byte));
+      char c = 0;
+      f.get(c);
+      f.seekp(static_cast<std::streamoff>(at_byte));
+      f.put(static_cast<char>(c ^ 0x5a));
+      ++result_.torn_logs;
+    }
+  }
+  void forge() {
+    if (!coordinator_ || last_heard_.empty()) return;
+    std::vector<Instance> workers;
+    for (const auto& [instance, heard] : last_heard_)
+      if (process_of(instance).rfind("worker", 0) == 0) workers.push_back(instance);
+    workers.push_back("intruder#1");  // and one the farm never heard of
+    const Instance from = workers[nemesis_.below(workers.size())];
+    const RunKey key{nemesis_.below(o_.alphas), static_cast<std::uint32_t>(nemesis_.below(o_.runs_per_alpha))};
+    const std::uint64_t order = 1 + nemesis_.below(400);
+    if (assigned_.count({from, order, index(key)})) return;  // that one it did hold
+    Message m;
+    m.kind = Message::Kind::kResults;
+    m.to = "farm";
+    m.farm = farm_instance_;
+    m.order.id = order;
+    m.from_worker = from;
+    m.results.push_back({key, std::vector<double>(o_.grid_points, 42.0)});
+    m.forged = true;
+    ++result_.forged;
+    send("intruder", m);
+  }
+  void heal() {
+    healed_ = true;
+    partitions_.clear();
+    loss_rate_ = duplicate_rate_ = spike_rate_ = 0.0;
+    for (auto& p : procs_)
+      if (p.up && p.paused) resume(p.name, p.incarnation);
+  }
+
+  void final_checks() {
+    std::vector<int> in_log(total_runs_, 0);
+    experiment::RunLog reread(
+        o_.dir, shape_,
+        [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
+          const RunKey k{alpha, run};
+          if (outputs != expected_outputs(k, o_.grid_points)) fail("the finished log holds other bytes than computed");
+          ++in_log[index(k)];
+        },
+        experiment::RunLogOptions{false});
+    for (std::size_t i = 0; i < total_runs_; ++i)
+      if (in_log[i] != 1) {
+        fail(fmt::format("the finished log holds run {} {} times", i, in_log[i]));
+        break;
+      }
+  }
+
+  static constexpr double kBaseLoss = 0.02;
+  SimOptions o_;
+  Rng nemesis_, network_;
+  Supervisor supervisor_;
+  SimResult result_;
+  std::priority_queue<Event, std::vector<Event>, Later> queue_;
+  std::uint64_t seq_ = 0;
+  double now_ = 0.0;
+  bool finished_ = false, healed_ = false;
+  int exit_code_ = -1;
+  std::vector<Process> procs_;
+  std::vector<Partition> partitions_;
+  double loss_rate_ = kBaseLoss, duplicate_rate_ = 0.02, spike_rate_ = 0.03;
+  std::map<Instance, double> died_at_, paused_at_;
+  // The farm: its coordination state and log, and what the simulator keeps beside them
+  // to check them.
+  std::unique_ptr<farm::Coordinator> coordinator_;
+  std::unique_ptr<experiment::RunLog> log_;
+  Instance farm_instance_;
+  experiment::RunLogShape shape_;
+  std::size_t total_runs_ = 0;
+  std::uintmax_t header_bytes_ = 0;
+  std::uint64_t cut_logs_ = 0;
+  std::map<Instance, double> last_heard_, lost_at_;
+  std::set<std::tuple<Instance, std::uint64_t, std::size_t>> assigned_;
+  std::map<Instance, std::size_t> assigned_to_;
+  std::vector<int> logged_;
+};
+
+}  // namespace
+
+SimResult simulate(const SimOptions& options) {
+  if (options.dir.empty()) throw std::invalid_argument("simulate: options.dir is empty");
+  Simulation s(options);
+  auto r = s.run();
+  std::error_code ec;
+  fs::remove_all(options.dir, ec);
+  return r;
+}
+
+}  // namespace updraft::sim

@@ -1,0 +1,61 @@
+#pragma once
+/// A deterministic simulation of the sweep's coordination, as FoundationDB tests its own:
+/// the farm's Coordinator, the workers' WorkerBooks, the presence book, the run log and the
+/// supervisor's policy run in one process on a simulated clock and network, the same code
+/// that updraft-farm, updraft-worker and `updraft run` wire to DDS. A seeded nemesis loses,
+/// duplicates, delays and reorders messages, partitions the processes, crashes them (a
+/// restart is a new instance under the same name), pauses them past their lease, crashes
+/// the farm and tears or corrupts its log's tail, and forges results from instances that
+/// never held the run. Invariants are checked as it goes:
+/// - a run counts once, with the bytes computed for it, and the log holds it once;
+/// - no order stays routed through an instance that died a lease ago;
+/// - once the faults stop, the sweep ends within a bound;
+/// - what the coordinator keeps of instances and holdings stays within what it must keep.
+/// Everything derives from the seed: a failing seed replays exactly.
+
+#include <cstdint>
+#include <string>
+
+namespace updraft::sim {
+
+/// Deliberate defects in the shell around the coordination, to show that the invariants
+/// catch them.
+enum class Sabotage {
+  kNone,
+  kLogDuplicates,  ///< the farm logs a run's result again when a second holder's matches
+  kIgnoreLoss,     ///< the farm never tells the coordinator that a member's lease ran out
+};
+
+struct SimOptions {
+  std::uint64_t seed = 1;
+  std::size_t alphas = 4;
+  std::uint32_t runs_per_alpha = 200;
+  std::uint32_t grid_points = 4;
+  unsigned atmospheres = 1, gliders = 2, workers = 3;
+  double faults_for_s = 30.0;     ///< the nemesis acts this long (or until the sweep ends)
+  double settle_bound_s = 120.0;  ///< after it stops, the sweep must end within this
+  double mean_fault_interval_s = 0.3;
+  std::string dir;  ///< for the farm's run log (a folder of its own)
+  Sabotage sabotage = Sabotage::kNone;
+};
+
+struct SimResult {
+  bool ok = true;
+  std::string failure;            ///< the invariant broken, with the simulated time
+  std::uint64_t events = 0;       ///< everything the simulator processed
+  /// What the nemesis injected: its actions (below) and every message it lost, duplicated
+  /// or held up.
+  std::uint64_t faults = 0;
+  std::uint64_t forged = 0, crashes = 0, pauses = 0, partitions = 0, farm_crashes = 0, torn_logs = 0;
+  std::uint64_t messages_lost = 0, messages_duplicated = 0, messages_delayed = 0;
+  /// What the coordination did about them: members it lost, orders it took back (lost
+  /// members', overdue ones), results from a second holder that matched, genuine results
+  /// it refused (from an instance it had forgotten).
+  std::uint64_t members_lost = 0, reissued_orders = 0, second_holders = 0, refused = 0;
+  double finished_at_s = 0.0;     ///< when the sweep ended (simulated)
+  double settled_in_s = 0.0;      ///< from the faults' end to the sweep's
+};
+
+SimResult simulate(const SimOptions& options);
+
+}  // namespace updraft::sim

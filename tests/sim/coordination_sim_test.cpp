@@ -1,0 +1,88 @@
+#include "sim/coordination_sim.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include "support/subprocess.h"
+
+using namespace updraft::sim;
+using ::testing::HasSubstr;
+
+namespace {
+
+SimOptions options_in(const updraft::test::TempDir& dir, std::uint64_t seed) {
+  SimOptions o;
+  o.seed = seed;
+  o.dir = dir.path() + "/log";
+  return o;
+}
+
+}  // namespace
+
+TEST(CoordinationSim, AMillionFaultsBreakNoInvariant) {
+  // GIVEN seeds 1, 2, ... of the nemesis, until a million faults were injected
+  updraft::test::TempDir dir;
+  std::uint64_t events = 0, faults = 0, seeds = 0, crashes = 0, farm_crashes = 0, torn = 0, forged = 0, partitions = 0;
+  double worst_settle_s = 0.0;
+  for (std::uint64_t seed = 1; faults < 1'000'000; ++seed) {
+    // WHEN each runs the sweep's coordination through them
+    const auto r = simulate(options_in(dir, seed));
+    // THEN every invariant held, and the sweep ended
+    ASSERT_TRUE(r.ok) << "seed " << seed << ": " << r.failure << "\n  replay: coordination_sim --seed " << seed;
+    ++seeds;
+    events += r.events;
+    faults += r.faults;
+    crashes += r.crashes;
+    farm_crashes += r.farm_crashes;
+    torn += r.torn_logs;
+    forged += r.forged;
+    partitions += r.partitions;
+    worst_settle_s = std::max(worst_settle_s, r.settled_in_s);
+  }
+  // ... and every kind of fault was among them, many times
+  EXPECT_GT(crashes, 1000u);
+  EXPECT_GT(farm_crashes, 200u);
+  EXPECT_GT(torn, 100u);
+  EXPECT_GT(forged, 1000u);
+  EXPECT_GT(partitions, 1000u);
+  fmt::print("{} seeds: {} events, {} faults ({} crashes, {} farm crashes, {} torn or corrupt log tails, {} partitions, "
+             "{} forged results); the longest from the faults' end to the sweep's: {:.1f} s simulated\n",
+             seeds, events, faults, crashes, farm_crashes, torn, partitions, forged, worst_settle_s);
+}
+
+TEST(CoordinationSim, ASeedReplaysExactly) {
+  updraft::test::TempDir dir;
+  const auto a = simulate(options_in(dir, 77));
+  const auto b = simulate(options_in(dir, 77));
+  const auto c = simulate(options_in(dir, 78));
+  ASSERT_TRUE(a.ok) << a.failure;
+  EXPECT_EQ(a.events, b.events);
+  EXPECT_EQ(a.faults, b.faults);
+  EXPECT_EQ(a.messages_lost, b.messages_lost);
+  EXPECT_EQ(a.finished_at_s, b.finished_at_s);
+  EXPECT_NE(a.events, c.events);
+}
+
+TEST(CoordinationSim, TheInvariantsCatchADefectInTheShell) {
+  updraft::test::TempDir dir;
+  // A farm that logs a run again when a second holder's result matches: some seed shows it.
+  std::string caught;
+  for (std::uint64_t seed = 1; seed <= 50 && caught.empty(); ++seed) {
+    auto o = options_in(dir, seed);
+    o.sabotage = Sabotage::kLogDuplicates;
+    const auto r = simulate(o);
+    if (!r.ok) caught = r.failure;
+  }
+  EXPECT_THAT(caught, HasSubstr("was logged twice"));
+  // A farm that never tells its coordinator of a lease that ran out.
+  caught.clear();
+  for (std::uint64_t seed = 1; seed <= 50 && caught.empty(); ++seed) {
+    auto o = options_in(dir, seed);
+    o.sabotage = Sabotage::kIgnoreLoss;
+    const auto r = simulate(o);
+    if (!r.ok) caught = r.failure;
+  }
+  EXPECT_THAT(caught, HasSubstr("order(s) routed through it"));
+}
