@@ -489,7 +489,9 @@ TEST(CoordinatorPlan, ARestoredVariantLeavesTheOtherAndOrdersAreStillCutAtTheBou
   // Variant 0 is in the run log but for run (1, 2); a record logged twice counts once.
   for (std::size_t a = 0; a < 2; ++a)
     for (std::uint32_t r = 0; r < 3; ++r)
-      if (!(a == 1 && r == 2)) EXPECT_TRUE(c.restore({a, r}, outputs_of({a, r})));
+      if (!(a == 1 && r == 2)) {
+        EXPECT_TRUE(c.restore({a, r}, outputs_of({a, r})));
+      }
   EXPECT_FALSE(c.restore({0, 1}, outputs_of({0, 1})));
   EXPECT_EQ(c.done(), 5u);
   c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
