@@ -9,10 +9,13 @@
 #include <openssl/rand.h>
 #include <openssl/x509.h>
 #include <openssl/x509v3.h>
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <tinyxml2.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -88,14 +91,17 @@ const std::map<std::string, RoleGrants>& all_grants() {
       {"worker",
        {{{"updraft/presence", ""}, {"updraft/run_results", "farm.*"}},
         {{"updraft/presence", ""}, {"updraft/flight_states", "worker.*"}}}},
+      // The detector's topics under ROS 2's names too (--ros-naming: "rt/" before the name).
       {"detector",
-       {{{"updraft/detections", ""}, {"updraft/thermals", ""}}, {{"updraft/live/flight_states", ""}}}},
+       {{{"updraft/detections", ""}, {"updraft/thermals", ""}, {"rt/updraft/detections", ""}, {"rt/updraft/thermals", ""}},
+        {{"updraft/live/flight_states", ""}}}},
       // Reads what a tool shows or scores (detections, estimates, progress, and the live
       // flight's truth for `updraft live` and the web view); writes nothing.
       {"subscriber",
        {{},
-        {{"updraft/detections", ""}, {"updraft/thermals", ""}, {"updraft/sweep_progress", ""},
-         {"updraft/live/flight_states", ""}, {"updraft/live/thermal_field", ""}, {"updraft/live/air", "glider.*"}}}},
+        {{"updraft/detections", ""}, {"updraft/thermals", ""}, {"rt/updraft/detections", ""}, {"rt/updraft/thermals", ""},
+         {"updraft/sweep_progress", ""}, {"updraft/live/flight_states", ""}, {"updraft/live/thermal_field", ""},
+         {"updraft/live/air", "glider.*"}}}},
   };
   return grants;
 }
@@ -162,14 +168,24 @@ Cert make_cert(const std::string& organization, const std::string& common_name, 
   return cert;
 }
 
+/// Writes `bytes` to `path`, a secret (a private key) readable by its owner alone from the
+/// moment the file exists: created with mode 0600, and set to it before a byte is written
+/// where the file was there already.
 void write_file(const fs::path& path, const std::string& bytes, bool secret = false) {
   fs::create_directories(path.parent_path());
-  {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (!(out << bytes)) throw InputError(fmt::format("{}: cannot write", path.string()));
+  const mode_t mode = secret ? 0600 : 0644;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, mode);
+  if (fd < 0) throw InputError(fmt::format("{}: cannot create: {}", path.string(), std::strerror(errno)));
+  bool ok = ::fchmod(fd, mode) == 0;  // an existing file keeps its mode through open()
+  for (std::size_t done = 0; ok && done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    ok = n > 0;
+    if (ok) done += static_cast<std::size_t>(n);
   }
-  fs::permissions(path, secret ? fs::perms::owner_read | fs::perms::owner_write
-                               : fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read);
+  const int saved = errno;
+  if (::close(fd) != 0) ok = false;
+  if (!ok) throw InputError(fmt::format("{}: cannot write: {}", path.string(), std::strerror(saved)));
 }
 
 std::string bio_text(BIO* bio) {

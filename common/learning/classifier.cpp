@@ -153,8 +153,10 @@ DetectorModel detector_of(const model::LearnedDetector& l, const std::string& pa
     d.summary_scaling.mean(i) = l.summary_mean(i);
     d.summary_scaling.scale(i) = l.summary_scale(i);
   }
-  if (!(l.series_step_s() > 0.0) || !(l.series_span_s() >= l.series_step_s()) || l.series_span_s() > 600.0)
-    fail(fmt::format("series_span_s {} and series_step_s {}: a step > 0 and a span of one step to 600 s",
+  if (!(l.series_step_s() >= 0.01) || !(l.series_span_s() >= l.series_step_s()) || l.series_span_s() > 600.0 ||
+      !(l.series_span_s() / l.series_step_s() <= 4096.0))
+    fail(fmt::format("series_span_s {} and series_step_s {}: a step of 0.01 s or more and a span of one step to 600 s, "
+                     "at most 4096 steps",
                      l.series_span_s(), l.series_step_s()));
   d.series_span_s = l.series_span_s();
   d.series_step_s = l.series_step_s();

@@ -27,9 +27,14 @@ int run_compare(const CompareCliOptions& options) {
     if (q.empty()) continue;
     experiment::EkfNoise n;
     double v[4] = {n.q_strength_sd, n.q_other_sd, n.r_m_s, n.initial_position_var_m2};
-    char tail = 0;
-    const int got = std::sscanf(q.c_str(), "%lf:%lf:%lf:%lf%c", &v[0], &v[1], &v[2], &v[3], &tail);
-    if (got < 2 || got > 4 || !(v[0] >= 0.0 && v[0] <= 10.0) || !(v[1] >= 0.0 && v[1] <= 100.0) ||
+    // Two to four numbers, colon-separated, and nothing after them.
+    int used = 0, got = 0;
+    for (; got < 4; ++got) {
+      int n = 0;
+      if (std::sscanf(q.c_str() + used, got == 0 ? "%lf%n" : ":%lf%n", &v[got], &n) != 1) break;
+      used += n;
+    }
+    if (got < 2 || static_cast<std::size_t>(used) != q.size() || !(v[0] >= 0.0 && v[0] <= 10.0) || !(v[1] >= 0.0 && v[1] <= 100.0) ||
         !(v[2] > 0.0 && v[2] <= 10.0) || !(v[3] > 0.0 && v[3] <= 1e6))
       throw InputError(fmt::format("--ekf-q '{}': Q_STRENGTH_SD:Q_OTHER_SD[:R_M_S[:FIRST_GUESS_VAR_M2]], 0 ... 10, "
                                    "0 ... 100, (0, 10] and (0, 1e6]", q));
@@ -50,7 +55,7 @@ int run_compare(const CompareCliOptions& options) {
     const auto polar = detection::SinkPolar::from_aircraft(spec.aircraft);
     spdlog::info("{}: {} gliders x {} methods, {} s each, open loop{}", spec.name(), o.gliders, o.methods.size(),
                  spec.proto.live().duration_s(), spec.proto.live().closed_loop() ? " and closed loop" : "");
-    report::ScenarioComparison sc{&spec, {}, o.gliders};
+    report::ScenarioComparison sc{&spec, {}, o.gliders, {}};
     o.closed_loop = false;
     sc.runs.push_back(experiment::compare_detectors(spec, polar, o));
     if (spec.proto.live().closed_loop()) {

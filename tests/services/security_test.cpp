@@ -231,6 +231,27 @@ TEST_F(Secure, AnAuthenticatedParticipantWithoutTheRightToWriteResultsCannotForg
   EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
 }
 
+TEST_F(Secure, UnderRos2NamesTheDetectionsReachASubscriberWithItsCertificate) {
+  // GIVEN a secure live flight whose detector publishes under ROS 2's names (rt/updraft/...)
+  domain_ = 210;
+  const std::string quick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+  Subprocess& reader = echo("detections", {"--ros-naming", "--count", "3", "--security", pki_});
+  std::vector<Subprocess*> services;
+  for (const auto& argv : {std::vector<std::string>{kBin + "/updraft-detector", "--method", "netto", "--ros-naming"},
+                           std::vector<std::string>{kBin + "/updraft-atmosphere", "--live"},
+                           std::vector<std::string>{kBin + "/updraft-glider", "--live"}}) {
+    auto full = argv;
+    full.insert(full.begin() + 1, quick);
+    full.insert(full.end(), {"--domain", std::to_string(domain_), "--security", pki_});
+    procs_.push_back(std::make_unique<Subprocess>(full));
+    services.push_back(procs_.back().get());
+  }
+  // THEN the detector may write them there, and a reader with the subscriber's identity reads them
+  ASSERT_EQ(reader.wait(90s), 0) << reader.stderr_text() << "\ndetector:\n" << services[0]->stderr_text();
+  EXPECT_THAT(reader.stdout_text(), HasSubstr("\"aircraft_id\":\"g1\""));
+  EXPECT_THAT(services[0]->stderr_text(), HasSubstr("ROS 2 naming: detections on topic rt/updraft/detections"));
+}
+
 TEST_F(Secure, BadCertificatesAreRefusedInOneLineNamingTheFile) {
   domain_ = 208;
   const std::string host = host_name();

@@ -368,8 +368,12 @@ TEST(UpdraftCli, ALearnedDetectorIsTrainedOnSimulatedFlightsTheSameThroughTheFar
   for (int i = 0; i < l.run_size(); ++i) {
     const auto& r = l.run(i);
     EXPECT_EQ(r.run_index(), static_cast<std::uint32_t>(i));
-    EXPECT_GT(r.accuracy(), 0.8) << i;  // far better than chance on flights it never saw
-    EXPECT_GE(r.cost_s_per_hour(), 0.0);
+    // Far better than a detector that never says "rising", which would miss every core:
+    // 300 s each (the experiment's miss cost) over the validation hours.
+    const double never_s_per_h = 300.0 * l.validation_encounters() / l.validation_hours();
+    EXPECT_LT(r.cost_s_per_hour(), never_s_per_h / 2) << i;
+    EXPECT_GT(r.cost_s_per_hour(), 0.0);
+    EXPECT_LT(r.missed_fraction(), 0.5) << i;
     if (r.cost_s_per_hour() < l.run(static_cast<int>(cheapest)).cost_s_per_hour()) cheapest = static_cast<std::uint32_t>(i);
   }
   EXPECT_EQ(l.chosen_run(), cheapest);

@@ -72,10 +72,9 @@ struct Process {
   std::unique_ptr<farm::WorkerBook> book;
   std::optional<farm::OrderData> current;
   bool done_while_paused = false;
-  unsigned farm_incarnation = 0;
+  std::map<Instance, double> farms_heard;  ///< farm instances alive to this worker, last heard
 };
 
-unsigned incarnation_of(const Instance& i) { return static_cast<unsigned>(std::stoul(i.substr(i.find('#') + 1))); }
 std::string process_of(const Instance& i) { return i.substr(0, i.find('#')); }
 
 /// What a run computes: a function of its key alone, as the real training is.
@@ -227,6 +226,7 @@ class Simulation {
     p.paused = p.term_pending = p.done_while_paused = false;
     p.held.clear();
     p.current.reset();
+    p.farms_heard.clear();
     ++p.incarnation;
     p.instance = fmt::format("{}#{}", p.name, p.incarnation);
     p.started_at = now_;
@@ -246,6 +246,16 @@ class Simulation {
       m.to = "farm";
       m.member = {p.role, p.name, p.instance, p.role == Role::kWorker ? "host-b" : "host-a", p.incarnation, 4};
       send(p.name, m);
+      // A worker drops the queued orders of a farm whose liveliness it lost, as
+      // updraft-worker does.
+      for (auto it = p.farms_heard.begin(); it != p.farms_heard.end();) {
+        if (now_ - it->second <= kLease_s) {
+          ++it;
+          continue;
+        }
+        p.book->forget_farm(it->first);
+        it = p.farms_heard.erase(it);
+      }
     }
     at(now_ + kHeartbeat_s, [this, name, incarnation] { heartbeat(name, incarnation); });
   }
@@ -330,13 +340,21 @@ class Simulation {
         Message next = m;
         next.to_instance = p.role == Role::kAtmosphere ? m.order.route.glider : m.order.route.worker;
         next.to = process_of(next.to_instance);
-        at(now_ + kHop_s, [this, name = p.name, inc = p.incarnation, next] {
+        at(now_ + kHop_s, [this, name = p.name, inc = p.incarnation, m, next] {
           Process& q = *find(name);
-          if (q.up && q.incarnation == inc && !q.paused) send(name, next);
+          if (!q.up || q.incarnation != inc) return;
+          if (q.paused) {
+            q.held.push_back(m);  // stopped while computing it: it goes on when it runs again
+            return;
+          }
+          send(name, next);
         });
         break;
       }
-      case Role::kWorker: worker_order(p, m); break;
+      case Role::kWorker:
+        if (m.kind == Message::Kind::kPresence) p.farms_heard[m.member.instance] = now_;
+        worker_order(p, m);
+        break;
       default: break;
     }
   }
@@ -344,12 +362,6 @@ class Simulation {
   // --- a worker -------------------------------------------------------------------------
   void worker_order(Process& p, const Message& m) {
     if (m.kind != Message::Kind::kOrder) return;
-    const unsigned farm_inc = incarnation_of(m.farm);
-    if (farm_inc < p.farm_incarnation) return;  // from a farm that has been replaced
-    if (farm_inc > p.farm_incarnation) {
-      if (p.farm_incarnation > 0) p.book->forget_farm(fmt::format("farm#{}", p.farm_incarnation));
-      p.farm_incarnation = farm_inc;
-    }
     farm::OrderData d;
     d.farm = m.farm;
     d.atmosphere = m.order.route.atmosphere;
@@ -366,8 +378,6 @@ class Simulation {
     if (p.current || p.paused || !p.up) return;
     auto next = p.book->next();
     if (!next) return;
-    // An order whose farm has been replaced since it was queued is dropped unread.
-    if (incarnation_of(next->farm) != p.farm_incarnation) return maybe_compute(p);
     const double took = kComputePerRun_s * static_cast<double>(next->runs.size());
     p.current = std::move(next);
     at(now_ + took, [this, name = p.name, inc = p.incarnation] {
@@ -416,8 +426,9 @@ class Simulation {
             const RunKey k{alpha, run};
             if (outputs != expected_outputs(k, o_.grid_points))
               fail(fmt::format("the run log gave run ({}, {}) other bytes than were computed", alpha, run));
-            if (logged_[index(k)]++ > 0) fail(fmt::format("the run log holds run ({}, {}) twice", alpha, run));
-            coordinator_->restore(k, std::move(outputs));
+            ++logged_[index(k)];
+            if (!coordinator_->restore(k, std::move(outputs)))
+              fail(fmt::format("the run log holds run ({}, {}) twice", alpha, run));
           },
           experiment::RunLogOptions{false});
     } catch (const std::exception& e) {
@@ -455,7 +466,8 @@ class Simulation {
       }
       switch (out.verdict) {
         case farm::Verdict::kCounted:
-          if (r.outputs != expected_outputs(r.key, o_.grid_points)) fail("a run counted with other bytes than computed");
+          if (coordinator_->outputs()[r.key.alpha_index][r.key.run_index] != expected_outputs(r.key, o_.grid_points))
+            fail(fmt::format("run ({}, {}) counted with other bytes than computed", r.key.alpha_index, r.key.run_index));
           log_run(r.key, r.outputs);
           break;
         case farm::Verdict::kSame:
@@ -503,14 +515,25 @@ class Simulation {
       m.order = order;
       send("farm", m);
     }
+    for (const auto& q : procs_) {
+      if (q.role != Role::kWorker) continue;
+      Message m;
+      m.kind = Message::Kind::kPresence;
+      m.to = q.name;
+      m.member = {Role::kFarm, "farm", farm_instance_, "host-a", 0, 1};
+      send("farm", m);
+    }
     const auto waiting = coordinator_->waiting_for();
     act(supervisor_.need(waiting ? farm::role_name(*waiting) : "", t));
     check_invariants();
   }
 
   void check_invariants() {
-    if (!farm_running() || now_ - find("farm")->started_at < kLossNoticed_s) return;
-    // No order stays routed through an instance that died (or stopped) a lease ago.
+    if (!farm_running()) return;
+    check_memory();
+    // The farm must have been running for as long as a loss takes to be noticed.
+    if (now_ - find("farm")->started_at < kLossNoticed_s) return;
+    // No order stays routed through an instance that died (or stopped) that long ago.
     for (auto it = died_at_.begin(); it != died_at_.end();) {
       if (now_ - it->second > kLossNoticed_s + kForgetAfter_s) {
         it = died_at_.erase(it);
@@ -524,6 +547,8 @@ class Simulation {
     for (const auto& [instance, since] : paused_at_)
       if (now_ - since > kLossNoticed_s && coordinator_->orders_through(instance) > 0)
         fail(fmt::format("{} has been stopped for {:.1f} s and still has order(s) routed through it", instance, now_ - since));
+  }
+  void check_memory() {
     // What is kept of instances and holdings: no more than of members alive or lost lately.
     std::size_t kept = 0, holdings = 0;
     for (const auto& [instance, heard] : last_heard_) {
@@ -559,7 +584,15 @@ class Simulation {
     return up.empty() ? nullptr : up[nemesis_.below(up.size())];
   }
   void inject() {
-    ++result_.faults;
+    const auto before = result_.crashes + result_.farm_crashes + result_.pauses + result_.partitions + result_.forged +
+                        result_.loss_bursts;
+    act_nemesis();
+    const auto after = result_.crashes + result_.farm_crashes + result_.pauses + result_.partitions + result_.forged +
+                       result_.loss_bursts;
+    result_.faults += after - before;
+    result_.nemesis_actions += after - before;
+  }
+  void act_nemesis() {
     const double u = nemesis_.uniform01();
     if (u < 0.22) {  // a process crashes; its supervisor restarts it under its name
       if (Process* p = pick_up(false)) {
@@ -589,6 +622,7 @@ class Simulation {
       partitions_.push_back(std::move(part));
       ++result_.partitions;
     } else if (u < 0.72) {  // a burst of loss
+      ++result_.loss_bursts;
       loss_rate_ = 0.3;
       at(now_ + 2.0, [this] {
         if (!healed_) loss_rate_ = kBaseLoss;

@@ -1,16 +1,19 @@
 #pragma once
 /// A deterministic simulation of the sweep's coordination, as FoundationDB tests its own:
 /// the farm's Coordinator, the workers' WorkerBooks, the presence book, the run log and the
-/// supervisor's policy run in one process on a simulated clock and network, the same code
-/// that updraft-farm, updraft-worker and `updraft run` wire to DDS. A seeded nemesis loses,
+/// supervisor's policy (the state machines updraft-farm, updraft-worker and `updraft run`
+/// wire to DDS) run in one process on a simulated clock and network; the shells around them
+/// are the simulator's, written to do what the services do. A seeded nemesis loses,
 /// duplicates, delays and reorders messages, partitions the processes, crashes them (a
 /// restart is a new instance under the same name), pauses them past their lease, crashes
 /// the farm and tears or corrupts its log's tail, and forges results from instances that
 /// never held the run. Invariants are checked as it goes:
 /// - a run counts once, with the bytes computed for it, and the log holds it once;
-/// - no order stays routed through an instance that died a lease ago;
+/// - no order stays routed through an instance dead (or stopped) for its lease, the longest
+///   a message is held up and a tick (4.8 s), once the farm has run that long;
 /// - once the faults stop, the sweep ends within a bound;
-/// - what the coordinator keeps of instances and holdings stays within what it must keep.
+/// - the coordinator keeps no instance, and no holding of one, lost longer ago than it must
+///   remember (its forget_lost_after).
 /// Everything derives from the seed: a failing seed replays exactly.
 
 #include <cstdint>
@@ -46,7 +49,8 @@ struct SimResult {
   /// What the nemesis injected: its actions (below) and every message it lost, duplicated
   /// or held up.
   std::uint64_t faults = 0;
-  std::uint64_t forged = 0, crashes = 0, pauses = 0, partitions = 0, farm_crashes = 0, torn_logs = 0;
+  std::uint64_t nemesis_actions = 0;  ///< of them, the nemesis's own: the six kinds below
+  std::uint64_t forged = 0, crashes = 0, pauses = 0, partitions = 0, farm_crashes = 0, loss_bursts = 0, torn_logs = 0;
   std::uint64_t messages_lost = 0, messages_duplicated = 0, messages_delayed = 0;
   /// What the coordination did about them: members it lost, orders it took back (lost
   /// members', overdue ones), results from a second holder that matched, genuine results

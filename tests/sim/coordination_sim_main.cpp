@@ -49,10 +49,10 @@ int main(int argc, char** argv) {
     total_faults += r.faults;
     worst_settle_s = std::max(worst_settle_s, r.settled_in_s);
     if (seed || !r.ok)
-      fmt::print("seed {}: {} events, {} faults ({} crashes, {} farm crashes, {} torn or corrupt log tails, {} pauses, "
-                 "{} partitions, {} forged results, {} messages lost, {} duplicated, {} held up); {} members lost, {} orders "
+      fmt::print("seed {}: {} events, {} faults ({} nemesis actions: {} crashes, {} farm crashes, {} torn or corrupt log tails, {} pauses, "
+                 "{} partitions, {} forged results; {} messages lost, {} duplicated, {} held up); {} members lost, {} orders "
                  "taken back, {} results from a second holder, {} refused; sweep done at {:.1f} s simulated{}\n",
-                 s, r.events, r.faults, r.crashes, r.farm_crashes, r.torn_logs, r.pauses, r.partitions, r.forged,
+                 s, r.events, r.faults, r.nemesis_actions, r.crashes, r.farm_crashes, r.torn_logs, r.pauses, r.partitions, r.forged,
                  r.messages_lost, r.messages_duplicated, r.messages_delayed, r.members_lost, r.reissued_orders,
                  r.second_holders, r.refused, r.finished_at_s,
                  r.ok ? "" : fmt::format("\n  FAILED: {}\n  replay: {} --seed {}{}", r.failure, argv[0], s,

@@ -25,6 +25,7 @@ TEST(CoordinationSim, AMillionFaultsBreakNoInvariant) {
   // GIVEN seeds 1, 2, ... of the nemesis, until a million faults were injected
   updraft::test::TempDir dir;
   std::uint64_t events = 0, faults = 0, seeds = 0, crashes = 0, farm_crashes = 0, torn = 0, forged = 0, partitions = 0;
+  std::uint64_t actions = 0, pauses = 0, after_the_faults = 0;
   double worst_settle_s = 0.0;
   for (std::uint64_t seed = 1; faults < 1'000'000; ++seed) {
     // WHEN each runs the sweep's coordination through them
@@ -39,6 +40,9 @@ TEST(CoordinationSim, AMillionFaultsBreakNoInvariant) {
     torn += r.torn_logs;
     forged += r.forged;
     partitions += r.partitions;
+    actions += r.nemesis_actions;
+    pauses += r.pauses;
+    if (r.settled_in_s > 0) ++after_the_faults;
     worst_settle_s = std::max(worst_settle_s, r.settled_in_s);
   }
   // ... and every kind of fault was among them, many times
@@ -47,9 +51,14 @@ TEST(CoordinationSim, AMillionFaultsBreakNoInvariant) {
   EXPECT_GT(torn, 100u);
   EXPECT_GT(forged, 1000u);
   EXPECT_GT(partitions, 1000u);
-  fmt::print("{} seeds: {} events, {} faults ({} crashes, {} farm crashes, {} torn or corrupt log tails, {} partitions, "
-             "{} forged results); the longest from the faults' end to the sweep's: {:.1f} s simulated\n",
-             seeds, events, faults, crashes, farm_crashes, torn, partitions, forged, worst_settle_s);
+  EXPECT_GT(pauses, 1000u);
+  // ... and many sweeps were still running when the faults stopped: the bound was tested
+  EXPECT_GT(after_the_faults, seeds / 2);
+  fmt::print("{} seeds: {} events, {} faults: {} nemesis actions ({} crashes, {} farm crashes, {} torn or corrupt log "
+             "tails, {} pauses, {} partitions, {} forged results), the rest messages lost, duplicated or held up; {} "
+             "sweeps still running when the faults stopped, the longest of them ended {:.1f} s after\n",
+             seeds, events, faults, actions, crashes, farm_crashes, torn, pauses, partitions, forged, after_the_faults,
+             worst_settle_s);
 }
 
 TEST(CoordinationSim, ASeedReplaysExactly) {

@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 
@@ -74,16 +76,61 @@ TEST_F(Pki, EachRoleMayWriteOnlyItsOwnTopics) {
   EXPECT_TRUE(publishes("detector").count("updraft/detections"));
   EXPECT_TRUE(publishes("subscriber").empty());
   for (const auto& role : dds::secure_roles()) {
-    if (role != "worker") EXPECT_FALSE(publishes(role).count("updraft/run_results")) << role;
-    if (role != "farm") EXPECT_FALSE(publishes(role).count("updraft/work_orders")) << role;
-    if (role != "farm") EXPECT_FALSE(publishes(role).count("updraft/sweep_progress")) << role;
-    if (role != "detector") EXPECT_FALSE(publishes(role).count("updraft/detections")) << role;
+    if (role != "worker") {
+      EXPECT_FALSE(publishes(role).count("updraft/run_results")) << role;
+    }
+    if (role != "farm") {
+      EXPECT_FALSE(publishes(role).count("updraft/work_orders")) << role;
+    }
+    if (role != "farm") {
+      EXPECT_FALSE(publishes(role).count("updraft/sweep_progress")) << role;
+    }
+    if (role != "detector") {
+      EXPECT_FALSE(publishes(role).count("updraft/detections")) << role;
+    }
   }
   std::set<std::string> reads;
   for (const auto& g : dds::grants_of("subscriber").subscribe) reads.insert(g.topic);
-  EXPECT_EQ(reads, (std::set<std::string>{"updraft/detections", "updraft/thermals", "updraft/sweep_progress",
-                                          "updraft/live/flight_states", "updraft/live/thermal_field", "updraft/live/air"}));
+  EXPECT_EQ(reads, (std::set<std::string>{"updraft/detections", "updraft/thermals", "rt/updraft/detections",
+                                          "rt/updraft/thermals", "updraft/sweep_progress", "updraft/live/flight_states",
+                                          "updraft/live/thermal_field", "updraft/live/air"}));
+  // Under ROS 2's names the detector writes the same two topics, and nobody else does.
+  EXPECT_TRUE(publishes("detector").count("rt/updraft/detections"));
+  EXPECT_TRUE(publishes("detector").count("rt/updraft/thermals"));
+  for (const auto& role : dds::secure_roles())
+    if (role != "detector") {
+      EXPECT_FALSE(publishes(role).count("rt/updraft/detections")) << role;
+    }
   EXPECT_THROW(dds::grants_of("admin"), InputError);
+}
+
+TEST(PkiFiles, KeysAreTheOwnersAloneWhateverTheUmaskAndWhatWasThere) {
+  // GIVEN no umask at all
+  TempDir tmp;
+  const mode_t before = umask(0);
+  const std::string dir = tmp.path() + "/pki";
+  dds::PkiOptions o;
+  o.hosts = {"h1"};
+  // WHEN a PKI is made, and one identity issued again over a key left readable by everyone
+  dds::pki_init(dir, o);
+  const std::string worker_key = dir + "/hosts/h1/worker/key.pem";
+  const std::string old_key = read_file(worker_key);
+  fs::permissions(worker_key, fs::perms::all);
+  dds::pki_issue(dir, "worker", "h1", o);
+  umask(before);
+  // THEN every private key is 0600 and every other file 0644
+  std::size_t keys = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const auto mode = e.status().permissions();
+    const bool key = e.path().extension() == ".key" || e.path().filename() == "key.pem";
+    keys += key ? 1 : 0;
+    EXPECT_EQ(mode, key ? fs::perms::owner_read | fs::perms::owner_write
+                        : fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read)
+        << e.path();
+  }
+  EXPECT_EQ(keys, 2u + dds::secure_roles().size());  // the two CAs' and one per role
+  EXPECT_NE(read_file(worker_key), old_key) << "issued again: a new key";
 }
 
 TEST_F(Pki, AnExpiredCertificateIsRefusedWithItsDate) {
