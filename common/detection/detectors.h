@@ -70,8 +70,8 @@ std::vector<Method> all_methods();
 /// Whether the method runs a checkpoint (--model): neuron, mlp, learned.
 bool method_needs_model(Method m);
 /// What updraft-detector and updraft live run unless told otherwise: the method that did best
-/// in `updraft compare` and on the real flight (README, "Which detector, and why").
-inline constexpr const char* kDefaultMethodName = "locator";
+/// in `updraft compare` and on simulated and real logs (README, "Which detector, and why").
+inline constexpr const char* kDefaultMethodName = "learned";
 
 struct NettoOptions {
   double threshold_m_s = 0.5;  ///< rising above +threshold, sinking below -threshold

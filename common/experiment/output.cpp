@@ -14,7 +14,12 @@
 #include <fstream>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+
 #include "experiment/aggregate.h"
+#include "experiment/sweep.h"
 #include "util/error.h"
 #include "util/subprocess.h"
 #include "util/units.h"
@@ -69,6 +74,24 @@ std::string margins_csv(const results::SweepResults& r) {
 }
 
 }  // namespace
+
+std::string shipped_experiment(const std::string& name) {
+  return std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/" + name + ".textproto";
+}
+
+std::string train_model(const std::string& experiment, const std::string& out_root) {
+  const auto spec = load_experiment(experiment);
+  spdlog::info("no --model: training one first ({} runs of {})", spec.total_runs(), spec.name());
+  SweepOutputs outputs;
+  std::atomic<bool> never{false};
+  run_all_in_process(spec, outputs, {}, never);
+  auto outcome = finish_sweep(spec, outputs);
+  const std::string dir = out_root + "/" + spec.name() + "-model";
+  OutputOptions o;
+  o.plots = false;
+  write_output_folder(spec, outcome, dir, o);
+  return dir + "/model.pb";
+}
 
 std::string plot_script_path() {
   if (const char* p = std::getenv("UPDRAFT_PLOT_SCRIPT")) return p;

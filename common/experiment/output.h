@@ -26,6 +26,12 @@ std::string plot_script_path();
 void write_output_folder(const ExperimentSpec& spec, SweepOutcome& outcome, const std::string& out_dir,
                          const OutputOptions& options);
 
+/// A shipped experiment file (deploy/experiments/NAME.textproto of the sources).
+std::string shipped_experiment(const std::string& name);
+/// Sweeps `experiment` in process (no plots) into `out_root`/<its name>-model and returns the
+/// path of the model it exports: how a command that needs a model gets one when given none.
+std::string train_model(const std::string& experiment, const std::string& out_root);
+
 /// (Re)draws the PNG plots of an existing output folder from its results.json.
 /// The results in `out_dir` when that folder is complete and was swept from exactly this
 /// experiment (a study, or a plan of several experiments, keeps such a folder), else nullopt.

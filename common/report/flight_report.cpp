@@ -14,14 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* verdict_name(learning::Verdict v) {
-  switch (v) {
-    case learning::Verdict::kRising: return "rising";
-    case learning::Verdict::kSinking: return "sinking";
-    default: return "uncertain";
-  }
-}
-
 double rising_share(const flightlog::MethodRun& m) {
   std::size_t n = 0;
   for (const auto& c : m.calls) n += c.verdict == learning::Verdict::kRising;

@@ -3,6 +3,9 @@
 // estimate on "updraft/thermals" where the method makes one. It reads only what the
 // aircraft measures, never the air's truth. The methods live in common/detection.
 #include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <filesystem>
 
 #include <map>
 #include <memory>
@@ -11,6 +14,7 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "detection/detectors.h"
+#include "experiment/output.h"
 #include "learning/classifier.h"
 #include "util/error.h"
 #include "util/recent_map.h"
@@ -204,8 +208,8 @@ int main(int argc, char** argv) {
   CLI::App app{"updraft-detector: live thermal detections from flight states"};
   updraft::dds::add_service_options(app, options);
   app.add_option("--method", detector.method,
-                 "netto, ekf, locator, learned (a learned detector's --model), neuron (the paper's network, needs "
-                 "--model) or mlp (a --model with a hidden layer)")
+                 "learned (a learned detector's --model; without one, the shipped one is trained first), netto, "
+                 "ekf, locator, neuron (the paper's network, needs --model) or mlp (a --model with a hidden layer)")
       ->capture_default_str()
       ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));
   app.add_option("--model", detector.model,
@@ -220,12 +224,21 @@ int main(int argc, char** argv) {
                "updraft::msg::dds_::ThermalDetection_ and ThermalEstimate_");
   CLI11_PARSE(app, argc, argv);
   if (!updraft::dds::one_experiment(options, "updraft-detector")) return 2;
-  if (detector.model.empty() && detection::method_needs_model(detection::method_from_name(detector.method))) {
-    fmt::print(stderr, "error: --method {} needs --model: {}\n", detector.method,
-                  detector.method == "learned" ? "a learned detector's model.pb (updraft sweep --in-process "
-                                                 "deploy/experiments/learned.textproto)"
-                                               : "the model.pb of a sweep (updraft sweep --in-process "
-                                                 "deploy/experiments/quick.textproto)");
+  // The learned detector without a model trains the shipped one first (about 2 s), so that
+  // the default runs on a fresh clone; the paper's networks need theirs named.
+  struct Trained {  // the folder it is trained into, removed when the detector exits
+    std::filesystem::path dir;
+    ~Trained() {
+      std::error_code ec;
+      if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    }
+  } trained;
+  if (detector.model.empty() && detector.method == "learned") {
+    trained.dir = std::filesystem::temp_directory_path() / fmt::format("updraft-detector.{}", getpid());
+    detector.model = updraft::experiment::train_model(updraft::experiment::shipped_experiment("learned"), trained.dir.string());
+  } else if (detector.model.empty() && detection::method_needs_model(detection::method_from_name(detector.method))) {
+    fmt::print(stderr, "error: --method {} needs --model: the model.pb of a sweep (updraft sweep --in-process "
+                       "deploy/experiments/quick.textproto)\n", detector.method);
     return 2;
   }
   return updraft::dds::run_service("updraft-detector", options,

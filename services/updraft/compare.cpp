@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "experiment/compare.h"
+#include "experiment/output.h"
 #include "live.h"
 #include "report/compare_report.h"
 #include "report/tables.h"
@@ -43,7 +44,7 @@ int run_compare(const CompareCliOptions& options) {
   std::vector<report::ScenarioComparison> scenarios;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const auto& spec = specs[i];
-    const std::string model_path = options.model.empty() ? train_model(options.experiments[i], model_root(dir)) : options.model;
+    const std::string model_path = options.model.empty() ? experiment::train_model(options.experiments[i], model_root(dir)) : options.model;
     experiment::CompareOptions o;
     o.gliders = options.gliders;
     o.detector.model = learning::load_checkpoint(model_path);

@@ -34,25 +34,11 @@ std::string model_root(const std::string& out_dir) {
 }
 
 std::string train_default_model(const std::string& out_root) {
-  return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto", out_root);
+  return experiment::train_model(experiment::shipped_experiment("quick"), out_root);
 }
 
 std::string train_learned_model(const std::string& out_root) {
-  return train_model(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/learned.textproto", out_root);
-}
-
-std::string train_model(const std::string& preset, const std::string& out_root) {
-  const auto spec = experiment::load_experiment(preset);
-  spdlog::info("no --model: training one first ({} runs of {})", spec.total_runs(), spec.name());
-  experiment::SweepOutputs outputs;
-  std::atomic<bool> never{false};
-  experiment::run_all_in_process(spec, outputs, {}, never);
-  auto outcome = experiment::finish_sweep(spec, outputs);
-  const std::string dir = out_root + "/" + spec.name() + "-model";
-  experiment::OutputOptions o;
-  o.plots = false;
-  experiment::write_output_folder(spec, outcome, dir, o);
-  return dir + "/model.pb";
+  return experiment::train_model(experiment::shipped_experiment("learned"), out_root);
 }
 
 namespace {

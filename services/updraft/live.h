@@ -37,7 +37,6 @@ std::string train_default_model(const std::string& out_root);
 /// Trains the learned detector (deploy/experiments/learned.textproto) in process into
 /// `out_root`/learned-model and returns its model's path.
 std::string train_learned_model(const std::string& out_root);
-/// Trains `experiment` in process into `out_root`/<name>-model and returns its model's path.
-std::string train_model(const std::string& experiment, const std::string& out_root);
+
 
 }  // namespace updraft::cli

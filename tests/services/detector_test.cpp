@@ -189,7 +189,9 @@ TEST(Detector, FlightStatesInDetectionsOut) {
     EXPECT_EQ(d.measured_time_us(), d.time_us());
     EXPECT_DOUBLE_EQ(d.confidence(), std::abs(d.output()));
     const double t_s = static_cast<double>(d.time_us()) / 1e6;
-    if (t_s < 1.95) EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_SINKING) << t_s << " " << d.output();
+    if (t_s < 1.95) {
+      EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_SINKING) << t_s << " " << d.output();
+    }
     // A window wholly in the lift (its oldest sample at 2.0 s or later).
     if (t_s >= 2.0 + 0.1 * static_cast<double>(window - 1) - 1e-9) {
       EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_RISING) << t_s << " " << d.output();
@@ -230,11 +232,12 @@ TEST(Detector, ALearnedDetectorCallsTheLiftLive) {
   const std::string model_path = tmp.path() + "/l/model.pb";
   const auto model = updraft::learning::load_checkpoint(model_path);
   ASSERT_TRUE(model.detector);
-  // ... refused without its model, or with the paper's network in its place, in one line each
-  EXPECT_EQ(run_command({kBin + "/updraft-detector", kQuick, "--method", "learned", "--domain", std::to_string(kDomain + 2)},
+  // ... refused with the paper's network in its place, and the paper's network refused
+  // without its model, in one line each
+  EXPECT_EQ(run_command({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--domain", std::to_string(kDomain + 2)},
                         nullptr, &err),
             2);
-  EXPECT_THAT(err, HasSubstr("--method learned needs --model"));
+  EXPECT_THAT(err, HasSubstr("--method neuron needs --model"));
   const std::string quick_model = train_quick_model(tmp);
   EXPECT_NE(run_command({kBin + "/updraft-detector", kQuick, "--method", "learned", "--model", quick_model, "--domain",
                          std::to_string(kDomain + 2)},
@@ -291,11 +294,15 @@ TEST(Detector, ALearnedDetectorCallsTheLiftLive) {
     EXPECT_THAT(d.model_id(), HasSubstr(model.model_id));
     const double t_s = static_cast<double>(d.time_us()) / 1e6;
     const bool rising = d.verdict() == updraft::msg::VERDICT_RISING;
-    if (t_s < 20.0) EXPECT_FALSE(rising) << t_s << " " << d.output();
+    if (t_s < 20.0) {
+      EXPECT_FALSE(rising) << t_s << " " << d.output();
+    }
     if (rising && first_rising_s < 0) first_rising_s = t_s;
     // (It is sure for 10 s; straight lift much longer than that is rare in what it learned
     // from, where the aircraft circles a thermal once it is in one, and its output then falls.)
-    if (first_rising_s > 0 && t_s < first_rising_s + 10.0) EXPECT_TRUE(rising) << t_s << " " << d.output();
+    if (first_rising_s > 0 && t_s < first_rising_s + 10.0) {
+      EXPECT_TRUE(rising) << t_s << " " << d.output();
+    }
   }
   EXPECT_GE(first_rising_s, 20.0);
   EXPECT_LT(first_rising_s, 25.0);

@@ -67,7 +67,7 @@ class Interop : public ::testing::Test {
     Subprocess& reader = start({kBin + "/cyclone_detections_reader", "9", std::to_string(expected), ros ? "--ros" : ""});
     // WHEN `updraft live` flies two gliders through the known thermal (20 x real time)
     std::vector<std::string> live{kBin + "/updraft", "live", quick_at_real_time_factor(20), "--gliders", "2", "--out",
-                                  tmp_.path() + "/live", "--domain", "9", "--no-plots"};
+                                  tmp_.path() + "/live", "--domain", "9", "--no-plots", "--method", "neuron"};
     if (ros) live.push_back("--ros-naming");
     Subprocess& run = start(live);
     // THEN the Cyclone reader gets them: both gliders, and the thermal called rising

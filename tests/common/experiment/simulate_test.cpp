@@ -55,7 +55,9 @@ TEST(Simulate, TheGliderCirclesInLiftAndClimbsThere) {
   EXPECT_GT(lift_when_circling / circling_s, 1.0) << "it circles where the air rises";
   // Its climbs are real: each episode of a minute or more gained height.
   for (const auto& e : episodes)
-    if (e.duration_s(f) >= 60) EXPECT_GT(e.gain_m(f), 0.0) << "episode at " << f.steps[e.first].t_s << " s";
+    if (e.duration_s(f) >= 60) {
+      EXPECT_GT(e.gain_m(f), 0.0) << "episode at " << f.steps[e.first].t_s << " s";
+    }
 }
 
 TEST(Simulate, TheSameSeedGivesTheSameFlight) {
