@@ -34,7 +34,7 @@ add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinemati
 target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
 add_library(updraft_experiment STATIC
-  experiment/config.cpp experiment/run.cpp experiment/aggregate.cpp experiment/sweep.cpp
+  experiment/config.cpp experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
   experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp)
 find_package(nlohmann_json 3 REQUIRED)
@@ -46,7 +46,7 @@ target_compile_definitions(updraft_experiment PRIVATE
 
 # The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
 add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp farm/handshake_watch.cpp)
-target_link_libraries(updraft_farm PUBLIC updraft_physics fmt::fmt)
+target_link_libraries(updraft_farm PUBLIC updraft_experiment fmt::fmt)
 
 # DDS: participant, typed writer/reader wrapper, presence, wire validation; services link this.
 find_package(nlohmann_json 3 REQUIRED)

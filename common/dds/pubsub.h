@@ -138,7 +138,9 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
 template <class T>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
-  using OnSample = std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>;
+  /// Called in the listener thread for each valid sample; the sample is the callback's to
+  /// move from (a bulk sample's arrays can be taken over rather than copied).
+  using OnSample = std::function<void(T&, const eprosima::fastdds::dds::SampleInfo&)>;
   using OnLiveliness = std::function<void(const eprosima::fastdds::dds::LivelinessChangedStatus&)>;
 
   Reader(Participant& participant, OnSample on_sample, const std::vector<std::string>& partitions = {},

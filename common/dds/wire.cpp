@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
+#include <memory>
+#include <stdexcept>
 
 namespace updraft::dds {
 namespace {
@@ -318,103 +321,77 @@ std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment:
 }
 
 void fill_air(sweep::AirBatch& b, const experiment::SweepPlan& plan) {
-  using experiment::DataSet;
-  const std::size_t v = variant_of(b.runs(), plan);
-  const auto& spec = plan.variant(v);
-  b.training_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kTraining)));
-  b.control_samples(static_cast<std::uint32_t>(experiment::air_samples(spec, DataSet::kControl)));
-  auto& w = b.vertical_air_m_s();
-  auto& h = b.horizontal_air_m_s();
-  w.clear();
-  h.clear();
-  auto append = [&](const experiment::AirSet& air) {
-    w.insert(w.end(), air.vertical_m_s.begin(), air.vertical_m_s.end());
-    h.insert(h.end(), air.horizontal_m_s.begin(), air.horizontal_m_s.end());
-  };
-  for (const auto& k : runs_of(b.runs())) append(experiment::generate_air(spec, plan.local(k), DataSet::kTraining));
-  for (std::uint32_t a : b.control_alphas()) append(experiment::generate_air(spec, plan.local({a, 0}), DataSet::kControl));
+  const auto runs = runs_of(b.runs());
+  const auto layout = experiment::order_layout(plan, runs, b.control_alphas());
+  b.training_samples(static_cast<std::uint32_t>(layout.training_samples));
+  b.control_samples(static_cast<std::uint32_t>(layout.control_samples));
+  b.vertical_air_m_s().resize(layout.air_samples());
+  b.horizontal_air_m_s().resize(layout.air_samples());
+  experiment::order_air(plan, runs, b.control_alphas(), b.vertical_air_m_s().data(), b.horizontal_air_m_s().data());
 }
+
+namespace {
+
+/// A flight-state batch's eight arrays, in experiment::FlightView's column order.
+template <class Batch>
+auto state_arrays(Batch& b) {
+  return std::array{&b.airspeed_m_s(),       &b.horizontal_airspeed_m_s(), &b.ground_speed_m_s(),
+                    &b.vertical_speed_m_s(), &b.alpha_rad(),               &b.lift_to_drag(),
+                    &b.glide_angle_rad(),    &b.flight_path_angle_rad()};
+}
+
+}  // namespace
 
 void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::SweepPlan& plan) {
-  using experiment::DataSet;
-  const auto& spec = plan.variant(variant_of(air.runs(), plan));
-  out.training_samples(air.training_samples());
-  out.control_samples(air.control_samples());
-  out.window(spec.features.window);
-  const std::size_t per_sample = experiment::states_per_sample(spec);
-  out.states_per_sample(static_cast<std::uint32_t>(per_sample));
-  const std::size_t ts = air.training_samples();
-  const std::size_t cs = air.control_samples();
-  const std::size_t total = (air.runs().size() * ts + air.control_alphas().size() * cs) * per_sample;
-  // resize() keeps the capacity of a batch that is reused: no fresh pages per order.
-  std::vector<double>* arrays[] = {&out.airspeed_m_s(),     &out.horizontal_airspeed_m_s(), &out.ground_speed_m_s(),
-                                   &out.vertical_speed_m_s(), &out.alpha_rad(),               &out.lift_to_drag(),
-                                   &out.glide_angle_rad(),  &out.flight_path_angle_rad()};
-  double* column[8];
-  for (int q = 0; q < 8; ++q) {
-    arrays[q]->resize(total);
-    column[q] = arrays[q]->data();
-  }
-  std::size_t at = 0;
-  auto append = [&](const std::vector<physics::FlightMeasurement>& measured) {
-    for (const auto& m : measured) {
-      column[0][at] = m.airspeed_m_s;
-      column[1][at] = m.horizontal_airspeed_m_s;
-      column[2][at] = m.ground_speed_m_s;
-      column[3][at] = m.vertical_speed_m_s;
-      column[4][at] = m.alpha_rad;
-      column[5][at] = m.lift_to_drag;
-      column[6][at] = m.glide_angle_rad;
-      column[7][at] = m.flight_path_angle_rad;
-      ++at;
-    }
-  };
+  const auto runs = runs_of(air.runs());
+  const auto layout = experiment::order_layout(plan, runs, air.control_alphas());
   const auto& w = air.vertical_air_m_s();
   const auto& h = air.horizontal_air_m_s();
-  experiment::AirSet slice;
-  auto fly_slice = [&](const experiment::RunKey& key, DataSet set, std::size_t from, std::size_t n) {
-    slice.vertical_m_s.assign(w.begin() + static_cast<long>(from), w.begin() + static_cast<long>(from + n));
-    slice.horizontal_m_s.assign(h.begin() + static_cast<long>(from), h.begin() + static_cast<long>(from + n));
-    append(experiment::fly(spec, plan.local(key), set, slice));
-  };
-  const auto runs = runs_of(air.runs());
-  out.teacher_vertical_air_m_s().assign(w.begin(), w.begin() + static_cast<long>(runs.size() * ts));
-  for (std::size_t i = 0; i < runs.size(); ++i) fly_slice(runs[i], DataSet::kTraining, i * ts, ts);
-  const std::size_t control_from = runs.size() * ts;
-  for (std::size_t j = 0; j < air.control_alphas().size(); ++j) {
-    fly_slice({air.control_alphas()[j], 0}, DataSet::kControl, control_from + j * cs, cs);
+  if (w.size() != layout.air_samples() || h.size() != layout.air_samples())
+    throw std::invalid_argument("fill_flight: the air does not fit its order (check() it first)");
+  out.training_samples(air.training_samples());
+  out.control_samples(air.control_samples());
+  out.window(plan.variant(variant_of(air.runs(), plan)).features.window);
+  out.states_per_sample(static_cast<std::uint32_t>(layout.per_sample));
+  // The glider's model writes straight into the batch's arrays; resize() keeps the capacity
+  // of a batch that is reused (no fresh pages per order).
+  experiment::FlightColumnsOut columns;
+  columns.states = layout.states();
+  const auto arrays = state_arrays(out);
+  for (std::size_t q = 0; q < arrays.size(); ++q) {
+    arrays[q]->resize(layout.states());
+    columns.column[q] = arrays[q]->data();
   }
+  out.teacher_vertical_air_m_s().assign(w.begin(), w.begin() + static_cast<long>(layout.runs * layout.training_samples));
+  experiment::order_flight(plan, runs, air.control_alphas(), w.data(), h.data(), columns);
 }
 
-farm::OrderData order_data_of(const sweep::FlightStateBatch& b) {
+farm::OrderData order_data_of(sweep::FlightStateBatch&& b) {
   farm::OrderData o;
   o.farm = b.route().farm();
   o.atmosphere = b.route().atmosphere();
   o.glider = b.route().glider();
   o.order_id = b.order_id();
   o.runs = runs_of(b.runs());
+  // The sample's arrays become the order's buffers: moved, not copied, and not unpacked.
+  auto buffers = std::make_shared<farm::OrderBuffers>();
+  const auto arrays = state_arrays(b);
+  for (std::size_t q = 0; q < arrays.size(); ++q) buffers->states.column[q] = std::move(*arrays[q]);
+  buffers->teacher_m_s = std::move(b.teacher_vertical_air_m_s());
   const std::size_t ts = b.training_samples();
   const std::size_t cs = b.control_samples();
-  const std::size_t window = b.states_per_sample();
-  auto states = [&](std::size_t from, std::size_t n) {
-    std::vector<physics::FlightMeasurement> out(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t j = from + i;
-      out[i] = {b.airspeed_m_s()[j],       b.horizontal_airspeed_m_s()[j], b.ground_speed_m_s()[j],
-                b.vertical_speed_m_s()[j], b.alpha_rad()[j],               b.lift_to_drag()[j],
-                b.glide_angle_rad()[j],    b.flight_path_angle_rad()[j]};
-    }
-    return out;
-  };
-  const auto& teacher = b.teacher_vertical_air_m_s();
+  const std::size_t per_sample = b.states_per_sample();
+  const experiment::FlightView all = buffers->states.view();
+  o.training_samples = ts;
   for (std::size_t i = 0; i < o.runs.size(); ++i) {
-    o.teacher_m_s.emplace_back(teacher.begin() + static_cast<long>(i * ts), teacher.begin() + static_cast<long>((i + 1) * ts));
-    o.flown.push_back(states(i * ts * window, ts * window));
+    o.teacher_m_s.push_back(buffers->teacher_m_s.data() + i * ts);
+    o.flown.push_back(all.rows(i * ts * per_sample, ts * per_sample));
   }
-  const std::size_t control_from = o.runs.size() * ts * window;
+  const std::size_t control_from = o.runs.size() * ts * per_sample;
   for (std::size_t j = 0; j < b.control_alphas().size(); ++j) {
-    o.control.emplace_back(b.control_alphas()[j], states(control_from + j * cs * window, cs * window));
+    o.control.emplace_back(b.control_alphas()[j], all.rows(control_from + j * cs * per_sample, cs * per_sample));
   }
+  o.buffers = std::move(buffers);
   return o;
 }
 

@@ -10,6 +10,7 @@
 
 #include "dds/pubsub.h"
 #include "dds/topics.h"
+#include "experiment/order.h"
 #include "experiment/plan.h"
 #include "experiment/run.h"
 #include "farm/coordinator.h"
@@ -49,8 +50,9 @@ void fill_air(sweep::AirBatch& batch, const experiment::SweepPlan& plan);
 void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::SweepPlan& plan);
 /// The variant of a checked sample's runs.
 std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment::SweepPlan& plan);
-/// What a worker needs from a flight-state batch (check() it first).
-farm::OrderData order_data_of(const sweep::FlightStateBatch& b);
+/// What a worker needs from a flight-state batch (check() it first): its arrays are moved
+/// into the order's buffers, which the order's views point into (`b` is left empty).
+farm::OrderData order_data_of(sweep::FlightStateBatch&& b);
 
 /// A live flight state: what the aircraft measured, where it was and when.
 msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,

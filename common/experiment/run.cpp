@@ -1,5 +1,6 @@
 #include "experiment/run.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -51,18 +52,18 @@ std::size_t outputs_per_run(const ExperimentSpec& spec) { return spec.learned() 
 
 double output_bound(const ExperimentSpec& spec) { return spec.learned() ? 1e9 : 1.0; }
 
-AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) {
-  AirSet air;
-  if (spec.learned()) return air;  // its runs simulate their own flights
+void generate_air_into(const ExperimentSpec& spec, const RunKey& key, DataSet set, double* w_m_s, double* h_m_s) {
+  const std::size_t n = air_samples(spec, set);
+  if (n == 0) return;  // a detector-training experiment's runs simulate their own flights
   if (set == DataSet::kControl) {
-    air.vertical_m_s = spec.w_eval_m_s;
+    std::copy(spec.w_eval_m_s.begin(), spec.w_eval_m_s.end(), w_m_s);
   } else {
     const auto& tr = spec.proto.training();
     Rng rng(training_stream_seed(spec, key, "training_air"));
-    air.vertical_m_s.resize(tr.dataset_size());
     if (tr.w_distribution() == config::Training::NORMAL) {
       // Truncated to the range by drawing again (the mean lies within it, so this ends).
-      for (double& v : air.vertical_m_s) {
+      for (std::size_t i = 0; i < n; ++i) {
+        double& v = w_m_s[i];
         int tries = 0;
         do {
           v = tr.w_mean_m_s() + tr.w_sd_m_s() * rng.normal();
@@ -70,15 +71,27 @@ AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) 
         } while (v < tr.w_min_m_s() || v > tr.w_max_m_s());
       }
     } else {
-      for (double& v : air.vertical_m_s) v = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
+      for (std::size_t i = 0; i < n; ++i) w_m_s[i] = rng.uniform(tr.w_min_m_s(), tr.w_max_m_s());
     }
   }
-  air.horizontal_m_s.assign(air.vertical_m_s.size(), spec.proto.air().wind_along_track_m_s());
+  std::fill(h_m_s, h_m_s + n, spec.proto.air().wind_along_track_m_s());
+}
+
+AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set) {
+  AirSet air;
+  air.vertical_m_s.resize(air_samples(spec, set));
+  air.horizontal_m_s.resize(air.vertical_m_s.size());
+  generate_air_into(spec, key, set, air.vertical_m_s.data(), air.horizontal_m_s.data());
   return air;
 }
 
-std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
-                                            const AirSet& air) {
+namespace {
+
+/// The flight through `samples` air samples: emit(state, measurement) for each state, in
+/// order (`states_per_sample` per sample). Both forms of fly() are this one loop.
+template <class Emit>
+void fly_each(const ExperimentSpec& spec, const RunKey& key, DataSet set, const double* w_m_s, const double* h_m_s,
+              std::size_t samples, Emit emit) {
   const RunKey stream_key = set == DataSet::kControl ? RunKey{key.alpha_index, 0} : key;
   Rng rng(set == DataSet::kTraining ? training_stream_seed(spec, stream_key, "training_sensors")
                                     : run_stream_seed(spec, stream_key, "control_sensors"));
@@ -90,20 +103,35 @@ std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const Ru
   const std::vector<std::uint32_t> alphas =
       set == DataSet::kTraining && spec.proto.training().pooled_alphas()
           ? training_alphas(spec, key)
-          : std::vector<std::uint32_t>(air.vertical_m_s.size(), static_cast<std::uint32_t>(key.alpha_index));
-  if (alphas.size() != air.vertical_m_s.size()) throw std::invalid_argument("fly: the air does not fit the data set");
+          : std::vector<std::uint32_t>(samples, static_cast<std::uint32_t>(key.alpha_index));
+  if (alphas.size() != samples) throw std::invalid_argument("fly: the air does not fit the data set");
   std::vector<std::optional<physics::GlideState>> still(spec.alpha_deg.size());
   // Ideal sensors draw nothing: one measurement per sample stands for the whole window.
   const std::size_t per_sample = states_per_sample(spec);
-  std::vector<physics::FlightMeasurement> out;
-  out.reserve(air.vertical_m_s.size() * per_sample);
-  for (std::size_t i = 0; i < air.vertical_m_s.size(); ++i) {
+  std::size_t state = 0;
+  for (std::size_t i = 0; i < samples; ++i) {
     auto& glide = still[alphas[i]];
     if (!glide) glide = physics::steady_glide(spec.aircraft, spec.alpha_rad(alphas[i]), {}, altitude_m);
-    const auto truth = physics::in_air(*glide, {air.vertical_m_s[i], air.horizontal_m_s[i]});
-    for (std::size_t k = 0; k < per_sample; ++k) out.push_back(sensors.measure(truth, rng));
+    const auto truth = physics::in_air(*glide, {w_m_s[i], h_m_s[i]});
+    for (std::size_t k = 0; k < per_sample; ++k) emit(state++, sensors.measure(truth, rng));
   }
+}
+
+}  // namespace
+
+std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
+                                            const AirSet& air) {
+  if (air.horizontal_m_s.size() != air.vertical_m_s.size()) throw std::invalid_argument("fly: w and h differ in length");
+  std::vector<physics::FlightMeasurement> out(air.vertical_m_s.size() * states_per_sample(spec));
+  fly_each(spec, key, set, air.vertical_m_s.data(), air.horizontal_m_s.data(), air.vertical_m_s.size(),
+           [&](std::size_t i, const physics::FlightMeasurement& m) { out[i] = m; });
   return out;
+}
+
+void fly_into(const ExperimentSpec& spec, const RunKey& key, DataSet set, const double* w_m_s, const double* h_m_s,
+              std::size_t samples, const FlightColumnsOut& out) {
+  if (out.states != samples * states_per_sample(spec)) throw std::invalid_argument("fly_into: the columns do not fit the samples");
+  fly_each(spec, key, set, w_m_s, h_m_s, samples, [&](std::size_t i, const physics::FlightMeasurement& m) { out.set(i, m); });
 }
 
 std::size_t states_per_sample(const ExperimentSpec& spec) {
@@ -117,30 +145,34 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
   return fly(spec, key, DataSet::kControl, generate_air(spec, key, DataSet::kControl));
 }
 
-Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
-                             std::size_t samples) {
+void input_matrix(const learning::FeatureSpec& spec, const FlightView& flown, Eigen::MatrixXd& x, std::size_t samples) {
+  // `window` states per sample, or one standing for all of them.
+  const std::size_t per_sample = flown.states == samples * spec.window ? spec.window : 1;
+  if (flown.states != samples * per_sample) throw std::invalid_argument("input_matrix: states do not fit the samples");
+  const auto n = static_cast<Eigen::Index>(samples);
+  const std::size_t f_count = spec.features.size();
+  x.resize(static_cast<Eigen::Index>(spec.input_count()), n);
+  for (std::size_t f = 0; f < f_count; ++f) {
+    const double* column = flown.column[column_of(spec.features[f])];
+    const std::size_t stride = flown.stride;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double* window = column + static_cast<std::size_t>(i) * per_sample * stride;
+      for (unsigned k = 0; k < spec.window; ++k) {
+        x(static_cast<Eigen::Index>(k * f_count + f), i) = window[per_sample == 1 ? 0 : k * stride];
+      }
+    }
+  }
+}
+
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const FlightView& flown, std::size_t samples) {
   Eigen::MatrixXd x;
   input_matrix(spec, flown, x, samples);
   return x;
 }
 
-void input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
-                  Eigen::MatrixXd& x, std::size_t samples) {
-  // `window` states per sample, or one standing for all of them.
-  const std::size_t per_sample = flown.size() == samples * spec.window ? spec.window : 1;
-  if (flown.size() != samples * per_sample) throw std::invalid_argument("input_matrix: states do not fit the samples");
-  const auto n = static_cast<Eigen::Index>(samples);
-  const std::size_t f_count = spec.features.size();
-  x.resize(static_cast<Eigen::Index>(spec.input_count()), n);
-  for (std::size_t f = 0; f < f_count; ++f) {
-    const auto member = learning::feature_member(spec.features[f]);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const physics::FlightMeasurement* window = &flown[static_cast<std::size_t>(i) * per_sample];
-      for (unsigned k = 0; k < spec.window; ++k) {
-        x(static_cast<Eigen::Index>(k * f_count + f), i) = window[per_sample == 1 ? 0 : k].*member;
-      }
-    }
-  }
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
+                             std::size_t samples) {
+  return input_matrix(spec, FlightView::of(flown), samples);
 }
 
 std::uint64_t order_seed(const ExperimentSpec& spec) { return derive_seed(spec.proto.sweep().seed(), name_key("order")); }
@@ -206,11 +238,11 @@ Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs,
   std::vector<const Eigen::MatrixXd*> train_raw, control_raw;
   for (std::size_t l = 0; l < runs.size(); ++l) {
     const RunData& r = runs[l];
-    if (r.teacher_m_s->size() != samples) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
-    input_matrix(fs, *r.flown, raw[l], samples);
+    if (r.samples != samples || !r.teacher_m_s) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
+    input_matrix(fs, r.flown, raw[l], samples);
     b.scaling.push_back(learning::Standardiser::fit(raw[l], input_scaling(spec)));
     train_raw.push_back(&raw[l]);
-    for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = learning::target_for((*r.teacher_m_s)[s]);
+    for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = learning::target_for(r.teacher_m_s[s]);
     learning::TanhNeuron n(static_cast<Eigen::Index>(inputs));
     Rng weights_rng(training_stream_seed(spec, r.key, "weights"));
     n.randomise(weights_rng, spec.proto.network().init_weight_range(), weight_init(spec));
@@ -269,10 +301,12 @@ namespace {
 /// A run of the network with a hidden layer: trained alone (the lock-step kernels are for
 /// the single neuron), on the same standardised data, targets, initial-weight stream and
 /// sample order as a lock-step run.
-learning::Classifier train_mlp_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& teacher_m_s,
-                                   const std::vector<physics::FlightMeasurement>& flown) {
+learning::Classifier train_mlp_run(const ExperimentSpec& spec, const RunData& r) {
   const std::size_t samples = spec.proto.training().dataset_size();
-  if (teacher_m_s.size() != samples) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
+  const RunKey& key = r.key;
+  const double* teacher_m_s = r.teacher_m_s;
+  const FlightView& flown = r.flown;
+  if (r.samples != samples || !teacher_m_s) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
   learning::Classifier c;
   c.spec = spec.features;
   Eigen::MatrixXd x = input_matrix(spec.features, flown, samples);
@@ -292,8 +326,9 @@ learning::Classifier train_mlp_run(const ExperimentSpec& spec, const RunKey& key
 
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
                                const std::vector<physics::FlightMeasurement>& flown) {
-  if (spec.proto.network().hidden_units() > 0) return train_mlp_run(spec, key, air_w_m_s, flown);
-  Block& b = build_block(spec, {RunData{key, &air_w_m_s, &flown, nullptr}}, false);
+  const RunData run{key, air_w_m_s.data(), air_w_m_s.size(), FlightView::of(flown), nullptr};
+  if (spec.proto.network().hidden_units() > 0) return train_mlp_run(spec, run);
+  Block& b = build_block(spec, {run}, false);
   train_block(spec, b, learning::default_isa());
   learning::Classifier c;
   c.spec = spec.features;
@@ -325,7 +360,7 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
     for (const auto& r : runs) {
       if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size())
         throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
-      const auto c = train_mlp_run(spec, r.key, *r.teacher_m_s, *r.flown);
+      const auto c = train_mlp_run(spec, r);
       Eigen::MatrixXd x = *r.control_inputs;
       c.scaling.apply_in_place(x);
       std::vector<double> outputs(static_cast<std::size_t>(x.cols()));
@@ -362,7 +397,7 @@ std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
   const auto air = generate_air(spec, key, DataSet::kTraining);
   const auto flown = fly(spec, key, DataSet::kTraining, air);
   const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index), spec.w_eval_m_s.size());
-  return train_and_evaluate(spec, {RunData{key, &air.vertical_m_s, &flown, &control}}).front();
+  return train_and_evaluate(spec, {RunData{key, air.vertical_m_s.data(), air.vertical_m_s.size(), FlightView::of(flown), &control}}).front();
 }
 
 }  // namespace updraft::experiment

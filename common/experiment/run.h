@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "experiment/config.h"
+#include "experiment/flight_columns.h"
 #include "experiment/run_key.h"
 #include "learning/classifier.h"
 #include "learning/lockstep.h"
@@ -52,6 +53,8 @@ double output_bound(const ExperimentSpec& spec);
 /// per run); control, the evaluation grid (the same for every run of an alpha). The wind
 /// is the experiment's.
 AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
+/// The same into `w_m_s` and `h_m_s`, air_samples(spec, set) values each.
+void generate_air_into(const ExperimentSpec& spec, const RunKey& key, DataSet set, double* w_m_s, double* h_m_s);
 
 /// What the aircraft measures flying steadily through each air sample: `window` states per
 /// air sample, sample-major (a0 s0, a0 s1, ..., a1 s0, ...), or, with ideal sensors (every
@@ -60,16 +63,20 @@ AirSet generate_air(const ExperimentSpec& spec, const RunKey& key, DataSet set);
 /// alpha alone, like its air.
 std::vector<physics::FlightMeasurement> fly(const ExperimentSpec& spec, const RunKey& key, DataSet set,
                                             const AirSet& air);
+/// The same into columns: `samples` air samples (w, h) flown into out, which has
+/// samples * states_per_sample(spec) rows. The bits are fly()'s.
+void fly_into(const ExperimentSpec& spec, const RunKey& key, DataSet set, const double* w_m_s, const double* h_m_s,
+              std::size_t samples, const FlightColumnsOut& out);
 
 /// States per air sample that fly() gives: the window, or 1 with ideal sensors.
 std::size_t states_per_sample(const ExperimentSpec& spec);
 
-/// Input matrix (one sample per column) of flown measurements (either form of fly()).
+/// Input matrix (one sample per column) of flown states (either form of fly(): `window`
+/// states per sample, or one standing for all of them), read in place.
+void input_matrix(const learning::FeatureSpec& spec, const FlightView& flown, Eigen::MatrixXd& x, std::size_t samples);
+Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const FlightView& flown, std::size_t samples);
 Eigen::MatrixXd input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
                              std::size_t samples);
-/// The same into `x`, reusing its storage.
-void input_matrix(const learning::FeatureSpec& spec, const std::vector<physics::FlightMeasurement>& flown,
-                  Eigen::MatrixXd& x, std::size_t samples);
 
 /// Trains a fresh network on a training set (truth w and its flown measurements).
 learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, const std::vector<double>& air_w_m_s,
@@ -82,13 +89,14 @@ std::vector<physics::FlightMeasurement> control_flight(const ExperimentSpec& spe
 std::vector<double> evaluate_run(const learning::Classifier& classifier,
                                  const std::vector<physics::FlightMeasurement>& control_flown, std::size_t samples);
 
-/// One run's training data (teacher w and flown measurements) and the control set it is
-/// evaluated on (raw inputs, input_matrix of the control flight: the same for every run of
-/// an alpha, so built once), as a worker holds them.
+/// One run's training data (teacher w and flown states, as views: a worker points them into
+/// the batch it received) and the control set it is evaluated on (raw inputs, input_matrix of
+/// the control flight: the same for every run of an alpha, so built once).
 struct RunData {
   RunKey key;
-  const std::vector<double>* teacher_m_s = nullptr;
-  const std::vector<physics::FlightMeasurement>* flown = nullptr;
+  const double* teacher_m_s = nullptr;  ///< the true w of each training sample
+  std::size_t samples = 0;              ///< training samples (teacher values)
+  FlightView flown;
   const Eigen::MatrixXd* control_inputs = nullptr;
 };
 

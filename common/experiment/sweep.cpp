@@ -59,19 +59,26 @@ bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const
     }
     return true;
   }
+  // The farm's layout: each run's air and its flight states in columns, read in place by
+  // the kernel. The buffers are reused from block to block.
+  const std::size_t samples = air_samples(spec, DataSet::kTraining);
+  std::vector<AirSet> air(per_block);
+  std::vector<FlightTable> flown(per_block);
   for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
     const auto control = input_matrix(spec.features, control_flight(spec, a), spec.w_eval_m_s.size());  // the same for every run of this alpha
     for (std::uint32_t r0 = 0; r0 < spec.runs(); r0 += per_block) {
       if (stop.load(std::memory_order_relaxed)) return false;
       const std::uint32_t n = std::min(per_block, spec.runs() - r0);
-      std::vector<AirSet> air(n);
-      std::vector<std::vector<physics::FlightMeasurement>> flown(n);
       std::vector<RunData> runs(n);
       for (std::uint32_t i = 0; i < n; ++i) {
         const RunKey key{a, r0 + i};
-        air[i] = generate_air(spec, key, DataSet::kTraining);
-        flown[i] = fly(spec, key, DataSet::kTraining, air[i]);
-        runs[i] = {key, &air[i].vertical_m_s, &flown[i], &control};
+        air[i].vertical_m_s.resize(samples);
+        air[i].horizontal_m_s.resize(samples);
+        generate_air_into(spec, key, DataSet::kTraining, air[i].vertical_m_s.data(), air[i].horizontal_m_s.data());
+        flown[i].resize(samples * states_per_sample(spec));
+        fly_into(spec, key, DataSet::kTraining, air[i].vertical_m_s.data(), air[i].horizontal_m_s.data(), samples,
+                 flown[i].out());
+        runs[i] = {key, air[i].vertical_m_s.data(), samples, flown[i].view(), &control};
       }
       auto y = train_and_evaluate(spec, runs, lanes);
       for (std::uint32_t i = 0; i < n; ++i) outputs[a][r0 + i] = std::move(y[i]);

@@ -6,8 +6,8 @@ namespace updraft::farm {
 
 WorkerBook::Intake WorkerBook::accept(OrderData order) {
   if (!seen_.insert({order.farm, order.order_id}).second) return Intake::kDuplicate;
-  for (auto& [alpha, measured] : order.control) {
-    control_.try_emplace(alpha, std::move(measured));
+  for (const auto& [alpha, measured] : order.control) {
+    if (control_.count(alpha) == 0) control_.emplace(alpha, experiment::FlightTable::copy_of(measured));
   }
   order.control.clear();
   queue_.push_back(std::move(order));
@@ -29,7 +29,7 @@ std::optional<OrderData> WorkerBook::next() {
   return std::nullopt;
 }
 
-const std::vector<physics::FlightMeasurement>* WorkerBook::control(std::size_t alpha_index) const {
+const experiment::FlightTable* WorkerBook::control(std::size_t alpha_index) const {
   auto it = control_.find(alpha_index);
   return it == control_.end() ? nullptr : &it->second;
 }

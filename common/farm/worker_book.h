@@ -6,30 +6,43 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "experiment/flight_columns.h"
 #include "experiment/run_key.h"
 #include "farm/presence.h"
 #include "physics/sensors.h"
 
 namespace updraft::farm {
 
-/// Everything a worker needs for the runs of one order, as the glider sent it.
+/// The arrays of a flight-state batch, taken over from the received sample (moved out of it,
+/// not copied): the order's flight states in columns (experiment/order.h's layout) and the
+/// teacher values of its runs' training sets.
+struct OrderBuffers {
+  experiment::FlightTable states;
+  std::vector<double> teacher_m_s;  ///< runs x training samples
+};
+
+/// Everything a worker needs for the runs of one order, as the glider sent it: views into the
+/// buffers it shares, which train in place.
 struct OrderData {
   Instance farm;  ///< the route: who ordered it and who carried it here
   Instance atmosphere;
   Instance glider;
   std::uint64_t order_id = 0;
   std::vector<experiment::RunKey> runs;
-  /// Per run: the true w of each training sample (the teacher) and what was measured
-  /// flying through it (`window` states per sample).
-  std::vector<std::vector<double>> teacher_m_s;
-  std::vector<std::vector<physics::FlightMeasurement>> flown;
+  std::shared_ptr<const OrderBuffers> buffers;  ///< what the views below point into
+  /// Per run: the true w of each of its `training_samples` training samples (the teacher)
+  /// and what was measured flying through them (`window` states per sample, or one).
+  std::size_t training_samples = 0;
+  std::vector<const double*> teacher_m_s;
+  std::vector<experiment::FlightView> flown;
   /// Control sets that came with the order: (alpha index, measurements over the grid).
-  std::vector<std::pair<std::uint32_t, std::vector<physics::FlightMeasurement>>> control;
+  std::vector<std::pair<std::uint32_t, experiment::FlightView>> control;
 };
 
 class WorkerBook {
@@ -40,8 +53,9 @@ class WorkerBook {
   Intake accept(OrderData order);
   /// The oldest order whose control sets are all here, taken off the queue.
   std::optional<OrderData> next();
-  /// The control set of an alpha, or nullptr.
-  const std::vector<physics::FlightMeasurement>* control(std::size_t alpha_index) const;
+  /// The control set of an alpha (a copy the book keeps: control sets are small, and the
+  /// order they came with need not outlive its training), or nullptr.
+  const experiment::FlightTable* control(std::size_t alpha_index) const;
   /// Orders held back because a control set has not arrived yet.
   std::size_t waiting() const;
   std::size_t queued() const { return queue_.size(); }
@@ -52,7 +66,7 @@ class WorkerBook {
   bool ready(const OrderData& o) const;
   std::deque<OrderData> queue_;
   std::set<std::pair<Instance, std::uint64_t>> seen_;
-  std::map<std::size_t, std::vector<physics::FlightMeasurement>> control_;
+  std::map<std::size_t, experiment::FlightTable> control_;
 };
 
 }  // namespace updraft::farm

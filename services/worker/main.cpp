@@ -38,11 +38,12 @@ class Worker {
         watch_(ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); }),
         flights_(
             ctx.participant,
-            [this](const sweep::FlightStateBatch& b, const auto& info) {
+            [this](sweep::FlightStateBatch& b, const auto& info) {
+              // Checked here; its arrays are taken over, not unpacked: training reads them in place.
               if (drops_.admit(dds::check(b, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info,
                                "a flight-state batch") &&
                   drops_.admit(destination(b.route()), info, "a flight-state batch")) {
-                inbox_.push(dds::order_data_of(b));
+                inbox_.push(dds::order_data_of(std::move(b)));
               }
             },
             {dds::partition_of("worker", ctx.instance)}) {
@@ -137,7 +138,7 @@ class Worker {
       assert_alive();
       std::vector<experiment::RunData> group;
       for (std::size_t i = from; i < std::min(o.runs.size(), from + lanes_); ++i) {
-        group.push_back({ctx_.plan.local(o.runs[i]), &o.teacher_m_s[i], &o.flown[i],
+        group.push_back({ctx_.plan.local(o.runs[i]), o.teacher_m_s[i], o.training_samples, o.flown[i],
                          &control_inputs(spec, o.runs[i].alpha_index)});
       }
       training_.store(true);
@@ -155,7 +156,7 @@ class Worker {
   const Eigen::MatrixXd& control_inputs(const experiment::ExperimentSpec& spec, std::size_t alpha_index) {
     auto it = control_inputs_.find(alpha_index);
     if (it == control_inputs_.end()) {
-      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(spec.features, *book_.control(alpha_index), experiment::air_samples(spec, experiment::DataSet::kControl))).first;
+      it = control_inputs_.emplace(alpha_index, experiment::input_matrix(spec.features, book_.control(alpha_index)->view(), experiment::air_samples(spec, experiment::DataSet::kControl))).first;
     }
     return it->second;
   }

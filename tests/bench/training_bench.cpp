@@ -69,7 +69,7 @@ void BM_PaperRuns(benchmark::State& state) {
       const updraft::experiment::RunKey key{4, next++ % spec.runs()};
       air[i] = updraft::experiment::generate_air(spec, key, updraft::experiment::DataSet::kTraining);
       flown[i] = updraft::experiment::fly(spec, key, updraft::experiment::DataSet::kTraining, air[i]);
-      runs[i] = {key, &air[i].vertical_m_s, &flown[i], &control};
+      runs[i] = {key, air[i].vertical_m_s.data(), air[i].vertical_m_s.size(), updraft::experiment::FlightView::of(flown[i]), &control};
     }
     benchmark::DoNotOptimize(updraft::experiment::train_and_evaluate(spec, runs, {n, std::nullopt}));
   }

@@ -68,7 +68,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 2: {
       updraft::sweep::FlightStateBatch b;
       // A batch that passes its check must also convert to what a worker holds.
-      if (read(data, size, b) && !wire::check(b, plan(), sweep_id(), kSender)) (void)wire::order_data_of(b);
+      if (read(data, size, b) && !wire::check(b, plan(), sweep_id(), kSender)) (void)wire::order_data_of(std::move(b));
       break;
     }
     case 3: sweep_sample<updraft::sweep::RunResults>(data, size); break;

@@ -370,7 +370,7 @@ class Simulation {
     d.runs = m.order.runs;
     d.teacher_m_s.resize(d.runs.size());
     d.flown.resize(d.runs.size());
-    for (std::uint32_t a : m.order.control_alphas) d.control.push_back({a, std::vector<physics::FlightMeasurement>(1)});
+    for (std::uint32_t a : m.order.control_alphas) d.control.push_back({a, experiment::FlightView{}});
     if (p.book->accept(std::move(d)) == farm::WorkerBook::Intake::kDuplicate) return;
     maybe_compute(p);
   }

@@ -93,7 +93,7 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
     flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
   }
   std::vector<RunData> runs;
-  for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, &air[r].vertical_m_s, &flown[r], &control});
+  for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
   const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt});
   const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown, spec.w_eval_m_s.size());
   ASSERT_EQ(alone.size(), in_block[5].size());
@@ -121,7 +121,7 @@ TEST(Run, AHiddenLayerTrainsRunByRunAndItsExportComputesTheSweepsOutputs) {
     flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
   }
   std::vector<RunData> runs;
-  for (std::uint32_t r = 0; r < 3; ++r) runs.push_back({{key.alpha_index, r}, &air[r].vertical_m_s, &flown[r], &control});
+  for (std::uint32_t r = 0; r < 3; ++r) runs.push_back({{key.alpha_index, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
   const auto grouped = train_and_evaluate(spec, runs);
   const auto c = regenerate_classifier(spec, key);
   // THEN the exported network is the hidden-layer one and gives the sweep's bits

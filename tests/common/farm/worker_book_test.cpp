@@ -14,9 +14,17 @@ OrderData order(const Instance& farm, std::uint64_t id, std::vector<RunKey> runs
   o.farm = farm;
   o.order_id = id;
   o.runs = std::move(runs);
-  o.teacher_m_s.assign(o.runs.size(), {1.0});
-  o.flown.assign(o.runs.size(), {FlightMeasurement{}});
-  for (auto a : control) o.control.emplace_back(a, std::vector<FlightMeasurement>(3));
+  auto buffers = std::make_shared<OrderBuffers>();
+  buffers->states.resize(o.runs.size() + 3 * control.size());
+  buffers->teacher_m_s.assign(o.runs.size(), 1.0);
+  const auto all = buffers->states.view();
+  o.training_samples = 1;
+  for (std::size_t i = 0; i < o.runs.size(); ++i) {
+    o.teacher_m_s.push_back(buffers->teacher_m_s.data() + i);
+    o.flown.push_back(all.rows(i, 1));
+  }
+  for (std::size_t j = 0; j < control.size(); ++j) o.control.emplace_back(control[j], all.rows(o.runs.size() + 3 * j, 3));
+  o.buffers = std::move(buffers);
   return o;
 }
 
@@ -27,7 +35,7 @@ TEST(WorkerBook, AnOrderWithItsControlSetIsReadyAtOnce) {
   ASSERT_TRUE(o);
   EXPECT_EQ(o->order_id, 1u);
   ASSERT_NE(book.control(0), nullptr);
-  EXPECT_EQ(book.control(0)->size(), 3u);
+  EXPECT_EQ(book.control(0)->states(), 3u);
   EXPECT_FALSE(book.next());
 }
 
