@@ -8,7 +8,11 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <ctime>
+#include <iterator>
 #include <deque>
 #include <fstream>
 #include <sstream>
@@ -129,11 +133,41 @@ RenewalPolicy RenewalPolicy::from_environment() {
   return p;
 }
 
+namespace {
+
+using Steady = std::chrono::steady_clock;
+double seconds_since(Steady::time_point t) { return std::chrono::duration<double>(Steady::now() - t).count(); }
+
+/// Seconds since this process was exec'd (its start time in /proc, 1/CLK_TCK resolution).
+double seconds_since_exec() {
+  std::ifstream in("/proc/self/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');  // the command name may hold spaces
+  if (close == std::string::npos) return 0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  for (int i = 3; i < 22 && fields >> field; ++i) {
+  }
+  unsigned long long start_ticks = 0;
+  if (!(fields >> start_ticks)) return 0;
+  timespec boot{};
+  clock_gettime(CLOCK_BOOTTIME, &boot);
+  const double now_s = static_cast<double>(boot.tv_sec) + 1e-9 * static_cast<double>(boot.tv_nsec);
+  return std::max(0.0, now_s - static_cast<double>(start_ticks) / static_cast<double>(sysconf(_SC_CLK_TCK)));
+}
+
+}  // namespace
+
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
-                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy) {
+                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy,
+                             ServicePhases* phases) {
   std::deque<std::chrono::steady_clock::time_point> renewals;
+  ServicePhases ignored;
+  ServicePhases& t = phases ? *phases : ignored;
   for (;;) {
-    const auto participant = make();
+    auto made_at = Steady::now();
+    auto participant = make();
+    t.participant_s += seconds_since(made_at);
     std::atomic<bool> renew{false};
     std::atomic<bool> done{false};
     // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups).
@@ -163,6 +197,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
       });
     }
     int rc = 1;
+    const auto body_at = Steady::now();
     try {
       rc = body(*participant);
     } catch (...) {
@@ -170,11 +205,28 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
       if (watchdog.joinable()) watchdog.join();
       throw;
     }
+    t.body_s += seconds_since(body_at);
     done.store(true);
     if (watchdog.joinable()) watchdog.join();
+    const auto delete_at = Steady::now();
+    participant.reset();
+    t.delete_s += seconds_since(delete_at);
     if (!renew.load() || stop.signalled()) return rc;
     stop.reset();
   }
+}
+
+void exit_fast(int code) {
+  spdlog::shutdown();
+  std::fflush(nullptr);
+#if defined(__SANITIZE_ADDRESS__)
+  std::exit(code);
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  std::exit(code);
+#endif
+#endif
+  _exit(code);
 }
 
 int run_service(const std::string& name, const ServiceOptions& options,
@@ -188,9 +240,13 @@ int run_service(const std::string& name, const ServiceOptions& options,
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%^%l%$ [%n] %v");
   spdlog::set_level(spdlog::level::from_str(options.log_level));
+  ServicePhases phases;
+  phases.exec_to_main_s = seconds_since_exec();
   try {
     StopSignal stop;
+    const auto plan_at = Steady::now();
     const auto plan = experiment::load_plan(options.experiments);
+    phases.plan_s = seconds_since(plan_at);
     const int domain = resolve_domain_id(options.domain);
     // The role is the service's: updraft-farm -> farm.
     const auto security = security_for(options.security, name.substr(name.find('-') + 1), options.security_host);
@@ -210,12 +266,15 @@ int run_service(const std::string& name, const ServiceOptions& options,
                        security ? fmt::format(", secure as {}", security->identity_certificate) : "");
           return body(ctx);
         },
-        RenewalPolicy::from_environment());
+        RenewalPolicy::from_environment(), &phases);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
-    spdlog::info("{}: stopped; CPU {:.2f} s user, {:.2f} s system", name,
-                 static_cast<double>(usage.ru_utime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_utime.tv_usec),
-                 static_cast<double>(usage.ru_stime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_stime.tv_usec));
+    spdlog::info("{}: stopped; CPU {:.2f} s user, {:.2f} s system; phases: exec to main {:.0f} ms, plan {:.0f} ms, "
+                 "participant {:.0f} ms, service {:.3f} s, participant deleted in {:.0f} ms",
+                 name, static_cast<double>(usage.ru_utime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_utime.tv_usec),
+                 static_cast<double>(usage.ru_stime.tv_sec) + 1e-6 * static_cast<double>(usage.ru_stime.tv_usec),
+                 1e3 * phases.exec_to_main_s, 1e3 * phases.plan_s, 1e3 * phases.participant_s, phases.body_s,
+                 1e3 * phases.delete_s);
     return rc;
   } catch (const InputError& e) {
     spdlog::error("{}", e.what());

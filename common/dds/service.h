@@ -149,8 +149,25 @@ struct RenewalPolicy {
 /// handshake stalls past the bound, stops the body (`stop` is requested), throws the
 /// participant away and runs the body again with a new one, within the policy's budget.
 /// Returns the body's last exit code.
+/// Ends the process at once with `code`, once run_service has returned (every entity and
+/// participant deleted, every file closed): logs and stdio are flushed, and the static
+/// teardown (Fast DDS's factory and log threads, about 170 ms measured here, on the critical
+/// path of every sweep's end) is skipped. Under AddressSanitizer it exits normally, so the
+/// leak check still runs.
+[[noreturn]] void exit_fast(int code);
+
+/// Where a service's life goes, in seconds: what run_service logs at exit (the fixed cost
+/// of a process, phase by phase; sums over participant renewals).
+struct ServicePhases {
+  double exec_to_main_s = 0;    ///< from exec to run_service: loading, linking, static init
+  double plan_s = 0;            ///< reading the experiment files
+  double participant_s = 0;     ///< creating the participant (and its transports)
+  double body_s = 0;            ///< the service itself, from its first entity to its return
+  double delete_s = 0;          ///< deleting the participant and everything in it
+};
+
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
-                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy);
+                             const std::function<int(Participant&)>& body, const RenewalPolicy& policy, ServicePhases* phases = nullptr);
 
 /// What a service body gets: the validated plan (its first experiment as `spec`, the one
 /// live modes use), its sweep id and the participant.

@@ -31,10 +31,10 @@ class Atmosphere {
         air_(ctx.participant, "glider"),
         orders_(
             ctx.participant,
-            [this](const sweep::WorkOrder& o, const auto& info) {
+            [this](sweep::WorkOrder& o, const auto& info) {
               if (drops_.admit(dds::check(o, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "a work order") &&
                   drops_.admit(destination(o.route()), info, "a work order")) {
-                inbox_.push(o);
+                inbox_.push(std::move(o));
               }
             },
             {dds::partition_of("atmosphere", ctx.instance)}) {}
@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
   app.add_flag("--live", live, "live mode: air at the gliders' positions from the experiment's thermal field");
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
-  return updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
+  updraft::dds::exit_fast(updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
     return live ? LiveAtmosphere(ctx).run() : Atmosphere(ctx).run();
-  });
+  }));
 }

@@ -241,6 +241,6 @@ int main(int argc, char** argv) {
                        "deploy/experiments/quick.textproto)\n", detector.method);
     return 2;
   }
-  return updraft::dds::run_service("updraft-detector", options,
-                          [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
+  updraft::dds::exit_fast(updraft::dds::run_service("updraft-detector", options,
+                          [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); }));
 }

@@ -5,6 +5,8 @@
 // as soon as all its runs are in (a plan of one experiment: one folder, <out> itself).
 #include <spdlog/spdlog.h>
 
+#include <optional>
+
 #include <memory>
 #include <variant>
 
@@ -58,10 +60,10 @@ class Farm {
         watch_(ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); }),
         results_(
             ctx.participant,
-            [this](const sweep::RunResults& r, const auto& info) {
+            [this](sweep::RunResults& r, const auto& info) {
               if (drops_.admit(dds::check(r, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
                   drops_.admit(destination(r.route()), info, "run results")) {
-                inbox_.push(Incoming{r, dds::writer_id(info)});
+                inbox_.push(Incoming{std::move(r), dds::writer_id(info)});
               }
             },
             {dds::partition_of("farm", ctx.instance)}) {
@@ -155,10 +157,15 @@ class Farm {
       Variant& var = variants_[v];
       const auto& spec = plan.variant(v);
       if (var.written || var.done < spec.total_runs()) continue;
+      // A plan of one experiment is aggregated where the coordinator holds it; a variant of
+      // several gets its own alphas' copy.
       const auto& all = coordinator_.outputs();
-      const auto first = all.begin() + static_cast<long>(plan.first_alpha(v));
-      const experiment::SweepOutputs outputs(first, first + static_cast<long>(spec.alpha_deg.size()));
-      auto outcome = experiment::finish_sweep(spec, outputs);
+      std::optional<experiment::SweepOutputs> slice;
+      if (plan.size() > 1) {
+        const auto first = all.begin() + static_cast<long>(plan.first_alpha(v));
+        slice.emplace(first, first + static_cast<long>(spec.alpha_deg.size()));
+      }
+      auto outcome = experiment::finish_sweep(spec, slice ? *slice : all);
       experiment::OutputOptions out;
       out.plots = options_.plots;
       out.how_computed = plan.size() == 1
@@ -368,6 +375,6 @@ int main(int argc, char** argv) {
   farm.plots = !no_plots;
   if (options.experiments.size() > 1) farm.folder_per_experiment = true;
   farm.coordinator.min_order_timeout = std::chrono::seconds(timeout_s);
-  return updraft::dds::run_service("updraft-farm", options,
-                                   [&](updraft::dds::ServiceContext& ctx) { return Farm(ctx, farm).run(); });
+  updraft::dds::exit_fast(updraft::dds::run_service("updraft-farm", options,
+                                   [&](updraft::dds::ServiceContext& ctx) { return Farm(ctx, farm).run(); }));
 }

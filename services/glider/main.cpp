@@ -40,10 +40,10 @@ class Glider {
         states_(ctx.participant, "worker"),
         air_(
             ctx.participant,
-            [this](const sweep::AirBatch& b, const auto& info) {
+            [this](sweep::AirBatch& b, const auto& info) {
               if (drops_.admit(dds::check(b, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "an air batch") &&
                   drops_.admit(destination(b.route()), info, "an air batch")) {
-                inbox_.push(b);
+                inbox_.push(std::move(b));  // its arrays taken over, not copied
               }
             },
             {dds::partition_of("glider", ctx.instance)}) {}
@@ -271,7 +271,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
-  return updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
+  updraft::dds::exit_fast(updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
     return live ? LiveGlider(ctx, live_options).run() : Glider(ctx).run();
-  });
+  }));
 }

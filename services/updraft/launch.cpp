@@ -242,7 +242,7 @@ int run_distributed(const RunOptions& options) {
   if (interrupted) result = 130;
 
   const unsigned restarts = supervisor.restarts();
-  if (result == 0 && restarts == 0) {
+  if (result == 0 && restarts == 0 && !options.keep_logs) {
     fs::remove_all(logs);
     spdlog::info("sweep {} done; results in {}", spec.name(), out_dir);
   } else if (result == 0) {

@@ -27,6 +27,9 @@ struct RunOptions {
   std::optional<int> domain;
   std::string qos;
   bool plots = true;
+  /// Keep <out>.logs after a clean sweep too (each child ends its log with its CPU time and
+  /// the phases of its life: what scripts/bench-farm reports per stage).
+  bool keep_logs = false;
   /// PKI folder: every process runs under DDS-Security (made here first if it holds no
   /// PKI yet, for this machine only).
   std::string security;

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "dds/service.h"
 #include "dds/catalogue.h"
 #include "dds/participant.h"
 #include "dds/profile_gen.h"
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
   run->add_option("--domain", run_options.domain, "DDS domain id (default: $UPDRAFT_DOMAIN_ID, else 0)");
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");
+  run->add_flag("--keep-logs", run_options.keep_logs, "keep <out>.logs after a clean sweep too (CPU and phases per process)");
   run->add_option("--secure", run_options.security,
                   "run every process under DDS-Security with the PKI in this folder (default <out>.pki, made if "
                   "missing)")
@@ -408,7 +410,7 @@ int main(int argc, char** argv) {
       }
       run_options.plots = !run_no_plots;
       run_options.restarts.max_restarts_per_minute = max_restarts;
-      return updraft::cli::run_distributed(run_options);
+      updraft::dds::exit_fast(updraft::cli::run_distributed(run_options));  // its children are gone by then
     }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

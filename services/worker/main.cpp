@@ -216,6 +216,6 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1u, 4096u));
   CLI11_PARSE(app, argc, argv);
-  return updraft::dds::run_service("updraft-worker", options,
-                                   [&](updraft::dds::ServiceContext& ctx) { return Worker(ctx, worker).run(); });
+  updraft::dds::exit_fast(updraft::dds::run_service("updraft-worker", options,
+                                   [&](updraft::dds::ServiceContext& ctx) { return Worker(ctx, worker).run(); }));
 }
