@@ -137,6 +137,7 @@ RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord&
   if (good_end == 0) {
     file_ = std::fopen(path_.c_str(), "wb");
     if (!file_) throw std::runtime_error(fmt::format("{}: cannot create: {}", path_, std::strerror(errno)));
+    buffer_file();
     write_record(file_, expected.SerializeAsString(), path_);
     flush();
   } else {
@@ -146,7 +147,16 @@ RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord&
       throw std::runtime_error(fmt::format("{}: cannot truncate: {}", path_, std::strerror(errno)));
     file_ = std::fopen(path_.c_str(), "ab");
     if (!file_) throw std::runtime_error(fmt::format("{}: cannot open for append: {}", path_, std::strerror(errno)));
+    buffer_file();
   }
+}
+
+void RunLog::buffer_file() {
+  // A results sample is tens of kB of records (a run's outputs over a 400-point grid are
+  // 3 kB), handed to the kernel at each flush(): in stdio's 4 kB pieces that was 5 000 write
+  // calls per paper sweep. One buffer of 1 MiB makes it one or two per flush.
+  stdio_buffer_.resize(1 << 20);
+  std::setvbuf(file_, stdio_buffer_.data(), _IOFBF, stdio_buffer_.size());
 }
 
 RunLog::~RunLog() {

@@ -62,6 +62,8 @@ class RunLog {
   RunLogOptions options_;
   std::FILE* file_ = nullptr;
   std::string buffer_;  ///< a record's bytes, reused
+  std::vector<char> stdio_buffer_;  ///< file_'s (setvbuf), closed before it goes
+  void buffer_file();
   std::uint64_t cut_bytes_ = 0;
 };
 

@@ -1,5 +1,5 @@
-// updraft-atmosphere: the air's truth. Sweep mode: the vertical and horizontal air velocity
-// of each work order's data sets, pushed to the glider of its route. Live mode: the air at
+// updraft-atmosphere: the air's truth. Sweep mode (a dds::Stage): the vertical and horizontal
+// air velocity of each work order's data sets, pushed to the glider of its route. Live mode: the air at
 // each glider's position in the experiment's thermal field.
 #include <spdlog/spdlog.h>
 
@@ -8,6 +8,7 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
+#include "dds/stage.h"
 #include "dds/wire.h"
 #include "experiment/live.h"
 
@@ -23,61 +24,12 @@ using namespace std::chrono_literals;
 
 /// Sweep mode: answers each work order routed through this instance with the air's truth
 /// for its runs' training sets and its control sets, to the glider the route names.
-class Atmosphere {
- public:
-  explicit Atmosphere(dds::ServiceContext& ctx)
-      : ctx_(ctx),
-        presence_(ctx.participant, farm::Role::kAtmosphere, ctx.name, ctx.sweep_id),
-        air_(ctx.participant, "glider"),
-        orders_(
-            ctx.participant,
-            [this](sweep::WorkOrder& o, const auto& info) {
-              if (drops_.admit(dds::check(o, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "a work order") &&
-                  drops_.admit(destination(o.route()), info, "a work order")) {
-                inbox_.push(std::move(o));
-              }
-            },
-            {dds::partition_of("atmosphere", ctx.instance)}) {}
-
-  int run() {
-    inbox_.serve([this](const sweep::WorkOrder& o) { answer(o); },
-                 [this] {
-                   presence_.assert_alive();
-                   air_.release_unmatched();
-                 });
-    spdlog::info("answered {} work orders, dropped {}", answered_, drops_.total());
-    return 0;
-  }
-
- private:
-  dds::Refusal destination(const sweep::OrderRoute& route) const {
-    if (route.atmosphere() != ctx_.instance) return fmt::format("routed through atmosphere {}, this is {}", route.atmosphere(), ctx_.instance);
-    return std::nullopt;
-  }
-
-  void answer(const sweep::WorkOrder& o) {
-    sweep::AirBatch batch;
-    batch.sweep_id(ctx_.sweep_id);
-    batch.route(o.route());
-    batch.order_id(o.order_id());
-    batch.runs(o.runs());
-    batch.control_alphas(o.control_alphas());
-    dds::fill_air(batch, ctx_.plan);
-    if (!air_.write(o.route().glider(), batch)) {
-      spdlog::warn("air for order {} not written; the farm re-issues it when overdue", o.order_id());
-      return;
-    }
-    ++answered_;
-  }
-
-  dds::ServiceContext& ctx_;
-  dds::DropLog drops_;
-  std::uint64_t answered_ = 0;
-  dds::Inbox<sweep::WorkOrder> inbox_{ctx_.stop};
-  dds::Presence presence_;
-  dds::RoutedWriter<sweep::AirBatch> air_;
-  dds::Reader<sweep::WorkOrder> orders_;  // last: destroyed first, before what it uses
-};
+dds::StageSpec<sweep::WorkOrder, sweep::AirBatch> sweep_stage() {
+  return {farm::Role::kAtmosphere, "a work order", "glider",
+          [](const sweep::OrderRoute& r) -> const std::string& { return r.atmosphere(); },
+          [](const sweep::OrderRoute& r) -> const std::string& { return r.glider(); },
+          [](const sweep::WorkOrder&, sweep::AirBatch& out, const experiment::SweepPlan& plan) { dds::fill_air(out, plan); }};
+}
 
 /// Live mode: the air's truth at each glider's position, from the experiment's thermal
 /// field, one answer per fleet and step into the fleet's partition; and the field itself
@@ -176,6 +128,6 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   updraft::dds::exit_fast(updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveAtmosphere(ctx).run() : Atmosphere(ctx).run();
+    return live ? LiveAtmosphere(ctx).run() : updraft::dds::Stage(ctx, sweep_stage()).run();
   }));
 }

@@ -240,11 +240,11 @@ class Farm {
     for (std::size_t i = 0; i < runs.size(); ++i) {
       std::vector<double> y(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
       const auto& k = runs[i];
-      const auto outcome = coordinator_.result(worker, r.order_id(), k, y, now);
+      const auto outcome = coordinator_.result(worker, r.order_id(), k, std::move(y), now);
       switch (outcome.verdict) {
         case farm::Verdict::kCounted: {
           const auto local = ctx_.plan.local(k);
-          var.log->append(local.alpha_index, local.run_index, y);
+          var.log->append(local.alpha_index, local.run_index, coordinator_.outputs()[k.alpha_index][k.run_index]);
           ++var.done;
           break;
         }

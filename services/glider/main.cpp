@@ -14,6 +14,7 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
+#include "dds/stage.h"
 #include "dds/wire.h"
 #include "experiment/live.h"
 #include "util/error.h"
@@ -32,62 +33,14 @@ using namespace std::chrono_literals;
 
 /// Sweep mode: flies each air batch routed through this instance and pushes what the
 /// aircraft measures, with the teacher values, to the worker the route names.
-class Glider {
- public:
-  explicit Glider(dds::ServiceContext& ctx)
-      : ctx_(ctx),
-        presence_(ctx.participant, farm::Role::kGlider, ctx.name, ctx.sweep_id),
-        states_(ctx.participant, "worker"),
-        air_(
-            ctx.participant,
-            [this](sweep::AirBatch& b, const auto& info) {
-              if (drops_.admit(dds::check(b, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "an air batch") &&
-                  drops_.admit(destination(b.route()), info, "an air batch")) {
-                inbox_.push(std::move(b));  // its arrays taken over, not copied
-              }
-            },
-            {dds::partition_of("glider", ctx.instance)}) {}
-
-  int run() {
-    inbox_.serve([this](const sweep::AirBatch& b) { fly(b); },
-                 [this] {
-                   presence_.assert_alive();
-                   states_.release_unmatched();
-                 });
-    spdlog::info("flew {} air batches, dropped {}", flown_, drops_.total());
-    return 0;
-  }
-
- private:
-  dds::Refusal destination(const sweep::OrderRoute& route) const {
-    if (route.glider() != ctx_.instance) return fmt::format("routed through glider {}, this is {}", route.glider(), ctx_.instance);
-    return std::nullopt;
-  }
-
-  void fly(const sweep::AirBatch& b) {
-    sweep::FlightStateBatch& out = out_;  // reused: its arrays keep their capacity
-    out.sweep_id(ctx_.sweep_id);
-    out.route(b.route());
-    out.order_id(b.order_id());
-    out.runs(b.runs());
-    out.control_alphas(b.control_alphas());
-    dds::fill_flight(out, b, ctx_.plan);
-    if (!states_.write(b.route().worker(), out)) {
-      spdlog::warn("flight states for order {} not written; the farm re-issues it when overdue", b.order_id());
-      return;
-    }
-    ++flown_;
-  }
-
-  dds::ServiceContext& ctx_;
-  dds::DropLog drops_;
-  std::uint64_t flown_ = 0;
-  dds::Inbox<sweep::AirBatch> inbox_{ctx_.stop};
-  dds::Presence presence_;
-  sweep::FlightStateBatch out_;
-  dds::RoutedWriter<sweep::FlightStateBatch> states_;
-  dds::Reader<sweep::AirBatch> air_;  // last: destroyed first
-};
+dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch> sweep_stage() {
+  return {farm::Role::kGlider, "an air batch", "worker",
+          [](const sweep::OrderRoute& r) -> const std::string& { return r.glider(); },
+          [](const sweep::OrderRoute& r) -> const std::string& { return r.worker(); },
+          [](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const experiment::SweepPlan& plan) {
+            dds::fill_flight(out, air, plan);
+          }};
+}
 
 struct LiveOptions {
   std::string aircraft_id = "g1";  ///< one aircraft of this id, unless a fleet
@@ -272,6 +225,6 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   updraft::dds::exit_fast(updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveGlider(ctx, live_options).run() : Glider(ctx).run();
+    return live ? LiveGlider(ctx, live_options).run() : updraft::dds::Stage(ctx, sweep_stage()).run();
   }));
 }
