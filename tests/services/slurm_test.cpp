@@ -1,7 +1,11 @@
-// The sweep under Slurm, a real distributed engine: a single-node cluster brought up here on
-// localhost (munged with its own key and socket, slurmctld, slurmd; no systemd), the batch
-// script of deploy/slurm submitted with sbatch. Its results must be byte-identical to in
-// process; a job cancelled mid-run resumes from the run log when submitted again.
+// The sweep under Slurm, a real distributed engine, brought up here (munged with its own key
+// and socket, slurmctld, slurmd; no systemd), the batch script of deploy/slurm submitted with
+// sbatch: on a single-node cluster on localhost, and on three nodes, each slurmd in its own
+// network, UTS and mount namespace (its own hostname, address and /etc/hosts), slurmctld in
+// a fourth, one munge for all. Results must be byte-identical to in process; a node cut off
+// mid-job has its runs re-issued and nothing counts twice; a job cancelled mid-run resumes
+// from the run log when submitted again.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -9,9 +13,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <regex>
+#include <set>
 #include <thread>
 
+#include "support/netns.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
@@ -32,6 +39,31 @@ const std::string kBin = UPDRAFT_BIN_DIR;
 const std::string kSource = UPDRAFT_SOURCE_DIR;
 
 bool installed(const char* path) { return access(path, X_OK) == 0; }
+
+/// What every cluster here shares in slurm.conf.
+const char* kCommonConf =
+    "ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSchedulerType=sched/builtin\n"
+    "SelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\nReturnToService=2\nMpiDefault=none\n"
+    "JobCompType=jobcomp/none\nAccountingStorageType=accounting_storage/none\nKillWait=5\n";
+
+/// munged with a key of our own and its own socket in `dir`/munge (the folder private to
+/// root but its socket reachable).
+std::unique_ptr<Subprocess> start_munge(const std::string& dir) {
+  fs::create_directories(dir + "/munge");
+  fs::permissions(dir + "/munge", fs::perms::owner_all);
+  {
+    updraft::Rng rng(static_cast<std::uint64_t>(getpid()) * 7919U + 17U);
+    std::ofstream key(dir + "/munge/key", std::ios::binary);
+    for (int i = 0; i < 128; ++i) {
+      const auto v = rng.next_u64();
+      key.write(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+  }
+  fs::permissions(dir + "/munge/key", fs::perms::owner_read | fs::perms::owner_write);
+  return std::make_unique<Subprocess>(std::vector<std::string>{
+      "/usr/sbin/munged", "-F", "-f", "--socket=" + dir + "/munge/sock", "--key-file=" + dir + "/munge/key",
+      "--log-file=" + dir + "/munge/log", "--pid-file=" + dir + "/munge/pid", "--seed-file=" + dir + "/munge/seed"});
+}
 
 /// Polls `done` every 200 ms until it holds or `timeout` passes (for daemons and jobs that
 /// offer no event to wait on but their command-line tools).
@@ -56,21 +88,7 @@ class SlurmCluster : public ::testing::Test {
     gethostname(host, sizeof host - 1);
     host_ = host;
     const std::string dir = tmp_.path();
-    // munge with a key of our own and its own socket (the folder must be private).
-    fs::create_directories(dir + "/munge");
-    fs::permissions(dir + "/munge", fs::perms::owner_all);
-    {
-      updraft::Rng rng(static_cast<std::uint64_t>(getpid()) * 7919U + 17U);
-      std::ofstream key(dir + "/munge/key", std::ios::binary);
-      for (int i = 0; i < 128; ++i) {
-        const auto v = rng.next_u64();
-        key.write(reinterpret_cast<const char*>(&v), sizeof v);
-      }
-    }
-    fs::permissions(dir + "/munge/key", fs::perms::owner_read | fs::perms::owner_write);
-    daemons_.push_back(std::make_unique<Subprocess>(std::vector<std::string>{
-        "/usr/sbin/munged", "-F", "-f", "--socket=" + dir + "/munge/sock", "--key-file=" + dir + "/munge/key",
-        "--log-file=" + dir + "/munge/log", "--pid-file=" + dir + "/munge/pid", "--seed-file=" + dir + "/munge/seed"}));
+    daemons_.push_back(start_munge(dir));
     ASSERT_TRUE(eventually([&] { return fs::exists(dir + "/munge/sock"); }, 20s)) << daemons_.back()->stderr_text();
     // Slurm on ports of this test alone.
     const int port = 17000 + (getpid() % 500) * 2;
@@ -81,10 +99,7 @@ class SlurmCluster : public ::testing::Test {
                          << "SlurmctldPort=" << port << "\nSlurmdPort=" << port + 1 << "\nStateSaveLocation=" << dir
                          << "/state\nSlurmdSpoolDir=" << dir << "/spool\nSlurmctldPidFile=" << dir
                          << "/slurmctld.pid\nSlurmdPidFile=" << dir << "/slurmd.pid\n"
-                         << "ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSchedulerType=sched/builtin\n"
-                         << "SelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\nReturnToService=2\nMpiDefault=none\n"
-                         << "JobCompType=jobcomp/none\nAccountingStorageType=accounting_storage/none\nKillWait=5\n"
-                         << "NodeName=" << host_ << " CPUs=2 State=UNKNOWN\nPartitionName=debug Nodes=" << host_
+                         << kCommonConf << "NodeName=" << host_ << " CPUs=2 State=UNKNOWN\nPartitionName=debug Nodes=" << host_
                          << " Default=YES MaxTime=INFINITE State=UP\n";
     env_ = {{"SLURM_CONF", conf_}};
     daemons_.push_back(std::make_unique<Subprocess>(std::vector<std::string>{"/usr/sbin/slurmctld", "-D", "-f", conf_}, env_));
@@ -169,6 +184,196 @@ TEST_F(SlurmCluster, ACancelledJobResumesFromItsRunLogWhenSubmittedAgain) {
   ASSERT_EQ(submit(out, false, &first), 0);
   ASSERT_TRUE(eventually([&] { return progress_of(job_log(first)) >= 21000 / 5; }, 120s)) << job_log(first);
   ASSERT_EQ(run_command({"/usr/bin/scancel", first}, nullptr, nullptr, 10s, env_), 0);
+  ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
+  EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
+  EXPECT_FALSE(fs::exists(out));
+  std::string second;
+  ASSERT_EQ(submit(out, true, &second), 0);
+  std::smatch m;
+  const std::string log = job_log(second);
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("resuming from .*: (\\d+) of 21000 runs persisted"))) << log;
+  EXPECT_GE(std::stoi(m[1]), 21000 / 5);
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+  EXPECT_FALSE(fs::exists(out + ".state"));
+}
+
+/// Three slurmd nodes n1, n2, n3 and a slurmctld host "ctl", each in a network namespace of
+/// its own (NetnsCluster: 10.<subnet>.0.1 for ctl, .2 .. .4 for the nodes, no multicast),
+/// entered with nsenter (not `ip netns exec`, which remounts /sys without the cgroup tree
+/// slurmd needs) and in new UTS and mount namespaces: its own hostname and an /etc/hosts
+/// that names every host. munge is the machine's, reached by its socket's path.
+class SlurmThreeNodes : public ::testing::Test {
+ protected:
+  static constexpr int kNodes = 3;
+
+  void SetUp() override {
+    std::string why;
+    if (!updraft::test::NetnsCluster::available(&why)) GTEST_SKIP() << why;
+    for (const char* p : {"/usr/sbin/munged", "/usr/sbin/slurmctld", "/usr/sbin/slurmd", "/usr/bin/sbatch",
+                          "/usr/bin/nsenter", "/usr/bin/unshare"}) {
+      ASSERT_TRUE(installed(p)) << p << " missing: scripts/setup installs slurm-wlm and munge (nsenter and unshare: util-linux)";
+    }
+    const std::string dir = tmp_.path();
+    cluster_ = std::make_unique<updraft::test::NetnsCluster>(fmt::format("usl{}", getpid() % 100000), kNodes + 1,
+                                                             60 + getpid() % 50, false);
+    daemons_.push_back(start_munge(dir));
+    ASSERT_TRUE(eventually([&] { return fs::exists(dir + "/munge/sock"); }, 20s)) << daemons_.back()->stderr_text();
+    {
+      std::ofstream hosts(dir + "/hosts");
+      hosts << "127.0.0.1 localhost\n" << cluster_->ip(0) << " ctl\n";
+      for (int n = 1; n <= kNodes; ++n) hosts << cluster_->ip(n) << " " << node(n) << "\n";
+    }
+    for (const char* d : {"state", "jobs"}) fs::create_directories(dir + "/" + d);
+    for (int n = 1; n <= kNodes; ++n) fs::create_directories(dir + "/spool/" + node(n));
+    conf_ = dir + "/slurm.conf";
+    {
+      std::ofstream conf(conf_);
+      conf << "ClusterName=updraft3\nSlurmctldHost=ctl(" << cluster_->ip(0) << ")\nSlurmUser=root\nSlurmdUser=root\n"
+           << "AuthType=auth/munge\nCredType=cred/munge\nAuthInfo=socket=" << dir << "/munge/sock\n"
+           << "SlurmctldPort=6817\nSlurmdPort=6818\nStateSaveLocation=" << dir << "/state\nSlurmdSpoolDir=" << dir
+           << "/spool/%n\nSlurmctldPidFile=" << dir << "/slurmctld.pid\nSlurmdPidFile=" << dir << "/slurmd-%n.pid\n"
+           << kCommonConf;
+      for (int n = 1; n <= kNodes; ++n) conf << "NodeName=" << node(n) << " NodeAddr=" << cluster_->ip(n) << " CPUs=2 State=UNKNOWN\n";
+      conf << "PartitionName=debug Nodes=n[1-" << kNodes << "] Default=YES MaxTime=INFINITE State=UP\n";
+    }
+    env_ = {{"SLURM_CONF", conf_}};
+    daemons_.push_back(std::make_unique<Subprocess>(on_host(0, "ctl", {"/usr/sbin/slurmctld", "-D", "-f", conf_}), env_));
+    for (int n = 1; n <= kNodes; ++n) {
+      daemons_.push_back(
+          std::make_unique<Subprocess>(on_host(n, node(n), {"/usr/sbin/slurmd", "-D", "-f", conf_, "-N", node(n)}), env_));
+    }
+    ASSERT_TRUE(eventually(
+        [&] {
+          std::string out;
+          return run_command(on_host(0, "ctl", {"/usr/bin/sinfo", "-h", "-o", "%D %t"}), &out, nullptr, 10s, env_) == 0 &&
+                 out.find(fmt::format("{} idle", kNodes)) != std::string::npos;
+        },
+        60s))
+        << daemons_[1]->stderr_text() << daemons_[2]->stderr_text();
+    experiment_ = updraft::test::write_medium_experiment(dir, 3000);
+  }
+
+  void TearDown() override {
+    if (!conf_.empty() && cluster_) {
+      run_command(on_host(0, "ctl", {"/usr/bin/scancel", "--full", "--user=root"}), nullptr, nullptr, 10s, env_);
+      EXPECT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << "jobs left: " << queue();
+    }
+    daemons_.clear();  // SIGKILL to each daemon's group
+    cluster_.reset();  // kills what is left in the namespaces (job steps), then removes them
+    for (const auto& proc : fs::directory_iterator("/proc")) {
+      const std::string pid = proc.path().filename().string();
+      if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+      std::string cmdline = read_file(proc.path() / "cmdline");
+      std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+      if (cmdline.find(tmp_.path()) != std::string::npos && cmdline.find("updraft") != std::string::npos) {
+        ADD_FAILURE() << "left running: " << cmdline;
+        kill(std::stoi(pid), SIGKILL);
+      }
+    }
+  }
+
+  static std::string node(int n) { return fmt::format("n{}", n); }
+
+  /// argv run on host `h` (0: ctl) as `hostname`, with the cluster's /etc/hosts.
+  std::vector<std::string> on_host(int h, const std::string& hostname, std::vector<std::string> argv) const {
+    std::vector<std::string> out{"/usr/bin/nsenter", "--net=/run/netns/" + cluster_->ns(h), "/usr/bin/unshare", "--uts",
+                                 "--mount", "/bin/sh", "-c",
+                                 "hostname \"$0\" && mount --bind \"$1\" /etc/hosts && shift && exec \"$@\"", hostname,
+                                 tmp_.path() + "/hosts"};
+    out.insert(out.end(), argv.begin(), argv.end());
+    return out;
+  }
+
+  std::string queue() {
+    std::string out;
+    run_command(on_host(0, "ctl", {"/usr/bin/squeue", "-h", "-o", "%i %T"}), &out, nullptr, 10s, env_);
+    return out;
+  }
+
+  /// `sbatch -N 3` of the batch script from the repository root (on ctl); sbatch's exit code.
+  int submit(const std::string& out_dir, bool wait, std::string* job_id, const std::string& extra = "") {
+    std::vector<std::string> argv = on_host(
+        0, "ctl",
+        {"/bin/sh", "-c",
+         "cd " + kSource + " && exec /usr/bin/sbatch --parsable -N " + std::to_string(kNodes) + " " +
+             std::string(wait ? "--wait " : "") + "--output=" + tmp_.path() + "/jobs/%j.log --export=ALL,UPDRAFT_BIN=" +
+             kBin + extra + " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir});
+    std::string out, err;
+    const int rc = run_command(argv, &out, &err, 600s, env_);
+    if (job_id) *job_id = out.substr(0, out.find_first_of(";\n"));
+    if (rc != 0) ADD_FAILURE() << "sbatch: " << out << err;
+    return rc;
+  }
+
+  std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
+  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
+
+  /// The hosts (n1 ...) whose workers the job's farm saw join.
+  static std::set<std::string> worker_hosts(const std::string& log) {
+    std::set<std::string> hosts;
+    static const std::regex joined("worker \\S+ \\(instance [0-9a-f]{24}\\) joined \\(pid \\d+ on (\\S+),");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), joined); it != std::sregex_iterator(); ++it) {
+      hosts.insert((*it)[1]);
+    }
+    return hosts;
+  }
+
+  TempDir tmp_;
+  std::unique_ptr<updraft::test::NetnsCluster> cluster_;
+  std::string conf_;
+  std::string experiment_;
+  std::map<std::string, std::string> env_;
+  std::vector<std::unique_ptr<Subprocess>> daemons_;
+};
+
+TEST_F(SlurmThreeNodes, ASweepOverThreeNodesIsByteIdenticalWithWorkersOnEveryNode) {
+  // GIVEN three nodes, each with its own hostname and address
+  // WHEN the batch script is submitted with sbatch -N 3
+  const std::string out = tmp_.path() + "/sweep";
+  std::string id;
+  ASSERT_EQ(submit(out, true, &id), 0);
+  // THEN the farm ran on the first node, every node's stages and workers joined, and the
+  // results are in-process's
+  const std::string log = job_log(id);
+  EXPECT_THAT(log, ::testing::ContainsRegex("farm [^ ]+ \\(instance [0-9a-f]{24}\\) joined \\(pid [0-9]+ on n1,"));
+  for (const char* stage : {"atmosphere", "glider"}) {
+    for (int n = 1; n <= kNodes; ++n) {
+      EXPECT_THAT(log, ::testing::ContainsRegex(fmt::format("{} {}-{}-n{} \\(instance [0-9a-f]{{24}}\\) joined \\(pid [0-9]+ on n{},",
+                                                            stage, stage, id, n, n)));
+    }
+  }
+  EXPECT_EQ(worker_hosts(log), (std::set<std::string>{"n1", "n2", "n3"})) << log;
+  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2 * kNodes));
+}
+
+TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice) {
+  const std::string out = tmp_.path() + "/sweep";
+  std::string id;
+  ASSERT_EQ(submit(out, false, &id), 0);
+  ASSERT_TRUE(eventually([&] { return progress_of(job_log(id)) >= 21000 / 5 && worker_hosts(job_log(id)).size() == 3; }, 120s))
+      << job_log(id);
+  // WHEN n3's link is cut mid-job, long enough for its workers' leases to run out
+  cluster_->link(3, false);
+  const std::regex lost("worker w" + id + "-\\d+ \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order");
+  ASSERT_TRUE(eventually([&] { return std::regex_search(job_log(id), lost); }, 60s)) << job_log(id);
+  const int at_cut = progress_of(job_log(id));
+  ASSERT_TRUE(eventually([&] { return progress_of(job_log(id)) > at_cut; }, 60s)) << "no progress without n3\n" << job_log(id);
+  // ... and brought back (the job's steps on n3 can only end once it is reachable)
+  cluster_->link(3, true);
+  ASSERT_TRUE(eventually([&] { return queue().empty(); }, 300s)) << queue() << job_log(id);
+  // THEN its runs were done elsewhere, nothing counted twice, and the bytes are in-process's
+  const std::string log = job_log(id);
+  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+}
+
+TEST_F(SlurmThreeNodes, ACancelledJobResumesOnThreeNodesWhenSubmittedAgain) {
+  const std::string out = tmp_.path() + "/sweep";
+  std::string first;
+  ASSERT_EQ(submit(out, false, &first), 0);
+  ASSERT_TRUE(eventually([&] { return progress_of(job_log(first)) >= 21000 / 5; }, 120s)) << job_log(first);
+  ASSERT_EQ(run_command(on_host(0, "ctl", {"/usr/bin/scancel", first}), nullptr, nullptr, 10s, env_), 0);
   ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
