@@ -291,13 +291,15 @@ class SlurmThreeNodes : public ::testing::Test {
   }
 
   /// `sbatch -N 3` of the batch script from the repository root (on ctl); sbatch's exit code.
-  int submit(const std::string& out_dir, bool wait, std::string* job_id, const std::string& extra = "") {
+  /// `env`: more variables for the job (",NAME=value..."); `options`: more sbatch options.
+  int submit(const std::string& out_dir, bool wait, std::string* job_id, const std::string& env = "",
+             const std::string& options = "") {
     std::vector<std::string> argv = on_host(
         0, "ctl",
         {"/bin/sh", "-c",
          "cd " + kSource + " && exec /usr/bin/sbatch --parsable -N " + std::to_string(kNodes) + " " +
              std::string(wait ? "--wait " : "") + "--output=" + tmp_.path() + "/jobs/%j.log --export=ALL,UPDRAFT_BIN=" +
-             kBin + extra + " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir});
+             kBin + env + " " + options + " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir});
     std::string out, err;
     const int rc = run_command(argv, &out, &err, 600s, env_);
     if (job_id) *job_id = out.substr(0, out.find_first_of(";\n"));
@@ -345,6 +347,29 @@ TEST_F(SlurmThreeNodes, ASweepOverThreeNodesIsByteIdenticalWithWorkersOnEveryNod
   EXPECT_EQ(worker_hosts(log), (std::set<std::string>{"n1", "n2", "n3"})) << log;
   EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2 * kNodes));
+}
+
+TEST_F(SlurmThreeNodes, UnderDdsSecurityEveryNodesProcessesUseThatNodesIdentity) {
+  // GIVEN a PKI with an identity per node (n1, n2, n3), on the file system all nodes see
+  const std::string pki = tmp_.path() + "/pki";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki, "--hosts", "n1,n2,n3"}, nullptr, &err), 0) << err;
+  // WHEN the job runs secure, one worker per node
+  const std::string out = tmp_.path() + "/sweep";
+  std::string id;
+  ASSERT_EQ(submit(out, true, &id, ",UPDRAFT_SECURITY=" + pki, "--ntasks-per-node=1"), 0);
+  // THEN each process is secure as its own node (its hostname picks the identity) and the
+  // results are in-process's
+  const std::string log = job_log(id);
+  EXPECT_THAT(log, HasSubstr("secure as " + pki + "/hosts/n1/farm/"));
+  for (int n = 1; n <= kNodes; ++n) {
+    for (const char* role : {"atmosphere", "glider", "worker"}) {
+      EXPECT_THAT(log, HasSubstr(fmt::format("secure as {}/hosts/n{}/{}/", pki, n, role)));
+    }
+  }
+  EXPECT_EQ(worker_hosts(log), (std::set<std::string>{"n1", "n2", "n3"})) << log;
+  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, kNodes));
 }
 
 TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice) {
