@@ -292,11 +292,14 @@ tinyxml2::XMLElement* dds_root(tinyxml2::XMLDocument& doc, const char* xsd) {
   return dds;
 }
 
-/// <domains> with every domain id RTPS maps to ports, 0 ... 232.
+/// <domains> 0 ... 230: every domain id RTPS maps to ports but the last two. Cyclone DDS's
+/// access control refuses a governance or permissions document that names an id above 230
+/// ("Can not parse governance file"), so a Cyclone participant holding one of our identities
+/// could not start; secure domains are 0 ... 230.
 void add_all_domains(tinyxml2::XMLElement* parent) {
   auto* range = parent->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
   range->InsertNewChildElement("min")->SetText(0);
-  range->InsertNewChildElement("max")->SetText(232);
+  range->InsertNewChildElement("max")->SetText(230);
 }
 
 std::string governance_xml() {

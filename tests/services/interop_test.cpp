@@ -1,11 +1,14 @@
 // Other DDS vendors and tools, for real: Eclipse Cyclone DDS programs in C, built here from
 // our IDL with Cyclone's own idlc, talking to updraft's Fast DDS processes. A Cyclone
 // reader receives the detections of `updraft live`, under plain and ROS 2 names; a Cyclone
-// writer's flight states become detections that `updraft echo` prints. Everything runs
+// writer's flight states become detections that `updraft echo` prints; under DDS-Security, a
+// Cyclone reader holding our subscriber's identity (Cyclone's own security plugins) reads
+// them under ROS 2's names, and one without a certificate reads nothing. Everything runs
 // inside a network namespace of the test's own (multicast discovery stays in it).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -221,6 +224,61 @@ TEST_F(Interop, UnderDdsSecurityACycloneWriterWithoutACertificateGetsNothingDete
   detector.signal(SIGTERM);
   ASSERT_EQ(detector.wait(30s), 0);
   EXPECT_THAT(detector.stderr_text(), HasSubstr("published 0 detections and 0 thermal estimates; dropped 0 flight states"));
+}
+
+/// Cyclone DDS's security plugins as Debian installs them (libddsc0debian), or "".
+std::string cyclone_security_plugins() {
+  for (const char* dir : {"/usr/lib/x86_64-linux-gnu/libddsc0debian", "/usr/lib/aarch64-linux-gnu/libddsc0debian"}) {
+    if (std::filesystem::exists(std::string(dir) + "/libdds_security_auth.so")) return dir;
+  }
+  return "";
+}
+
+TEST_F(Interop, UnderDdsSecurityACycloneReaderWithTheSubscribersIdentityGetsThemUnderRos2Names) {
+  const std::string plugins = cyclone_security_plugins();
+  if (plugins.empty()) GTEST_SKIP() << "Cyclone DDS's security plugins (libddsc0debian) are not installed";
+  // GIVEN a secure live flight whose detector publishes under ROS 2's names, and a Cyclone
+  // DDS reader configured with our PKI's subscriber identity of this host (Cyclone's own
+  // authentication, access control and crypto plugins, no code of ours)
+  const std::string pki = tmp_.path() + "/pki";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki}, nullptr, &err), 0) << err;
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  const std::string id = pki + "/hosts/" + host + "/subscriber";
+  const std::string config = tmp_.path() + "/cyclone-security.xml";
+  std::ofstream(config) << "<CycloneDDS><Domain id=\"any\"><Security>\n"
+                        << "<Authentication><Library path=\"dds_security_auth\" initFunction=\"init_authentication\" "
+                           "finalizeFunction=\"finalize_authentication\"/>\n"
+                        << "<IdentityCA>file:" << pki << "/identity_ca.pem</IdentityCA>\n"
+                        << "<IdentityCertificate>file:" << id << "/cert.pem</IdentityCertificate>\n"
+                        << "<PrivateKey>file:" << id << "/key.pem</PrivateKey></Authentication>\n"
+                        << "<AccessControl><Library path=\"dds_security_ac\" initFunction=\"init_access_control\" "
+                           "finalizeFunction=\"finalize_access_control\"/>\n"
+                        << "<PermissionsCA>file:" << pki << "/permissions_ca.pem</PermissionsCA>\n"
+                        << "<Governance>file:" << pki << "/governance.p7s</Governance>\n"
+                        << "<Permissions>file:" << id << "/permissions.p7s</Permissions></AccessControl>\n"
+                        << "<Cryptographic><Library path=\"dds_security_crypto\" initFunction=\"init_crypto\" "
+                           "finalizeFunction=\"finalize_crypto\"/></Cryptographic>\n"
+                        << "</Security></Domain></CycloneDDS>\n";
+  Subprocess& cyclone = start({kBin + "/cyclone_detections_reader", "9", "3", "--ros", "--timeout-s", "60"},
+                              {{"CYCLONEDDS_URI", "file://" + config}, {"LD_LIBRARY_PATH", plugins}});
+  Subprocess* detector = nullptr;
+  for (const auto& argv : {std::vector<std::string>{kBin + "/updraft-detector", kQuick, "--method", "netto", "--ros-naming"},
+                           std::vector<std::string>{kBin + "/updraft-atmosphere", kQuick, "--live"},
+                           std::vector<std::string>{kBin + "/updraft-glider", kQuick, "--live"}}) {
+    auto full = argv;
+    full.insert(full.end(), {"--domain", "9", "--security", pki});
+    Subprocess& p = start(full);
+    if (!detector) detector = &p;
+  }
+  // THEN it authenticates, is let in by the permissions, and reads the detections
+  ASSERT_EQ(cyclone.wait(90s), 0) << cyclone.stderr_text() << "\ndetector:\n" << detector->stderr_text();
+  EXPECT_THAT(cyclone.stderr_text(), HasSubstr("matched 1 writer"));
+  const std::string lines = cyclone.stdout_text();
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 3) << lines;
+  EXPECT_TRUE(std::regex_search(lines, std::regex("g1 t=[0-9.]+ s (rising|uncertain|sinking)"))) << lines;
+  EXPECT_THAT(detector->stderr_text(), HasSubstr("ROS 2 naming: detections on topic rt/updraft/detections"));
 }
 
 }  // namespace
