@@ -107,6 +107,11 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
       domain_id_(domain_id),
       announce_types_(announce_types_from_environment()),
       secure_(security != nullptr) {
+  if (security && domain_id > kMaxSecureDomain) {
+    throw InputError(fmt::format("DDS domain {}: secure processes run on domains 0 ... {} (the governance and "
+                                 "permissions grant no more: Cyclone DDS refuses a document naming a higher id)",
+                                 domain_id, kMaxSecureDomain));
+  }
   auto* factory = DomainParticipantFactory::get_instance();
   if (!std::filesystem::is_regular_file(profiles_file)) {
     throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));

@@ -34,6 +34,10 @@ bool announce_types_from_environment();
 
 struct SecurityFiles;
 
+/// The highest domain id a secure participant may use: what our governance and permissions
+/// grant (security.cpp), the most Cyclone DDS's access control accepts.
+constexpr int kMaxSecureDomain = 230;
+
 class Participant {
  public:
   /// With `security`, the files are checked first (check_security_files: one line naming

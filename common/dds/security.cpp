@@ -1,5 +1,7 @@
 #include "dds/security.h"
 
+#include "dds/participant.h"
+
 #include <fmt/format.h>
 #include <openssl/bio.h>
 #include <openssl/err.h>
@@ -299,7 +301,7 @@ tinyxml2::XMLElement* dds_root(tinyxml2::XMLDocument& doc, const char* xsd) {
 void add_all_domains(tinyxml2::XMLElement* parent) {
   auto* range = parent->InsertNewChildElement("domains")->InsertNewChildElement("id_range");
   range->InsertNewChildElement("min")->SetText(0);
-  range->InsertNewChildElement("max")->SetText(230);
+  range->InsertNewChildElement("max")->SetText(kMaxSecureDomain);
 }
 
 std::string governance_xml() {

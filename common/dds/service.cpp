@@ -1,5 +1,6 @@
 #include "dds/service.h"
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fmt/format.h>
 #include <malloc.h>
 #include <signal.h>
@@ -217,6 +218,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
 }
 
 void exit_fast(int code) {
+  eprosima::fastdds::dds::Log::Flush();  // its asynchronous queue: what the deletions logged
   spdlog::shutdown();
   std::fflush(nullptr);
 #if defined(__SANITIZE_ADDRESS__)

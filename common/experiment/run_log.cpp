@@ -137,9 +137,9 @@ RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord&
   if (good_end == 0) {
     file_ = std::fopen(path_.c_str(), "wb");
     if (!file_) throw std::runtime_error(fmt::format("{}: cannot create: {}", path_, std::strerror(errno)));
-    buffer_file();
     write_record(file_, expected.SerializeAsString(), path_);
     flush();
+    buffer_file();  // after the last step that can throw here: a FILE left open by a throw keeps its own buffer
   } else {
     // Cut a torn or corrupt tail, then append.
     cut_bytes_ = size - static_cast<std::uint64_t>(good_end);

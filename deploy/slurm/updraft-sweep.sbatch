@@ -8,7 +8,7 @@
 # Submit from the repository root (or set UPDRAFT_BIN to the folder of the executables, on a
 # file system every node sees, like EXPERIMENT and OUT_DIR). Under DDS-Security, set
 # UPDRAFT_SECURITY to a PKI folder every node sees (`updraft pki init DIR --hosts <nodes>`):
-# each process takes its own node's identity (hosts/<hostname>/<role>). The farm keeps its run log in
+# each process takes its own node's identity (hosts/<Slurm node name>/<role>). The farm keeps its run log in
 # OUT_DIR.state: a job cancelled (scancel) or killed by its time limit resumes where it
 # stopped when submitted again with the same OUT_DIR.
 #SBATCH --job-name=updraft-sweep
@@ -34,20 +34,22 @@ profile="$out.slurm-$SLURM_JOB_ID.xml"
 "$bin/updraft" dds-profile --peers "$(paste -sd, <<<"$nodes")" \
   --participants-per-host $((SLURM_NTASKS + 6)) --out "$profile"
 export FASTRTPS_DEFAULT_PROFILES_FILE="$profile"
-secure=()
-if [ -n "${UPDRAFT_SECURITY:-}" ]; then secure=(--security "$(realpath "$UPDRAFT_SECURITY")"); fi
+# Secure: every process names its node's identity (expanded on the node, in each step).
+if [ -n "${UPDRAFT_SECURITY:-}" ]; then export UPDRAFT_SECURITY=$(realpath "$UPDRAFT_SECURITY"); fi
 
 # Steps beside the workers share their CPUs (--overlap); they end when the job does.
 steps=()
 for stage in atmosphere glider; do
   srun --ntasks="$SLURM_NNODES" --ntasks-per-node=1 --overlap --kill-on-bad-exit=0 \
-    /bin/sh -c 'b=$0 e=$1 s=$2; shift 2; exec "$b" "$e" --name "$s-$SLURM_JOB_ID-$SLURMD_NODENAME" "$@"' \
-    "$bin/updraft-$stage" "$experiment" "$stage" "${secure[@]}" &
+    /bin/sh -c 'exec "$0" "$1" --name "$2-$SLURM_JOB_ID-$SLURMD_NODENAME" \
+      ${UPDRAFT_SECURITY:+--security "$UPDRAFT_SECURITY" --security-host "$SLURMD_NODENAME"}' \
+    "$bin/updraft-$stage" "$experiment" "$stage" &
   steps+=($!)
 done
 srun --ntasks="$SLURM_NTASKS" --overlap --kill-on-bad-exit=0 \
-  /bin/sh -c 'b=$0 e=$1; shift; exec "$b" "$e" --name "w$SLURM_JOB_ID-$SLURM_PROCID" "$@"' \
-  "$bin/updraft-worker" "$experiment" "${secure[@]}" & steps+=($!)
+  /bin/sh -c 'exec "$0" "$1" --name "w$SLURM_JOB_ID-$SLURM_PROCID" \
+    ${UPDRAFT_SECURITY:+--security "$UPDRAFT_SECURITY" --security-host "$SLURMD_NODENAME"}' \
+  "$bin/updraft-worker" "$experiment" & steps+=($!)
 # SIGTERM to the steps' tasks (not to srun, which would kill them), then wait for them.
 stop_steps() {
   scancel --signal=TERM "$SLURM_JOB_ID" 2>/dev/null || true
@@ -57,4 +59,5 @@ stop_steps() {
 trap stop_steps EXIT
 
 # The farm in the batch step itself: when it is done, so is the job.
-"$bin/updraft-farm" "$experiment" --out "$out" --no-plots --await-workers "$SLURM_NTASKS" "${secure[@]}"
+"$bin/updraft-farm" "$experiment" --out "$out" --no-plots --await-workers "$SLURM_NTASKS" \
+  ${UPDRAFT_SECURITY:+--security "$UPDRAFT_SECURITY" --security-host "$SLURMD_NODENAME"}

@@ -228,10 +228,12 @@ int main(int argc, char** argv) {
   // the default runs on a fresh clone; the paper's networks need theirs named.
   struct Trained {  // the folder it is trained into, removed when the detector exits
     std::filesystem::path dir;
-    ~Trained() {
+    void remove() {
       std::error_code ec;
       if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+      dir.clear();
     }
+    ~Trained() { remove(); }
   } trained;
   if (detector.model.empty() && detector.method == "learned") {
     trained.dir = std::filesystem::temp_directory_path() / fmt::format("updraft-detector.{}", getpid());
@@ -241,6 +243,8 @@ int main(int argc, char** argv) {
                        "deploy/experiments/quick.textproto)\n", detector.method);
     return 2;
   }
-  updraft::dds::exit_fast(updraft::dds::run_service("updraft-detector", options,
-                          [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); }));
+  const int rc = updraft::dds::run_service("updraft-detector", options,
+                                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
+  trained.remove();  // exit_fast destroys nothing of main's: the trained model's folder goes now
+  updraft::dds::exit_fast(rc);
 }

@@ -234,6 +234,29 @@ std::string cyclone_security_plugins() {
   return "";
 }
 
+/// A Cyclone DDS configuration that holds this host's `role` identity of our PKI (Cyclone's
+/// own authentication, access control and crypto plugins), written to `path`.
+std::string cyclone_security_config(const std::string& pki, const std::string& role, const std::string& path) {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  const std::string id = pki + "/hosts/" + host + "/" + role;
+  std::ofstream(path) << "<CycloneDDS><Domain id=\"any\"><Security>\n"
+                      << "<Authentication><Library path=\"dds_security_auth\" initFunction=\"init_authentication\" "
+                         "finalizeFunction=\"finalize_authentication\"/>\n"
+                      << "<IdentityCA>file:" << pki << "/identity_ca.pem</IdentityCA>\n"
+                      << "<IdentityCertificate>file:" << id << "/cert.pem</IdentityCertificate>\n"
+                      << "<PrivateKey>file:" << id << "/key.pem</PrivateKey></Authentication>\n"
+                      << "<AccessControl><Library path=\"dds_security_ac\" initFunction=\"init_access_control\" "
+                         "finalizeFunction=\"finalize_access_control\"/>\n"
+                      << "<PermissionsCA>file:" << pki << "/permissions_ca.pem</PermissionsCA>\n"
+                      << "<Governance>file:" << pki << "/governance.p7s</Governance>\n"
+                      << "<Permissions>file:" << id << "/permissions.p7s</Permissions></AccessControl>\n"
+                      << "<Cryptographic><Library path=\"dds_security_crypto\" initFunction=\"init_crypto\" "
+                         "finalizeFunction=\"finalize_crypto\"/></Cryptographic>\n"
+                      << "</Security></Domain></CycloneDDS>\n";
+  return path;
+}
+
 TEST_F(Interop, UnderDdsSecurityACycloneReaderWithTheSubscribersIdentityGetsThemUnderRos2Names) {
   const std::string plugins = cyclone_security_plugins();
   if (plugins.empty()) GTEST_SKIP() << "Cyclone DDS's security plugins (libddsc0debian) are not installed";
@@ -243,24 +266,7 @@ TEST_F(Interop, UnderDdsSecurityACycloneReaderWithTheSubscribersIdentityGetsThem
   const std::string pki = tmp_.path() + "/pki";
   std::string err;
   ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki}, nullptr, &err), 0) << err;
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  const std::string id = pki + "/hosts/" + host + "/subscriber";
-  const std::string config = tmp_.path() + "/cyclone-security.xml";
-  std::ofstream(config) << "<CycloneDDS><Domain id=\"any\"><Security>\n"
-                        << "<Authentication><Library path=\"dds_security_auth\" initFunction=\"init_authentication\" "
-                           "finalizeFunction=\"finalize_authentication\"/>\n"
-                        << "<IdentityCA>file:" << pki << "/identity_ca.pem</IdentityCA>\n"
-                        << "<IdentityCertificate>file:" << id << "/cert.pem</IdentityCertificate>\n"
-                        << "<PrivateKey>file:" << id << "/key.pem</PrivateKey></Authentication>\n"
-                        << "<AccessControl><Library path=\"dds_security_ac\" initFunction=\"init_access_control\" "
-                           "finalizeFunction=\"finalize_access_control\"/>\n"
-                        << "<PermissionsCA>file:" << pki << "/permissions_ca.pem</PermissionsCA>\n"
-                        << "<Governance>file:" << pki << "/governance.p7s</Governance>\n"
-                        << "<Permissions>file:" << id << "/permissions.p7s</Permissions></AccessControl>\n"
-                        << "<Cryptographic><Library path=\"dds_security_crypto\" initFunction=\"init_crypto\" "
-                           "finalizeFunction=\"finalize_crypto\"/></Cryptographic>\n"
-                        << "</Security></Domain></CycloneDDS>\n";
+  const std::string config = cyclone_security_config(pki, "subscriber", tmp_.path() + "/cyclone-security.xml");
   Subprocess& cyclone = start({kBin + "/cyclone_detections_reader", "9", "3", "--ros", "--timeout-s", "60"},
                               {{"CYCLONEDDS_URI", "file://" + config}, {"LD_LIBRARY_PATH", plugins}});
   Subprocess* detector = nullptr;
@@ -279,6 +285,25 @@ TEST_F(Interop, UnderDdsSecurityACycloneReaderWithTheSubscribersIdentityGetsThem
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 3) << lines;
   EXPECT_TRUE(std::regex_search(lines, std::regex("g1 t=[0-9.]+ s (rising|uncertain|sinking)"))) << lines;
   EXPECT_THAT(detector->stderr_text(), HasSubstr("ROS 2 naming: detections on topic rt/updraft/detections"));
+}
+
+TEST_F(Interop, UnderDdsSecurityACycloneParticipantWithAGlidersIdentityMayNotReadTheDetections) {
+  const std::string plugins = cyclone_security_plugins();
+  if (plugins.empty()) GTEST_SKIP() << "Cyclone DDS's security plugins (libddsc0debian) are not installed";
+  // GIVEN a Cyclone DDS program authenticated as a glider of this host, whose permissions grant
+  // no subscription to the detections
+  const std::string pki = tmp_.path() + "/pki";
+  std::string err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "pki", "init", pki}, nullptr, &err), 0) << err;
+  const std::string config = cyclone_security_config(pki, "glider", tmp_.path() + "/cyclone-glider.xml");
+  // WHEN it asks for a reader of rt/updraft/detections
+  std::string out;
+  const int rc = run_command(cluster_->in(0, {kBin + "/cyclone_detections_reader", "9", "1", "--ros", "--timeout-s", "5"}), &out,
+                             &err, 60s, {{"CYCLONEDDS_URI", "file://" + config}, {"LD_LIBRARY_PATH", plugins}});
+  // THEN Cyclone's own access control refuses it (the same files let the subscriber in, above)
+  EXPECT_EQ(rc, 1) << err;
+  EXPECT_THAT(err, HasSubstr("cannot create the reader"));
+  EXPECT_EQ(out, "");
 }
 
 }  // namespace

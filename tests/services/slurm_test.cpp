@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <regex>
 #include <set>
@@ -310,14 +311,26 @@ class SlurmThreeNodes : public ::testing::Test {
   std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
   std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
-  /// The hosts (n1 ...) whose workers the job's farm saw join.
+  /// The workers the job's farm saw join, by name, and the host each runs on (n1 ...).
+  static std::map<std::string, std::string> workers(const std::string& log) {
+    std::map<std::string, std::string> out;
+    static const std::regex joined("worker (\\S+) \\(instance [0-9a-f]{24}\\) joined \\(pid \\d+ on (\\S+),");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), joined); it != std::sregex_iterator(); ++it) {
+      out[(*it)[1]] = (*it)[2];
+    }
+    return out;
+  }
   static std::set<std::string> worker_hosts(const std::string& log) {
     std::set<std::string> hosts;
-    static const std::regex joined("worker \\S+ \\(instance [0-9a-f]{24}\\) joined \\(pid \\d+ on (\\S+),");
-    for (auto it = std::sregex_iterator(log.begin(), log.end(), joined); it != std::sregex_iterator(); ++it) {
-      hosts.insert((*it)[1]);
-    }
+    for (const auto& [name, host] : workers(log)) hosts.insert(host);
     return hosts;
+  }
+  /// The log line that contains `needle`, or "".
+  static std::string line_with(const std::string& log, const std::string& needle) {
+    const auto at = log.find(needle);
+    if (at == std::string::npos) return "";
+    const auto from = log.rfind('\n', at);
+    return log.substr(from == std::string::npos ? 0 : from + 1, log.find('\n', at) - (from == std::string::npos ? 0 : from + 1));
   }
 
   TempDir tmp_;
@@ -344,7 +357,9 @@ TEST_F(SlurmThreeNodes, ASweepOverThreeNodesIsByteIdenticalWithWorkersOnEveryNod
                                                             stage, stage, id, n, n)));
     }
   }
-  EXPECT_EQ(worker_hosts(log), (std::set<std::string>{"n1", "n2", "n3"})) << log;
+  std::map<std::string, int> per_host;
+  for (const auto& [name, host] : workers(log)) ++per_host[host];
+  EXPECT_EQ(per_host, (std::map<std::string, int>{{"n1", 2}, {"n2", 2}, {"n3", 2}})) << log;
   EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2 * kNodes));
 }
@@ -361,13 +376,19 @@ TEST_F(SlurmThreeNodes, UnderDdsSecurityEveryNodesProcessesUseThatNodesIdentity)
   // THEN each process is secure as its own node (its hostname picks the identity) and the
   // results are in-process's
   const std::string log = job_log(id);
-  EXPECT_THAT(log, HasSubstr("secure as " + pki + "/hosts/n1/farm/"));
+  EXPECT_THAT(line_with(log, "updraft-farm n1-"), HasSubstr("secure as " + pki + "/hosts/n1/farm/"));
   for (int n = 1; n <= kNodes; ++n) {
-    for (const char* role : {"atmosphere", "glider", "worker"}) {
-      EXPECT_THAT(log, HasSubstr(fmt::format("secure as {}/hosts/n{}/{}/", pki, n, role)));
+    for (const char* role : {"atmosphere", "glider"}) {
+      EXPECT_THAT(line_with(log, fmt::format("updraft-{} {}-{}-n{}: instance", role, role, id, n)),
+                  HasSubstr(fmt::format("secure as {}/hosts/n{}/{}/", pki, n, role)));
     }
   }
+  const auto joined = workers(log);
   EXPECT_EQ(worker_hosts(log), (std::set<std::string>{"n1", "n2", "n3"})) << log;
+  for (const auto& [name, host] : joined) {
+    EXPECT_THAT(line_with(log, "updraft-worker " + name + ": instance"),
+                HasSubstr("secure as " + pki + "/hosts/" + host + "/worker/"));
+  }
   EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, kNodes));
 }
@@ -380,8 +401,18 @@ TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice
       << job_log(id);
   // WHEN n3's link is cut mid-job, long enough for its workers' leases to run out
   cluster_->link(3, false);
-  const std::regex lost("worker w" + id + "-\\d+ \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order");
-  ASSERT_TRUE(eventually([&] { return std::regex_search(job_log(id), lost); }, 60s)) << job_log(id);
+  // (n3's workers: the farm says which host each joined from)
+  const std::regex lost("worker (w" + id + "-\\d+) \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order");
+  const auto n3_worker_lost = [&] {
+    const std::string log = job_log(id);
+    const auto hosts = workers(log);
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), lost); it != std::sregex_iterator(); ++it) {
+      const auto h = hosts.find((*it)[1]);
+      if (h != hosts.end() && h->second == "n3") return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(eventually(n3_worker_lost, 60s)) << job_log(id);
   const int at_cut = progress_of(job_log(id));
   ASSERT_TRUE(eventually([&] { return progress_of(job_log(id)) > at_cut; }, 60s)) << "no progress without n3\n" << job_log(id);
   // ... and brought back (the job's steps on n3 can only end once it is reachable)

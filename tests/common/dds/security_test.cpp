@@ -3,6 +3,8 @@
 // file is named with its reason. No DDS traffic.
 #include "dds/security.h"
 
+#include "dds/participant.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -46,6 +48,21 @@ class Pki : public ::testing::Test {
   TempDir tmp_;
   std::string dir_;
 };
+
+TEST_F(Pki, GovernanceAndPermissionsGrantDomainsUpTo230AndASecureParticipantAboveIsRefused) {
+  // Cyclone DDS refuses a governance or permissions document naming an id above 230.
+  for (const std::string f : {dir_ + "/governance.xml", dir_ + "/hosts/h1/subscriber/permissions.xml"}) {
+    EXPECT_THAT(read_file(f), HasSubstr("<min>0</min>")) << f;
+    EXPECT_THAT(read_file(f), HasSubstr("<max>230</max>")) << f;
+  }
+  const auto files = dds::security_files(dir_, "worker", "h1");
+  try {
+    dds::Participant p(231, std::string(UPDRAFT_SOURCE_DIR) + "/deploy/dds/profiles.xml", "w", &files);
+    ADD_FAILURE() << "a secure participant was made on domain 231";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("DDS domain 231: secure processes run on domains 0 ... 230"));
+  }
+}
 
 TEST_F(Pki, EveryRoleOnEveryHostHasGoodFilesAndTheCaKeysStayApart) {
   for (const char* host : {"h1", "h2"})

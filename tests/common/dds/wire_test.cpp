@@ -184,4 +184,52 @@ TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   EXPECT_THAT(*grid, HasSubstr("grid_points 81, the experiment's runs give 41"));
 }
 
+TEST(WireChecks, AWorkerTakesOverAFlightBatchsArraysAndViewsEachRunAndControlSetInPlace) {
+  // GIVEN a checked flight-state batch of two runs of alpha 3 and the control sets of alphas 3
+  // and 5 (quick: ideal sensors, one state per sample)
+  const auto plan = plan_of_one(experiment::load_experiment(kQuick));
+  const auto& spec = plan.variant(0);
+  const std::string id = dds::sweep_id_of(plan);
+  const auto o = order({{3, 1}, {3, 6}}, {3, 5}, id);
+  const auto air = air_for(o, plan);
+  sweep::FlightStateBatch b;
+  b.sweep_id(id);
+  b.route(o.route());
+  b.order_id(o.order_id());
+  b.runs(o.runs());
+  b.control_alphas(o.control_alphas());
+  dds::fill_flight(b, air, plan);
+  ASSERT_EQ(dds::check(b, plan, id, kInstance), std::nullopt);
+  const double* airspeed = b.airspeed_m_s().data();
+  // WHEN the worker takes it in
+  const auto d = dds::order_data_of(std::move(b));
+  // THEN its arrays were moved, not copied, and each view is that run's or set's own flight
+  EXPECT_EQ(d.buffers->states.column[0].data(), airspeed);
+  EXPECT_TRUE(b.airspeed_m_s().empty());
+  ASSERT_EQ(d.runs.size(), 2u);
+  ASSERT_EQ(d.flown.size(), 2u);
+  ASSERT_EQ(d.control.size(), 2u);
+  const std::size_t ts = experiment::air_samples(spec, experiment::DataSet::kTraining);
+  EXPECT_EQ(d.training_samples, ts);
+  const auto same_states = [](const experiment::FlightView& v, const std::vector<updraft::physics::FlightMeasurement>& m) {
+    if (v.states != m.size()) return false;
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      const auto got = v.measurement(i);
+      if (std::memcmp(&got, &m[i], sizeof got) != 0) return false;
+    }
+    return true;
+  };
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto truth = experiment::generate_air(spec, d.runs[i], experiment::DataSet::kTraining);
+    EXPECT_EQ(std::memcmp(d.teacher_m_s[i], truth.vertical_m_s.data(), ts * sizeof(double)), 0) << "run " << i;
+    EXPECT_TRUE(same_states(d.flown[i], experiment::fly(spec, d.runs[i], experiment::DataSet::kTraining, truth))) << "run " << i;
+  }
+  EXPECT_FALSE(same_states(d.flown[0], experiment::fly(spec, d.runs[1], experiment::DataSet::kTraining,
+                                                       experiment::generate_air(spec, d.runs[1], experiment::DataSet::kTraining))));
+  for (std::size_t j = 0; j < 2; ++j) {
+    EXPECT_EQ(d.control[j].first, o.control_alphas()[j]);
+    EXPECT_TRUE(same_states(d.control[j].second, experiment::control_flight(spec, o.control_alphas()[j]))) << "control " << j;
+  }
+}
+
 }  // namespace

@@ -112,14 +112,22 @@ TEST(Order, TheGliderFliesEachDataSetAsFlyDoesAloneIntoTheColumns) {
       expect_same_states(control_flight(spec, plan.local({control[j], 0}).alpha_index),
                          all.rows(layout.control_from(j) * layout.per_sample, layout.control_samples * layout.per_sample));
     }
-    // ... and the inputs read from the columns are those of the measurements
+    // ... and the inputs read from the columns are each sample's window of measurements, as
+    // learning::fill_inputs lays one out (with ideal sensors one state stands for the window)
     const auto key = plan.local(runs[1]);
     const auto flown = fly(spec, key, DataSet::kTraining, generate_air(spec, key, DataSet::kTraining));
     const auto from_columns = input_matrix(
         spec.features, all.rows(layout.run_from(1) * layout.per_sample, layout.training_samples * layout.per_sample),
         layout.training_samples);
-    const auto from_vector = input_matrix(spec.features, flown, layout.training_samples);
-    EXPECT_TRUE(from_columns == from_vector) << "variant " << variant;
+    ASSERT_EQ(static_cast<std::size_t>(from_columns.cols()), layout.training_samples);
+    Eigen::VectorXd expected(static_cast<Eigen::Index>(spec.features.input_count()));
+    for (std::size_t i = 0; i < layout.training_samples; ++i) {
+      std::vector<physics::FlightMeasurement> window(flown.begin() + static_cast<long>(i * layout.per_sample),
+                                                     flown.begin() + static_cast<long>((i + 1) * layout.per_sample));
+      window.resize(spec.features.window, window.front());
+      learning::fill_inputs(spec.features, window.data(), expected);
+      ASSERT_TRUE(from_columns.col(static_cast<Eigen::Index>(i)) == expected) << "variant " << variant << ", sample " << i;
+    }
   }
 }
 

@@ -16,6 +16,9 @@ OrderData order(const Instance& farm, std::uint64_t id, std::vector<RunKey> runs
   o.runs = std::move(runs);
   auto buffers = std::make_shared<OrderBuffers>();
   buffers->states.resize(o.runs.size() + 3 * control.size());
+  // Each state's airspeed says where it is: 100 * alpha + position in its control set.
+  for (std::size_t j = 0; j < control.size(); ++j)
+    for (std::size_t k = 0; k < 3; ++k) buffers->states.column[0][o.runs.size() + 3 * j + k] = 100.0 * control[j] + k;
   buffers->teacher_m_s.assign(o.runs.size(), 1.0);
   const auto all = buffers->states.view();
   o.training_samples = 1;
@@ -36,6 +39,8 @@ TEST(WorkerBook, AnOrderWithItsControlSetIsReadyAtOnce) {
   EXPECT_EQ(o->order_id, 1u);
   ASSERT_NE(book.control(0), nullptr);
   EXPECT_EQ(book.control(0)->states(), 3u);
+  // The book's own copy of the control rows, not the order's buffers (gone with the order)
+  EXPECT_EQ(book.control(0)->column[0], (std::vector<double>{0.0, 1.0, 2.0}));
   EXPECT_FALSE(book.next());
 }
 
