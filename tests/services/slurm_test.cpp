@@ -66,6 +66,21 @@ std::unique_ptr<Subprocess> start_munge(const std::string& dir) {
       "--log-file=" + dir + "/munge/log", "--pid-file=" + dir + "/munge/pid", "--seed-file=" + dir + "/munge/seed"});
 }
 
+/// Nothing of the jobs may outlive a test: an updraft process whose command line names the
+/// test's folder is a failure (and is killed).
+void expect_no_job_left(const std::string& folder) {
+  for (const auto& proc : fs::directory_iterator("/proc")) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = read_file(proc.path() / "cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    if (cmdline.find(folder) != std::string::npos && cmdline.find("updraft") != std::string::npos) {
+      ADD_FAILURE() << "left running: " << cmdline;
+      kill(std::stoi(pid), SIGKILL);
+    }
+  }
+}
+
 /// Polls `done` every 200 ms until it holds or `timeout` passes (for daemons and jobs that
 /// offer no event to wait on but their command-line tools).
 template <class Done>
@@ -124,16 +139,7 @@ class SlurmCluster : public ::testing::Test {
     }
     daemons_.clear();  // SIGKILL to each daemon's group
     // Nothing of the jobs may outlive the test.
-    for (const auto& proc : fs::directory_iterator("/proc")) {
-      const std::string pid = proc.path().filename().string();
-      if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-      std::string cmdline = read_file(proc.path() / "cmdline");
-      std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
-      if (cmdline.find(tmp_.path()) != std::string::npos && cmdline.find("updraft") != std::string::npos) {
-        ADD_FAILURE() << "left running: " << cmdline;
-        kill(std::stoi(pid), SIGKILL);
-      }
-    }
+    expect_no_job_left(tmp_.path());
   }
 
   std::string queue() {
@@ -261,16 +267,7 @@ class SlurmThreeNodes : public ::testing::Test {
     }
     daemons_.clear();  // SIGKILL to each daemon's group
     cluster_.reset();  // kills what is left in the namespaces (job steps), then removes them
-    for (const auto& proc : fs::directory_iterator("/proc")) {
-      const std::string pid = proc.path().filename().string();
-      if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-      std::string cmdline = read_file(proc.path() / "cmdline");
-      std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
-      if (cmdline.find(tmp_.path()) != std::string::npos && cmdline.find("updraft") != std::string::npos) {
-        ADD_FAILURE() << "left running: " << cmdline;
-        kill(std::stoi(pid), SIGKILL);
-      }
-    }
+    expect_no_job_left(tmp_.path());
   }
 
   static std::string node(int n) { return fmt::format("n{}", n); }

@@ -18,6 +18,7 @@
 #include "experiment/run.h"
 #include "experiment/study.h"
 #include "learning/lockstep.h"
+#include "support/presets.h"
 #include "util/error.h"
 
 using namespace updraft;
@@ -26,20 +27,8 @@ using ::testing::HasSubstr;
 
 namespace {
 
-const std::string kPresets = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments";
-
-/// The quick preset with `extra` (text format) merged in, as a study variant would be.
-ExperimentSpec quick_with(const std::string& extra) {
-  std::ifstream in(kPresets + "/quick.textproto");
-  std::ostringstream s;
-  s << in.rdbuf();
-  config::Experiment e;
-  if (const auto error = parse_text_format(s.str(), e)) throw std::runtime_error(*error);
-  if (const auto error = apply_overrides(e, extra)) throw std::runtime_error(*error);
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(e, &text);
-  return parse_experiment(text, "quick+" + extra, kPresets);
-}
+using updraft::test::kPresets;
+using updraft::test::quick_with;
 
 std::vector<double> outputs(const ExperimentSpec& spec, const RunKey& key) { return execute_run(spec, key); }
 

@@ -1,33 +1,21 @@
 // The stages' model code for one order, and the column layout the kernel reads in place.
 #include "experiment/order.h"
 
-#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
-#include "experiment/study.h"
+#include "learning/features.h"
+#include "support/presets.h"
 
 using namespace updraft;
 using namespace updraft::experiment;
 
 namespace {
 
-const std::string kPresets = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments";
-
-ExperimentSpec quick_with(const std::string& extra, const std::string& name) {
-  std::ifstream in(kPresets + "/quick.textproto");
-  std::ostringstream s;
-  s << in.rdbuf();
-  config::Experiment e;
-  if (const auto error = parse_text_format(s.str(), e)) throw std::runtime_error(*error);
-  if (const auto error = apply_overrides(e, extra)) throw std::runtime_error(*error);
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(e, &text);
-  return parse_experiment(text, name, kPresets);
-}
+using updraft::test::quick_with;
 
 bool same_bits(const std::vector<double>& a, const double* b) { return std::memcmp(a.data(), b, a.size() * sizeof(double)) == 0; }
 
