@@ -1,9 +1,10 @@
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 include(GoogleTest)
 
 add_library(updraft_test_support STATIC support/test_files.cpp support/netns.cpp support/sweeps.cpp)
 target_include_directories(updraft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(updraft_test_support PUBLIC updraft_util fmt::fmt GTest::gtest)
+target_link_libraries(updraft_test_support PUBLIC updraft_util fmt::fmt nlohmann_json::nlohmann_json GTest::gtest)
 target_compile_definitions(updraft_test_support PUBLIC UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UPDRAFT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 
@@ -130,7 +131,6 @@ target_compile_definitions(detector_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(detector_test updraft updraft-detector detections_subscriber)
 gtest_discover_tests(detector_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS process)
 
-find_package(nlohmann_json 3 REQUIRED)
 add_executable(live_test services/live_test.cpp)
 target_link_libraries(live_test PRIVATE updraft_test_support nlohmann_json::nlohmann_json
                       GTest::gtest GTest::gmock GTest::gtest_main)

@@ -67,6 +67,9 @@ class ForeignPeer {
     DataReaderQos rq = DATAREADER_QOS_DEFAULT;
     rq.reliability().kind = RELIABLE_RELIABILITY_QOS;
     rq.history().kind = KEEP_ALL_HISTORY_QOS;
+    // Also what the detector wrote before its writer learnt of this reader: discovery is not
+    // symmetric, and this reader matching first says nothing of the writer's side.
+    rq.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
     reader_ = p_->create_subscriber(SUBSCRIBER_QOS_DEFAULT)
                   ->create_datareader(p_->create_topic("updraft/detections", out.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   }
@@ -173,11 +176,10 @@ TEST(Detector, FlightStatesInDetectionsOut) {
 
   // WHEN a glider at the model's angle of attack flies 2 s of sink then 2 s of lift (10 Hz),
   // and a foreign writer sends a garbage state
+  // (Two more readers of the detections, started together with the feed: both read
+  // TRANSIENT_LOCAL, so what was written before they matched reaches them too.)
   Subprocess subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--count", "33"});
   Subprocess echo({kBin + "/updraft", "echo", "detections", "--domain", std::to_string(kDomain), "--count", "33"});
-  ASSERT_TRUE(subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));
-  ASSERT_TRUE(echo.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
-      << echo.stderr_text();
   feed(peer, model);
   // THEN one detection per step once the window is full, sink then lift, nothing for garbage
   const std::size_t window = model.classifier.spec.window;
@@ -197,11 +199,8 @@ TEST(Detector, FlightStatesInDetectionsOut) {
       EXPECT_EQ(d.verdict(), updraft::msg::VERDICT_RISING) << t_s << " " << d.output();
     }
   }
-  detector.signal(SIGTERM);
-  ASSERT_EQ(detector.wait(30s), 0);
-  EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
-  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections and 0 thermal estimates; dropped 1 flight states"));
-  // The stand-alone subscriber (the README's example) got every detection too.
+  // The stand-alone subscriber (the README's example) got every detection too (before the
+  // detector stops: one that matched late reads them from its writer's history).
   const int subscriber_rc = subscriber.wait(30s);
   const std::string lines = subscriber.stdout_text();
   ASSERT_EQ(subscriber_rc, 0) << std::count(lines.begin(), lines.end(), '\n') << " lines:\n" << lines
@@ -214,6 +213,10 @@ TEST(Detector, FlightStatesInDetectionsOut) {
   const std::string json = echo.stdout_text();
   ASSERT_EQ(echo_rc, 0) << std::count(json.begin(), json.end(), '\n') << " lines:\n" << json << echo.stderr_text();
   EXPECT_EQ(std::count(json.begin(), json.end(), '\n'), 33);
+  detector.signal(SIGTERM);
+  ASSERT_EQ(detector.wait(30s), 0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped a flight state from writer"));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("published 33 detections and 0 thermal estimates; dropped 1 flight states"));
   EXPECT_THAT(json, HasSubstr("\"aircraft_id\":\"g1\""));
   EXPECT_THAT(json, HasSubstr("\"time_us\":3900000"));
   EXPECT_THAT(json, HasSubstr("\"verdict\":2"));  // VERDICT_RISING, printed from the type
@@ -325,7 +328,6 @@ TEST(Detector, RosNamingFollowsTheConvention) {
                        std::to_string(kDomain), "--ros-naming"});
   Subprocess ros_subscriber({kBin + "/detections_subscriber", std::to_string(kDomain), "--ros", "--count", "33"});
   ForeignPeer peer;
-  ASSERT_TRUE(ros_subscriber.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s));
   ASSERT_TRUE(peer.wait_writer_matched(30s));
   feed(peer, model);
   ASSERT_EQ(ros_subscriber.wait(60s), 0) << detector.stderr_text();
@@ -346,9 +348,7 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
                        "--domain", domain});
   Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});
   Subprocess thermals({kBin + "/updraft", "echo", "thermals", "--domain", domain, "--count", "20"});
-  for (auto* p : {&detections, &thermals})
-    ASSERT_TRUE(p->wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
-        << p->stderr_text();
+  // (Both read TRANSIENT_LOCAL: the detector keeps its last 1000 of each for late readers.)
   // WHEN the log is replayed 5 000 times faster than it was flown (4.9 h in 3.5 s: not in
   // one burst, which readers still completing discovery could miss)
   std::string out, err;

@@ -18,6 +18,9 @@
 #include <regex>
 
 #include "dds/catalogue.h"
+#include "dds/participant.h"
+#include "dds/pubsub.h"
+#include "dds/topics.h"
 #include "mcap/mcap.h"
 #include "support/subprocess.h"
 
@@ -55,6 +58,13 @@ class FoxgloveAndMcap : public ::testing::Test {
   Subprocess& start(std::vector<std::string> argv) {
     procs_.push_back(std::make_unique<Subprocess>(std::move(argv)));
     return *procs_.back();
+  }
+  /// Until a recorder on `domain` is subscribed: its reader of updraft/detections matched a
+  /// writer of the test's own (which writes nothing, so nothing of it is recorded).
+  static bool wait_recording(int domain) {
+    updraft::dds::Participant probe(domain, updraft::dds::resolve_profiles_file(""), "recorder-probe");
+    updraft::dds::Writer<updraft::msg::ThermalDetection> writer(probe);
+    return writer.wait_for_readers(1, 30s);
   }
   /// The ws:// address a bridge logged once it listened (it was given port 0).
   static std::string url_of(Subprocess& p) {
@@ -238,7 +248,7 @@ TEST_F(FoxgloveAndMcap, ARecordedFlightIsReadByMcapsOwnReaderAndPlaysBackAsTheSa
   const std::string file = dir_.path() + "/flight.mcap";
   // GIVEN a live flight recorded until SIGINT
   auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "222"});
-  ASSERT_TRUE(recorder.wait_for_stderr([](const std::string& e) { return e.find("recording 8 topic(s)") != std::string::npos; }, 30s));
+  ASSERT_TRUE(wait_recording(222)) << recorder.stderr_text();
   auto& flight = start(live(222, dir_.path() + "/live"));
   ASSERT_EQ(flight.wait(240s), 0) << flight.stderr_text();
   recorder.signal(SIGINT);
@@ -299,13 +309,15 @@ TEST_F(FoxgloveAndMcap, AKilledRecordingIsReadUpToItsLastChunkAndADamagedOnePlay
   // GIVEN a recorder writing a chunk every 0.3 s, killed with SIGKILL mid-flight
   auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "224", "--chunk-s", "0.3", "--topics",
                           "detections,live_flight_states"});
-  ASSERT_TRUE(recorder.wait_for_stderr([](const std::string& e) { return e.find("recording 2 topic(s)") != std::string::npos; }, 30s));
+  ASSERT_TRUE(wait_recording(224)) << recorder.stderr_text();
   start(live(224, dir_.path() + "/live"));
-  ASSERT_TRUE(recorder.wait_for_stderr(
-      [](const std::string& e) { return e.find("first sample of updraft/detections") != std::string::npos; }, 120s));
-  // (some chunks' worth of flight: the recorder's file grows chunk by chunk)
-  for (int i = 0; i < 1200 && (!fs::exists(file) || fs::file_size(file) < 30000); ++i) std::this_thread::sleep_for(50ms);
-  ASSERT_GE(fs::file_size(file), 30000u);
+  // (some chunks' worth of flight, detections among them: the file grows chunk by chunk,
+  // and our reader reads a file still being written up to its last whole chunk)
+  const auto recorded = [&] {
+    return fs::exists(file) && fs::file_size(file) >= 30000 && !messages_of(file, "updraft/detections").empty();
+  };
+  for (int i = 0; i < 2400 && !recorded(); ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(recorded()) << recorder.stderr_text();
   recorder.signal(SIGKILL);
   recorder.wait(10s);
   // WHEN MCAP's streaming reader and ours read it

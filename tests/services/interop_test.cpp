@@ -124,9 +124,8 @@ TEST_F(Interop, ACycloneWritersFlightStatesBecomeDetectionsThatEchoPrints) {
   }
   Subprocess& detector = start({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain", "9"});
   const std::size_t expected = 40 - model.classifier.spec.window + 1;
+  // (echo reads TRANSIENT_LOCAL: detections written before it matched reach it too)
   Subprocess& echo = start({kBin + "/updraft", "echo", "detections", "--domain", "9", "--count", std::to_string(expected)});
-  ASSERT_TRUE(echo.wait_for_stderr([](const std::string& e) { return e.find("matched") != std::string::npos; }, 30s))
-      << echo.stderr_text();
   // WHEN a Cyclone DDS program publishes them
   std::string out;
   ASSERT_EQ(run_command(cluster_->in(0, {kBin + "/cyclone_flight_writer", "9", csv}), &out, &err, 90s), 0) << err;

@@ -15,6 +15,7 @@
 #include <regex>
 #include <set>
 
+#include "support/echo_watch.h"
 #include "support/netns.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
@@ -22,8 +23,8 @@
 
 using namespace std::chrono_literals;
 using updraft::test::contributors;
+using updraft::test::EchoWatch;
 using updraft::test::NetnsCluster;
-using updraft::test::progress_of;
 using updraft::test::read_file;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
@@ -79,12 +80,14 @@ class MultiHost : public ::testing::Test {
 
   std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
-  void wait_logged(Subprocess& p, const std::string& pattern, std::chrono::seconds timeout = 60s) {
-    const std::regex re(pattern);
-    ASSERT_TRUE(p.wait_for_stderr([&](const std::string& e) { return std::regex_search(e, re); }, timeout))
-        << "waited for: " << pattern << "\n"
-        << p.stderr_text();
+  /// The farm's progress samples as they reach a reader on host `host` (the test's own
+  /// participant cannot reach the hosts' network).
+  std::unique_ptr<EchoWatch> watch_progress(int host, std::map<std::string, std::string> env = {}) {
+    return std::make_unique<EchoWatch>(cluster_->in(host, {kBin + "/updraft", "echo", "sweep_progress", "--domain", "7"}),
+                                       std::move(env));
   }
+  static std::uint32_t runs_done(const nlohmann::json& p) { return p.value("runs_done", 0u); }
+  static std::uint32_t workers_alive(const nlohmann::json& p) { return p.value("workers_alive", 0u); }
 
   std::string out() const { return tmp_.path() + "/dds"; }
 
@@ -112,23 +115,27 @@ class MultiHost : public ::testing::Test {
 TEST_F(MultiHost, MulticastDiscoveryAcrossThreeHostsSurvivesALinkCut) {
   make_cluster(true, 71);
   Subprocess& farm = start_sweep({});
-  wait_logged(farm, "worker c1 \\(instance [0-9a-f]{24}\\) joined \\(pid \\d+ on ");
-  wait_logged(farm, "worker b1 \\(instance [0-9a-f]{24}\\) joined");
-  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= total_ / 5; }, 120s))
-      << farm.stderr_text();
+  const auto progress = watch_progress(kA);
+  // (both workers counted by the farm, a fifth of the sweep done)
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 2 && runs_done(p) >= total_ / 5u; }, 120s))
+      << progress->describe() << farm.stderr_text();
   // WHEN host C's link is cut mid-sweep, long enough for its worker's lease to run out
   cluster_->link(kC, false);
-  wait_logged(farm, "worker c1 \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order\\(s\\), [1-9]\\d* "
-                    "unfinished runs");
-  const int at_cut = progress_of(farm.stderr_text());
-  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) > at_cut; }, 60s))
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 1; }, 60s))
+      << progress->describe() << farm.stderr_text();
+  const std::uint32_t at_cut = runs_done(progress->latest());
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return runs_done(p) > at_cut; }, 60s))
       << "no progress without host C\n"
-      << farm.stderr_text();
+      << progress->describe() << farm.stderr_text();
   // ... and brought back
   cluster_->link(kC, true);
   ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
-  // THEN the results are in-process's, nothing counted twice, both hosts' workers counted
+  // THEN c1 had joined from host C, its lost orders were re-issued, the results are
+  // in-process's, nothing counted twice, both hosts' workers counted
   const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, ::testing::ContainsRegex("worker c1 \\(instance [0-9a-f]{24}\\) joined \\(pid [0-9]+ on "));
+  EXPECT_THAT(log, ::testing::ContainsRegex("worker c1 \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its "
+                                            "[0-9]+ order\\(s\\), [1-9][0-9]* unfinished runs"));
   EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
   EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 2, 2));
 }
@@ -174,8 +181,9 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
       << server->stdout_text() << server->stderr_text();
   const std::map<std::string, std::string> client{{"ROS_DISCOVERY_SERVER", address}};
   Subprocess& farm = start_sweep({}, client);
-  ASSERT_TRUE(farm.wait_for_stderr([&](const std::string& e) { return progress_of(e) >= total_ / 5; }, 120s))
-      << farm.stderr_text();
+  const auto progress = watch_progress(kA, client);
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 2 && runs_done(p) >= total_ / 5u; }, 120s))
+      << progress->describe() << farm.stderr_text();
   // WHEN the server is killed and started again mid-sweep
   server->signal(SIGKILL);
   server->wait(10s);
@@ -185,7 +193,8 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
       << server->stdout_text();
   // ... and a new worker joins on host C, which only the restarted server can introduce
   Subprocess& late = start(kC, "updraft-worker", {"--name", "c2"}, client);
-  wait_logged(farm, "worker c2 \\(instance [0-9a-f]{24}\\) joined");
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 3; }, 60s))
+      << progress->describe() << farm.stderr_text();
   ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
   // THEN it got work, the sweep finished, and the results are in-process's
   late.signal(SIGTERM);

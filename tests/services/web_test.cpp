@@ -10,6 +10,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <thread>
 #include <nlohmann/json.hpp>
 
 #include <fmt/format.h>
@@ -76,6 +78,21 @@ class Web : public ::testing::Test {
     if (body) *body = fs::exists(tmp_.path() + "/body") ? read_file(tmp_.path() + "/body") : "";
     return out.empty() ? 0 : std::stoi(out);
   }
+  /// Until the page's snapshot API answers with a snapshot `pred` accepts (polled from inside
+  /// the namespace), or the timeout.
+  bool wait_snapshot(int port, const std::function<bool(const nlohmann::json&)>& pred, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/api/snapshot";
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::string body;
+      if (http_status(url, "GET", &body) == 200) {
+        const auto snapshot = nlohmann::json::parse(body, nullptr, false);
+        if (!snapshot.is_discarded() && pred(snapshot)) return true;
+      }
+      std::this_thread::sleep_for(100ms);
+    }
+    return false;
+  }
   std::string quick_model() {
     std::string err;
     EXPECT_EQ(run_command({kBin + "/updraft", "sweep", "--in-process", kQuick, "--out", tmp_.path() + "/q", "--no-plots"},
@@ -96,8 +113,8 @@ TEST_F(Web, ABrowserWatchesGlidersFlyThroughTheThermal) {
   const std::string model = quick_model();
   Subprocess& live = start({kBin + "/updraft", "live", kQuick, "--method", "neuron", "--model", model, "--gliders", "3", "--real-time-factor",
                             "10", "--web", "18080", "--out", tmp_.path() + "/live", "--domain", "11", "--no-plots"});
-  ASSERT_TRUE(live.wait_for_stderr([](const std::string& e) { return e.find("glider(s) at alpha") != std::string::npos; },
-                                   60s))
+  ASSERT_TRUE(wait_snapshot(18080, [](const auto& snap) { return snap.contains("aircraft") && snap["aircraft"].size() == 3; },
+                            60s))
       << live.stderr_text();
   // WHEN a browser opens it
   const auto seen = browse("http://127.0.0.1:18080/", "web-live.png", {"--aircraft", "3", "--thermals"});
@@ -129,9 +146,7 @@ TEST_F(Web, ABrowserWatchesGlidersFlyThroughTheThermal) {
 TEST_F(Web, ShowsTheProgressOfASweepRunningBesideIt) {
   // GIVEN `updraft web` on a domain, and a browser showing it
   Subprocess& web = start({kBin + "/updraft", "web", "--port", "18081", "--domain", "12"});
-  ASSERT_TRUE(web.wait_for_stderr([](const std::string& e) { return e.find("web view of DDS domain 12") != std::string::npos; },
-                                  30s))
-      << web.stderr_text();
+  ASSERT_TRUE(wait_snapshot(18081, [](const auto&) { return true; }, 30s)) << web.stderr_text();
   Subprocess& browser =
       start({"/usr/bin/python3", kCheck, "http://127.0.0.1:18081/", artifacts_ + "/web-sweep.png", "--sweep"});
   ASSERT_TRUE(browser.wait_for_stderr([](const std::string& e) { return e.find("the page is live") != std::string::npos; },
