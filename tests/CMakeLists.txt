@@ -112,7 +112,7 @@ target_compile_definitions(multihost_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(multihost_test updraft)
 gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS root)
 
-# Slurm: a single-node cluster on localhost runs deploy/slurm's batch script (root).
+# Slurm: a three-node cluster in network namespaces runs deploy/slurm's batch script (root).
 add_executable(slurm_test services/slurm_test.cpp)
 target_link_libraries(slurm_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(slurm_test PRIVATE ${UPDRAFT_TEST_DEFINES})

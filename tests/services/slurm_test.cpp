@@ -1,8 +1,7 @@
 // The sweep under Slurm, a real distributed engine, brought up here (munged with its own key
 // and socket, slurmctld, slurmd; no systemd), the batch script of deploy/slurm submitted with
-// sbatch: on a single-node cluster on localhost, and on three nodes, each slurmd in its own
-// network, UTS and mount namespace (its own hostname, address and /etc/hosts), slurmctld in
-// a fourth, one munge for all. Results must be byte-identical to in process; a node cut off
+// sbatch on three nodes, each slurmd in its own network, UTS and mount namespace (its own
+// hostname, address and /etc/hosts), slurmctld in a fourth, one munge for all. Results must be byte-identical to in process; a node cut off
 // mid-job has its runs re-issued and nothing counts twice; a job cancelled mid-run resumes
 // from the run log when submitted again.
 #include <fmt/format.h>
@@ -93,117 +92,6 @@ bool eventually(Done&& done, std::chrono::seconds timeout) {
   return true;
 }
 
-class SlurmCluster : public ::testing::Test {
- protected:
-  void SetUp() override {
-    if (geteuid() != 0) GTEST_SKIP() << "needs root (slurmd runs jobs as root here)";
-    for (const char* p : {"/usr/sbin/munged", "/usr/sbin/slurmctld", "/usr/sbin/slurmd", "/usr/bin/sbatch"}) {
-      ASSERT_TRUE(installed(p)) << p << " missing: scripts/setup installs slurm-wlm and munge";
-    }
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    host_ = host;
-    const std::string dir = tmp_.path();
-    daemons_.push_back(start_munge(dir));
-    ASSERT_TRUE(eventually([&] { return fs::exists(dir + "/munge/sock"); }, 20s)) << daemons_.back()->stderr_text();
-    // Slurm on ports of this test alone.
-    const int port = 17000 + (getpid() % 500) * 2;
-    for (const char* d : {"state", "spool", "jobs"}) fs::create_directories(dir + "/" + d);
-    conf_ = dir + "/slurm.conf";
-    std::ofstream(conf_) << "ClusterName=updrafttest\nSlurmctldHost=" << host_ << "\nSlurmUser=root\nSlurmdUser=root\n"
-                         << "AuthType=auth/munge\nCredType=cred/munge\nAuthInfo=socket=" << dir << "/munge/sock\n"
-                         << "SlurmctldPort=" << port << "\nSlurmdPort=" << port + 1 << "\nStateSaveLocation=" << dir
-                         << "/state\nSlurmdSpoolDir=" << dir << "/spool\nSlurmctldPidFile=" << dir
-                         << "/slurmctld.pid\nSlurmdPidFile=" << dir << "/slurmd.pid\n"
-                         << kCommonConf << "NodeName=" << host_ << " CPUs=2 State=UNKNOWN\nPartitionName=debug Nodes=" << host_
-                         << " Default=YES MaxTime=INFINITE State=UP\n";
-    env_ = {{"SLURM_CONF", conf_}};
-    daemons_.push_back(std::make_unique<Subprocess>(std::vector<std::string>{"/usr/sbin/slurmctld", "-D", "-f", conf_}, env_));
-    daemons_.push_back(
-        std::make_unique<Subprocess>(std::vector<std::string>{"/usr/sbin/slurmd", "-D", "-f", conf_, "-N", host_}, env_));
-    ASSERT_TRUE(eventually(
-        [&] {
-          std::string out;
-          return run_command({"/usr/bin/sinfo", "-h", "-o", "%t"}, &out, nullptr, 10s, env_) == 0 &&
-                 out.find("idle") != std::string::npos;
-        },
-        60s))
-        << daemons_[1]->stderr_text() << daemons_[2]->stderr_text();
-    experiment_ = updraft::test::write_medium_experiment(dir, 3000);
-  }
-
-  void TearDown() override {
-    if (!conf_.empty()) {
-      run_command({"/usr/bin/scancel", "--full", "--user=root"}, nullptr, nullptr, 10s, env_);
-      EXPECT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << "jobs left: " << queue();
-    }
-    daemons_.clear();  // SIGKILL to each daemon's group
-    // Nothing of the jobs may outlive the test.
-    expect_no_job_left(tmp_.path());
-  }
-
-  std::string queue() {
-    std::string out;
-    run_command({"/usr/bin/squeue", "-h", "-o", "%i %T"}, &out, nullptr, 10s, env_);
-    return out;
-  }
-
-  /// sbatch from the repository root, as the script asks; returns sbatch's exit code.
-  int submit(const std::string& out_dir, bool wait, std::string* job_id) {
-    std::vector<std::string> argv{"/bin/sh", "-c",
-                                  "cd " + kSource + " && exec /usr/bin/sbatch --parsable " +
-                                      std::string(wait ? "--wait " : "") + "--output=" + tmp_.path() +
-                                      "/jobs/%j.log --export=ALL,UPDRAFT_BIN=" + kBin +
-                                      " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir};
-    std::string out, err;
-    const int rc = run_command(argv, &out, &err, 600s, env_);
-    if (job_id) *job_id = out.substr(0, out.find_first_of(";\n"));
-    if (rc != 0) ADD_FAILURE() << "sbatch: " << out << err;
-    return rc;
-  }
-
-  std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
-
-  std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
-
-  TempDir tmp_;
-  std::string host_;
-  std::string conf_;
-  std::string experiment_;
-  std::map<std::string, std::string> env_;
-  std::vector<std::unique_ptr<Subprocess>> daemons_;
-};
-
-TEST_F(SlurmCluster, ABatchJobSweepsByteIdenticalToInProcess) {
-  const std::string out = tmp_.path() + "/sweep";
-  std::string id;
-  ASSERT_EQ(submit(out, true, &id), 0);
-  const std::string log = job_log(id);
-  EXPECT_THAT(log, HasSubstr("all 21000 runs in"));
-  EXPECT_THAT(log, ::testing::ContainsRegex("worker w" + id + "-0 \\(instance [0-9a-f]+\\) joined"));
-  EXPECT_THAT(log, ::testing::ContainsRegex("worker w" + id + "-1 \\(instance [0-9a-f]+\\) joined"));
-  EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2));
-}
-
-TEST_F(SlurmCluster, ACancelledJobResumesFromItsRunLogWhenSubmittedAgain) {
-  const std::string out = tmp_.path() + "/sweep";
-  std::string first;
-  ASSERT_EQ(submit(out, false, &first), 0);
-  ASSERT_TRUE(eventually([&] { return progress_of(job_log(first)) >= 21000 / 5; }, 120s)) << job_log(first);
-  ASSERT_EQ(run_command({"/usr/bin/scancel", first}, nullptr, nullptr, 10s, env_), 0);
-  ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
-  EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
-  EXPECT_FALSE(fs::exists(out));
-  std::string second;
-  ASSERT_EQ(submit(out, true, &second), 0);
-  std::smatch m;
-  const std::string log = job_log(second);
-  ASSERT_TRUE(std::regex_search(log, m, std::regex("resuming from .*: (\\d+) of 21000 runs persisted"))) << log;
-  EXPECT_GE(std::stoi(m[1]), 21000 / 5);
-  EXPECT_EQ(read_file(out + "/results.pb"), reference());
-  EXPECT_FALSE(fs::exists(out + ".state"));
-}
-
 /// Three slurmd nodes n1, n2, n3 and a slurmctld host "ctl", each in a network namespace of
 /// its own (NetnsCluster: 10.<subnet>.0.1 for ctl, .2 .. .4 for the nodes, no multicast),
 /// entered with nsenter (not `ip netns exec`, which remounts /sys without the cgroup tree
@@ -288,21 +176,47 @@ class SlurmThreeNodes : public ::testing::Test {
     return out;
   }
 
-  /// `sbatch -N 3` of the batch script from the repository root (on ctl); sbatch's exit code.
-  /// `env`: more variables for the job (",NAME=value..."); `options`: more sbatch options.
+  /// `sbatch -N 3` of the batch script from the repository root (on ctl); sbatch's exit code,
+  /// or with `wait` the job's (0 when it completed with exit code 0). `env`: more variables
+  /// for the job (",NAME=value..."); `options`: more sbatch options.
   int submit(const std::string& out_dir, bool wait, std::string* job_id, const std::string& env = "",
              const std::string& options = "") {
     std::vector<std::string> argv = on_host(
         0, "ctl",
         {"/bin/sh", "-c",
-         "cd " + kSource + " && exec /usr/bin/sbatch --parsable -N " + std::to_string(kNodes) + " " +
-             std::string(wait ? "--wait " : "") + "--output=" + tmp_.path() + "/jobs/%j.log --export=ALL,UPDRAFT_BIN=" +
-             kBin + env + " " + options + " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir});
+         "cd " + kSource + " && exec /usr/bin/sbatch --parsable -N " + std::to_string(kNodes) + " --output=" +
+             tmp_.path() + "/jobs/%j.log --export=ALL,UPDRAFT_BIN=" + kBin + env + " " + options +
+             " deploy/slurm/updraft-sweep.sbatch " + experiment_ + " " + out_dir});
     std::string out, err;
-    const int rc = run_command(argv, &out, &err, 600s, env_);
-    if (job_id) *job_id = out.substr(0, out.find_first_of(";\n"));
+    const int rc = run_command(argv, &out, &err, 60s, env_);
+    const std::string id = out.substr(0, out.find_first_of(";\n"));
+    if (job_id) *job_id = id;
     if (rc != 0) ADD_FAILURE() << "sbatch: " << out << err;
-    return rc;
+    if (rc != 0 || !wait) return rc;
+    // Not `sbatch --wait`: it polls after 2, 10, 42, 74 … s, so a job of 8 s took 42.
+    std::string state;
+    if (!eventually([&] { return !(state = final_state(id)).empty(); }, 600s)) {
+      ADD_FAILURE() << "job " << id << " still not finished: " << queue();
+      return -1;
+    }
+    if (state == "COMPLETED ExitCode=0:0") return 0;
+    ADD_FAILURE() << "job " << id << ": " << state;
+    return 1;
+  }
+
+  /// "STATE ExitCode=N:S" of a job that has ended, "" while it has not.
+  std::string final_state(const std::string& id) {
+    std::string out;
+    if (run_command(on_host(0, "ctl", {"/usr/bin/scontrol", "-o", "show", "job", id}), &out, nullptr, 10s, env_) != 0) {
+      return "";
+    }
+    std::smatch state, code;
+    if (!std::regex_search(out, state, std::regex("JobState=([A-Z_]+)")) ||
+        !std::regex_search(out, code, std::regex("ExitCode=([0-9]+:[0-9]+)"))) {
+      return "";
+    }
+    static const std::set<std::string> kRunning{"PENDING", "CONFIGURING", "RUNNING", "COMPLETING", "SUSPENDED", "RESIZING"};
+    return kRunning.count(state[1]) ? "" : state[1].str() + " ExitCode=" + code[1].str();
   }
 
   std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
