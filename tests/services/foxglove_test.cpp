@@ -59,11 +59,13 @@ class FoxgloveAndMcap : public ::testing::Test {
     procs_.push_back(std::make_unique<Subprocess>(std::move(argv)));
     return *procs_.back();
   }
-  /// Until a recorder on `domain` is subscribed: its reader of updraft/detections matched a
-  /// writer of the test's own (which writes nothing, so nothing of it is recorded).
+  /// Until a recorder on `domain` is subscribed: its reader of T, the last of its topics it
+  /// makes a reader for (they are made in order), matched a writer of the test's own (which
+  /// writes nothing, so nothing of it is recorded).
+  template <class T>
   static bool wait_recording(int domain) {
     updraft::dds::Participant probe(domain, updraft::dds::resolve_profiles_file(""), "recorder-probe");
-    updraft::dds::Writer<updraft::msg::ThermalDetection> writer(probe);
+    updraft::dds::Writer<T> writer(probe);
     return writer.wait_for_readers(1, 30s);
   }
   /// The ws:// address a bridge logged once it listened (it was given port 0).
@@ -248,7 +250,7 @@ TEST_F(FoxgloveAndMcap, ARecordedFlightIsReadByMcapsOwnReaderAndPlaysBackAsTheSa
   const std::string file = dir_.path() + "/flight.mcap";
   // GIVEN a live flight recorded until SIGINT
   auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "222"});
-  ASSERT_TRUE(wait_recording(222)) << recorder.stderr_text();
+  ASSERT_TRUE(wait_recording<updraft::sweep::SweepProgress>(222)) << recorder.stderr_text();  // catalogue order
   auto& flight = start(live(222, dir_.path() + "/live"));
   ASSERT_EQ(flight.wait(240s), 0) << flight.stderr_text();
   recorder.signal(SIGINT);
@@ -309,7 +311,7 @@ TEST_F(FoxgloveAndMcap, AKilledRecordingIsReadUpToItsLastChunkAndADamagedOnePlay
   // GIVEN a recorder writing a chunk every 0.3 s, killed with SIGKILL mid-flight
   auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "224", "--chunk-s", "0.3", "--topics",
                           "detections,live_flight_states"});
-  ASSERT_TRUE(wait_recording(224)) << recorder.stderr_text();
+  ASSERT_TRUE(wait_recording<updraft::msg::LiveFlightState>(224)) << recorder.stderr_text();  // --topics order
   start(live(224, dir_.path() + "/live"));
   // (some chunks' worth of flight, detections among them: the file grows chunk by chunk,
   // and our reader reads a file still being written up to its last whole chunk)

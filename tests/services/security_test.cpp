@@ -12,7 +12,6 @@
 #include <regex>
 #include <set>
 
-#include "support/echo_watch.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
@@ -95,19 +94,21 @@ class Secure : public ::testing::Test {
     Subprocess& atmosphere;
     Subprocess& glider;
   };
-  /// A secure farm, atmosphere and glider, up and waiting for a worker: the farm's progress,
-  /// read by a secure subscriber, counts the atmosphere and the glider (and names the sweep).
+  /// A secure farm, atmosphere and glider, up and waiting for a worker. Read from their logs:
+  /// a reader of the test's would be one more secure participant, with handshakes of its own
+  /// that may hang and renew participants, which is what these tests count.
   Sweep start_secure_sweep() {
     Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots"});
     Subprocess& atm = start("updraft-atmosphere");
     Subprocess& glider = start("updraft-glider");
-    updraft::test::EchoWatch progress(
-        {kBin + "/updraft", "echo", "sweep_progress", "--domain", std::to_string(domain_), "--security", pki_});
-    EXPECT_TRUE(progress.wait(
-        [](const auto& p) { return p.value("atmospheres_alive", 0) >= 1 && p.value("gliders_alive", 0) >= 1; }, 60s))
-        << progress.describe() << "\nfarm:\n" << farm.stderr_text();
-    sweep_id_ = progress.latest().value("sweep_id", "");
+    wait_logged(farm, "joined");
+    wait_logged(atm, "secure as");
+    wait_logged(glider, "secure as");
     return {farm, atm, glider};
+  }
+  static std::string sweep_id_in(const std::string& log) {
+    std::smatch m;
+    return std::regex_search(log, m, std::regex("\\(sweep (s-[0-9a-f]{16})\\)")) ? m[1].str() : "";
   }
   void wait_logged(Subprocess& p, const std::string& text) {
     ASSERT_TRUE(p.wait_for_stderr([&](const std::string& e) { return e.find(text) != std::string::npos; }, 60s))
@@ -148,8 +149,8 @@ TEST_F(Secure, UpdraftRunSecureGivesTheInProcessBytes) {
 TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
   // GIVEN a secure farm, atmosphere and glider, waiting for a worker
   auto [farm, atm, glider] = start_secure_sweep();
+  sweep_id_ = sweep_id_in(farm.stderr_text());
   ASSERT_FALSE(sweep_id_.empty());
-  EXPECT_THAT(farm.stderr_text(), HasSubstr("(sweep " + sweep_id_ + ")"));
   // WHEN a subscriber with its certificate and a plain one read the progress, and a plain
   // Fast DDS program tries to write garbage and a forged result
   Subprocess& plain = echo("sweep_progress", {});
@@ -206,6 +207,7 @@ TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
 TEST_F(Secure, AnAuthenticatedParticipantWithoutTheRightToWriteResultsCannotForgeOne) {
   domain_ = 207;
   auto [farm, atm, glider] = start_secure_sweep();
+  sweep_id_ = sweep_id_in(farm.stderr_text());
   std::string out, err;
   // WHEN a program with the subscriber's identity and permissions tries to write a plausible
   // result (and orders and air): its own access control refuses the writers

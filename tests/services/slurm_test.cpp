@@ -80,14 +80,14 @@ void expect_no_job_left(const std::string& folder) {
   }
 }
 
-/// Polls `done` every 200 ms until it holds or `timeout` passes (for daemons and jobs that
+/// Polls `done` every `every` until it holds or `timeout` passes (for daemons and jobs that
 /// offer no event to wait on but their command-line tools).
 template <class Done>
-bool eventually(Done&& done, std::chrono::seconds timeout) {
+bool eventually(Done&& done, std::chrono::seconds timeout, std::chrono::milliseconds every = 200ms) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (!done()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(200ms);
+    std::this_thread::sleep_for(every);
   }
   return true;
 }
@@ -195,7 +195,9 @@ class SlurmThreeNodes : public ::testing::Test {
     if (rc != 0 || !wait) return rc;
     // Not `sbatch --wait`: it polls after 2, 10, 42, 74 … s, so a job of 8 s took 42.
     std::string state;
-    if (!eventually([&] { return !(state = final_state(id)).empty(); }, 600s)) {
+    // (Every 500 ms: each look is five processes, beside a job of eighteen on two cores. The
+    // job's record outlives it by MinJobAge, 300 s by default.)
+    if (!eventually([&] { return !(state = final_state(id)).empty(); }, 600s, 500ms)) {
       ADD_FAILURE() << "job " << id << " still not finished: " << queue();
       return -1;
     }
@@ -215,7 +217,10 @@ class SlurmThreeNodes : public ::testing::Test {
         !std::regex_search(out, code, std::regex("ExitCode=([0-9]+:[0-9]+)"))) {
       return "";
     }
-    static const std::set<std::string> kRunning{"PENDING", "CONFIGURING", "RUNNING", "COMPLETING", "SUSPENDED", "RESIZING"};
+    // (Slurm 22.05's job states; these may still go on to run.)
+    static const std::set<std::string> kRunning{"PENDING",  "CONFIGURING", "RUNNING",      "COMPLETING", "SUSPENDED",
+                                                "RESIZING", "REQUEUED",    "REQUEUE_HOLD", "REQUEUE_FED", "STAGE_OUT",
+                                                "SIGNALING", "STOPPED"};
     return kRunning.count(state[1]) ? "" : state[1].str() + " ExitCode=" + code[1].str();
   }
 
