@@ -1,5 +1,5 @@
 # Pure models: plain C++, Eigen and Protobuf; nothing here knows of DDS.
-add_library(updraft_util STATIC util/subprocess.cpp util/supervisor.cpp util/progress.cpp util/histogram.cpp)
+add_library(updraft_util STATIC util/subprocess.cpp util/supervisor.cpp util/progress.cpp util/histogram.cpp util/wedge_guard.cpp)
 target_include_directories(updraft_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_util PUBLIC fmt::fmt spdlog::spdlog)
 

@@ -57,7 +57,7 @@ updraft_test(flightlog_test
   LIBS updraft_flightlog)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp common/farm/handshake_watch_test.cpp
-          common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp common/util/recent_map_test.cpp
+          common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp common/util/recent_map_test.cpp common/util/wedge_guard_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
 set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)
@@ -74,6 +74,7 @@ target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
+          common/dds/presence_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test

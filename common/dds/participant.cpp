@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -58,6 +60,15 @@ bool announce_types_from_environment() {
   return v && std::string(v) == "1";
 }
 
+/// Announced by every updraft participant: its process, "host/pid" (farm/handshake_watch.h).
+constexpr const char* kProcessProperty = "updraft.process";
+
+static std::string process_key() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return fmt::format("{}/{}", host, getpid());
+}
+
 /// What the participant hears of its peers' discovery and authentication, for the
 /// handshake watch. Called on Fast DDS's threads.
 class Participant::Watcher : public DomainParticipantListener {
@@ -66,11 +77,15 @@ class Participant::Watcher : public DomainParticipantListener {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
     const std::string peer = instance_id(info.info.m_guid.guidPrefix);
     const bool secure = !info.info.identity_token_.class_id().empty();
+    std::string process;
+    for (const auto& property : info.info.m_properties) {
+      if (property.first() == kProcessProperty) process = property.second();
+    }
     std::lock_guard lock(mutex);
     switch (info.status) {
       case Status::DISCOVERED_PARTICIPANT:
         spdlog::debug("participant {} discovered{}", peer, secure ? " (secure: handshake starts)" : "");
-        watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now());
+        watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now(), process);
         break;
       case Status::REMOVED_PARTICIPANT:
       case Status::DROPPED_PARTICIPANT: watch.removed(peer); break;
@@ -84,13 +99,13 @@ class Participant::Watcher : public DomainParticipantListener {
                       ? "authenticated"
                       : "refused by authentication");
     std::lock_guard lock(mutex);
-    watch.settled(peer);
+    watch.settled(peer, farm::HandshakeWatch::Clock::now());
   }
   mutable std::mutex mutex;
   farm::HandshakeWatch watch;
 };
 
-std::optional<std::string> Participant::stalled_peer(std::chrono::milliseconds bound) const {
+std::optional<farm::HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
   if (!secure_) return std::nullopt;
   std::lock_guard lock(watcher_->mutex);
   return watcher_->watch.stalled(farm::HandshakeWatch::Clock::now(), bound);
@@ -128,6 +143,7 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     throw InputError(fmt::format("{}: has no participant profile 'updraft.participant'", profiles_file));
   }
   qos.name(name);
+  qos.properties().properties().emplace_back(kProcessProperty, process_key(), true);
   if (security) {
     const char* server = std::getenv("ROS_DISCOVERY_SERVER");
     if ((server && *server) ||
@@ -147,6 +163,8 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
                                                     domain_id)
                                       : fmt::format("cannot create a DDS participant on domain {}", domain_id));
   }
+  std::lock_guard lock(watcher_->mutex);
+  watcher_->watch.set_self(instance());
 }
 
 Participant::~Participant() {

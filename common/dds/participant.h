@@ -7,6 +7,8 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/GuidPrefix_t.hpp>
 
+#include "farm/handshake_watch.h"
+
 #include <chrono>
 #include <map>
 #include <memory>
@@ -59,9 +61,10 @@ class Participant {
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
 
   /// A secure peer (its participant's GUID prefix) whose DDS-Security handshake with this
-  /// participant has not ended `bound` after it was discovered (farm/handshake_watch.h);
-  /// nullopt without security.
-  std::optional<std::string> stalled_peer(std::chrono::milliseconds bound) const;
+  /// participant has not ended, while no other handshake of it ended either, for `bound`
+  /// (twice that where the peer has the lower id: farm/handshake_watch.h); nullopt without
+  /// security.
+  std::optional<farm::HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
   /// Secure peers whose handshake has ended (authorised or refused).
   std::size_t handshakes_settled() const;
 

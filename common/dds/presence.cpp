@@ -14,12 +14,21 @@ std::string host_name() {
   return host;
 }
 
+std::vector<std::string> partitions_of(const std::vector<farm::Role>& roles) {
+  std::vector<std::string> out;
+  for (farm::Role r : roles) out.push_back(presence_partition(r));
+  return out;
+}
+
 }  // namespace
+
+std::string presence_partition(farm::Role role) { return std::string("presence.") + farm::role_name(role); }
 
 Presence::Presence(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
                    unsigned lanes)
     : self_{role, name, participant.instance(), host_name(), static_cast<std::uint32_t>(getpid()), lanes},
-      writer_(participant) {
+      writer_(participant, {"", presence_partition(role)}),
+      assert_every_(writer_.liveliness_period()) {
   sweep::ServiceStatus& s = status_;
   s.role(static_cast<std::uint8_t>(role));
   s.name(self_.name);
@@ -33,15 +42,18 @@ Presence::Presence(Participant& participant, farm::Role role, const std::string&
 }
 
 void Presence::assert_alive() {
-  writer_.assert_liveliness();
   const auto now = std::chrono::steady_clock::now();
+  if (now - asserted_ >= assert_every_) {
+    writer_.assert_liveliness();
+    asserted_ = now;
+  }
   if (now - announced_ < std::chrono::seconds(5)) return;
   announced_ = now;
   writer_.write(status_);  // KEEP_LAST: the same sample again, never blocking for long
 }
 
 PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, DropLog& drops,
-                             std::function<void(const PresenceEvent&)> on_event)
+                             std::function<void(const PresenceEvent&)> on_event, const std::vector<farm::Role>& roles)
     : sweep_id_(std::move(sweep_id)),
       drops_(drops),
       on_event_(std::move(on_event)),
@@ -54,7 +66,7 @@ PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, Dro
             e.member = member_of(s);
             on_event_(e);
           },
-          {},
+          partitions_of(roles),
           [this](const eprosima::fastdds::dds::LivelinessChangedStatus& status) {
             // alive_count falls when a live writer's lease runs out or the writer goes; it
             // rises when a writer (re)asserts. not_alive_count alone changes nothing.

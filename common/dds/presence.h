@@ -3,15 +3,26 @@
 /// host) and keeps its writer's liveliness up from the loop that does its work, so a process
 /// that dies, hangs or is paused is reported lost once its lease runs out. The watch side
 /// turns samples and liveliness changes into member events keyed by instance.
+///
+/// A presence writer is in two partitions: the default one, where the farm and every tool
+/// (echo, the web view, a foreign subscriber) read all of them, and its role's
+/// ("presence.worker"), where a watch that needs only some roles reads them. Every secure
+/// pair that matches costs a key exchange and a heartbeat at each liveliness assertion: a
+/// worker that read every presence made 30 processes a mesh of 870 matched pairs, where
+/// reading the farm's, the atmosphere's and the glider's makes it about 110.
 
 #include <chrono>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "dds/pubsub.h"
 #include "farm/presence.h"
 
 namespace updraft::dds {
+
+/// The partition of a role's presence writers, besides the default one.
+std::string presence_partition(farm::Role role);
 
 class Presence {
  public:
@@ -20,6 +31,10 @@ class Presence {
   /// Call from the work loop (MANUAL_BY_TOPIC liveliness): a hung loop is a dead process.
   /// Every few seconds it also writes the status again, so that a reader that missed the
   /// first one (its match came late, or the sample was lost) still learns who this is.
+  /// Asserts at most once per the profile's announcement period (0.3 s against a 1.5 s
+  /// lease): each assertion is a heartbeat to every matched reader, and every process reads
+  /// presence, so loops that call this every 100 ms cost a mesh of 30 secure processes
+  /// thousands of encrypted messages a second.
   void assert_alive();
   const farm::Member& self() const { return self_; }
 
@@ -27,7 +42,9 @@ class Presence {
   farm::Member self_;
   sweep::ServiceStatus status_;
   std::chrono::steady_clock::time_point announced_;
+  std::chrono::steady_clock::time_point asserted_{};
   Writer<sweep::ServiceStatus> writer_;
+  std::chrono::nanoseconds assert_every_;
 };
 
 /// A member event from the presence topic. kSeen carries the whole member; kAlive and kLost
@@ -41,9 +58,10 @@ struct PresenceEvent {
 class PresenceWatch {
  public:
   /// `on_event` runs on a DDS listener thread. Members of other sweeps are ignored; a sample
-  /// whose instance is not its writer's is refused through `drops`.
+  /// whose instance is not its writer's is refused through `drops`. `roles`: the roles to
+  /// watch (their partitions), every role when empty.
   PresenceWatch(Participant& participant, std::string sweep_id, DropLog& drops,
-                std::function<void(const PresenceEvent&)> on_event);
+                std::function<void(const PresenceEvent&)> on_event, const std::vector<farm::Role>& roles = {});
 
  private:
   std::string sweep_id_;

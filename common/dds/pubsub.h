@@ -104,8 +104,19 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     return writer_->wait_for_acknowledgments(d) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
 
-  /// Asserts this writer's liveliness (for MANUAL_BY_TOPIC profiles).
+  /// Asserts this writer's liveliness (for MANUAL_BY_TOPIC profiles). Fast DDS sends a
+  /// heartbeat to every matched reader at each call.
   void assert_liveliness() { writer_->assert_liveliness(); }
+  /// How often asserting liveliness is worth it: the profile's announcement period, and no
+  /// more than a quarter of its lease (an infinite period or lease counts as an hour).
+  std::chrono::nanoseconds liveliness_period() const {
+    const auto& l = writer_->get_qos().liveliness();
+    const auto ns = [](const eprosima::fastrtps::Duration_t& d) {
+      if (d == eprosima::fastrtps::c_TimeInfinite) return std::chrono::nanoseconds(std::chrono::hours(1));
+      return std::chrono::nanoseconds(std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec));
+    };
+    return std::min(ns(l.announcement_period), ns(l.lease_duration) / 4);
+  }
 
   /// Waits until at least `count` readers are matched, or the timeout passes.
   bool wait_for_readers(int count, std::chrono::milliseconds timeout) {

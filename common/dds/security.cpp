@@ -77,22 +77,23 @@ void check_host_name(const std::string& host) {
 }
 
 const std::map<std::string, RoleGrants>& all_grants() {
-  // Partitions: a routed topic is written into its receiver's partition ("worker.<instance>").
+  // Partitions: a routed topic is written into its receiver's partition ("worker.<instance>");
+  // presence into the default one and its role's ("presence.worker": dds/presence.h).
   static const std::map<std::string, RoleGrants> grants = {
       {"farm",
-       {{{"updraft/presence", ""}, {"updraft/work_orders", "atmosphere.*"}, {"updraft/sweep_progress", ""}},
-        {{"updraft/presence", ""}, {"updraft/run_results", "farm.*"}}}},
+       {{{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/work_orders", "atmosphere.*"}, {"updraft/sweep_progress", ""}},
+        {{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/run_results", "farm.*"}}}},
       {"atmosphere",
-       {{{"updraft/presence", ""}, {"updraft/air_samples", "glider.*"}, {"updraft/live/air", "glider.*"},
+       {{{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/air_samples", "glider.*"}, {"updraft/live/air", "glider.*"},
          {"updraft/live/thermal_field", ""}},
-        {{"updraft/presence", ""}, {"updraft/work_orders", "atmosphere.*"}, {"updraft/live/positions", ""}}}},
+        {{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/work_orders", "atmosphere.*"}, {"updraft/live/positions", ""}}}},
       {"glider",
-       {{{"updraft/presence", ""}, {"updraft/flight_states", "worker.*"}, {"updraft/live/positions", ""},
+       {{{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/flight_states", "worker.*"}, {"updraft/live/positions", ""},
          {"updraft/live/flight_states", ""}},
-        {{"updraft/presence", ""}, {"updraft/air_samples", "glider.*"}, {"updraft/live/air", "glider.*"}}}},
+        {{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/air_samples", "glider.*"}, {"updraft/live/air", "glider.*"}}}},
       {"worker",
-       {{{"updraft/presence", ""}, {"updraft/run_results", "farm.*"}},
-        {{"updraft/presence", ""}, {"updraft/flight_states", "worker.*"}}}},
+       {{{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/run_results", "farm.*"}},
+        {{"updraft/presence", ""}, {"updraft/presence", "presence.*"}, {"updraft/flight_states", "worker.*"}}}},
       // The detector's topics under ROS 2's names too (--ros-naming: "rt/" before the name).
       {"detector",
        {{{"updraft/detections", ""}, {"updraft/thermals", ""}, {"rt/updraft/detections", ""}, {"rt/updraft/thermals", ""}},

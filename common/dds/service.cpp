@@ -10,6 +10,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <optional>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -21,6 +24,7 @@
 #include "dds/security.h"
 #include "util/error.h"
 #include "util/rng.h"
+#include "util/wedge_guard.h"
 
 namespace updraft::dds {
 
@@ -137,6 +141,8 @@ RenewalPolicy RenewalPolicy::from_environment() {
 namespace {
 
 using Steady = std::chrono::steady_clock;
+/// A renewal's deletion and creation take 0.02 ... 1.2 s: past this, Fast DDS is wedged.
+constexpr std::chrono::seconds kRenewalBound{30};
 double seconds_since(Steady::time_point t) { return std::chrono::duration<double>(Steady::now() - t).count(); }
 
 /// Seconds since this process was exec'd (its start time in /proc, 1/CLK_TCK resolution).
@@ -165,10 +171,10 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
   std::deque<std::chrono::steady_clock::time_point> renewals;
   ServicePhases ignored;
   ServicePhases& t = phases ? *phases : ignored;
+  auto made_at = Steady::now();
+  auto participant = make();
+  t.participant_s += seconds_since(made_at);
   for (;;) {
-    auto made_at = Steady::now();
-    auto participant = make();
-    t.participant_s += seconds_since(made_at);
     std::atomic<bool> renew{false};
     std::atomic<bool> done{false};
     // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups).
@@ -177,20 +183,20 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
       watchdog = std::thread([&] {
         while (!done.load() && !stop.stop_requested()) {
           std::this_thread::sleep_for(std::chrono::milliseconds(250));
-          const auto peer = participant->stalled_peer(policy.handshake_bound);
-          if (!peer) continue;
+          const auto stall = participant->stalled_peer(policy.handshake_bound);
+          if (!stall) continue;
           const auto now = std::chrono::steady_clock::now();
           while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
           if (renewals.size() >= policy.max_per_minute) {
-            spdlog::warn("the DDS-Security handshake with participant {} has not finished in {:.1f} s; {} new "
-                         "participants in the last minute already, so going on with this one",
-                         *peer, std::chrono::duration<double>(policy.handshake_bound).count(), renewals.size());
+            spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
+                         "{:.1f} s; {} new participants in the last minute already, so going on with this one",
+                         stall->peer, 1e-3 * static_cast<double>(stall->waited.count()), renewals.size());
             break;
           }
           renewals.push_back(now);
-          spdlog::warn("the DDS-Security handshake with participant {} has not finished in {:.1f} s (Fast DDS 2.9.1 "
-                       "leaves some pairs hanging): starting again with a new participant",
-                       *peer, std::chrono::duration<double>(policy.handshake_bound).count());
+          spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
+                       "{:.1f} s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant",
+                       stall->peer, 1e-3 * static_cast<double>(stall->waited.count()));
           renew.store(true);
           stop.request_stop();
           break;
@@ -209,11 +215,31 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     t.body_s += seconds_since(body_at);
     done.store(true);
     if (watchdog.joinable()) watchdog.join();
+    const bool renewing = renew.load() && !stop.signalled();
+    // Deleting the old participant and making the new one hung once in a renewal storm (a
+    // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again.
+    std::optional<util::WedgeGuard> guard;
+    if (renewing) {
+      guard.emplace(kRenewalBound, [] {
+        spdlog::error("a new DDS participant was not ready {:.0f} s after the old one's deletion began (Fast DDS "
+                      "wedged): starting this program again",
+                      std::chrono::duration<double>(kRenewalBound).count());
+        eprosima::fastdds::dds::Log::Flush();
+        spdlog::default_logger()->flush();
+        util::restart_self();
+        spdlog::error("cannot start this program again: {}", std::strerror(errno));
+        std::_Exit(70);
+      });
+    }
     const auto delete_at = Steady::now();
     participant.reset();
     t.delete_s += seconds_since(delete_at);
-    if (!renew.load() || stop.signalled()) return rc;
+    if (!renewing) return rc;
     stop.reset();
+    made_at = Steady::now();
+    participant = make();
+    t.participant_s += seconds_since(made_at);
+    guard.reset();
   }
 }
 

@@ -1,29 +1,49 @@
 #include "farm/handshake_watch.h"
 
+#include <algorithm>
+
 namespace updraft::farm {
 
-void HandshakeWatch::discovered(const std::string& peer, bool secure, Clock::time_point now) {
+void HandshakeWatch::discovered(const std::string& peer, bool secure, Clock::time_point now, const std::string& process) {
+  if (!process.empty() && !process_.count(peer)) {
+    // The same process under a new participant: its old one is gone.
+    for (auto it = process_.begin(); it != process_.end();) {
+      if (it->second == process) {
+        pending_.erase(it->first);
+        settled_.erase(it->first);
+        it = process_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    process_[peer] = process;
+  }
   // A settled peer announcing itself again (every second) is not a new handshake.
   if (!secure || settled_.count(peer)) return;
   pending_.emplace(peer, now);
 }
 
-void HandshakeWatch::settled(const std::string& peer) {
+void HandshakeWatch::settled(const std::string& peer, Clock::time_point now) {
   pending_.erase(peer);
   settled_[peer] = true;
+  progress_ = progress_ ? std::max(*progress_, now) : now;
 }
 
 void HandshakeWatch::removed(const std::string& peer) {
   pending_.erase(peer);
   settled_.erase(peer);
+  process_.erase(peer);
 }
 
-std::optional<std::string> HandshakeWatch::stalled(Clock::time_point now, std::chrono::milliseconds bound) const {
-  std::optional<std::string> oldest;
+std::optional<HandshakeWatch::Stall> HandshakeWatch::stalled(Clock::time_point now,
+                                                             std::chrono::milliseconds bound) const {
+  std::optional<Stall> oldest;
   Clock::time_point since{};
-  for (const auto& [peer, at] : pending_) {
-    if (now - at > bound && (!oldest || at < since)) {
-      oldest = peer;
+  for (const auto& [peer, discovered_at] : pending_) {
+    const auto at = progress_ ? std::max(discovered_at, *progress_) : discovered_at;
+    const auto wait = peer < self_ ? 2 * bound : bound;  // the lower id of the pair renews first
+    if (now - at > wait && (!oldest || at < since)) {
+      oldest = Stall{peer, std::chrono::duration_cast<std::chrono::milliseconds>(now - at)};
       since = at;
     }
   }

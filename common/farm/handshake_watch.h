@@ -5,9 +5,28 @@
 /// first request that could not be sent is never retried; README "Security"): both stay up
 /// and never match. A peer is "discovered" when its participant announcement arrives
 /// (before authentication starts) and "settled" when the handshake ends either way
-/// (authorised, or refused: another PKI's certificate, say). A secure peer discovered and not
-/// settled within a bound is stalled; the process then recovers by making a new participant
+/// (authorised, or refused: another PKI's certificate, say).
+///
+/// A handshake that is slow is not a stalled one. Fast DDS runs a participant's handshakes
+/// one after another on its own threads, and each costs signatures and a key agreement: 30
+/// secure participants started at once on 2 cores have 435 pairs to settle, which takes tens
+/// of seconds, and a fixed bound counted from discovery called most of them stalled (each
+/// renewal then gave every peer one more handshake to do: 210 renewals in one start). So a
+/// pending peer's wait counts from the later of its discovery and this participant's last
+/// settled handshake: a peer is stalled when the bound passed with no handshake of this
+/// participant ending at all.
+///
+/// Both ends of a hanging pair see it. The end with the lower instance id renews first (at
+/// the bound); the other waits twice as long, so that one renewal mends the pair, yet a pair
+/// that only one end sees hanging is still mended. The caller then makes a new participant
 /// (a new GUID: fresh handshakes with everyone). Pure bookkeeping: the caller passes time.
+///
+/// A peer that renewed leaves its old participant behind, and Fast DDS 2.9.1 tells nobody
+/// whose handshake with it had not ended that it is gone: each of them saw a stalled
+/// handshake with a dead participant and renewed in turn (one renewal made 20 more at 30
+/// participants). So every updraft participant announces its process ("host/pid", a
+/// propagated property), and a peer discovered from the same process as an earlier one
+/// supersedes it: the old one is no longer waited for.
 
 #include <chrono>
 #include <map>
@@ -19,17 +38,26 @@ namespace updraft::farm {
 class HandshakeWatch {
  public:
   using Clock = std::chrono::steady_clock;
+  struct Stall {
+    std::string peer;
+    std::chrono::milliseconds waited;  ///< since its wait started (see above)
+  };
 
   /// A participant announcement arrived. `secure`: it carries an identity token (a plain
   /// participant, which no secure one will ever authenticate, is not waited for).
-  void discovered(const std::string& peer, bool secure, Clock::time_point now);
+  /// `process`: the peer's process key ("" when it announced none: a foreign participant).
+  void discovered(const std::string& peer, bool secure, Clock::time_point now, const std::string& process = "");
+  /// This participant's own instance id (the tie-break between the two ends of a pair).
+  void set_self(std::string self) { self_ = std::move(self); }
   /// Its handshake ended (authorised or not).
-  void settled(const std::string& peer);
+  void settled(const std::string& peer, Clock::time_point now);
   /// It left (or its lease ran out): nothing to wait for.
   void removed(const std::string& peer);
 
-  /// The longest-waiting secure peer discovered more than `bound` ago and not settled.
-  std::optional<std::string> stalled(Clock::time_point now, std::chrono::milliseconds bound) const;
+  /// The longest-waiting secure peer not settled, whose wait (from the later of its
+  /// discovery and the last settled handshake) passed `bound`, or twice `bound` where the
+  /// peer's instance id is the lower one of the pair.
+  std::optional<Stall> stalled(Clock::time_point now, std::chrono::milliseconds bound) const;
   /// Secure peers discovered and not settled yet.
   std::size_t pending() const { return pending_.size(); }
   std::size_t settled_count() const { return settled_.size(); }
@@ -37,6 +65,9 @@ class HandshakeWatch {
  private:
   std::map<std::string, Clock::time_point> pending_;  ///< peer -> when discovered
   std::map<std::string, bool> settled_;               ///< peers whose handshake ended
+  std::map<std::string, std::string> process_;        ///< peer -> its process key
+  std::optional<Clock::time_point> progress_;         ///< when a handshake last ended
+  std::string self_;
 };
 
 }  // namespace updraft::farm

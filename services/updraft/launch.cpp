@@ -205,11 +205,11 @@ int run_distributed(const RunOptions& options) {
     for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
     carry_out(supervisor.tick(now));
     if (renewals < renewal.max_per_minute) {
-      if (const auto peer = participant->stalled_peer(renewal.handshake_bound)) {
+      if (const auto stall = participant->stalled_peer(renewal.handshake_bound)) {
         bar.interrupt();
         spdlog::warn("updraft run: the DDS-Security handshake with participant {} has not finished; reading progress "
                      "with a new participant",
-                     *peer);
+                     stall->peer);
         ++renewals;
         connect();
       }

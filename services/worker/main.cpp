@@ -35,7 +35,11 @@ class Worker {
         lanes_(std::max(1u, options.lanes)),
         presence_(ctx.participant, farm::Role::kWorker, ctx.name, ctx.sweep_id, lanes_),
         results_(ctx.participant, "farm"),
-        watch_(ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); }),
+        // Other workers' presence is none of a worker's business (and each matched secure
+        // pair costs: dds/presence.h).
+        watch_(
+            ctx.participant, ctx.sweep_id, drops_, [this](const dds::PresenceEvent& e) { inbox_.push(e); },
+            {farm::Role::kFarm, farm::Role::kAtmosphere, farm::Role::kGlider}),
         flights_(
             ctx.participant,
             [this](sweep::FlightStateBatch& b, const auto& info) {

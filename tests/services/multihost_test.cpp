@@ -245,19 +245,26 @@ class SecureAtScale : public MultiHost {
         start(host, "updraft-worker", with(host, {"--name", std::string(1, static_cast<char>('a' + host)) + std::to_string(i)}));
       }
     }
-    // Every worker, the atmosphere and the glider joined, as the farm counts them.
+    // Every worker, the atmosphere and the glider joined, as the farm counts them. The
+    // bounds keep a stalled start a failure with the logs, inside ctest's own timeout.
     const int expected = total_workers + 2;
-    EXPECT_TRUE(farm.wait_for_stderr(
+    const bool all_joined = farm.wait_for_stderr(
         [&](const std::string& e) {
           int joined = 0;
           for (std::size_t at = e.find(") joined (pid"); at != std::string::npos; at = e.find(") joined (pid", at + 1)) ++joined;
           return joined >= expected;
         },
-        240s))
-        << farm.stderr_text();
+        180s);
     const double matched_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_EQ(farm.wait(600s), 0) << farm.stderr_text();
-    EXPECT_TRUE(updraft::test::swept_like_in_process(out_dir, reference(), 2, total_workers));
+    const auto logs = [&] {
+      std::string all;
+      for (auto& p : procs_) all += p->stderr_text();
+      return all;
+    };
+    EXPECT_TRUE(all_joined) << farm.stderr_text();
+    const int farm_rc = all_joined ? farm.wait(120s) : -1;
+    EXPECT_EQ(farm_rc, 0) << farm.stderr_text();
+    if (farm_rc == 0) EXPECT_TRUE(updraft::test::swept_like_in_process(out_dir, reference(), 2, total_workers));
     // Each process did its work under its own host's identity.
     EXPECT_THAT(farm.stderr_text(), HasSubstr("secure as " + pki + "/hosts/host-a/farm/"));
     EXPECT_THAT(procs_.back()->stderr_text(), HasSubstr("secure as " + pki + "/hosts/host-c/worker/"));
@@ -265,9 +272,17 @@ class SecureAtScale : public MultiHost {
       if (p->running()) p->signal(SIGTERM);
     }
     for (auto& p : procs_) p->wait(30s);
+    // Participants renewed for a handshake that looked stalled, over all processes.
+    const std::string all = logs();
+    int renewed = 0;
+    for (auto at = all.find("starting again with a new participant"); at != std::string::npos;
+         at = all.find("starting again with a new participant", at + 1))
+      ++renewed;
+    renewals_.push_back(renewed);
     procs_.clear();
     return matched_s;
   }
+  std::vector<int> renewals_;
   std::string profile() const { return tmp_.path() + "/unicast.xml"; }
 };
 
@@ -280,8 +295,9 @@ TEST_F(SecureAtScale, ThirtySecureParticipantsOverThreeHostsWithTheirOwnIdentiti
   const double thirty_s = secure_sweep({9, 8, 10}, tmp_.path() + "/thirty");
   RecordProperty("matched_10_s", std::to_string(ten_s));
   RecordProperty("matched_30_s", std::to_string(thirty_s));
-  std::printf("secure participants over three hosts, until the farm saw every one join: 10 in %.1f s, 30 in %.1f s\n",
-              ten_s, thirty_s);
+  std::printf("secure participants over three hosts, until the farm saw every one join: 10 in %.1f s, 30 in %.1f s; "
+              "participants renewed for a stalled handshake: %d and %d\n",
+              ten_s, thirty_s, renewals_[0], renewals_[1]);
 }
 
 }  // namespace

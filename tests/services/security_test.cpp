@@ -186,11 +186,11 @@ TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
   Subprocess& frozen = *procs_.back();
   ASSERT_TRUE(frozen.wait_for_stderr([](const std::string& e) { return e.find("freezing") != std::string::npos; }, 30s))
       << frozen.stderr_text();
-  // THEN each of them, 4 s after it discovered the frozen peer, makes itself a new
-  // participant (a new instance) and goes on
+  // THEN each of them, 4 s (or 8 s, by the pair's tie-break) after its last handshake
+  // ended with no word from the frozen peer, makes itself a new participant (a new
+  // instance) and goes on
   for (Subprocess* p : {&farm, &atm, &glider})
-    wait_logged(*p, "has not finished in 4.0 s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new "
-                    "participant");
+    wait_logged(*p, "(Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant");
   // AND the sweep, with two secure workers, ends with the in-process bytes: the farm's new
   // instance resumed from its run log and the others joined it
   start("updraft-worker", {"--name", "w1"});

@@ -1,0 +1,67 @@
+// Presence partitions: a watch of some roles matches only their writers.
+#include "dds/presence.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+
+namespace {
+
+using namespace std::chrono_literals;
+using updraft::dds::Participant;
+using updraft::dds::PresenceEvent;
+using updraft::farm::Role;
+
+constexpr int kDomain = 186;
+
+struct Seen {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::set<std::string> names;
+  void add(const PresenceEvent& e) {
+    if (e.kind != PresenceEvent::Kind::kSeen) return;
+    std::lock_guard lock(mutex);
+    names.insert(e.member.name);
+    cv.notify_all();
+  }
+  bool wait_for(const std::string& name, std::chrono::seconds timeout) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, timeout, [&] { return names.count(name) > 0; });
+  }
+};
+
+TEST(PresencePartitions, AWatchOfSomeRolesSeesOnlyThemAndADefaultReaderSeesEveryone) {
+  const std::string profiles = updraft::dds::resolve_profiles_file("");
+  Participant farm_p(kDomain, profiles, "farm");
+  Participant worker_p(kDomain, profiles, "worker");
+  Participant glider_p(kDomain, profiles, "glider");
+  updraft::dds::Presence farm(farm_p, Role::kFarm, "the-farm", "s-1");
+  updraft::dds::Presence worker(worker_p, Role::kWorker, "the-worker", "s-1");
+  updraft::dds::Presence glider(glider_p, Role::kGlider, "the-glider", "s-1");
+  updraft::dds::DropLog drops;
+  Seen by_worker, by_farm;
+  // As a worker watches: the farm, the atmosphere, the glider; not other workers.
+  updraft::dds::PresenceWatch worker_watch(
+      worker_p, "s-1", drops, [&](const PresenceEvent& e) { by_worker.add(e); },
+      {Role::kFarm, Role::kAtmosphere, Role::kGlider});
+  // As the farm and every tool read: the default partition.
+  updraft::dds::PresenceWatch farm_watch(farm_p, "s-1", drops, [&](const PresenceEvent& e) { by_farm.add(e); });
+  ASSERT_TRUE(by_farm.wait_for("the-worker", 20s));
+  ASSERT_TRUE(by_farm.wait_for("the-glider", 20s));
+  ASSERT_TRUE(by_farm.wait_for("the-farm", 20s));
+  ASSERT_TRUE(by_worker.wait_for("the-farm", 20s));
+  ASSERT_TRUE(by_worker.wait_for("the-glider", 20s));
+  // Both worker-side samples came in: had the worker's own writer matched, its sample would be
+  // in by now too (the same participant, the same TRANSIENT_LOCAL history).
+  std::this_thread::sleep_for(300ms);
+  std::lock_guard lock(by_worker.mutex);
+  EXPECT_EQ(by_worker.names.count("the-worker"), 0u);
+  EXPECT_EQ(drops.total(), 0u);
+}
+
+}  // namespace
