@@ -62,7 +62,7 @@ class Participant {
 
   /// A secure peer (its participant's GUID prefix) whose DDS-Security handshake with this
   /// participant has not ended, while no other handshake of it ended either, for `bound`
-  /// (twice that where the peer has the lower id: farm/handshake_watch.h); nullopt without
+  /// (longer with many pending, and where the peer has the lower id: farm/handshake_watch.h); nullopt without
   /// security.
   std::optional<farm::HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
   /// Secure peers whose handshake has ended (authorised or refused).

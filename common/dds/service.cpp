@@ -183,10 +183,12 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
       watchdog = std::thread([&] {
         while (!done.load() && !stop.stop_requested()) {
           std::this_thread::sleep_for(std::chrono::milliseconds(250));
-          const auto stall = participant->stalled_peer(policy.handshake_bound);
-          if (!stall) continue;
           const auto now = std::chrono::steady_clock::now();
           while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
+          // Twice as patient after each renewal of the last minute: one that did not help
+          // was more likely load than a hung pair.
+          const auto stall = participant->stalled_peer(policy.handshake_bound * (1 << renewals.size()));
+          if (!stall) continue;
           if (renewals.size() >= policy.max_per_minute) {
             spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
                          "{:.1f} s; {} new participants in the last minute already, so going on with this one",

@@ -16,9 +16,13 @@
 /// settled handshake: a peer is stalled when the bound passed with no handshake of this
 /// participant ending at all.
 ///
-/// Both ends of a hanging pair see it. The end with the lower instance id renews first (at
-/// the bound); the other waits twice as long, so that one renewal mends the pair, yet a pair
-/// that only one end sees hanging is still mended. The caller then makes a new participant
+/// The bound grows by a tenth for every secure peer known, pending or settled: at 30
+/// participants a bound of 3 s (4 s at 5) renewed 100 to 200 participants in one start, each
+/// renewal giving every peer one more handshake to do, where 10 s renewed none. Both ends of a hanging pair
+/// see it: the end with the lower instance id renews first (at the bound); the other waits
+/// half as long again, time enough for the first end's new participant to be discovered and
+/// supersede the old one (below), so that one renewal mends the pair, yet a pair that only
+/// one end sees hanging is still mended. The caller then makes a new participant
 /// (a new GUID: fresh handshakes with everyone). Pure bookkeeping: the caller passes time.
 ///
 /// A peer that renewed leaves its old participant behind, and Fast DDS 2.9.1 tells nobody
@@ -55,8 +59,8 @@ class HandshakeWatch {
   void removed(const std::string& peer);
 
   /// The longest-waiting secure peer not settled, whose wait (from the later of its
-  /// discovery and the last settled handshake) passed `bound`, or twice `bound` where the
-  /// peer's instance id is the lower one of the pair.
+  /// discovery and the last settled handshake) passed `bound` plus a tenth of it per secure
+  /// peer known, or 1.5 times that where the peer's instance id is the lower one of the pair.
   std::optional<Stall> stalled(Clock::time_point now, std::chrono::milliseconds bound) const;
   /// Secure peers discovered and not settled yet.
   std::size_t pending() const { return pending_.size(); }

@@ -23,8 +23,9 @@ TEST(HandshakeWatch, ASecurePeerThatNeverSettlesIsStalledPastTheBound) {
   w.discovered("p2", true, t0 + 1s);
   EXPECT_FALSE(w.stalled(t0 + 9s, 10s));
   w.settled("p1", t0 + 9s);  // authenticated after a while
-  EXPECT_FALSE(w.stalled(t0 + 18s, 10s));
-  EXPECT_EQ(stalled_peer(w, t0 + 19500ms, 10s), "p2");
+  // Two peers known: the bound is 12 s, from p1's handshake ending.
+  EXPECT_FALSE(w.stalled(t0 + 20900ms, 10s));
+  EXPECT_EQ(stalled_peer(w, t0 + 21100ms, 10s), "p2");
   EXPECT_EQ(w.pending(), 1u);
 }
 
@@ -38,9 +39,10 @@ TEST(HandshakeWatch, APeerWaitingBehindHandshakesThatStillEndIsSlowNotStalled) {
     EXPECT_FALSE(w.stalled(now - 1ms, 4s)) << "at " << 2 * (i + 1) << " s";
     w.settled("p" + std::to_string(i), now);
   }
-  // The last one does not end: stalled once the bound passed with no handshake ending.
-  EXPECT_FALSE(w.stalled(t0 + 61s, 4s));
-  EXPECT_EQ(stalled_peer(w, t0 + 62500ms, 4s), "p29");
+  // The last one does not end: stalled once the bound (16 s with 30 peers known) passed with
+  // no handshake ending.
+  EXPECT_FALSE(w.stalled(t0 + 73900ms, 4s));
+  EXPECT_EQ(stalled_peer(w, t0 + 74100ms, 4s), "p29");
 }
 
 TEST(HandshakeWatch, OfAHangingPairTheLowerIdRenewsFirstAndTheOtherEndLater) {
@@ -51,10 +53,22 @@ TEST(HandshakeWatch, OfAHangingPairTheLowerIdRenewsFirstAndTheOtherEndLater) {
   HandshakeWatch high;
   high.set_self("0b");
   high.discovered("0a", true, t0);
-  EXPECT_EQ(stalled_peer(low, t0 + 5s, 4s), "0b");
-  EXPECT_FALSE(high.stalled(t0 + 5s, 4s));
+  // One peer known: 4.4 s for the lower end, half as long again for the higher.
+  EXPECT_FALSE(low.stalled(t0 + 4300ms, 4s));
+  EXPECT_EQ(stalled_peer(low, t0 + 4500ms, 4s), "0b");
+  EXPECT_FALSE(high.stalled(t0 + 6500ms, 4s));
   // Should the lower end never see it (a pair hanging on one side only), the higher one mends it.
-  EXPECT_EQ(stalled_peer(high, t0 + 8500ms, 4s), "0a");
+  EXPECT_EQ(stalled_peer(high, t0 + 6700ms, 4s), "0a");
+}
+
+TEST(HandshakeWatch, TheBoundGrowsWithTheSecurePeersKnown) {
+  // Ten peers known, five of them settled at once: twice the bound, from then.
+  HandshakeWatch w;
+  const HandshakeWatch::Clock::time_point t0{};
+  for (int i = 0; i < 10; ++i) w.discovered("p" + std::to_string(i), true, t0);
+  for (int i = 5; i < 10; ++i) w.settled("p" + std::to_string(i), t0 + 1s);
+  EXPECT_FALSE(w.stalled(t0 + 6900ms, 3s));
+  EXPECT_EQ(stalled_peer(w, t0 + 7100ms, 3s), "p0");
 }
 
 TEST(HandshakeWatch, PlainPeersRefusedOnesAndOnesThatLeftAreNotWaitedFor) {
@@ -91,7 +105,7 @@ TEST(HandshakeWatch, APeersNewParticipantSupersedesItsOldOneThatLeftWithoutAWord
   w.settled("other", t0 + 1s);
   w.discovered("new", true, t0 + 3s, "host-b/412");
   EXPECT_EQ(w.pending(), 1u);
-  EXPECT_EQ(stalled_peer(w, t0 + 8s, 4s), "new");  // the new one is waited for, not the old
+  EXPECT_EQ(stalled_peer(w, t0 + 8s, 4s), "new");  // the new one is waited for, not the old (4.8 s)
   w.settled("new", t0 + 9s);
   EXPECT_EQ(stalled_peer(w, t0 + 1h, 4s), "");
   // Another process on the same host, and a peer that announced no process, supersede nothing.
