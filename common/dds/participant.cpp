@@ -94,12 +94,10 @@ class Participant::Watcher : public DomainParticipantListener {
   }
   void onParticipantAuthentication(DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
     const std::string peer = instance_id(info.guid.guidPrefix);
-    spdlog::debug("participant {} {}", peer,
-                  info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT
-                      ? "authenticated"
-                      : "refused by authentication");
+    const bool authorised = info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT;
+    spdlog::debug("participant {} {}", peer, authorised ? "authenticated" : "refused by authentication");
     std::lock_guard lock(mutex);
-    watch.settled(peer, farm::HandshakeWatch::Clock::now());
+    watch.settled(peer, farm::HandshakeWatch::Clock::now(), authorised);
   }
   mutable std::mutex mutex;
   farm::HandshakeWatch watch;

@@ -1,6 +1,9 @@
 #include "dds/presence.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
+
+#include <stdexcept>
 
 #include "dds/wire.h"
 
@@ -24,11 +27,32 @@ std::vector<std::string> partitions_of(const std::vector<farm::Role>& roles) {
 
 std::string presence_partition(farm::Role role) { return std::string("presence.") + farm::role_name(role); }
 
+namespace {
+
+/// What a PKI made before the role partitions grants: presence in the default partition only.
+void warn_old_permissions(const char* what) {
+  spdlog::warn("this identity's permissions grant no 'presence.*' partition (a PKI made before them): {} the default "
+               "partition only; `updraft pki init` again for the cheaper presence of many secure processes",
+               what);
+}
+
+}  // namespace
+
+std::unique_ptr<Writer<sweep::ServiceStatus>> Presence::make_writer(Participant& participant, farm::Role role) {
+  try {
+    return std::make_unique<Writer<sweep::ServiceStatus>>(participant, std::vector<std::string>{"", presence_partition(role)});
+  } catch (const std::runtime_error&) {
+    if (!participant.secure()) throw;
+    warn_old_permissions("announcing this process in");
+    return std::make_unique<Writer<sweep::ServiceStatus>>(participant);
+  }
+}
+
 Presence::Presence(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
                    unsigned lanes)
     : self_{role, name, participant.instance(), host_name(), static_cast<std::uint32_t>(getpid()), lanes},
-      writer_(participant, {"", presence_partition(role)}),
-      assert_every_(writer_.liveliness_period()) {
+      writer_(make_writer(participant, role)),
+      assert_every_(writer_->liveliness_period()) {
   sweep::ServiceStatus& s = status_;
   s.role(static_cast<std::uint8_t>(role));
   s.name(self_.name);
@@ -37,27 +61,38 @@ Presence::Presence(Participant& participant, farm::Role role, const std::string&
   s.pid(self_.pid);
   s.sweep_id(sweep_id);
   s.lanes(lanes);
-  if (!writer_.write(s)) throw std::runtime_error("cannot announce this process on " + std::string(Topic<sweep::ServiceStatus>::kName));
+  if (!writer_->write(s)) throw std::runtime_error("cannot announce this process on " + std::string(Topic<sweep::ServiceStatus>::kName));
   announced_ = std::chrono::steady_clock::now();
 }
 
 void Presence::assert_alive() {
   const auto now = std::chrono::steady_clock::now();
   if (now - asserted_ >= assert_every_) {
-    writer_.assert_liveliness();
+    writer_->assert_liveliness();
     asserted_ = now;
   }
   if (now - announced_ < std::chrono::seconds(5)) return;
   announced_ = now;
-  writer_.write(status_);  // KEEP_LAST: the same sample again, never blocking for long
+  writer_->write(status_);  // KEEP_LAST: the same sample again, never blocking for long
 }
 
 PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, DropLog& drops,
                              std::function<void(const PresenceEvent&)> on_event, const std::vector<farm::Role>& roles)
     : sweep_id_(std::move(sweep_id)),
       drops_(drops),
-      on_event_(std::move(on_event)),
-      reader_(
+      on_event_(std::move(on_event)) {
+  try {
+    reader_ = make_reader(participant, partitions_of(roles));
+  } catch (const std::runtime_error&) {
+    if (!participant.secure() || roles.empty()) throw;
+    warn_old_permissions("reading presence of every role in");
+    reader_ = make_reader(participant, {});
+  }
+}
+
+std::unique_ptr<Reader<sweep::ServiceStatus>> PresenceWatch::make_reader(Participant& participant,
+                                                                         const std::vector<std::string>& partitions) {
+  return std::make_unique<Reader<sweep::ServiceStatus>>(
           participant,
           [this](const sweep::ServiceStatus& s, const eprosima::fastdds::dds::SampleInfo& info) {
             if (!drops_.admit(check(s, sender_instance(info)), info, "a service status")) return;
@@ -66,7 +101,7 @@ PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, Dro
             e.member = member_of(s);
             on_event_(e);
           },
-          partitions_of(roles),
+          partitions,
           [this](const eprosima::fastdds::dds::LivelinessChangedStatus& status) {
             // alive_count falls when a live writer's lease runs out or the writer goes; it
             // rises when a writer (re)asserts. not_alive_count alone changes nothing.
@@ -80,6 +115,7 @@ PresenceWatch::PresenceWatch(Participant& participant, std::string sweep_id, Dro
               return;
             }
             on_event_(e);
-          }) {}
+          });
+}
 
 }  // namespace updraft::dds

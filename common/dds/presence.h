@@ -7,12 +7,13 @@
 /// A presence writer is in two partitions: the default one, where the farm and every tool
 /// (echo, the web view, a foreign subscriber) read all of them, and its role's
 /// ("presence.worker"), where a watch that needs only some roles reads them. Every secure
-/// pair that matches costs a key exchange and a heartbeat at each liveliness assertion: a
-/// worker that read every presence made 30 processes a mesh of 870 matched pairs, where
-/// reading the farm's, the atmosphere's and the glider's makes it about 110.
+/// pair that matches costs a key exchange and a heartbeat at each liveliness assertion: with
+/// 27 workers that read every presence, 30 processes made 812 matched pairs, where reading
+/// the farm's, the atmosphere's and the glider's makes it 110.
 
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,9 +33,9 @@ class Presence {
   /// Every few seconds it also writes the status again, so that a reader that missed the
   /// first one (its match came late, or the sample was lost) still learns who this is.
   /// Asserts at most once per the profile's announcement period (0.3 s against a 1.5 s
-  /// lease): each assertion is a heartbeat to every matched reader, and every process reads
-  /// presence, so loops that call this every 100 ms cost a mesh of 30 secure processes
-  /// thousands of encrypted messages a second.
+  /// lease): each assertion is a heartbeat to every matched reader (the farm, the workers and
+  /// the tools read presence), so loops that call this every 100 ms cost a mesh of 30 secure
+  /// processes thousands of encrypted messages a second.
   void assert_alive();
   const farm::Member& self() const { return self_; }
 
@@ -43,7 +44,10 @@ class Presence {
   sweep::ServiceStatus status_;
   std::chrono::steady_clock::time_point announced_;
   std::chrono::steady_clock::time_point asserted_{};
-  Writer<sweep::ServiceStatus> writer_;
+  /// In both partitions, or, where the identity's permissions predate the role partitions,
+  /// in the default one only (with a warning).
+  static std::unique_ptr<Writer<sweep::ServiceStatus>> make_writer(Participant& participant, farm::Role role);
+  std::unique_ptr<Writer<sweep::ServiceStatus>> writer_;
   std::chrono::nanoseconds assert_every_;
 };
 
@@ -67,7 +71,11 @@ class PresenceWatch {
   std::string sweep_id_;
   DropLog& drops_;
   std::function<void(const PresenceEvent&)> on_event_;
-  Reader<sweep::ServiceStatus> reader_;
+  std::unique_ptr<Reader<sweep::ServiceStatus>> make_reader(Participant& participant,
+                                                            const std::vector<std::string>& partitions);
+  /// In the roles' partitions, or, where the identity's permissions predate them, in the
+  /// default one (every role's presence, with a warning).
+  std::unique_ptr<Reader<sweep::ServiceStatus>> reader_;
 };
 
 }  // namespace updraft::dds

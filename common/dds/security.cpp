@@ -343,7 +343,7 @@ void add_rules(tinyxml2::XMLElement* allow, const char* kind, const std::vector<
 }
 
 std::string permissions_xml(const std::string& role, const std::string& host, const PkiOptions& o) {
-  const RoleGrants& grants = grants_of(role);
+  const RoleGrants grants = o.grants ? *o.grants : grants_of(role);
   tinyxml2::XMLDocument doc;
   auto* dds = dds_root(doc, "omg_shared_ca_permissions.xsd");
   auto* grant = dds->InsertNewChildElement("permissions")->InsertNewChildElement("grant");

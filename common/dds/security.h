@@ -45,6 +45,9 @@ struct PkiOptions {
   int days = 365;                  ///< validity of every certificate and permission
   int backdate_days = 0;           ///< validity starts this many days ago
   std::string organization = "updraft";
+  /// What the permissions grant; the role's own when unset (a narrower grant for a tool, or
+  /// the grants of an older release).
+  std::optional<RoleGrants> grants;
 };
 
 /// Creates a PKI folder (see above) for every role on every host. Throws InputError if

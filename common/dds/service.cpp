@@ -141,7 +141,8 @@ RenewalPolicy RenewalPolicy::from_environment() {
 namespace {
 
 using Steady = std::chrono::steady_clock;
-/// A renewal's deletion and creation take 0.02 ... 1.2 s: past this, Fast DDS is wedged.
+/// A renewal's deletion and creation take 0.02 ... 1.2 s: past this, Fast DDS is wedged (the
+/// guard's message says 30 s).
 constexpr std::chrono::seconds kRenewalBound{30};
 double seconds_since(Steady::time_point t) { return std::chrono::duration<double>(Steady::now() - t).count(); }
 
@@ -187,7 +188,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
           while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
           // Twice as patient after each renewal of the last minute: one that did not help
           // was more likely load than a hung pair.
-          const auto stall = participant->stalled_peer(policy.handshake_bound * (1 << renewals.size()));
+          const auto stall = participant->stalled_peer(policy.handshake_bound * (1u << std::min<std::size_t>(renewals.size(), 8)));
           if (!stall) continue;
           if (renewals.size() >= policy.max_per_minute) {
             spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
@@ -217,26 +218,30 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     t.body_s += seconds_since(body_at);
     done.store(true);
     if (watchdog.joinable()) watchdog.join();
-    const bool renewing = renew.load() && !stop.signalled();
     // Deleting the old participant and making the new one hung once in a renewal storm (a
-    // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again.
+    // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again,
+    // or, asked to stop meanwhile, exits. Plain write(2): a wedged thread may hold a logger's
+    // lock.
     std::optional<util::WedgeGuard> guard;
-    if (renewing) {
-      guard.emplace(kRenewalBound, [] {
-        spdlog::error("a new DDS participant was not ready {:.0f} s after the old one's deletion began (Fast DDS "
-                      "wedged): starting this program again",
-                      std::chrono::duration<double>(kRenewalBound).count());
-        eprosima::fastdds::dds::Log::Flush();
-        spdlog::default_logger()->flush();
+    if (renew.load() && !stop.signalled()) {
+      guard.emplace(kRenewalBound, [&stop] {
+        const auto say = [](const char* text) { [[maybe_unused]] auto n = write(STDERR_FILENO, text, std::strlen(text)); };
+        if (stop.signalled()) {
+          say("error: the old DDS participant's deletion or the new one's creation hung for 30 s (Fast DDS wedged) "
+              "after a stop was asked for: exiting\n");
+          _exit(1);
+        }
+        say("error: a new DDS participant was not ready 30 s after the old one's deletion began (Fast DDS wedged): "
+            "starting this program again\n");
         util::restart_self();
-        spdlog::error("cannot start this program again: {}", std::strerror(errno));
-        std::_Exit(70);
+        say("error: cannot start this program again\n");
+        _exit(70);
       });
     }
     const auto delete_at = Steady::now();
     participant.reset();
     t.delete_s += seconds_since(delete_at);
-    if (!renewing) return rc;
+    if (!renew.load() || stop.signalled()) return rc;
     stop.reset();
     made_at = Steady::now();
     participant = make();

@@ -23,10 +23,10 @@ void HandshakeWatch::discovered(const std::string& peer, bool secure, Clock::tim
   pending_.emplace(peer, now);
 }
 
-void HandshakeWatch::settled(const std::string& peer, Clock::time_point now) {
+void HandshakeWatch::settled(const std::string& peer, Clock::time_point now, bool authorised) {
   pending_.erase(peer);
   settled_[peer] = true;
-  progress_ = progress_ ? std::max(*progress_, now) : now;
+  if (authorised) progress_ = progress_ ? std::max(*progress_, now) : now;
 }
 
 void HandshakeWatch::removed(const std::string& peer) {

@@ -53,8 +53,9 @@ class HandshakeWatch {
   void discovered(const std::string& peer, bool secure, Clock::time_point now, const std::string& process = "");
   /// This participant's own instance id (the tie-break between the two ends of a pair).
   void set_self(std::string self) { self_ = std::move(self); }
-  /// Its handshake ended (authorised or not).
-  void settled(const std::string& peer, Clock::time_point now);
+  /// Its handshake ended (authorised or not). Only an authorised one is progress: a refused
+  /// peer is validated again at each of its announcements.
+  void settled(const std::string& peer, Clock::time_point now, bool authorised = true);
   /// It left (or its lease ran out): nothing to wait for.
   void removed(const std::string& peer);
 

@@ -56,7 +56,7 @@ void restart_self() {
     }
     closedir(dir);
   }
-  // The mask and the dispositions outlive exec: the new image starts as a fresh one would.
+  // The signal mask outlives exec: the new image starts with none blocked, as a fresh one.
   sigset_t none;
   sigemptyset(&none);
   pthread_sigmask(SIG_SETMASK, &none, nullptr);

@@ -217,7 +217,8 @@ namespace {
 /// until the farm had seen every process join.
 class SecureAtScale : public MultiHost {
  protected:
-  double secure_sweep(const std::array<int, 3>& workers, const std::string& out_dir) {
+  /// `join_bound`: how long every process may take to join; the sweep then has 120 s.
+  double secure_sweep(const std::array<int, 3>& workers, const std::string& out_dir, std::chrono::seconds join_bound) {
     const std::string pki = tmp_.path() + "/pki";
     if (!fs::exists(pki)) {
       std::string err;
@@ -254,7 +255,7 @@ class SecureAtScale : public MultiHost {
           for (std::size_t at = e.find(") joined (pid"); at != std::string::npos; at = e.find(") joined (pid", at + 1)) ++joined;
           return joined >= expected;
         },
-        180s);
+        join_bound);
     const double matched_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto logs = [&] {
       std::string all;
@@ -264,7 +265,9 @@ class SecureAtScale : public MultiHost {
     EXPECT_TRUE(all_joined) << farm.stderr_text();
     const int farm_rc = all_joined ? farm.wait(120s) : -1;
     EXPECT_EQ(farm_rc, 0) << farm.stderr_text();
-    if (farm_rc == 0) EXPECT_TRUE(updraft::test::swept_like_in_process(out_dir, reference(), 2, total_workers));
+    if (farm_rc == 0) {
+      EXPECT_TRUE(updraft::test::swept_like_in_process(out_dir, reference(), 2, total_workers));
+    }
     // Each process did its work under its own host's identity.
     EXPECT_THAT(farm.stderr_text(), HasSubstr("secure as " + pki + "/hosts/host-a/farm/"));
     EXPECT_THAT(procs_.back()->stderr_text(), HasSubstr("secure as " + pki + "/hosts/host-c/worker/"));
@@ -291,13 +294,17 @@ TEST_F(SecureAtScale, ThirtySecureParticipantsOverThreeHostsWithTheirOwnIdentiti
   experiment_ = updraft::test::write_medium_experiment(tmp_.path(), 100);  // 700 runs: every worker gets some
   // 10 participants, then 30: the farm and workers on A, the atmosphere, the glider and
   // workers on B, workers on C
-  const double ten_s = secure_sweep({3, 2, 3}, tmp_.path() + "/ten");
-  const double thirty_s = secure_sweep({9, 8, 10}, tmp_.path() + "/thirty");
+  // Bounds: both runs and their shutdowns within ctest's 600 s.
+  const double ten_s = secure_sweep({3, 2, 3}, tmp_.path() + "/ten", 60s);
+  const double thirty_s = secure_sweep({9, 8, 10}, tmp_.path() + "/thirty", 150s);
   RecordProperty("matched_10_s", std::to_string(ten_s));
   RecordProperty("matched_30_s", std::to_string(thirty_s));
   std::printf("secure participants over three hosts, until the farm saw every one join: 10 in %.1f s, 30 in %.1f s; "
               "participants renewed for a stalled handshake: %d and %d\n",
               ten_s, thirty_s, renewals_[0], renewals_[1]);
+  // A storm renews 50 ... 200 participants (each leaving every peer one more handshake);
+  // pairs that really hang (about one in a hundred) renew a few.
+  EXPECT_LE(renewals_[1], 30) << "a renewal storm among 30 secure participants";
 }
 
 }  // namespace

@@ -120,7 +120,7 @@ int freeze(int domain) {
   pqos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
   if (!add_security(pqos)) return 2;
   // A pair that hangs is two live participants: the frozen one's lease must not run out
-  // before its peers' watch has had its say (up to 1.5 times its 3 s bound, counted from their
+  // before its peers' watch has had its say (up to 1.5 times its bound of about 3.3 s, counted from their
   // last handshake that ended).
   pqos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(120, 0);
   DomainParticipant* p = DomainParticipantFactory::get_instance()->create_participant(domain, pqos);

@@ -1,8 +1,12 @@
 // Presence partitions: a watch of some roles matches only their writers.
 #include "dds/presence.h"
 
+#include "dds/security.h"
+#include "support/subprocess.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -62,6 +66,39 @@ TEST(PresencePartitions, AWatchOfSomeRolesSeesOnlyThemAndADefaultReaderSeesEvery
   std::lock_guard lock(by_worker.mutex);
   EXPECT_EQ(by_worker.names.count("the-worker"), 0u);
   EXPECT_EQ(drops.total(), 0u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(PresencePartitions, AnIdentityWhosePermissionsPredateThemStillAnnouncesAndWatches) {
+  // GIVEN a worker identity issued with the grants of before the role partitions (presence
+  // in the default partition only)
+  updraft::test::TempDir tmp;
+  const std::string pki = tmp.path() + "/pki";
+  updraft::dds::PkiOptions o;
+  o.hosts = {"h1"};
+  updraft::dds::pki_init(pki, o);
+  auto old = updraft::dds::grants_of("worker");
+  for (auto* list : {&old.publish, &old.subscribe}) {
+    list->erase(std::remove_if(list->begin(), list->end(),
+                               [](const updraft::dds::TopicGrant& g) { return g.partition == "presence.*"; }),
+                list->end());
+  }
+  ASSERT_EQ(old.publish.size() + 1, updraft::dds::grants_of("worker").publish.size()) << "one presence grant fewer";
+  o.grants = old;
+  updraft::dds::pki_issue(pki, "worker", "h1", o);
+  const auto files = updraft::dds::security_files(pki, "worker", "h1");
+  Participant p(kDomain + 1, updraft::dds::resolve_profiles_file(""), "old-worker", &files);
+  // THEN its presence and its watch of three roles are made (in the default partition)
+  // rather than refused
+  updraft::dds::DropLog drops;
+  EXPECT_NO_THROW({
+    updraft::dds::Presence presence(p, Role::kWorker, "old", "s-1");
+    updraft::dds::PresenceWatch watch(
+        p, "s-1", drops, [](const PresenceEvent&) {}, {Role::kFarm, Role::kAtmosphere, Role::kGlider});
+  });
 }
 
 }  // namespace

@@ -51,7 +51,7 @@ class Pki : public ::testing::Test {
 
 TEST_F(Pki, GovernanceAndPermissionsGrantDomainsUpTo230AndASecureParticipantAboveIsRefused) {
   // Cyclone DDS refuses a governance or permissions document naming an id above 230.
-  for (const std::string f : {dir_ + "/governance.xml", dir_ + "/hosts/h1/subscriber/permissions.xml"}) {
+  for (const std::string& f : {dir_ + "/governance.xml", dir_ + "/hosts/h1/subscriber/permissions.xml"}) {
     EXPECT_THAT(read_file(f), HasSubstr("<min>0</min>")) << f;
     EXPECT_THAT(read_file(f), HasSubstr("<max>230</max>")) << f;
   }

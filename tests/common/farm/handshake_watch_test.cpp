@@ -115,3 +115,13 @@ TEST(HandshakeWatch, APeersNewParticipantSupersedesItsOldOneThatLeftWithoutAWord
   EXPECT_EQ(w.pending(), 3u);
   EXPECT_EQ(w.settled_count(), 2u);
 }
+
+TEST(HandshakeWatch, ARefusedPeerIsNoProgress) {
+  // A participant of another PKI is refused again at each announcement: that must not keep
+  // a hung handshake from being seen.
+  HandshakeWatch w;
+  const HandshakeWatch::Clock::time_point t0{};
+  w.discovered("hung", true, t0);
+  for (int s = 1; s <= 10; ++s) w.settled("foreign", t0 + std::chrono::seconds(s), false);
+  EXPECT_EQ(stalled_peer(w, t0 + 5s, 4s), "hung");  // two peers known: 4.8 s, from t0
+}
