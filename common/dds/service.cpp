@@ -224,7 +224,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     // lock.
     std::optional<util::WedgeGuard> guard;
     if (renew.load() && !stop.signalled()) {
-      guard.emplace(kRenewalBound, [&stop] {
+      guard.emplace(kRenewalBound, [&stop, &policy] {
         const auto say = [](const char* text) { [[maybe_unused]] auto n = write(STDERR_FILENO, text, std::strlen(text)); };
         if (stop.signalled()) {
           say("error: the old DDS participant's deletion or the new one's creation hung for 30 s (Fast DDS wedged) "
@@ -233,7 +233,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
         }
         say("error: a new DDS participant was not ready 30 s after the old one's deletion began (Fast DDS wedged): "
             "starting this program again\n");
-        util::restart_self();
+        util::restart_self(policy.kept_descriptors);
         say("error: cannot start this program again\n");
         _exit(70);
       });
@@ -301,7 +301,12 @@ int run_service(const std::string& name, const ServiceOptions& options,
                        security ? fmt::format(", secure as {}", security->identity_certificate) : "");
           return body(ctx);
         },
-        RenewalPolicy::from_environment(), &phases);
+        [&] {
+          auto policy = RenewalPolicy::from_environment();
+          policy.kept_descriptors = options.kept_descriptors;
+          return policy;
+        }(),
+        &phases);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     spdlog::info("{}: stopped; CPU {:.2f} s user, {:.2f} s system; phases: exec to main {:.0f} ms, plan {:.0f} ms, "

@@ -37,6 +37,9 @@ struct ServiceOptions {
   /// identity and permissions of its role on `security_host` (default: this machine).
   std::string security;
   std::string security_host;
+  /// Descriptors above 2 that this program is given open and names on its command line
+  /// (the farm's --progress-fd): a restart of the program (util::restart_self) keeps them.
+  std::vector<int> kept_descriptors;
 };
 
 void add_service_options(CLI::App& app, ServiceOptions& options);
@@ -145,6 +148,7 @@ class Inbox {
 struct RenewalPolicy {
   std::chrono::milliseconds handshake_bound{2500};
   unsigned max_per_minute = 6;
+  std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
   static RenewalPolicy from_environment();
 };
 

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 extern char** environ;
 
@@ -39,13 +40,34 @@ std::vector<std::string> merged_environment(const std::map<std::string, std::str
 
 Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : group_(options.own_process_group) {
   using Output = SpawnOptions::Output;
+  // Every descriptor made here, closed on any way out until the child has its copies.
   int out_pipe[2] = {-1, -1};
   int err_pipe[2] = {-1, -1};
-  if (options.output == Output::kCapture && (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0)) {
+  int report_pipe[2] = {-1, -1};
+  auto close_all = [&] {
+    for (int* p : {out_pipe, err_pipe, report_pipe})
+      for (int i : {0, 1})
+        if (p[i] >= 0) close(std::exchange(p[i], -1));
+  };
+  auto fail = [&](const std::string& what) {
     const int error = errno;
-    for (int fd : {out_pipe[0], out_pipe[1]})  // the first pipe, when only the second failed
-      if (fd >= 0) close(fd);
-    throw std::runtime_error(std::string("pipe: ") + std::strerror(error));
+    close_all();
+    throw std::runtime_error(what + ": " + std::strerror(error));
+  };
+  if (options.output == Output::kCapture && (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0)) fail("pipe");
+  if (options.report_fd >= 0) {
+    if (options.report_fd <= STDERR_FILENO) {
+      errno = EINVAL;
+      fail("report descriptor " + std::to_string(options.report_fd));
+    }
+    if (pipe2(report_pipe, O_CLOEXEC) != 0) fail("pipe");
+    // dup2 onto itself would leave close-on-exec set: the child would not get it.
+    if (report_pipe[1] == options.report_fd) {
+      const int moved = fcntl(report_pipe[1], F_DUPFD_CLOEXEC, options.report_fd + 1);
+      if (moved < 0) fail("fcntl");
+      close(std::exchange(report_pipe[1], moved));
+    }
+    if (fcntl(report_pipe[0], F_SETFL, O_NONBLOCK) != 0) fail("fcntl");
   }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -56,6 +78,7 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
     posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, options.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   }
+  if (options.report_fd >= 0) posix_spawn_file_actions_adddup2(&actions, report_pipe[1], options.report_fd);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
@@ -85,15 +108,14 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
   const int rc = posix_spawn(&pid, args[0], &actions, &attr, args.data(), envp.data());
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
-  if (options.output == Output::kCapture) {
-    close(out_pipe[1]);
-    close(err_pipe[1]);
-    out_fd_ = out_pipe[0];
-    err_fd_ = err_pipe[0];
-  }
+  out_fd_ = std::exchange(out_pipe[0], -1);
+  err_fd_ = std::exchange(err_pipe[0], -1);
+  report_fd_ = std::exchange(report_pipe[0], -1);
+  close_all();  // the child's ends
   if (rc != 0) {
-    if (out_fd_ >= 0) close(out_fd_);
-    if (err_fd_ >= 0) close(err_fd_);
+    for (int fd : {out_fd_, err_fd_, report_fd_})
+      if (fd >= 0) close(fd);
+    out_fd_ = err_fd_ = report_fd_ = -1;
     throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
   }
   pid_ = pid;
@@ -111,8 +133,8 @@ Subprocess::~Subprocess() {
       }
     }
   }
-  if (out_fd_ >= 0) close(out_fd_);
-  if (err_fd_ >= 0) close(err_fd_);
+  for (int fd : {out_fd_, err_fd_, report_fd_})
+    if (fd >= 0) close(fd);
 }
 
 void Subprocess::signal(int sig) const {
@@ -227,6 +249,23 @@ const std::string& Subprocess::stderr_text() {
 const std::string& Subprocess::stdout_text() {
   pump(0);
   return out_;
+}
+
+bool Subprocess::read_report(std::string& into) {
+  if (report_fd_ < 0) return false;
+  char buf[16384];
+  for (;;) {
+    const ssize_t n = read(report_fd_, buf, sizeof buf);
+    if (n > 0) {
+      into.append(buf, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno == EAGAIN) return true;
+    close(report_fd_);  // at its end (0), or broken
+    report_fd_ = -1;
+    return false;
+  }
 }
 
 int run_command(const std::vector<std::string>& argv, std::string* out, std::string* err,

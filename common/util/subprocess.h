@@ -21,6 +21,10 @@ struct SpawnOptions {
   std::string log_file;                     ///< kLogFile: stdout and stderr appended here
   std::map<std::string, std::string> env;   ///< added to (or overriding) our environment
   bool own_process_group = false;           ///< signal() then reaches the child's children
+  /// >= 3: the child gets the write end of a pipe as this descriptor, and read_report()
+  /// reads what it writes there (a channel beside its output, for a child's reports to the
+  /// one that started it).
+  int report_fd = -1;
 };
 
 class Subprocess {
@@ -49,6 +53,9 @@ class Subprocess {
   bool wait_for_stdout(const std::function<bool(const std::string&)>& predicate, std::chrono::milliseconds timeout);
   const std::string& stderr_text();
   const std::string& stdout_text();
+  /// report_fd: appends what the child wrote to its report pipe since the last call, without
+  /// waiting; false once the pipe is at its end (the child closed it or ended) and empty.
+  bool read_report(std::string& into);
 
  private:
   void pump(int timeout_ms);
@@ -58,6 +65,7 @@ class Subprocess {
   bool group_ = false;
   int out_fd_ = -1;
   int err_fd_ = -1;
+  int report_fd_ = -1;  ///< our end of the report pipe
   bool exited_ = false;
   bool reaped_ = false;  ///< its zombie is gone (a group leader stays one until destroyed)
   int exit_code_ = -1;

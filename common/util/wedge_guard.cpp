@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -34,7 +35,7 @@ void WedgeGuard::disarm() {
   cv_.notify_all();
 }
 
-void restart_self() {
+void restart_self(const std::vector<int>& keep) {
   std::ifstream in("/proc/self/cmdline", std::ios::binary);
   const std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::vector<std::string> args;
@@ -52,7 +53,7 @@ void restart_self() {
     const int own = dirfd(dir);
     while (const dirent* e = readdir(dir)) {
       const int fd = std::atoi(e->d_name);
-      if (fd > 2 && fd != own) fcntl(fd, F_SETFD, FD_CLOEXEC);
+      if (fd > 2 && fd != own) fcntl(fd, F_SETFD, std::find(keep.begin(), keep.end(), fd) == keep.end() ? FD_CLOEXEC : 0);
     }
     closedir(dir);
   }

@@ -9,6 +9,7 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 namespace updraft::util {
 
@@ -29,7 +30,8 @@ class WedgeGuard {
 
 /// Replaces this process's image with its own program, its arguments (/proc/self/cmdline)
 /// and environment: same pid, every thread and Fast DDS's state gone. Descriptors above 2 are
-/// closed on the way (sockets of a wedged participant). Returns only if exec failed.
-void restart_self();
+/// closed on the way (sockets of a wedged participant), but for those in `keep` (ones its
+/// command line names). Returns only if exec failed.
+void restart_self(const std::vector<int>& keep = {});
 
 }  // namespace updraft::util

@@ -3,14 +3,16 @@
 // out to the atmosphere of each route, results in from the workers, every counted result
 // appended to its variant's run log; then aggregates and writes each variant's output folder
 // as soon as all its runs are in (a plan of one experiment: one folder, <out> itself).
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
 
-#include <optional>
-
+#include <cstdlib>
 #include <memory>
+#include <optional>
 #include <variant>
 
 #include "dds/presence.h"
+#include "dds/progress_pipe.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
@@ -39,6 +41,8 @@ struct FarmOptions {
   /// launcher that starts N workers wants all N to share the sweep from the start).
   unsigned await_workers = 0;
   std::chrono::seconds await_for{10};
+  /// Progress also to the process that started this one, through this pipe (`updraft run`).
+  dds::ProgressPipeWriter* progress_pipe = nullptr;
 };
 
 /// A results sample as it came in, with the id of the writer that sent it.
@@ -308,11 +312,12 @@ class Farm {
     p.runs_per_s(elapsed_s > 0 ? static_cast<double>(coordinator_.done() - started_done_) / elapsed_s : 0.0);
     p.complete(complete);
     p.output_dir(out_dir_);
-    const auto missing = coordinator_.waiting_for();
-    p.waiting_for(missing ? farm::role_name(*missing) : "");
+    // (like the log line, only once the services had time to join)
+    p.waiting_for(waiting ? farm::role_name(*waiting) : "");
     p.integrity_errors(static_cast<std::uint32_t>(coordinator_.integrity_errors()));
     p.dropped(drops_.total());
     if (!progress_.write(p)) spdlog::warn("a progress sample was not written (its readers lag)");
+    if (options_.progress_pipe) options_.progress_pipe->write(p);  // dropped when full: the next one supersedes it
     const int decile = static_cast<int>(10 * p.runs_done() / std::max<std::uint32_t>(1, p.runs_total()));
     if (decile != last_decile_) {
       last_decile_ = decile;
@@ -370,7 +375,20 @@ int main(int argc, char** argv) {
   app.add_flag("--no-plots", no_plots, "skip the PNG plots");
   app.add_flag("--folder-per-experiment", farm.folder_per_experiment,
                "each experiment into <out>/<file stem>/ (always so with several)");
+  int progress_fd = -1;
+  app.add_option("--progress-fd", progress_fd,
+                 "also write each progress sample to this open descriptor, a pipe from the process that started "
+                 "the farm (length-prefixed CDR frames)")
+      ->check([](const std::string& s) {
+        const int fd = std::atoi(s.c_str());
+        return fd > 2 && ::fcntl(fd, F_GETFD) >= 0 ? std::string() : "descriptor " + s + " is not an open descriptor above 2";
+      });
   CLI11_PARSE(app, argc, argv);
+  updraft::dds::ProgressPipeWriter progress_pipe(progress_fd);
+  if (progress_fd >= 0) {
+    farm.progress_pipe = &progress_pipe;
+    options.kept_descriptors.push_back(progress_fd);
+  }
   farm.await_for = std::chrono::seconds(await_s);
   farm.plots = !no_plots;
   if (options.experiments.size() > 1) farm.folder_per_experiment = true;

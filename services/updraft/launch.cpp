@@ -7,9 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <mutex>
 #include <utility>
 
+#include "dds/progress_pipe.h"
 #include "dds/pubsub.h"
 #include "dds/security.h"
 #include "dds/service.h"
@@ -42,10 +42,14 @@ std::string tail_of(const std::string& path, std::size_t lines) {
   return out;
 }
 
+// The descriptor on which the farm writes its progress for us (ProgressPipeWriter).
+constexpr int kProgressFd = 3;
+
 void start(Child& c) {
   SpawnOptions o;
   o.output = SpawnOptions::Output::kLogFile;
   o.log_file = c.log;
+  if (c.role == "farm") o.report_fd = kProgressFd;
   c.process = std::make_unique<Subprocess>(c.argv, o);
 }
 
@@ -93,7 +97,8 @@ int run_distributed(const RunOptions& options) {
     children.push_back(std::move(c));
   };
   // The farm waits (up to 10 s) for the workers started here, so that all share the sweep.
-  std::vector<std::string> farm_args{"--out", out_dir, "--await-workers", std::to_string(options.workers)};
+  std::vector<std::string> farm_args{"--out", out_dir, "--await-workers", std::to_string(options.workers), "--progress-fd",
+                                     std::to_string(kProgressFd)};
   if (!options.plots) farm_args.push_back("--no-plots");
   if (per_experiment) farm_args.push_back("--folder-per-experiment");
   if (options.chunk > 0) farm_args.insert(farm_args.end(), {"--chunk", std::to_string(options.chunk)});
@@ -104,29 +109,13 @@ int run_distributed(const RunOptions& options) {
     add(fmt::format("{}-w{}", spec.name(), i + 1), "updraft-worker", {"--lanes", std::to_string(options.lanes)});
   }
 
-  // Progress comes from the farm over DDS, like any other tool would read it.
-  const auto security = dds::security_for(options.security, "subscriber");
-  std::mutex progress_mutex;
+  // Progress comes from the farm through a pipe (dds/progress_pipe.h says why not over DDS).
+  dds::ProgressPipeReader progress;
   sweep::SweepProgress latest;
   bool have_progress = false;
   const std::string sweep_id = dds::sweep_id_of(plan);
-  // Made anew when a secure handshake with it stalls (dds::with_participant_renewal has the
-  // same rule for the services).
-  std::unique_ptr<dds::Participant> participant;  // before the reader: destroyed after it
-  std::unique_ptr<dds::Reader<sweep::SweepProgress>> progress;
-  const auto renewal = dds::RenewalPolicy::from_environment();
-  auto connect = [&] {
-    progress.reset();
-    participant = std::make_unique<dds::Participant>(domain, qos, "updraft-run", security ? &*security : nullptr);
-    progress = std::make_unique<dds::Reader<sweep::SweepProgress>>(*participant, [&](const sweep::SweepProgress& p, const auto&) {
-      if (p.sweep_id() != sweep_id) return;
-      std::lock_guard lock(progress_mutex);
-      latest = p;
-      have_progress = true;
-    });
-  };
-  connect();
-  unsigned renewals = 0;
+  const Subprocess* progress_of = nullptr;  // the farm process the reader's bytes come from
+  std::string bytes;
 
   // The supervision is a state machine (util/supervisor.h): this loop only feeds it what
   // happened and carries out what it decides.
@@ -204,24 +193,24 @@ int run_distributed(const RunOptions& options) {
     }
     for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
     carry_out(supervisor.tick(now));
-    if (renewals < renewal.max_per_minute) {
-      if (const auto stall = participant->stalled_peer(renewal.handshake_bound)) {
-        bar.interrupt();
-        spdlog::warn("updraft run: the DDS-Security handshake with participant {} has not finished; reading progress "
-                     "with a new participant",
-                     stall->peer);
-        ++renewals;
-        connect();
+    if (Child& farm = child("farm"); farm.process) {
+      if (farm.process.get() != progress_of) {  // started again: a new pipe
+        progress_of = farm.process.get();
+        progress.reset();
+      }
+      bytes.clear();
+      farm.process->read_report(bytes);
+      const bool had_failed = !progress.failed().empty();
+      progress.feed(bytes);
+      if (!had_failed && !progress.failed().empty())
+        spdlog::error("updraft run: the farm's progress pipe carried {}; supervising on exit codes alone", progress.failed());
+      if (auto p = progress.take(); p && p->sweep_id() == sweep_id) {
+        latest = std::move(*p);
+        have_progress = true;
       }
     }
-    sweep::SweepProgress p;
-    bool have = false;
-    {
-      std::lock_guard lock(progress_mutex);
-      have = have_progress;
-      p = latest;
-    }
-    if (!have) continue;
+    if (!have_progress) continue;
+    const sweep::SweepProgress& p = latest;
     // The farm says what it needs; the supervisor decides what to do about it.
     // (A farm that is down says nothing: its last sample is stale.)
     carry_out(supervisor.need(supervisor.running("farm") ? p.waiting_for() : std::string(), now));

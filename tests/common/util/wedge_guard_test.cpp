@@ -39,29 +39,32 @@ TEST(WedgeGuard, StaysQuietWhenTheStepEndsInTime) {
   EXPECT_FALSE(fired.load());
 }
 
-TEST(RestartSelf, RunsThisProgramAgainInThisProcessWithNoDescriptorLeftAndNoSignalBlocked) {
+TEST(RestartSelf, RunsThisProgramAgainInThisProcessWithNoDescriptorLeftButTheKeptOnesAndNoSignalBlocked) {
   if (const char* fd = std::getenv("UPDRAFT_RESTART_SELF_FD")) {
     // The program started again (this test, run anew by the same arguments): the child says
     // what it finds, in its exit code.
     sigset_t mask;
     pthread_sigmask(SIG_SETMASK, nullptr, &mask);
     const bool fd_closed = fcntl(std::atoi(fd), F_GETFD) == -1;
-    _exit(fd_closed && !sigismember(&mask, SIGTERM) ? 42 : 43);
+    const bool kept_open = fcntl(std::atoi(std::getenv("UPDRAFT_RESTART_SELF_KEPT")), F_GETFD) >= 0;
+    _exit(fd_closed && kept_open && !sigismember(&mask, SIGTERM) ? 42 : 43);
   }
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
     const int fd = open("/dev/null", O_RDONLY);  // as a participant's socket would be
+    const int kept = open("/dev/null", O_RDONLY);  // as the farm's progress pipe
     setenv("UPDRAFT_RESTART_SELF_FD", std::to_string(fd).c_str(), 1);
+    setenv("UPDRAFT_RESTART_SELF_KEPT", std::to_string(kept).c_str(), 1);
     sigset_t term;
     sigemptyset(&term);
     sigaddset(&term, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &term, nullptr);  // as StopSignal leaves its threads
-    updraft::util::restart_self();
+    updraft::util::restart_self({kept});
     _exit(1);  // exec failed
   }
   int status = 0;
   ASSERT_EQ(waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 42) << "1: exec failed; 43: a descriptor or a blocked signal survived it";
+  EXPECT_EQ(WEXITSTATUS(status), 42) << "1: exec failed; 43: a descriptor or a blocked signal survived it, or the kept one did not";
 }
