@@ -108,7 +108,7 @@ gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 
 
 # Several hosts: network namespaces on a bridge (root); serial, like the other process tests.
 add_executable(multihost_test services/multihost_test.cpp)
-target_link_libraries(multihost_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_link_libraries(multihost_test PRIVATE updraft_test_support updraft_dds GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(multihost_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(multihost_test updraft)
 gtest_discover_tests(multihost_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS root)

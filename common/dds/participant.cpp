@@ -18,6 +18,7 @@
 #include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
 #include "util/error.h"
+#include "util/subprocess.h"
 
 namespace updraft::dds {
 
@@ -63,11 +64,7 @@ bool announce_types_from_environment() {
 /// Announced by every updraft participant: its process, "host/pid" (farm/handshake_watch.h).
 constexpr const char* kProcessProperty = "updraft.process";
 
-static std::string process_key() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return fmt::format("{}/{}", host, getpid());
-}
+static std::string process_key() { return fmt::format("{}/{}", host_name(), getpid()); }
 
 /// What the participant hears of its peers' discovery and authentication, for the
 /// handshake watch. Called on Fast DDS's threads.

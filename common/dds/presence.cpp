@@ -6,16 +6,11 @@
 #include <stdexcept>
 
 #include "dds/wire.h"
+#include "util/subprocess.h"
 
 namespace updraft::dds {
 
 namespace {
-
-std::string host_name() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return host;
-}
 
 std::vector<std::string> partitions_of(const std::vector<farm::Role>& roles) {
   std::vector<std::string> out;

@@ -25,6 +25,7 @@
 #include <memory>
 
 #include "util/error.h"
+#include "util/subprocess.h"
 
 namespace updraft::dds {
 namespace fs = std::filesystem;
@@ -63,12 +64,6 @@ const char* const kIdentityCa = "identity_ca.pem";
 constexpr long kClockSlack_s = 3600;
 const char* const kPermissionsCa = "permissions_ca.pem";
 const char* const kGovernance = "governance.p7s";
-
-std::string this_host() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return host;
-}
 
 void check_host_name(const std::string& host) {
   if (host.empty() || host.size() > 64 || host.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-") != std::string::npos) {
@@ -403,7 +398,7 @@ void pki_init(const std::string& dir_text, const PkiOptions& options) {
     throw InputError(fmt::format("{}: already holds a PKI; use another folder, or `updraft pki issue` for one more identity", dir_text));
   }
   if (options.days < 1 || options.days > 36500) throw InputError(fmt::format("--days {}: allowed 1 ... 36500", options.days));
-  auto hosts = options.hosts.empty() ? std::vector<std::string>{this_host()} : options.hosts;
+  auto hosts = options.hosts.empty() ? std::vector<std::string>{host_name()} : options.hosts;
   for (const auto& h : hosts) check_host_name(h);
   // The CAs outlive what they sign by their own validity (ten times it, at least ten years).
   const int ca_days = std::max(3650, 10 * options.days);
@@ -438,14 +433,14 @@ void pki_issue(const std::string& dir_text, const std::string& role, const std::
   const Cert permissions_ca = read_cert((dir / kPermissionsCa).string());
   const Key identity_key = read_key((dir / "ca" / "identity_ca.key").string());
   const Key permissions_key = read_key((dir / "ca" / "permissions_ca.key").string());
-  issue_identity(dir, role, host.empty() ? this_host() : host, options, identity_ca.get(), identity_key.get(),
+  issue_identity(dir, role, host.empty() ? host_name() : host, options, identity_ca.get(), identity_key.get(),
                  permissions_ca.get(), permissions_key.get());
 }
 
 SecurityFiles security_files(const std::string& dir_text, const std::string& role, const std::string& host) {
   grants_of(role);
   const fs::path dir(dir_text);
-  const fs::path own = dir / "hosts" / (host.empty() ? this_host() : host) / role;
+  const fs::path own = dir / "hosts" / (host.empty() ? host_name() : host) / role;
   return {(dir / kIdentityCa).string(),      (own / "cert.pem").string(), (own / "key.pem").string(),
           (dir / kPermissionsCa).string(), (dir / kGovernance).string(), (own / "permissions.p7s").string()};
 }

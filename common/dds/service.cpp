@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cstring>
 #include <optional>
 #include <cstdio>
@@ -24,6 +23,7 @@
 #include "dds/security.h"
 #include "util/error.h"
 #include "util/rng.h"
+#include "util/subprocess.h"
 #include "util/wedge_guard.h"
 
 namespace updraft::dds {
@@ -120,11 +120,7 @@ std::string sweep_id_of(const experiment::SweepPlan& plan) {
   return fmt::format("s-{:016x}", name_key(bytes));
 }
 
-std::string default_process_id() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return fmt::format("{}-{}", host, getpid());
-}
+std::string default_process_id() { return fmt::format("{}-{}", host_name(), getpid()); }
 
 RenewalPolicy RenewalPolicy::from_environment() {
   RenewalPolicy p;

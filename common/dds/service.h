@@ -146,7 +146,7 @@ class Inbox {
 /// running secure sweep; a stalled one costs the start its bound and a new handshake, and
 /// the quick preset's secure start must stay within 5 s of its plain one).
 struct RenewalPolicy {
-  std::chrono::milliseconds handshake_bound{2500};
+  std::chrono::milliseconds handshake_bound{1500};
   unsigned max_per_minute = 6;
   std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
   static RenewalPolicy from_environment();

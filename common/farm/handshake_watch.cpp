@@ -41,11 +41,11 @@ std::optional<HandshakeWatch::Stall> HandshakeWatch::stalled(Clock::time_point n
   Clock::time_point since{};
   for (const auto& [peer, discovered_at] : pending_) {
     const auto at = progress_ ? std::max(discovered_at, *progress_) : discovered_at;
-    // A tenth more per secure peer known (each is a handshake to do, and a renewal costs every
-    // peer one more); the lower id of the pair renews first, the other end half the bound later.
+    // A fifth more per secure peer known (each is a handshake to do, and a renewal costs every
+    // peer one more); the lower id of the pair renews first, the other end a quarter later.
     const auto known = static_cast<long>(pending_.size() + settled_.size());
-    const auto grown = bound + bound * known / 10;
-    const auto wait = peer < self_ ? grown + grown / 2 : grown;
+    const auto grown = bound + bound * known / 5;
+    const auto wait = peer < self_ ? grown + grown / 4 : grown;
     if (now - at > wait && (!oldest || at < since)) {
       oldest = Stall{peer, std::chrono::duration_cast<std::chrono::milliseconds>(now - at)};
       since = at;

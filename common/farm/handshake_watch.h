@@ -16,11 +16,14 @@
 /// settled handshake: a peer is stalled when the bound passed with no handshake of this
 /// participant ending at all.
 ///
-/// The bound grows by a tenth for every secure peer known, pending or settled: at 30
+/// The bound grows by a fifth for every secure peer known, pending or settled: at 30
 /// participants a bound of 3 s (4 s at 5) renewed 100 to 200 participants in one start, each
-/// renewal giving every peer one more handshake to do, where 10 s renewed none. Both ends of a hanging pair
+/// renewal giving every peer one more handshake to do, where 10 s renewed none. At 5 it is
+/// 2.7 s from a base of 1.5 s: Fast DDS resends a handshake message every second, and at 5
+/// processes a handshake ended after 0, 1 or 2 resends (gaps of 0.02, 0.95 and 1.96 s
+/// between settled handshakes, 25 starts), or never. Both ends of a hanging pair
 /// see it: the end with the lower instance id renews first (at the bound); the other waits
-/// half as long again, time enough for the first end's new participant to be discovered and
+/// a quarter as long again, time enough for the first end's new participant to be discovered and
 /// supersede the old one (below), so that one renewal mends the pair, yet a pair that only
 /// one end sees hanging is still mended. The caller then makes a new participant
 /// (a new GUID: fresh handshakes with everyone). Pure bookkeeping: the caller passes time.
@@ -60,8 +63,8 @@ class HandshakeWatch {
   void removed(const std::string& peer);
 
   /// The longest-waiting secure peer not settled, whose wait (from the later of its
-  /// discovery and the last settled handshake) passed `bound` plus a tenth of it per secure
-  /// peer known, or 1.5 times that where the peer's instance id is the lower one of the pair.
+  /// discovery and the last settled handshake) passed `bound` plus a fifth of it per secure
+  /// peer known, or 1.25 times that where the peer's instance id is the lower one of the pair.
   std::optional<Stall> stalled(Clock::time_point now, std::chrono::milliseconds bound) const;
   /// Secure peers discovered and not settled yet.
   std::size_t pending() const { return pending_.size(); }

@@ -268,6 +268,20 @@ bool Subprocess::read_report(std::string& into) {
   }
 }
 
+bool Subprocess::wait_for_report(std::string& into, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const std::size_t before = into.size();
+  while (report_fd_ >= 0) {
+    const bool open = read_report(into);
+    if (into.size() > before) return true;
+    if (!open || std::chrono::steady_clock::now() > deadline) return false;
+    pump(0);  // a child blocked on full output pipes would write no report
+    pollfd fd{report_fd_, POLLIN, 0};
+    poll(&fd, 1, 20);
+  }
+  return false;
+}
+
 int run_command(const std::vector<std::string>& argv, std::string* out, std::string* err,
                 std::chrono::milliseconds timeout, std::map<std::string, std::string> env) {
   SpawnOptions o;
@@ -286,6 +300,12 @@ double process_cpu_s() {
   getrusage(RUSAGE_SELF, &u);
   auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
   return s(u.ru_utime) + s(u.ru_stime);
+}
+
+std::string host_name() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return host;
 }
 
 std::string executable_dir() { return std::filesystem::read_symlink("/proc/self/exe").parent_path().string(); }

@@ -56,6 +56,9 @@ class Subprocess {
   /// report_fd: appends what the child wrote to its report pipe since the last call, without
   /// waiting; false once the pipe is at its end (the child closed it or ended) and empty.
   bool read_report(std::string& into);
+  /// report_fd: waits up to `timeout` for bytes on the report pipe (draining captured output
+  /// meanwhile) and appends them; false when none came (time up, or the pipe at its end).
+  bool wait_for_report(std::string& into, std::chrono::milliseconds timeout);
 
  private:
   void pump(int timeout_ms);
@@ -81,6 +84,9 @@ int run_command(const std::vector<std::string>& argv, std::string* out, std::str
 
 /// CPU time (user + system) this process has used so far, in seconds.
 double process_cpu_s();
+
+/// This machine's host name (gethostname).
+std::string host_name();
 
 /// Directory of the running executable.
 std::string executable_dir();

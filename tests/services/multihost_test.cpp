@@ -16,6 +16,7 @@
 #include <set>
 
 #include "support/echo_watch.h"
+#include "support/farm_progress.h"
 #include "support/netns.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
@@ -24,6 +25,7 @@
 using namespace std::chrono_literals;
 using updraft::test::contributors;
 using updraft::test::EchoWatch;
+using updraft::test::FarmProgress;
 using updraft::test::NetnsCluster;
 using updraft::test::read_file;
 using updraft::test::run_command;
@@ -53,12 +55,13 @@ class MultiHost : public ::testing::Test {
 
   static std::string fmt_prefix() { return "ud" + std::to_string(getpid() % 100000); }
 
+  /// `report_fd`: see Subprocess (a farm given --progress-fd).
   Subprocess& start(int host, const std::string& exe, std::vector<std::string> extra,
-                    std::map<std::string, std::string> env = {}) {
+                    std::map<std::string, std::string> env = {}, int report_fd = -1) {
     std::vector<std::string> argv{kBin + "/" + exe, experiment_};
     argv.insert(argv.end(), extra.begin(), extra.end());
     env.emplace("UPDRAFT_DOMAIN_ID", "7");
-    procs_.push_back(std::make_unique<Subprocess>(cluster_->in(host, argv), env));
+    procs_.push_back(std::make_unique<Subprocess>(cluster_->in(host, argv), env, report_fd));
     return *procs_.back();
   }
 
@@ -238,7 +241,10 @@ class SecureAtScale : public MultiHost {
     const int total_workers = workers[0] + workers[1] + workers[2];
     const auto t0 = std::chrono::steady_clock::now();
     Subprocess& farm = start(kA, "updraft-farm",
-                             with(kA, {"--out", out_dir, "--no-plots", "--await-workers", std::to_string(total_workers)}));
+                             with(kA, {"--out", out_dir, "--no-plots", "--await-workers", std::to_string(total_workers),
+                                       "--progress-fd", std::to_string(FarmProgress::kFd)}),
+                             {}, FarmProgress::kFd);
+    FarmProgress progress(farm);
     start(kB, "updraft-atmosphere", with(kB, {}));
     start(kB, "updraft-glider", with(kB, {}));
     for (int host : {kA, kB, kC}) {
@@ -246,14 +252,14 @@ class SecureAtScale : public MultiHost {
         start(host, "updraft-worker", with(host, {"--name", std::string(1, static_cast<char>('a' + host)) + std::to_string(i)}));
       }
     }
-    // Every worker, the atmosphere and the glider joined, as the farm counts them. The
-    // bounds keep a stalled start a failure with the logs, inside ctest's own timeout.
-    const int expected = total_workers + 2;
-    const bool all_joined = farm.wait_for_stderr(
-        [&](const std::string& e) {
-          int joined = 0;
-          for (std::size_t at = e.find(") joined (pid"); at != std::string::npos; at = e.find(") joined (pid", at + 1)) ++joined;
-          return joined >= expected;
+    // Every worker, the atmosphere and the glider alive, as the farm's progress counts them
+    // (read from its progress pipe: no participant of the test's own could join this secure
+    // domain inside the namespaces). The bounds keep a stalled start a failure with the logs,
+    // inside ctest's own timeout.
+    const bool all_joined = progress.wait(
+        [&](const auto& p) {
+          return p.workers_alive() == static_cast<std::uint32_t>(total_workers) && p.atmospheres_alive() == 1 &&
+                 p.gliders_alive() == 1;
         },
         join_bound);
     const double matched_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -262,7 +268,7 @@ class SecureAtScale : public MultiHost {
       for (auto& p : procs_) all += p->stderr_text();
       return all;
     };
-    EXPECT_TRUE(all_joined) << farm.stderr_text();
+    EXPECT_TRUE(all_joined) << progress.describe() << "\n" << farm.stderr_text();
     const int farm_rc = all_joined ? farm.wait(120s) : -1;
     EXPECT_EQ(farm_rc, 0) << farm.stderr_text();
     if (farm_rc == 0) {

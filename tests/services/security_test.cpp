@@ -186,7 +186,7 @@ TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
   Subprocess& frozen = *procs_.back();
   ASSERT_TRUE(frozen.wait_for_stderr([](const std::string& e) { return e.find("freezing") != std::string::npos; }, 30s))
       << frozen.stderr_text();
-  // THEN each of them, about 3.3 s (or 4.9 s, by the pair's tie-break) after its last handshake
+  // THEN each of them, about 2.4 s (or 3 s, by the pair's tie-break) after its last handshake
   // ended with no word from the frozen peer, makes itself a new participant (a new
   // instance) and goes on
   for (Subprocess* p : {&farm, &atm, &glider})

@@ -104,6 +104,19 @@ TEST(UpdraftCli, BadExperimentIsOneErrorLineAndExitTwo) {
   EXPECT_FALSE(fs::exists(tmp.path() + "/o"));
 }
 
+TEST(UpdraftCli, AFarmGivenAProgressDescriptorThatIsNotOpenSaysSoAndDoesNotStart) {
+  // (updraft run gives its farm a pipe there; a descriptor nobody opened is a mistake, said
+  // before any participant is made)
+  TempDir tmp;
+  std::string err;
+  EXPECT_NE(run_command({UPDRAFT_BIN_DIR "/updraft-farm", kPresets + "/quick.textproto", "--out", tmp.path() + "/o",
+                         "--progress-fd", "213"},
+                        nullptr, &err),
+            0);
+  EXPECT_THAT(err, HasSubstr("--progress-fd: descriptor 213 is not an open descriptor above 2"));
+  EXPECT_FALSE(fs::exists(tmp.path() + "/o"));
+}
+
 TEST(UpdraftCli, InterruptedSweepLeavesNoFolder) {
   TempDir tmp;
   const std::string out = tmp.path() + "/paper";

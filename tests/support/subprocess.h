@@ -17,15 +17,17 @@ using updraft::run_command;
 /// A child of the test: output captured through pipes, in its own process group.
 class Subprocess : public updraft::Subprocess {
  public:
-  explicit Subprocess(std::vector<std::string> argv, std::map<std::string, std::string> env = {})
-      : updraft::Subprocess(std::move(argv), options(std::move(env))) {}
+  /// `report_fd` >= 3: the child also gets a report pipe there (the farm's --progress-fd).
+  explicit Subprocess(std::vector<std::string> argv, std::map<std::string, std::string> env = {}, int report_fd = -1)
+      : updraft::Subprocess(std::move(argv), options(std::move(env), report_fd)) {}
 
  private:
-  static SpawnOptions options(std::map<std::string, std::string> env) {
+  static SpawnOptions options(std::map<std::string, std::string> env, int report_fd) {
     SpawnOptions o;
     o.output = SpawnOptions::Output::kCapture;
     o.env = std::move(env);
     o.own_process_group = true;
+    o.report_fd = report_fd;
     return o;
   }
 };

@@ -23,9 +23,9 @@ TEST(HandshakeWatch, ASecurePeerThatNeverSettlesIsStalledPastTheBound) {
   w.discovered("p2", true, t0 + 1s);
   EXPECT_FALSE(w.stalled(t0 + 9s, 10s));
   w.settled("p1", t0 + 9s);  // authenticated after a while
-  // Two peers known: the bound is 12 s, from p1's handshake ending.
-  EXPECT_FALSE(w.stalled(t0 + 20900ms, 10s));
-  EXPECT_EQ(stalled_peer(w, t0 + 21100ms, 10s), "p2");
+  // Two peers known: the bound is 14 s, from p1's handshake ending.
+  EXPECT_FALSE(w.stalled(t0 + 22900ms, 10s));
+  EXPECT_EQ(stalled_peer(w, t0 + 23100ms, 10s), "p2");
   EXPECT_EQ(w.pending(), 1u);
 }
 
@@ -39,10 +39,10 @@ TEST(HandshakeWatch, APeerWaitingBehindHandshakesThatStillEndIsSlowNotStalled) {
     EXPECT_FALSE(w.stalled(now - 1ms, 4s)) << "at " << 2 * (i + 1) << " s";
     w.settled("p" + std::to_string(i), now);
   }
-  // The last one does not end: stalled once the bound (16 s with 30 peers known) passed with
+  // The last one does not end: stalled once the bound (28 s with 30 peers known) passed with
   // no handshake ending.
-  EXPECT_FALSE(w.stalled(t0 + 73900ms, 4s));
-  EXPECT_EQ(stalled_peer(w, t0 + 74100ms, 4s), "p29");
+  EXPECT_FALSE(w.stalled(t0 + 85900ms, 4s));
+  EXPECT_EQ(stalled_peer(w, t0 + 86100ms, 4s), "p29");
 }
 
 TEST(HandshakeWatch, OfAHangingPairTheLowerIdRenewsFirstAndTheOtherEndLater) {
@@ -53,22 +53,22 @@ TEST(HandshakeWatch, OfAHangingPairTheLowerIdRenewsFirstAndTheOtherEndLater) {
   HandshakeWatch high;
   high.set_self("0b");
   high.discovered("0a", true, t0);
-  // One peer known: 4.4 s for the lower end, half as long again for the higher.
-  EXPECT_FALSE(low.stalled(t0 + 4300ms, 4s));
-  EXPECT_EQ(stalled_peer(low, t0 + 4500ms, 4s), "0b");
-  EXPECT_FALSE(high.stalled(t0 + 6500ms, 4s));
+  // One peer known: 4.8 s for the lower end, a quarter as long again (6 s) for the higher.
+  EXPECT_FALSE(low.stalled(t0 + 4700ms, 4s));
+  EXPECT_EQ(stalled_peer(low, t0 + 4900ms, 4s), "0b");
+  EXPECT_FALSE(high.stalled(t0 + 5900ms, 4s));
   // Should the lower end never see it (a pair hanging on one side only), the higher one mends it.
-  EXPECT_EQ(stalled_peer(high, t0 + 6700ms, 4s), "0a");
+  EXPECT_EQ(stalled_peer(high, t0 + 6100ms, 4s), "0a");
 }
 
 TEST(HandshakeWatch, TheBoundGrowsWithTheSecurePeersKnown) {
-  // Ten peers known, five of them settled at once: twice the bound, from then.
+  // Ten peers known, five of them settled at once: three times the bound, from then.
   HandshakeWatch w;
   const HandshakeWatch::Clock::time_point t0{};
   for (int i = 0; i < 10; ++i) w.discovered("p" + std::to_string(i), true, t0);
   for (int i = 5; i < 10; ++i) w.settled("p" + std::to_string(i), t0 + 1s);
-  EXPECT_FALSE(w.stalled(t0 + 6900ms, 3s));
-  EXPECT_EQ(stalled_peer(w, t0 + 7100ms, 3s), "p0");
+  EXPECT_FALSE(w.stalled(t0 + 9900ms, 3s));
+  EXPECT_EQ(stalled_peer(w, t0 + 10100ms, 3s), "p0");
 }
 
 TEST(HandshakeWatch, PlainPeersRefusedOnesAndOnesThatLeftAreNotWaitedFor) {
@@ -105,7 +105,8 @@ TEST(HandshakeWatch, APeersNewParticipantSupersedesItsOldOneThatLeftWithoutAWord
   w.settled("other", t0 + 1s);
   w.discovered("new", true, t0 + 3s, "host-b/412");
   EXPECT_EQ(w.pending(), 1u);
-  EXPECT_EQ(stalled_peer(w, t0 + 8s, 4s), "new");  // the new one is waited for, not the old (4.8 s)
+  EXPECT_FALSE(w.stalled(t0 + 8500ms, 4s));  // two peers known: 5.6 s, from the new one's discovery
+  EXPECT_EQ(stalled_peer(w, t0 + 8700ms, 4s), "new");  // the new one is waited for, not the old
   w.settled("new", t0 + 9s);
   EXPECT_EQ(stalled_peer(w, t0 + 1h, 4s), "");
   // Another process on the same host, and a peer that announced no process, supersede nothing.
@@ -123,5 +124,6 @@ TEST(HandshakeWatch, ARefusedPeerIsNoProgress) {
   const HandshakeWatch::Clock::time_point t0{};
   w.discovered("hung", true, t0);
   for (int s = 1; s <= 10; ++s) w.settled("foreign", t0 + std::chrono::seconds(s), false);
-  EXPECT_EQ(stalled_peer(w, t0 + 5s, 4s), "hung");  // two peers known: 4.8 s, from t0
+  EXPECT_FALSE(w.stalled(t0 + 5500ms, 4s));
+  EXPECT_EQ(stalled_peer(w, t0 + 5700ms, 4s), "hung");  // two peers known: 5.6 s, from t0
 }
