@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
 #include <limits.h>
 #include <signal.h>
 #include <unistd.h>
@@ -19,11 +21,16 @@ static_assert(ProgressPipeReader::kMaxFrameBytes <= PIPE_BUF, "a frame must be o
 
 ProgressPipeWriter::ProgressPipeWriter(int fd) : fd_(fd) {
   if (fd_ < 0) return;
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0 || !S_ISFIFO(st.st_mode))
+    throw std::runtime_error(fmt::format("progress descriptor {}: not a pipe", fd_));
   ::signal(SIGPIPE, SIG_IGN);  // a reader that is gone is an EPIPE, not our end
-  // The pipe's descriptor is shared with nobody else, so its flags are ours to set.
-  // Close-on-exec too: the farm's own children (its plotting step) have no business with it.
+  // Non-blocking (Subprocess makes its report pipes so already; a pipe is no terminal whose
+  // flags outlive us), and close-on-exec: the farm's own children (its plotting step) have no
+  // business with it.
   const int flags = ::fcntl(fd_, F_GETFL);
-  if (flags < 0 || ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK) < 0 || ::fcntl(fd_, F_SETFD, FD_CLOEXEC) < 0)
+  if (flags < 0 || ((flags & O_NONBLOCK) == 0 && ::fcntl(fd_, F_SETFL, flags | O_NONBLOCK) < 0) ||
+      ::fcntl(fd_, F_SETFD, FD_CLOEXEC) < 0)
     throw std::runtime_error(fmt::format("progress descriptor {}: {}", fd_, std::strerror(errno)));
 }
 
@@ -37,7 +44,11 @@ bool ProgressPipeWriter::write(const sweep::SweepProgress& progress) {
   const auto n = static_cast<std::uint32_t>(cdr.size());
   for (int i = 0; i < 4; ++i) frame[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xFFu);
   frame += cdr;
-  if (frame.size() > ProgressPipeReader::kMaxFrameBytes) return false;  // a sweep id of kilobytes
+  if (frame.size() > ProgressPipeReader::kMaxFrameBytes) {  // a sweep id of kilobytes
+    if (!warned_long_) spdlog::warn("a progress sample of {} bytes does not fit a pipe frame: not sent", frame.size());
+    warned_long_ = true;
+    return false;
+  }
   for (;;) {
     const ssize_t written = ::write(fd_, frame.data(), frame.size());
     if (written == static_cast<ssize_t>(frame.size())) return true;
@@ -55,12 +66,12 @@ void ProgressPipeReader::feed(std::string_view bytes) {
   while (buffer_.size() - at >= 4) {
     std::uint32_t n = 0;
     for (int i = 0; i < 4; ++i) n |= static_cast<std::uint32_t>(static_cast<unsigned char>(buffer_[at + static_cast<std::size_t>(i)])) << (8 * i);
-    if (n + 4u > kMaxFrameBytes) {
+    if (n > kMaxFrameBytes - 4) {  // (not n + 4: that wraps for a length near 2^32)
       failed_ = fmt::format("a progress frame of {} bytes (at most {})", n, kMaxFrameBytes - 4);
       buffer_.clear();
       return;
     }
-    if (buffer_.size() - at < 4 + n) break;
+    if (buffer_.size() - at < 4 + std::size_t{n}) break;
     sweep::SweepProgress p;
     if (!decode_cdr(buffer_.substr(at + 4, n), p)) {
       failed_ = fmt::format("a progress frame of {} bytes that is no SweepProgress sample", n);

@@ -23,7 +23,8 @@ namespace updraft::dds {
 /// writing. SIGPIPE is ignored in this process from construction on.
 class ProgressPipeWriter {
  public:
-  /// `fd` < 0: a writer that writes nothing. The descriptor is not owned.
+  /// `fd` < 0: a writer that writes nothing. The descriptor is not owned; it must be a pipe
+  /// (std::runtime_error otherwise), made non-blocking and close-on-exec here.
   explicit ProgressPipeWriter(int fd);
   /// False when the sample was not written (full pipe, reader gone, or none). The farm's
   /// folder and instance are left out: the reader has no use for them, and the frame stays
@@ -33,6 +34,7 @@ class ProgressPipeWriter {
 
  private:
   int fd_;
+  bool warned_long_ = false;
 };
 
 /// The reading end's decoder: bytes in as they come, the newest whole sample out.

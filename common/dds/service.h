@@ -139,12 +139,12 @@ class Inbox {
 
 /// The handshake watchdog of a secure process: how long a secure peer's handshake may stay
 /// unfinished, with no other one ending, before the process makes itself a new participant
-/// (farm/handshake_watch.h, which adds a tenth per secure peer known; and it doubles with
+/// (farm/handshake_watch.h, which adds a fifth per secure peer known; and it doubles with
 /// each renewal in the last minute), and how many new participants it may make. The bound
-/// is UPDRAFT_HANDSHAKE_TIMEOUT_S (default 2.5 s, so 3.5 s with 4 peers: a
-/// handshake takes well under a second here, 1.1 s at most measured while a worker joined a
-/// running secure sweep; a stalled one costs the start its bound and a new handshake, and
-/// the quick preset's secure start must stay within 5 s of its plain one).
+/// is UPDRAFT_HANDSHAKE_TIMEOUT_S (default 1.5 s, so 2.7 s with 4 peers: a handshake ends
+/// after 0, 1 or 2 of Fast DDS's 1-s resends here, or never; a stalled one costs the start
+/// its bound and a new handshake, and the quick preset's secure start must stay within 5 s of
+/// its plain one).
 struct RenewalPolicy {
   std::chrono::milliseconds handshake_bound{1500};
   unsigned max_per_minute = 6;

@@ -61,13 +61,17 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
       fail("report descriptor " + std::to_string(options.report_fd));
     }
     if (pipe2(report_pipe, O_CLOEXEC) != 0) fail("pipe");
-    // dup2 onto itself would leave close-on-exec set: the child would not get it.
-    if (report_pipe[1] == options.report_fd) {
+    // The child's end above every descriptor the child is given: on report_fd itself a dup2
+    // would leave close-on-exec set, and on 0 ... 2 (closed in this process) the output's
+    // redirection would overwrite it.
+    if (report_pipe[1] <= options.report_fd) {
       const int moved = fcntl(report_pipe[1], F_DUPFD_CLOEXEC, options.report_fd + 1);
       if (moved < 0) fail("fcntl");
       close(std::exchange(report_pipe[1], moved));
     }
-    if (fcntl(report_pipe[0], F_SETFL, O_NONBLOCK) != 0) fail("fcntl");
+    // Both ends non-blocking: we never wait on it, and the child's writes fail rather than
+    // block when we lag (the flag belongs to the pipe, not to a descriptor of the child's).
+    if (fcntl(report_pipe[0], F_SETFL, O_NONBLOCK) != 0 || fcntl(report_pipe[1], F_SETFL, O_NONBLOCK) != 0) fail("fcntl");
   }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -89,6 +93,7 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
   sigemptyset(&defaults);
   sigaddset(&defaults, SIGINT);
   sigaddset(&defaults, SIGTERM);
+  sigaddset(&defaults, SIGPIPE);  // ignored here, say by a farm writing to its progress pipe
   posix_spawnattr_setsigdefault(&attr, &defaults);
   short flags = POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF;
   if (group_) {

@@ -1,7 +1,8 @@
 #pragma once
 /// The one subprocess helper, for the launcher, the plotting step and the tests: a child
-/// started with posix_spawn, its signals unblocked and SIGINT/SIGTERM at their defaults (our
-/// services block them in every thread and a child would inherit that), its output either
+/// started with posix_spawn, its signals unblocked and SIGINT/SIGTERM/SIGPIPE at their
+/// defaults (our services block the first two in every thread, and the farm ignores SIGPIPE:
+/// a child would inherit that), its output either
 /// appended to a log file, inherited, or captured through pipes. The object owns the child:
 /// destroying it kills a child still running (its whole process group when it has one), so
 /// nothing is left behind.
@@ -21,9 +22,9 @@ struct SpawnOptions {
   std::string log_file;                     ///< kLogFile: stdout and stderr appended here
   std::map<std::string, std::string> env;   ///< added to (or overriding) our environment
   bool own_process_group = false;           ///< signal() then reaches the child's children
-  /// >= 3: the child gets the write end of a pipe as this descriptor, and read_report()
-  /// reads what it writes there (a channel beside its output, for a child's reports to the
-  /// one that started it).
+  /// >= 3: the child gets the write end of a pipe as this descriptor, non-blocking, and
+  /// read_report() reads what it writes there (a channel beside its output, for a child's
+  /// reports to the one that started it).
   int report_fd = -1;
 };
 

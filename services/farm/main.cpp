@@ -3,7 +3,7 @@
 // out to the atmosphere of each route, results in from the workers, every counted result
 // appended to its variant's run log; then aggregates and writes each variant's output folder
 // as soon as all its runs are in (a plan of one experiment: one folder, <out> itself).
-#include <fcntl.h>
+#include <sys/stat.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
@@ -381,7 +381,9 @@ int main(int argc, char** argv) {
                  "the farm (length-prefixed CDR frames)")
       ->check([](const std::string& s) {
         const int fd = std::atoi(s.c_str());
-        return fd > 2 && ::fcntl(fd, F_GETFD) >= 0 ? std::string() : "descriptor " + s + " is not an open descriptor above 2";
+        struct stat st {};
+        if (fd <= 2 || ::fstat(fd, &st) != 0) return "descriptor " + s + " is not an open descriptor above 2";
+        return S_ISFIFO(st.st_mode) ? std::string() : "descriptor " + s + " is not a pipe";
       });
   CLI11_PARSE(app, argc, argv);
   updraft::dds::ProgressPipeWriter progress_pipe(progress_fd);

@@ -31,6 +31,7 @@ struct Child {
   std::string log;
   std::string role;  ///< as the sweep's progress names it: farm, atmosphere, glider, worker
   std::unique_ptr<Subprocess> process;
+  unsigned starts = 0;  ///< how many times it was started
 };
 
 std::string tail_of(const std::string& path, std::size_t lines) {
@@ -51,6 +52,7 @@ void start(Child& c) {
   o.log_file = c.log;
   if (c.role == "farm") o.report_fd = kProgressFd;
   c.process = std::make_unique<Subprocess>(c.argv, o);
+  ++c.starts;
 }
 
 }  // namespace
@@ -114,7 +116,7 @@ int run_distributed(const RunOptions& options) {
   sweep::SweepProgress latest;
   bool have_progress = false;
   const std::string sweep_id = dds::sweep_id_of(plan);
-  const Subprocess* progress_of = nullptr;  // the farm process the reader's bytes come from
+  unsigned progress_of = 0;  // which start of the farm the reader's bytes come from
   std::string bytes;
 
   // The supervision is a state machine (util/supervisor.h): this loop only feeds it what
@@ -194,9 +196,10 @@ int run_distributed(const RunOptions& options) {
     for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
     carry_out(supervisor.tick(now));
     if (Child& farm = child("farm"); farm.process) {
-      if (farm.process.get() != progress_of) {  // started again: a new pipe
-        progress_of = farm.process.get();
+      if (farm.starts != progress_of) {  // started again: a new pipe, and nothing said yet
+        progress_of = farm.starts;
         progress.reset();
+        have_progress = false;
       }
       bytes.clear();
       farm.process->read_report(bytes);

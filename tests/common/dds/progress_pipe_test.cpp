@@ -130,6 +130,13 @@ TEST(ProgressPipe, ARefusedFrameEndsTheStreamWithAReasonAndAResetReadsANewOne) {
     EXPECT_EQ(p->runs_done(), 7u);
   }
   {
+    // GIVEN a length so close to 2^32 that adding the prefix to it would wrap
+    ProgressPipeReader reader;
+    reader.feed(std::string("\xfd\xff\xff\xff", 4) + good);
+    EXPECT_EQ(reader.failed(), "a progress frame of 4294967293 bytes (at most 4092)");
+    EXPECT_FALSE(reader.take());
+  }
+  {
     // GIVEN a frame of the right size whose bytes are no sample (a string longer than the frame)
     ProgressPipeReader reader;
     std::string bad = good;
@@ -149,11 +156,10 @@ TEST(ProgressPipe, AChildWritesItsReportsOnTheDescriptorItWasGiven) {
   close(probe[0]);
   close(probe[1]);
   updraft::SpawnOptions o;
-  o.report_fd = target;
-  o.output = updraft::SpawnOptions::Output::kCapture;
+  o.report_fd = target;  // (output inherited: captured, its pipes would take that number first)
   updraft::Subprocess child({"/bin/sh", "-c", "printf 'through %s' " + std::to_string(target) + " >&" + std::to_string(target)}, o);
   // WHEN it has written and ended
-  EXPECT_EQ(child.wait(30s), 0) << child.stderr_text();
+  EXPECT_EQ(child.wait(30s), 0);
   // THEN what it wrote is read without waiting, up to the pipe's end
   std::string got;
   EXPECT_FALSE(child.read_report(got));
@@ -164,6 +170,15 @@ TEST(ProgressPipe, AChildWritesItsReportsOnTheDescriptorItWasGiven) {
   updraft::SpawnOptions bad;
   bad.report_fd = 2;
   EXPECT_THROW(updraft::Subprocess({"/bin/true"}, bad), std::runtime_error);
+}
+
+TEST(ProgressPipe, AWriterGivenSomethingElseThanAPipeRefusesIt) {
+  // (its flags would be changed for whoever else holds it: a terminal, a log file)
+  const int fd = open("/dev/null", O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  EXPECT_THROW(ProgressPipeWriter{fd}, std::runtime_error);
+  EXPECT_EQ(fcntl(fd, F_GETFL) & O_NONBLOCK, 0);
+  close(fd);
 }
 
 }  // namespace

@@ -53,7 +53,7 @@ TEST(RestartSelf, RunsThisProgramAgainInThisProcessWithNoDescriptorLeftButTheKep
   ASSERT_GE(child, 0);
   if (child == 0) {
     const int fd = open("/dev/null", O_RDONLY);  // as a participant's socket would be
-    const int kept = open("/dev/null", O_RDONLY);  // as the farm's progress pipe
+    const int kept = open("/dev/null", O_RDONLY | O_CLOEXEC);  // as the farm's progress pipe, close-on-exec
     setenv("UPDRAFT_RESTART_SELF_FD", std::to_string(fd).c_str(), 1);
     setenv("UPDRAFT_RESTART_SELF_KEPT", std::to_string(kept).c_str(), 1);
     sigset_t term;
