@@ -170,7 +170,7 @@ gtest_discover_tests(web_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SE
 
 # DDS-Security: a PKI made by `updraft pki`, secure processes, plain and forging intruders.
 add_executable(secure_test services/security_test.cpp)
-target_link_libraries(secure_test PRIVATE updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_link_libraries(secure_test PRIVATE updraft_test_support updraft_dds GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(secure_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(secure_test updraft foreign_writer)
 gtest_discover_tests(secure_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS process)

@@ -12,11 +12,14 @@
 #include <regex>
 #include <set>
 
+#include "support/farm_progress.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
 
 using namespace std::chrono_literals;
+using updraft::host_name;
+using updraft::test::FarmProgress;
 using updraft::test::instance_in;
 using updraft::test::shm_files;
 using updraft::test::read_file;
@@ -29,13 +32,6 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kBin = UPDRAFT_BIN_DIR;
-
-std::string host_name() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return host;
-}
-
 
 class Secure : public ::testing::Test {
  protected:
@@ -56,11 +52,12 @@ class Secure : public ::testing::Test {
     for (const auto& f : shm_files()) EXPECT_TRUE(shm_before_.count(f)) << "left in /dev/shm: " << f;
   }
   /// A service of the sweep, secure unless `plain`.
-  Subprocess& start(const std::string& exe, std::vector<std::string> extra = {}, bool plain = false) {
+  /// `report_fd`: see Subprocess (a farm given --progress-fd).
+  Subprocess& start(const std::string& exe, std::vector<std::string> extra = {}, bool plain = false, int report_fd = -1) {
     std::vector<std::string> argv{kBin + "/" + exe, experiment_, "--domain", std::to_string(domain_)};
     if (!plain) argv.insert(argv.end(), {"--security", pki_});
     argv.insert(argv.end(), extra.begin(), extra.end());
-    procs_.push_back(std::make_unique<Subprocess>(argv));
+    procs_.push_back(std::make_unique<Subprocess>(argv, std::map<std::string, std::string>{}, report_fd));
     return *procs_.back();
   }
   Subprocess& echo(const std::string& topic, std::vector<std::string> extra) {
@@ -94,16 +91,20 @@ class Secure : public ::testing::Test {
     Subprocess& atmosphere;
     Subprocess& glider;
   };
-  /// A secure farm, atmosphere and glider, up and waiting for a worker. Read from their logs:
-  /// a reader of the test's would be one more secure participant, with handshakes of its own
-  /// that may hang and renew participants, which is what these tests count.
+  /// A secure farm, atmosphere and glider, up and waiting for a worker: the farm's progress
+  /// (from its progress pipe) counts the atmosphere and the glider alive. Not read by a
+  /// participant of the test's: that would be one more secure participant, with handshakes
+  /// of its own that may hang and renew participants, which is what these tests count.
   Sweep start_secure_sweep() {
-    Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots"});
+    Subprocess& farm = start("updraft-farm", {"--out", tmp_.path() + "/dds", "--no-plots", "--progress-fd",
+                                              std::to_string(FarmProgress::kFd)},
+                             false, FarmProgress::kFd);
     Subprocess& atm = start("updraft-atmosphere");
     Subprocess& glider = start("updraft-glider");
-    wait_logged(farm, "joined");
-    wait_logged(atm, "secure as");
-    wait_logged(glider, "secure as");
+    FarmProgress progress(farm);
+    EXPECT_TRUE(progress.wait([](const auto& p) { return p.atmospheres_alive() == 1 && p.gliders_alive() == 1; }, 60s))
+        << progress.describe() << "\n"
+        << farm.stderr_text() << atm.stderr_text() << glider.stderr_text();
     return {farm, atm, glider};
   }
   static std::string sweep_id_in(const std::string& log) {

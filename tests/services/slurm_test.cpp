@@ -18,6 +18,7 @@
 #include <set>
 #include <thread>
 
+#include "support/echo_watch.h"
 #include "support/netns.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
@@ -25,7 +26,6 @@
 #include "util/rng.h"
 
 using namespace std::chrono_literals;
-using updraft::test::progress_of;
 using updraft::test::read_file;
 using updraft::test::run_command;
 using updraft::test::Subprocess;
@@ -225,6 +225,25 @@ class SlurmThreeNodes : public ::testing::Test {
   }
 
   std::string job_log(const std::string& id) { return read_file(tmp_.path() + "/jobs/" + id + ".log"); }
+
+  /// What a job submitted with kWatchedDomain's variable runs on, for watch_progress().
+  static constexpr const char* kWatchedDomain = ",UPDRAFT_DOMAIN_ID=61";
+  /// The job's farm's progress samples as `updraft echo` prints them on n1: a participant of
+  /// the job's domain with the job's own unicast peers (the batch script's profile, made the
+  /// same way: nodes n1 … n3, 6 + 6 participants per host, room the script leaves for a viewer).
+  std::unique_ptr<updraft::test::EchoWatch> watch_progress() {
+    const std::string profile = tmp_.path() + "/watch.xml";
+    std::string err;
+    EXPECT_EQ(run_command(on_host(1, node(1), {kBin + "/updraft", "dds-profile", "--peers", "n1,n2,n3",
+                                               "--participants-per-host", "12", "--out", profile}),
+                          nullptr, &err, 30s, env_),
+              0)
+        << err;
+    return std::make_unique<updraft::test::EchoWatch>(
+        on_host(1, node(1), {kBin + "/updraft", "echo", "sweep_progress", "--domain", "61", "--qos", profile}), env_);
+  }
+  static std::uint32_t runs_done(const nlohmann::json& p) { return p.value("runs_done", 0u); }
+  static std::uint32_t workers_alive(const nlohmann::json& p) { return p.value("workers_alive", 0u); }
   std::string reference() { return updraft::test::in_process_results(experiment_, tmp_.path() + "/reference"); }
 
   /// The workers the job's farm saw join, by name, and the host each runs on (n1 ...).
@@ -312,11 +331,14 @@ TEST_F(SlurmThreeNodes, UnderDdsSecurityEveryNodesProcessesUseThatNodesIdentity)
 TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice) {
   const std::string out = tmp_.path() + "/sweep";
   std::string id;
-  ASSERT_EQ(submit(out, false, &id), 0);
-  ASSERT_TRUE(eventually([&] { return progress_of(job_log(id)) >= 21000 / 5 && worker_hosts(job_log(id)).size() == 3; }, 120s))
-      << job_log(id);
+  ASSERT_EQ(submit(out, false, &id, kWatchedDomain), 0);
+  const auto progress = watch_progress();
+  // (all six workers counted by the farm, a fifth of the sweep done)
+  ASSERT_TRUE(progress->wait([](const auto& p) { return workers_alive(p) == 6 && runs_done(p) >= 21000 / 5; }, 120s))
+      << progress->describe() << job_log(id);
   // WHEN n3's link is cut mid-job, long enough for its workers' leases to run out
   cluster_->link(3, false);
+  ASSERT_TRUE(progress->wait([](const auto& p) { return workers_alive(p) == 4; }, 60s)) << progress->describe() << job_log(id);
   // (n3's workers: the farm says which host each joined from)
   const std::regex lost("worker (w" + id + "-\\d+) \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its \\d+ order");
   const auto n3_worker_lost = [&] {
@@ -328,9 +350,12 @@ TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice
     }
     return false;
   };
-  ASSERT_TRUE(eventually(n3_worker_lost, 60s)) << job_log(id);
-  const int at_cut = progress_of(job_log(id));
-  ASSERT_TRUE(eventually([&] { return progress_of(job_log(id)) > at_cut; }, 60s)) << "no progress without n3\n" << job_log(id);
+  // (the farm's decision, as it logged it: the lost ones were n3's)
+  ASSERT_TRUE(eventually(n3_worker_lost, 30s)) << job_log(id);
+  const std::uint32_t at_cut = runs_done(progress->latest());
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return runs_done(p) > at_cut; }, 60s))
+      << "no progress without n3\n"
+      << progress->describe() << job_log(id);
   // ... and brought back (the job's steps on n3 can only end once it is reachable)
   cluster_->link(3, true);
   ASSERT_TRUE(eventually([&] { return queue().empty(); }, 300s)) << queue() << job_log(id);
@@ -343,8 +368,10 @@ TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice
 TEST_F(SlurmThreeNodes, ACancelledJobResumesOnThreeNodesWhenSubmittedAgain) {
   const std::string out = tmp_.path() + "/sweep";
   std::string first;
-  ASSERT_EQ(submit(out, false, &first), 0);
-  ASSERT_TRUE(eventually([&] { return progress_of(job_log(first)) >= 21000 / 5; }, 120s)) << job_log(first);
+  ASSERT_EQ(submit(out, false, &first, kWatchedDomain), 0);
+  const auto progress = watch_progress();
+  ASSERT_TRUE(progress->wait([](const auto& p) { return runs_done(p) >= 21000 / 5; }, 120s))
+      << progress->describe() << job_log(first);
   ASSERT_EQ(run_command(on_host(0, "ctl", {"/usr/bin/scancel", first}), nullptr, nullptr, 10s, env_), 0);
   ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
