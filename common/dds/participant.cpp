@@ -10,7 +10,11 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <set>
+#include <sstream>
+#include <utility>
 
 #include "dds/security.h"
 #include "farm/handshake_watch.h"
@@ -96,14 +100,36 @@ class Participant::Watcher : public DomainParticipantListener {
     std::lock_guard lock(mutex);
     watch.settled(peer, farm::HandshakeWatch::Clock::now(), authorised);
   }
+  void on_subscriber_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
+    std::ostringstream guid;
+    guid << info.info.guid();
+    const std::pair<std::string, std::string> reader{instance_id(info.info.guid().guidPrefix), guid.str()};
+    std::lock_guard lock(mutex);
+    auto& of_topic = readers[info.info.topicName().to_string()];
+    if (info.status == Status::DISCOVERED_READER) of_topic.insert(reader);
+    if (info.status == Status::REMOVED_READER) of_topic.erase(reader);
+  }
   mutable std::mutex mutex;
   farm::HandshakeWatch watch;
+  /// Readers discovered, by topic: (their participant's instance, their GUID).
+  std::map<std::string, std::set<std::pair<std::string, std::string>>> readers;
 };
 
 std::optional<farm::HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
   if (!secure_) return std::nullopt;
   std::lock_guard lock(watcher_->mutex);
   return watcher_->watch.stalled(farm::HandshakeWatch::Clock::now(), bound);
+}
+
+int Participant::remote_readers(const std::string& topic) const {
+  const std::string self = instance();
+  std::lock_guard lock(watcher_->mutex);
+  const auto it = watcher_->readers.find(topic);
+  if (it == watcher_->readers.end()) return 0;
+  int n = 0;
+  for (const auto& [participant, guid] : it->second) n += participant != self;
+  return n;
 }
 
 std::size_t Participant::handshakes_settled() const {

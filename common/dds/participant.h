@@ -67,6 +67,9 @@ class Participant {
   std::optional<farm::HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
   /// Secure peers whose handshake has ended (authorised or refused).
   std::size_t handshakes_settled() const;
+  /// Readers of the DDS topic `topic` that other participants have, as endpoint discovery
+  /// announced them (on any partition; readers not yet matched with any writer count too).
+  int remote_readers(const std::string& topic) const;
 
  private:
   class Watcher;

@@ -151,7 +151,8 @@ int run_replay(const ReplayOptions& options) {
   }
   // Late subscribers get recent history from the live QoS; waiting a little for the first
   // lets a detector started at the same time see the flight from its start.
-  if (!writer.wait_for_readers(1, std::chrono::seconds(5))) spdlog::info("no subscriber yet; replaying anyway");
+  const bool subscribed = writer.wait_for_readers(1, std::chrono::seconds(5));
+  if (!subscribed) spdlog::info("no subscriber yet; replaying anyway");
   const auto start = std::chrono::steady_clock::now();
   std::size_t written = 0;
   for (std::size_t i = 0; i < track.observations.size() && !stop.stop_requested(); ++i) {
@@ -182,6 +183,10 @@ int run_replay(const ReplayOptions& options) {
     when.seconds = static_cast<std::int32_t>(track.utc_us[i] / 1000000);
     when.nanosec = static_cast<std::uint32_t>(track.utc_us[i] % 1000000) * 1000u;
     if (writer.write(s, when)) ++written;
+    // Matched on our side is not yet on the reader's: until it has matched us too, what we
+    // send is lost to it. Its acknowledgment of the first state says it has.
+    if (i == 0 && subscribed && !writer.wait_for_acknowledgments(std::chrono::seconds(5)))
+      spdlog::info("the first flight state is not acknowledged after 5 s; replaying anyway");
     if (recording) {
       const auto at_ns = static_cast<std::uint64_t>(track.utc_us[i]) * 1000u;
       recording->write(states_channel, dds::encode_cdr(s), at_ns, at_ns);

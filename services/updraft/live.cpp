@@ -144,6 +144,24 @@ int run_live(const LiveOptions& options) {
   if (options.ros_naming) detector_args.push_back("--ros-naming");
   auto detector = start("detector", detector_args);
   if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);
+  if (options.wait_subscribers > 0) {
+    // Discovered, not yet matched with the detector's writer: that follows within
+    // milliseconds, and its history (TRANSIENT_LOCAL, the last 1000 per aircraft) covers them.
+    const std::string topic = naming ? naming->topic : dds::Topic<msg::ThermalDetection>::kName;
+    spdlog::info("live: waiting for {} subscriber(s) of {} before the flight", options.wait_subscribers, topic);
+    auto logged = std::chrono::steady_clock::now();
+    while (participant.remote_readers(topic) < static_cast<int>(options.wait_subscribers)) {
+      if (stop.wait_for(50ms)) {
+        for (auto* p : {atmosphere.get(), detector.get()}) p->stop(10s);
+        return 130;
+      }
+      if (std::chrono::steady_clock::now() - logged > 10s) {
+        logged = std::chrono::steady_clock::now();
+        spdlog::info("live: {} of {} subscriber(s) of {} so far", participant.remote_readers(topic), options.wait_subscribers,
+                     topic);
+      }
+    }
+  }
   // All gliders in one fleet process (one sample per step each way, however many fly).
   std::vector<std::unique_ptr<Subprocess>> gliders;
   std::vector<std::string> glider_args{bin + "/updraft-glider", "--live", "--fleet", std::to_string(options.gliders),

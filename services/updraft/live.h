@@ -26,6 +26,9 @@ struct LiveOptions {
   std::string web_bind = "127.0.0.1";  ///< the web view's and the Foxglove bridge's address
   std::optional<int> foxglove_port;  ///< serve the flight to Foxglove here while flying (updraft bridge; 0: any free port)
   std::string security;  ///< PKI folder: every process under DDS-Security (this one as subscriber)
+  /// Fly only once this many readers of the detections topic (other programs') have been
+  /// discovered, so that they see the flight from its first step.
+  unsigned wait_subscribers = 0;
 };
 
 int run_live(const LiveOptions& options);

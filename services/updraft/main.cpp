@@ -225,6 +225,9 @@ int main(int argc, char** argv) {
                    "every process under DDS-Security with the PKI in this folder (updraft pki init)")
       ->check(CLI::ExistingDirectory);
   live->add_flag("--ros-naming", live_options.ros_naming, "publish detections under ROS 2 names");
+  live->add_option("--wait-subscribers", live_options.wait_subscribers,
+                   "fly only once this many readers of the detections topic (other programs') are discovered")
+      ->capture_default_str();
   live->add_option("--method", live_options.method, "the detector's method: netto, ekf, locator, learned, neuron or mlp")
       ->capture_default_str()
       ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));

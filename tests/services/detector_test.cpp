@@ -349,8 +349,9 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
   Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});
   Subprocess thermals({kBin + "/updraft", "echo", "thermals", "--domain", domain, "--count", "20"});
   // (Both read TRANSIENT_LOCAL: the detector keeps its last 1000 of each for late readers.)
-  // WHEN the log is replayed 5 000 times faster than it was flown (4.9 h in 3.5 s: not in
-  // one burst, which readers still completing discovery could miss)
+  // WHEN the log is replayed 5 000 times faster than it was flown (4.9 h in 3.5 s, a pace
+  // the EKF keeps up with; the replay's start waits until the detector has acknowledged its
+  // first state, so none is sent before the detector's side of the match)
   std::string out, err;
   ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "5000", "--domain", domain}, &out, &err), 0) << err;
   EXPECT_THAT(err, HasSubstr("as aircraft BL"));  // the log's competition id

@@ -21,9 +21,9 @@ namespace fs = std::filesystem;
 TEST(Live, TwoGlidersFindTheKnownThermal) {
   TempDir tmp;
   const std::string out = tmp.path() + "/live";
-  // The quick preset flown at 10 x real time (200 s of flight in about 20 s), so that a
-  // subscriber started beside it surely matches before the thermal, with 10 ms per step
-  // (at 20 x, 5 ms slots were sometimes missed on 2 busy cores).
+  // The quick preset flown at 10 x real time (200 s of flight in about 20 s, 10 ms per
+  // step): the pacing is under test. The subscriber sees every detection because the flight
+  // waits for it (--wait-subscribers), not because of the rate.
   std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
   text.replace(text.find("real_time_factor: 0"), 19, "real_time_factor: 10");
   text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
@@ -33,7 +33,7 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   updraft::test::Subprocess subscriber({UPDRAFT_BIN_DIR "/detections_subscriber", "178", "--ros"});
   const auto t0 = std::chrono::steady_clock::now();
   updraft::test::Subprocess live({UPDRAFT_BIN_DIR "/updraft", "live", experiment, "--gliders", "2", "--out", out,
-                                  "--domain", "178", "--ros-naming", "--method", "neuron"});
+                                  "--domain", "178", "--ros-naming", "--method", "neuron", "--wait-subscribers", "1"});
   // Keep reading the subscriber's output while the flight runs, so that it never blocks.
   int rc = -1;
   while ((rc = live.wait(50ms)) == -1 && std::chrono::steady_clock::now() - t0 < 300s) subscriber.stdout_text();
@@ -43,9 +43,12 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   subscriber.signal(SIGTERM);
   EXPECT_EQ(subscriber.wait(30s), 0);
   const std::string seen = subscriber.stdout_text();
-  EXPECT_GT(std::count(seen.begin(), seen.end(), '\n'), 3000);
-  EXPECT_THAT(seen, ::testing::HasSubstr("g1 t="));
-  EXPECT_THAT(seen, ::testing::HasSubstr("g2 t="));
+  // Every detection of both gliders: 2000 steps each, one per full 8-sample window.
+  for (const char* id : {"g1 t=", "g2 t="}) {
+    std::size_t n = 0;
+    for (auto at = seen.find(id); at != std::string::npos; at = seen.find(id, at + 1)) n += at == 0 || seen[at - 1] == '\n';
+    EXPECT_EQ(n, 2000u - 8u + 1u) << id;
+  }
   EXPECT_THAT(seen, ::testing::ContainsRegex("g1 t=1[0-9][0-9]\\.[0-9]+ s rising"));
   std::ifstream in(out + "/score.json");
   const auto score = nlohmann::json::parse(in);
@@ -79,6 +82,24 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
   EXPECT_THAT(gliders, ::testing::ContainsRegex("real time x10: steps ended late by p50 [0-9.]+ ms, p99 [0-9.]+ ms"))
       << gliders;
   EXPECT_THAT(err, ::testing::HasSubstr("training one first"));
+}
+
+TEST(Live, AFlightThatWaitsForASubscriberStartsNoGliderWithoutOne) {
+  // GIVEN a live flight asked to wait for one subscriber of its detections, and none
+  TempDir tmp;
+  const std::string out = tmp.path() + "/live";
+  updraft::test::Subprocess live({UPDRAFT_BIN_DIR "/updraft", "live", UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto",
+                                  "--out", out, "--domain", "179", "--method", "netto", "--no-plots", "--wait-subscribers", "1"});
+  // THEN it says it waits (its decision, as it logs it) ...
+  ASSERT_TRUE(live.wait_for_stderr(
+      [](const std::string& e) { return e.find("waiting for 1 subscriber(s) of updraft/detections") != std::string::npos; }, 120s))
+      << live.stderr_text();
+  // ... and, stopped while it waits, it has started no glider and scored nothing
+  live.signal(SIGINT);
+  EXPECT_EQ(live.wait(60s), 130) << live.stderr_text();
+  EXPECT_TRUE(fs::exists(out + ".logs/detector.log"));
+  EXPECT_FALSE(fs::exists(out + ".logs/gliders.log"));
+  EXPECT_FALSE(fs::exists(out + "/score.json"));
 }
 
 TEST(Live, TheThermalEkfFliesLiveToo) {
