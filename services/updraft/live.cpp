@@ -146,7 +146,7 @@ int run_live(const LiveOptions& options) {
   if (!detections.wait_for_writers(1, 30s)) throw std::runtime_error("the detector did not come up; see " + logs);
   if (options.wait_subscribers > 0) {
     // Discovered, not yet matched with the detector's writer: that follows within
-    // milliseconds, and its history (TRANSIENT_LOCAL, the last 1000 per aircraft) covers them.
+    // milliseconds, and its history (TRANSIENT_LOCAL, the last 1000 detections) covers it.
     const std::string topic = naming ? naming->topic : dds::Topic<msg::ThermalDetection>::kName;
     spdlog::info("live: waiting for {} subscriber(s) of {} before the flight", options.wait_subscribers, topic);
     auto logged = std::chrono::steady_clock::now();
