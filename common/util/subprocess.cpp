@@ -131,7 +131,9 @@ Subprocess::~Subprocess() {
     // A child with its own group is reaped last: until then its pid is taken (a zombie holds
     // it), so the group it names is still ours and not some later process's.
     if (!exited_) kill(group_ ? -pid_ : pid_, SIGKILL);
-    if (group_) kill(-pid_, SIGKILL);  // what is left in its group
+    // What is left in its group, while its zombie still holds the group id (not after it was
+    // reaped elsewhere: the id may be another's by now).
+    if (group_ && !reaped_) kill(-pid_, SIGKILL);
     if (!reaped_) {
       int status = 0;
       while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {

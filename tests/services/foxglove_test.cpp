@@ -187,9 +187,13 @@ TEST_F(FoxgloveAndMcap, TheLiveFlightReachesFoxglovesOwnClientDecodedFromItsIdl)
 }
 
 TEST_F(FoxgloveAndMcap, AClientThatSendsGarbageOrReadsTooSlowlyIsDroppedAndTheOthersAreStillServed) {
-  // GIVEN a bridge that drops a client with more than 512 kB waiting, over a flight of 20
-  // gliders at 10 x real time, some 1 MB/s to each client (netto: no model to train first)
-  auto& bridge = start({kBin + "/updraft", "bridge", "--foxglove", "0", "--domain", "221", "--client-backlog-bytes", "524288"});
+  // GIVEN a bridge that drops a client with more than 4 MiB waiting, over a flight of 20
+  // gliders at 10 x real time, some 1 MB/s to each client (netto: no model to train first).
+  // The bound is some 4 s of the flight: a client that reads on stalls for less (with 512 kB,
+  // 0.7 s with the kernel's buffers, the well-behaved one was dropped once in the sanitizer
+  // stage, when it stalled decoding its first messages on two busy cores); the one that stops
+  // for 16 s passes it after some 4 s.
+  auto& bridge = start({kBin + "/updraft", "bridge", "--foxglove", "0", "--domain", "221", "--client-backlog-bytes", "4194304"});
   const std::string url = url_of(bridge);
   ASSERT_FALSE(url.empty());
   start(live(221, dir_.path() + "/live", {"--gliders", "20", "--method", "netto"}));
