@@ -187,13 +187,13 @@ TEST_F(FoxgloveAndMcap, TheLiveFlightReachesFoxglovesOwnClientDecodedFromItsIdl)
 }
 
 TEST_F(FoxgloveAndMcap, AClientThatSendsGarbageOrReadsTooSlowlyIsDroppedAndTheOthersAreStillServed) {
-  // GIVEN a bridge that drops a client with more than 4 MiB waiting, over a flight of 20
+  // GIVEN a bridge that drops a client with more than 2 MiB waiting, over a flight of 20
   // gliders at 10 x real time, some 1 MB/s to each client (netto: no model to train first).
-  // The bound is some 4 s of the flight: a client that reads on stalls for less (with 512 kB,
-  // 0.7 s with the kernel's buffers, the well-behaved one was dropped once in the sanitizer
-  // stage, when it stalled decoding its first messages on two busy cores); the one that stops
-  // for 16 s passes it after some 4 s.
-  auto& bridge = start({kBin + "/updraft", "bridge", "--foxglove", "0", "--domain", "221", "--client-backlog-bytes", "4194304"});
+  // The bound is some 2 s of the flight. With 512 kB (by my estimate 0.7 s with the
+  // kernel's buffers) the well-behaved client was dropped once in the sanitizer stage, likely
+  // while it stalled decoding its first messages on two busy cores; the client that stops for
+  // 16 s passes 2 MiB within a few seconds, even at half the rate.
+  auto& bridge = start({kBin + "/updraft", "bridge", "--foxglove", "0", "--domain", "221", "--client-backlog-bytes", "2097152"});
   const std::string url = url_of(bridge);
   ASSERT_FALSE(url.empty());
   start(live(221, dir_.path() + "/live", {"--gliders", "20", "--method", "netto"}));
