@@ -45,7 +45,7 @@ target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
-add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp farm/handshake_watch.cpp)
+add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp farm/handshake_watch.cpp farm/server_watch.cpp)
 target_link_libraries(updraft_farm PUBLIC updraft_experiment fmt::fmt)
 
 # DDS: participant, typed writer/reader wrapper, presence, wire validation; services link this.

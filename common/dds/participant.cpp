@@ -18,6 +18,7 @@
 
 #include "dds/security.h"
 #include "farm/handshake_watch.h"
+#include "farm/server_watch.h"
 #include "detectionsTypeObject.h"
 #include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
@@ -87,9 +88,14 @@ class Participant::Watcher : public DomainParticipantListener {
       case Status::DISCOVERED_PARTICIPANT:
         spdlog::debug("participant {} discovered{}", peer, secure ? " (secure: handshake starts)" : "");
         watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now(), process);
+        servers.discovered(peer);
         break;
       case Status::REMOVED_PARTICIPANT:
-      case Status::DROPPED_PARTICIPANT: watch.removed(peer); break;
+      case Status::DROPPED_PARTICIPANT:
+        spdlog::debug("participant {} {}", peer, info.status == Status::REMOVED_PARTICIPANT ? "removed" : "dropped (lease expired)");
+        watch.removed(peer);
+        servers.removed(peer, farm::ServerWatch::Clock::now());
+        break;
       default: break;
     }
   }
@@ -112,9 +118,15 @@ class Participant::Watcher : public DomainParticipantListener {
   }
   mutable std::mutex mutex;
   farm::HandshakeWatch watch;
+  farm::ServerWatch servers;
   /// Readers discovered, by topic: (their participant's instance, their GUID).
   std::map<std::string, std::set<std::pair<std::string, std::string>>> readers;
 };
+
+std::optional<std::chrono::milliseconds> Participant::server_lost_for(std::chrono::milliseconds bound) const {
+  std::lock_guard lock(watcher_->mutex);
+  return watcher_->servers.lost_for(farm::ServerWatch::Clock::now(), bound);
+}
 
 std::optional<farm::HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
   if (!secure_) return std::nullopt;
@@ -174,6 +186,13 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     }
     check_security_files(*security);
     for (const auto& [key, value] : security_properties(*security)) qos.properties().properties().emplace_back(key, value);
+  }
+  {
+    std::set<std::string> servers;
+    for (const auto& server : qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers) {
+      servers.insert(instance_id(server.guidPrefix));
+    }
+    watcher_->servers = farm::ServerWatch(std::move(servers));
   }
   // The listener hears participant discovery and authentication only (StatusMask none: no
   // entity's status reaches it).

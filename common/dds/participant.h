@@ -65,6 +65,10 @@ class Participant {
   /// (longer with many pending, and where the peer has the lower id: farm/handshake_watch.h); nullopt without
   /// security.
   std::optional<farm::HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
+  /// How long since this participant lost the last Discovery Server it had, when it has
+  /// none now and that was more than `bound` ago (Fast DDS 2.9.1 never registers with it
+  /// again: farm/server_watch.h); nullopt otherwise, and without a server.
+  std::optional<std::chrono::milliseconds> server_lost_for(std::chrono::milliseconds bound) const;
   /// Secure peers whose handshake has ended (authorised or refused).
   std::size_t handshakes_settled() const;
   /// Readers of the DDS topic `topic` that other participants have, as endpoint discovery

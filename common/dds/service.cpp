@@ -10,6 +10,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cstring>
 #include <optional>
 #include <cstdio>
@@ -173,47 +176,79 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
   t.participant_s += seconds_since(made_at);
   for (;;) {
     std::atomic<bool> renew{false};
-    std::atomic<bool> done{false};
-    // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups).
-    std::thread watchdog;
-    if (participant->secure()) {
-      watchdog = std::thread([&] {
-        while (!done.load() && !stop.stop_requested()) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(250));
-          const auto now = std::chrono::steady_clock::now();
-          while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
-          // Twice as patient after each renewal of the last minute: one that did not help
-          // was more likely load than a hung pair.
-          const auto stall = participant->stalled_peer(policy.handshake_bound * (1u << std::min<std::size_t>(renewals.size(), 8)));
-          if (!stall) continue;
-          if (renewals.size() >= policy.max_per_minute) {
-            spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
-                         "{:.1f} s; {} new participants in the last minute already, so going on with this one",
-                         stall->peer, 1e-3 * static_cast<double>(stall->waited.count()), renewals.size());
+    // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups),
+    // and is woken at once when the body returns.
+    std::mutex done_mutex;
+    std::condition_variable done_cv;
+    bool done = false;
+    const auto finish = [&] {
+      {
+        std::lock_guard lock(done_mutex);
+        done = true;
+      }
+      done_cv.notify_all();
+    };
+    std::thread watchdog([&] {
+      const auto budget_left = [&](std::chrono::steady_clock::time_point now) {
+        while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
+        return renewals.size() < policy.max_per_minute;
+      };
+      const auto renew_now = [&](std::chrono::steady_clock::time_point now) {
+        renewals.push_back(now);
+        renew.store(true);
+        stop.request_stop();
+      };
+      for (;;) {
+        {
+          std::unique_lock lock(done_mutex);
+          if (done_cv.wait_for(lock, std::chrono::milliseconds(250), [&] { return done; })) break;
+        }
+        if (stop.stop_requested()) break;
+        const auto now = std::chrono::steady_clock::now();
+        if (const auto lost = participant->server_lost_for(policy.server_bound)) {
+          if (!budget_left(now)) {
+            spdlog::warn("the Discovery Server has been lost for {:.1f} s; {} new participants in the last minute "
+                         "already, so going on with this one",
+                         1e-3 * static_cast<double>(lost->count()), renewals.size());
             break;
           }
-          renewals.push_back(now);
-          spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
-                       "{:.1f} s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant",
-                       stall->peer, 1e-3 * static_cast<double>(stall->waited.count()));
-          renew.store(true);
-          stop.request_stop();
+          spdlog::warn("the Discovery Server has been lost for {:.1f} s (Fast DDS 2.9.1 never registers with it again): "
+                       "starting again with a new participant",
+                       1e-3 * static_cast<double>(lost->count()));
+          renew_now(now);
           break;
         }
-      });
-    }
+        if (!participant->secure()) continue;
+        // Twice as patient after each renewal of the last minute: one that did not help
+        // was more likely load than a hung pair.
+        const bool left = budget_left(now);
+        const auto stall = participant->stalled_peer(policy.handshake_bound * (1u << std::min<std::size_t>(renewals.size(), 8)));
+        if (!stall) continue;
+        if (!left) {
+          spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
+                       "{:.1f} s; {} new participants in the last minute already, so going on with this one",
+                       stall->peer, 1e-3 * static_cast<double>(stall->waited.count()), renewals.size());
+          break;
+        }
+        spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
+                     "{:.1f} s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant",
+                     stall->peer, 1e-3 * static_cast<double>(stall->waited.count()));
+        renew_now(now);
+        break;
+      }
+    });
     int rc = 1;
     const auto body_at = Steady::now();
     try {
       rc = body(*participant);
     } catch (...) {
-      done.store(true);
-      if (watchdog.joinable()) watchdog.join();
+      finish();
+      watchdog.join();
       throw;
     }
     t.body_s += seconds_since(body_at);
-    done.store(true);
-    if (watchdog.joinable()) watchdog.join();
+    finish();
+    watchdog.join();
     // Deleting the old participant and making the new one hung once in a renewal storm (a
     // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again,
     // or, asked to stop meanwhile, exits. Plain write(2): a wedged thread may hold a logger's

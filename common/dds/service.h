@@ -147,6 +147,8 @@ class Inbox {
 /// its plain one).
 struct RenewalPolicy {
   std::chrono::milliseconds handshake_bound{1500};
+  /// A Discovery Server lost this long and not back: a new participant (farm/server_watch.h).
+  std::chrono::milliseconds server_bound{5000};
   unsigned max_per_minute = 6;
   std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
   static RenewalPolicy from_environment();

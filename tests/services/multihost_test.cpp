@@ -3,7 +3,7 @@
 // discovery a cluster uses: multicast (with host C's link cut mid-sweep and restored),
 // unicast from initial peers with multicast off (the profile made by `updraft dds-profile`),
 // and a Fast DDS Discovery Server (BACKUP) killed and restarted mid-sweep, a worker joining
-// through the restarted server. Results must be byte-identical to in process.
+// through the restarted server and a glider stopped past its lease coming back. Results must be byte-identical to in process.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <regex>
 #include <set>
+#include <thread>
 
 #include "support/echo_watch.h"
 #include "support/farm_progress.h"
@@ -66,12 +67,13 @@ class MultiHost : public ::testing::Test {
   }
 
   /// Farm on A; atmosphere, glider and worker b1 on B; worker c1 on C.
+  /// The glider is `glider_` afterwards.
   Subprocess& start_sweep(const std::vector<std::string>& extra, const std::map<std::string, std::string>& env = {}) {
     std::vector<std::string> farm_args{"--out", out(), "--no-plots", "--await-workers", "2"};
     farm_args.insert(farm_args.end(), extra.begin(), extra.end());
     Subprocess& farm = start(kA, "updraft-farm", farm_args, env);
     start(kB, "updraft-atmosphere", extra, env);
-    start(kB, "updraft-glider", extra, env);
+    glider_ = &start(kB, "updraft-glider", extra, env);
     auto with = [&](std::vector<std::string> v) {
       v.insert(v.end(), extra.begin(), extra.end());
       return v;
@@ -108,6 +110,7 @@ class MultiHost : public ::testing::Test {
   }
 
   TempDir tmp_;
+  Subprocess* glider_ = nullptr;
   std::set<std::string> shm_before_;
   std::string experiment_;
   int total_ = 0;
@@ -163,10 +166,8 @@ TEST_F(MultiHost, UnicastDiscoveryFromAHostListWithMulticastOff) {
   EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 2, 2));
 }
 
-TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
+TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepIntroducesANewWorkerAndTakesBackAGliderStoppedPastItsLease) {
   make_cluster(false, 73);  // no multicast: the server is the only way to discover
-  experiment_ = updraft::test::write_medium_experiment(tmp_.path(), 10000);  // long enough for the late worker
-  total_ = 7 * 10000;
   const std::string server_dir = tmp_.path() + "/server";
   fs::create_directories(server_dir);
   const std::string address = cluster_->ip(kA) + ":11811";
@@ -185,7 +186,13 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
   const std::map<std::string, std::string> client{{"ROS_DISCOVERY_SERVER", address}};
   Subprocess& farm = start_sweep({}, client);
   const auto progress = watch_progress(kA, client);
-  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 2 && runs_done(p) >= total_ / 5u; }, 120s))
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 2 && runs_done(p) > 0; }, 120s))
+      << progress->describe() << farm.stderr_text();
+  // The sweep is held while the server restarts and the new worker joins: its only glider
+  // is stopped, so no run can finish (however fast the machine) until it goes on.
+  glider_->signal(SIGSTOP);
+  const auto stopped_at = std::chrono::steady_clock::now();
+  ASSERT_TRUE(progress->wait([&](const auto& p) { return p.value("gliders_alive", 1u) == 0; }, 30s))
       << progress->describe() << farm.stderr_text();
   // WHEN the server is killed and started again mid-sweep
   server->signal(SIGKILL);
@@ -198,8 +205,15 @@ TEST_F(MultiHost, ADiscoveryServerRestartedMidSweepStillIntroducesANewWorker) {
   Subprocess& late = start(kC, "updraft-worker", {"--name", "c2"}, client);
   ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 3; }, 60s))
       << progress->describe() << farm.stderr_text();
-  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text();
-  // THEN it got work, the sweep finished, and the results are in-process's
+  EXPECT_LT(runs_done(progress->latest()), total_) << "the sweep was not held";
+  // ... and the glider stays stopped past its participant's lease (10 s: every peer has
+  // forgotten it) and the server's (20 s, Fast DDS's default), the fault itself: woken, it
+  // dropped the server, and under Fast DDS 2.9.1 never registered again (the farm waited
+  // for a glider for ever) until it made a new participant.
+  std::this_thread::sleep_until(stopped_at + 21s);
+  glider_->signal(SIGCONT);
+  ASSERT_EQ(farm.wait(300s), 0) << farm.stderr_text() << "the glider's log:\n" << glider_->stderr_text();
+  // THEN the new worker got work, the sweep finished, and the results are in-process's
   late.signal(SIGTERM);
   ASSERT_EQ(late.wait(30s), 0);
   std::smatch m;
