@@ -481,3 +481,31 @@ TEST_F(DistributedSweep, AChildTheFarmCannotSeeWhileItRunsIsRestarted) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(DistributedSweep, TheFarmSyncsItsRunLogToTheDiskAsResultsComeIn) {
+  // GIVEN a sweep whose every system call of a data sync is traced (strace follows
+  // updraft run's children, the farm among them, and names each descriptor's file)
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "LeakSanitizer does not run under ptrace (strace)";
+#endif
+  if (run_command({"/usr/bin/strace", "-V"}, nullptr, nullptr) != 0) GTEST_SKIP() << "no strace";
+  domain_ = domain_for(34);
+  const std::string out = tmp_.path() + "/dds";
+  const std::string trace = tmp_.path() + "/trace";
+  std::vector<std::string> argv{"/usr/bin/strace", "-f", "-y", "-qq", "-e", "trace=fdatasync,fsync", "-o", trace,
+                                kBin + "/updraft", "run", experiment_, "--no-plots", "--workers", "1", "--out", out};
+  procs_.push_back(std::make_unique<Subprocess>(argv, env()));
+  ASSERT_EQ(procs_.back()->wait(300s), 0) << procs_.back()->stderr_text();
+  // THEN the run log was synced to the disk as its records came in (an fflush alone leaves
+  // them in the page cache, lost with the machine's power), and the results are whole
+  const std::string calls = read_file(trace);
+  std::size_t synced = 0;
+  const std::string log = "<" + out + ".state/runs.log>";
+  for (auto at = calls.find(log); at != std::string::npos; at = calls.find(log, at + 1)) ++synced;
+  EXPECT_GE(synced, 1u) << "no fdatasync of " << log << " in:\n" << calls.substr(0, 4000);
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+}
+
+}  // namespace
