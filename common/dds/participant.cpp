@@ -88,13 +88,13 @@ class Participant::Watcher : public DomainParticipantListener {
       case Status::DISCOVERED_PARTICIPANT:
         spdlog::debug("participant {} discovered{}", peer, secure ? " (secure: handshake starts)" : "");
         watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now(), process);
-        servers.discovered(peer);
+        if (client) servers.discovered(peer);
         break;
       case Status::REMOVED_PARTICIPANT:
       case Status::DROPPED_PARTICIPANT:
         spdlog::debug("participant {} {}", peer, info.status == Status::REMOVED_PARTICIPANT ? "removed" : "dropped (lease expired)");
         watch.removed(peer);
-        servers.removed(peer, farm::ServerWatch::Clock::now());
+        if (client) servers.removed(peer, farm::ServerWatch::Clock::now());
         break;
       default: break;
     }
@@ -119,6 +119,7 @@ class Participant::Watcher : public DomainParticipantListener {
   mutable std::mutex mutex;
   farm::HandshakeWatch watch;
   farm::ServerWatch servers;
+  bool client = false;  ///< a Discovery Server's client: `servers` is watched
   /// Readers discovered, by topic: (their participant's instance, their GUID).
   std::map<std::string, std::set<std::pair<std::string, std::string>>> readers;
 };
@@ -126,6 +127,11 @@ class Participant::Watcher : public DomainParticipantListener {
 std::optional<std::chrono::milliseconds> Participant::server_lost_for(std::chrono::milliseconds bound) const {
   std::lock_guard lock(watcher_->mutex);
   return watcher_->servers.lost_for(farm::ServerWatch::Clock::now(), bound);
+}
+
+bool Participant::has_server() const {
+  std::lock_guard lock(watcher_->mutex);
+  return watcher_->servers.known();
 }
 
 std::optional<farm::HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
@@ -188,11 +194,18 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     for (const auto& [key, value] : security_properties(*security)) qos.properties().properties().emplace_back(key, value);
   }
   {
+    // A client by its profile, or by ROS_DISCOVERY_SERVER (which Fast DDS reads for a
+    // participant of simple discovery). A server's own peers are not its servers.
+    using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
+    const auto protocol = qos.wire_protocol().builtin.discovery_config.discoveryProtocol;
+    const char* server = std::getenv("ROS_DISCOVERY_SERVER");
     std::set<std::string> servers;
-    for (const auto& server : qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers) {
-      servers.insert(instance_id(server.guidPrefix));
+    for (const auto& s : qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers) {
+      servers.insert(instance_id(s.guidPrefix));
     }
     watcher_->servers = farm::ServerWatch(std::move(servers));
+    watcher_->client = protocol == DiscoveryProtocol_t::CLIENT || protocol == DiscoveryProtocol_t::SUPER_CLIENT ||
+                       (protocol == DiscoveryProtocol_t::SIMPLE && server && *server);
   }
   // The listener hears participant discovery and authentication only (StatusMask none: no
   // entity's status reaches it).

@@ -69,6 +69,8 @@ class Participant {
   /// none now and that was more than `bound` ago (Fast DDS 2.9.1 never registers with it
   /// again: farm/server_watch.h); nullopt otherwise, and without a server.
   std::optional<std::chrono::milliseconds> server_lost_for(std::chrono::milliseconds bound) const;
+  /// A Discovery Server's client that knows a server now.
+  bool has_server() const;
   /// Secure peers whose handshake has ended (authorised or refused).
   std::size_t handshakes_settled() const;
   /// Readers of the DDS topic `topic` that other participants have, as endpoint discovery

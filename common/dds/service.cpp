@@ -176,6 +176,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
   t.participant_s += seconds_since(made_at);
   for (;;) {
     std::atomic<bool> renew{false};
+    std::unique_ptr<Participant> probe;  ///< made by the watchdog: a client looking for a server
     // The watchdog sleeps on its own (a wait on `stop` would take the service's wake-ups),
     // and is woken at once when the body returns.
     std::mutex done_mutex;
@@ -205,16 +206,26 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
         }
         if (stop.stop_requested()) break;
         const auto now = std::chrono::steady_clock::now();
-        if (const auto lost = participant->server_lost_for(policy.server_bound)) {
-          if (!budget_left(now)) {
-            spdlog::warn("the Discovery Server has been lost for {:.1f} s; {} new participants in the last minute "
-                         "already, so going on with this one",
-                         1e-3 * static_cast<double>(lost->count()), renewals.size());
-            break;
+        // A client that lost its server: a new participant looks for one, and takes over
+        // once it has found one (farm/server_watch.h). Till then the old one goes on.
+        if (!probe) {
+          if (const auto lost = participant->server_lost_for(policy.server_bound)) {
+            if (!budget_left(now)) continue;  // it goes on with this one meanwhile
+            spdlog::warn("the Discovery Server has been lost for {:.1f} s (Fast DDS 2.9.1 never registers with it "
+                         "again): looking for one with a new participant",
+                         1e-3 * static_cast<double>(lost->count()));
+            try {
+              probe = make();
+            } catch (const std::exception& e) {
+              spdlog::error("cannot make a new participant ({}): going on with this one", e.what());
+              break;
+            }
           }
-          spdlog::warn("the Discovery Server has been lost for {:.1f} s (Fast DDS 2.9.1 never registers with it again): "
-                       "starting again with a new participant",
-                       1e-3 * static_cast<double>(lost->count()));
+        } else if (participant->has_server()) {
+          spdlog::info("the Discovery Server is back for this participant: the new one is not needed");
+          probe.reset();
+        } else if (probe->has_server()) {
+          spdlog::warn("the new participant has found a Discovery Server: starting again with it");
           renew_now(now);
           break;
         }
@@ -253,8 +264,11 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again,
     // or, asked to stop meanwhile, exits. Plain write(2): a wedged thread may hold a logger's
     // lock.
+    // A body that finished its work is not run again (a renewal may have been asked for
+    // while it handed the work over).
+    const bool renewing = renew.load() && !stop.signalled() && !stop.work_finished();
     std::optional<util::WedgeGuard> guard;
-    if (renew.load() && !stop.signalled()) {
+    if (renewing) {
       guard.emplace(kRenewalBound, [&stop, &policy] {
         const auto say = [](const char* text) { [[maybe_unused]] auto n = write(STDERR_FILENO, text, std::strlen(text)); };
         if (stop.signalled()) {
@@ -272,10 +286,10 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     const auto delete_at = Steady::now();
     participant.reset();
     t.delete_s += seconds_since(delete_at);
-    if (!renew.load() || stop.signalled()) return rc;
+    if (!renewing) return rc;
     stop.reset();
     made_at = Steady::now();
-    participant = make();
+    participant = probe ? std::move(probe) : make();
     t.participant_s += seconds_since(made_at);
     guard.reset();
   }

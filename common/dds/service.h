@@ -64,6 +64,11 @@ class StopSignal {
   bool signalled() const { return signalled_.load(); }
   /// Clears a stop the process made itself (to start its work again); a signal stays.
   void reset();
+  /// The work is done, what follows only hands it over (writing results, a last sample):
+  /// no new participant is made for it any more (with_participant_renewal), whatever
+  /// comes up meanwhile. Stays set through reset().
+  void finish_work() { work_finished_.store(true); }
+  bool work_finished() const { return work_finished_.load(); }
   /// Waits up to `timeout`; true when stop was requested.
   bool wait_for(std::chrono::milliseconds timeout);
   /// Wakes waiters without stopping (new work arrived).
@@ -72,6 +77,7 @@ class StopSignal {
  private:
   std::atomic<bool> stop_{false};
   std::atomic<bool> signalled_{false};
+  std::atomic<bool> work_finished_{false};
   std::atomic<bool> quit_thread_{false};
   sigset_t previous_mask_;  ///< the constructing thread's mask, restored on destruction
   std::mutex mutex_;
@@ -147,7 +153,8 @@ class Inbox {
 /// its plain one).
 struct RenewalPolicy {
   std::chrono::milliseconds handshake_bound{1500};
-  /// A Discovery Server lost this long and not back: a new participant (farm/server_watch.h).
+  /// A Discovery Server lost this long and not back: a new participant looks for one, and
+  /// replaces the old one once it has found one (farm/server_watch.h).
   std::chrono::milliseconds server_bound{5000};
   unsigned max_per_minute = 6;
   std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program

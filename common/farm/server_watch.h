@@ -6,7 +6,9 @@
 /// (their lease of it ran out too) never see it again. Found by a glider stopped for 22 s
 /// mid-sweep: on waking it dropped the server at once and was never seen again by the farm.
 /// A new participant does register (a client announces itself to its servers until one
-/// answers), so a server lost and not back within a bound is the caller's cue to make one.
+/// answers), so a server lost and not back within a bound is the caller's cue to make one,
+/// and to take it instead of the old one once it has found a server: until then the old
+/// participant's matches, made before, still carry the data between the peers it knows.
 /// Pure bookkeeping: the caller passes time.
 
 #include <chrono>
@@ -37,6 +39,8 @@ class ServerWatch {
   /// How long since the last server known was lost, when no server is known now and that
   /// was more than `bound` ago; nothing for a participant that never had a server.
   std::optional<std::chrono::milliseconds> lost_for(Clock::time_point now, std::chrono::milliseconds bound) const;
+  /// A server is known now.
+  bool known() const { return !known_.empty(); }
 
  private:
   std::set<std::string> servers_;

@@ -124,6 +124,7 @@ class Farm {
                    ctx_.plan.size() == 1 ? variants_.front().log->dir() : out_dir_ + "/*.state");
       return 130;
     }
+    ctx_.stop.finish_work();  // a renewal asked for from here on would start the sweep again
     const double collected_s = std::chrono::duration<double>(Clock::now() - first_order_).count();
     spdlog::info("all {} runs in; {} duplicate results matched byte for byte, {} integrity errors, {} samples dropped",
                  coordinator_.total(), same_, coordinator_.integrity_errors(), drops_.total());

@@ -485,26 +485,45 @@ TEST_F(DistributedSweep, AChildTheFarmCannotSeeWhileItRunsIsRestarted) {
 namespace {
 
 TEST_F(DistributedSweep, TheFarmSyncsItsRunLogToTheDiskAsResultsComeIn) {
-  // GIVEN a sweep whose every system call of a data sync is traced (strace follows
-  // updraft run's children, the farm among them, and names each descriptor's file)
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__has_feature)
+#if defined(__SANITIZE_ADDRESS__) || __has_feature(address_sanitizer)
   GTEST_SKIP() << "LeakSanitizer does not run under ptrace (strace)";
 #endif
-  if (run_command({"/usr/bin/strace", "-V"}, nullptr, nullptr) != 0) GTEST_SKIP() << "no strace";
+#endif
+  // GIVEN a sweep whose writes and data syncs are traced (strace follows updraft run's
+  // children, the farm among them, and names each descriptor's file)
+  const std::string strace = "/usr/bin/strace";
+  if (!fs::exists(strace) || run_command({strace, "-f", "-qq", "-e", "trace=none", "/bin/true"}, nullptr, nullptr) != 0)
+    GTEST_SKIP() << "no strace, or no ptrace here";
   domain_ = domain_for(34);
+  write_experiment(300);  // 2 100 runs: many results, flushed as they come
   const std::string out = tmp_.path() + "/dds";
   const std::string trace = tmp_.path() + "/trace";
-  std::vector<std::string> argv{"/usr/bin/strace", "-f", "-y", "-qq", "-e", "trace=fdatasync,fsync", "-o", trace,
-                                kBin + "/updraft", "run", experiment_, "--no-plots", "--workers", "1", "--out", out};
+  std::vector<std::string> argv{strace, "-f", "-y", "-qq", "--seccomp-bpf", "-e", "trace=write,fdatasync,fsync", "-o",
+                                trace, kBin + "/updraft", "run", experiment_, "--no-plots", "--workers", "1", "--out", out};
   procs_.push_back(std::make_unique<Subprocess>(argv, env()));
   ASSERT_EQ(procs_.back()->wait(300s), 0) << procs_.back()->stderr_text();
-  // THEN the run log was synced to the disk as its records came in (an fflush alone leaves
-  // them in the page cache, lost with the machine's power), and the results are whole
-  const std::string calls = read_file(trace);
-  std::size_t synced = 0;
-  const std::string log = "<" + out + ".state/runs.log>";
-  for (auto at = calls.find(log); at != std::string::npos; at = calls.find(log, at + 1)) ++synced;
-  EXPECT_GE(synced, 1u) << "no fdatasync of " << log << " in:\n" << calls.substr(0, 4000);
+  // THEN the run log was synced to the disk again and again, the last time after its last
+  // write (an fflush alone leaves the records in the page cache, lost with the power), and
+  // the results are whole
+  const std::string log = "<" + fs::weakly_canonical(out).string() + ".state/runs.log>";
+  std::istringstream calls(read_file(trace));
+  std::size_t writes = 0, syncs = 0;
+  bool synced_since_write = false;
+  for (std::string line; std::getline(calls, line);) {
+    const auto at = line.find(log);
+    if (at == std::string::npos) continue;
+    if (line.find("write(") != std::string::npos && line.find("write(") < at) {
+      ++writes;
+      synced_since_write = false;
+    } else if (line.find("sync(") != std::string::npos) {
+      ++syncs;
+      synced_since_write = true;
+    }
+  }
+  EXPECT_GE(writes, 2u) << "the header and records";
+  EXPECT_GE(syncs, 2u) << "the header's sync and the records'";
+  EXPECT_TRUE(synced_since_write) << "written after its last sync: " << writes << " writes, " << syncs << " syncs";
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
