@@ -3,6 +3,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -198,14 +199,17 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     // participant of simple discovery). A server's own peers are not its servers.
     using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
     const auto protocol = qos.wire_protocol().builtin.discovery_config.discoveryProtocol;
-    const char* server = std::getenv("ROS_DISCOVERY_SERVER");
+    // As Fast DDS decides it: the variable or FASTDDS_ENVIRONMENT_FILE, a list not empty.
+    eprosima::fastrtps::rtps::RemoteServerList_t from_environment;
+    const bool environment_servers =
+        eprosima::fastdds::rtps::load_environment_server_info(from_environment) && !from_environment.empty();
     std::set<std::string> servers;
     for (const auto& s : qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers) {
       servers.insert(instance_id(s.guidPrefix));
     }
     watcher_->servers = farm::ServerWatch(std::move(servers));
     watcher_->client = protocol == DiscoveryProtocol_t::CLIENT || protocol == DiscoveryProtocol_t::SUPER_CLIENT ||
-                       (protocol == DiscoveryProtocol_t::SIMPLE && server && *server);
+                       (protocol == DiscoveryProtocol_t::SIMPLE && environment_servers);
   }
   // The listener hears participant discovery and authentication only (StatusMask none: no
   // entity's status reaches it).

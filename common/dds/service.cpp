@@ -171,6 +171,22 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
   std::deque<std::chrono::steady_clock::time_point> renewals;
   ServicePhases ignored;
   ServicePhases& t = phases ? *phases : ignored;
+  // Deleting a participant and making a new one hung once in a renewal storm (a glider, for
+  // minutes, deaf to SIGTERM): past the bound the process starts itself again, or, asked to
+  // stop meanwhile, exits. Plain write(2): a wedged thread may hold a logger's lock.
+  const auto on_wedged = [&stop, &policy] {
+    const auto say = [](const char* text) { [[maybe_unused]] auto n = write(STDERR_FILENO, text, std::strlen(text)); };
+    if (stop.signalled()) {
+      say("error: the old DDS participant's deletion or the new one's creation hung for 30 s (Fast DDS wedged) "
+          "after a stop was asked for: exiting\n");
+      _exit(1);
+    }
+    say("error: a new DDS participant was not ready 30 s after the old one's deletion began (Fast DDS wedged): "
+        "starting this program again\n");
+    util::restart_self(policy.kept_descriptors);
+    say("error: cannot start this program again\n");
+    _exit(70);
+  };
   auto made_at = Steady::now();
   auto participant = make();
   t.participant_s += seconds_since(made_at);
@@ -204,10 +220,12 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
           std::unique_lock lock(done_mutex);
           if (done_cv.wait_for(lock, std::chrono::milliseconds(250), [&] { return done; })) break;
         }
-        if (stop.stop_requested()) break;
+        if (stop.stop_requested() || stop.work_finished()) break;
         const auto now = std::chrono::steady_clock::now();
         // A client that lost its server: a new participant looks for one, and takes over
-        // once it has found one (farm/server_watch.h). Till then the old one goes on.
+        // once it has found one (farm/server_watch.h). Till then the old one goes on. (Once
+        // lost, the old one is not trusted again: that it hears a server's announcement
+        // does not mean it is registered with it.)
         if (!probe) {
           if (const auto lost = participant->server_lost_for(policy.server_bound)) {
             if (!budget_left(now)) continue;  // it goes on with this one meanwhile
@@ -215,15 +233,15 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
                          "again): looking for one with a new participant",
                          1e-3 * static_cast<double>(lost->count()));
             try {
+              util::WedgeGuard guard(kRenewalBound, on_wedged);
               probe = make();
             } catch (const std::exception& e) {
-              spdlog::error("cannot make a new participant ({}): going on with this one", e.what());
+              // The main thread tries once more, after deleting the old one.
+              spdlog::error("cannot make a new participant beside the old one ({}): starting again", e.what());
+              renew_now(now);
               break;
             }
           }
-        } else if (participant->has_server()) {
-          spdlog::info("the Discovery Server is back for this participant: the new one is not needed");
-          probe.reset();
         } else if (probe->has_server()) {
           spdlog::warn("the new participant has found a Discovery Server: starting again with it");
           renew_now(now);
@@ -260,33 +278,21 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     t.body_s += seconds_since(body_at);
     finish();
     watchdog.join();
-    // Deleting the old participant and making the new one hung once in a renewal storm (a
-    // glider, for minutes, deaf to SIGTERM): past the bound the process starts itself again,
-    // or, asked to stop meanwhile, exits. Plain write(2): a wedged thread may hold a logger's
-    // lock.
     // A body that finished its work is not run again (a renewal may have been asked for
     // while it handed the work over).
     const bool renewing = renew.load() && !stop.signalled() && !stop.work_finished();
     std::optional<util::WedgeGuard> guard;
-    if (renewing) {
-      guard.emplace(kRenewalBound, [&stop, &policy] {
-        const auto say = [](const char* text) { [[maybe_unused]] auto n = write(STDERR_FILENO, text, std::strlen(text)); };
-        if (stop.signalled()) {
-          say("error: the old DDS participant's deletion or the new one's creation hung for 30 s (Fast DDS wedged) "
-              "after a stop was asked for: exiting\n");
-          _exit(1);
-        }
-        say("error: a new DDS participant was not ready 30 s after the old one's deletion began (Fast DDS wedged): "
-            "starting this program again\n");
-        util::restart_self(policy.kept_descriptors);
-        say("error: cannot start this program again\n");
-        _exit(70);
-      });
-    }
+    if (renewing) guard.emplace(kRenewalBound, on_wedged);
     const auto delete_at = Steady::now();
     participant.reset();
     t.delete_s += seconds_since(delete_at);
-    if (!renewing) return rc;
+    if (!renewing) {
+      if (probe) {
+        util::WedgeGuard probe_guard(kRenewalBound, on_wedged);
+        probe.reset();
+      }
+      return rc;
+    }
     stop.reset();
     made_at = Steady::now();
     participant = probe ? std::move(probe) : make();

@@ -136,6 +136,8 @@ class LiveGlider {
         std::this_thread::sleep_until(due);
       }
     }
+    // Flown: a new participant asked for from here on would fly it all again.
+    if (step == steps || all_finished()) ctx_.stop.finish_work();
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     const auto& last = aircraft_.front().flight.pose();
     spdlog::info("{}: flew {} steps of {} aircraft ({:.1f} s simulated) in {:.2f} s wall ({:.0f} flight states/s), "

@@ -485,15 +485,17 @@ TEST_F(DistributedSweep, AChildTheFarmCannotSeeWhileItRunsIsRestarted) {
 namespace {
 
 TEST_F(DistributedSweep, TheFarmSyncsItsRunLogToTheDiskAsResultsComeIn) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__has_feature)
-#if defined(__SANITIZE_ADDRESS__) || __has_feature(address_sanitizer)
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "LeakSanitizer does not run under ptrace (strace)";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
   GTEST_SKIP() << "LeakSanitizer does not run under ptrace (strace)";
 #endif
 #endif
   // GIVEN a sweep whose writes and data syncs are traced (strace follows updraft run's
   // children, the farm among them, and names each descriptor's file)
   const std::string strace = "/usr/bin/strace";
-  if (!fs::exists(strace) || run_command({strace, "-f", "-qq", "-e", "trace=none", "/bin/true"}, nullptr, nullptr) != 0)
+  if (!fs::exists(strace) || run_command({strace, "-f", "-qq", "--seccomp-bpf", "-e", "trace=write", "/bin/true"}, nullptr, nullptr) != 0)
     GTEST_SKIP() << "no strace, or no ptrace here";
   domain_ = domain_for(34);
   write_experiment(300);  // 2 100 runs: many results, flushed as they come
