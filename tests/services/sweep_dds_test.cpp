@@ -98,12 +98,24 @@ class DistributedSweep : public ::testing::Test {
   /// Until the farm's progress sample counts `at_least` runs.
   void wait_progress(int at_least, std::chrono::seconds timeout = 120s) {
     ASSERT_TRUE(watch().wait_runs(static_cast<std::uint32_t>(at_least), timeout))
-        << "waited for " << at_least << " runs; " << watch().describe();
+        << "waited for " << at_least << " runs; " << watch().describe() << "\n" << processes();
   }
   /// Until the farm's progress sample counts `n` workers alive.
   void wait_workers_alive(std::uint32_t n, std::chrono::seconds timeout = 60s) {
     ASSERT_TRUE(watch().wait_progress([&](const updraft::sweep::SweepProgress& p) { return p.workers_alive() == n; }, timeout))
-        << "waited for " << n << " worker(s) alive; " << watch().describe();
+        << "waited for " << n << " worker(s) alive; " << watch().describe() << "\n" << processes();
+  }
+  /// Each process the test started: running or how it ended, and the end of its log.
+  std::string processes() {
+    std::string text;
+    for (auto& p : procs_) {
+      const bool running = p->running();
+      const std::string& err = p->stderr_text();
+      text += "--- pid " + std::to_string(p->pid()) +
+              (running ? std::string(", running") : ", exited " + std::to_string(p->exit_code().value_or(-1))) + ":\n" +
+              (err.size() > 3000 ? "[...]" + err.substr(err.size() - 3000) : err) + "\n";
+    }
+    return text;
   }
 
   TempDir tmp_;
@@ -221,7 +233,7 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
   Subprocess& second = start("updraft-farm", {"--out", out, "--no-plots"});
-  ASSERT_EQ(second.wait(180s), 0) << second.stderr_text();
+  ASSERT_EQ(second.wait(180s), 0) << processes();
   std::smatch m;
   const std::string log = second.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("resuming from .*: (\\d+) of (\\d+) runs persisted"))) << log;
