@@ -253,4 +253,16 @@ Topic* Participant::topic(const std::string& name, TopicDataType* type) {
   return t;
 }
 
+void Participant::bound_type(const std::string& name, std::uint32_t max_bytes) {
+  std::lock_guard lock(mutex_);
+  if (topics_.count(name) > 0) throw std::logic_error(fmt::format("bound_type: topic {} is already made", name));
+  type_bounds_[name] = max_bytes;
+}
+
+std::optional<std::uint32_t> Participant::type_bound(const std::string& name) const {
+  std::lock_guard lock(mutex_);
+  if (auto it = type_bounds_.find(name); it != type_bounds_.end()) return it->second;
+  return std::nullopt;
+}
+
 }  // namespace updraft::dds

@@ -10,6 +10,7 @@
 #include "farm/handshake_watch.h"
 
 #include <chrono>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -60,6 +61,15 @@ class Participant {
   /// The topic of that name, registering its type the first time.
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
 
+  /// Gives the type of topic `name` a bound: no sample of it serializes to more than
+  /// `max_bytes` (encapsulation included). Fast DDS then delivers it by data-sharing to
+  /// readers on this host that bound it too (DDS-Security and other hosts keep UDP), and a
+  /// writer refuses a larger sample. Call it before the topic's first reader or writer is
+  /// made; throws std::logic_error after. pubsub.h reads it when it makes the type.
+  void bound_type(const std::string& name, std::uint32_t max_bytes);
+  /// The bound given to topic `name`'s type, if any.
+  std::optional<std::uint32_t> type_bound(const std::string& name) const;
+
   /// A secure peer (its participant's GUID prefix) whose DDS-Security handshake with this
   /// participant has not ended, while no other handshake of it ended either, for `bound`
   /// (longer with many pending, and where the peer has the lower id: farm/handshake_watch.h); nullopt without
@@ -84,8 +94,9 @@ class Participant {
   int domain_id_ = 0;
   bool announce_types_ = false;
   bool secure_ = false;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, std::uint32_t> type_bounds_;
 };
 
 }  // namespace updraft::dds

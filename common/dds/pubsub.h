@@ -24,6 +24,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,29 @@ inline std::string instance_of_handle(const eprosima::fastrtps::rtps::InstanceHa
   return instance_id(guid.guidPrefix);
 }
 
+/// A generated type given a bound (Participant::bound_type): Fast DDS sizes each of its
+/// payloads at the bound, so that it can share them in memory with readers on this host.
+template <class PubSub>
+class BoundedType : public PubSub {
+ public:
+  explicit BoundedType(std::uint32_t max_bytes) { this->m_typeSize = max_bytes; }
+  bool is_bounded() const override { return true; }
+};
+
+/// The type a reader or writer of topic `topic_name` registers: bounded if the participant
+/// was told a bound for it, else as generated (unbounded sequences and strings).
+template <class T>
+eprosima::fastdds::dds::TopicDataType* new_type(const Participant& participant, const std::string& topic_name) {
+  if (const auto bound = participant.type_bound(topic_name)) return new BoundedType<typename Topic<T>::PubSubType>(*bound);
+  return new typename Topic<T>::PubSubType();
+}
+
+/// What a sample takes on the wire: its CDR body and the 4-byte encapsulation header.
+template <class T>
+std::size_t serialized_bytes(const T& sample) {
+  return T::getCdrSerializedSize(sample) + 4;
+}
+
 template <class T>
 class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
@@ -65,9 +89,11 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
                   const char* profile = Topic<T>::kProfile, const std::optional<TopicNaming>& naming = std::nullopt)
       : participant_(participant) {
     using namespace eprosima::fastdds::dds;
-    auto* type = new typename Topic<T>::PubSubType();
+    const std::string topic_name = naming ? naming->topic : std::string(Topic<T>::kName);
+    bound_ = participant.type_bound(topic_name);
+    auto* type = new_type<T>(participant, topic_name);
     if (naming && !naming->type.empty()) type->setName(naming->type.c_str());
-    auto* topic = participant.topic(naming ? naming->topic : std::string(Topic<T>::kName), type);
+    auto* topic = participant.topic(topic_name, type);
     PublisherQos pqos = PUBLISHER_QOS_DEFAULT;
     for (const auto& p : partitions) pqos.partition().push_back(p.c_str());
     publisher_ = participant.get()->create_publisher(pqos);
@@ -87,10 +113,15 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   Writer& operator=(const Writer&) = delete;
 
   /// False when the sample could not be written (readers lagged past max_blocking_time).
-  bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  /// Throws std::length_error for a sample over its type's bound (Participant::bound_type).
+  bool write(const T& sample) {
+    check_bound(sample);
+    return writer_->write(const_cast<T*>(&sample));
+  }
   /// The same, stamped with `source_time` rather than now: what every reader finds in
   /// SampleInfo::source_timestamp (a detection carries its input's, see detections.idl).
   bool write(const T& sample, const eprosima::fastrtps::Time_t& source_time) {
+    check_bound(sample);
     return writer_->write_w_timestamp(const_cast<T*>(&sample), eprosima::fastdds::dds::HANDLE_NIL, source_time) ==
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
@@ -138,7 +169,17 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   }
 
  private:
+  void check_bound(const T& sample) const {
+    if (!bound_) return;
+    const std::size_t bytes = serialized_bytes(sample);
+    if (bytes > *bound_) {
+      throw std::length_error(fmt::format("a {} sample of {} bytes is over its type's bound of {} bytes", Topic<T>::kName,
+                                          bytes, *bound_));
+    }
+  }
+
   Participant& participant_;
+  std::optional<std::uint32_t> bound_;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   mutable std::mutex mutex_;
@@ -159,9 +200,10 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
          const std::optional<TopicNaming>& naming = std::nullopt)
       : participant_(participant), on_sample_(std::move(on_sample)), on_liveliness_(std::move(on_liveliness)) {
     using namespace eprosima::fastdds::dds;
-    auto* type = new typename Topic<T>::PubSubType();
+    const std::string topic_name = naming ? naming->topic : std::string(Topic<T>::kName);
+    auto* type = new_type<T>(participant, topic_name);
     if (naming && !naming->type.empty()) type->setName(naming->type.c_str());
-    auto* topic = participant.topic(naming ? naming->topic : std::string(Topic<T>::kName), type);
+    auto* topic = participant.topic(topic_name, type);
     SubscriberQos sqos = SUBSCRIBER_QOS_DEFAULT;
     for (const auto& p : partitions) sqos.partition().push_back(p.c_str());
     subscriber_ = participant.get()->create_subscriber(sqos);

@@ -24,6 +24,7 @@
 #include <sstream>
 
 #include "dds/security.h"
+#include "dds/wire.h"
 #include "util/error.h"
 #include "util/rng.h"
 #include "util/subprocess.h"
@@ -43,6 +44,10 @@ void add_service_options(CLI::App& app, ServiceOptions& options) {
   app.add_option("--security", options.security,
                  "PKI folder (updraft pki init): authenticate, access-control and encrypt with this role's identity");
   app.add_option("--security-host", options.security_host, "the host whose identity to use (default: this machine's name)");
+  app.add_option("--data-sharing-runs", options.data_sharing_runs,
+                 "deliver air and flight-state batches of orders of up to this many runs through shared memory "
+                 "to readers on this host that share too (Fast DDS data-sharing; off under --security; 0: UDP only)")
+      ->check(CLI::Range(0u, 65536u));
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
 }
@@ -63,6 +68,7 @@ StopSignal::StopSignal() {
     timespec timeout{0, 100'000'000};
     while (!quit_thread_.load()) {
       const int sig = sigtimedwait(&set, nullptr, &timeout);
+      if (quit_thread_.load()) break;  // woken by the destructor
       if (sig == SIGINT || sig == SIGTERM) {
         spdlog::info("{} received: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
         signalled_.store(true);
@@ -74,6 +80,9 @@ StopSignal::StopSignal() {
 
 StopSignal::~StopSignal() {
   quit_thread_.store(true);
+  // Wakes the thread out of its wait at once (a SIGTERM to it alone, which it takes for the
+  // wake-up it is), rather than at the end of its 100-ms timeout: on every process's exit path.
+  pthread_kill(thread_.native_handle(), SIGTERM);
   thread_.join();
   pthread_sigmask(SIG_SETMASK, &previous_mask_, nullptr);
 }
@@ -337,14 +346,29 @@ int run_service(const std::string& name, const ServiceOptions& options,
     // The role is the service's: updraft-farm -> farm.
     const auto security = security_for(options.security, name.substr(name.find('-') + 1), options.security_host);
     const std::string profiles = resolve_profiles_file(options.qos);
+    const std::string sweep_id = sweep_id_of(plan);
+    std::optional<BulkBounds> shared;
+    if (options.data_sharing_runs > 0 && security) {
+      spdlog::warn("--data-sharing-runs: no data-sharing under DDS-Security (Fast DDS shares no memory with a secure "
+                   "endpoint); the bulk samples go by UDP");
+    } else if (options.data_sharing_runs > 0) {
+      shared = bulk_bounds(plan, options.data_sharing_runs, sweep_id);
+      spdlog::info("data-sharing on this host: air batches up to {} kB, flight states up to {} kB (orders of up to {} runs)",
+                   shared->air_bytes / 1024, shared->flight_bytes / 1024, options.data_sharing_runs);
+    }
     const auto make = [&] {
-      return std::make_unique<Participant>(domain, profiles, options.name.empty() ? name : options.name,
-                                           security ? &*security : nullptr);
+      auto participant = std::make_unique<Participant>(domain, profiles, options.name.empty() ? name : options.name,
+                                                       security ? &*security : nullptr);
+      if (shared) {
+        participant->bound_type(Topic<sweep::AirBatch>::kName, shared->air_bytes);
+        participant->bound_type(Topic<sweep::FlightStateBatch>::kName, shared->flight_bytes);
+      }
+      return participant;
     };
     const int rc = with_participant_renewal(
         stop, make,
         [&](Participant& participant) {
-          ServiceContext ctx{plan, plan.variant(0), sweep_id_of(plan), participant, stop,
+          ServiceContext ctx{plan, plan.variant(0), sweep_id, participant, stop,
                              options.name.empty() ? default_process_id() : options.name, participant.instance()};
           spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}{}", name, ctx.name, ctx.instance,
                        ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "",

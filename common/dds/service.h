@@ -40,6 +40,10 @@ struct ServiceOptions {
   /// Descriptors above 2 that this program is given open and names on its command line
   /// (the farm's --progress-fd): a restart of the program (util::restart_self) keeps them.
   std::vector<int> kept_descriptors;
+  /// >0: air and flight-state batches of orders of up to this many runs go by Fast DDS
+  /// data-sharing (shared memory) to readers on this host that share too; other hosts, and
+  /// DDS-Security, keep UDP. 0: UDP only.
+  unsigned data_sharing_runs = 0;
 };
 
 void add_service_options(CLI::App& app, ServiceOptions& options);

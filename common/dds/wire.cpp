@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+
+#include "util/error.h"
 
 namespace updraft::dds {
 namespace {
@@ -364,6 +367,51 @@ void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const
   }
   out.teacher_vertical_air_m_s().assign(w.begin(), w.begin() + static_cast<long>(layout.runs * layout.training_samples));
   experiment::order_flight(plan, runs, air.control_alphas(), w.data(), h.data(), columns);
+}
+
+BulkBounds bulk_bounds(const experiment::SweepPlan& plan, std::size_t max_runs, const std::string& sweep_id) {
+  if (max_runs == 0) throw std::invalid_argument("bulk_bounds: an order has at least one run");
+  sweep::OrderRoute route;
+  const std::string instance(64, 'f');  // an instance is 24 hex digits: room to spare
+  route.farm(instance);
+  route.atmosphere(instance);
+  route.glider(instance);
+  route.worker(instance);
+  std::size_t air_bytes = 0;
+  std::size_t flight_bytes = 0;
+  for (std::size_t v = 0; v < plan.size(); ++v) {
+    std::vector<std::uint32_t> controls;
+    for (std::size_t a = 0; a < plan.alphas(); ++a) {
+      if (plan.variant_of(a) == v) controls.push_back(static_cast<std::uint32_t>(a));
+    }
+    const std::vector<experiment::RunKey> runs(max_runs, experiment::RunKey{plan.first_alpha(v), 0});
+    const auto layout = experiment::order_layout(plan, runs, controls);
+    // Only the arrays' lengths count: they are sized, never filled.
+    sweep::AirBatch air;
+    air.sweep_id(sweep_id);
+    air.route(route);
+    air.runs(refs_of(runs));
+    air.control_alphas(controls);
+    air.vertical_air_m_s().resize(layout.air_samples());
+    air.horizontal_air_m_s().resize(layout.air_samples());
+    air_bytes = std::max(air_bytes, serialized_bytes(air));
+    sweep::FlightStateBatch flight;
+    flight.sweep_id(sweep_id);
+    flight.route(route);
+    flight.runs(air.runs());
+    flight.control_alphas(controls);
+    flight.teacher_vertical_air_m_s().resize(layout.runs * layout.training_samples);
+    for (auto* column : state_arrays(flight)) column->resize(layout.states());
+    flight_bytes = std::max(flight_bytes, serialized_bytes(flight));
+  }
+  constexpr std::size_t kSlack = 64;  // the submessage's alignment, and a margin
+  constexpr std::size_t kLimit = std::size_t{1} << 31;
+  if (flight_bytes + kSlack > kLimit || air_bytes + kSlack > kLimit) {
+    throw InputError(fmt::format("an order of {} runs would carry {} bytes of flight states, more than the 2 GiB a "
+                                 "shared sample may take: share smaller orders",
+                                 max_runs, flight_bytes));
+  }
+  return {static_cast<std::uint32_t>(air_bytes + kSlack), static_cast<std::uint32_t>(flight_bytes + kSlack)};
 }
 
 farm::OrderData order_data_of(sweep::FlightStateBatch&& b) {

@@ -4,6 +4,7 @@
 /// infinities, out-of-range values, another sweep's id, or speak for an instance that is not
 /// its writer's; `check` says why it is refused (nullopt: fine).
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,6 +54,17 @@ std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment:
 /// What a worker needs from a flight-state batch (check() it first): its arrays are moved
 /// into the order's buffers, which the order's views point into (`b` is left empty).
 farm::OrderData order_data_of(sweep::FlightStateBatch&& b);
+
+/// The largest air batch and flight-state batch, serialized (encapsulation included), of an
+/// order of up to `max_runs` runs of any of the plan's variants carrying the control set of
+/// every alpha of its variant, with route instances of up to 64 characters: the bounds of
+/// the bulk types under data-sharing (Participant::bound_type). Throws InputError when such
+/// an order would not fit in 2 GiB.
+struct BulkBounds {
+  std::uint32_t air_bytes = 0;
+  std::uint32_t flight_bytes = 0;
+};
+BulkBounds bulk_bounds(const experiment::SweepPlan& plan, std::size_t max_runs, const std::string& sweep_id);
 
 /// A live flight state: what the aircraft measured, where it was and when.
 msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,

@@ -4,17 +4,22 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <utility>
 
+#include "dds/data_sharing.h"
 #include "dds/progress_pipe.h"
 #include "dds/pubsub.h"
 #include "dds/security.h"
 #include "dds/service.h"
 #include "experiment/config.h"
 #include "experiment/output.h"
+#include "farm/coordinator.h"
+#include "util/error.h"
 #include "util/progress.h"
 #include "util/subprocess.h"
 
@@ -81,6 +86,9 @@ int run_distributed(const RunOptions& options) {
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);
   const std::string logs = out_dir + ".logs";
+  if (options.data_sharing && !options.security.empty()) {
+    throw InputError("run: --data-sharing and --secure exclude each other (Fast DDS shares no memory with a secure endpoint)");
+  }
   if (!options.security.empty() && !fs::exists(fs::path(options.security) / "identity_ca.pem")) {
     dds::pki_init(options.security, {});
     spdlog::info("made a PKI for this machine in {} (its CA keys in {}/ca)", options.security, options.security);
@@ -105,10 +113,19 @@ int run_distributed(const RunOptions& options) {
   if (per_experiment) farm_args.push_back("--folder-per-experiment");
   if (options.chunk > 0) farm_args.insert(farm_args.end(), {"--chunk", std::to_string(options.chunk)});
   add("farm", "updraft-farm", farm_args);
-  for (unsigned i = 0; i < options.atmospheres; ++i) add(fmt::format("atmosphere-{}", i + 1), "updraft-atmosphere", {});
-  for (unsigned i = 0; i < options.gliders; ++i) add(fmt::format("glider-{}", i + 1), "updraft-glider", {});
+  // The farm's orders have max(lanes, chunk rounded down to the lanes) runs: what the bulk
+  // types are bounded to under data-sharing.
+  std::vector<std::string> bulk_args;
+  if (options.data_sharing) {
+    const unsigned chunk = options.chunk > 0 ? options.chunk : farm::CoordinatorOptions{}.chunk;
+    bulk_args = {"--data-sharing-runs", std::to_string(std::max(options.lanes, chunk))};
+  }
+  for (unsigned i = 0; i < options.atmospheres; ++i) add(fmt::format("atmosphere-{}", i + 1), "updraft-atmosphere", bulk_args);
+  for (unsigned i = 0; i < options.gliders; ++i) add(fmt::format("glider-{}", i + 1), "updraft-glider", bulk_args);
   for (unsigned i = 0; i < options.workers; ++i) {
-    add(fmt::format("{}-w{}", spec.name(), i + 1), "updraft-worker", {"--lanes", std::to_string(options.lanes)});
+    auto args = bulk_args;
+    args.insert(args.end(), {"--lanes", std::to_string(options.lanes)});
+    add(fmt::format("{}-w{}", spec.name(), i + 1), "updraft-worker", args);
   }
 
   // Progress comes from the farm through a pipe (dds/progress_pipe.h says why not over DDS).
@@ -180,10 +197,27 @@ int run_distributed(const RunOptions& options) {
                spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
                options.atmospheres, options.gliders, options.workers, domain, logs);
 
+  // Data-sharing segments of children that ended: a killed one leaves its own in /dev/shm,
+  // removed once no other process maps them (a reader keeps a writer's pool mapped until it
+  // drops the writer), within a second of that and at the end.
+  std::set<int> ended;
+  auto swept_at = Clock::now();
+  const auto remove_segments_of_ended = [&] {
+    for (auto it = ended.begin(); it != ended.end();) {
+      for (const auto& name : dds::remove_stale_data_sharing_segments(*it)) {
+        spdlog::debug("removed /dev/shm/{}, left by pid {}", name, *it);
+      }
+      // Kept while a live process still maps one of its segments.
+      const bool left = !dds::data_sharing_segments_of(*it).empty();
+      it = left ? std::next(it) : ended.erase(it);
+    }
+  };
+
   std::string waiting_for;
   bool interrupted = false;
   while (result < 0) {
-    if (stop.wait_for(100ms) && !interrupted) {
+    // 20 ms: how late a child's exit is seen, on the way out of every sweep.
+    if (stop.wait_for(20ms) && !interrupted) {
       interrupted = true;
       carry_out(supervisor.stop(130, "interrupted", Clock::now()));
     }
@@ -191,7 +225,12 @@ int run_distributed(const RunOptions& options) {
     for (auto& c : children) {
       if (!c.process || !supervisor.running(c.name) || c.process->running()) continue;
       const int code = *c.process->exit_code();
+      if (options.data_sharing) ended.insert(c.process->pid());
       carry_out(supervisor.exited(c.name, code, now));
+    }
+    if (!ended.empty() && now - swept_at >= 1s) {
+      swept_at = now;
+      remove_segments_of_ended();
     }
     for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
     carry_out(supervisor.tick(now));
@@ -232,6 +271,10 @@ int run_distributed(const RunOptions& options) {
   }
   bar.finish();
   if (interrupted) result = 130;
+  for (auto& c : children) {
+    if (options.data_sharing && c.process) ended.insert(c.process->pid());
+  }
+  remove_segments_of_ended();
 
   const unsigned restarts = supervisor.restarts();
   if (result == 0 && restarts == 0 && !options.keep_logs) {

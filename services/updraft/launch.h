@@ -33,6 +33,9 @@ struct RunOptions {
   /// PKI folder: every process runs under DDS-Security (made here first if it holds no
   /// PKI yet, for this machine only).
   std::string security;
+  /// Air and flight-state batches go by Fast DDS data-sharing (shared memory) rather than
+  /// UDP between the processes started here (not under --secure).
+  bool data_sharing = false;
   RestartPolicy restarts;
 };
 

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <mutex>
 #include <thread>
 #include <variant>
@@ -57,14 +58,18 @@ class Worker {
     // liveliness is asserted from this thread, so the farm does not take a busy worker for a
     // lost one. A stopped process (SIGSTOP) stops this thread too.
     keep_alive_ = std::thread([this] {
-      while (!quit_.load()) {
-        std::this_thread::sleep_for(250ms);
+      std::unique_lock lock(quit_mutex_);
+      while (!quit_cv_.wait_for(lock, 250ms, [this] { return quit_; })) {
         if (training_.load()) assert_alive();
       }
     });
   }
   ~Worker() {
-    quit_.store(true);
+    {
+      std::lock_guard lock(quit_mutex_);
+      quit_ = true;
+    }
+    quit_cv_.notify_all();  // not a sleep to wait out on the way to exit
     keep_alive_.join();
   }
 
@@ -201,7 +206,9 @@ class Worker {
   dds::Presence presence_;
   std::mutex presence_mutex_;  ///< the work loop and the keep-alive thread both assert
   std::atomic<bool> training_{false};
-  std::atomic<bool> quit_{false};
+  std::mutex quit_mutex_;
+  std::condition_variable quit_cv_;
+  bool quit_ = false;
   dds::RoutedWriter<sweep::RunResults> results_;
   // Readers last: destroyed first, before the state their callbacks touch.
   dds::PresenceWatch watch_;

@@ -16,7 +16,9 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
+#include "dds/data_sharing.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweep_watch.h"
@@ -142,6 +144,67 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Workers, EqualityTest, ::testing::Values(1, 2, 4));
+
+/// Whether some child of `run` running `exe` has a data-sharing segment in /dev/shm whose
+/// entity id ends in `kind` (".3": a writer's sample pool, ".4": a reader's notification).
+bool child_shares(int run, const std::string& exe, const std::string& kind) {
+  for (const int pid : children_of(run, exe + " ")) {
+    for (const auto& name : updraft::dds::data_sharing_segments_of(pid)) {
+      if (name.size() > kind.size() && name.compare(name.size() - kind.size(), kind.size(), kind) == 0) return true;
+    }
+  }
+  return false;
+}
+
+/// Under --data-sharing: the glider's flight-state writers and the workers' readers meet in
+/// shared memory, and the bytes are those of in process.
+class SharedEqualityTest : public DistributedSweep, public ::testing::WithParamInterface<int> {};
+
+TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess) {
+  const int workers = GetParam();
+  domain_ = domain_for(40 + workers);
+  write_experiment(300);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out, "--data-sharing"});
+  // The segments appear as the endpoints are made, before the first order.
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  bool glider_writes = false, worker_reads = false;
+  while (!(glider_writes && worker_reads) && run.running() && std::chrono::steady_clock::now() < deadline) {
+    glider_writes = glider_writes || child_shares(run.pid(), "updraft-glider", ".3");
+    worker_reads = worker_reads || child_shares(run.pid(), "updraft-worker", ".4");
+    std::this_thread::sleep_for(5ms);  // polling the file system: no event to wait on
+  }
+  EXPECT_TRUE(glider_writes) << "no data-sharing writer segment of the glider seen";
+  EXPECT_TRUE(worker_reads) << "no data-sharing reader segment of a worker seen";
+  ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
+  EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
+}
+
+INSTANTIATE_TEST_SUITE_P(Workers, SharedEqualityTest, ::testing::Values(1, 2));
+
+/// Under --data-sharing, the glider (whose pool the workers map) or a worker (which maps it)
+/// killed mid-sweep: restarted, the sweep ends byte-identical, and what the dead one left in
+/// /dev/shm is gone (TearDown checks).
+class SharedSupervisedTest : public DistributedSweep, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(SharedSupervisedTest, AKilledChildsSegmentsAreRemovedAndTheSweepFinishesByteIdentical) {
+  const std::string victim = GetParam();
+  domain_ = domain_for(victim == "glider" ? 45 : 46);
+  write_experiment(1500);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& run = start_run({"--workers", "2", "--out", out, "--data-sharing"});
+  wait_progress(total() / 10);
+  const auto pids = children_of(run.pid(), "updraft-" + victim + " ");
+  ASSERT_FALSE(pids.empty()) << "no child runs updraft-" << victim;
+  ASSERT_FALSE(updraft::dds::data_sharing_segments_of(pids.front()).empty()) << "the " << victim << " shares nothing";
+  kill(pids.front(), SIGKILL);
+  ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
+  EXPECT_THAT(run.stderr_text(), HasSubstr("done after 1 restart(s)"));
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+  EXPECT_TRUE(updraft::dds::data_sharing_segments_of(pids.front()).empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Children, SharedSupervisedTest, ::testing::Values("glider", "worker"));
 
 TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
   domain_ = domain_for(10);

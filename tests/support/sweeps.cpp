@@ -49,7 +49,9 @@ std::vector<int> children_of(int parent, const std::string& needle) {
 std::set<std::string> shm_files() {
   std::set<std::string> out;
   for (const auto& e : fs::directory_iterator("/dev/shm")) {
-    if (e.path().filename().string().find("fastrtps") != std::string::npos) out.insert(e.path().filename());
+    // The shared-memory transport's ports and data-sharing's segments.
+    const std::string name = e.path().filename().string();
+    if (name.find("fastrtps") != std::string::npos || name.find("fast_datasharing") != std::string::npos) out.insert(name);
   }
   return out;
 }

@@ -21,7 +21,8 @@ std::string in_process_results(const std::string& experiment, const std::string&
 std::string cmdline_of(int pid);
 /// The running (not zombie) children of `parent` whose command line contains `needle`.
 std::vector<int> children_of(int parent, const std::string& needle = "");
-/// Fast DDS's shared-memory files now in /dev/shm (a test must leave none behind).
+/// Fast DDS's shared-memory files now in /dev/shm: the shared-memory transport's and
+/// data-sharing's (a test must leave none behind).
 std::set<std::string> shm_files();
 
 /// A distributed sweep's folder holds the in-process bytes, and between `min_workers` and
