@@ -154,7 +154,8 @@ using Steady = std::chrono::steady_clock;
 constexpr std::chrono::seconds kRenewalBound{30};
 double seconds_since(Steady::time_point t) { return std::chrono::duration<double>(Steady::now() - t).count(); }
 
-/// Seconds since this process was exec'd (its start time in /proc, 1/CLK_TCK resolution).
+}  // namespace
+
 double seconds_since_exec() {
   std::ifstream in("/proc/self/stat");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -171,8 +172,6 @@ double seconds_since_exec() {
   const double now_s = static_cast<double>(boot.tv_sec) + 1e-9 * static_cast<double>(boot.tv_nsec);
   return std::max(0.0, now_s - static_cast<double>(start_ticks) / static_cast<double>(sysconf(_SC_CLK_TCK)));
 }
-
-}  // namespace
 
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
                              const std::function<int(Participant&)>& body, const RenewalPolicy& policy,

@@ -186,6 +186,9 @@ struct ServicePhases {
   double delete_s = 0;          ///< deleting the participant and everything in it
 };
 
+/// Seconds since this process was exec'd (its start time in /proc, to 1/CLK_TCK: 10 ms).
+double seconds_since_exec();
+
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
                              const std::function<int(Participant&)>& body, const RenewalPolicy& policy, ServicePhases* phases = nullptr);
 

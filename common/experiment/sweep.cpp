@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <stdexcept>
 
 #include "experiment/learned.h"
 #include "experiment/run.h"
@@ -36,6 +37,13 @@ SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& output
   }
   std::vector<results::AlphaResult> per_alpha;
   for (std::size_t i = 0; i < spec.alpha_deg.size(); ++i) per_alpha.push_back(aggregate_alpha(spec, i, outputs.at(i)));
+  return finish_sweep(spec, outputs, std::move(per_alpha));
+}
+
+SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs,
+                          std::vector<results::AlphaResult> per_alpha) {
+  if (spec.learned()) throw std::invalid_argument("finish_sweep: a learned experiment has no alphas to aggregate");
+  if (per_alpha.size() != spec.alpha_deg.size()) throw std::invalid_argument("finish_sweep: one aggregate per alpha");
   const RunKey pick = select_export_run(spec, per_alpha, outputs);
   SweepOutcome out;
   out.model.classifier = regenerate_classifier(spec, pick);

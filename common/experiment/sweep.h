@@ -29,6 +29,11 @@ RunKey select_export_run(const ExperimentSpec& spec, const std::vector<results::
 
 /// Aggregates complete outputs and regenerates the exported model.
 SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs);
+/// The same, with every alpha aggregated already (aggregate_alpha of each, in order: the
+/// farm aggregates an alpha as soon as its last run is in, while the others are computed).
+/// Not for a learned experiment, which has no alphas to aggregate (std::invalid_argument).
+SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs,
+                          std::vector<results::AlphaResult> per_alpha);
 
 using ProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <memory>
 #include <optional>
@@ -77,11 +78,13 @@ class Farm {
     variants_.reserve(plan.size());
     for (std::size_t v = 0; v < plan.size(); ++v) {
       Variant& var = variants_.emplace_back();
+      var.alpha_done.assign(plan.variant(v).alpha_deg.size(), 0);
+      var.aggregated.resize(plan.variant(v).alpha_deg.size());
       var.out_dir = experiment::variant_out_dir(plan, v, out_dir_, options.folder_per_experiment);
       var.log = std::make_unique<experiment::RunLog>(
           var.out_dir + ".state", plan.variant(v), dds::sweep_id_of(plan.variant(v)),
           [this, v, &var](std::size_t a, std::uint32_t r, std::vector<double> y) {
-            if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) ++var.done;
+            if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) counted(var, {a, r});
           });
       var.restored = var.done;
       if (var.log->cut_bytes() > 0) {
@@ -111,11 +114,20 @@ class Farm {
                             now - started_ < options_.await_for;
       if (!awaiting) {
         for (const auto& order : coordinator_.assign(now)) {
-          if (first_order_ == Clock::time_point{}) first_order_ = now;
+          if (first_order_ == Clock::time_point{}) {
+            first_order_ = now;
+            // The fixed cost of a start, as this farm sees it: exec, participant, discovery
+            // and presence of everyone, the wait for the workers.
+            spdlog::info("first order {:.0f} ms after exec: {} worker(s), {} glider(s), {} atmosphere(s) alive",
+                         1e3 * dds::seconds_since_exec(), coordinator_.presence().alive_count(farm::Role::kWorker),
+                         coordinator_.presence().alive_count(farm::Role::kGlider),
+                         coordinator_.presence().alive_count(farm::Role::kAtmosphere));
+          }
           send(order);
         }
       }
       report(now, false);
+      aggregate_finished_alphas();  // after the orders went out: the workers compute meanwhile
       orders_.release_unmatched();
       ctx_.stop.wait_for(100ms);
     }
@@ -151,11 +163,37 @@ class Farm {
     std::size_t done = 0;
     std::size_t restored = 0;  ///< of `done`, read back from the run log at start
     bool written = false;
+    std::vector<std::uint32_t> alpha_done;  ///< runs in, per alpha of the variant
+    /// Each alpha aggregated once its last run is in (not for a learned experiment).
+    std::vector<std::optional<updraft::results::AlphaResult>> aggregated;
   };
 
-  /// Aggregates and writes every variant (all its runs are in), and removes its log. At the
-  /// end only: a folder with plots takes seconds, and a farm that stops asserting its
-  /// liveliness mid-sweep would be taken for lost.
+  /// Aggregates each alpha whose runs are all in, as soon as they are: the work in process
+  /// does after the sweep, done here while the workers compute the other alphas. One alpha
+  /// at a time, asserting liveliness between them.
+  void aggregate_finished_alphas() {
+    const auto& plan = ctx_.plan;
+    for (std::size_t v = 0; v < plan.size(); ++v) {
+      Variant& var = variants_[v];
+      const auto& spec = plan.variant(v);
+      if (spec.learned() || var.written) continue;
+      for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
+        if (var.aggregated[a] || var.alpha_done[a] < spec.runs()) continue;
+        var.aggregated[a] = experiment::aggregate_alpha(spec, a, coordinator_.outputs()[plan.first_alpha(v) + a]);
+        presence_.assert_alive();
+      }
+    }
+  }
+
+  /// A run of variant `v` counted (from a worker or the run log).
+  void counted(Variant& var, const experiment::RunKey& local) {
+    ++var.done;
+    ++var.alpha_done[local.alpha_index];
+  }
+
+  /// Aggregates what is left and writes every variant (all its runs are in), and removes
+  /// its log. At the end only: a folder with plots takes seconds, and a farm that stops
+  /// asserting its liveliness mid-sweep would be taken for lost.
   void write_finished_variants() {
     const auto& plan = ctx_.plan;
     for (std::size_t v = 0; v < plan.size(); ++v) {
@@ -170,7 +208,16 @@ class Farm {
         const auto first = all.begin() + static_cast<long>(plan.first_alpha(v));
         slice.emplace(first, first + static_cast<long>(spec.alpha_deg.size()));
       }
-      auto outcome = experiment::finish_sweep(spec, slice ? *slice : all);
+      const auto aggregating = Clock::now();
+      const bool aggregated = !spec.learned() && std::all_of(var.aggregated.begin(), var.aggregated.end(),
+                                                             [](const auto& a) { return a.has_value(); });
+      std::vector<updraft::results::AlphaResult> per_alpha;
+      if (aggregated) {
+        for (auto& a : var.aggregated) per_alpha.push_back(std::move(*a));
+      }
+      auto outcome = aggregated ? experiment::finish_sweep(spec, slice ? *slice : all, std::move(per_alpha))
+                                : experiment::finish_sweep(spec, slice ? *slice : all);
+      const auto writing = Clock::now();
       experiment::OutputOptions out;
       out.plots = options_.plots;
       out.how_computed = plan.size() == 1
@@ -184,6 +231,9 @@ class Farm {
       experiment::write_output_folder(spec, outcome, var.out_dir, out);
       var.log->remove();
       var.written = true;
+      spdlog::info("{}: aggregated in {:.0f} ms, written in {:.0f} ms", plan.name(v),
+                   1e3 * std::chrono::duration<double>(writing - aggregating).count(),
+                   1e3 * std::chrono::duration<double>(Clock::now() - writing).count());
       if (plan.size() > 1) spdlog::info("{}: all {} runs in; results in {}", plan.name(v), spec.total_runs(), var.out_dir);
     }
   }
@@ -212,8 +262,8 @@ class Farm {
       case dds::PresenceEvent::Kind::kSeen: {
         const auto change = coordinator_.member_seen(e.member, now);
         if (change == farm::PresenceBook::Change::kJoined) {
-          spdlog::info("{} joined (pid {} on {}, {} lane(s))", farm::describe(e.member), e.member.pid, e.member.host,
-                       e.member.lanes);
+          spdlog::info("{} joined (pid {} on {}, {} lane(s)), {:.0f} ms after this farm's exec", farm::describe(e.member),
+                       e.member.pid, e.member.host, e.member.lanes, 1e3 * dds::seconds_since_exec());
         } else if (change == farm::PresenceBook::Change::kBack) {
           spdlog::info("{} alive again", farm::describe(e.member));
         }
@@ -250,7 +300,7 @@ class Farm {
         case farm::Verdict::kCounted: {
           const auto local = ctx_.plan.local(k);
           var.log->append(local.alpha_index, local.run_index, coordinator_.outputs()[k.alpha_index][k.run_index]);
-          ++var.done;
+          counted(var, local);
           break;
         }
         case farm::Verdict::kSame:

@@ -64,3 +64,25 @@ TEST(Aggregate, ExportedRunIsTheMedianRunAtTheSharpestAlpha) {
   EXPECT_EQ(pick.alpha_index, 1u);
   EXPECT_EQ(pick.run_index, 2u);
 }
+
+TEST(FinishSweep, AlphasAggregatedAheadGiveTheSameBytesAsAggregatedAtTheEnd) {
+  // GIVEN the quick preset swept in process
+  const ExperimentSpec spec = load_experiment(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto");
+  SweepOutputs outputs;
+  const std::atomic<bool> stop{false};
+  ASSERT_TRUE(run_all_in_process(spec, outputs, {}, stop, {}));
+  // WHEN each alpha is aggregated on its own first (as a farm does when its last run is in),
+  // in reverse order to show the order does not matter
+  std::vector<results::AlphaResult> ahead(spec.alpha_deg.size());
+  for (std::size_t i = spec.alpha_deg.size(); i-- > 0;) ahead[i] = aggregate_alpha(spec, i, outputs[i]);
+  const auto at_end = finish_sweep(spec, outputs);
+  const auto aggregated_ahead = finish_sweep(spec, outputs, ahead);
+  // THEN results and the exported model are the same bytes
+  EXPECT_EQ(aggregated_ahead.results.SerializeAsString(), at_end.results.SerializeAsString());
+  EXPECT_EQ(aggregated_ahead.model.classifier.neuron.weights(), at_end.model.classifier.neuron.weights());
+  EXPECT_EQ(aggregated_ahead.model.classifier.neuron.bias(), at_end.model.classifier.neuron.bias());
+  EXPECT_EQ(aggregated_ahead.model.provenance.run_index, at_end.model.provenance.run_index);
+  // and a wrong count of aggregates is refused
+  ahead.pop_back();
+  EXPECT_THROW(finish_sweep(spec, outputs, ahead), std::invalid_argument);
+}
