@@ -86,9 +86,8 @@ int run_distributed(const RunOptions& options) {
   const int domain = dds::resolve_domain_id(options.domain);
   const std::string qos = dds::resolve_profiles_file(options.qos);
   const std::string logs = out_dir + ".logs";
-  if (options.data_sharing && !options.security.empty()) {
-    throw InputError("run: --data-sharing and --secure exclude each other (Fast DDS shares no memory with a secure endpoint)");
-  }
+  // Fast DDS shares no memory with a secure endpoint: under --secure everything goes by UDP.
+  const bool data_sharing = options.data_sharing && options.security.empty();
   if (!options.security.empty() && !fs::exists(fs::path(options.security) / "identity_ca.pem")) {
     dds::pki_init(options.security, {});
     spdlog::info("made a PKI for this machine in {} (its CA keys in {}/ca)", options.security, options.security);
@@ -116,7 +115,7 @@ int run_distributed(const RunOptions& options) {
   // The farm's orders have max(lanes, chunk rounded down to the lanes) runs: what the bulk
   // types are bounded to under data-sharing.
   std::vector<std::string> bulk_args;
-  if (options.data_sharing) {
+  if (data_sharing) {
     const unsigned chunk = options.chunk > 0 ? options.chunk : farm::CoordinatorOptions{}.chunk;
     bulk_args = {"--data-sharing-runs", std::to_string(std::max(options.lanes, chunk))};
   }
@@ -193,9 +192,10 @@ int run_distributed(const RunOptions& options) {
     }
   };
   carry_out(supervisor.start(Clock::now()));
-  spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {}; logs in {}",
+  spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {} (bulk samples by {}); "
+               "logs in {}",
                spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
-               options.atmospheres, options.gliders, options.workers, domain, logs);
+               options.atmospheres, options.gliders, options.workers, domain, data_sharing ? "data-sharing" : "UDP", logs);
 
   // Data-sharing segments of children that ended: a killed one leaves its own in /dev/shm,
   // removed once no other process maps them (a reader keeps a writer's pool mapped until it
@@ -225,7 +225,7 @@ int run_distributed(const RunOptions& options) {
     for (auto& c : children) {
       if (!c.process || !supervisor.running(c.name) || c.process->running()) continue;
       const int code = *c.process->exit_code();
-      if (options.data_sharing) ended.insert(c.process->pid());
+      if (data_sharing) ended.insert(c.process->pid());
       carry_out(supervisor.exited(c.name, code, now));
     }
     if (!ended.empty() && now - swept_at >= 1s) {
@@ -272,7 +272,7 @@ int run_distributed(const RunOptions& options) {
   bar.finish();
   if (interrupted) result = 130;
   for (auto& c : children) {
-    if (options.data_sharing && c.process) ended.insert(c.process->pid());
+    if (data_sharing && c.process) ended.insert(c.process->pid());
   }
   remove_segments_of_ended();
 

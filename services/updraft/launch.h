@@ -34,8 +34,8 @@ struct RunOptions {
   /// PKI yet, for this machine only).
   std::string security;
   /// Air and flight-state batches go by Fast DDS data-sharing (shared memory) rather than
-  /// UDP between the processes started here (not under --secure).
-  bool data_sharing = false;
+  /// UDP between the processes started here; never under --secure.
+  bool data_sharing = true;
   RestartPolicy restarts;
 };
 

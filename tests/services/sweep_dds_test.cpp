@@ -135,8 +135,9 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   const int workers = GetParam();
   domain_ = domain_for(workers);
   const std::string out = tmp_.path() + "/dds";
-  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out});
+  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out, "--no-data-sharing"});
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
+  EXPECT_THAT(run.stderr_text(), HasSubstr("(bulk samples by UDP)"));
   // The in-process bytes, and more than one worker really shared the work.
   EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
   EXPECT_FALSE(fs::exists(out + ".state"));
@@ -174,6 +175,7 @@ TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess
     worker_reads = worker_reads || child_shares(run.pid(), "updraft-worker", ".4");
     std::this_thread::sleep_for(5ms);  // polling the file system: no event to wait on
   }
+  EXPECT_THAT(run.stderr_text(), HasSubstr("(bulk samples by data-sharing)"));
   EXPECT_TRUE(glider_writes) << "no data-sharing writer segment of the glider seen";
   EXPECT_TRUE(worker_reads) << "no data-sharing reader segment of a worker seen";
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
