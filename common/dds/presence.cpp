@@ -60,6 +60,31 @@ Presence::Presence(Participant& participant, farm::Role role, const std::string&
   announced_ = std::chrono::steady_clock::now();
 }
 
+KeptAlive::KeptAlive(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
+                     unsigned lanes, std::chrono::milliseconds period)
+    : presence_(participant, role, name, sweep_id, lanes) {
+  thread_ = std::thread([this, period] {
+    std::unique_lock lock(quit_mutex_);
+    while (!quit_cv_.wait_for(lock, period, [this] { return quit_; })) {
+      if (busy_.load()) assert_alive();
+    }
+  });
+}
+
+KeptAlive::~KeptAlive() {
+  {
+    std::lock_guard lock(quit_mutex_);
+    quit_ = true;
+  }
+  quit_cv_.notify_all();  // not a sleep to wait out on the way to exit
+  thread_.join();
+}
+
+void KeptAlive::assert_alive() {
+  std::lock_guard lock(mutex_);
+  presence_.assert_alive();
+}
+
 void Presence::assert_alive() {
   const auto now = std::chrono::steady_clock::now();
   if (now - asserted_ >= assert_every_) {

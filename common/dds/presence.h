@@ -11,10 +11,14 @@
 /// 27 workers that read every presence, 30 processes made 812 matched pairs, where reading
 /// the farm's, the atmosphere's and the glider's makes it 110.
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dds/pubsub.h"
@@ -49,6 +53,43 @@ class Presence {
   static std::unique_ptr<Writer<sweep::ServiceStatus>> make_writer(Participant& participant, farm::Role role);
   std::unique_ptr<Writer<sweep::ServiceStatus>> writer_;
   std::chrono::nanoseconds assert_every_;
+};
+
+/// A presence asserted from its owner's loop and, while the owner is busy with one long
+/// step it cannot break up (a worker's training group, the farm's aggregation of an alpha:
+/// seconds each under a sanitizer or with many runs), from a thread of its own every
+/// `period`, so that a busy process is not taken for a lost one. A stopped process
+/// (SIGSTOP) stops that thread too. Every assertion goes through it.
+class KeptAlive {
+ public:
+  KeptAlive(Participant& participant, farm::Role role, const std::string& name, const std::string& sweep_id,
+            unsigned lanes = 1, std::chrono::milliseconds period = std::chrono::milliseconds(250));
+  ~KeptAlive();
+  KeptAlive(const KeptAlive&) = delete;
+  KeptAlive& operator=(const KeptAlive&) = delete;
+
+  /// From the loop (Presence::assert_alive).
+  void assert_alive();
+  /// Runs `step()` with liveliness asserted meanwhile; returns what it returns.
+  template <class Step>
+  auto busy(Step&& step) {
+    struct Busy {
+      std::atomic<bool>& flag;
+      explicit Busy(std::atomic<bool>& f) : flag(f) { flag.store(true); }
+      ~Busy() { flag.store(false); }
+    } busy(busy_);
+    return step();
+  }
+  const farm::Member& self() const { return presence_.self(); }
+
+ private:
+  Presence presence_;
+  std::mutex mutex_;  ///< the loop and the thread both assert
+  std::atomic<bool> busy_{false};
+  std::mutex quit_mutex_;
+  std::condition_variable quit_cv_;
+  bool quit_ = false;
+  std::thread thread_;  // last: started once the rest is made, joined first
 };
 
 /// A member event from the presence topic. kSeen carries the whole member; kAlive and kLost

@@ -173,8 +173,9 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     if (!bound_) return;
     const std::size_t bytes = serialized_bytes(sample);
     if (bytes > *bound_) {
-      throw std::length_error(fmt::format("a {} sample of {} bytes is over its type's bound of {} bytes", Topic<T>::kName,
-                                          bytes, *bound_));
+      throw std::length_error(fmt::format("a {} sample of {} bytes is over its type's bound of {} bytes (under "
+                                          "data-sharing, --data-sharing-runs caps the runs of an order)",
+                                          Topic<T>::kName, bytes, *bound_));
     }
   }
 

@@ -53,6 +53,45 @@ SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& output
   return out;
 }
 
+AheadAggregation::AheadAggregation(const ExperimentSpec& spec)
+    : spec_(spec), done_(spec.alpha_deg.size(), 0), per_alpha_(spec.alpha_deg.size()) {}
+
+void AheadAggregation::counted(std::size_t alpha) {
+  if (alpha >= done_.size() || done_[alpha] >= spec_.runs()) {
+    throw std::logic_error(fmt::format("AheadAggregation: a run of alpha {} more than it has", alpha));
+  }
+  ++done_[alpha];
+}
+
+std::optional<std::size_t> AheadAggregation::ready() const {
+  if (spec_.learned()) return std::nullopt;
+  for (std::size_t a = 0; a < done_.size(); ++a) {
+    if (!per_alpha_[a] && done_[a] == spec_.runs()) return a;
+  }
+  return std::nullopt;
+}
+
+void AheadAggregation::aggregate(std::size_t alpha, const std::vector<std::vector<double>>& outputs_by_run) {
+  if (spec_.learned() || alpha >= done_.size() || done_[alpha] < spec_.runs()) {
+    throw std::logic_error(fmt::format("AheadAggregation: alpha {} is not all in", alpha));
+  }
+  if (per_alpha_[alpha]) return;
+  per_alpha_[alpha] = aggregate_alpha(spec_, alpha, outputs_by_run);
+  ++aggregated_count_;
+}
+
+SweepOutcome AheadAggregation::finish(const SweepOutputs& outputs) {
+  if (spec_.learned()) return finish_sweep(spec_, outputs);
+  std::vector<results::AlphaResult> all;
+  for (std::size_t a = 0; a < per_alpha_.size(); ++a) {
+    if (!per_alpha_[a]) aggregate(a, outputs.at(a));
+    all.push_back(std::move(*per_alpha_[a]));
+  }
+  per_alpha_.assign(per_alpha_.size(), std::nullopt);
+  aggregated_count_ = 0;
+  return finish_sweep(spec_, outputs, std::move(all));
+}
+
 bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const ProgressFn& progress,
                         const std::atomic<bool>& stop, const LaneOptions& lanes) {
   outputs.assign(spec.alpha_deg.size(), std::vector<std::vector<double>>(spec.runs()));

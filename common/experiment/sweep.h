@@ -3,7 +3,9 @@
 /// the model to export. `finish_sweep` is shared by the in-process sweep and the farm.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "experiment/aggregate.h"
@@ -34,6 +36,30 @@ SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& output
 /// Not for a learned experiment, which has no alphas to aggregate (std::invalid_argument).
 SweepOutcome finish_sweep(const ExperimentSpec& spec, const SweepOutputs& outputs,
                           std::vector<results::AlphaResult> per_alpha);
+
+/// A sweep aggregated alpha by alpha as its runs come in, in any order (a farm's: each alpha
+/// as soon as its last run is in, while the workers compute the others), finished with the
+/// bytes finish_sweep gives. A learned experiment has no alphas: nothing is ever ready and
+/// finish() is finish_sweep.
+class AheadAggregation {
+ public:
+  explicit AheadAggregation(const ExperimentSpec& spec);
+  /// A run of `alpha` was counted (once per run: not a duplicate, not an integrity error).
+  void counted(std::size_t alpha);
+  /// An alpha whose runs are all in and that is not aggregated yet, if any.
+  std::optional<std::size_t> ready() const;
+  /// Aggregates `alpha` from its outputs (outputs[alpha][run], all in).
+  void aggregate(std::size_t alpha, const std::vector<std::vector<double>>& outputs_by_run);
+  std::size_t aggregated() const { return aggregated_count_; }
+  /// Aggregates the alphas left (all runs must be in: std::logic_error) and finishes the sweep.
+  SweepOutcome finish(const SweepOutputs& outputs);
+
+ private:
+  const ExperimentSpec& spec_;
+  std::vector<std::uint32_t> done_;
+  std::vector<std::optional<results::AlphaResult>> per_alpha_;
+  std::size_t aggregated_count_ = 0;
+};
 
 using ProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 

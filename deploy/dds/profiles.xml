@@ -11,7 +11,10 @@
            after 2.9), which is exactly what a restarted coordinator or worker does. Measured
            here, the paper sweep ran at 579 runs/s with 1 worker and 781 with 2 over UDP,
            against 612 and 721 over SHM, and UDP leaves nothing in /dev/shm. To use shared
-           memory anyway (no crash restarts expected), list updraft_shm first below. -->
+           memory anyway (no crash restarts expected), list updraft_shm first below.
+           (Data-sharing, which `updraft run` uses for the bulk topics on one host, is not
+           this transport: its segments are named by each endpoint's GUID, new at every
+           start, and updraft run removes those a killed child leaves.) -->
       <transport_descriptor>
         <transport_id>updraft_shm</transport_id>
         <type>SHM</type>
@@ -47,8 +50,11 @@
     <!-- The sweep's routed topics (work orders, air batches, run results), each written
          into its receiver's partition by a writer made on first use: TRANSIENT_LOCAL, so
          a sample written before the receiver's reader matched the new writer still
-         arrives; KEEP_LAST, so a writer never blocks (the farm keeps at most 4 orders in
-         flight per worker, and re-issues an order that got lost). -->
+         arrives; KEEP_LAST, so a writer never blocks over UDP (the farm keeps at most 4
+         orders in flight per worker, and re-issues an order that got lost). Under
+         data-sharing (air batches, and the flight states below) a writer reuses a pool
+         sample only once its reader took it, and blocks up to max_blocking_time when all
+         depth + 1 are untaken: more than the orders in flight through one receiver. -->
     <data_writer profile_name="updraft.routed">
       <times>
         <!-- Fragments lost on a full UDP socket buffer are repaired on the next heartbeat;
@@ -73,7 +79,11 @@
     </data_reader>
 
     <!-- Flight-state batches (about 100 kB per run), routed like the others; a shallow
-         history, since each sample is large and a worker has at most 4 orders in flight. -->
+         history, since each sample is large and a worker has at most 4 orders in flight.
+         Data-sharing (Fast DDS's default kind, AUTOMATIC) takes this topic and the air
+         batches' through shared memory between processes of one host once they bound the
+         type (`- -data-sharing-runs`, what `updraft run` does): the writer's pool then holds
+         depth + 1 samples of the bound, as a file in /dev/shm. -->
     <data_writer profile_name="updraft.routed_bulk">
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>

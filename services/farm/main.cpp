@@ -78,8 +78,7 @@ class Farm {
     variants_.reserve(plan.size());
     for (std::size_t v = 0; v < plan.size(); ++v) {
       Variant& var = variants_.emplace_back();
-      var.alpha_done.assign(plan.variant(v).alpha_deg.size(), 0);
-      var.aggregated.resize(plan.variant(v).alpha_deg.size());
+      var.ahead = std::make_unique<experiment::AheadAggregation>(plan.variant(v));
       var.out_dir = experiment::variant_out_dir(plan, v, out_dir_, options.folder_per_experiment);
       var.log = std::make_unique<experiment::RunLog>(
           var.out_dir + ".state", plan.variant(v), dds::sweep_id_of(plan.variant(v)),
@@ -163,24 +162,20 @@ class Farm {
     std::size_t done = 0;
     std::size_t restored = 0;  ///< of `done`, read back from the run log at start
     bool written = false;
-    std::vector<std::uint32_t> alpha_done;  ///< runs in, per alpha of the variant
-    /// Each alpha aggregated once its last run is in (not for a learned experiment).
-    std::vector<std::optional<updraft::results::AlphaResult>> aggregated;
+    std::unique_ptr<experiment::AheadAggregation> ahead;  ///< its alphas, as their runs come in
   };
 
   /// Aggregates each alpha whose runs are all in, as soon as they are: the work in process
-  /// does after the sweep, done here while the workers compute the other alphas. One alpha
-  /// at a time, asserting liveliness between them.
+  /// does after the sweep, done here while the workers compute the other alphas (with
+  /// liveliness asserted meanwhile: an alpha of many runs takes seconds).
   void aggregate_finished_alphas() {
+    if (coordinator_.complete()) return;  // the end's work now: write_finished_variants
     const auto& plan = ctx_.plan;
     for (std::size_t v = 0; v < plan.size(); ++v) {
       Variant& var = variants_[v];
-      const auto& spec = plan.variant(v);
-      if (spec.learned() || var.written) continue;
-      for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
-        if (var.aggregated[a] || var.alpha_done[a] < spec.runs()) continue;
-        var.aggregated[a] = experiment::aggregate_alpha(spec, a, coordinator_.outputs()[plan.first_alpha(v) + a]);
-        presence_.assert_alive();
+      if (var.written) continue;
+      while (const auto a = var.ahead->ready()) {
+        presence_.busy([&] { var.ahead->aggregate(*a, coordinator_.outputs()[plan.first_alpha(v) + *a]); });
       }
     }
   }
@@ -188,7 +183,7 @@ class Farm {
   /// A run of variant `v` counted (from a worker or the run log).
   void counted(Variant& var, const experiment::RunKey& local) {
     ++var.done;
-    ++var.alpha_done[local.alpha_index];
+    var.ahead->counted(local.alpha_index);
   }
 
   /// Aggregates what is left and writes every variant (all its runs are in), and removes
@@ -209,14 +204,8 @@ class Farm {
         slice.emplace(first, first + static_cast<long>(spec.alpha_deg.size()));
       }
       const auto aggregating = Clock::now();
-      const bool aggregated = !spec.learned() && std::all_of(var.aggregated.begin(), var.aggregated.end(),
-                                                             [](const auto& a) { return a.has_value(); });
-      std::vector<updraft::results::AlphaResult> per_alpha;
-      if (aggregated) {
-        for (auto& a : var.aggregated) per_alpha.push_back(std::move(*a));
-      }
-      auto outcome = aggregated ? experiment::finish_sweep(spec, slice ? *slice : all, std::move(per_alpha))
-                                : experiment::finish_sweep(spec, slice ? *slice : all);
+      const std::size_t ahead = var.ahead->aggregated();
+      auto outcome = var.ahead->finish(slice ? *slice : all);
       const auto writing = Clock::now();
       experiment::OutputOptions out;
       out.plots = options_.plots;
@@ -231,7 +220,9 @@ class Farm {
       experiment::write_output_folder(spec, outcome, var.out_dir, out);
       var.log->remove();
       var.written = true;
-      spdlog::info("{}: aggregated in {:.0f} ms, written in {:.0f} ms", plan.name(v),
+      spdlog::info("{}: {} of {} alphas aggregated while the sweep ran; the rest and the outcome in {:.0f} ms, "
+                   "written in {:.0f} ms",
+                   plan.name(v), ahead, spec.alpha_deg.size(),
                    1e3 * std::chrono::duration<double>(writing - aggregating).count(),
                    1e3 * std::chrono::duration<double>(Clock::now() - writing).count());
       if (plan.size() > 1) spdlog::info("{}: all {} runs in; results in {}", plan.name(v), spec.total_runs(), var.out_dir);
@@ -392,7 +383,7 @@ class Farm {
   dds::DropLog drops_;
   dds::Inbox<Item> inbox_{ctx_.stop};
   std::vector<Variant> variants_;
-  dds::Presence presence_;
+  dds::KeptAlive presence_;
   dds::RoutedWriter<sweep::WorkOrder> orders_;
   dds::Writer<sweep::SweepProgress> progress_;
   // Readers last: destroyed first, before the state their callbacks touch.

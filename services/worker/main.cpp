@@ -4,10 +4,6 @@
 // worker asks for nothing and joins nothing.
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <condition_variable>
-#include <mutex>
-#include <thread>
 #include <variant>
 
 #include "dds/presence.h"
@@ -53,24 +49,6 @@ class Worker {
             },
             {dds::partition_of("worker", ctx.instance)}) {
     spdlog::info("worker {} ready ({} lane(s))", ctx.name, lanes_);
-    // A group can train for longer than the presence lease (a learned detector's runs take
-    // seconds each, ten times that under a sanitizer or on a loaded host): while one trains,
-    // liveliness is asserted from this thread, so the farm does not take a busy worker for a
-    // lost one. A stopped process (SIGSTOP) stops this thread too.
-    keep_alive_ = std::thread([this] {
-      std::unique_lock lock(quit_mutex_);
-      while (!quit_cv_.wait_for(lock, 250ms, [this] { return quit_; })) {
-        if (training_.load()) assert_alive();
-      }
-    });
-  }
-  ~Worker() {
-    {
-      std::lock_guard lock(quit_mutex_);
-      quit_ = true;
-    }
-    quit_cv_.notify_all();  // not a sleep to wait out on the way to exit
-    keep_alive_.join();
   }
 
   int run() {
@@ -95,10 +73,7 @@ class Worker {
  private:
   using Item = std::variant<dds::PresenceEvent, farm::OrderData>;
 
-  void assert_alive() {
-    std::lock_guard lock(presence_mutex_);
-    presence_.assert_alive();
-  }
+  void assert_alive() { presence_.assert_alive(); }
 
   dds::Refusal destination(const sweep::OrderRoute& route) const {
     if (route.worker() != ctx_.instance) return fmt::format("addressed to worker {}, this is {}", route.worker(), ctx_.instance);
@@ -150,9 +125,9 @@ class Worker {
         group.push_back({ctx_.plan.local(o.runs[i]), o.teacher_m_s[i], o.training_samples, o.flown[i],
                          &control_inputs(spec, o.runs[i].alpha_index)});
       }
-      training_.store(true);
-      auto outputs = experiment::train_and_evaluate(spec, group, {lanes_, std::nullopt});
-      training_.store(false);
+      // A group can train for longer than the presence lease (a learned detector's runs take
+      // seconds each, ten times that under a sanitizer or on a loaded host).
+      auto outputs = presence_.busy([&] { return experiment::train_and_evaluate(spec, group, {lanes_, std::nullopt}); });
       for (auto& y : outputs) out.outputs().insert(out.outputs().end(), y.begin(), y.end());
     }
     if (!results_.write(o.farm, out)) spdlog::warn("results of order {} not written; the farm re-issues it when overdue", o.order_id);
@@ -203,17 +178,11 @@ class Worker {
   Clock::time_point absence_logged_{};
   dds::DropLog drops_;
   dds::Inbox<Item> inbox_{ctx_.stop};
-  dds::Presence presence_;
-  std::mutex presence_mutex_;  ///< the work loop and the keep-alive thread both assert
-  std::atomic<bool> training_{false};
-  std::mutex quit_mutex_;
-  std::condition_variable quit_cv_;
-  bool quit_ = false;
+  dds::KeptAlive presence_;
   dds::RoutedWriter<sweep::RunResults> results_;
   // Readers last: destroyed first, before the state their callbacks touch.
   dds::PresenceWatch watch_;
   dds::Reader<sweep::FlightStateBatch> flights_;
-  std::thread keep_alive_;  // joined in the destructor, before anything above goes
 };
 
 }  // namespace

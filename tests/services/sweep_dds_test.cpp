@@ -19,6 +19,9 @@
 #include <thread>
 
 #include "dds/data_sharing.h"
+#include "dds/service.h"
+#include "dds/wire.h"
+#include "experiment/plan.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweep_watch.h"
@@ -68,7 +71,9 @@ class DistributedSweep : public ::testing::Test {
     }
     procs_.clear();
     watch_.reset();
-    // UDP only (deploy/dds/profiles.xml): nothing may be left in /dev/shm, even after SIGKILL.
+    // Nothing may be left in /dev/shm, even after SIGKILL: the transport is UDP only
+    // (deploy/dds/profiles.xml), and updraft run removes the data-sharing segments a killed
+    // child leaves.
     for (const auto& f : shm_files()) EXPECT_TRUE(shm_before_.count(f)) << "left in /dev/shm: " << f;
   }
 
@@ -131,13 +136,42 @@ class DistributedSweep : public ::testing::Test {
 
 class EqualityTest : public DistributedSweep, public ::testing::WithParamInterface<int> {};
 
+/// Bytes sent on the loopback interface so far (/proc/net/dev): every UDP datagram between
+/// the processes of one host. The process tests run one at a time (RUN_SERIAL).
+std::uint64_t loopback_bytes() {
+  std::ifstream in("/proc/net/dev");
+  for (std::string line; std::getline(in, line);) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos || line.substr(0, colon).find("lo") == std::string::npos) continue;
+    std::istringstream fields(line.substr(colon + 1));
+    std::uint64_t value = 0;
+    for (int i = 0; i < 9 && fields >> value; ++i) {
+    }
+    return value;  // the 9th field: bytes transmitted
+  }
+  ADD_FAILURE() << "no loopback interface in /proc/net/dev";
+  return 0;
+}
+
+/// The flight-state bytes a sweep of `experiment` carries from gliders to workers, counted
+/// from the type's size per run.
+std::uint64_t flight_bytes_of(const std::string& experiment) {
+  const auto plan = updraft::experiment::load_plan({experiment});
+  const std::string id = updraft::dds::sweep_id_of(plan);
+  const std::uint64_t per_run = updraft::dds::bulk_bounds(plan, 2, id).flight_bytes - updraft::dds::bulk_bounds(plan, 1, id).flight_bytes;
+  return per_run * plan.total_runs();
+}
+
 TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   const int workers = GetParam();
   domain_ = domain_for(workers);
   const std::string out = tmp_.path() + "/dds";
+  const std::uint64_t sent_before = loopback_bytes();
   Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out, "--no-data-sharing"});
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
   EXPECT_THAT(run.stderr_text(), HasSubstr("(bulk samples by UDP)"));
+  // Every flight state crossed the loopback interface (what data-sharing spares, below).
+  EXPECT_GE(loopback_bytes() - sent_before, flight_bytes_of(experiment_));
   // The in-process bytes, and more than one worker really shared the work.
   EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
   EXPECT_FALSE(fs::exists(out + ".state"));
@@ -166,7 +200,8 @@ TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess
   domain_ = domain_for(40 + workers);
   write_experiment(300);
   const std::string out = tmp_.path() + "/dds";
-  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out, "--data-sharing"});
+  const std::uint64_t sent_before = loopback_bytes();
+  Subprocess& run = start_run({"--workers", std::to_string(workers), "--out", out, "--data-sharing", "--keep-logs"});
   // The segments appear as the endpoints are made, before the first order.
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   bool glider_writes = false, worker_reads = false;
@@ -179,7 +214,18 @@ TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess
   EXPECT_TRUE(glider_writes) << "no data-sharing writer segment of the glider seen";
   EXPECT_TRUE(worker_reads) << "no data-sharing reader segment of a worker seen";
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
+  // The flight states went through shared memory: the loopback interface carried less than
+  // a tenth of them (discovery, orders, results and presence still go by UDP).
+  const std::uint64_t sent = loopback_bytes() - sent_before;
+  const std::uint64_t flights = flight_bytes_of(experiment_);
+  EXPECT_LT(sent, flights / 10) << sent << " bytes on the loopback interface, " << flights << " of flight states";
   EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
+  // The farm aggregated alphas while the sweep ran (the last one, at least, at the end).
+  std::smatch m;
+  const std::string farm_log = read_file(out + ".logs/farm.log");
+  ASSERT_TRUE(std::regex_search(farm_log, m, std::regex("(\\d+) of 7 alphas aggregated while the sweep ran"))) << farm_log;
+  EXPECT_GE(std::stoi(m[1]), 1);
+  EXPECT_LE(std::stoi(m[1]), 6);
 }
 
 INSTANTIATE_TEST_SUITE_P(Workers, SharedEqualityTest, ::testing::Values(1, 2));

@@ -65,24 +65,41 @@ TEST(Aggregate, ExportedRunIsTheMedianRunAtTheSharpestAlpha) {
   EXPECT_EQ(pick.run_index, 2u);
 }
 
-TEST(FinishSweep, AlphasAggregatedAheadGiveTheSameBytesAsAggregatedAtTheEnd) {
-  // GIVEN the quick preset swept in process
+TEST(AheadAggregation, AlphasAggregatedAsTheirRunsComeInGiveTheBytesOfTheEnd) {
+  // GIVEN the quick preset (7 alphas x 8 runs) swept in process, and its outcome at the end
   const ExperimentSpec spec = load_experiment(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto");
   SweepOutputs outputs;
   const std::atomic<bool> stop{false};
   ASSERT_TRUE(run_all_in_process(spec, outputs, {}, stop, {}));
-  // WHEN each alpha is aggregated on its own first (as a farm does when its last run is in),
-  // in reverse order to show the order does not matter
-  std::vector<results::AlphaResult> ahead(spec.alpha_deg.size());
-  for (std::size_t i = spec.alpha_deg.size(); i-- > 0;) ahead[i] = aggregate_alpha(spec, i, outputs[i]);
   const auto at_end = finish_sweep(spec, outputs);
-  const auto aggregated_ahead = finish_sweep(spec, outputs, ahead);
-  // THEN results and the exported model are the same bytes
-  EXPECT_EQ(aggregated_ahead.results.SerializeAsString(), at_end.results.SerializeAsString());
-  EXPECT_EQ(aggregated_ahead.model.classifier.neuron.weights(), at_end.model.classifier.neuron.weights());
-  EXPECT_EQ(aggregated_ahead.model.classifier.neuron.bias(), at_end.model.classifier.neuron.bias());
-  EXPECT_EQ(aggregated_ahead.model.provenance.run_index, at_end.model.provenance.run_index);
-  // and a wrong count of aggregates is refused
-  ahead.pop_back();
-  EXPECT_THROW(finish_sweep(spec, outputs, ahead), std::invalid_argument);
+  // WHEN runs come in alpha 6 first, then the others, and each alpha is aggregated once ready
+  AheadAggregation ahead(spec);
+  EXPECT_EQ(ahead.ready(), std::nullopt);
+  for (std::uint32_t r = 0; r < spec.runs(); ++r) {
+    EXPECT_EQ(ahead.ready(), std::nullopt) << "alpha 6 is not in before its last run";
+    ahead.counted(6);
+  }
+  ASSERT_EQ(ahead.ready(), std::optional<std::size_t>(6));
+  ahead.aggregate(6, outputs[6]);
+  EXPECT_EQ(ahead.ready(), std::nullopt);
+  EXPECT_EQ(ahead.aggregated(), 1u);
+  EXPECT_THROW(ahead.aggregate(2, outputs[2]), std::logic_error) << "alpha 2 has no run in";
+  for (std::size_t a = 0; a < 6; ++a) {
+    for (std::uint32_t r = 0; r < spec.runs(); ++r) ahead.counted(a);
+  }
+  EXPECT_THROW(ahead.counted(3), std::logic_error) << "a run more than alpha 3 has";
+  ASSERT_EQ(ahead.ready(), std::optional<std::size_t>(0));
+  ahead.aggregate(0, outputs[0]);
+  ahead.aggregate(4, outputs[4]);
+  EXPECT_EQ(ahead.aggregated(), 3u);
+  // THEN finishing (the four alphas left aggregated then) gives the same results and model
+  const auto finished = ahead.finish(outputs);
+  EXPECT_EQ(finished.results.SerializeAsString(), at_end.results.SerializeAsString());
+  EXPECT_EQ(finished.model.classifier.neuron.weights(), at_end.model.classifier.neuron.weights());
+  EXPECT_EQ(finished.model.classifier.neuron.bias(), at_end.model.classifier.neuron.bias());
+  EXPECT_EQ(finished.model.provenance.run_index, at_end.model.provenance.run_index);
+  // and what it aggregated ahead is what finish_sweep takes (a wrong count is refused)
+  std::vector<results::AlphaResult> one_short;
+  for (std::size_t a = 0; a + 1 < spec.alpha_deg.size(); ++a) one_short.push_back(aggregate_alpha(spec, a, outputs[a]));
+  EXPECT_THROW(finish_sweep(spec, outputs, one_short), std::invalid_argument);
 }
