@@ -12,7 +12,7 @@
            here, the paper sweep ran at 579 runs/s with 1 worker and 781 with 2 over UDP,
            against 612 and 721 over SHM, and UDP leaves nothing in /dev/shm. To use shared
            memory anyway (no crash restarts expected), list updraft_shm first below.
-           (Data-sharing, which `updraft run` uses for the bulk topics on one host, is not
+           (Data-sharing, which `updraft run - -data-sharing` uses for the bulk topics, is not
            this transport: its segments are named by each endpoint's GUID, new at every
            start, and updraft run removes those a killed child leaves.) -->
       <transport_descriptor>
@@ -82,7 +82,7 @@
          history, since each sample is large and a worker has at most 4 orders in flight.
          Data-sharing (Fast DDS's default kind, AUTOMATIC) takes this topic and the air
          batches' through shared memory between processes of one host once they bound the
-         type (`- -data-sharing-runs`, what `updraft run` does): the writer's pool then holds
+         type (`- -data-sharing-runs`, what `updraft run - -data-sharing` does): the writer's pool then holds
          depth + 1 samples of the bound, as a file in /dev/shm. -->
     <data_writer profile_name="updraft.routed_bulk">
       <times>

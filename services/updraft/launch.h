@@ -34,8 +34,10 @@ struct RunOptions {
   /// PKI yet, for this machine only).
   std::string security;
   /// Air and flight-state batches go by Fast DDS data-sharing (shared memory) rather than
-  /// UDP between the processes started here; never under --secure.
-  bool data_sharing = true;
+  /// UDP between the processes started here; never under --secure. Off by default: under
+  /// Fast DDS 2.9.1 a process killed while it notifies a peer leaves an interprocess mutex
+  /// locked, and the peer aborts (README, "Data-sharing on one host").
+  bool data_sharing = false;
   RestartPolicy restarts;
 };
 

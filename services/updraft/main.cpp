@@ -119,8 +119,8 @@ int main(int argc, char** argv) {
   run->add_option("--qos", run_options.qos, "Fast DDS XML profiles (default: deploy/dds/profiles.xml)");
   run->add_flag("--no-plots", run_no_plots, "skip the PNG plots");
   run->add_flag("--data-sharing,!--no-data-sharing", run_options.data_sharing,
-                "air and flight-state batches through shared memory (Fast DDS data-sharing) rather than UDP (default; "
-                "never under --secure)");
+                "air and flight-state batches through shared memory (Fast DDS data-sharing) rather than UDP (never "
+                "under --secure; a child killed mid-sweep may take a peer down with it, which is then restarted)");
   run->add_flag("--keep-logs", run_options.keep_logs, "keep <out>.logs after a clean sweep too (CPU and phases per process)");
   run->add_option("--secure", run_options.security,
                   "run every process under DDS-Security with the PKI in this folder (default <out>.pki, made if "

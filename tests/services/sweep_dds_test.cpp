@@ -230,9 +230,52 @@ TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess
 
 INSTANTIATE_TEST_SUITE_P(Workers, SharedEqualityTest, ::testing::Values(1, 2));
 
+/// CPU ticks (user + system) a process has used so far, from /proc/<pid>/stat.
+long cpu_ticks(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  for (int i = 3; i < 14 && fields >> field; ++i) {
+  }
+  long user = 0, system = 0;
+  fields >> user >> system;
+  return user + system;
+}
+
+/// Until none of `pids` has used CPU for `quiet` (the work in flight done), or `bound` passed.
+bool wait_quiet(const std::vector<int>& pids, std::chrono::milliseconds quiet, std::chrono::seconds bound) {
+  const auto deadline = std::chrono::steady_clock::now() + bound;
+  auto ticks = [&] {
+    long sum = 0;
+    for (int p : pids) sum += cpu_ticks(p);
+    return sum;
+  };
+  long last = ticks();
+  auto since = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);  // polling /proc: no event to wait on
+    const long now = ticks();
+    if (now != last) {
+      last = now;
+      since = std::chrono::steady_clock::now();
+    } else if (std::chrono::steady_clock::now() - since >= quiet) {
+      return true;
+    }
+  }
+  return false;
+}
+
 /// Under --data-sharing, the glider (whose pool the workers map) or a worker (which maps it)
 /// killed mid-sweep: restarted, the sweep ends byte-identical, and what the dead one left in
-/// /dev/shm is gone (TearDown checks).
+/// /dev/shm is gone (TearDown checks). The victim is killed while nothing is in flight (the
+/// farm stopped, every other child idle): Fast DDS 2.9.1 leaves an interprocess mutex locked
+/// when a process dies while it notifies a peer through shared memory, and the peer then
+/// aborts ("owner died without unlocking"), so killing one mid-delivery takes a peer down too
+/// (README says so; the supervisor restarts it and the bytes stay right). This test is about
+/// what updraft run cleans up, not that race.
 class SharedSupervisedTest : public DistributedSweep, public ::testing::WithParamInterface<std::string> {};
 
 TEST_P(SharedSupervisedTest, AKilledChildsSegmentsAreRemovedAndTheSweepFinishesByteIdentical) {
@@ -245,7 +288,17 @@ TEST_P(SharedSupervisedTest, AKilledChildsSegmentsAreRemovedAndTheSweepFinishesB
   const auto pids = children_of(run.pid(), "updraft-" + victim + " ");
   ASSERT_FALSE(pids.empty()) << "no child runs updraft-" << victim;
   ASSERT_FALSE(updraft::dds::data_sharing_segments_of(pids.front()).empty()) << "the " << victim << " shares nothing";
+  const auto farm = children_of(run.pid(), "updraft-farm ");
+  ASSERT_EQ(farm.size(), 1u);
+  std::vector<int> others;
+  for (const char* exe : {"updraft-atmosphere ", "updraft-glider ", "updraft-worker "}) {
+    for (int p : children_of(run.pid(), exe)) others.push_back(p);
+  }
+  kill(farm.front(), SIGSTOP);  // no new order; what is in flight ends
+  const bool quiet = wait_quiet(others, 300ms, 10s);
   kill(pids.front(), SIGKILL);
+  kill(farm.front(), SIGCONT);
+  ASSERT_TRUE(quiet) << "the pipeline never went idle with the farm stopped";
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
   EXPECT_THAT(run.stderr_text(), HasSubstr("done after 1 restart(s)"));
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
