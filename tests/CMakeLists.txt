@@ -75,6 +75,7 @@ target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp
+          common/dds/stage_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test

@@ -42,6 +42,8 @@ class Presence {
   /// processes thousands of encrypted messages a second.
   void assert_alive();
   const farm::Member& self() const { return self_; }
+  /// Readers of this presence matched now.
+  int matched() const { return writer_->matched(); }
 
  private:
   farm::Member self_;

@@ -45,9 +45,12 @@ struct OrderData {
   std::vector<std::pair<std::uint32_t, experiment::FlightView>> control;
 };
 
+/// What became of an order offered to a book.
+enum class Intake { kQueued, kDuplicate };
+
 class WorkerBook {
  public:
-  enum class Intake { kQueued, kDuplicate };
+  using Intake = farm::Intake;
 
   /// Takes an order in; its control sets are kept for every later order of that alpha.
   Intake accept(OrderData order);
