@@ -31,6 +31,7 @@ struct DetectorOptions {
   std::string model;
   std::string polar;  ///< "KMH:SINK,KMH:SINK,KMH:SINK"; empty = fitted to the experiment's aircraft
   bool ros_naming = false;
+  std::size_t max_aircraft = 100'000;  ///< per-aircraft state kept; past it the one heard of longest ago goes
 };
 
 template <class T>
@@ -67,6 +68,8 @@ class Detector {
         options_(detector_options(options, ctx.spec)),
         polar_(polar_of(options, ctx.spec)),
         probe_(detection::make_detector(options_, polar_ ? &*polar_ : nullptr)),
+        aircraft_(options.max_aircraft, std::chrono::minutes(5)),
+        max_aircraft_(options.max_aircraft),
         detections_(ctx.participant, {}, dds::Topic<msg::ThermalDetection>::kProfile,
                     naming_for<msg::ThermalDetection>(options)),
         thermals_(ctx.participant, {}, dds::Topic<msg::ThermalEstimate>::kProfile,
@@ -104,6 +107,8 @@ class Detector {
     if (!acked) spdlog::warn("stopping before every reader acknowledged the last detections (2 s)");
     spdlog::info("published {} detections and {} thermal estimates; dropped {} flight states", published_,
                  estimates_, drops_.total());
+    spdlog::info("{} aircraft tracked at the end; {} pushed out to make room (at most {} kept), {} forgotten idle",
+                 aircraft_.size(), aircraft_.evicted(), max_aircraft_, forgotten_);
     return 0;
   }
 
@@ -131,7 +136,7 @@ class Detector {
   void detect(const msg::LiveFlightState& s, const eprosima::fastrtps::Time_t& source_time) {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_forget_ > std::chrono::seconds(10)) {
-      aircraft_.forget_idle(now);
+      forgotten_ += aircraft_.forget_idle(now);
       last_forget_ = now;
     }
     auto& a = aircraft_.use(s.aircraft_id(), now);
@@ -188,10 +193,12 @@ class Detector {
   const std::unique_ptr<detection::Detector> probe_;  ///< checks the options at start
   dds::DropLog drops_;
   /// Per aircraft id; ids come from any writer, so bounded: an aircraft not heard of for
-  /// 5 min is forgotten (a new flight if it comes back), and past 100 000 the one heard of
-  /// longest ago makes room.
-  updraft::RecentMap<PerAircraft> aircraft_{100'000, std::chrono::minutes(5)};
+  /// 5 min is forgotten (a new flight if it comes back), and past --max-aircraft the one
+  /// heard of longest ago makes room.
+  updraft::RecentMap<PerAircraft> aircraft_;
+  const std::size_t max_aircraft_;
   std::chrono::steady_clock::time_point last_forget_{};
+  std::uint64_t forgotten_ = 0;
   std::uint64_t published_ = 0;
   std::uint64_t estimates_ = 0;
   dds::Inbox<Received> inbox_{ctx_.stop};
@@ -219,6 +226,11 @@ int main(int argc, char** argv) {
   app.add_option("--polar", detector.polar,
                  "speed polar for the netto-based methods, three AIRSPEED_KMH:SINK_M_S points "
                  "(default: fitted to the experiment's aircraft)");
+  app.add_option("--max-aircraft", detector.max_aircraft,
+                 "aircraft whose state is kept (ids come from any writer); past it, the one heard of longest ago "
+                 "starts afresh when heard of again")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10'000'000}));
   app.add_flag("--ros-naming", detector.ros_naming,
                "publish as ROS 2 expects: topics rt/updraft/detections and rt/updraft/thermals, types "
                "updraft::msg::dds_::ThermalDetection_ and ThermalEstimate_");

@@ -19,6 +19,7 @@
 #include <signal.h>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -127,27 +128,30 @@ class ForeignPeer {
 
 constexpr int kSteps = 40;
 
-void feed(ForeignPeer& peer, const updraft::learning::Model& model) {
-  const auto spec = updraft::experiment::load_experiment(kQuick);
-  const double alpha_rad = updraft::deg_to_rad(model.provenance.alpha_deg);
-  const updraft::physics::SensorModel sensors(spec.aircraft, {});
+/// What a glider at the model's angle of attack measures in air rising at `w_m_s`, as
+/// aircraft `id` at step `k` (10 Hz).
+updraft::msg::LiveFlightState state_of(const updraft::learning::Model& model, const std::string& id, int k, double w_m_s) {
+  static const auto spec = updraft::experiment::load_experiment(kQuick);
+  static const updraft::physics::SensorModel sensors(spec.aircraft, {});
   updraft::Rng rng(1);
-  for (int k = 0; k < kSteps; ++k) {
-    const double w = k < 20 ? -2.0 : 2.0;
-    const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, alpha_rad, {w, 0.0}, 0.0), rng);
-    updraft::msg::LiveFlightState s;
-    s.aircraft_id("g1");
-    s.time_us(static_cast<std::uint64_t>(k) * 100'000);
-    s.airspeed_m_s(m.airspeed_m_s);
-    s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
-    s.ground_speed_m_s(m.ground_speed_m_s);
-    s.vertical_speed_m_s(m.vertical_speed_m_s);
-    s.alpha_rad(m.alpha_rad);
-    s.lift_to_drag(m.lift_to_drag);
-    s.glide_angle_rad(m.glide_angle_rad);
-    s.flight_path_angle_rad(m.flight_path_angle_rad);
-    ASSERT_TRUE(peer.write(s));
-  }
+  const double alpha_rad = updraft::deg_to_rad(model.provenance.alpha_deg);
+  const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, alpha_rad, {w_m_s, 0.0}, 0.0), rng);
+  updraft::msg::LiveFlightState s;
+  s.aircraft_id(id);
+  s.time_us(static_cast<std::uint64_t>(k) * 100'000);
+  s.airspeed_m_s(m.airspeed_m_s);
+  s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
+  s.ground_speed_m_s(m.ground_speed_m_s);
+  s.vertical_speed_m_s(m.vertical_speed_m_s);
+  s.alpha_rad(m.alpha_rad);
+  s.lift_to_drag(m.lift_to_drag);
+  s.glide_angle_rad(m.glide_angle_rad);
+  s.flight_path_angle_rad(m.flight_path_angle_rad);
+  return s;
+}
+
+void feed(ForeignPeer& peer, const updraft::learning::Model& model) {
+  for (int k = 0; k < kSteps; ++k) ASSERT_TRUE(peer.write(state_of(model, "g1", k, k < 20 ? -2.0 : 2.0)));
   updraft::msg::LiveFlightState bad;
   bad.aircraft_id("bad");
   bad.vertical_speed_m_s(std::numeric_limits<double>::quiet_NaN());
@@ -338,6 +342,46 @@ TEST(Detector, RosNamingFollowsTheConvention) {
   EXPECT_TRUE(peer.take(1, 500ms).empty());
   detector.signal(SIGTERM);
   EXPECT_EQ(detector.wait(30s), 0);
+}
+
+/// The aircraft whose detections a detector keeping at most `max_aircraft` published when
+/// aircraft a flies one state short of the model's window, b and c one state each, a the
+/// state that fills its window, and then z a whole window (z's detection says all before it
+/// was handled: one writer, in order).
+std::set<std::string> detected_after_crowding(const std::string& model_path, const updraft::learning::Model& model,
+                                              int domain, int max_aircraft) {
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain",
+                       std::to_string(domain), "--max-aircraft", std::to_string(max_aircraft)});
+  ForeignPeer peer(domain);
+  EXPECT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
+  const int window = static_cast<int>(model.classifier.spec.window);
+  for (int k = 0; k + 1 < window; ++k) EXPECT_TRUE(peer.write(state_of(model, "a", k, 2.0)));
+  EXPECT_TRUE(peer.write(state_of(model, "b", 0, 2.0)));
+  EXPECT_TRUE(peer.write(state_of(model, "c", 0, 2.0)));
+  EXPECT_TRUE(peer.write(state_of(model, "a", window - 1, 2.0)));
+  for (int k = 0; k < window; ++k) EXPECT_TRUE(peer.write(state_of(model, "z", k, 2.0)));
+  std::set<std::string> ids;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (ids.count("z") == 0 && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& d : peer.take(1, 1s)) ids.insert(d.aircraft_id());
+  }
+  EXPECT_EQ(ids.count("z"), 1u) << detector.stderr_text();
+  detector.signal(SIGTERM);
+  EXPECT_EQ(detector.wait(30s), 0);
+  return ids;
+}
+
+TEST(Detector, AnAircraftPushedOutByNewIdsStartsAfreshWithinItsBound) {
+  // GIVEN the quick model (a window of several states)
+  TempDir tmp;
+  const std::string model_path = train_quick_model(tmp);
+  const auto model = updraft::learning::load_checkpoint(model_path);
+  ASSERT_GE(model.classifier.spec.window, 2u);
+  // WHEN b and c come between a's states, in a detector that keeps 3 aircraft
+  // THEN a's window fills and it is detected
+  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 3), (std::set<std::string>{"a", "z"}));
+  // WHEN the detector keeps 2: c pushes a out, and a starts afresh (its window one state long)
+  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 2), (std::set<std::string>{"z"}));
 }
 
 TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
