@@ -54,7 +54,7 @@ find_package(tinyxml2 REQUIRED)
 find_package(OpenSSL 3 REQUIRED)
 add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp dds/presence.cpp
             dds/dynamic.cpp dds/profile_gen.cpp dds/security.cpp dds/catalogue.cpp dds/recording.cpp
-            dds/progress_pipe.cpp dds/data_sharing.cpp)
+            dds/progress_pipe.cpp dds/data_sharing.cpp dds/stages.cpp)
 target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_mcap updraft_experiment updraft_farm spdlog::spdlog CLI11::CLI11
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,7 +7,7 @@
 /// packing), and writes the output into the partition of the instance that comes next in
 /// the item's route.
 ///
-/// The three stages are this template with their own spec:
+/// The three stages are this template with their own spec (dds/stages.h):
 /// - the atmosphere: work order -> air, held in arrival order;
 /// - the glider: air -> flight states, held in arrival order;
 /// - the worker: flight states -> run results for the farm. Its book is a farm::WorkerBook,

@@ -8,7 +8,7 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
-#include "dds/stage.h"
+#include "dds/stages.h"
 #include "dds/wire.h"
 #include "experiment/live.h"
 
@@ -21,23 +21,6 @@ namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
-
-/// Sweep mode: answers each work order routed through this instance with the air's truth
-/// for its runs' training sets and its control sets, to the glider the route names.
-dds::StageSpec<sweep::WorkOrder, sweep::AirBatch> sweep_stage(const experiment::SweepPlan& plan) {
-  dds::StageSpec<sweep::WorkOrder, sweep::AirBatch> s;
-  s.role = farm::Role::kAtmosphere;
-  s.input_what = "a work order";
-  s.next_role = "glider";
-  s.self = [](const sweep::OrderRoute& r) -> const std::string& { return r.atmosphere(); };
-  s.next = [](const sweep::WorkOrder& o) -> const std::string& { return o.route().glider(); };
-  s.compute = [&plan](const sweep::WorkOrder& order, sweep::AirBatch& out, const auto&, dds::StageSteps&) {
-    dds::copy_order_head(order, out);
-    dds::fill_air(out, plan);
-    return true;
-  };
-  return s;
-}
 
 /// Live mode: the air's truth at each glider's position, from the experiment's thermal
 /// field, one answer per fleet and step into the fleet's partition; and the field itself
@@ -136,6 +119,6 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   updraft::dds::exit_fast(updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveAtmosphere(ctx).run() : updraft::dds::Stage(ctx, sweep_stage(ctx.plan)).run();
+    return live ? LiveAtmosphere(ctx).run() : updraft::dds::Stage(ctx, updraft::dds::atmosphere_stage(ctx.plan)).run();
   }));
 }

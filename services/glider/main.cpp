@@ -14,7 +14,7 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
-#include "dds/stage.h"
+#include "dds/stages.h"
 #include "dds/wire.h"
 #include "experiment/live.h"
 #include "util/error.h"
@@ -30,23 +30,6 @@ namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
-
-/// Sweep mode: flies each air batch routed through this instance and pushes what the
-/// aircraft measures, with the teacher values, to the worker the route names.
-dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch> sweep_stage(const experiment::SweepPlan& plan) {
-  dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch> s;
-  s.role = farm::Role::kGlider;
-  s.input_what = "an air batch";
-  s.next_role = "worker";
-  s.self = [](const sweep::OrderRoute& r) -> const std::string& { return r.glider(); };
-  s.next = [](const sweep::AirBatch& a) -> const std::string& { return a.route().worker(); };
-  s.compute = [&plan](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const auto&, dds::StageSteps&) {
-    dds::copy_order_head(air, out);
-    dds::fill_flight(out, air, plan);
-    return true;
-  };
-  return s;
-}
 
 struct LiveOptions {
   std::string aircraft_id = "g1";  ///< one aircraft of this id, unless a fleet
@@ -233,6 +216,6 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   updraft::dds::exit_fast(updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveGlider(ctx, live_options).run() : updraft::dds::Stage(ctx, sweep_stage(ctx.plan)).run();
+    return live ? LiveGlider(ctx, live_options).run() : updraft::dds::Stage(ctx, updraft::dds::glider_stage(ctx.plan)).run();
   }));
 }

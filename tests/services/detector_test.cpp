@@ -128,13 +128,12 @@ class ForeignPeer {
 
 constexpr int kSteps = 40;
 
-/// What a glider at the model's angle of attack measures in air rising at `w_m_s`, as
+/// What a glider of the quick preset at `alpha_rad` measures in air rising at `w_m_s`, as
 /// aircraft `id` at step `k` (10 Hz).
-updraft::msg::LiveFlightState state_of(const updraft::learning::Model& model, const std::string& id, int k, double w_m_s) {
+updraft::msg::LiveFlightState state_at(double alpha_rad, const std::string& id, int k, double w_m_s) {
   static const auto spec = updraft::experiment::load_experiment(kQuick);
-  static const updraft::physics::SensorModel sensors(spec.aircraft, {});
+  static const updraft::physics::SensorModel sensors(spec.aircraft, {});  // no noise: the rng draws nothing
   updraft::Rng rng(1);
-  const double alpha_rad = updraft::deg_to_rad(model.provenance.alpha_deg);
   const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, alpha_rad, {w_m_s, 0.0}, 0.0), rng);
   updraft::msg::LiveFlightState s;
   s.aircraft_id(id);
@@ -148,6 +147,11 @@ updraft::msg::LiveFlightState state_of(const updraft::learning::Model& model, co
   s.glide_angle_rad(m.glide_angle_rad);
   s.flight_path_angle_rad(m.flight_path_angle_rad);
   return s;
+}
+
+/// The same at the model's angle of attack.
+updraft::msg::LiveFlightState state_of(const updraft::learning::Model& model, const std::string& id, int k, double w_m_s) {
+  return state_at(updraft::deg_to_rad(model.provenance.alpha_deg), id, k, w_m_s);
 }
 
 void feed(ForeignPeer& peer, const updraft::learning::Model& model) {
@@ -257,29 +261,14 @@ TEST(Detector, ALearnedDetectorCallsTheLiftLive) {
   ASSERT_TRUE(peer.wait_matched(30s)) << detector.stderr_text();
   // WHEN the UAV glides straight 20 s through sinking air (-1 m/s), then 20 s through a 2.5 m/s
   // thermal (10 Hz), its position and height as it flies
-  const auto spec = updraft::experiment::load_experiment(kQuick);
-  const updraft::physics::SensorModel sensors(spec.aircraft, {});
-  updraft::Rng rng(1);
   const int steps = 400;
   double x_m = 0.0, z_m = 300.0;  // straight along x, climbing or sinking with the air
   for (int k = 0; k < steps; ++k) {
-    const double w = k < 200 ? -1.0 : 2.5;
-    const auto m = sensors.measure(updraft::physics::steady_glide(spec.aircraft, updraft::deg_to_rad(3.0), {w, 0.0}, 0.0), rng);
-    updraft::msg::LiveFlightState s;
-    s.aircraft_id("g1");
-    s.time_us(static_cast<std::uint64_t>(k) * 100'000);
-    x_m += 0.1 * m.ground_speed_m_s;
-    z_m += 0.1 * m.vertical_speed_m_s;
+    auto s = state_at(updraft::deg_to_rad(3.0), "g1", k, k < 200 ? -1.0 : 2.5);
+    x_m += 0.1 * s.ground_speed_m_s();
+    z_m += 0.1 * s.vertical_speed_m_s();
     s.x_m(x_m);
     s.z_m(z_m);
-    s.airspeed_m_s(m.airspeed_m_s);
-    s.horizontal_airspeed_m_s(m.horizontal_airspeed_m_s);
-    s.ground_speed_m_s(m.ground_speed_m_s);
-    s.vertical_speed_m_s(m.vertical_speed_m_s);
-    s.alpha_rad(m.alpha_rad);
-    s.lift_to_drag(m.lift_to_drag);
-    s.glide_angle_rad(m.glide_angle_rad);
-    s.flight_path_angle_rad(m.flight_path_angle_rad);
     ASSERT_TRUE(peer.write(s));
   }
   // THEN, once it has 4 s of past, every state gets a detection under the model's id, up to

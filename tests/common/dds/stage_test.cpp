@@ -2,6 +2,7 @@
 // routed through it into the partition of the next instance of the route, drops what is
 // routed through another instance, holds what its book holds, and drops a lost farm's orders.
 #include "dds/stage.h"
+#include "dds/stages.h"
 
 #include <gtest/gtest.h>
 
@@ -51,22 +52,6 @@ sweep::AirBatch air_of(const experiment::SweepPlan& plan, std::uint64_t order_id
   }
   dds::fill_air(air, plan);
   return air;
-}
-
-/// The glider's spec, as its service makes it.
-dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch> flying(const experiment::SweepPlan& plan) {
-  dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch> s;
-  s.role = farm::Role::kGlider;
-  s.input_what = "an air batch";
-  s.next_role = "worker";
-  s.self = [](const sweep::OrderRoute& r) -> const std::string& { return r.glider(); };
-  s.next = [](const sweep::AirBatch& a) -> const std::string& { return a.route().worker(); };
-  s.compute = [&plan](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const auto&, dds::StageSteps&) {
-    dds::copy_order_head(air, out);
-    dds::fill_flight(out, air, plan);
-    return true;
-  };
-  return s;
 }
 
 /// What the next stage's partition received, by order id.
@@ -122,7 +107,7 @@ TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsThe
   dds::Reader<sweep::FlightStateBatch> reader(
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
-  Serving serving(f.ctx, flying(f.plan));
+  Serving serving(f.ctx, dds::glider_stage(f.plan));
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
   // WHEN an order routed through another glider comes first, then one routed through this one,
   // then one of another sweep
@@ -179,7 +164,7 @@ TEST(Stage, HoldsWhatItsBookHoldsAndDropsTheOrdersOfAFarmThatIsLost) {
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
   auto spec = dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch, HoldingBook>();
-  const auto glider = flying(f.plan);
+  const auto glider = dds::glider_stage(f.plan);
   {
     spec.role = glider.role;
     spec.input_what = glider.input_what;
