@@ -26,6 +26,7 @@
 #include <deque>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -128,7 +129,7 @@ class Stage {
 
   Stage(ServiceContext& ctx, Spec spec)
       : ctx_(ctx),
-        spec_(std::move(spec)),
+        spec_(checked(std::move(spec))),
         presence_(ctx.participant, spec_.role, ctx.name, ctx.sweep_id, std::max(1u, spec_.lanes)),
         steps_(ctx.stop, presence_),
         out_writer_(ctx.participant, spec_.next_role),
@@ -157,8 +158,9 @@ class Stage {
       auto taken = inbox_.take();
       for (auto& entry : taken) std::visit([this](auto& x) { hold(x); }, entry);
       bool worked = false;
-      while (auto item = book_.next()) {
-        if (!answer(*item)) break;
+      while (!ctx_.stop.stop_requested()) {
+        auto item = book_.next();
+        if (!item || !answer(*item)) break;
         worked = true;
         tick();
       }
@@ -176,6 +178,14 @@ class Stage {
  private:
   using Clock = std::chrono::steady_clock;
   using Entry = std::variant<PresenceEvent, Item>;
+
+  /// Before any reader exists: a spec missing a part would fail in a listener thread.
+  static Spec checked(Spec spec) {
+    if (!spec.self || !spec.next || !spec.compute) throw std::logic_error("a stage spec without self, next or compute");
+    if (!std::is_same_v<Item, In> && !spec.intake)
+      throw std::logic_error("a stage whose book holds other than its samples needs an intake");
+    return spec;
+  }
 
   void tick() {
     presence_.assert_alive();

@@ -337,8 +337,9 @@ TEST(Detector, RosNamingFollowsTheConvention) {
 /// aircraft a flies one state short of the model's window, b and c one state each, a the
 /// state that fills its window, and then z a whole window (z's detection says all before it
 /// was handled: one writer, in order).
+/// Its last line must say how many it tracked at the end and pushed out.
 std::set<std::string> detected_after_crowding(const std::string& model_path, const updraft::learning::Model& model,
-                                              int domain, int max_aircraft) {
+                                              int domain, int max_aircraft, int tracked, int pushed_out) {
   Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "neuron", "--model", model_path, "--domain",
                        std::to_string(domain), "--max-aircraft", std::to_string(max_aircraft)});
   ForeignPeer peer(domain);
@@ -357,6 +358,9 @@ std::set<std::string> detected_after_crowding(const std::string& model_path, con
   EXPECT_EQ(ids.count("z"), 1u) << detector.stderr_text();
   detector.signal(SIGTERM);
   EXPECT_EQ(detector.wait(30s), 0);
+  EXPECT_THAT(detector.stderr_text(), HasSubstr(std::to_string(tracked) + " aircraft tracked at the end; " +
+                                                std::to_string(pushed_out) + " pushed out to make room (at most " +
+                                                std::to_string(max_aircraft) + " kept), 0 forgotten idle"));
   return ids;
 }
 
@@ -367,10 +371,11 @@ TEST(Detector, AnAircraftPushedOutByNewIdsStartsAfreshWithinItsBound) {
   const auto model = updraft::learning::load_checkpoint(model_path);
   ASSERT_GE(model.classifier.spec.window, 2u);
   // WHEN b and c come between a's states, in a detector that keeps 3 aircraft
-  // THEN a's window fills and it is detected
-  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 3), (std::set<std::string>{"a", "z"}));
-  // WHEN the detector keeps 2: c pushes a out, and a starts afresh (its window one state long)
-  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 2), (std::set<std::string>{"z"}));
+  // THEN a's window fills and it is detected (z pushes b out)
+  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 3, 3, 1), (std::set<std::string>{"a", "z"}));
+  // WHEN the detector keeps 2: c pushes a out, and a starts afresh (its window one state
+  // long); a pushes b out, z pushes c out
+  EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 2, 2, 3), (std::set<std::string>{"z"}));
 }
 
 TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {

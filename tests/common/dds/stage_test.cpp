@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstring>
 #include <chrono>
 #include <condition_variable>
 #include <map>
@@ -17,6 +18,7 @@
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "experiment/run.h"
 
 namespace {
 
@@ -26,7 +28,7 @@ namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 using namespace std::chrono_literals;
 
-constexpr int kDomain = 187;
+constexpr int kDomain = 182;  // and the next two
 const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
 
 const std::string kWorker = "0123456789abcdef01234567";
@@ -117,32 +119,39 @@ TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsThe
   auto foreign = air_of(f.plan, 3, kWorker, peer.instance(), f.ctx.instance);
   foreign.sweep_id("s-0000000000000000");
   ASSERT_TRUE(writer.write(foreign));
-  ASSERT_TRUE(writer.write(air_of(f.plan, 4, kWorker, peer.instance(), f.ctx.instance)));
+  auto last = air_of(f.plan, 4, kWorker, peer.instance(), f.ctx.instance);
+  last.runs()[1].run_index(5);  // other runs than order 2's
+  dds::fill_air(last, f.plan);
+  ASSERT_TRUE(writer.write(last));
   // THEN order 2 is answered with the model's flight states and its order's head, in kWorker's
   // partition; 1 and 3, which came before 4 through the same reliable writer, never are
   ASSERT_TRUE(got.wait_for_order(4, 20s));
   std::lock_guard lock(got.mutex);
   EXPECT_EQ(got.by_order.count(1), 0u);
   EXPECT_EQ(got.by_order.count(3), 0u);
-  ASSERT_EQ(got.by_order.count(2), 1u);
-  const auto& out = got.by_order.at(2);
-  sweep::FlightStateBatch expected;
-  dds::copy_order_head(sent, expected);
-  dds::fill_flight(expected, sent, f.plan);
-  EXPECT_EQ(out.sweep_id(), f.sweep_id);
-  EXPECT_EQ(out.route().glider(), f.ctx.instance);
-  EXPECT_EQ(out.runs().size(), 2u);
-  EXPECT_EQ(out.airspeed_m_s(), expected.airspeed_m_s());
-  EXPECT_EQ(out.teacher_vertical_air_m_s(), expected.teacher_vertical_air_m_s());
-  EXPECT_FALSE(out.airspeed_m_s().empty());
+  // (every field: the reused output sample carries nothing over from order 2 into 4)
+  using Sent = std::pair<std::uint64_t, const sweep::AirBatch*>;
+  for (const auto& [id, sent_air] : {Sent{2, &sent}, Sent{4, &last}}) {
+    ASSERT_EQ(got.by_order.count(id), 1u) << id;
+    sweep::FlightStateBatch expected;
+    expected.sweep_id(f.sweep_id);
+    dds::copy_order_head(*sent_air, expected);
+    dds::fill_flight(expected, *sent_air, f.plan);
+    EXPECT_FALSE(expected.airspeed_m_s().empty());
+    EXPECT_TRUE(got.by_order.at(id) == expected) << "order " << id;
+  }
 }
 
 /// A book that holds everything until told to let go, and counts what a lost farm cost it.
 struct HoldingBook {
   static inline std::atomic<bool> release{false};
+  static inline std::atomic<int> accepted{0};
   static inline std::atomic<int> forgotten{0};
   dds::ArrivalOrder<sweep::AirBatch> held;
-  farm::Intake accept(sweep::AirBatch a) { return held.accept(std::move(a)); }
+  farm::Intake accept(sweep::AirBatch a) {
+    ++accepted;
+    return held.accept(std::move(a));
+  }
   std::optional<sweep::AirBatch> next() { return release.load() ? held.next() : std::nullopt; }
   std::size_t waiting() const { return release.load() ? 0 : 1; }
   std::size_t forget_farm(const farm::Instance& f) {
@@ -152,54 +161,155 @@ struct HoldingBook {
   }
 };
 
+/// Polls `done` every 10 ms for up to 20 s; its last value.
+template <class Done>
+bool eventually(Done&& done) {
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (!done() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(10ms);
+  return done();
+}
+
 TEST(Stage, HoldsWhatItsBookHoldsAndDropsTheOrdersOfAFarmThatIsLost) {
-  // GIVEN a stage whose book holds its orders, watching the farms
+  // GIVEN a stage whose book holds its orders, watching the farms, and a farm whose
+  // liveliness is asserted until it goes (its lease must not run out on its own)
   Fixture f(kDomain + 1);
   Outputs got;
   dds::Participant peer(kDomain + 1, dds::resolve_profiles_file(""), "peer");
   auto farm_presence = std::make_unique<dds::Presence>(peer, farm::Role::kFarm, "farm", f.sweep_id);
-  farm_presence->assert_alive();
+  std::atomic<bool> farm_alive{true};
+  std::thread farm_loop([&] {
+    while (farm_alive.load()) {
+      farm_presence->assert_alive();
+      std::this_thread::sleep_for(50ms);
+    }
+  });
   const std::string farm_instance = peer.instance();
   dds::Reader<sweep::FlightStateBatch> reader(
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
-  auto spec = dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch, HoldingBook>();
   const auto glider = dds::glider_stage(f.plan);
-  {
-    spec.role = glider.role;
-    spec.input_what = glider.input_what;
-    spec.next_role = glider.next_role;
-    spec.self = glider.self;
-    spec.next = glider.next;
-    spec.compute = [&](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const HoldingBook&, dds::StageSteps& s) {
-      return glider.compute(air, out, dds::ArrivalOrder<sweep::AirBatch>(), s);
-    };
-  }
+  auto spec = dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch, HoldingBook>();
+  spec.role = glider.role;
+  spec.input_what = glider.input_what;
+  spec.next_role = glider.next_role;
+  spec.self = glider.self;
+  spec.next = glider.next;
+  spec.compute = [&](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const HoldingBook&, dds::StageSteps& s) {
+    return glider.compute(air, out, dds::ArrivalOrder<sweep::AirBatch>(), s);
+  };
   spec.watched = {farm::Role::kFarm};
   HoldingBook::release = false;
+  HoldingBook::accepted = 0;
   HoldingBook::forgotten = 0;
   Serving serving(f.ctx, spec);
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
-  const auto deadline = std::chrono::steady_clock::now() + 20s;
-  while (farm_presence->matched() == 0 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(10ms);
-  ASSERT_EQ(farm_presence->matched(), 1) << "the stage's watch never matched the farm's presence";
-  // WHEN two orders of the live farm and one of a farm that has gone arrive and are held
+  ASSERT_TRUE(eventually([&] { return farm_presence->matched() == 1; })) << "the stage's watch never matched the farm";
+  // WHEN two orders of the live farm and one of another farm arrive and are held
   ASSERT_TRUE(writer.write(air_of(f.plan, 1, farm_instance, farm_instance, f.ctx.instance)));
   ASSERT_TRUE(writer.write(air_of(f.plan, 2, farm_instance, farm_instance, f.ctx.instance)));
   ASSERT_TRUE(writer.write(air_of(f.plan, 3, kOtherInstance, farm_instance, f.ctx.instance)));
-  // (and the farm's status sample, sent on the match, has long reached the watch)
-  EXPECT_FALSE(got.wait_for_order(1, 1s));  // held: nothing answered
+  ASSERT_TRUE(eventually([] { return HoldingBook::accepted.load() == 3; }));
+  EXPECT_EQ(HoldingBook::forgotten.load(), 0) << "a farm kept alive was taken for lost";
   // and the farm's presence writer goes
+  farm_alive = false;
+  farm_loop.join();
   farm_presence.reset();
-  while (HoldingBook::forgotten.load() == 0 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(20ms);
   // THEN its two orders are dropped from the book, and when the book lets go only the other
   // farm's order is answered
-  EXPECT_EQ(HoldingBook::forgotten.load(), 2);
+  EXPECT_TRUE(eventually([] { return HoldingBook::forgotten.load() == 2; })) << HoldingBook::forgotten.load();
   HoldingBook::release = true;
   f.stop.notify();
   ASSERT_TRUE(got.wait_for_order(3, 20s));
   std::lock_guard lock(got.mutex);
   EXPECT_EQ(got.by_order.size(), 1u);
+}
+
+/// An order of `runs` runs of alpha 1 from `first_run` on, flown, with alpha 1's control
+/// set or not, from glider `glider` (the writer) to worker `worker`, ordered by kFarm.
+sweep::FlightStateBatch flown(const experiment::SweepPlan& plan, std::uint64_t order_id, unsigned first_run,
+                              unsigned runs, bool with_control, const std::string& glider, const std::string& worker) {
+  sweep::AirBatch air;
+  air.sweep_id(dds::sweep_id_of(plan));
+  air.route().farm(kOtherInstance);
+  air.route().atmosphere(kOtherInstance);
+  air.route().glider(glider);
+  air.route().worker(worker);
+  air.order_id(order_id);
+  for (unsigned r = first_run; r < first_run + runs; ++r) {
+    sweep::RunRef ref;
+    ref.alpha_index(1);
+    ref.run_index(r);
+    air.runs().push_back(ref);
+  }
+  if (with_control) air.control_alphas({1});
+  dds::fill_air(air, plan);
+  sweep::FlightStateBatch b;
+  b.sweep_id(air.sweep_id());
+  dds::copy_order_head(air, b);
+  dds::fill_flight(b, air, plan);
+  return b;
+}
+
+/// What the farm's partition received: every result sample, by order id.
+struct Results {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::map<std::uint64_t, std::vector<sweep::RunResults>> by_order;
+  std::vector<std::uint64_t> arrival;
+  void take(sweep::RunResults& r) {
+    std::lock_guard lock(mutex);
+    arrival.push_back(r.order_id());
+    by_order[r.order_id()].push_back(std::move(r));
+    cv.notify_all();
+  }
+  bool wait_for_order(std::uint64_t id, std::chrono::seconds timeout) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, timeout, [&] { return by_order.count(id) > 0; });
+  }
+};
+
+TEST(Stage, TheWorkersStageHoldsAnOrderForItsControlSetAndTrainsTheInProcessBits) {
+  // GIVEN a worker stage training 2 lanes at a time, and the farm's reader
+  Fixture f(kDomain + 2);
+  Results got;
+  dds::Participant peer(kDomain + 2, dds::resolve_profiles_file(""), "peer");
+  dds::Reader<sweep::RunResults> reader(
+      peer, [&](sweep::RunResults& r, const auto&) { got.take(r); }, {dds::partition_of("farm", kOtherInstance)});
+  dds::Writer<sweep::FlightStateBatch> writer(peer, {dds::partition_of("worker", f.ctx.instance)});
+  dds::WorkerTraining training(f.plan, f.ctx.instance, 2);
+  Serving serving(f.ctx, training.spec());
+  ASSERT_TRUE(writer.wait_for_readers(1, 20s));
+  // WHEN order 1 (3 runs: two lane groups) comes without alpha 1's control set, order 2 (1
+  // run) brings it twice over (a duplicate), and order 3 (1 run) follows
+  ASSERT_TRUE(writer.write(flown(f.plan, 1, 0, 3, false, peer.instance(), f.ctx.instance)));
+  const auto second = flown(f.plan, 2, 3, 1, true, peer.instance(), f.ctx.instance);
+  ASSERT_TRUE(writer.write(second));
+  ASSERT_TRUE(writer.write(second));
+  ASSERT_TRUE(writer.write(flown(f.plan, 3, 4, 1, false, peer.instance(), f.ctx.instance)));
+  // THEN each order is answered once, order 1 (held until the control set came) first, with
+  // the bits the in-process sweep computes for each run
+  ASSERT_TRUE(got.wait_for_order(3, 60s));
+  std::lock_guard lock(got.mutex);
+  ASSERT_EQ(got.by_order.size(), 3u);
+  EXPECT_EQ(got.arrival, (std::vector<std::uint64_t>{1, 2, 3}));
+  const auto& spec = f.plan.variant(0);
+  const std::size_t grid = experiment::outputs_per_run(spec);
+  unsigned run = 0;
+  for (std::uint64_t order = 1; order <= 3; ++order) {
+    ASSERT_EQ(got.by_order[order].size(), 1u) << "order " << order;
+    const auto& r = got.by_order[order].front();
+    EXPECT_EQ(r.route().worker(), f.ctx.instance);
+    EXPECT_EQ(r.grid_points(), grid);
+    ASSERT_EQ(r.outputs().size(), r.runs().size() * grid);
+    for (std::size_t i = 0; i < r.runs().size(); ++i, ++run) {
+      EXPECT_EQ(r.runs()[i].run_index(), run);
+      const auto expected = experiment::execute_run(spec, {1, run});
+      const std::vector<double> got_run(r.outputs().begin() + static_cast<std::ptrdiff_t>(i * grid),
+                                        r.outputs().begin() + static_cast<std::ptrdiff_t>((i + 1) * grid));
+      EXPECT_EQ(std::memcmp(got_run.data(), expected.data(), grid * sizeof(double)), 0) << "run " << run;
+    }
+  }
+  EXPECT_EQ(run, 5u);
 }
 
 }  // namespace
