@@ -156,7 +156,7 @@ class Stage {
     while (!ctx_.stop.stop_requested()) {
       tick();
       auto taken = inbox_.take();
-      for (auto& entry : taken) std::visit([this](auto& x) { hold(x); }, entry);
+      for (auto& entry : taken) std::visit([this](auto& x) { this->hold(x); }, entry);
       bool worked = false;
       while (!ctx_.stop.stop_requested()) {
         auto item = book_.next();

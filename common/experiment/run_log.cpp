@@ -100,10 +100,14 @@ RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord&
                                    "the sweep over",
                                    path_, old.sweep_id(), dir_));
     }
-    if (h == Read::kCorrupt || (h == Read::kOk && !header.ParseFromString(bytes))) {
+    // A header torn as it was first written leaves no more than a header's bytes; past
+    // that, a length that runs off the end of the file is a corrupt one, with runs after it.
+    const std::uint64_t header_bytes = 8 + expected.ByteSizeLong();
+    if (h == Read::kCorrupt || (h == Read::kTorn && size > header_bytes) ||
+        (h == Read::kOk && !header.ParseFromString(bytes))) {
       std::fclose(in);
-      throw InputError(fmt::format("{}: the header is corrupt (CRC or contents); its {} bytes of runs are kept as they "
-                                   "are: move the folder aside to start over",
+      throw InputError(fmt::format("{}: the header is corrupt (length, CRC or contents); its {} bytes of runs are kept as "
+                                   "they are: move the folder aside to start over",
                                    path_, size));
     }
     if (h == Read::kOk) {
@@ -130,8 +134,8 @@ RunLog::RunLog(const std::string& dir, const RunLogShape& shape, const OnRecord&
         good_end = std::ftell(in);
       }
     }
-    // h == kEnd or kTorn: an empty file, or a header torn as it was first written (no run
-    // can follow it): made anew below.
+    // h == kEnd or kTorn within a header's bytes: an empty file, or a header torn as it was
+    // first written (no run can follow it): made anew below.
     std::fclose(in);
   }
   if (good_end == 0) {

@@ -128,6 +128,23 @@ TEST(RunLog, ACorruptHeaderIsAnErrorNamingTheFileNotAFreshStart) {
   EXPECT_EQ(std::filesystem::file_size(tmp.path() + "/runs.log"), sizes[5]);
 }
 
+TEST(RunLog, AHeaderLengthThatRunsPastTheEndWithRunsAfterItIsCorruptNotTorn) {
+  // GIVEN a log of 5 runs whose header's length field has a flipped bit (4 kB more: past the
+  // end of the file, as a header torn at its first write would look)
+  TempDir tmp;
+  const auto sizes = write_runs(tmp.path(), 5);
+  ASSERT_LT(sizes[5], sizes[0] + 4096);
+  flip_byte(tmp.path() + "/runs.log", 1);
+  // THEN it is an error that names the file, and its runs are left as they were
+  try {
+    reopen(tmp.path());
+    FAIL() << "the log was made anew: its 5 runs are gone";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(tmp.path() + "/runs.log: the header is corrupt"));
+  }
+  EXPECT_EQ(std::filesystem::file_size(tmp.path() + "/runs.log"), sizes[5]);
+}
+
 TEST(RunLog, AnEmptyOrTornHeaderStartsAfresh) {
   // A crash while the header itself was first written: no run can follow it.
   TempDir tmp;
