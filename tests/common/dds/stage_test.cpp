@@ -34,24 +34,26 @@ const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textpro
 const std::string kWorker = "0123456789abcdef01234567";
 const std::string kOtherInstance = "fedcba9876543210fedcba98";
 
-/// An air batch of order `order_id`: two runs of alpha 1, ordered by `farm`, from atmosphere
-/// `atmosphere` (the writer's instance: the wire checks the sender) through glider `glider`
-/// to worker kWorker.
+/// An air batch of order `order_id`: `runs` runs of alpha 1 from `first_run` on (with alpha
+/// 1's control set or not), ordered by `farm`, from atmosphere `atmosphere` (the writer's
+/// instance: the wire checks the sender) through glider `glider` to worker `worker`.
 sweep::AirBatch air_of(const experiment::SweepPlan& plan, std::uint64_t order_id, const std::string& farm,
-                       const std::string& atmosphere, const std::string& glider) {
+                       const std::string& atmosphere, const std::string& glider, const std::string& worker = kWorker,
+                       unsigned first_run = 0, unsigned runs = 2, bool with_control = false) {
   sweep::AirBatch air;
   air.sweep_id(dds::sweep_id_of(plan));
   air.route().farm(farm);
   air.route().atmosphere(atmosphere);
   air.route().glider(glider);
-  air.route().worker(kWorker);
+  air.route().worker(worker);
   air.order_id(order_id);
-  for (unsigned r = 0; r < 2; ++r) {
+  for (unsigned r = first_run; r < first_run + runs; ++r) {
     sweep::RunRef ref;
     ref.alpha_index(1);
     ref.run_index(r);
     air.runs().push_back(ref);
   }
+  if (with_control) air.control_alphas({1});
   dds::fill_air(air, plan);
   return air;
 }
@@ -224,25 +226,12 @@ TEST(Stage, HoldsWhatItsBookHoldsAndDropsTheOrdersOfAFarmThatIsLost) {
   EXPECT_EQ(got.by_order.size(), 1u);
 }
 
-/// An order of `runs` runs of alpha 1 from `first_run` on, flown, with alpha 1's control
-/// set or not, from glider `glider` (the writer) to worker `worker`, ordered by kFarm.
+/// That order flown, from glider `glider` (the writer) to worker `worker`, ordered by
+/// kOtherInstance.
 sweep::FlightStateBatch flown(const experiment::SweepPlan& plan, std::uint64_t order_id, unsigned first_run,
                               unsigned runs, bool with_control, const std::string& glider, const std::string& worker) {
-  sweep::AirBatch air;
-  air.sweep_id(dds::sweep_id_of(plan));
-  air.route().farm(kOtherInstance);
-  air.route().atmosphere(kOtherInstance);
-  air.route().glider(glider);
-  air.route().worker(worker);
-  air.order_id(order_id);
-  for (unsigned r = first_run; r < first_run + runs; ++r) {
-    sweep::RunRef ref;
-    ref.alpha_index(1);
-    ref.run_index(r);
-    air.runs().push_back(ref);
-  }
-  if (with_control) air.control_alphas({1});
-  dds::fill_air(air, plan);
+  const auto air =
+      air_of(plan, order_id, kOtherInstance, kOtherInstance, glider, worker, first_run, runs, with_control);
   sweep::FlightStateBatch b;
   b.sweep_id(air.sweep_id());
   dds::copy_order_head(air, b);
