@@ -30,7 +30,7 @@ if(UPDRAFT_SANITIZE)
 endif()
 
 # Thermal detectors beyond the paper's neuron, and what they reason with (pure, no DDS).
-add_library(updraft_detection STATIC detection/sink_polar.cpp detection/kinematics.cpp detection/learned_inputs.cpp detection/detectors.cpp)
+add_library(updraft_detection STATIC detection/sink_polar.cpp detection/aircraft_class.cpp detection/kinematics.cpp detection/learned_inputs.cpp detection/detectors.cpp)
 target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
 add_library(updraft_experiment STATIC
@@ -67,13 +67,15 @@ target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_flightlog
 target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
-add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/igc_writer.cpp flightlog/real_flight.cpp flightlog/evaluate.cpp)
+add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/igc_writer.cpp flightlog/real_flight.cpp flightlog/units.cpp
+            flightlog/wind.cpp flightlog/classify.cpp flightlog/polar_fit.cpp flightlog/reading.cpp flightlog/evaluate.cpp)
 target_link_libraries(updraft_flightlog PUBLIC updraft_detection)
 
 if(UPDRAFT_FUZZ)
   # libFuzzer's coverage where the fuzz targets (tests/fuzz) parse and check.
   set_property(SOURCE experiment/config.cpp experiment/plan.cpp physics/polar.cpp learning/classifier.cpp
-               flightlog/igc.cpp flightlog/real_flight.cpp dds/wire.cpp
+               flightlog/igc.cpp flightlog/real_flight.cpp flightlog/reading.cpp flightlog/units.cpp flightlog/wind.cpp
+               flightlog/classify.cpp flightlog/polar_fit.cpp dds/wire.cpp
                APPEND PROPERTY COMPILE_OPTIONS "-fsanitize=fuzzer-no-link")
 endif()
 

@@ -24,6 +24,36 @@ void check_physical(double a, double b, double c, const std::string& what) {
 
 }  // namespace
 
+SinkPolar SinkPolar::parse(const std::string& text, const std::string& what) {
+  std::array<PolarPoint, 3> points;
+  std::size_t n = 0, at = 0;
+  const auto fail = [&](const std::string& why) {
+    return InputError(fmt::format("{} '{}': {}; expected three AIRSPEED_KMH:SINK_M_S points, comma-separated", what, text, why));
+  };
+  while (at <= text.size()) {
+    const auto comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    const auto colon = item.find(':');
+    double kmh = 0, sink = 0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      std::size_t used = 0;
+      kmh = std::stod(item.substr(0, colon), &used);
+      if (used != colon) throw std::invalid_argument("trailing text");
+      const std::string rest = item.substr(colon + 1);
+      sink = std::stod(rest, &used);
+      if (used != rest.size()) throw std::invalid_argument("trailing text");
+    } catch (const std::logic_error&) {
+      throw fail(fmt::format("'{}' is not AIRSPEED_KMH:SINK_M_S", item));
+    }
+    if (n == 3) throw fail("more than three points");
+    points[n++] = {kmh / 3.6, sink};
+    at = comma + 1;
+  }
+  if (n != 3) throw fail(fmt::format("{} points", n));
+  return from_points(points, what);
+}
+
 SinkPolar SinkPolar::from_points(const std::array<PolarPoint, 3>& p, const std::string& what) {
   for (const auto& q : p)
     if (!(q.airspeed_m_s > 0.0) || !std::isfinite(q.sink_m_s) || !std::isfinite(q.airspeed_m_s))

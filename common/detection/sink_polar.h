@@ -16,6 +16,10 @@ struct PolarPoint {
 
 class SinkPolar {
  public:
+  /// "80:0.70,100:0.82,140:1.60": three AIRSPEED_KMH:SINK_M_S points, comma-separated, as
+  /// glide computers and pilots give a polar. Throws InputError naming `what` (an option, a
+  /// file and line) and what is allowed.
+  static SinkPolar parse(const std::string& text, const std::string& what);
   /// Through three points of distinct airspeed. Throws InputError naming `what` unless the
   /// parabola opens upward with its minimum above 0 m/s (a physical speed polar).
   static SinkPolar from_points(const std::array<PolarPoint, 3>& points, const std::string& what = "polar");

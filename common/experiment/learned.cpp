@@ -14,7 +14,7 @@
 #include "experiment/scoring.h"
 #include "experiment/simulate.h"
 #include "experiment/simulated_log.h"
-#include "flightlog/real_flight.h"
+#include "flightlog/reading.h"
 #include "learning/lockstep.h"
 #include "learning/metrics.h"
 #include "util/error.h"
@@ -64,7 +64,7 @@ Recorded record(const ExperimentSpec& scenario, const physics::ThermalField& fie
     lo.interval_s = interval;
     lo.tas = tas;
     lo.vario_sd_m_s = vario_sd;
-    r.observations = flightlog::track_of(record_igc(flight, lo, derive_seed(seed, name_key("logger")))).observations;
+    r.observations = flightlog::read_flight(record_igc(flight, lo, derive_seed(seed, name_key("logger")))).track.observations;
   } else {
     r.observations = autopilot_observations(scenario, flight, interval, derive_seed(seed, name_key("autopilot")));
   }

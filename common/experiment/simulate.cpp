@@ -52,10 +52,21 @@ GliderType aircraft_type(const ExperimentSpec& spec) {
   return {"uav", polar, 1.3 * v_ms, 1.1 * v_ms, deg_to_rad(40.0)};
 }
 
+std::vector<GliderType> free_flyers() {
+  std::vector<GliderType> out;
+  for (const auto c : {detection::AircraftClass::kParaglider, detection::AircraftClass::kHangGlider}) {
+    const auto& p = detection::class_profile(c);
+    out.push_back({detection::aircraft_class_name(c), p.polar(), p.cruise_m_s, p.circling_m_s, p.circling_bank_rad});
+  }
+  return out;
+}
+
 GliderType glider_type(const std::string& name, const ExperimentSpec& spec) {
   if (name == "uav") return aircraft_type(spec);
   std::string names = "uav";
-  for (auto& t : sailplanes()) {
+  auto known = sailplanes();
+  for (auto& t : free_flyers()) known.push_back(t);
+  for (auto& t : known) {
     if (t.name == name) return t;
     names += ", " + t.name;
   }
@@ -165,6 +176,13 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
     }
     // Fly the step.
     if (circling) {
+      // (The speed and bank of the circle, also on the step it rolled in.)
+      const double vc = type.circling_m_s;
+      const double r = vc * vc / (kGravity_m_s2 * std::tan(type.circling_bank_rad));
+      const double omega = vc / r;
+      // On around the circle, whose centre moves with the air: over ground the glider goes at
+      // its airspeed plus the wind (the angle is taken about the centre before it moves).
+      const double ang = std::atan2(x - cx, y - cy) + omega * dt;
       // Seat of the pants: where the lift is better than the turn's mean, move the circle
       // that way (toward the glider's side of it).
       const double excess = (w + gust) - w_mean_turn;
@@ -178,11 +196,6 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
       }
       cx += f.wind_east_m_s * dt;
       cy += f.wind_north_m_s * dt;
-      // (The speed and bank of the circle, also on the step it rolled in.)
-      const double vc = type.circling_m_s;
-      const double r = vc * vc / (kGravity_m_s2 * std::tan(type.circling_bank_rad));
-      const double omega = vc / r;
-      const double ang = std::atan2(x - cx, y - cy) + omega * dt;
       x = cx + r * std::sin(ang);
       y = cy + r * std::cos(ang);
       heading = wrap_2pi(ang + M_PI / 2);

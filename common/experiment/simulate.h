@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "detection/aircraft_class.h"
 #include "detection/observation.h"
 #include "detection/sink_polar.h"
 #include "experiment/config.h"
@@ -33,11 +34,15 @@ struct GliderType {
 /// flown at the speeds their pilots use (cruise near the speed of best glide in still air,
 /// circling a little above minimum sink at 40 deg of bank).
 std::vector<GliderType> sailplanes();
+/// A paraglider and a hang glider ("paraglider", "hang-glider"): their class's typical polar
+/// and speeds (detection/aircraft_class.h).
+std::vector<GliderType> free_flyers();
 /// The experiment's own aircraft (the paper's airframe) as a glider type: its polar fitted
 /// to the aircraft's steady glides, cruising at 1.3 and circling at 1.1 times its minimum-sink
 /// speed, at 40 deg of bank.
 GliderType aircraft_type(const ExperimentSpec& spec);
-/// By name among sailplanes() and "uav" (aircraft_type); InputError naming the choices.
+/// By name among sailplanes(), free_flyers() and "uav" (aircraft_type); InputError naming
+/// the choices.
 GliderType glider_type(const std::string& name, const ExperimentSpec& spec);
 
 /// How the simulated pilot flies. It feels the air (the true vertical air speed with the

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "flightlog/igc_writer.h"
+#include "physics/geo.h"
 #include "util/rng.h"
 #include "util/units.h"
 
@@ -13,7 +14,6 @@ namespace updraft::experiment {
 
 namespace {
 
-constexpr double kEarthRadius_m = 6371000.0;  // as flightlog::track_of's flat earth
 
 /// A slowly varying error: a first-order Gauss-Markov process of stationary sd `sd`.
 class SlowError {
@@ -74,7 +74,7 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
   SlowError gnss(o.gnss_altitude_sd_m, 30.0, derive_seed(seed, name_key("gnss altitude")));
   SlowError baro(o.pressure_altitude_sd_m, 10.0, derive_seed(seed, name_key("pressure altitude")));
   Rng noise(derive_seed(seed, name_key("logger")));
-  const double lat0 = deg_to_rad(o.origin_latitude_deg);
+  const physics::LocalFrame frame{o.origin_latitude_deg, o.origin_longitude_deg};
   const auto every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(o.interval_s / f.step_s)));
   const std::int64_t day0_us = (days_from_civil(o.year, o.month, o.day) * 86400LL + o.start_hour_utc * 3600LL) * 1000000LL;
   double vario = f.steps.empty() ? 0.0 : f.steps.front().climb_m_s;
@@ -88,8 +88,8 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
     last_t = s.t_s;
     flightlog::Fix x;
     x.utc_us = day0_us + static_cast<std::int64_t>(std::llround(s.t_s)) * 1000000LL;
-    x.latitude_deg = as_recorded(o.origin_latitude_deg + rad_to_deg(s.y_m / kEarthRadius_m));
-    x.longitude_deg = as_recorded(o.origin_longitude_deg + rad_to_deg(s.x_m / (kEarthRadius_m * std::cos(lat0))));
+    x.latitude_deg = as_recorded(frame.latitude_deg(s.y_m));
+    x.longitude_deg = as_recorded(frame.longitude_deg(s.x_m));
     x.valid_3d = true;
     x.pressure_altitude_m = std::round(s.z_m + baro.next(dt));
     x.gnss_altitude_m = std::round(s.z_m + gnss.next(dt));

@@ -4,36 +4,26 @@
 
 namespace updraft::flightlog {
 
-FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
-                                 const std::vector<detection::Method>& methods,
-                                 const detection::DetectorOptions& base, const ClimbOptions& climb_options,
-                                 const RealFlightOptions& options) {
-  std::vector<detection::DetectorOptions> detectors;
-  for (const auto m : methods) {
-    detection::DetectorOptions o = base;
-    o.method = m;
-    detectors.push_back(o);
-  }
-  return evaluate_flight(flight, polar, detectors, climb_options, options);
-}
-
-FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
+FlightEvaluation evaluate_flight(FlightReading reading, const detection::SinkPolar& polar, const std::string& polar_source,
                                  const std::vector<detection::DetectorOptions>& detectors,
                                  const ClimbOptions& climb_options, const RealFlightOptions& options) {
   FlightEvaluation e;
-  e.track = track_of(flight);
-  e.circling = circling_mask(e.track, climb_options);
-  e.climbs = find_climbs(e.track, climb_options);
+  e.reading = std::move(reading);
+  e.polar = polar;
+  e.polar_source = polar_source;
+  const Track& track = e.reading.track;
+  e.circling = circling_mask(track, climb_options);
+  e.climbs = find_climbs(track, climb_options);
   // The sinking-air reference: netto averaged over a minute (centred), slower than any
   // detector's own filter, so it says what the air mass did, not what a detector saw.
   {
     detection::Kinematics k(polar);
     std::vector<double> raw;
-    for (const auto& obs : e.track.observations) {
+    for (const auto& obs : track.observations) {
       const auto m = k.update(obs);
       raw.push_back(m ? m->netto_m_s : detection::kNotMeasured);
     }
-    const auto& o = e.track.observations;
+    const auto& o = track.observations;
     std::size_t lo = 0, hi = 0, count = 0;
     double sum = 0.0;
     for (std::size_t i = 0; i < o.size(); ++i) {
@@ -53,14 +43,14 @@ FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPola
     MethodRun r;
     r.method = detection::method_name(o.method);
     r.id = d->id();
-    for (const auto& obs : e.track.observations) {
+    for (const auto& obs : track.observations) {
       if (const auto c = d->observe(obs)) {
         r.calls.push_back({obs.t_s, c->verdict});
         r.output.push_back(c->output);
       }
     }
     r.missing = d->missing_inputs();
-    r.score = score_real_flight(e.track, e.climbs, e.circling, e.netto_m_s, r.calls, options);
+    r.score = score_real_flight(track, e.climbs, e.circling, e.netto_m_s, r.calls, options);
     e.methods.push_back(std::move(r));
   }
   return e;

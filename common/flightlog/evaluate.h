@@ -3,7 +3,9 @@
 
 #include <map>
 
-#include "flightlog/real_flight.h"
+#include <optional>
+
+#include "flightlog/reading.h"
 
 namespace updraft::flightlog {
 
@@ -17,24 +19,19 @@ struct MethodRun {
 };
 
 struct FlightEvaluation {
-  Track track;
+  FlightReading reading;  ///< the log as read: its track, and what was assumed and estimated
+  std::optional<detection::SinkPolar> polar;  ///< the one the detectors ran with
+  std::string polar_source;                   ///< where it came from, one line
   std::vector<bool> circling;
   std::vector<Climb> climbs;
   std::vector<double> netto_m_s;  ///< per observation, a minute's centred mean (the sinking-air reference)
   std::vector<MethodRun> methods;
 };
 
-/// Runs each detector of `detectors` (its method and parameters) over the flight, in time
-/// order, and scores them.
-FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
+/// Runs each detector of `detectors` (its method and parameters) over the flight read as
+/// `reading`, in time order, with `polar` (from `polar_source`, for the report), and scores them.
+FlightEvaluation evaluate_flight(FlightReading reading, const detection::SinkPolar& polar, const std::string& polar_source,
                                  const std::vector<detection::DetectorOptions>& detectors,
                                  const ClimbOptions& climb_options = {}, const RealFlightOptions& options = {});
-
-/// Runs each method in `methods` over the flight (one detector each, in time order) with
-/// `base` for their parameters, and scores them.
-FlightEvaluation evaluate_flight(const Flight& flight, const detection::SinkPolar& polar,
-                                 const std::vector<detection::Method>& methods,
-                                 const detection::DetectorOptions& base, const ClimbOptions& climb_options = {},
-                                 const RealFlightOptions& options = {});
 
 }  // namespace updraft::flightlog

@@ -58,6 +58,8 @@ class LineReader {
     return negative ? -v : v;
   }
 
+  int line() const { return line_; }
+
   char at(unsigned byte, const char* field) const {
     if (text_.size() < byte) fail(fmt::format("{} (byte {}) missing", field, byte));
     return text_[byte - 1];
@@ -68,6 +70,16 @@ class LineReader {
   int line_;
   const std::string& text_;
 };
+
+/// What an H record says after its long name and colon ("HFGTYGLIDERTYPE: ASK 21"), or after
+/// its three-letter code where it has no colon; without the spaces around it.
+std::string header_value(const std::string& s) {
+  const auto colon = s.find(':');
+  std::string v = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
+  const auto first = v.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  return v.substr(first, v.find_last_not_of(" \t") - first + 1);
+}
 
 void parse_date(Flight& f, const std::string& s, const LineReader& r) {
   // "HFDTE020911" (2.x) or "HFDTEDATE:020911,01" (newer recorders).
@@ -97,7 +109,7 @@ void parse_extensions(Flight& f, const std::string& s, const LineReader& r) {
   }
 }
 
-Fix parse_fix(const Flight& f, const std::string& s, const LineReader& r) {
+Fix parse_fix(const Flight& f, const std::string& s, const LineReader& r, std::map<std::string, Unreadable>& unreadable) {
   if (s.size() < 35) r.fail(fmt::format("B record has {} bytes, needs at least 35", s.size()));
   Fix x;
   const long hh = r.digits(2, 2, "hours"), mm = r.digits(4, 2, "minutes"), ss = r.digits(6, 2, "seconds");
@@ -117,37 +129,19 @@ Fix parse_fix(const Flight& f, const std::string& s, const LineReader& r) {
   x.valid_3d = validity == 'A';
   x.pressure_altitude_m = static_cast<double>(r.signed_field(26, 30, "pressure altitude"));
   x.gnss_altitude_m = static_cast<double>(r.signed_field(31, 35, "GNSS altitude"));
-  // The extensions decoded here must be numbers; others (three-letter codes this reader
-  // does not use, some space-padded) are kept only where they are numbers.
-  static const char* const kDecoded[] = {"TAS", "GSP", "TRT", "VAT"};
+  // Extensions are kept as written, where they are numbers (some recorders pad with spaces
+  // or write letters); a recorder may also omit trailing extensions.
   for (const auto& e : f.extensions) {
-    if (s.size() < e.last) continue;  // recorders may omit trailing extensions
-    const bool decoded = std::find(std::begin(kDecoded), std::end(kDecoded), e.code) != std::end(kDecoded);
-    if (decoded) {
+    if (s.size() < e.last) continue;
+    try {
       x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
-    } else {
-      try {
-        x.extensions[e.code] = r.signed_field(e.first, e.last, e.code);
-      } catch (const InputError&) {
-      }
+    } catch (const InputError&) {
+      auto& u = unreadable[e.code];
+      if (u.fixes++ == 0) u.first_line = r.line();
     }
   }
   x.utc_us = (days_from_civil(f.year, f.month, f.day) * 86400LL + hh * 3600 + mm * 60 + ss) * 1000000LL;
   return x;
-}
-
-double extension(const Flight& f, const Fix& x, const char* code, unsigned* width) {
-  const auto it = x.extensions.find(code);
-  if (it == x.extensions.end()) return kNaN;
-  for (const auto& e : f.extensions)
-    if (e.code == code) *width = e.last - e.first + 1;
-  return static_cast<double>(it->second);
-}
-
-double speed_m_s(const Flight& f, const Fix& x, const char* code) {
-  unsigned width = 0;
-  const double v = extension(f, x, code, &width);
-  return (width >= 5 ? v / 100.0 : v) / 3.6;
 }
 
 }  // namespace
@@ -169,16 +163,18 @@ Flight parse_igc(const std::string& text, const std::string& name) {
       parse_date(f, s, r);
       have_date = true;
     } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "GTY") == 0) {  // HFGTY, HPGTY, HOGTY
-      const auto colon = s.find(':');
-      f.glider_type = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
+      f.glider_type = header_value(s);
     } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "CID") == 0) {
-      const auto colon = s.find(':');
-      f.competition_id = colon == std::string::npos ? s.substr(5) : s.substr(colon + 1);
+      f.competition_id = header_value(s);
+    } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "CCL") == 0) {
+      f.competition_class = header_value(s);
+    } else if (s.size() >= 5 && s[0] == 'H' && s.compare(2, 3, "FTY") == 0) {
+      f.recorder = header_value(s);
     } else if (s[0] == 'I') {
       parse_extensions(f, s, r);
     } else if (s[0] == 'B') {
       if (!have_date) r.fail("B record before the date (HFDTE)");
-      Fix x = parse_fix(f, s, r);
+      Fix x = parse_fix(f, s, r, f.unreadable);
       x.line = line;
       x.utc_us += day_offset_us;
       if (!f.fixes.empty() && x.utc_us < f.fixes.back().utc_us - kDay_us / 2) {  // past midnight UTC
@@ -193,19 +189,5 @@ Flight parse_igc(const std::string& text, const std::string& name) {
 }
 
 Flight read_igc(const std::string& path) { return parse_igc(read_text_file(path, "flight log"), path); }
-
-double true_airspeed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "TAS"); }
-double ground_speed_m_s(const Flight& f, const Fix& x) { return speed_m_s(f, x, "GSP"); }
-
-double true_track_rad(const Flight& f, const Fix& x) {
-  unsigned width = 0;
-  return deg_to_rad(extension(f, x, "TRT", &width));
-}
-
-double te_vario_m_s(const Flight& f, const Fix& x) {
-  unsigned width = 0;
-  const double v = extension(f, x, "VAT", &width);
-  return width >= 4 ? v / 100.0 : v / 10.0;
-}
 
 }  // namespace updraft::flightlog

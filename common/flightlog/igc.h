@@ -25,8 +25,16 @@ struct Fix {
   bool valid_3d = false;           ///< fix validity 'A' (3D), else 'V'
   double pressure_altitude_m = 0.0;
   double gnss_altitude_m = 0.0;
-  std::map<std::string, long> extensions;  ///< raw values by code, as written
-  int line = 0;                            ///< in the file, for messages
+  /// Raw values by code, as written (the recorder's own units: see flightlog/units.h); an
+  /// extension the fix lacks, or whose bytes are no number, is absent.
+  std::map<std::string, long> extensions;
+  int line = 0;  ///< in the file, for messages
+};
+
+/// B-record extensions that held no number, by code: how many fixes, and the first line.
+struct Unreadable {
+  std::size_t fixes = 0;
+  int first_line = 0;
 };
 
 struct Flight {
@@ -34,23 +42,19 @@ struct Flight {
   int year = 0, month = 0, day = 0;  ///< HFDTE
   std::string glider_type;           ///< HFGTY, if given
   std::string competition_id;        ///< HFCID, if given
+  std::string competition_class;     ///< HFCCL, if given ("Paraglider", "Standard", ...)
+  std::string recorder;              ///< HFFTY, if given
   std::vector<Extension> extensions;
   std::vector<Fix> fixes;
+  std::map<std::string, Unreadable> unreadable;
 };
 
 /// Reads an IGC file. Throws InputError "file:line: reason" for a malformed record (a B
-/// record too short for its declared extensions, a non-digit field, a latitude beyond 90
-/// degrees), a B record before the date, or a file without fixes.
+/// record shorter than its fixed fields, a non-digit time, position or altitude, a latitude
+/// beyond 90 degrees), a B record before the date, or a file without fixes. An extension
+/// that is no number in a fix is left out of it and counted in `unreadable`.
 Flight read_igc(const std::string& path);
 /// The same from text (`name` for messages).
 Flight parse_igc(const std::string& text, const std::string& name);
-
-/// The units of the extensions an LX Navigation recorder writes (as in olsztyn.igc):
-/// TAS and GSP in km/h x 100 (five digits; km/h for three), TRT in degrees, VAT in
-/// m/s x 100; nullopt-like NaN when the fix lacks the extension.
-double true_airspeed_m_s(const Flight& f, const Fix& x);
-double ground_speed_m_s(const Flight& f, const Fix& x);
-double true_track_rad(const Flight& f, const Fix& x);
-double te_vario_m_s(const Flight& f, const Fix& x);
 
 }  // namespace updraft::flightlog

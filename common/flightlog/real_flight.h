@@ -12,23 +12,19 @@
 
 namespace updraft::flightlog {
 
-/// The log's fixes as observations in a local frame (metres east and north of the first
-/// fix, flat earth: under 0.1 % of error within 100 km) on a clock from the first fix.
-/// Airspeed from TAS, a total-energy climb from VAT where the recorder has them (else
-/// ground speed and the climb from altitudes, said in `notes`); track from TRT or the
-/// positions; no angle of attack, L/D or glide angle (NaN).
+/// A log's fixes as observations in a local frame (metres east and north of the first fix,
+/// physics::LocalFrame) on a clock from the first fix: what flightlog::read_flight makes of it.
 struct Track {
   std::vector<detection::Observation> observations;
   std::vector<std::int64_t> utc_us;  ///< per observation
-  std::vector<std::string> notes;    ///< what the log lacked and what stands in for it
+  std::vector<std::string> notes;    ///< what was read, assumed, estimated and dropped
 };
-Track track_of(const Flight& flight);
 
 struct ClimbOptions {
   double window_s = 30.0;       ///< circling: the track turns >= min_turn within this window
   double min_turn_rad = M_PI;   ///< 180 deg
   double merge_gap_s = 20.0;    ///< circling episodes closer than this are one
-  double min_duration_s = 60.0;
+  double min_duration_s = 40.0;
   double min_gain_m = 30.0;
 };
 

@@ -4,12 +4,12 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "physics/geo.h"
+
 namespace updraft::foxglove {
 namespace {
 
 using nlohmann::json;
-constexpr double kEarthRadius_m = 6371000.0;  // as flightlog::track_of's flat earth
-constexpr double kPi = 3.14159265358979323846;
 
 json stamp(std::uint64_t time_ns) { return {{"sec", time_ns / 1000000000ull}, {"nsec", time_ns % 1000000000ull}}; }
 json color_of_verdict(int verdict) {
@@ -100,9 +100,9 @@ const std::string& scene_update_schema() {
 
 std::optional<std::string> location_fix(const GeoOrigin& origin, const std::string& aircraft_id, double x_m, double y_m,
                                         double z_m, std::uint64_t time_ns) {
-  const double lat0_rad = origin.latitude_deg * kPi / 180.0;
-  const double latitude_deg = origin.latitude_deg + (y_m / kEarthRadius_m) * 180.0 / kPi;
-  const double longitude_deg = origin.longitude_deg + (x_m / (kEarthRadius_m * std::cos(lat0_rad))) * 180.0 / kPi;
+  const physics::LocalFrame frame{origin.latitude_deg, origin.longitude_deg};
+  const double latitude_deg = frame.latitude_deg(y_m);
+  const double longitude_deg = frame.longitude_deg(x_m);
   if (!finite(latitude_deg, longitude_deg, z_m) || std::abs(latitude_deg) > 90.0 || std::abs(longitude_deg) > 180.0) {
     return std::nullopt;  // off the globe: a position no flat earth around the origin reaches
   }

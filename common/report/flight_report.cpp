@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -14,15 +15,25 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// "32:1.00,39:1.15,52:2.00": the polar at three speeds (km/h:m/s) about its minimum sink.
+std::string polar_points_text(const detection::SinkPolar& p) {
+  const double v = p.min_sink_airspeed_m_s();
+  std::string s;
+  for (const double f : {1.0, 1.25, 1.6})
+    s += fmt::format("{}{:.0f}:{:.2f}", s.empty() ? "" : ",", 3.6 * f * v, p.sink_m_s(f * v));
+  return s;
+}
+
 double rising_share(const flightlog::MethodRun& m) {
   std::size_t n = 0;
   for (const auto& c : m.calls) n += c.verdict == learning::Verdict::kRising;
   return m.calls.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(m.calls.size());
 }
 
-void write_report(const flightlog::Flight& flight, const flightlog::FlightEvaluation& e, const std::string& polar_text,
-                  const std::string& dir, const FlightResult& r) {
-  const auto& obs = e.track.observations;
+void write_report(const flightlog::Flight& flight, const flightlog::FlightEvaluation& e, const std::string& dir,
+                  const FlightResult& r) {
+  const auto& reading = e.reading;
+  const auto& obs = reading.track.observations;
   {
     std::ofstream csv(dir + "/track.csv");
     csv << "time_s,x_m,y_m,z_m,airspeed_m_s,vario_m_s,netto_m_s,circling,climb";
@@ -54,8 +65,33 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
   score["fixes"] = flight.fixes.size();
   score["observations"] = obs.size();
   score["hours"] = obs.empty() ? 0.0 : (obs.back().t_s - obs.front().t_s) / 3600.0;
-  score["polar_kmh_m_s"] = polar_text;
-  score["notes"] = e.track.notes;
+  score["polar_kmh_m_s"] = polar_points_text(*e.polar);
+  score["polar_source"] = e.polar_source;
+  score["notes"] = reading.track.notes;
+  {
+    nlohmann::json rd;
+    rd["altitude"] = flightlog::altitude_source_name(reading.altitude);
+    rd["aircraft_class"] = detection::aircraft_class_name(reading.aircraft.aircraft_class);
+    rd["aircraft_class_from_header"] = reading.aircraft.from_header;
+    rd["aircraft_class_reason"] = reading.aircraft.reason;
+    rd["polar_kmh_m_s"] = polar_points_text(*e.polar);
+    rd["polar_estimated"] = reading.polar.estimated;
+    rd["estimated_polar_kmh_m_s"] = polar_points_text(reading.polar.polar);
+    rd["circles"] = reading.wind.circles().size();
+    if (!reading.wind.circles().empty()) {
+      const auto w = reading.wind.overall();
+      rd["wind_east_m_s"] = w.east_m_s;
+      rd["wind_north_m_s"] = w.north_m_s;
+    }
+    for (const auto& u : reading.extensions)
+      rd["extensions"][u.code] = {{"used", u.used}, {"unit", u.unit}, {"fit", u.fit}, {"correlation", u.correlation},
+                                  {"samples", u.samples}, {"note", u.note}};
+    rd["read"] = reading.read;
+    rd["assumed"] = reading.assumed;
+    rd["estimated"] = reading.estimated;
+    rd["dropped"] = reading.dropped;
+    score["reading"] = rd;
+  }
   for (const auto& c : e.climbs)
     score["climbs"].push_back({{"start_s", c.start_s}, {"end_s", c.end_s}, {"gain_m", c.gain_m}, {"rate_m_s", c.rate_m_s}});
   for (const auto& m : e.methods) {
@@ -101,11 +137,17 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
         "how long after the start it first says \"rising\", and by how often it starts saying \"rising\" in straight glides through "
         "sinking air (netto averaged over a minute below -0.3 m/s; netto needs the polar, so this reference "
         "shares the netto-based detectors' view of the air and favours them).\n\n";
-  md << fmt::format("Sink polar: {} (km/h:m/s). The log names no glider type; the default is a Discus 2b at 312 kg "
-                    "(XCSoar's polar store), a standard-class glider, an assumption: `--polar` sets another.\n\n",
-                    polar_text);
-  md << "What the log lacks:\n\n";
-  for (const auto& n : e.track.notes) md << "- " << n << "\n";
+  md << fmt::format("Sink polar: {} (km/h:m/s), {}.\n\n", polar_points_text(*e.polar), e.polar_source);
+  const auto list = [&md](const char* heading, const std::vector<std::string>& lines) {
+    if (lines.empty()) return;
+    md << heading << "\n\n";
+    for (const auto& n : lines) md << "- " << n << "\n";
+    md << "\n";
+  };
+  list("What the log says, read as it is:", reading.read);
+  list("What stands in for what the log lacks (assumed):", reading.assumed);
+  list("What was estimated from the flight itself:", reading.estimated);
+  list("What was left out:", reading.dropped);
   md << fmt::format("\n{} circling climbs found, {:.1f} h of straight glide in sinking air.\n\n", e.climbs.size(),
                     e.methods.empty() ? 0.0 : e.methods.front().score.sink_glide_hours);
   md << "| method | climbs called | median lead (s) | \"rising\" starts in sinking glide per hour | \"rising\" while climbing | \"rising\" of all calls | inputs missing |\n";
@@ -151,9 +193,7 @@ void score_with_truth(FlightResult& r, experiment::FlightTruth truth, const expe
   r.truth = std::move(truth);
 }
 
-void write_flight_report(const FlightResult& r, const std::string& polar_text, const std::string& dir) {
-  write_report(r.flight, r.evaluation, polar_text, dir, r);
-}
+void write_flight_report(const FlightResult& r, const std::string& dir) { write_report(r.flight, r.evaluation, dir, r); }
 
 void write_flights_summary(const std::vector<FlightResult>& results, const std::string& dir) {
   struct Pool {
@@ -167,8 +207,10 @@ void write_flights_summary(const std::vector<FlightResult>& results, const std::
   bool any_truth = false;
   for (const auto& r : results) {
     const double interval = r.truth ? r.truth->interval_s : 0.0;
-    const bool tas = r.truth ? r.truth->tas : !r.evaluation.track.notes.empty() &&
-                                                  r.evaluation.track.notes.front().find("no true airspeed") == std::string::npos;
+    const auto& units = r.evaluation.reading.extensions;
+    const bool tas = r.truth ? r.truth->tas : std::any_of(units.begin(), units.end(), [](const flightlog::ExtensionUnit& u) {
+      return u.code == "TAS" && u.used;
+    });
     any_truth = any_truth || r.truth.has_value();
     for (std::size_t i = 0; i < r.evaluation.methods.size(); ++i) {
       const auto& m = r.evaluation.methods[i];

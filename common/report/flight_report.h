@@ -27,7 +27,7 @@ struct FlightResult {
 void score_with_truth(FlightResult& r, experiment::FlightTruth truth, const experiment::ScoringOptions& options = {});
 
 /// Writes track.csv, score.json and report.md into `dir`.
-void write_flight_report(const FlightResult& r, const std::string& polar_text, const std::string& dir);
+void write_flight_report(const FlightResult& r, const std::string& dir);
 
 /// Writes flights.md and flights.json into `dir`: per method, fix interval and TAS, the
 /// logs' scores pooled (climbs called, lead, "rising" starts in sinking glide per hour; with

@@ -44,13 +44,7 @@ std::optional<dds::TopicNaming> naming_for(const DetectorOptions& o) {
 std::optional<detection::SinkPolar> polar_of(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
   if (o.polar.empty() && (o.method == "neuron" || o.method == "mlp")) return std::nullopt;  // learned: netto needs one
   if (o.polar.empty()) return detection::SinkPolar::from_aircraft(spec.aircraft);
-  std::array<detection::PolarPoint, 3> p;
-  double v[6];
-  char tail = 0;
-  if (std::sscanf(o.polar.c_str(), "%lf:%lf,%lf:%lf,%lf:%lf%c", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &tail) != 6)
-    throw updraft::InputError(fmt::format("--polar '{}': three AIRSPEED_KMH:SINK_M_S points, comma-separated", o.polar));
-  for (int i = 0; i < 3; ++i) p[static_cast<std::size_t>(i)] = {v[2 * i] / 3.6, v[2 * i + 1]};
-  return detection::SinkPolar::from_points(p, "--polar");
+  return detection::SinkPolar::parse(o.polar, "--polar");
 }
 
 detection::DetectorOptions detector_options(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {

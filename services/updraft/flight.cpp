@@ -25,44 +25,23 @@
 namespace updraft::cli {
 namespace fs = std::filesystem;
 
-detection::SinkPolar parse_polar_option(const std::string& text) {
-  std::array<detection::PolarPoint, 3> points;
-  std::istringstream in(text);
-  std::string item;
-  std::size_t n = 0;
-  while (std::getline(in, item, ',')) {
-    const auto colon = item.find(':');
-    double kmh = 0, sink = 0;
-    try {
-      if (colon == std::string::npos) throw std::invalid_argument("no colon");
-      std::size_t used = 0;
-      kmh = std::stod(item.substr(0, colon), &used);
-      if (used != colon) throw std::invalid_argument("trailing text");
-      const std::string s = item.substr(colon + 1);
-      sink = std::stod(s, &used);
-      if (used != s.size()) throw std::invalid_argument("trailing text");
-    } catch (const std::logic_error&) {
-      throw InputError(fmt::format("--polar: '{}' is not AIRSPEED_KMH:SINK_M_S", item));
-    }
-    if (n == 3) throw InputError(fmt::format("--polar '{}': exactly three points, AIRSPEED_KMH:SINK_M_S each", text));
-    points[n++] = {kmh / 3.6, sink};
-  }
-  if (n != 3) throw InputError(fmt::format("--polar '{}': exactly three points, AIRSPEED_KMH:SINK_M_S each", text));
-  return detection::SinkPolar::from_points(points, "--polar");
-}
-
 namespace {
 
-}  // namespace
-
-namespace {
-
-/// One log evaluated, with its truth where a truth file lies beside it.
-report::FlightResult evaluate_log(const std::string& path, const detection::SinkPolar& polar,
+/// One log read and evaluated with `polar` where one is given, else with what the log's own
+/// glides give (or its class's polar); with its truth where a truth file lies beside it.
+report::FlightResult evaluate_log(const std::string& path, const std::optional<detection::SinkPolar>& polar,
                                   const std::vector<detection::DetectorOptions>& detectors) {
   report::FlightResult r;
   r.flight = flightlog::read_igc(path);
-  r.evaluation = flightlog::evaluate_flight(r.flight, polar, detectors);
+  auto reading = flightlog::read_flight(r.flight);
+  const std::string class_name = detection::aircraft_class_name(reading.aircraft.aircraft_class);
+  const std::string source =
+      polar ? "given by --polar"
+      : reading.polar.estimated
+          ? fmt::format("estimated from the log's own glides, the {} class's polar lending it its shape", class_name)
+          : fmt::format("the {} class's typical polar ({})", class_name, reading.polar.note);
+  const auto used = polar ? *polar : reading.polar.polar;
+  r.evaluation = flightlog::evaluate_flight(std::move(reading), used, source, detectors);
   const std::string truth = experiment::truth_path_of(path);
   if (fs::is_regular_file(truth)) report::score_with_truth(r, experiment::read_truth(truth));
   return r;
@@ -72,6 +51,10 @@ void log_result(const std::string& path, const report::FlightResult& r) {
   const auto& e = r.evaluation;
   spdlog::info("{}: {} fixes, {} circling climbs{}", path, r.flight.fixes.size(), e.climbs.size(),
                r.truth ? fmt::format(" ({} of the {} the glider circled in)", r.climbs.found, r.climbs.circled) : "");
+  spdlog::info("  read as a {} ({}); height from the {} altitude; polar {}",
+               detection::aircraft_class_name(e.reading.aircraft.aircraft_class),
+               e.reading.aircraft.from_header ? "its header says so" : "from its speeds",
+               flightlog::altitude_source_name(e.reading.altitude), e.polar_source);
   for (std::size_t i = 0; i < e.methods.size(); ++i) {
     const auto& m = e.methods[i];
     spdlog::info("  {:8} called {} of {} climbs, median lead {:+.0f} s, {:.1f} rising starts/h in sinking glide{}", m.method,
@@ -85,7 +68,8 @@ void log_result(const std::string& path, const report::FlightResult& r) {
 }  // namespace
 
 int run_flight(const FlightOptions& options) {
-  const auto polar = parse_polar_option(options.polar);
+  std::optional<detection::SinkPolar> polar;
+  if (!options.polar.empty()) polar = detection::SinkPolar::parse(options.polar, "--polar");
   const bool folder = fs::is_directory(options.igc);
   const std::string dir = options.out_dir.empty() ? "out/flight-" + fs::path(options.igc).filename().stem().string()
                                                   : options.out_dir;
@@ -103,7 +87,7 @@ int run_flight(const FlightOptions& options) {
   fs::create_directories(dir);
   if (!folder) {
     const auto r = evaluate_log(options.igc, polar, detectors);
-    report::write_flight_report(r, options.polar, dir);
+    report::write_flight_report(r, dir);
     log_result(options.igc, r);
     if (options.plots) report::plot("plot_flight.py", {dir}, dir);
     spdlog::info("report in {}/report.md", dir);
@@ -120,7 +104,7 @@ int run_flight(const FlightOptions& options) {
     results.push_back(evaluate_log(path, polar, detectors));
     const std::string sub = (fs::path(dir) / fs::path(path).stem()).string();
     fs::create_directories(sub);
-    report::write_flight_report(results.back(), options.polar, sub);
+    report::write_flight_report(results.back(), sub);
     log_result(path, results.back());
   }
   report::write_flights_summary(results, dir);
@@ -132,7 +116,7 @@ int run_replay(const ReplayOptions& options) {
   dds::StopSignal stop;
   const auto security = dds::security_for(options.security, "glider");
   const auto flight = flightlog::read_igc(options.igc);
-  const auto track = flightlog::track_of(flight);
+  const auto track = flightlog::read_flight(flight).track;
   std::string id = options.aircraft_id;
   if (id.empty()) id = flight.competition_id.empty() ? fs::path(options.igc).stem().string() : flight.competition_id;
   for (const auto& n : track.notes) spdlog::info("{}: {}", options.igc, n);
@@ -141,7 +125,7 @@ int run_replay(const ReplayOptions& options) {
   dds::Writer<msg::LiveFlightState> writer(participant);
   std::unique_ptr<dds::Recording> recording;
   std::uint16_t states_channel = 0, fixes_channel = 0;
-  // The flat earth's origin: track_of's, the first fix.
+  // The flat earth's origin: read_flight's, the first fix.
   const foxglove::GeoOrigin origin{flight.fixes.front().latitude_deg, flight.fixes.front().longitude_deg, 0.0};
   if (!options.mcap.empty()) {
     recording = std::make_unique<dds::Recording>(options.mcap);

@@ -14,8 +14,8 @@ struct FlightOptions {
   std::string igc;
   std::string model;  ///< neuron checkpoint; empty = train one first (quick preset)
   std::string learned_model;  ///< the learned detector; empty = train one (deploy/experiments/learned.textproto)
-  /// km/h:m/s x 3; Discus 2b at 312 kg, from XCSoar's polar store (the log names no type).
-  std::string polar = "105:0.66,150:1.05,200:2.00";
+  /// km/h:m/s x 3; empty = the one the log's own glides give (flightlog::read_flight).
+  std::string polar;
   std::string out_dir;
   bool plots = true;
 };
@@ -33,8 +33,5 @@ struct ReplayOptions {
   std::string mcap;
 };
 int run_replay(const ReplayOptions& options);
-
-/// "80:0.70,100:0.82,140:1.60" (km/h:m/s) into a sink polar; InputError naming --polar.
-detection::SinkPolar parse_polar_option(const std::string& text);
 
 }  // namespace updraft::cli

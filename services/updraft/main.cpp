@@ -279,8 +279,9 @@ int main(int argc, char** argv) {
   flight->add_option("--learned-model", flight_options.learned_model,
                      "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
       ->check(CLI::ExistingFile);
-  flight->add_option("--polar", flight_options.polar, "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points")
-      ->capture_default_str();
+  flight->add_option("--polar", flight_options.polar,
+                     "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points (default: estimated from the log's "
+                     "straight glides, drawn toward its class's polar)");
   flight->add_option("--out", flight_options.out_dir, "output folder (default out/flight-<log name>)");
   flight->add_flag("--no-plots", flight_no_plots, "skip the flight plot");
 
@@ -328,7 +329,7 @@ int main(int argc, char** argv) {
   simulate->add_option("--igc", simulate_options.igc_dir, "write the logs (and their truth) into this folder")->required();
   simulate->add_option("--gliders", simulate_options.gliders, "flights")->capture_default_str()->check(CLI::Range(1u, 10000u));
   simulate->add_option("--types", simulate_options.types,
-                       "glider types, in turn (discus-2b, ask-21, ka-8, ls-8-18m, uav; default the sailplanes)")
+                       "glider types, in turn (discus-2b, ask-21, ka-8, ls-8-18m, paraglider, hang-glider, uav; default the sailplanes)")
       ->delimiter(',');
   simulate->add_option("--intervals", simulate_options.intervals_s, "seconds between fixes (each a log of its own)")
       ->delimiter(',')

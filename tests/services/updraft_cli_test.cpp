@@ -198,7 +198,7 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
                          "--model", tmp.path() + "/q/model.pb"},
                         nullptr, &err),
             2);
-  EXPECT_THAT(err, HasSubstr("--polar: '100' is not AIRSPEED_KMH:SINK_M_S"));
+  EXPECT_THAT(err, HasSubstr("--polar '80:0.7,100': '100' is not AIRSPEED_KMH:SINK_M_S"));
 }
 
 TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {

@@ -8,11 +8,12 @@
 #include "experiment/live.h"
 #include "experiment/simulated_log.h"
 #include "flightlog/igc_writer.h"
-#include "flightlog/real_flight.h"
+#include "flightlog/reading.h"
 #include "support/subprocess.h"
 #include "util/error.h"
 
 #include <fstream>
+#include <map>
 
 using namespace updraft;
 using namespace updraft::experiment;
@@ -98,12 +99,20 @@ TEST_P(IgcLog, WrittenAndReadBackIsTheSameFlightFixForFix) {
     ASSERT_EQ(b.gnss_altitude_m, a.gnss_altitude_m) << i;
     ASSERT_EQ(b.extensions, a.extensions) << i;
   }
-  // What the track makes of it: the LX units decode to the truth's speeds.
+  // What the reader makes of it: it finds the LX units from the fixes, and they decode to the
+  // truth's speeds.
   if (tas) {
-    const auto& fix = back.fixes[10];
-    const auto& truth = discus_flight().steps[10 * static_cast<std::size_t>(interval / 0.2 + 0.5)];
-    EXPECT_NEAR(flightlog::true_airspeed_m_s(back, fix), truth.airspeed_m_s, 1.5);
-    EXPECT_NEAR(flightlog::te_vario_m_s(back, fix), truth.climb_m_s, 1.5);
+    const auto reading = flightlog::read_flight(back);
+    const std::map<std::string, std::string> lx{{"TAS", "0.01 km/h"}, {"GSP", "0.01 km/h"}, {"VAT", "0.01 m/s"}, {"TRT", "deg"}};
+    ASSERT_EQ(reading.extensions.size(), lx.size());
+    for (const auto& u : reading.extensions) {
+      EXPECT_TRUE(u.used) << u.note;
+      EXPECT_EQ(u.unit, lx.at(u.code)) << u.note;
+    }
+    const auto& o = reading.track.observations[10];
+    const auto& truth = discus_flight().steps[static_cast<std::size_t>(std::lround(o.t_s / 0.2))];
+    EXPECT_NEAR(o.m.airspeed_m_s, truth.airspeed_m_s, 1.5);
+    EXPECT_NEAR(o.m.vertical_speed_m_s, truth.climb_m_s, 1.5);
   }
 }
 
@@ -129,7 +138,7 @@ TEST(Simulate, TheClimbsFoundInTheLogAreTheOnesTheGliderCircledIn) {
   const auto truth = read_truth(tmp.path() + "/t.truth.json");
   ASSERT_EQ(truth.t_s.size(), log.fixes.size());
   // WHEN the climbs are found as on a real log
-  const auto track = flightlog::track_of(log);
+  const auto track = flightlog::read_flight(log).track;
   const auto climbs = flightlog::find_climbs(track);
   const auto m = match_climbs(truth, climbs);
   // THEN every climb the glider circled in is found, and nothing else

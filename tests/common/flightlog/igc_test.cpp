@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "flightlog/real_flight.h"
+#include "flightlog/reading.h"
 #include "util/error.h"
 
 using namespace updraft;
@@ -51,15 +51,16 @@ TEST(Igc, ReadsFixesAndTheirExtensions) {
   EXPECT_TRUE(a.valid_3d);
   EXPECT_EQ(a.pressure_altitude_m, 896);
   EXPECT_EQ(a.gnss_altitude_m, 886);
-  EXPECT_NEAR(true_airspeed_m_s(f, a), 112.83 / 3.6, 1e-12);
-  EXPECT_NEAR(ground_speed_m_s(f, a), 132.76 / 3.6, 1e-12);
-  EXPECT_NEAR(true_track_rad(f, a), 69 * M_PI / 180, 1e-12);
-  EXPECT_NEAR(te_vario_m_s(f, a), 1.11, 1e-12);
+  // The extensions as written (their units are the recorder's: flightlog/units.h).
+  EXPECT_EQ(a.extensions.at("TAS"), 11283);
+  EXPECT_EQ(a.extensions.at("GSP"), 13276);
+  EXPECT_EQ(a.extensions.at("TRT"), 69);
+  EXPECT_EQ(a.extensions.at("VAT"), 111);
   const auto& b = f.fixes[1];
   EXPECT_LT(b.latitude_deg, 0);
   EXPECT_LT(b.longitude_deg, 0);
   EXPECT_FALSE(b.valid_3d);
-  EXPECT_NEAR(te_vario_m_s(f, b), -3.05, 1e-12);
+  EXPECT_EQ(b.extensions.at("VAT"), -305);
   EXPECT_EQ(b.line, 6);
 }
 
@@ -75,15 +76,14 @@ TEST(Igc, FollowsAFlightPastMidnightUtc) {
 
 TEST(Igc, MissingTrailingExtensionsAreAbsentNotZero) {
   const auto f = parse_igc(std::string(kHeader) + "B1024075346078N02025105EA0089600886009035\n", "t.igc");
-  EXPECT_TRUE(std::isnan(true_airspeed_m_s(f, f.fixes[0])));
-  EXPECT_TRUE(std::isnan(te_vario_m_s(f, f.fixes[0])));
+  EXPECT_EQ(f.fixes[0].extensions.count("TAS"), 0u);
+  EXPECT_EQ(f.fixes[0].extensions.count("VAT"), 0u);
+  EXPECT_EQ(f.fixes[0].extensions.at("FXA"), 9);
 }
 
 TEST(Igc, NamesTheLineAndFieldOfAMalformedRecord) {
   const std::string h(kHeader);
   EXPECT_EQ(message_of(h + "B10240753460\n"), "t.igc:5: B record has 12 bytes, needs at least 35");
-  EXPECT_EQ(message_of(h + "B1024075346078N02025105EA0089600886009035112x313276069001110150\n"),
-            "t.igc:5: TAS: 'x' is not a digit (byte 45)");
   EXPECT_EQ(message_of(h + "B1024075346078X02025105EA00896008860090351128313276069001110150\n"),
             "t.igc:5: latitude hemisphere 'X' is neither N nor S");
   EXPECT_EQ(message_of(h + "B2561075346078N02025105EA00896008860090351128313276069001110150\n"),
@@ -95,10 +95,24 @@ TEST(Igc, NamesTheLineAndFieldOfAMalformedRecord) {
   EXPECT_EQ(message_of(h), "t.igc: no fixes (B records)");
   EXPECT_EQ(message_of("HFDTE321311\n"), "t.igc:1: HFDTE: '321311' is no date (DDMMYY)");
   EXPECT_EQ(message_of("HFDTE020911\nI023638FXA\n"), "t.igc:2: I record declares 2 extensions but has 10 bytes, needs 17");
-  // Found by fuzzing (tests/fuzz/igc_fuzz.cpp): an extension 30 digits wide overflowed the
-  // number it was read into (undefined behaviour) instead of being refused.
-  EXPECT_EQ(message_of("HFDTE020911\nI013665TAS\nB1024075346078N02025105EA00896008860123456789012345678901234567890\n"),
-            "t.igc:3: TAS (bytes 36-65): 30 digits, more than the 18 a number here may have");
+}
+
+TEST(Igc, AnExtensionThatHoldsNoNumberIsLeftOutOfItsFixAndCounted) {
+  // GIVEN a TAS with a letter in one fix, and (found by fuzzing, tests/fuzz/igc_fuzz.cpp) one
+  // 30 digits wide, which once overflowed the number it was read into (undefined behaviour)
+  const auto f = parse_igc(std::string(kHeader) +
+                               "B1024075346078N02025105EA0089600886009035112x313276069001110150\n"
+                               "B1024085346078N02025105EA00896008860090351128313276069001110150\n",
+                           "t.igc");
+  EXPECT_EQ(f.fixes[0].extensions.count("TAS"), 0u);
+  EXPECT_EQ(f.fixes[0].extensions.at("GSP"), 13276);
+  EXPECT_EQ(f.fixes[1].extensions.at("TAS"), 11283);
+  ASSERT_EQ(f.unreadable.count("TAS"), 1u);
+  EXPECT_EQ(f.unreadable.at("TAS").fixes, 1u);
+  EXPECT_EQ(f.unreadable.at("TAS").first_line, 5);
+  const auto wide = parse_igc("HFDTE020911\nI013665TAS\nB1024075346078N02025105EA00896008860123456789012345678901234567890\n", "t.igc");
+  EXPECT_EQ(wide.fixes[0].extensions.count("TAS"), 0u);
+  EXPECT_EQ(wide.unreadable.at("TAS").first_line, 3);
 }
 
 TEST(Igc, ReadsTheRealFlight) {
@@ -170,7 +184,7 @@ TEST(RealFlight, WithoutAirspeedOrTeVarioItSaysSoAndAddsNoClimbFromGroundSpeed) 
                            "B1000165300200N02000000EV0101601016\n"  // no valid GNSS fix
                            "B1000245300300N02000000EA0102401024\n",
                            "t.igc");
-  const auto t = track_of(f);
+  const auto t = read_flight(f).track;
   // THEN the repeated and invalid fixes are left out, the climb is from the altitudes, and
   // ground speed stands in for airspeed without a total-energy correction from it
   ASSERT_EQ(t.observations.size(), 2u);  // the first fix has no rate yet
@@ -181,8 +195,8 @@ TEST(RealFlight, WithoutAirspeedOrTeVarioItSaysSoAndAddsNoClimbFromGroundSpeed) 
   EXPECT_NEAR(t.observations[1].m.vertical_speed_m_s, 1.0, 1e-9);  // 16 m in the 16 s since the last kept fix
   std::string notes;
   for (const auto& n : t.notes) notes += n + "\n";
-  EXPECT_NE(notes.find("no true airspeed (TAS)"), std::string::npos) << notes;
-  EXPECT_NE(notes.find("no total-energy variometer (VAT)"), std::string::npos) << notes;
-  EXPECT_NE(notes.find("1 fixes repeating or going back in time left out"), std::string::npos) << notes;
-  EXPECT_NE(notes.find("1 fixes without a valid GNSS position"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("airspeed: no TAS and no circle to find the wind from"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("climb: no vario (VAT, VAR)"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("1 fixes repeating the time of the one before left out"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("1 fixes without a valid 3D GNSS fix (validity V) left out"), std::string::npos) << notes;
 }
