@@ -54,7 +54,7 @@ updraft_test(foxglove_unit_test
   SOURCES common/foxglove/protocol_test.cpp
   LIBS updraft_foxglove)
 updraft_test(flightlog_test
-  SOURCES common/flightlog/igc_test.cpp
+  SOURCES common/flightlog/igc_test.cpp common/flightlog/reading_test.cpp
   LIBS updraft_flightlog)
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp common/farm/handshake_watch_test.cpp common/farm/server_watch_test.cpp

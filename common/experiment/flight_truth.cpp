@@ -31,6 +31,14 @@ FlightTruth read_truth(const std::string& path) {
     t.w_m_s = need(fixes, "w_m_s", "fixes.").get<std::vector<double>>();
     t.z_m = need(fixes, "z_m", "fixes.").get<std::vector<double>>();
     t.circling = need(fixes, "circling", "fixes.").get<std::vector<bool>>();
+    if (j.contains("wind")) t.wind_m_s = std::array<double, 2>{need(j["wind"], "east_m_s", "wind.").get<double>(),
+                                                               need(j["wind"], "north_m_s", "wind.").get<double>()};
+    if (j.contains("polar")) {
+      const auto& p = j["polar"];
+      t.polar = std::array<double, 3>{need(p, "a_s_m", "polar.").get<double>(), need(p, "b", "polar.").get<double>(),
+                                      need(p, "c_m_s", "polar.").get<double>()};
+      t.cruise_m_s = need(p, "cruise_m_s", "polar.").get<double>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: a field of the wrong type: {}", path, e.what()));
   }

@@ -4,6 +4,8 @@
 /// `updraft compare` gives on its flights, and whether the climbs found in the log are the
 /// ones the glider circled in.
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,11 @@ struct FlightTruth {
   std::vector<double> w_m_s;   ///< the thermals' w there (no gust)
   std::vector<double> z_m;
   std::vector<bool> circling;  ///< whether the glider circled
+  /// The wind and the glider's polar (sink = a V^2 + b V + c) and cruise speed, where the
+  /// file has them (simulated logs since the reader estimates both).
+  std::optional<std::array<double, 2>> wind_m_s;
+  std::optional<std::array<double, 3>> polar;
+  double cruise_m_s = 0.0;
 };
 
 /// Throws InputError naming the file and the field for a file that is not one.

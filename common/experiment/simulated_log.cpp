@@ -120,6 +120,8 @@ nlohmann::json truth_json(const SimulatedFlight& f, const flightlog::Flight& log
   j["tas"] = o.tas;
   j["origin"] = {{"latitude_deg", o.origin_latitude_deg}, {"longitude_deg", o.origin_longitude_deg}};
   j["wind"] = {{"east_m_s", f.wind_east_m_s}, {"north_m_s", f.wind_north_m_s}};
+  const auto [a, b, c] = f.type.polar.coefficients();
+  j["polar"] = {{"a_s_m", a}, {"b", b}, {"c_m_s", c}, {"cruise_m_s", f.type.cruise_m_s}};
   const auto every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(o.interval_s / f.step_s)));
   nlohmann::json fixes;
   for (const char* k : {"t_s", "w_m_s", "gust_m_s", "x_m", "y_m", "z_m"}) fixes[k] = nlohmann::json::array();

@@ -338,7 +338,20 @@ FlightReading read_flight(const Flight& flight, const ReadOptions& o) {
     double airspeed = std::nan("");
     if (tas) airspeed = raw_at(flight, k, "TAS") * tas->si_per_count;
     const bool logged_airspeed = std::isfinite(airspeed);
-    if (!logged_airspeed) airspeed = w.known ? std::hypot(ge - w.east_m_s, gn - w.north_m_s) : gs;
+    if (!logged_airspeed) {
+      // The mean speed through the air of the steps between fixes over the last
+      // airspeed_window_s (a step's own is as noisy as fixes quantised to 0.001' make it;
+      // the mean of their lengths, not the length of their mean, holds in a turn too).
+      const double we = w.known ? w.east_m_s : 0.0, wn = w.known ? w.north_m_s : 0.0;
+      double sum = 0.0;
+      std::size_t steps = 0;
+      for (std::size_t k = i; k > segment_start && p.t_s[i] - p.t_s[k - 1] <= o.airspeed_window_s; --k) {
+        const double step = p.t_s[k] - p.t_s[k - 1];
+        sum += std::hypot((p.x_m[k] - p.x_m[k - 1]) / step - we, (p.y_m[k] - p.y_m[k - 1]) / step - wn);
+        ++steps;
+      }
+      airspeed = steps ? sum / static_cast<double>(steps) : std::hypot(ge - we, gn - wn);
+    }
     double vz = std::nan("");
     bool te = false;
     if (vat) {

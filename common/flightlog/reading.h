@@ -28,6 +28,7 @@ struct ReadOptions {
   double max_climb_m_s = 40.0;          ///< the same for its height
   double gap_s = 30.0;                  ///< a longer step is a gap: no rate is taken across it
   double rate_span_s = 2.0;             ///< speeds and climbs from positions over at least this (causal)
+  double airspeed_window_s = 8.0;       ///< without TAS: the airspeed from the steps over this (causal)
   double calibration_window_s = 10.0;   ///< a vario is compared with the altitude's slope over this, centred
                                         ///< (or over three fix intervals, if longer)
   double straight_margin_s = 30.0;      ///< glides for the polar: this far from any circling

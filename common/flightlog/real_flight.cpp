@@ -10,16 +10,36 @@
 
 namespace updraft::flightlog {
 
+namespace {
+
+/// Per observation, the track's change since the previous one (radians, positive right): the
+/// recorder's track, or the direction from the previous position (kept from before where the
+/// aircraft did not move a metre: no direction in that).
+std::vector<double> track_turns(const Track& track) {
+  const auto& o = track.observations;
+  const std::size_t n = o.size();
+  std::vector<double> course(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isfinite(o[i].track_rad)) {
+      course[i] = o[i].track_rad;
+    } else if (i > 0 && std::hypot(o[i].x_m - o[i - 1].x_m, o[i].y_m - o[i - 1].y_m) >= 1.0) {
+      course[i] = std::atan2(o[i].x_m - o[i - 1].x_m, o[i].y_m - o[i - 1].y_m);
+    } else {
+      course[i] = i > 0 ? course[i - 1] : 0.0;
+    }
+  }
+  if (n > 1 && !std::isfinite(o[0].track_rad)) course[0] = course[1];
+  std::vector<double> turn(n, 0.0);
+  for (std::size_t i = 1; i < n; ++i) turn[i] = detection::wrap_pi(course[i] - course[i - 1]);
+  return turn;
+}
+
+}  // namespace
+
 std::vector<bool> circling_mask(const Track& track, const ClimbOptions& options) {
   const auto& o = track.observations;
   const std::size_t n = o.size();
-  std::vector<double> turn(n, 0.0);  // track change since the previous observation
-  for (std::size_t i = 1; i < n; ++i) {
-    const double a = std::isfinite(o[i].track_rad) ? o[i].track_rad : std::atan2(o[i].x_m - o[i - 1].x_m, o[i].y_m - o[i - 1].y_m);
-    const double b = std::isfinite(o[i - 1].track_rad) ? o[i - 1].track_rad
-                     : i >= 2 ? std::atan2(o[i - 1].x_m - o[i - 2].x_m, o[i - 1].y_m - o[i - 2].y_m) : a;
-    turn[i] = detection::wrap_pi(a - b);
-  }
+  const auto turn = track_turns(track);
   // Circling where a trailing window holds min_turn of turning one way; the samples of
   // that window that turned at all (at least a full turn in 90 s) are the episode.
   std::vector<bool> mask(n, false);

@@ -24,8 +24,8 @@ struct ClimbOptions {
   double window_s = 30.0;       ///< circling: the track turns >= min_turn within this window
   double min_turn_rad = M_PI;   ///< 180 deg
   double merge_gap_s = 20.0;    ///< circling episodes closer than this are one
-  double min_duration_s = 40.0;
-  double min_gain_m = 30.0;
+  double min_duration_s = 40.0;  ///< a climb: circling this long
+  double min_gain_m = 30.0;      ///< that gained this much
 };
 
 struct Climb {

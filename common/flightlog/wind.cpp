@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 #include "detection/kinematics.h"
 #include "util/median.h"
@@ -63,9 +64,11 @@ std::vector<CircleWind> circling_wind(const std::vector<double>& t_s, const std:
                                       const CirclingWindOptions& options) {
   std::vector<CircleWind> out;
   std::vector<Chord> chords;
+  std::deque<std::pair<double, double>> recent;  // (time, turn) of the chords of the last few seconds
   double turned = 0.0, last_direction = 0.0;
   const auto restart = [&] {
     chords.clear();
+    recent.clear();
     turned = 0.0;
   };
   for (std::size_t i = 0; i + 1 < t_s.size(); ++i) {
@@ -77,7 +80,25 @@ std::vector<CircleWind> circling_wind(const std::vector<double>& t_s, const std:
     const Chord c{t_s[i + 1], (x_m[i + 1] - x_m[i]) / dt, (y_m[i + 1] - y_m[i]) / dt};
     if (std::hypot(c.east_m_s, c.north_m_s) < 0.5) continue;  // standing still: no direction
     const double direction = std::atan2(c.east_m_s, c.north_m_s);
-    if (!chords.empty()) turned += detection::wrap_pi(direction - last_direction);
+    if (!chords.empty()) {
+      double d = detection::wrap_pi(direction - last_direction);
+      // Fixes far apart turn a chord by more than 120 deg, and the wind can push one past
+      // 180: taken as turning on the way the circle turns.
+      if (turned != 0.0 && (d > 0) != (turned > 0) && std::abs(d) > 2.0 * M_PI / 3.0) d += std::copysign(2.0 * M_PI, turned);
+      turned += d;
+      recent.emplace_back(c.t_s, d);
+      while (recent.size() > 1 && recent.front().first <= c.t_s - options.turn_check_s) recent.pop_front();
+      // Chords that turn too little over the last few seconds (fixes quantised to 0.001' make
+      // single chords' directions jump), or the other way, are not on the circle: start
+      // afresh from this one (the straight flight into and out of a thermal, a reversal).
+      double sum = 0.0;
+      for (const auto& [t, turn] : recent) sum += turn;
+      const double span = c.t_s - chords[chords.size() - recent.size()].t_s;  // recent's turns began at that chord
+      if (span >= options.turn_check_s - 1e-9 &&
+          (std::abs(sum) < options.min_turn_rate_rad_s * span || (sum > 0) != (turned > 0))) {
+        restart();
+      }
+    }
     last_direction = direction;
     chords.push_back(c);
     if (std::abs(turned) >= 2.0 * M_PI && chords.size() >= options.min_points) {
@@ -100,13 +121,17 @@ WindSeries::At WindSeries::at(double t_s) const {
     east.push_back(it->east_m_s);
     north.push_back(it->north_m_s);
   }
-  if (east.empty()) {
-    // Before the first circle, or an hour past the last: the nearest one's.
-    const auto& c = circles_.front().end_s > t_s ? circles_.front() : circles_.back();
-    a.from_later = c.end_s > t_s;
-    a.east_m_s = c.east_m_s;
-    a.north_m_s = c.north_m_s;
-    return a;
+  if (east.empty() && circles_.front().end_s > t_s) {
+    // Before the first circle: the first (up to) five circles'.
+    for (std::size_t i = 0; i < circles_.size() && i < 5; ++i) {
+      east.push_back(circles_[i].east_m_s);
+      north.push_back(circles_[i].north_m_s);
+    }
+    a.from_later = true;
+  } else if (east.empty()) {
+    // An hour past the last circle: still the last one's.
+    east.push_back(circles_.back().east_m_s);
+    north.push_back(circles_.back().north_m_s);
   }
   a.east_m_s = median(east);
   a.north_m_s = median(north);

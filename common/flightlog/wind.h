@@ -28,7 +28,9 @@ struct CirclingWindOptions {
   double max_airspeed_m_s = 80.0;
   double max_wind_fraction = 0.8;    ///< of the airspeed: a faster wind closes no circle over ground
   double max_residual_fraction = 0.25;  ///< of the airspeed
-  double min_coverage_rad = 4.7;     ///< of the turn the chords' directions must cover (270 deg)
+  double min_coverage_rad = 4.19;    ///< of the turn the chords' directions must cover (240 deg)
+  double min_turn_rate_rad_s = 0.105;  ///< chords turning slower over turn_check_s (a full turn a minute) are not circling
+  double turn_check_s = 4.0;
 };
 
 /// The circles flown in the circling episodes of a path (`circling`: per fix), one estimate
@@ -38,7 +40,8 @@ std::vector<CircleWind> circling_wind(const std::vector<double>& t_s, const std:
                                       const CirclingWindOptions& options = {});
 
 /// The wind at a time from the circles before it: the component-wise median of the last (up
-/// to) five estimates that ended within the hour before; before the first circle, the first's.
+/// to) five estimates that ended within the hour before; before the first circle, the first
+/// five's; more than an hour after the last, the last's.
 /// `known` is false only when there is no estimate at all.
 class WindSeries {
  public:

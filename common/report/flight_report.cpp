@@ -113,6 +113,16 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
                       {"climbs_circled", r.climbs.circled},
                       {"climbs_found", r.climbs.found},
                       {"climbs_spurious", r.climbs.spurious}};
+    if (r.truth->wind_m_s && !reading.wind.circles().empty()) {
+      const auto w = reading.wind.overall();
+      score["truth"]["wind_error_m_s"] =
+          std::hypot(w.east_m_s - (*r.truth->wind_m_s)[0], w.north_m_s - (*r.truth->wind_m_s)[1]);
+    }
+    if (r.truth->polar) {
+      const auto& [a, b, c] = *r.truth->polar;
+      const double v = r.truth->cruise_m_s;
+      score["truth"]["polar_error_at_cruise_m_s"] = e.polar->sink_m_s(v) - ((a * v + b) * v + c);
+    }
     for (std::size_t i = 0; i < e.methods.size(); ++i) {
       const auto& ts = r.truth_scores[i];
       score["methods"][e.methods[i].method]["truth"] = {{"encounters", ts.encounters.size()},
@@ -173,6 +183,20 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
     md << t.str()
        << "\nA core encounter: entering air whose true w is 1 m/s or more; its delay: until the first \"rising\" in it. A "
           "false alarm: a \"rising\" episode that starts where the true w <= 0 (gusts are not lift).\n";
+    // What the reader estimated from the log, against what the simulation flew.
+    if (r.truth->wind_m_s && !reading.wind.circles().empty()) {
+      const auto w = reading.wind.overall();
+      md << fmt::format("\nWind from the circles: {:.2f}, {:.2f} m/s east, north; the truth {:.2f}, {:.2f} m/s (off by {:.2f} "
+                        "m/s).\n", w.east_m_s, w.north_m_s, (*r.truth->wind_m_s)[0], (*r.truth->wind_m_s)[1],
+                        std::hypot(w.east_m_s - (*r.truth->wind_m_s)[0], w.north_m_s - (*r.truth->wind_m_s)[1]));
+    }
+    if (r.truth->polar) {
+      const auto& [a, b, c] = *r.truth->polar;
+      const double v = r.truth->cruise_m_s;
+      const double truth = (a * v + b) * v + c, used = e.polar->sink_m_s(v);
+      md << fmt::format("Sink at the glider's cruise speed, {:.0f} km/h: {:.2f} m/s in the polar the detectors ran with ({}), "
+                        "{:.2f} m/s in the glider's own.\n", 3.6 * v, used, e.polar_source, truth);
+    }
   }
   md << "\nThe locator's verdicts are the netto variometer's (it adds a centre estimate, which a real flight cannot "
         "check). The neuron was trained on a simulated glider with ideal sensors (the quick preset); a real glider "

@@ -359,6 +359,90 @@ TEST(UpdraftCli, SimulatedLogsAreScoredAgainstTheirTruthAtEveryIntervalWithAndWi
     EXPECT_THAT(md, HasSubstr(row)) << md;
 }
 
+TEST(UpdraftCli, AParagliderAndAHangGliderLoggedWithoutTasHaveTheirClassWindAndPolarFromTheLog) {
+  // GIVEN a paraglider and a hang glider through the scenario's thermals in its 4 m/s wind,
+  // logged every second without TAS or vario, and a neuron to run beside the other detectors
+  TempDir tmp;
+  std::string err;
+  const std::string logs = tmp.path() + "/logs";
+  ASSERT_EQ(run_command({kUpdraft, "simulate", kPresets + "/scenario-xc.textproto", "--igc", logs, "--gliders", "2",
+                         "--types", "paraglider,hang-glider", "--intervals", "1", "--tas", "without"},
+                        nullptr, &err),
+            0)
+      << err;
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", tmp.path() + "/q",
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // WHEN `updraft flight` reads them with no --polar
+  const std::string out = tmp.path() + "/flights";
+  ASSERT_EQ(run_command({kUpdraft, "flight", logs, "--out", out, "--model", tmp.path() + "/q/model.pb", "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // THEN each is read as its class, and the wind from its circles and the polar from its
+  // glides come within their stated errors (0.5 m/s, 0.2 m/s at its cruise speed) of the truth
+  for (const auto& [stem, cls] : std::vector<std::pair<std::string, std::string>>{
+           {"scenario-xc-g1-paraglider-1s-notas", "paraglider"}, {"scenario-xc-g2-hang-glider-1s-notas", "hang-glider"}}) {
+    const auto score = nlohmann::json::parse(read_file(out + "/" + stem + "/score.json"));
+    EXPECT_EQ(score["reading"]["aircraft_class"], cls) << stem;
+    EXPECT_TRUE(score["reading"]["polar_estimated"].get<bool>()) << stem;
+    EXPECT_GT(score["reading"]["circles"].get<int>(), 3) << stem;
+    EXPECT_LT(score["truth"]["wind_error_m_s"].get<double>(), 0.5) << stem;
+    EXPECT_LT(std::abs(score["truth"]["polar_error_at_cruise_m_s"].get<double>()), 0.2) << stem;
+    const std::string md = read_file(out + "/" + stem + "/report.md");
+    EXPECT_THAT(md, HasSubstr("What was estimated from the flight itself:")) << stem;
+    EXPECT_THAT(md, HasSubstr("- wind: ")) << stem;
+    EXPECT_THAT(md, HasSubstr("airspeed: no TAS: the ground velocity less the circles' wind")) << stem;
+    EXPECT_THAT(md, HasSubstr("Wind from the circles:")) << stem;
+  }
+}
+
+TEST(UpdraftCli, APhoneLogWithoutABarometerIsReadByItsGnssHeightAndBadLogsAreOneLineNamingTheRecord) {
+  TempDir tmp;
+  std::string err;
+  ASSERT_EQ(run_command({kUpdraft, "sweep", "--in-process", kPresets + "/quick.textproto", "--out", tmp.path() + "/q",
+                         "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  // GIVEN a phone's log (pressure altitude 00000 in every fix, the glider named)
+  const std::string igc = UPDRAFT_TEST_DATA_DIR "/real/flat-xcontest-100.59-first-6000-fixes.igc";
+  const std::string out = tmp.path() + "/phone";
+  ASSERT_EQ(run_command({kUpdraft, "flight", igc, "--out", out, "--model", tmp.path() + "/q/model.pb", "--no-plots"}, nullptr,
+                        &err),
+            0)
+      << err;
+  // THEN it is read by its GNSS height as a paraglider, and says so and why, and finds climbs
+  const auto score = nlohmann::json::parse(read_file(out + "/score.json"));
+  EXPECT_EQ(score["reading"]["altitude"], "GNSS");
+  EXPECT_EQ(score["reading"]["aircraft_class"], "paraglider");
+  EXPECT_GE(score["climbs"].size(), 9u);  // the yardstick finds 12 (tests/data/real/README.md)
+  const std::string md = read_file(out + "/report.md");
+  EXPECT_THAT(md, HasSubstr("height: the GNSS altitude, since the pressure altitude is 0 in 6000 of 6000 fixes"));
+  EXPECT_THAT(md, HasSubstr("class: paraglider: the glider type (HFGTY) 'OZONE Zeno' names 'ozone'"));
+  EXPECT_THAT(err, HasSubstr("read as a paraglider (its header says so); height from the GNSS altitude"));
+  // and bad logs are refused in one line naming the file and the record
+  const auto bad = [&](const std::string& name, const std::string& text) {
+    const std::string path = tmp.path() + "/" + name;
+    std::ofstream(path) << text;
+    std::string e;
+    EXPECT_EQ(run_command({kUpdraft, "flight", path, "--out", tmp.path() + "/" + name + ".out", "--model",
+                           tmp.path() + "/q/model.pb", "--no-plots"},
+                          nullptr, &e),
+              2)
+        << e;
+    return e;
+  };
+  const std::string fix = "B1024075346078N02025105EA0089600886\n";
+  EXPECT_THAT(bad("nofix.igc", "HFDTE020911\n"), HasSubstr("nofix.igc: no fixes (B records)"));
+  EXPECT_THAT(bad("nodate.igc", "AXXX\n" + fix), HasSubstr("nodate.igc:2: B record before the date (HFDTE)"));
+  std::string backwards = "HFDTE020911\n";
+  for (int s = 59; s >= 0; --s) backwards += fmt::format("B1024{:02}5346078N02025105EA0089600886\n", s);
+  EXPECT_THAT(bad("backwards.igc", backwards), HasSubstr("backwards.igc:3: time runs backwards in 59 of 60 fixes"));
+}
+
 TEST(UpdraftCli, ALearnedDetectorIsTrainedOnSimulatedFlightsTheSameThroughTheFarm) {
   // GIVEN the shipped detector-training experiment (4 MLP models on simulated flights)
   TempDir tmp;

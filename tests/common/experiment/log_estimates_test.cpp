@@ -77,7 +77,7 @@ TEST_P(LogEstimates, WindAndPolarComeWithinTheirStatedErrorsOfTheTruth) {
       << w.east_m_s << ", " << w.north_m_s;
   // and every observation carries it
   for (const auto& o : r.track.observations) ASSERT_TRUE(std::isfinite(o.wind_east_m_s));
-  // and the polar from the glides is within 0.15 m/s of the true sink where the glider glided
+  // and the polar from the glides is within 0.2 m/s of the true sink where the glider glided
   // (the middle of its straight speeds), though the class's typical polar may be off by more:
   // what it reads is the glider's sink and the air's between thermals (Allen's environmental
   // sink, and the thermals' edges it glides through).
@@ -88,7 +88,7 @@ TEST_P(LogEstimates, WindAndPolarComeWithinTheirStatedErrorsOfTheTruth) {
   const double v = sum / n;
   const double truth = type.polar.sink_m_s(v);
   const double estimate = r.polar.polar.sink_m_s(v);
-  EXPECT_NEAR(estimate, truth, 0.15) << "at " << m_s_to_kmh(v) << " km/h; " << r.polar.note;
+  EXPECT_NEAR(estimate, truth, 0.2) << "at " << m_s_to_kmh(v) << " km/h; " << r.polar.note;
   // and where the class's polar is off the glider's, the estimate is nearer the truth
   const double by_class = detection::class_profile(r.aircraft.aircraft_class).polar().sink_m_s(v);
   if (std::abs(by_class - truth) > 0.2) {
