@@ -390,7 +390,7 @@ FlightReading read_flight(const Flight& flight, const ReadOptions& o) {
   else if (var)
     r.assumed.push_back("climb: a plain vario (VAR), total-energy corrected from the airspeed's changes where TAS is logged");
   if (wind_from_later)
-    r.assumed.push_back(fmt::format("wind: before the first circle ({:.0f} s into the log) the first circle's",
+    r.assumed.push_back(fmt::format("wind: before the first circle ({:.0f} s into the log) the first five circles'",
                                     r.wind.circles().front().end_s));
   r.assumed.push_back("no angle of attack, L/D or glide angle: detectors that use them run without (neuron: set to their "
                       "training mean)");

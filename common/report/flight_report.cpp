@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "report/tables.h"
+#include "util/units.h"
 
 namespace updraft::report {
 namespace fs = std::filesystem;
@@ -140,13 +141,16 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
   md << "# Detectors on a real flight: " << fs::path(flight.path).filename().string() << "\n\n";
   md << fmt::format("{} fixes, {:.2f} h, {:04}-{:02}-{:02}; glider type in the log: '{}'.\n\n", flight.fixes.size(),
                     score["hours"].get<double>(), flight.year, flight.month, flight.day, flight.glider_type);
-  md << "There is no truth for the air in a real flight. The thermals here are the pilot's circling climbs (the "
-        "track turns 180 deg or more within 30 s, for at least 60 s, gaining at least 30 m). A detector is "
-        "scored by whether it says \"rising\" as each climb starts: the lead is how long before the start its "
-        "\"rising\" episode that is still on began (at most 120 s back, not past the previous climb), or, negative, "
-        "how long after the start it first says \"rising\", and by how often it starts saying \"rising\" in straight glides through "
-        "sinking air (netto averaged over a minute below -0.3 m/s; netto needs the polar, so this reference "
-        "shares the netto-based detectors' view of the air and favours them).\n\n";
+  const flightlog::ClimbOptions climb;
+  md << fmt::format("There is no truth for the air in a real flight. The thermals here are the pilot's circling climbs (the "
+                    "track turns {:.0f} deg or more within {:.0f} s, for at least {:.0f} s, gaining at least {:.0f} m). A "
+                    "detector is scored by whether it says \"rising\" as each climb starts: the lead is how long before the "
+                    "start its \"rising\" episode that is still on began (at most 120 s back, not past the previous climb), "
+                    "or, negative, how long after the start it first says \"rising\", and by how often it starts saying "
+                    "\"rising\" in straight glides through sinking air (netto averaged over a minute below -0.3 m/s; netto "
+                    "needs the polar, so this reference shares the netto-based detectors' view of the air and favours "
+                    "them).\n\n",
+                    rad_to_deg(climb.min_turn_rad), climb.window_s, climb.min_duration_s, climb.min_gain_m);
   md << fmt::format("Sink polar: {} (km/h:m/s), {}.\n\n", polar_points_text(*e.polar), e.polar_source);
   const auto list = [&md](const char* heading, const std::vector<std::string>& lines) {
     if (lines.empty()) return;
