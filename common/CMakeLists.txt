@@ -36,7 +36,8 @@ target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
-  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp)
+  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp
+  experiment/flight_set.cpp experiment/tuning.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util

@@ -34,10 +34,29 @@ class LowPass {
   bool started_ = false;
 };
 
-learning::Verdict by_threshold(double netto_m_s, double threshold_m_s) {
-  if (netto_m_s > threshold_m_s) return learning::Verdict::kRising;
-  if (netto_m_s < -threshold_m_s) return learning::Verdict::kSinking;
-  return learning::Verdict::kUncertain;
+/// Netto's verdict with hysteresis: "rising" once above the threshold, until at or below
+/// off_m_s (the threshold itself where NaN: "rising" exactly while above it); "sinking" below
+/// -threshold.
+class NettoVerdict {
+ public:
+  explicit NettoVerdict(const NettoOptions& o)
+      : on_(o.threshold_m_s), off_(std::isfinite(o.off_m_s) ? o.off_m_s : o.threshold_m_s) {}
+  learning::Verdict operator()(double netto_m_s) {
+    rising_ = rising_ ? netto_m_s > off_ : netto_m_s > on_;
+    if (rising_) return learning::Verdict::kRising;
+    return netto_m_s < -on_ ? learning::Verdict::kSinking : learning::Verdict::kUncertain;
+  }
+  void reset() { rising_ = false; }
+
+ private:
+  double on_, off_;
+  bool rising_ = false;
+};
+
+std::string netto_text(const NettoOptions& o) {
+  return std::isfinite(o.off_m_s) && o.off_m_s != o.threshold_m_s
+             ? fmt::format("threshold {} m/s until below {} m/s", o.threshold_m_s, o.off_m_s)
+             : fmt::format("threshold {} m/s", o.threshold_m_s);
 }
 
 /// Netto scores into (-1, 1) like a network output: tanh(netto / 1 m/s).
@@ -87,29 +106,29 @@ class NeuronDetector final : public Detector {
 class NettoDetector final : public Detector {
  public:
   NettoDetector(const SinkPolar& polar, NettoOptions options)
-      : kinematics_(polar), options_(options), filter_(options.tau_s) {}
+      : kinematics_(polar), options_(options), filter_(options.tau_s), verdict_(options) {}
 
   std::optional<Call> observe(const Observation& o) override {
     const auto m = kinematics_.update(o);
     if (!m) {
       filter_.reset();
+      verdict_.reset();
       return std::nullopt;
     }
     Call c;
     c.netto_m_s = filter_.update(m->netto_m_s, m->dt_s);
-    c.verdict = by_threshold(c.netto_m_s, options_.threshold_m_s);
+    c.verdict = verdict_(c.netto_m_s);
     c.output = netto_output(c.netto_m_s);
     return c;
   }
 
-  std::string id() const override {
-    return fmt::format("netto(threshold {} m/s, tau {} s)", options_.threshold_m_s, options_.tau_s);
-  }
+  std::string id() const override { return fmt::format("netto({}, tau {} s)", netto_text(options_), options_.tau_s); }
 
  private:
   Kinematics kinematics_;
   NettoOptions options_;
   LowPass filter_;
+  NettoVerdict verdict_;
 };
 
 class EkfDetector final : public Detector {
@@ -212,18 +231,19 @@ class EkfDetector final : public Detector {
 class LocatorDetector final : public Detector {
  public:
   LocatorDetector(const SinkPolar& polar, LocatorOptions options)
-      : kinematics_(polar), options_(options), filter_(options.netto.tau_s) {}
+      : kinematics_(polar), options_(options), filter_(options.netto.tau_s), verdict_(options.netto) {}
 
   std::optional<Call> observe(const Observation& o) override {
     const auto m = kinematics_.update(o);
     if (!m) {
       filter_.reset();
+      verdict_.reset();
       points_.clear();
       return std::nullopt;
     }
     Call c;
     c.netto_m_s = filter_.update(m->netto_m_s, m->dt_s);
-    c.verdict = by_threshold(c.netto_m_s, options_.netto.threshold_m_s);
+    c.verdict = verdict_(c.netto_m_s);
     c.output = netto_output(c.netto_m_s);
     while (!points_.empty() && o.t_s - points_.front().t_s > options_.window_s) points_.pop_front();
     if (measured(o.wind_east_m_s) && measured(o.wind_north_m_s)) {
@@ -262,8 +282,8 @@ class LocatorDetector final : public Detector {
   }
 
   std::string id() const override {
-    return fmt::format("locator(threshold {} m/s, window {} s, recency {} s)", options_.netto.threshold_m_s,
-                       options_.window_s, options_.recency_s);
+    return fmt::format("locator({}, window {} s, recency {} s)", netto_text(options_.netto), options_.window_s,
+                       options_.recency_s);
   }
 
  private:
@@ -273,6 +293,7 @@ class LocatorDetector final : public Detector {
   Kinematics kinematics_;
   LocatorOptions options_;
   LowPass filter_;
+  NettoVerdict verdict_;
   std::deque<Point> points_;
 };
 

@@ -75,6 +75,7 @@ inline constexpr const char* kDefaultMethodName = "learned";
 
 struct NettoOptions {
   double threshold_m_s = 0.5;  ///< rising above +threshold, sinking below -threshold
+  double off_m_s = kNotMeasured;  ///< once rising, until below this (hysteresis); NaN: the threshold
   double tau_s = 3.0;          ///< first-order low pass on netto
 };
 

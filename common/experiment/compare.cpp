@@ -14,6 +14,7 @@
 #include "physics/sensors.h"
 #include "physics/thermals.h"
 #include "physics/turbulence.h"
+#include "util/rng.h"
 #include "util/units.h"
 
 namespace updraft::experiment {
@@ -54,10 +55,9 @@ struct Flyer {
 namespace {
 
 /// One glider of one method, flown and scored; `trace` filled for the first glider.
-GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& field,
-                       const std::vector<physics::RouteLeg>& legs, const detection::SinkPolar& polar,
-                       const CompareOptions& options, detection::Method method, unsigned g, bool closed_loop,
-                       FlightTrace* trace, std::string* id) {
+GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::RouteLeg>& legs,
+                       const detection::SinkPolar& polar, const CompareOptions& options, detection::Method method, unsigned g,
+                       bool closed_loop, FlightTrace* trace, std::string* id) {
   const auto& live = spec.proto.live();
   const double dt = live.step_s();
   const auto steps = static_cast<std::size_t>(std::llround(live.duration_s() / dt));
@@ -67,17 +67,30 @@ GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& 
   const Course course(live);
   const double heading0 = course.legs.front().first;
   detection::DetectorOptions o = options.detector;
+  if (const auto it = options.per_method.find(method); it != options.per_method.end()) o = it->second;
   o.method = method;
-  if (method == detection::Method::kLearned) o.model = options.learned_model;
+  if (method == detection::Method::kLearned && !o.model) o.model = options.learned_model;
   const std::uint64_t seed = derive_seed(live.seed(), g);  // the same for every method
+  // Each glider's own thermals (random ones placed afresh by its seed), and its own start
+  // within start_spread_m: no two gliders meet the same field the same way.
+  const auto field = make_thermal_field(spec, derive_seed(seed, name_key("field")));
+  Rng start(derive_seed(seed, name_key("start")));
+  const double spread_r = live.start_spread_m() * std::sqrt(start.uniform01()), spread_a = start.uniform(0.0, 2.0 * M_PI);
+  const double x0 = spread_r * std::sin(spread_a), spread_y = spread_r * std::cos(spread_a);
+  // The common closed-loop rule centres every method's circles with the same locator.
+  auto centring = detection::make_detector([&] {
+    detection::DetectorOptions l;
+    l.method = detection::Method::kLocator;
+    return l;
+  }(), polar);
   Flyer f{detection::make_detector(o, polar),
           physics::DrydenVertical(live.turbulence_sigma_m_s(), live.turbulence_length_m(), still.airspeed_m_s, dt,
                                   derive_seed(seed, name_key("gusts"))),
           Rng(derive_seed(seed, name_key("sensors")))};
   if (id) *id = f.detector->id();
-  const double y0 = -live.glider_spacing_m() * g;  // open loop: start positions like updraft live's fleet
-  physics::RouteFlight route(spec.aircraft, options.alpha_rad, legs, {0.0, 0.0, y0, live.start_altitude_m(), heading0, 0.0});
-  Pilot p{0.0, y0, live.start_altitude_m(), heading0};
+  const double y0 = -live.glider_spacing_m() * g + spread_y;  // open loop: start positions like updraft live's fleet
+  physics::RouteFlight route(spec.aircraft, options.alpha_rad, legs, {0.0, x0, y0, live.start_altitude_m(), heading0, 0.0});
+  Pilot p{x0, y0, live.start_altitude_m(), heading0};
   std::vector<TruthSample> truth;
   std::vector<DetectionSample> calls;
   GliderScore gs;
@@ -108,6 +121,7 @@ GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& 
     obs.wind_east_m_s = live.wind_east_m_s();  // known here, as an autopilot estimates it
     obs.wind_north_m_s = live.wind_north_m_s();
     const auto call = f.detector->observe(obs);
+    const auto centre = options.policy == ClosedLoopPolicy::kCommon ? centring->observe(obs) : std::nullopt;
     truth.push_back({t, w_thermal});
     if (call) calls.push_back({t, call->verdict});
     const bool says_rising = call && call->verdict == learning::Verdict::kRising;
@@ -159,11 +173,12 @@ GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& 
       gs.climb_in_thermal_m += (w_thermal - sink_m_s) * dt;  // the gusts are neither's doing
       gs.circling_in_thermal_s += dt;
     }
-    // The pilot: advice from the method where it gives it, else enter on "rising" and
-    // leave after exit_after_s without it (once min_circling_s has passed).
+    // The pilot: advice from the method where it gives it (its own rule), else enter on
+    // "rising" and leave after exit_after_s without it (once min_circling_s has passed).
     p.since_rising_s = says_rising ? 0.0 : p.since_rising_s + dt;
     bool want = p.circling;
-    if (call && call->thermalling) {
+    const bool own = options.policy == ClosedLoopPolicy::kOwn;
+    if (own && call && call->thermalling) {
       want = *call->thermalling;
     } else if (!p.circling && says_rising) {
       want = true;
@@ -181,8 +196,14 @@ GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& 
     if (p.circling) {
       gs.circling_s += dt;
       p.circling_s += dt;
-      if (call && call->thermal) {  // steer the circle onto the estimate, at most at half the airspeed
-        const double dx = call->thermal->x_m - p.cx_m, dy = call->thermal->y_m - p.cy_m;
+      // On around the circle, whose centre moves with the air (the angle about the centre
+      // before it moves: over ground the glider goes at its airspeed plus the wind).
+      const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
+      // Steer the circle onto the estimate (the method's own, or the common locator's), at
+      // most at half the airspeed.
+      const auto& estimate = own ? (call ? call->thermal : std::nullopt) : (centre ? centre->thermal : std::nullopt);
+      if (estimate) {
+        const double dx = estimate->x_m - p.cx_m, dy = estimate->y_m - p.cy_m;
         const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
         if (d > 0) {
           p.cx_m += dx / d * step;
@@ -191,7 +212,6 @@ GliderScore fly_glider(const ExperimentSpec& spec, const physics::ThermalField& 
       }
       p.cx_m += live.wind_east_m_s() * dt;
       p.cy_m += live.wind_north_m_s() * dt;
-      const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
       p.x_m = p.cx_m + r_m * std::sin(ang);
       p.y_m = p.cy_m + r_m * std::cos(ang);
       p.heading_rad = ang + M_PI / 2;
@@ -325,7 +345,6 @@ std::optional<std::size_t> most_consistent(const std::vector<EkfTuning>& tunings
 
 Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
   const auto& live = spec.proto.live();
-  const auto field = make_thermal_field(spec);
   const auto legs = make_route(spec);
   const auto still = physics::steady_glide(spec.aircraft, options.alpha_rad, {}, live.start_altitude_m());
   Comparison out;
@@ -347,8 +366,8 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
       pool.emplace_back([&] {
         try {
           for (unsigned g; (g = next.fetch_add(1)) < options.gliders;)
-            gliders[g] = fly_glider(spec, field, legs, polar, options, method, g, out.closed_loop,
-                                    g == 0 ? &trace : nullptr, g == 0 ? &id : nullptr);
+            gliders[g] = fly_glider(spec, legs, polar, options, method, g, out.closed_loop, g == 0 ? &trace : nullptr,
+                                    g == 0 ? &id : nullptr);
         } catch (...) {
           std::lock_guard lock(failure_mutex);
           failure = std::current_exception();

@@ -4,6 +4,7 @@
 /// their detector says so (as ArduSoar does) and leave when the lift fades. The same
 /// seeds for every method; scored against the air's truth. Pure: no DDS, no clock.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -71,6 +72,13 @@ struct Comparison {
   bool closed_loop = false;
 };
 
+/// Closed loop: each method's own rule for when to circle and where (the EKF's thermalling
+/// advice and centre, the learned detector's centring, ...), or one rule for all: circle on
+/// "rising", leave after the live block's exit_after_s without it (once min_circling_s has
+/// passed), steer the circle onto a locator's estimate (experiment/compare.cpp), so that the
+/// methods differ only in their calls.
+enum class ClosedLoopPolicy { kOwn, kCommon };
+
 struct CompareOptions {
   unsigned gliders = 64;
   unsigned threads = 0;    ///< 0: as many as the machine has cores (the scores do not depend on it)
@@ -78,7 +86,10 @@ struct CompareOptions {
   detection::DetectorOptions detector;  ///< base parameters (the neuron's model)
   std::optional<learning::Model> learned_model;  ///< the learned method's model
   std::vector<detection::Method> methods;
+  /// A method's own options where given (its tuned settings), else `detector`'s.
+  std::map<detection::Method, detection::DetectorOptions> per_method;
   bool closed_loop = false;  ///< the pilot follows each method's advice (else all fly the route)
+  ClosedLoopPolicy policy = ClosedLoopPolicy::kOwn;
 };
 
 Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options);

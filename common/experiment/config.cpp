@@ -167,6 +167,7 @@ void check_learned(Checker lc, ExperimentSpec& spec, const std::string& base_dir
   lc.number("miss_cost_s", 0, 36000, "s", 300.0);
   lc.number("delay_cost", 0, 1000, "(seconds lost per second of delay)", 10.0);
   lc.number("sink_cost", 0, 1000, "(seconds lost per second of \"rising\" in air that does not rise)", 1.0);
+  if (!l->has_turn_inputs()) l->set_turn_inputs(true);
   if (l->source_size() == 0) lc.fail("source", "missing; at least one source of training flights (a scenario file)");
   for (int i = 0; i < l->source_size(); ++i) {
     auto* src = l->mutable_source(i);
@@ -395,6 +396,10 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   lv.number("circling_bank_deg", 5, 60, "deg", 40.0, true);
   lv.number("min_circling_s", 0, 3600, "s", 30.0);
   lv.number("exit_after_s", 0, 3600, "s", 20.0);
+  lv.number("bubble_period_s", 0, 86400, "s (0 = columns)", 0.0);
+  lv.number("bubble_depth_m", 10, 5000, "m", 400.0);
+  lv.number("twin_spacing_radii", 0, 100, "radii (0 = none)", 0.0);
+  lv.number("start_spread_m", 0, 1e5, "m", 0.0);
   if (live->route_size() == 0) {
     auto* a = live->add_route();
     a->set_heading_deg(90);

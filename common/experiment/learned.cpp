@@ -16,6 +16,8 @@
 #include "experiment/simulated_log.h"
 #include "flightlog/reading.h"
 #include "learning/lockstep.h"
+#include "experiment/flight_set.h"
+#include "experiment/tuning.h"
 #include "learning/metrics.h"
 #include "util/error.h"
 #include "util/rng.h"
@@ -31,54 +33,9 @@ std::size_t series_length(const config::LearnedTraining& l) {
   return static_cast<std::size_t>(std::lround(l.series_span_s()));  // at 1 s steps
 }
 
-/// One recorded flight as a detector would read it: its observations and the truth at each.
-struct Recorded {
-  std::vector<detection::Observation> observations;
-  std::vector<double> w_true_m_s;
-  detection::SinkPolar polar;
-};
-
-Recorded record(const ExperimentSpec& scenario, const physics::ThermalField& field, const config::LearnedSource& src,
-                std::size_t i, std::uint64_t seed, double polar_error) {
-  std::vector<GliderType> types;
-  for (const auto& t : src.glider_type()) types.push_back(glider_type(t, scenario));
-  if (types.empty()) types = src.igc() ? sailplanes() : std::vector<GliderType>{aircraft_type(scenario)};
-  std::vector<double> intervals(src.fix_interval_s().begin(), src.fix_interval_s().end());
-  if (intervals.empty()) intervals = src.igc() ? std::vector<double>{1, 2, 4, 8} : std::vector<double>{scenario.proto.live().step_s()};
-  const auto& type = types[i % types.size()];
-  const double interval = intervals[(i / types.size()) % intervals.size()];
-  Rng rng(derive_seed(seed, name_key("flight setup")));
-  const double half = 0.5 * scenario.proto.live().field_half_width_m();
-  const double x = rng.uniform(-half, half), y = rng.uniform(-half, half);
-  const bool tas = rng.uniform01() < src.tas_fraction();
-  const double polar_factor = 1.0 + polar_error * rng.uniform(-1.0, 1.0);
-  // This flight's air and vario: somewhere between the scenario's and the roughest asked for.
-  ExperimentSpec air = scenario;
-  const double sigma0 = scenario.proto.live().turbulence_sigma_m_s();
-  air.proto.mutable_live()->set_turbulence_sigma_m_s(rng.uniform(sigma0, src.turbulence_sigma_max_m_s()));
-  const double vario_sd = rng.uniform(0.1, src.vario_noise_max_m_s());
-  const auto flight = simulate_flight(air, field, type, scenario_pilot(scenario), x, y, seed);
-  Recorded r{{}, {}, type.polar.scaled(polar_factor)};
-  if (src.igc()) {
-    LoggerOptions lo;
-    lo.interval_s = interval;
-    lo.tas = tas;
-    lo.vario_sd_m_s = vario_sd;
-    r.observations = flightlog::read_flight(record_igc(flight, lo, derive_seed(seed, name_key("logger")))).track.observations;
-  } else {
-    r.observations = autopilot_observations(scenario, flight, interval, derive_seed(seed, name_key("autopilot")));
-  }
-  r.w_true_m_s.reserve(r.observations.size());
-  for (const auto& o : r.observations) {
-    const auto k = std::min(flight.steps.size() - 1, static_cast<std::size_t>(std::llround(o.t_s / flight.step_s)));
-    r.w_true_m_s.push_back(flight.steps[k].w_thermal_m_s);
-  }
-  return r;
-}
-
 /// The inputs at every observation of a recorded flight (from 4 s of past on, as the
 /// detector calls), appended to `out`; the times to `t_s` if given.
-void append_inputs(const Recorded& r, std::size_t length, PastSamples& out, std::vector<double>* t_s) {
+void append_inputs(const RecordedFlight& r, std::size_t length, PastSamples& out, std::vector<double>* t_s) {
   detection::Kinematics k(r.polar);
   detection::InputHistory h;
   std::vector<std::array<double, kSummaryInputs>> summaries;
@@ -124,17 +81,16 @@ std::shared_ptr<const LearnedData> build_data(const ExperimentSpec& spec) {
   for (int si = 0; si < l.source_size(); ++si) {
     const auto& src = l.source(si);
     const auto scenario = load_experiment(spec.learned_scenarios.at(static_cast<std::size_t>(si)));
-    const auto field = make_thermal_field(scenario);
     const std::uint64_t source_seed = derive_seed(base, static_cast<std::uint64_t>(si));
-    for (std::uint32_t i = 0; i < src.flights(); ++i)
-      append_inputs(record(scenario, field, src, i, derive_seed(source_seed, i), l.polar_error()), length, data->training, nullptr);
-    for (std::uint32_t i = 0; i < src.validation_flights(); ++i) {
-      const auto r = record(scenario, field, src, i, derive_seed(derive_seed(source_seed, name_key("validation")), i),
-                            l.polar_error());
+    for (const auto& r : record_flights(scenario, src, src.flights(), source_seed, l.polar_error()))
+      append_inputs(r, length, data->training, nullptr);
+    for (auto& r : record_flights(scenario, src, src.validation_flights(), derive_seed(source_seed, name_key("validation")),
+                                  l.polar_error())) {
       ValidationFlight v;
       append_inputs(r, length, v.samples, &v.t_s);
       if (v.t_s.size() > 1) data->validation_hours += (v.t_s.back() - v.t_s.front()) / 3600.0;
       data->validation.push_back(std::move(v));
+      data->validation_flights.push_back(std::move(r));
     }
   }
   if (data->training.size() == 0) throw InputError(fmt::format("{}: learned: the sources gave no training samples", spec.source));
@@ -155,7 +111,22 @@ std::string data_key(const ExperimentSpec& spec) {
 
 double target_of(double w_m_s, double label_w_m_s) { return w_m_s >= label_w_m_s ? 1.0 : -1.0; }
 
+/// The scale of an input a model does not use: any value of it standardises to 0.
+constexpr double kUnused = 1e300;
+
 }  // namespace
+
+CallCosts learned_costs(const ExperimentSpec& spec) {
+  const auto& l = spec.proto.learned();
+  CallCosts c;
+  c.false_alarm_s = l.false_alarm_cost_s();
+  c.delay = l.delay_cost();
+  c.miss_s = l.miss_cost_s();
+  c.sink = l.sink_cost();
+  c.scoring.core_threshold_m_s = 1.0;
+  c.scoring.false_alarm_below_m_s = l.label_w_m_s();
+  return c;
+}
 
 std::shared_ptr<const LearnedData> learned_data(const ExperimentSpec& spec) {
   static std::mutex mutex;
@@ -221,78 +192,28 @@ std::vector<std::vector<double>> validation_outputs(const learning::DetectorMode
   return out;
 }
 
-struct Judged {
-  double false_alarms_per_hour = 0, mean_delay_s = 0, missed_fraction = 0, rising_in_sink = 0, cost = 0;
-  std::size_t encounters = 0;  ///< core encounters on the validation flights (of the truth alone)
-};
+/// Each validation flight's outputs as scores to threshold.
+std::vector<FlightScores> validation_scores(const LearnedData& data, const std::vector<std::vector<double>>& outputs) {
+  std::vector<FlightScores> out;
+  for (std::size_t f = 0; f < data.validation.size(); ++f)
+    out.push_back({data.validation[f].t_s, data.validation[f].samples.w_true_m_s, outputs[f]});
+  return out;
+}
 
 /// The calls with thresholds (on, off) and hysteresis over every validation flight, scored
 /// against its truth.
 Judged judge(const ExperimentSpec& spec, const LearnedData& data, const std::vector<std::vector<double>>& outputs, double on,
              double off) {
-  const auto& l = spec.proto.learned();
-  std::size_t encounters = 0, missed = 0, false_alarms = 0, detected = 0;
-  double delay_sum = 0, hours = 0, sink_time = 0, rising_sink_time = 0;
-  for (std::size_t f = 0; f < data.validation.size(); ++f) {
-    const auto& v = data.validation[f];
-    std::vector<TruthSample> truth;
-    std::vector<DetectionSample> calls;
-    truth.reserve(v.t_s.size());
-    calls.reserve(v.t_s.size());
-    bool rising = false;
-    for (std::size_t i = 0; i < v.t_s.size(); ++i) {
-      const double y = outputs[f][i];
-      rising = rising ? y >= off : y > on;
-      truth.push_back({v.t_s[i], v.samples.w_true_m_s[i]});
-      calls.push_back({v.t_s[i], rising ? learning::Verdict::kRising : learning::Verdict::kUncertain});
-      if (i > 0 && v.samples.w_true_m_s[i] <= 0.0) {
-        const double dt = v.t_s[i] - v.t_s[i - 1];
-        sink_time += dt;
-        if (rising) rising_sink_time += dt;
-      }
-    }
-    ScoringOptions so;
-    so.core_threshold_m_s = 1.0;
-    const auto s = score_flight(truth, calls, so);
-    encounters += s.encounters.size();
-    missed += s.missed;
-    false_alarms += s.false_alarms;
-    hours += s.flight_hours;
-    for (const auto& e : s.encounters)
-      if (e.detected) {
-        delay_sum += e.delay_s;
-        ++detected;
-      }
-  }
-  Judged j;
-  j.encounters = encounters;
-  j.false_alarms_per_hour = hours > 0 ? static_cast<double>(false_alarms) / hours : 0.0;
-  j.mean_delay_s = detected ? delay_sum / static_cast<double>(detected) : 0.0;
-  j.missed_fraction = encounters ? static_cast<double>(missed) / static_cast<double>(encounters) : 0.0;
-  j.rising_in_sink = sink_time > 0 ? rising_sink_time / sink_time : 0.0;
-  j.cost = hours > 0 ? (l.false_alarm_cost_s() * static_cast<double>(false_alarms) + l.delay_cost() * delay_sum +
-                        l.miss_cost_s() * static_cast<double>(missed) + l.sink_cost() * rising_sink_time) /
-                           hours
-                     : 0.0;
-  return j;
+  return judge_calls(hysteresis_calls(validation_scores(data, outputs), on, off), learned_costs(spec));
 }
 
-/// The thresholds with the least cost on the validation flights.
+/// The thresholds with the least cost on the validation flights: the search every method
+/// gets (experiment/tuning.h).
 void choose_thresholds(const ExperimentSpec& spec, const LearnedData& data, learning::DetectorModel& model) {
-  const auto outputs = validation_outputs(model, data);
-  double best = std::numeric_limits<double>::infinity();
-  for (int a = -6; a <= 9; ++a) {
-    const double on = a / 10.0;
-    for (int hysteresis : {0, 2, 4, 6}) {  // tenths
-      const double off = std::max(-0.95, (a - hysteresis) / 10.0);
-      const double cost = judge(spec, data, outputs, on, off).cost;
-      if (cost < best) {
-        best = cost;
-        model.rising_on = on;
-        model.rising_off = off;
-      }
-    }
-  }
+  const auto t = best_thresholds(validation_scores(data, validation_outputs(model, data)), kOutputFirstOn, kOutputFloor,
+                                 learned_costs(spec));
+  model.rising_on = t.on;
+  model.rising_off = t.off;
 }
 
 }  // namespace
@@ -319,14 +240,25 @@ learning::DetectorModel train_learned(const ExperimentSpec& spec, std::uint32_t 
   m.series_step_s = 1.0;
   m.sinking_below = -0.5;
   m.summary_scaling = learning::Standardiser::fit(summary);
-  m.summary_scaling.apply_in_place(summary);
   if (series.cols() > 0) {
     fit_series(series, length, m.series_mean, m.series_scale);
-    for (Eigen::Index j = 0; j < n; ++j) m.scale_series(series.col(j));
   } else {
     m.series_mean = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(kSeriesChannels));
     m.series_scale = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(kSeriesChannels));
   }
+  if (!l.turn_inputs()) {
+    // Without the turn rate: its inputs scale to 0 whatever they are (an infinite scale, kept
+    // in the checkpoint), in training and whenever the model calls.
+    for (const auto in : {detection::SummaryInput::kTurn8s, detection::SummaryInput::kTurn30s}) {
+      m.summary_scaling.mean(static_cast<Eigen::Index>(in)) = 0.0;
+      m.summary_scaling.scale(static_cast<Eigen::Index>(in)) = kUnused;
+    }
+    m.series_mean(1) = 0.0;  // the |turn rate| channel
+    m.series_scale(1) = kUnused;
+  }
+  m.summary_scaling.apply_in_place(summary);
+  if (series.cols() > 0)
+    for (Eigen::Index j = 0; j < n; ++j) m.scale_series(series.col(j));
   const auto inputs = static_cast<Eigen::Index>(kSummaryInputs);
   Rng weights(derive_seed(derive_seed(spec.proto.sweep().seed(), run), name_key("learned weights")));
   const auto order = learning::epoch_order(derive_seed(derive_seed(spec.proto.sweep().seed(), run), name_key("learned order")),

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "experiment/config.h"
+#include "experiment/flight_set.h"
+#include "experiment/tuning.h"
 #include "learning/detector_model.h"
 #include "results.pb.h"
 
@@ -48,9 +50,14 @@ struct ValidationFlight {
 struct LearnedData {
   PastSamples training;
   std::vector<ValidationFlight> validation;
+  std::vector<RecordedFlight> validation_flights;  ///< the same flights as observations, for other methods
   double validation_hours = 0.0;
 };
 std::shared_ptr<const LearnedData> learned_data(const ExperimentSpec& spec);
+
+/// What a pilot following calls loses, as the experiment's learned block prices it; a false
+/// alarm a "rising" start where the true w is below its label's threshold.
+CallCosts learned_costs(const ExperimentSpec& spec);
 
 /// Run `run`'s model, trained (its thresholds chosen on the validation flights).
 learning::DetectorModel train_learned(const ExperimentSpec& spec, std::uint32_t run);

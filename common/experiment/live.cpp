@@ -4,7 +4,9 @@
 
 namespace updraft::experiment {
 
-physics::ThermalField make_thermal_field(const ExperimentSpec& spec) {
+physics::ThermalField make_thermal_field(const ExperimentSpec& spec) { return make_thermal_field(spec, spec.proto.live().seed()); }
+
+physics::ThermalField make_thermal_field(const ExperimentSpec& spec, std::uint64_t seed) {
   const auto& live = spec.proto.live();
   physics::ThermalFieldConfig c;
   c.model = live.thermal_model() == config::Live::GAUSSIAN ? physics::ThermalModel::kGaussian
@@ -16,8 +18,11 @@ physics::ThermalField make_thermal_field(const ExperimentSpec& spec) {
   c.area_m2 = side_m * side_m;
   c.wind_east_m_s = live.wind_east_m_s();
   c.wind_north_m_s = live.wind_north_m_s();
+  c.bubble_period_s = live.bubble_period_s();
+  c.bubble_depth_m = live.bubble_depth_m();
+  c.twin_spacing_radii = live.twin_spacing_radii();
   if (live.thermal_size() == 0) {
-    return physics::ThermalField::random(c, live.random_thermals(), live.field_half_width_m(), live.seed());
+    return physics::ThermalField::random(c, live.random_thermals(), live.field_half_width_m(), seed);
   }
   std::vector<physics::Updraft> ups;
   for (const auto& t : live.thermal()) ups.push_back({t.x_m(), t.y_m(), t.strength(), t.radius()});

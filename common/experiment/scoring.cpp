@@ -29,10 +29,13 @@ FlightScore score_flight(const std::vector<TruthSample>& truth, const std::vecto
   double delay_sum = 0.0;
   std::size_t detected = 0;
   for (auto& e : score.encounters) {
-    for (const auto& d : detections) {
-      if (d.t_s < e.enter_s || d.t_s > e.exit_s || d.verdict != learning::Verdict::kRising) continue;
+    // (Detections are time-ordered: from the first at or after the entry, to the exit.)
+    auto d = std::lower_bound(detections.begin(), detections.end(), e.enter_s,
+                              [](const DetectionSample& x, double t) { return x.t_s < t; });
+    for (; d != detections.end() && d->t_s <= e.exit_s; ++d) {
+      if (d->verdict != learning::Verdict::kRising) continue;
       e.detected = true;
-      e.delay_s = d.t_s - e.enter_s;
+      e.delay_s = d->t_s - e.enter_s;
       break;
     }
     if (e.detected) {
@@ -48,7 +51,7 @@ FlightScore score_flight(const std::vector<TruthSample>& truth, const std::vecto
   bool rising_before = false;
   for (const auto& d : detections) {
     const bool rising = d.verdict == learning::Verdict::kRising;
-    if (rising && !rising_before && truth_at(truth, d.t_s) <= 0.0) ++score.false_alarms;
+    if (rising && !rising_before && truth_at(truth, d.t_s) < options.false_alarm_below_m_s) ++score.false_alarms;
     rising_before = rising;
   }
   score.flight_hours = (truth.back().t_s - truth.front().t_s) / 3600.0;

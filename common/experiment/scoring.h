@@ -24,6 +24,9 @@ struct DetectionSample {
 struct ScoringOptions {
   /// The glider is in a thermal's core while the true w is at least this.
   double core_threshold_m_s = 1.0;
+  /// A "rising" episode that starts where the true w is below this is a false alarm: the
+  /// label's threshold (what a learned detector is taught to call rising), for every method.
+  double false_alarm_below_m_s = 0.5;
 };
 
 struct Encounter {
@@ -36,7 +39,7 @@ struct Encounter {
 struct FlightScore {
   std::vector<Encounter> encounters;
   std::size_t missed = 0;
-  std::size_t false_alarms = 0;  ///< "rising" episodes that start where true w <= 0
+  std::size_t false_alarms = 0;  ///< "rising" episodes that start where true w < false_alarm_below_m_s
   double flight_hours = 0.0;
   double false_alarms_per_hour = 0.0;
   double mean_delay_s = 0.0;  ///< over detected encounters

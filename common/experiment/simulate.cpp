@@ -109,6 +109,9 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
   std::size_t turn_samples = 0;
   unsigned turns = 0, weak_turns = 0;
   double w_mean_turn = 0.0;         // mean felt lift over the last full turn (centring reference)
+  // (Drawn only for a blind pilot: a pilot who feels the air flies as it did.)
+  double blind_glide_s = pilot.blind ? -pilot.blind_glide_mean_s * std::log(1.0 - rng.uniform01()) : 0.0;
+  auto blind_turns = pilot.blind ? static_cast<unsigned>(rng.uniform(pilot.blind_turns_min, pilot.blind_turns_max + 1.0)) : 0u;
   f.steps.reserve(steps);
   for (std::size_t k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -140,9 +143,10 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
     f.steps.push_back(s);
     if (z < pilot.floor_m) break;  // landed
 
-    // The pilot decides.
+    // The pilot decides: on what it feels, or (blind) on a schedule of its own.
     since_exit_s += dt;
-    if (!circling && feel >= pilot.enter_m_s && since_exit_s >= pilot.rearm_s && z < pilot.ceiling_m - 100.0) {
+    const bool enter = pilot.blind ? since_exit_s >= blind_glide_s : feel >= pilot.enter_m_s && since_exit_s >= pilot.rearm_s;
+    if (!circling && enter && z < pilot.ceiling_m - 100.0) {
       circling = true;  // roll in to the right: the centre is a radius to the right
       const double r = type.circling_m_s * type.circling_m_s / (kGravity_m_s2 * std::tan(type.circling_bank_rad));
       cx = x + r * std::cos(heading);
@@ -168,9 +172,14 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
         turn_samples = 0;
         ++turns;
         weak_turns = turn_gain_m / turn_time < pilot.exit_climb_m_s ? weak_turns + 1 : 0;
-        if ((turns >= pilot.trial_turns && weak_turns >= 2) || z >= pilot.ceiling_m) {
+        const bool done = pilot.blind ? turns >= blind_turns : turns >= pilot.trial_turns && weak_turns >= 2;
+        if (done || z >= pilot.ceiling_m) {
           circling = false;
           since_exit_s = 0.0;
+          if (pilot.blind) {  // the next glide and circle, drawn now: nothing of the air in them
+            blind_glide_s = -pilot.blind_glide_mean_s * std::log(1.0 - rng.uniform01());
+            blind_turns = static_cast<unsigned>(rng.uniform(pilot.blind_turns_min, pilot.blind_turns_max + 1.0));
+          }
         }
       }
     }
@@ -186,7 +195,7 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
       // Seat of the pants: where the lift is better than the turn's mean, move the circle
       // that way (toward the glider's side of it).
       const double excess = (w + gust) - w_mean_turn;
-      if (excess > 0.0) {
+      if (excess > 0.0 && !pilot.blind) {
         const double dx = x - cx, dy = y - cy, d = std::hypot(dx, dy);
         if (d > 0) {
           const double shift = std::min(d, pilot.centring_gain * excess * dt);

@@ -63,6 +63,13 @@ struct TruthPilot {
   /// speed_gain_min and speed_gain_max.
   double speed_gain_min = 0.1, speed_gain_max = 0.5;
   double speed_tau_s = 5.0;
+  /// A blind pilot circles where and as long as it likes, not where it feels lift: glides of
+  /// exponentially distributed length (mean blind_glide_mean_s), then blind_turns_min ...
+  /// blind_turns_max turns, no centring. Its circling tells nothing of the air, so a detector
+  /// trained on its flights cannot learn that turning means rising.
+  bool blind = false;
+  double blind_glide_mean_s = 240.0;
+  unsigned blind_turns_min = 2, blind_turns_max = 6;
 };
 
 /// The pilot for a scenario: cloud base at 80 % of the convective layer (Allen's updrafts end

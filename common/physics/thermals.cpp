@@ -71,6 +71,23 @@ ThermalField ThermalField::random(const ThermalFieldConfig& config, std::size_t 
       u.radius = rng.uniform(50.0, 150.0);
     }
   }
+  // (Drawn after the updrafts, so that a field without bubbles or twins is the one it was.)
+  if (config.bubble_period_s > 0.0)
+    for (auto& u : ups) u.phase_s = rng.uniform(0.0, config.bubble_period_s);
+  if (config.twin_spacing_radii > 0.0) {
+    // Allen's radius is a gain on the mean radius, which is largest near mid-layer.
+    const double r_bar_m = 0.102 * std::cbrt(0.5) * (1.0 - 0.125) * config.layer_depth_m;
+    const std::size_t n = ups.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      Updraft twin = ups[i];
+      const double r_m = config.model == ThermalModel::kAllen ? r_bar_m * twin.radius : twin.radius;
+      const double a = rng.uniform(0.0, 2.0 * M_PI);
+      twin.x_m += config.twin_spacing_radii * r_m * std::sin(a);
+      twin.y_m += config.twin_spacing_radii * r_m * std::cos(a);
+      twin.strength *= rng.uniform(0.5, 1.0);
+      ups.push_back(twin);
+    }
+  }
   return ThermalField(config, std::move(ups));
 }
 
@@ -79,6 +96,16 @@ Updraft ThermalField::at_time(std::size_t i, double t_s) const {
   u.x_m += config_.wind_east_m_s * t_s;
   u.y_m += config_.wind_north_m_s * t_s;
   return u;
+}
+
+double ThermalField::bubble(const Updraft& u, double z_m, double t_s) const {
+  if (!(config_.bubble_period_s > 0.0)) return 1.0;
+  const double age = std::fmod(t_s + u.phase_s, config_.bubble_period_s);
+  const double centre_m = config_.layer_depth_m * age / config_.bubble_period_s;
+  const double off = std::abs(z_m - centre_m) / (0.5 * config_.bubble_depth_m);
+  if (off >= 1.0) return 0.0;
+  const double c = std::cos(0.5 * M_PI * off);
+  return c * c;
 }
 
 double ThermalField::allen_outer_radius_m(double z_m) const { return std::max(10.0, allen_mean(config_, z_m).r_bar_m); }
@@ -126,12 +153,15 @@ double ThermalField::allen(double x_m, double y_m, double z_m, double t_s) const
     const double ring = (dist_m > r1 && rr2 < 2.0) ? (M_PI / 6.0) * std::sin(M_PI * rr2) : 0.0;
     wd = std::min(0.0, swd * ring);
   }
-  const double w2 = ws * wc + wd * wt;
-  // Environmental sink: what the updrafts carry up comes down over the rest of the area.
+  const double w2 = (ws * wc + wd * wt) * bubble(at_time(nearest, t_s), z_m, t_s);
+  // Environmental sink: what the updrafts carry up comes down over the rest of the area (for
+  // bubbles, what they carry on average: a band bubble_depth_m deep lifts at a time, half of
+  // it on the mean of a cos^2).
   double we = 0.0;
   if (config_.environmental_sink && zzi < 1.0) {
     const double taken_m2 = static_cast<double>(updrafts_.size()) * M_PI * mean.r_bar_m * mean.r_bar_m;
-    we = std::min(0.0, -(taken_m2 * mean.w_bar_m_s * (1.0 - swd)) / (config_.area_m2 - taken_m2));
+    const double share = config_.bubble_period_s > 0.0 ? std::min(1.0, 0.5 * config_.bubble_depth_m / config_.layer_depth_m) : 1.0;
+    we = std::min(0.0, -(taken_m2 * mean.w_bar_m_s * (1.0 - swd) * share) / (config_.area_m2 - taken_m2));
   }
   // Outside the core the updraft is stretched to blend into the sink.
   return dist_m > r1 && wc > 0.0 ? w2 * (1.0 - we / wc) + we : w2;
@@ -154,7 +184,7 @@ double ThermalField::vertical_m_s(double x_m, double y_m, double z_m, double t_s
   for (std::size_t i = 0; i < updrafts_.size(); ++i) {
     const Updraft u = at_time(i, t_s);
     const double q = (std::pow(x_m - u.x_m, 2) + std::pow(y_m - u.y_m, 2)) / (u.radius * u.radius);
-    const double bell = u.strength * std::exp(-q);
+    const double bell = u.strength * std::exp(-q) * bubble(u, z_m, t_s);
     w += config_.model == ThermalModel::kGedeon ? bell * (1.0 - q) : bell;
   }
   return w;

@@ -9,6 +9,9 @@
 ///    report's text prints |k1 r/r2 + k3|^k2; implementations differ on this.
 ///  - Gaussian (ArduPilot's soaring simulator style): w = W exp(-(r/R)^2).
 ///  - Gedeon (1988): w = W exp(-(r/R)^2) (1 - (r/R)^2), sinking outside r = R.
+/// Any model's updrafts may be columns (the default) or sources of bubbles: each then lifts
+/// only a band of height that rises from the ground to z_i and starts again, once a period
+/// (its own phase); and each may have a twin, a second updraft close beside it.
 /// Positions in metres east (x) and north (y), height above ground z, time in seconds.
 
 #include <cstdint>
@@ -25,6 +28,7 @@ struct Updraft {
   double y_m = 0.0;
   double strength = 1.0;
   double radius = 1.0;
+  double phase_s = 0.0;  ///< bubbles: how far into its period the updraft is at time 0
 };
 
 struct ThermalFieldConfig {
@@ -35,6 +39,13 @@ struct ThermalFieldConfig {
   bool environmental_sink = true;        ///< Allen: sink between updrafts
   double wind_east_m_s = 0.0;            ///< the field drifts with this wind
   double wind_north_m_s = 0.0;
+  /// Bubbles, not columns, where > 0: every this often an updraft's lift rises through the
+  /// layer in a band bubble_depth_m deep (a cos^2 in height), from the ground to z_i.
+  double bubble_period_s = 0.0;
+  double bubble_depth_m = 400.0;
+  /// random(): each updraft with a twin this many of its radii away (0 = none), 0.5 ... 1
+  /// times as strong, in a random direction.
+  double twin_spacing_radii = 0.0;
 };
 
 class ThermalField {
@@ -44,8 +55,9 @@ class ThermalField {
   ThermalField(ThermalFieldConfig config, std::vector<Updraft> updrafts);
 
   /// `count` updrafts placed uniformly in the square |x|, |y| <= half_width_m, gains drawn
-  /// uniformly in [0.7, 1.3] (Allen) or W in [1, 4] m/s and R in [50, 150] m; the same seed
-  /// gives the same field.
+  /// uniformly in [0.7, 1.3] (Allen) or W in [1, 4] m/s and R in [50, 150] m, bubble phases
+  /// uniformly over the period, and their twins where the config asks; the same seed gives
+  /// the same field.
   static ThermalField random(const ThermalFieldConfig& config, std::size_t count, double half_width_m,
                              std::uint64_t seed);
 
@@ -70,6 +82,8 @@ class ThermalField {
 
  private:
   double allen(double x_m, double y_m, double z_m, double t_s) const;
+  /// 1 for columns; for bubbles, how much of updraft i's lift is at height z at time t.
+  double bubble(const Updraft& u, double z_m, double t_s) const;
 
   ThermalFieldConfig config_;
   std::vector<Updraft> updrafts_;

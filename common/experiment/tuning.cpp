@@ -1,0 +1,186 @@
+#include "experiment/tuning.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+#include "util/error.h"
+
+namespace updraft::experiment {
+
+namespace {
+
+void finish(Judged& j, const CallCosts& c) {
+  j.false_alarms_per_hour = j.hours > 0 ? static_cast<double>(j.false_alarms) / j.hours : 0.0;
+  j.mean_delay_s = j.detected ? j.delay_sum_s / static_cast<double>(j.detected) : 0.0;
+  j.missed_fraction = j.encounters ? static_cast<double>(j.missed) / static_cast<double>(j.encounters) : 0.0;
+  j.rising_in_sink = j.sink_s > 0 ? j.rising_in_sink_s / j.sink_s : 0.0;
+  j.cost = j.hours > 0 ? (c.false_alarm_s * static_cast<double>(j.false_alarms) + c.delay * j.delay_sum_s +
+                          c.miss_s * static_cast<double>(j.missed) + c.sink * j.rising_in_sink_s) /
+                             j.hours
+                       : 0.0;
+}
+
+}  // namespace
+
+Judged judge_flight(const FlightCalls& f, const CallCosts& costs) {
+  Judged j;
+  std::vector<TruthSample> truth;
+  std::vector<DetectionSample> calls;
+  truth.reserve(f.t_s.size());
+  calls.reserve(f.t_s.size());
+  for (std::size_t i = 0; i < f.t_s.size(); ++i) {
+    truth.push_back({f.t_s[i], f.w_true_m_s[i]});
+    calls.push_back({f.t_s[i], f.rising[i] ? learning::Verdict::kRising : learning::Verdict::kUncertain});
+    if (i > 0 && f.w_true_m_s[i] <= 0.0) {
+      const double dt = f.t_s[i] - f.t_s[i - 1];
+      j.sink_s += dt;
+      if (f.rising[i]) j.rising_in_sink_s += dt;
+    }
+  }
+  if (truth.empty()) return j;
+  const auto s = score_flight(truth, calls, costs.scoring);
+  j.encounters = s.encounters.size();
+  j.missed = s.missed;
+  j.false_alarms = s.false_alarms;
+  j.hours = s.flight_hours;
+  for (const auto& e : s.encounters)
+    if (e.detected) {
+      j.delay_sum_s += e.delay_s;
+      ++j.detected;
+    }
+  finish(j, costs);
+  return j;
+}
+
+
+Judged judge_calls(const std::vector<FlightCalls>& flights, const CallCosts& costs) {
+  Judged all;
+  for (const auto& f : flights) {
+    const auto j = judge_flight(f, costs);
+    all.encounters += j.encounters;
+    all.missed += j.missed;
+    all.false_alarms += j.false_alarms;
+    all.detected += j.detected;
+    all.hours += j.hours;
+    all.delay_sum_s += j.delay_sum_s;
+    all.sink_s += j.sink_s;
+    all.rising_in_sink_s += j.rising_in_sink_s;
+  }
+  finish(all, costs);
+  return all;
+}
+
+std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off) {
+  std::vector<FlightCalls> out;
+  out.reserve(flights.size());
+  for (const auto& f : flights) {
+    FlightCalls c{f.t_s, f.w_true_m_s, std::vector<bool>(f.score.size())};
+    bool rising = false;
+    for (std::size_t i = 0; i < f.score.size(); ++i) {
+      rising = rising ? f.score[i] > off : f.score[i] > on;
+      c.rising[i] = rising;
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs) {
+  Thresholds best{0.0, 0.0, {}};
+  best.judged.cost = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < kThresholdSteps; ++a) {
+    const double on = first_on + a / 10.0;
+    for (const double h : kHysteresis) {
+      const double off = std::max(floor, on - h);
+      const auto j = judge_calls(hysteresis_calls(flights, on, off), costs);
+      if (j.cost < best.judged.cost) best = {on, off, j};
+    }
+  }
+  return best;
+}
+
+std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<RecordedFlight>& flights) {
+  const bool netto_score = options.method == detection::Method::kNetto || options.method == detection::Method::kLocator ||
+                           options.method == detection::Method::kEkf;
+  std::vector<DetectorRun> out;
+  out.reserve(flights.size());
+  for (const auto& f : flights) {
+    auto d = detection::make_detector(options, f.polar);
+    DetectorRun r;
+    for (std::size_t i = 0; i < f.observations.size(); ++i) {
+      const auto c = d->observe(f.observations[i]);
+      if (!c) continue;
+      const double t = f.observations[i].t_s, w = f.w_true_m_s[i];
+      r.calls.t_s.push_back(t);
+      r.calls.w_true_m_s.push_back(w);
+      r.calls.rising.push_back(c->verdict == learning::Verdict::kRising);
+      r.scores.t_s.push_back(t);
+      r.scores.w_true_m_s.push_back(w);
+      r.scores.score.push_back(netto_score ? c->netto_m_s : c->output);
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+Tuning tune_method(const detection::DetectorOptions& base, const std::vector<RecordedFlight>& flights, const CallCosts& costs) {
+  Tuning best;
+  best.judged.cost = std::numeric_limits<double>::infinity();
+  const auto consider = [&](const Judged& j, const detection::DetectorOptions& o, const std::string& setting) {
+    ++best.settings_tried;
+    if (j.cost < best.judged.cost) {
+      best.judged = j;
+      best.options = o;
+      best.setting = setting;
+    }
+  };
+  switch (base.method) {
+    case detection::Method::kNetto:
+    case detection::Method::kLocator: {
+      std::vector<FlightScores> scores;
+      for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
+      const auto t = best_thresholds(scores, kNettoFirstOn_m_s, -1e9, costs);  // 0 ... 1.5 m/s of low-passed netto
+      auto o = base;
+      o.netto.threshold_m_s = o.locator.netto.threshold_m_s = t.on;
+      o.netto.off_m_s = o.locator.netto.off_m_s = t.off;
+      best = {o, fmt::format("rising above {:.1f} m/s of netto until at or below {:.1f} m/s", t.on, t.off), t.judged,
+              kThresholdSteps * std::size(kHysteresis)};
+      break;
+    }
+    case detection::Method::kLearned: {
+      if (!base.model || !base.model->detector) throw InputError("tune: the learned method needs its model");
+      std::vector<FlightScores> scores;
+      for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
+      const auto t = best_thresholds(scores, kOutputFirstOn, kOutputFloor, costs);  // -0.6 ... 0.9 of the output
+      auto o = base;
+      o.model->detector->rising_on = t.on;
+      o.model->detector->rising_off = t.off;
+      best = {o, fmt::format("rising above {:.2f} of its output until at or below {:.2f}", t.on, t.off), t.judged,
+              kThresholdSteps * std::size(kHysteresis)};
+      break;
+    }
+    case detection::Method::kEkf: {
+      // Its trigger starts thermalling, and its exit (the climb the circle is expected to give
+      // against the McCready setting) ends it: each setting a run of its own.
+      constexpr double kMcCready[] = {-0.6, -0.3, 0.0, 0.3};
+      for (int a = 0; a < kThresholdSteps; ++a)
+        for (const double mc : kMcCready) {
+          auto o = base;
+          o.ekf.trigger_m_s = a / 10.0;
+          o.ekf.mccready_m_s = mc;
+          std::vector<FlightCalls> calls;
+          for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
+          consider(judge_calls(calls, costs), o,
+                   fmt::format("thermalling above {:.1f} m/s of netto, leaving below a McCready {:+.1f} m/s", a / 10.0, mc));
+        }
+      break;
+    }
+    default:
+      throw InputError(fmt::format("tune: {} has no threshold to tune", detection::method_name(base.method)));
+  }
+  return best;
+}
+
+}  // namespace updraft::experiment

@@ -1,0 +1,85 @@
+#pragma once
+/// What a pilot following a detector's calls loses, judged against the truth of simulated
+/// flights, and the same search of every method's decision settings on the same flights
+/// (validation flights, never the ones it is then judged on): the threshold at which
+/// "rising" starts and the hysteresis below it at which it ends (for the EKF, its trigger and
+/// its exit's McCready setting), 16 x 4 settings each, by the same cost.
+
+#include <string>
+#include <vector>
+
+#include "detection/detectors.h"
+#include "experiment/flight_set.h"
+#include "experiment/scoring.h"
+
+namespace updraft::experiment {
+
+/// The seconds of soaring a pilot loses per hour following the calls: each false alarm, each
+/// second of delay into a core, each core missed, each second of "rising" in air whose true
+/// w <= 0 (the learned block's costs, idl/experiment.proto).
+struct CallCosts {
+  double false_alarm_s = 30.0;
+  double delay = 10.0;
+  double miss_s = 300.0;
+  double sink = 1.0;
+  ScoringOptions scoring;  ///< cores, and what a false alarm is
+};
+
+struct Judged {
+  double false_alarms_per_hour = 0, mean_delay_s = 0, missed_fraction = 0, rising_in_sink = 0, cost = 0;
+  std::size_t encounters = 0, missed = 0, false_alarms = 0, detected = 0;
+  double hours = 0, delay_sum_s = 0, sink_s = 0, rising_in_sink_s = 0;
+};
+
+/// One flight's calls: at each time, the true w there and whether the call was "rising".
+struct FlightCalls {
+  std::vector<double> t_s, w_true_m_s;
+  std::vector<bool> rising;
+};
+Judged judge_calls(const std::vector<FlightCalls>& flights, const CallCosts& costs);
+/// One flight's judgement (to pair flights between methods).
+Judged judge_flight(const FlightCalls& flight, const CallCosts& costs);
+
+/// A score per observation (a network's output, a netto) and the calls that thresholds with
+/// hysteresis make of it: "rising" once above `on`, until at or below `off`.
+struct FlightScores {
+  std::vector<double> t_s, w_true_m_s, score;
+};
+std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off);
+
+/// The search every method gets: 16 thresholds 0.1 apart at which "rising" starts, and 4
+/// hysteresis steps below it at which it ends.
+inline constexpr int kThresholdSteps = 16;
+inline constexpr double kHysteresis[] = {0.0, 0.2, 0.4, 0.6};
+inline constexpr double kNettoFirstOn_m_s = 0.0;  ///< netto: 0 ... 1.5 m/s
+inline constexpr double kOutputFirstOn = -0.6;    ///< a network's output: -0.6 ... 0.9
+inline constexpr double kOutputFloor = -0.95;     ///< ... ending no lower than this
+struct Thresholds {
+  double on = 0.0, off = 0.0;
+  Judged judged;
+};
+/// The least-cost (on, off) of that search, the first `on` at `first_on`, `off` no lower than
+/// `floor`.
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs);
+
+/// Runs a detector over each flight (one detector per flight, its observations in order):
+/// its calls, and its scores (the low-passed netto for the netto methods, the output for a
+/// learned or neural one).
+struct DetectorRun {
+  FlightCalls calls;
+  FlightScores scores;
+};
+std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<RecordedFlight>& flights);
+
+/// A method tuned: its settings (options), how they read, and what they cost on the flights.
+struct Tuning {
+  detection::DetectorOptions options;
+  std::string setting;  ///< "rising above 0.6 m/s until below 0.2 m/s", ...
+  Judged judged;
+  std::size_t settings_tried = 0;
+};
+/// The least-cost setting of `base`'s method on `flights` (the learned method's model's
+/// rising_on and rising_off are set in `options.model`).
+Tuning tune_method(const detection::DetectorOptions& base, const std::vector<RecordedFlight>& flights, const CallCosts& costs);
+
+}  // namespace updraft::experiment
