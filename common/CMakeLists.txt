@@ -37,7 +37,7 @@ add_library(updraft_experiment STATIC
   experiment/config.cpp experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
   experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp
-  experiment/flight_set.cpp experiment/tuning.cpp)
+  experiment/flight_set.cpp experiment/tuning.cpp experiment/benchmark.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
 target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
@@ -63,13 +63,15 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 
 # Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
 # reports themselves (study, comparison, flight).
-add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp report/compare_report.cpp)
+add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp report/compare_report.cpp
+            report/benchmark_report.cpp)
 target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_flightlog updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Flight logs (IGC) and how detectors are scored on a real flight, without truth.
 add_library(updraft_flightlog STATIC flightlog/igc.cpp flightlog/igc_writer.cpp flightlog/real_flight.cpp flightlog/units.cpp
-            flightlog/wind.cpp flightlog/classify.cpp flightlog/polar_fit.cpp flightlog/reading.cpp flightlog/evaluate.cpp)
+            flightlog/wind.cpp flightlog/classify.cpp flightlog/polar_fit.cpp flightlog/reading.cpp flightlog/evaluate.cpp
+            flightlog/yardstick.cpp)
 target_link_libraries(updraft_flightlog PUBLIC updraft_detection)
 
 if(UPDRAFT_FUZZ)

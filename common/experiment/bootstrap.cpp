@@ -53,4 +53,22 @@ Interval ratio_interval(const std::vector<double>& num, const std::vector<double
                    seed);
 }
 
+Interval paired_ratio_difference(const std::vector<double>& a, const std::vector<double>& a_den, const std::vector<double>& b,
+                                 const std::vector<double>& b_den, std::uint64_t seed, unsigned resamples) {
+  if (a.size() != a_den.size() || b.size() != a.size() || b_den.size() != a.size())
+    throw std::invalid_argument("paired_ratio_difference: one value of each per unit");
+  return bootstrap(a.size(),
+                   [&](const std::vector<std::size_t>& picks) {
+                     double sa = 0.0, sad = 0.0, sb = 0.0, sbd = 0.0;
+                     for (auto i : picks) {
+                       sa += a[i];
+                       sad += a_den[i];
+                       sb += b[i];
+                       sbd += b_den[i];
+                     }
+                     return sad != 0.0 && sbd != 0.0 ? sa / sad - sb / sbd : std::numeric_limits<double>::quiet_NaN();
+                   },
+                   seed, resamples);
+}
+
 }  // namespace updraft::experiment

@@ -24,4 +24,10 @@ Interval bootstrap(std::size_t units, const std::function<double(const std::vect
 /// with its interval; NaN where the denominator is 0.
 Interval ratio_interval(const std::vector<double>& numerator, const std::vector<double>& denominator, std::uint64_t seed);
 
+/// Paired: the difference of two such ratios over the same units, sum(a) / sum(a_den) less
+/// sum(b) / sum(b_den), each resample the same units for both (two methods on the same
+/// flights); NaN where a denominator is 0.
+Interval paired_ratio_difference(const std::vector<double>& a, const std::vector<double>& a_den, const std::vector<double>& b,
+                                 const std::vector<double>& b_den, std::uint64_t seed, unsigned resamples = 2000);
+
 }  // namespace updraft::experiment

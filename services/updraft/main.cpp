@@ -31,6 +31,7 @@
 #include "web.h"
 #include "record.h"
 #include "bridge.h"
+#include "benchmark.h"
 #include "util/progress.h"
 
 namespace {
@@ -338,6 +339,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"with", "without", "both"}));
 
+  updraft::cli::BenchmarkOptions benchmark_options;
+  auto* benchmark = updraft::cli::add_benchmark_command(app, benchmark_options);
+
   auto* study = app.add_subcommand("study", "sweep every variant of a study and compare their zones of uncertainty");
   updraft::cli::StudyOptions study_options;
   study_options.study = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/studies/paper-zone.textproto";
@@ -381,6 +385,7 @@ int main(int argc, char** argv) {
     }
     if (*replay) return updraft::cli::run_replay(replay_options);
     if (*simulate) return updraft::cli::run_simulate(simulate_options);
+    if (*benchmark) return updraft::cli::run_benchmark(benchmark_options);
     if (*study) {
       study_options.plots = !study_no_plots;
       return updraft::cli::run_study(study_options);

@@ -1,6 +1,7 @@
 // A log read as its recorder wrote it (flightlog/reading.h): heights, units, bad fixes, wind,
 // class and polar, on logs made here with a known answer and on real recorders' logs.
 #include "flightlog/reading.h"
+#include "flightlog/yardstick.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -354,4 +355,30 @@ TEST(RealLogs, EveryParagliderIsReadAsOneAndItsClimbsAreFoundPhonesIncluded) {
   // and the sailplane flight as a sailplane
   const auto sailplane = read_flight(read_igc(UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc"));
   EXPECT_EQ(sailplane.aircraft.aircraft_class, detection::AircraftClass::kSailplane) << sailplane.aircraft.reason;
+}
+
+TEST(Yardstick, ScoresAsTheWorkspacesIndependentToolsDo) {
+  // GIVEN calls at every fix, "rising" for 37 s in every 111 s, on three real logs; THEN the
+  // thermals, thermals called, hours of sinking straight flight and false starts are those
+  // ../shared/tools/score_track.py gave for the same calls (run once, by hand).
+  struct Expect {
+    const char* name;
+    std::size_t thermals, called, false_starts;
+    double sink_h;
+  };
+  for (const auto& e : {Expect{"napret.igc", 7, 7, 10, 0.3402777777777778}, Expect{"d3p.igc", 20, 20, 23, 0.6555555555555556},
+                        Expect{"flat-xcontest-100.59-first-6000-fixes.igc", 12, 12, 2, 0.07694444444444444}}) {
+    const auto f = real(e.name);
+    std::vector<CallAt> calls;
+    for (const auto& x : f.fixes) {
+      const double t = static_cast<double>(x.utc_us - f.fixes.front().utc_us) * 1e-6;
+      if (!calls.empty() && t <= calls.back().t_s) continue;
+      calls.push_back({t, (static_cast<long>(t) / 37) % 3 == 0 ? learning::Verdict::kRising : learning::Verdict::kSinking});
+    }
+    const auto y = yardstick_score(f, calls);
+    EXPECT_EQ(y.thermals, e.thermals) << e.name;
+    EXPECT_EQ(y.called, e.called) << e.name;
+    EXPECT_EQ(y.false_starts, e.false_starts) << e.name;
+    EXPECT_NEAR(y.sinking_hours, e.sink_h, 1e-9) << e.name;
+  }
 }

@@ -1,0 +1,104 @@
+#pragma once
+/// A benchmark held out by construction (`updraft benchmark FILE`): a manifest names the
+/// detector-training experiment and the held-out sets; every method (netto, the locator, the
+/// EKF, the learned detector) gets the same threshold and hysteresis search on that
+/// experiment's validation flights (experiment/tuning.h), then is judged once on each set:
+/// simulated flights from the set's own seed (a field of thermals of their own per flight),
+/// open loop against the truth and, where asked, closed loop (one rule for every method, and
+/// each method's own), and real logs against the polar-free yardstick. Differences from the
+/// best hand-made method of each set are paired (the same flights) with bootstrap intervals.
+/// Pure: no DDS, no I/O but reading the manifest, its scenarios and real logs.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "experiment/bootstrap.h"
+#include "experiment/compare.h"
+#include "experiment/config.h"
+#include "experiment/tuning.h"
+#include "flightlog/yardstick.h"
+#include "learning/classifier.h"
+
+namespace updraft::experiment {
+
+struct BenchmarkSetSpec {
+  std::string name, what;
+  bool real = false;
+  // Simulated:
+  std::string scenario_path, overrides;
+  std::optional<ExperimentSpec> scenario;  ///< with the overrides
+  config::LearnedSource flights;
+  std::uint64_t seed = 0;
+  unsigned closed_loop_gliders = 0;
+  // Real:
+  std::string real_flights_dir;
+  std::vector<std::string> real_logs;  ///< the folder's .igc files, sorted
+};
+
+struct BenchmarkSpec {
+  std::string path, name;
+  ExperimentSpec training;
+  std::vector<BenchmarkSetSpec> sets;
+  std::uint64_t bootstrap_seed = 0;
+  unsigned bootstrap_resamples = 2000;
+};
+
+/// Reads and checks a manifest. Throws InputError naming the file and the field for a bad
+/// one, and, in one line naming both, for a set that is also a training or validation
+/// source of its training experiment (the same scenario flown from the same seed) or a set
+/// named twice.
+BenchmarkSpec load_benchmark(const std::string& path);
+
+/// The hand-made methods judged, in order (the learned models after them).
+std::vector<detection::Method> hand_made_methods();
+
+/// A learned detector's checkpoint, frozen, and what to call it ("learned", ...).
+struct Candidate {
+  std::string label;
+  learning::Model model;
+};
+
+struct BenchmarkMethod {
+  std::string label;  ///< "netto", ..., or a candidate's label
+  detection::Method method = detection::Method::kNetto;
+  bool hand_made = true;
+  // Open loop on simulated flights, against the truth:
+  Judged judged;
+  std::vector<Judged> per_flight;
+  /// Paired differences from the set's best hand-made method (negative: fewer, better).
+  Interval cost_diff, false_alarms_diff, delay_diff;
+  // Closed loop: one rule for all, each method's own; gain per hour's paired difference.
+  std::optional<MethodComparison> common, own;
+  Interval gain_diff;
+  // Real flights, against the yardstick:
+  flightlog::YardstickScore real;
+  std::size_t flights_over_80 = 0;  ///< flights where "rising" is more than 80 % of its calls
+};
+
+struct BenchmarkSet {
+  std::string name, what;
+  bool real = false;
+  std::size_t flights = 0;
+  double hours = 0.0;
+  std::vector<BenchmarkMethod> methods;
+  std::size_t best_hand_made = 0;         ///< index: least open-loop cost (real: fewest false starts per hour)
+  std::optional<std::size_t> best_closed;  ///< index: most climb per hour under the common rule
+};
+
+struct BenchmarkResult {
+  std::vector<std::string> labels;  ///< the methods: hand-made, then each candidate
+  std::vector<std::string> model_ids;  ///< each candidate's
+  std::vector<Tuning> tunings;  ///< per method, on the validation flights
+  /// The candidate the validation flights choose (least tuned validation cost): what ships.
+  std::size_t chosen = 0;
+  double validation_hours = 0.0;
+  std::size_t validation_flights = 0;
+  std::vector<BenchmarkSet> sets;
+};
+
+/// Judges the candidates (learned detectors' checkpoints, frozen) and the hand-made methods.
+BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candidate>& candidates);
+
+}  // namespace updraft::experiment

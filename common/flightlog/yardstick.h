@@ -1,0 +1,30 @@
+#pragma once
+/// A real flight's detector judged with no polar and none of this reader's inferences: the
+/// thermals are the circling climbs found from the B records alone (the heading from
+/// successive fixes turning 300 deg or more within 40 s, held 40 s, gaining 50 m; the GNSS
+/// altitude where the pressure altitude is 0 in most fixes), and a false start is a "rising"
+/// episode that begins in sinking straight flight (30 s or more from any circling, the
+/// altitude over the centred 60 s falling 0.3 m/s or more faster than the flight's median
+/// straight flight). The same rules as the workspace's independent tools
+/// (../shared/tools/thermals.py, score_track.py), so that the benchmark's real-flight figures
+/// are theirs.
+
+#include <vector>
+
+#include "flightlog/igc.h"
+#include "flightlog/real_flight.h"
+
+namespace updraft::flightlog {
+
+struct YardstickScore {
+  std::size_t thermals = 0;
+  std::size_t called = 0;  ///< thermals with a "rising" call from 60 s before to 30 s after their start
+  std::size_t false_starts = 0;
+  double sinking_hours = 0.0;  ///< of sinking straight flight
+  double rising_share = 0.0;   ///< of all calls
+};
+
+/// `calls` on the clock of the log's first fix (as flightlog::read_flight's observations).
+YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& calls);
+
+}  // namespace updraft::flightlog
