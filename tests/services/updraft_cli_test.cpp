@@ -443,6 +443,40 @@ TEST(UpdraftCli, APhoneLogWithoutABarometerIsReadByItsGnssHeightAndBadLogsAreOne
   EXPECT_THAT(bad("backwards.igc", backwards), HasSubstr("backwards.igc:3: time runs backwards in 59 of 60 fixes"));
 }
 
+TEST(UpdraftCli, TheBenchmarkJudgesAFrozenModelOnceAndNamesItAndTheCommit) {
+  // GIVEN the small manifest (tests/data/benchmark): its training experiment is trained first
+  TempDir tmp;
+  std::string err;
+  const std::string manifest = UPDRAFT_TEST_DATA_DIR "/benchmark/manifest.textproto";
+  const std::string out = tmp.path() + "/bench";
+  ASSERT_EQ(run_command({kUpdraft, "benchmark", manifest, "--out", out}, nullptr, &err), 0) << err;
+  // THEN benchmark.md names the model (the checkpoint trained) and the commit, every method's
+  // setting chosen on validation, and every set
+  const auto model = updraft::learning::load_checkpoint(tmp.path() + "/learned-small-model/model.pb");
+  const std::string md = read_file(out + "/benchmark.md");
+  EXPECT_THAT(md, HasSubstr("(ids " + model.model_id + ")"));
+  EXPECT_THAT(md, HasSubstr("commit `"));
+  EXPECT_THAT(md, ::testing::Not(HasSubstr("commit `unknown`")));
+  for (const char* s : {"## Settings, chosen on the validation flights", "## gedeon", "### Closed loop, one rule for every method",
+                        "## real", "## Targets"})
+    EXPECT_THAT(md, HasSubstr(s));
+  const auto json = nlohmann::json::parse(read_file(out + "/benchmark.json"));
+  EXPECT_EQ(json["model_ids"][0], model.model_id);
+  EXPECT_EQ(json["sets"]["real"]["methods"]["netto"]["thermals"], 76);  // tests/data/real/README.md
+  // and a manifest whose set is its training source flown from its seed is refused in one line
+  const std::string bad = tmp.path() + "/bad.textproto";
+  std::ofstream(bad) << "name: \"bad\"\ntraining: \"" UPDRAFT_TEST_DATA_DIR "/benchmark/learned-small.textproto\"\n"
+                        "set { name: \"again\" scenario: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/scenario-allen.textproto\" "
+                        "seed: 20110315 flights { igc: false glider_type: [\"uav\"] flights: 2 } }\n";
+  EXPECT_EQ(run_command({kUpdraft, "benchmark", bad, "--out", tmp.path() + "/bad", "--model",
+                         tmp.path() + "/learned-small-model/model.pb"},
+                        nullptr, &err),
+            2);
+  EXPECT_THAT(err, HasSubstr("set 'again' ("));
+  EXPECT_THAT(err, HasSubstr("is also the training experiment's source 0"));
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
 TEST(UpdraftCli, ALearnedDetectorIsTrainedOnSimulatedFlightsTheSameThroughTheFarm) {
   // GIVEN the shipped detector-training experiment (4 MLP models on simulated flights)
   TempDir tmp;

@@ -1,0 +1,168 @@
+// The benchmark held out by construction (experiment/benchmark.h): a manifest that overlaps its
+// training is refused, every method is tuned on the validation flights alone, and each set is
+// judged on flights of its own.
+#include "experiment/benchmark.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "experiment/learned.h"
+#include "flightlog/reading.h"
+#include "support/subprocess.h"
+#include "util/error.h"
+
+using namespace updraft;
+using namespace updraft::experiment;
+using ::testing::HasSubstr;
+
+namespace {
+
+const std::string kDir = UPDRAFT_TEST_DATA_DIR "/benchmark";
+
+std::string refusal(const std::string& text) {
+  updraft::test::TempDir tmp;
+  const std::string path = tmp.path() + "/m.textproto";
+  std::ofstream(path) << text;
+  try {
+    load_benchmark(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+/// A manifest beside the small training experiment, its sets as given.
+std::string manifest(const std::string& sets) {
+  return "name: \"m\"\ntraining: \"" + kDir + "/learned-small.textproto\"\n" + sets;
+}
+
+const std::string kAllen = UPDRAFT_SOURCE_DIR "/deploy/experiments/scenario-allen.textproto";
+
+/// The small benchmark run once for the tests below, with the small experiment's own model.
+struct Run {
+  BenchmarkSpec spec;
+  learning::Model model;
+  BenchmarkResult result;
+};
+const Run& small_run() {
+  static const Run r = [] {
+    Run run{load_benchmark(kDir + "/manifest.textproto"), {}, {}};
+    const auto outcome = finish_learned(run.spec.training, [&] {
+      std::vector<std::vector<double>> outputs;
+      for (std::uint32_t i = 0; i < run.spec.training.runs(); ++i) outputs.push_back(learned_run(run.spec.training, i));
+      return outputs;
+    }());
+    run.model.model_id = "m-test";
+    run.model.detector = outcome.model;
+    run.result = run_benchmark(run.spec, {{"learned", run.model}});
+    return run;
+  }();
+  return r;
+}
+
+}  // namespace
+
+TEST(BenchmarkManifest, ASetThatIsATrainingSourceFlownFromItsSeedIsRefusedNamingBoth) {
+  // The small training experiment's source is scenario-allen, its seed 20110315.
+  EXPECT_THAT(refusal(manifest("set { name: \"again\" scenario: \"" + kAllen +
+                               "\" seed: 20110315 flights { igc: false glider_type: [\"uav\"] flights: 2 } }")),
+              HasSubstr("set 'again' (" + kAllen + ", seed 20110315) is also the training experiment's source 0"));
+  // With a seed of its own it is held out.
+  EXPECT_EQ(refusal(manifest("set { name: \"fresh\" scenario: \"" + kAllen +
+                             "\" seed: 3 flights { igc: false glider_type: [\"uav\"] flights: 2 } }")),
+            "no error");
+}
+
+TEST(BenchmarkManifest, BadManifestsAreOneLineNamingTheFieldAndTheFile) {
+  const std::string set = "flights { igc: false glider_type: [\"uav\"] flights: 2 }";
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen + "\" " + set + " }")),
+              HasSubstr("set[0].seed: missing; a held-out set draws its flights from a seed of its own"));
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen + "\" seed: 1 " + set + " } set { name: \"a\" scenario: \"" +
+                               kAllen + "\" seed: 2 " + set + " }")),
+              HasSubstr("set[1].name: 'a' names two sets"));
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen + "\" seed: 1 " + set + " } set { name: \"b\" scenario: \"" +
+                               kAllen + "\" seed: 1 " + set + " }")),
+              HasSubstr("sets 'a' and 'b' are the same flights"));
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen +
+                               "\" seed: 1 flights { igc: false glider_type: [\"zeppelin\"] flights: 2 } }")),
+              HasSubstr("set[0].flights.glider_type: glider type 'zeppelin': unknown"));
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen + "\" seed: 1 overrides: \"live { nonsense: 1 }\" " + set + " }")),
+              HasSubstr("set[0].overrides:"));
+  EXPECT_THAT(refusal(manifest("set { name: \"a\" real_flights: \"/no/such/folder\" }")), HasSubstr("is not a folder"));
+  EXPECT_THAT(refusal("name: \"m\"\ntraining: \"" + kAllen + "\"\nset { name: \"a\" real_flights: \"" + kDir + "\" }"),
+              HasSubstr("trains no detector"));
+  EXPECT_THAT(refusal(manifest("")), HasSubstr("set: missing; at least one held-out set"));
+}
+
+TEST(Benchmark, EveryMethodIsTunedOnTheValidationFlightsAloneAndTheLearnedOneKeepsItsOwnThresholds) {
+  const auto& r = small_run();
+  ASSERT_EQ(r.result.labels, (std::vector<std::string>{"netto", "locator", "ekf", "learned"}));
+  // The same search for each (16 x 4 settings), on the training experiment's validation flights.
+  for (const auto& t : r.result.tunings) EXPECT_EQ(t.settings_tried, 64u);
+  EXPECT_EQ(r.result.validation_flights, 3u);
+  // Tuned again there, the learned model's thresholds are the ones its training chose on them.
+  const auto& learned = *r.result.tunings.back().options.model->detector;
+  EXPECT_EQ(learned.rising_on, r.model.detector->rising_on);
+  EXPECT_EQ(learned.rising_off, r.model.detector->rising_off);
+  // And each tuning is the least cost of its search: the netto setting found costs no more on
+  // the validation flights than netto's defaults do.
+  const auto data = learned_data(r.spec.training);
+  std::vector<FlightCalls> defaults;
+  detection::DetectorOptions netto;
+  netto.method = detection::Method::kNetto;
+  for (auto& run : run_detector(netto, data->validation_flights)) defaults.push_back(std::move(run.calls));
+  EXPECT_LE(r.result.tunings[0].judged.cost, judge_calls(defaults, learned_costs(r.spec.training)).cost);
+}
+
+TEST(Benchmark, EachSetIsJudgedOnFlightsOfItsOwnWithPairedDifferencesFromItsBestHandMadeMethod) {
+  const auto& r = small_run();
+  ASSERT_EQ(r.result.sets.size(), 2u);
+  const auto& sim = r.result.sets[0];
+  EXPECT_EQ(sim.flights, 4u);
+  ASSERT_EQ(sim.methods.size(), 4u);
+  const auto& best = sim.methods[sim.best_hand_made];
+  EXPECT_TRUE(best.hand_made);
+  for (const auto& m : sim.methods) {
+    EXPECT_EQ(m.per_flight.size(), 4u) << m.label;
+    if (m.hand_made) {
+      EXPECT_GE(m.judged.cost, best.judged.cost) << m.label;
+    }
+    // The paired difference's value is the pooled difference.
+    EXPECT_NEAR(m.cost_diff.value, m.judged.cost - best.judged.cost, 1e-6 * std::max(1.0, best.judged.cost)) << m.label;
+    ASSERT_TRUE(m.common && m.own) << m.label;
+    EXPECT_EQ(m.common->flights, 4u);
+  }
+  // The best against itself: no difference at all.
+  EXPECT_EQ(best.cost_diff.lo, 0.0);
+  EXPECT_EQ(best.cost_diff.hi, 0.0);
+  // Netto and the locator call alike; under the one closed-loop rule they fly alike too.
+  EXPECT_EQ(sim.methods[0].judged.cost, sim.methods[1].judged.cost);
+  EXPECT_EQ(sim.methods[0].common->altitude_gain_m_per_h, sim.methods[1].common->altitude_gain_m_per_h);
+}
+
+TEST(Benchmark, RealLogsAreReadAsUpdraftFlightReadsThemAndScoredByTheYardstick) {
+  const auto& r = small_run();
+  const auto& real = r.result.sets[1];
+  EXPECT_TRUE(real.real);
+  EXPECT_EQ(real.flights, 8u);  // tests/data/real
+  // The netto method's figures are the yardstick's on each log, summed.
+  std::size_t thermals = 0, called = 0, starts = 0;
+  for (const auto& path : r.spec.sets[1].real_logs) {
+    const auto f = flightlog::read_igc(path);
+    const auto reading = flightlog::read_flight(f);
+    auto d = detection::make_detector(r.result.tunings[0].options, reading.polar.polar);
+    std::vector<flightlog::CallAt> calls;
+    for (const auto& o : reading.track.observations)
+      if (const auto c = d->observe(o)) calls.push_back({o.t_s, c->verdict});
+    const auto y = flightlog::yardstick_score(f, calls);
+    thermals += y.thermals;
+    called += y.called;
+    starts += y.false_starts;
+  }
+  EXPECT_EQ(real.methods[0].real.thermals, thermals);
+  EXPECT_EQ(real.methods[0].real.called, called);
+  EXPECT_EQ(real.methods[0].real.false_starts, starts);
+  EXPECT_EQ(thermals, 7u + 15 + 20 + 12 + 7 + 11 + 2 + 2);  // tests/data/real/README.md
+}
