@@ -67,9 +67,13 @@ GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::Ro
   const Course course(live);
   const double heading0 = course.legs.front().first;
   detection::DetectorOptions o = options.detector;
-  if (const auto it = options.per_method.find(method); it != options.per_method.end()) o = it->second;
+  const auto own_options = options.per_method.find(method);
+  if (own_options != options.per_method.end()) {
+    o = own_options->second;
+  } else if (method == detection::Method::kLearned) {
+    o.model = options.learned_model;  // (the base's model is the neuron's)
+  }
   o.method = method;
-  if (method == detection::Method::kLearned && !o.model) o.model = options.learned_model;
   const std::uint64_t seed = derive_seed(live.seed(), g);  // the same for every method
   // Each glider's own thermals (random ones placed afresh by its seed), and its own start
   // within start_spread_m: no two gliders meet the same field the same way.

@@ -337,6 +337,7 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   if (!sw.has("seed")) sw.fail("seed", "missing; required, any unsigned 64-bit integer");
   sw.number("certainty_tolerance", 0, 1, "", 0.05, true, true);
   sw.number("misclassification_threshold", 0, 1, "", 0.05, false, true);
+  if (sw.has("control_noise_draws")) sw.number("control_noise_draws", 1, 1000, "draws");  // unset: 1 (the bytes of old sweeps stay)
   sw.known_enum("zone_definition");
   try {
     spec.alpha_deg = make_grid(a_min, a_max, a_step, "alpha grid");

@@ -43,9 +43,22 @@ learning::WeightInit weight_init(const ExperimentSpec& spec) {
   return static_cast<learning::WeightInit>(spec.proto.network().init());
 }
 
+std::size_t control_draws(const ExperimentSpec& spec) { return std::max(1u, spec.proto.sweep().control_noise_draws()); }
+
 std::size_t air_samples(const ExperimentSpec& spec, DataSet set) {
   if (spec.learned()) return 0;
-  return set == DataSet::kControl ? spec.w_eval_m_s.size() : spec.proto.training().dataset_size();
+  return set == DataSet::kControl ? spec.w_eval_m_s.size() * control_draws(spec) : spec.proto.training().dataset_size();
+}
+
+std::vector<double> average_control_draws(const ExperimentSpec& spec, std::vector<double> outputs) {
+  const std::size_t n = spec.w_eval_m_s.size(), draws = control_draws(spec);
+  if (outputs.size() != n * draws) throw std::invalid_argument("average_control_draws: outputs do not fit the control set");
+  if (draws == 1) return outputs;
+  std::vector<double> mean(n, 0.0);
+  for (std::size_t d = 0; d < draws; ++d)
+    for (std::size_t s = 0; s < n; ++s) mean[s] += outputs[d * n + s];
+  for (auto& v : mean) v /= static_cast<double>(draws);
+  return mean;
 }
 
 std::size_t outputs_per_run(const ExperimentSpec& spec) { return spec.learned() ? kLearnedMetrics : spec.w_eval_m_s.size(); }
@@ -55,8 +68,9 @@ double output_bound(const ExperimentSpec& spec) { return spec.learned() ? 1e9 : 
 void generate_air_into(const ExperimentSpec& spec, const RunKey& key, DataSet set, double* w_m_s, double* h_m_s) {
   const std::size_t n = air_samples(spec, set);
   if (n == 0) return;  // a detector-training experiment's runs simulate their own flights
-  if (set == DataSet::kControl) {
-    std::copy(spec.w_eval_m_s.begin(), spec.w_eval_m_s.end(), w_m_s);
+  if (set == DataSet::kControl) {  // the grid, once per noise draw
+    for (std::size_t d = 0; d < control_draws(spec); ++d)
+      std::copy(spec.w_eval_m_s.begin(), spec.w_eval_m_s.end(), w_m_s + d * spec.w_eval_m_s.size());
   } else {
     const auto& tr = spec.proto.training();
     Rng rng(training_stream_seed(spec, key, "training_air"));
@@ -250,7 +264,7 @@ Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs,
     b.net.b[l] = n.bias();
     if (with_control) {
       if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->rows()) != inputs ||
-          static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size()) {
+          static_cast<std::size_t>(r.control_inputs->cols()) != air_samples(spec, DataSet::kControl)) {
         throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
       }
       control_raw.push_back(r.control_inputs);
@@ -258,7 +272,7 @@ Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs,
   }
   fill_block(b.train, train_raw, b.scaling);
   if (with_control) {
-    b.control.reshape(lanes, inputs, spec.w_eval_m_s.size());
+    b.control.reshape(lanes, inputs, air_samples(spec, DataSet::kControl));
     fill_block(b.control, control_raw, b.scaling);
   }
   // Padding lanes repeat lane 0 (their results are thrown away).
@@ -358,14 +372,14 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
   }
   if (spec.proto.network().hidden_units() > 0) {  // run by run
     for (const auto& r : runs) {
-      if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != spec.w_eval_m_s.size())
+      if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != air_samples(spec, DataSet::kControl))
         throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
       const auto c = train_mlp_run(spec, r);
       Eigen::MatrixXd x = *r.control_inputs;
       c.scaling.apply_in_place(x);
       std::vector<double> outputs(static_cast<std::size_t>(x.cols()));
       for (Eigen::Index i = 0; i < x.cols(); ++i) outputs[static_cast<std::size_t>(i)] = c.output_scaled(x.col(i));
-      out.push_back(std::move(outputs));
+      out.push_back(average_control_draws(spec, std::move(outputs)));
     }
     return out;
   }
@@ -381,7 +395,7 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
     for (std::size_t l = 0; l < group.size(); ++l) {
       std::vector<double> outputs(b.control.samples);
       for (std::size_t s = 0; s < b.control.samples; ++s) outputs[s] = y[s * b.control.lanes + l];
-      out.push_back(std::move(outputs));
+      out.push_back(average_control_draws(spec, std::move(outputs)));
     }
   }
   return out;
@@ -396,7 +410,7 @@ std::vector<double> execute_run(const ExperimentSpec& spec, const RunKey& key) {
   if (spec.learned()) return learned_run(spec, key.run_index);
   const auto air = generate_air(spec, key, DataSet::kTraining);
   const auto flown = fly(spec, key, DataSet::kTraining, air);
-  const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index), spec.w_eval_m_s.size());
+  const auto control = input_matrix(spec.features, control_flight(spec, key.alpha_index), air_samples(spec, DataSet::kControl));
   return train_and_evaluate(spec, {RunData{key, air.vertical_m_s.data(), air.vertical_m_s.size(), FlightView::of(flown), &control}}).front();
 }
 

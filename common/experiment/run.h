@@ -41,6 +41,11 @@ struct AirSet {
 /// Expected number of air samples in a data set (none for a detector-training experiment,
 /// whose runs simulate their own flights, experiment/learned.h).
 std::size_t air_samples(const ExperimentSpec& spec, DataSet set);
+/// How many noisy draws of the control inputs a run's output at each control w averages
+/// (sweep.control_noise_draws; the control set holds the grid once per draw).
+std::size_t control_draws(const ExperimentSpec& spec);
+/// A run's outputs on the whole control set, averaged over the draws: one per control w.
+std::vector<double> average_control_draws(const ExperimentSpec& spec, std::vector<double> outputs);
 
 /// The values of one run's result: its outputs over the control grid, or (a detector-
 /// training experiment) its validation figures.

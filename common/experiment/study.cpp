@@ -137,10 +137,110 @@ StudySpec load_study(const std::string& path) {
       }
     }
   }
+  if (study.has_replicate()) {
+    const auto& rep = study.replicate();
+    s.seeds = rep.has_seeds() ? rep.seeds() : 10;
+    if (s.seeds < 2 || s.seeds > 1000)
+      throw InputError(fmt::format("{}: replicate.seeds: {} is out of range; allowed 2 ... 1000", path, s.seeds));
+    if (rep.variant_size() == 0) throw InputError(fmt::format("{}: replicate.variant: missing; name the variants to replicate", path));
+    const std::size_t originals = s.variants.size();
+    for (const auto& name : rep.variant()) {
+      std::size_t at = originals;
+      for (std::size_t i = 0; i < originals; ++i)
+        if (s.variants[i].name == name) at = i;
+      if (at == originals) throw InputError(fmt::format("{}: replicate.variant: no variant named '{}'", path, name));
+      if (std::find(s.replicated.begin(), s.replicated.end(), name) != s.replicated.end())
+        throw InputError(fmt::format("{}: replicate.variant: '{}' is named twice", path, name));
+      s.replicated.push_back(name);
+      const auto original = s.variants[at];  // a copy: make() grows the list
+      const auto& n = original.spec.noise;
+      const bool ideal = n.airspeed_m_s == 0.0 && n.ground_speed_m_s == 0.0 && n.vertical_speed_m_s == 0.0 && n.alpha_rad == 0.0;
+      const unsigned draws = ideal ? 1u : rep.has_control_noise_draws() ? rep.control_noise_draws() : 16u;
+      if (draws < 1 || draws > 1000)
+        throw InputError(fmt::format("{}: replicate.control_noise_draws: {} is out of range; allowed 1 ... 1000", path, draws));
+      for (unsigned k = 1; k <= s.seeds; ++k) {
+        config::Experiment change;
+        if (const auto error = apply_overrides(change, original.overrides))
+          throw InputError(fmt::format("{}: replicate {}: overrides: {}", path, name, *error));
+        change.mutable_sweep()->set_seed(original.spec.proto.sweep().seed() + k - 1);
+        if (draws > 1) change.mutable_sweep()->set_control_noise_draws(draws);
+        std::string merged_overrides;
+        pb::TextFormat::Printer printer;
+        printer.SetSingleLineMode(true);
+        printer.PrintToString(change, &merged_overrides);
+        const std::string replicate = fmt::format("{}__seed-{}", name, k);
+        if (!names.insert(replicate).second)
+          throw InputError(fmt::format("{}: replicate {}: the name {} is used twice", path, name, replicate));
+        make("replicate", replicate, merged_overrides);
+        s.variants.back().replicates = name;
+        s.variants.back().replicate = k;
+      }
+    }
+  }
   return s;
 }
 
-ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r) {
+ReplicatedFindings replicated_findings(const std::string& variant, const std::vector<const ExperimentSpec*>& specs,
+                                       const std::vector<const results::SweepResults*>& results) {
+  ReplicatedFindings f;
+  f.variant = variant;
+  f.seeds = results.size();
+  if (results.empty() || results.size() != specs.size()) return f;
+  const auto& spec = *specs.front();
+  const double step = spec.proto.sweep().w_eval_step_m_s();
+  // Seed-to-seed spread: of the width at each alpha, and of the mean centre.
+  const auto alphas = static_cast<std::size_t>(results.front()->alpha_size());
+  const auto sd = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    double q = 0.0;
+    for (double x : v) q += (x - m) * (x - m);
+    return v.size() > 1 ? std::sqrt(q / static_cast<double>(v.size() - 1)) : 0.0;
+  };
+  double width_sd = 0.0;
+  for (std::size_t a = 0; a < alphas; ++a) {
+    std::vector<double> w;
+    for (std::size_t k = 0; k < results.size(); ++k)
+      w.push_back(headline_zone(*specs[k], results[k]->alpha(static_cast<int>(a))).width_m_s());
+    width_sd += sd(w);
+  }
+  f.width_sd_m_s = alphas ? width_sd / static_cast<double>(alphas) : 0.0;
+  std::vector<double> centres, widths;
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    const auto z = summarise_zones(*specs[k], *results[k]);
+    centres.push_back(z.mean_centre_m_s);
+    widths.push_back(z.max_width_m_s);
+  }
+  f.centre_sd_m_s = sd(centres);
+  f.thresholds.spread_m_s = std::max(2.0 * step, 3.0 * f.width_sd_m_s);
+  f.thresholds.centre_m_s = std::max(0.5 * step, 3.0 * f.centre_sd_m_s);
+  std::map<double, std::size_t> widest;
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    f.per_seed.push_back(summarise_zones(*specs[k], *results[k], f.thresholds));
+    const auto& z = f.per_seed.back();
+    f.width_near_paper += z.width_near_paper;
+    f.varies_with_alpha += z.varies_with_alpha;
+    f.asymmetric += z.asymmetric;
+    ++widest[z.max_alpha_deg];
+  }
+  for (const auto& [alpha, count] : widest)
+    if (count > f.widest_alpha_agrees) {
+      f.widest_alpha_agrees = count;
+      f.widest_alpha_deg = alpha;
+    }
+  double m = 0.0, c = 0.0;
+  for (std::size_t k = 0; k < widths.size(); ++k) {
+    m += widths[k];
+    c += centres[k];
+  }
+  f.mean_max_width_m_s = m / static_cast<double>(widths.size());
+  f.sd_max_width_m_s = sd(widths);
+  f.mean_centre_m_s = c / static_cast<double>(centres.size());
+  return f;
+}
+
+ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r, const ZoneThresholds& t) {
   ZoneSummary z;
   if (r.alpha_size() == 0) return z;
   z.max_width_m_s = -1.0;
@@ -167,8 +267,12 @@ ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResu
   z.mean_above_m_s = above / n;
   z.mean_below_m_s = below / n;
   z.width_near_paper = std::abs(z.max_width_m_s - 0.6) <= 0.25 * 0.6;
-  z.varies_with_alpha = z.spread_m_s > 2 * step + 1e-12;
-  z.asymmetric = !(std::abs(z.mean_centre_m_s) <= 0.5 * step + 1e-12 && std::abs(above - below) / n <= step);
+  const double spread = t.spread_m_s ? *t.spread_m_s : 2 * step;
+  const double centre = t.centre_m_s ? *t.centre_m_s : 0.5 * step;
+  z.varies_with_alpha = z.spread_m_s > spread + 1e-12;
+  // (Extents above and below w = 0 that differ by more than the centre's threshold twice
+  // over are the same asymmetry seen the other way.)
+  z.asymmetric = !(std::abs(z.mean_centre_m_s) <= centre + 1e-12 && std::abs(above - below) / n <= 2.0 * centre);
   return z;
 }
 

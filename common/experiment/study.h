@@ -17,13 +17,17 @@ struct StudyVariantSpec {
   std::string name;      ///< "base" for the base
   std::string overrides; ///< text format, as written
   ExperimentSpec spec;   ///< base + overrides, validated
+  std::string replicates;  ///< a replicate's variant's name ("" for the variants themselves)
+  unsigned replicate = 0;  ///< its number, 1 ... seeds
 };
 
 struct StudySpec {
   std::string name;
   std::string source;
   std::string base;  ///< the base experiment's file, as the study names it, relative to here
-  std::vector<StudyVariantSpec> variants;  ///< the base first, then each axis's variants
+  std::vector<StudyVariantSpec> variants;  ///< the base first, then each axis's variants, then the replicates
+  std::vector<std::string> replicated;     ///< the variants replicated, in the study's order
+  unsigned seeds = 0;                      ///< replicates of each
 };
 
 /// `base` changed by `overrides` (a fragment of an Experiment in text format), as a study
@@ -47,7 +51,37 @@ struct ZoneSummary {
   bool varies_with_alpha = false;///< spread above two grid steps
   bool asymmetric = false;       ///< centre beyond half a grid step, or extents differ by a step
 };
-ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r);
+/// What "varies with alpha" and "asymmetric" must exceed: by default two grid steps of spread
+/// and half a grid step of centre (the grid's resolution); a replicated study's are set above
+/// the seed-to-seed spread (replicated_findings).
+struct ZoneThresholds {
+  std::optional<double> spread_m_s, centre_m_s;
+};
+ZoneSummary summarise_zones(const ExperimentSpec& spec, const results::SweepResults& r, const ZoneThresholds& t = {});
+
+/// One replicated variant's findings over its seeds. The thresholds: "varies with alpha" is
+/// a spread over alpha above three times the seed-to-seed standard deviation of the zone's
+/// width at one alpha (the range that noise alone gives a handful of alphas), and at least
+/// two grid steps; "asymmetric", a mean centre beyond three times the seed-to-seed standard
+/// deviation of the mean centre, and at least half a grid step. A finding holds for the
+/// variant when it holds on 8 seeds in 10 or more.
+struct ReplicatedFindings {
+  std::string variant;
+  std::size_t seeds = 0;
+  ZoneThresholds thresholds;
+  double width_sd_m_s = 0.0;    ///< seed-to-seed, at one alpha (mean over the alphas)
+  double centre_sd_m_s = 0.0;   ///< seed-to-seed, of the mean centre
+  std::vector<ZoneSummary> per_seed;
+  std::size_t width_near_paper = 0, varies_with_alpha = 0, asymmetric = 0;  ///< seeds where it holds
+  std::size_t widest_alpha_agrees = 0;  ///< seeds whose widest alpha is the most common one
+  double widest_alpha_deg = 0.0;        ///< that alpha
+  double mean_max_width_m_s = 0.0, sd_max_width_m_s = 0.0;
+  double mean_centre_m_s = 0.0;
+};
+ReplicatedFindings replicated_findings(const std::string& variant, const std::vector<const ExperimentSpec*>& specs,
+                                       const std::vector<const results::SweepResults*>& results);
+/// Holds on at least this share of the seeds.
+inline constexpr double kReplicatedShare = 0.8;
 
 /// How far a variant is from the paper's three findings, each term relative to what the
 /// finding asks:

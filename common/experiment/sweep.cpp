@@ -112,7 +112,7 @@ bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const
   std::vector<AirSet> air(per_block);
   std::vector<FlightTable> flown(per_block);
   for (std::size_t a = 0; a < spec.alpha_deg.size(); ++a) {
-    const auto control = input_matrix(spec.features, control_flight(spec, a), spec.w_eval_m_s.size());  // the same for every run of this alpha
+    const auto control = input_matrix(spec.features, control_flight(spec, a), air_samples(spec, DataSet::kControl));  // the same for every run of this alpha
     for (std::uint32_t r0 = 0; r0 < spec.runs(); r0 += per_block) {
       if (stop.load(std::memory_order_relaxed)) return false;
       const std::uint32_t n = std::min(per_block, spec.runs() - r0);

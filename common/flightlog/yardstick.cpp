@@ -74,8 +74,8 @@ YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& 
     i = k + 1;
   }
   out.thermals = thermals.size();
-  for (const auto& [s, e] : thermals) {
-    (void)e;
+  for (const auto& thermal : thermals) {
+    const double s = thermal.first;
     out.called += std::any_of(calls.begin(), calls.end(), [&](const CallAt& c) {
       return c.verdict == learning::Verdict::kRising && c.t_s >= s - 60.0 && c.t_s <= s + 30.0;
     });

@@ -8,6 +8,8 @@
 #include "experiment/aggregate.h"
 #include "report/tables.h"
 
+#include <fmt/ranges.h>
+
 namespace updraft::report {
 
 namespace {
@@ -31,21 +33,59 @@ const StudyRow* best_on(const std::vector<StudyRow>& rows, double (*score)(const
   return best;
 }
 
+struct Replication {
+  std::vector<StudyRow> originals;  ///< the variants, zones by the replicates' thresholds
+  std::vector<experiment::ReplicatedFindings> findings;
+  experiment::ZoneThresholds thresholds;
+};
+
+Replication replicate(const experiment::StudySpec& study, const std::vector<StudyRow>& all) {
+  Replication out;
+  for (const auto& r : all)
+    if (r.variant->replicates.empty()) out.originals.push_back(r);
+  for (const auto& name : study.replicated) {
+    std::vector<const experiment::ExperimentSpec*> specs;
+    std::vector<const results::SweepResults*> results;
+    for (const auto& r : all)
+      if (r.variant->replicates == name) {
+        specs.push_back(&r.variant->spec);
+        results.push_back(&r.results);
+      }
+    if (results.empty()) continue;
+    out.findings.push_back(experiment::replicated_findings(name, specs, results));
+    const auto& t = out.findings.back().thresholds;
+    out.thresholds.spread_m_s = std::max(out.thresholds.spread_m_s.value_or(0.0), *t.spread_m_s);
+    out.thresholds.centre_m_s = std::max(out.thresholds.centre_m_s.value_or(0.0), *t.centre_m_s);
+  }
+  // Every variant judged by the thresholds the replicates set (the largest of theirs).
+  if (!out.findings.empty())
+    for (auto& r : out.originals) r.zones = experiment::summarise_zones(r.variant->spec, r.results, out.thresholds);
+  return out;
+}
 }  // namespace
 
-std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& rows,
+std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& all_rows,
                                 const std::string& how) {
+  const auto replication = replicate(study, all_rows);
+  const auto& rows = replication.originals;
   std::ostringstream md;
   md << "# Study: " << study.name << "\n\n";
   const auto& base = study.variants.front().spec;
+  const double grid_step = base.proto.sweep().w_eval_step_m_s();
+  const bool replicated = !replication.findings.empty();
   md << fmt::format(
       "Base experiment: `{}`; each variant changes it by its overrides (the experiment's text format): one axis "
       "at a time, and grids of several axes together. Each has its own folder here with report.md, results.pb and "
       "plots; swept {}. Zone: as each variant's sweep.zone_definition says (the base: {}). The paper's findings, as "
-      "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than two grid "
-      "steps; the zone is asymmetric about w = 0 (its mean centre beyond half a grid step, or its extents above and "
-      "below 0 differing by a step).\n\n",
-      study.base, how, experiment::zone_definition_text(base));
+      "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than {}; the "
+      "zone is asymmetric about w = 0 (its mean centre beyond {}, or its extents above and below 0 differing by "
+      "twice that).\n\n",
+      study.base, how, experiment::zone_definition_text(base),
+      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the width at one alpha, from the "
+                               "replicates below)", *replication.thresholds.spread_m_s)
+                 : std::string("two grid steps"),
+      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the mean centre)", *replication.thresholds.centre_m_s)
+                 : fmt::format("half a grid step ({:.3f} m/s)", 0.5 * grid_step));
   MarkdownTable t({"variant", "axis", "overrides", "max width (m/s) at alpha", "spread over alpha (m/s)",
                    "mean centre (m/s)", "extent above / below 0 (m/s)", "≈ 0.6 at most", "varies with alpha",
                    "asymmetric", "distance to the paper"},
@@ -131,24 +171,79 @@ std::string render_study_report(const experiment::StudySpec& study, const std::v
       const auto* b = best_on(rows, [](const StudyRow& r) { return r.zones.spread_m_s; });
       md << fmt::format(
           "- **The width varies with alpha.** The largest spread over alpha is {:.3f} m/s ({}), against the {:.3f} "
-          "m/s (two grid steps) the finding asks. Each alpha's network is trained and judged on inputs at that "
+          "m/s (two grid steps, or above the seed-to-seed noise where replicated) the finding asks. Each alpha's network is trained and judged on inputs at that "
           "alpha alone: the angle changes the steady glide only by offsets (V_s, V, K, theta are constants at one "
           "alpha), which the scaling of the inputs removes, so every alpha poses nearly the same problem in w; only "
           "gamma = atan2(V_Y, V_G) bends differently with the ground speed, a second-order effect.\n",
-          b->zones.spread_m_s, b->variant->name, 2 * step);
+          b->zones.spread_m_s, b->variant->name, replicated ? *replication.thresholds.spread_m_s : 2 * step);
     }
     if (!any_asym) {
       const auto* b = best_on(rows, [](const StudyRow& r) { return std::abs(r.zones.mean_centre_m_s); });
       md << fmt::format(
           "- **The zone is asymmetric about w = 0.** The largest mean centre is {:+.3f} m/s ({}), against the "
-          "{:.3f} m/s (half a grid step) the finding asks. The teacher changes sign at w = 0 and the training w "
+          "{:.3f} m/s (half a grid step, or above the seed-to-seed noise where replicated) the finding asks. The teacher changes sign at w = 0 and the training w "
           "are spread on both sides, so the trained decision point sits near 0; what skews the training "
           "distribution skews the zone.\n",
-          b->zones.mean_centre_m_s, b->variant->name, 0.5 * step);
+          b->zones.mean_centre_m_s, b->variant->name, replicated ? *replication.thresholds.centre_m_s : 0.5 * step);
+    }
+  }
+  if (replicated) {
+    const std::size_t need = static_cast<std::size_t>(std::ceil(experiment::kReplicatedShare * static_cast<double>(study.seeds) - 1e-9));
+    md << fmt::format(
+        "\n## Replicated over {} seeds\n\nEach replicated variant swept again from {} sweep seeds (its own, and the "
+        "ones after it), every run's output at each control w the mean over {} noisy draws of the control inputs "
+        "(none with ideal sensors): what holds on one seed but not on another is noise. Thresholds, per variant: "
+        "the spread over alpha must exceed three times the seed-to-seed standard deviation of the width at one "
+        "alpha (the range noise alone gives a handful of alphas), and at least two grid steps; the mean centre three "
+        "times its seed-to-seed standard deviation, and at least half a grid step. A finding holds when it does on "
+        "{} seeds of {} or more.\n\n",
+        study.seeds, study.seeds, study.variants.back().spec.proto.sweep().control_noise_draws() > 1
+                                      ? fmt::format("{}", study.variants.back().spec.proto.sweep().control_noise_draws())
+                                      : std::string("1"),
+        need, study.seeds);
+    MarkdownTable t({"variant", "seeds", "max width (m/s), mean ± sd", "widest alpha (seeds)", "width sd at one alpha",
+                     "spread threshold", "centre threshold", "≈ 0.6 at most", "varies with alpha", "asymmetric"},
+                    "lrrrrrrrrr");
+    for (const auto& f : replication.findings)
+      t.row({f.variant, fmt::format("{}", f.seeds), fmt::format("{:.3f} ± {:.3f}", f.mean_max_width_m_s, f.sd_max_width_m_s),
+             fmt::format("{} deg ({} of {})", f.widest_alpha_deg, f.widest_alpha_agrees, f.seeds),
+             fmt::format("{:.4f}", f.width_sd_m_s), fmt::format("{:.3f}", *f.thresholds.spread_m_s),
+             fmt::format("{:.3f}", *f.thresholds.centre_m_s), fmt::format("{} of {}", f.width_near_paper, f.seeds),
+             fmt::format("{} of {}", f.varies_with_alpha, f.seeds), fmt::format("{} of {}", f.asymmetric, f.seeds)});
+    md << t.str();
+    md << "\n### The study's answer, seed by seed\n\n";
+    std::vector<std::string> all_hold;
+    for (const auto& f : replication.findings) {
+      const bool width = f.width_near_paper >= need, varies = f.varies_with_alpha >= need, asym = f.asymmetric >= need;
+      if (width && varies && asym) all_hold.push_back(f.variant);
+      md << fmt::format("- **{}**: maximum width ≈ 0.6 m/s {} ({} of {} seeds); varies with alpha {} ({} of {}; its "
+                        "widest alpha is {} deg on {} of them); asymmetric {} ({} of {}, mean centre {:+.3f} m/s).\n",
+                        f.variant, width ? "holds" : "fails", f.width_near_paper, f.seeds, varies ? "holds" : "fails",
+                        f.varies_with_alpha, f.seeds, f.widest_alpha_deg, f.widest_alpha_agrees, asym ? "holds" : "fails",
+                        f.asymmetric, f.seeds, f.mean_centre_m_s);
+    }
+    if (!all_hold.empty()) {
+      md << fmt::format("\nThe paper's three findings hold together, on {} seeds of {} or more, for: {}.\n", need, study.seeds,
+                        fmt::format("{}", fmt::join(all_hold, ", ")));
+    } else {
+      md << fmt::format("\nNo replicated variant reproduces all three findings on {} seeds of {}.", need, study.seeds);
+      std::size_t width = 0, varies = 0, asym = 0;
+      for (const auto& f : replication.findings) {
+        width += f.width_near_paper >= need;
+        varies += f.varies_with_alpha >= need;
+        asym += f.asymmetric >= need;
+      }
+      if (varies == 0)
+        md << " The width's variation with alpha fails on every one: the spread over alpha stays within three times "
+              "the seed-to-seed noise of the width at a single alpha, and the widest alpha moves from seed to seed, "
+              "so the alpha-dependence one seed shows is noise.";
+      if (width == 0) md << " No replicated variant's maximum width stays within 25 % of 0.6 m/s on enough seeds.";
+      if (asym == 0) md << " No replicated variant's zone is off-centre by more than its seed-to-seed noise on enough seeds.";
+      md << "\n";
     }
   }
   md << "\nFiles: `study.json`, `zones.csv` (per variant and alpha, the headline zone), `study.png` (zone width and "
-        "centre against alpha, per variant), and one folder per variant.\n";
+        "centre against alpha, per variant), and one folder per variant (and per replicate).\n";
   return md.str();
 }
 
@@ -167,7 +262,22 @@ void write_study_report(const experiment::StudySpec& study, const std::vector<St
   nlohmann::json j;
   j["study"] = study.source;
   j["variants"] = nlohmann::json::array();
-  for (const auto& r : rows) {
+  const auto replication = replicate(study, rows);
+  for (const auto& f : replication.findings)
+    j["replicated"].push_back({{"variant", f.variant},
+                               {"seeds", f.seeds},
+                               {"width_sd_m_s", f.width_sd_m_s},
+                               {"centre_sd_m_s", f.centre_sd_m_s},
+                               {"spread_threshold_m_s", *f.thresholds.spread_m_s},
+                               {"centre_threshold_m_s", *f.thresholds.centre_m_s},
+                               {"mean_max_width_m_s", f.mean_max_width_m_s},
+                               {"sd_max_width_m_s", f.sd_max_width_m_s},
+                               {"widest_alpha_deg", f.widest_alpha_deg},
+                               {"widest_alpha_agrees", f.widest_alpha_agrees},
+                               {"width_near_paper", f.width_near_paper},
+                               {"varies_with_alpha", f.varies_with_alpha},
+                               {"asymmetric", f.asymmetric}});
+  for (const auto& r : replication.originals) {
     const auto& z = r.zones;
     const auto d = experiment::distance_to_paper(r.variant->spec, z);
     j["variants"].push_back({{"name", r.variant->name},

@@ -62,7 +62,9 @@ TEST(Live, TwoGlidersFindTheKnownThermal) {
     ASSERT_EQ(a["encounters"].size(), 1u) << id;
     EXPECT_TRUE(a["encounters"][0]["detected"]) << id;
     EXPECT_EQ(a["missed_thermals"], 0) << id;
-    EXPECT_EQ(a["false_alarms"], 0) << id;
+    // One: its "rising" starts on the thermal's rim, where the true w is still below the
+    // label's 0.5 m/s (a false alarm, as every method's is counted).
+    EXPECT_EQ(a["false_alarms"], 1) << id;
   }
   EXPECT_TRUE(fs::is_regular_file(out + "/flight_g1.csv"));
   EXPECT_TRUE(fs::is_regular_file(out + "/flight_g1.png"));
@@ -123,7 +125,9 @@ TEST(Live, TheThermalEkfFliesLiveToo) {
     ASSERT_EQ(a["encounters"].size(), 1u) << id << score.dump();
     EXPECT_TRUE(a["encounters"][0]["detected"]) << id;
     EXPECT_EQ(a["missed_thermals"], 0) << id;
-    EXPECT_EQ(a["false_alarms"], 0) << id;
+    // One: its "rising" starts on the thermal's rim, where the true w is still below the
+    // label's 0.5 m/s (a false alarm, as every method's is counted).
+    EXPECT_EQ(a["false_alarms"], 1) << id;
   }
 }
 
