@@ -324,6 +324,39 @@ TEST(UpdraftCli, AStudyThroughTheFarmGivesTheInProcessBytes) {
   EXPECT_FALSE(fs::exists(tmp.path() + "/b/results.pb"));
 }
 
+TEST(UpdraftCli, AReplicatedStudyIsOneSweepThroughTheFarmWithTheInProcessBytesAndCountsItsSeeds) {
+  // GIVEN the replicated study (the quick preset and a noisy variant, each again from 3 seeds,
+  // the noisy one's control outputs averaged over 4 draws) swept in process
+  TempDir tmp;
+  std::string err;
+  const std::string study = UPDRAFT_TEST_DATA_DIR "/studies/replicated.textproto";
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/a", "--no-plots"}, nullptr, &err), 0) << err;
+  // WHEN it is swept again through the farm, every replicate in the one sweep
+  ASSERT_EQ(run_command({kUpdraft, "study", study, "--out", tmp.path() + "/b", "--no-plots", "--workers", "2", "--domain",
+                         "195"},
+                        nullptr, &err),
+            0)
+      << err;
+  EXPECT_THAT(err, HasSubstr("8 variant(s), 448 runs, as one sweep through the farm with 2 workers"));
+  // THEN every replicate's results are the in-process bytes
+  for (const char* v : {"base", "noisy", "base__seed-2", "noisy__seed-1", "noisy__seed-3"})
+    EXPECT_EQ(read_file(tmp.path() + "/a/" + v + "/results.pb"), read_file(tmp.path() + "/b/" + v + "/results.pb")) << v;
+  // and study.md counts the seeds where each finding holds, as study.json does
+  const std::string md = read_file(tmp.path() + "/a/study.md");
+  EXPECT_THAT(md, HasSubstr("## Replicated over 3 seeds"));
+  EXPECT_THAT(md, HasSubstr("### The study's answer, seed by seed"));
+  const auto j = nlohmann::json::parse(read_file(tmp.path() + "/a/study.json"));
+  ASSERT_EQ(j["replicated"].size(), 2u);
+  for (const auto& f : j["replicated"]) {
+    EXPECT_EQ(f["seeds"], 3);
+    EXPECT_LE(f["varies_with_alpha"].get<int>(), 3);
+    EXPECT_THAT(md, HasSubstr(fmt::format("{} ({} of 3; its widest alpha", f["varies_with_alpha"].get<int>() >= 3 ? "holds" : "fails",
+                                          f["varies_with_alpha"].get<int>())));
+  }
+  // The main table lists the variants, not their replicates.
+  EXPECT_EQ(j["variants"].size(), 2u);
+}
+
 TEST(UpdraftCli, SimulatedLogsAreScoredAgainstTheirTruthAtEveryIntervalWithAndWithoutTas) {
   // GIVEN two simulated flights written as IGC logs at 2 and 8 s, with and without TAS
   TempDir tmp;

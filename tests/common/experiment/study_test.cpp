@@ -2,9 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "experiment/aggregate.h"
+#include "experiment/sweep.h"
 #include "support/subprocess.h"
 #include "util/error.h"
 
@@ -181,4 +185,81 @@ TEST(Study, TheDistanceToThePaperIsEachFindingsShortfall) {
   EXPECT_DOUBLE_EQ(d.spread, 0.75);
   EXPECT_DOUBLE_EQ(d.centre, 1.0);
   EXPECT_DOUBLE_EQ(d.total(), std::sqrt(0.25 * 0.25 + 0.75 * 0.75 + 1.0));
+}
+
+TEST(Study, ReplicatesAreTheNamedVariantsFromTheSeedsAfterTheirOwnWithTheirControlNoiseAveraged) {
+  const auto s = load_study(UPDRAFT_TEST_DATA_DIR "/studies/replicated.textproto");
+  // base, noisy, then 3 replicates of each
+  ASSERT_EQ(s.variants.size(), 2u + 6u);
+  EXPECT_EQ(s.replicated, (std::vector<std::string>{"base", "noisy"}));
+  EXPECT_EQ(s.seeds, 3u);
+  const auto seed0 = s.variants[0].spec.proto.sweep().seed();
+  for (unsigned k = 1; k <= 3; ++k) {
+    const auto& b = s.variants[1 + k];
+    const auto& n = s.variants[4 + k];
+    EXPECT_EQ(b.name, "base__seed-" + std::to_string(k));
+    EXPECT_EQ(b.replicates, "base");
+    EXPECT_EQ(b.replicate, k);
+    EXPECT_EQ(b.spec.proto.sweep().seed(), seed0 + k - 1);
+    // Ideal sensors: every draw would be the same, so one.
+    EXPECT_LE(b.spec.proto.sweep().control_noise_draws(), 1u);
+    EXPECT_EQ(n.name, "noisy__seed-" + std::to_string(k));
+    EXPECT_EQ(n.spec.proto.sweep().seed(), s.variants[1].spec.proto.sweep().seed() + k - 1);
+    EXPECT_EQ(n.spec.proto.sweep().control_noise_draws(), 4u);
+    // The variant's own change stays in its replicates.
+    EXPECT_EQ(n.spec.noise.vertical_speed_m_s, s.variants[1].spec.noise.vertical_speed_m_s);
+  }
+}
+
+TEST(Study, AReplicationThatNamesNoVariantOrTooFewSeedsIsRefused) {
+  TempDir tmp;
+  const std::string head = "base: \"" UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto\"\n";
+  EXPECT_NE(error_of(head + "replicate { variant: [\"nope\"] }", tmp).find("replicate.variant: no variant named 'nope'"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "replicate { variant: [\"base\"] seeds: 1 }", tmp).find("replicate.seeds: 1 is out of range"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "replicate { }", tmp).find("replicate.variant: missing"), std::string::npos);
+}
+
+TEST(Study, ReplicatedFindingsCountTheSeedsWhereEachHoldsAboveTheSeedToSeedSpread) {
+  // GIVEN the replicated study's noisy replicates, swept in process
+  const auto s = load_study(UPDRAFT_TEST_DATA_DIR "/studies/replicated.textproto");
+  std::vector<results::SweepResults> results;
+  std::vector<const ExperimentSpec*> specs;
+  std::atomic<bool> never{false};
+  for (const auto& v : s.variants)
+    if (v.replicates == "noisy") {
+      SweepOutputs outputs;
+      run_all_in_process(v.spec, outputs, {}, never, {});
+      results.push_back(finish_sweep(v.spec, outputs).results);
+      specs.push_back(&v.spec);
+    }
+  ASSERT_EQ(results.size(), 3u);
+  std::vector<const results::SweepResults*> rs;
+  for (const auto& r : results) rs.push_back(&r);
+  // WHEN their findings are replicated
+  const auto f = replicated_findings("noisy", specs, rs);
+  // THEN the thresholds are three times the seed-to-seed spread, at least the grid's, and each
+  // count is that of the seeds whose summary under them holds
+  const double step = specs[0]->proto.sweep().w_eval_step_m_s();
+  ASSERT_GT(f.width_sd_m_s, 0.0);  // noisy sensors: the seeds differ
+  EXPECT_DOUBLE_EQ(*f.thresholds.spread_m_s, std::max(2 * step, 3 * f.width_sd_m_s));
+  EXPECT_DOUBLE_EQ(*f.thresholds.centre_m_s, std::max(0.5 * step, 3 * f.centre_sd_m_s));
+  std::size_t varies = 0, asym = 0, width = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto z = summarise_zones(*specs[k], results[k], f.thresholds);
+    varies += z.varies_with_alpha;
+    asym += z.asymmetric;
+    width += z.width_near_paper;
+    EXPECT_EQ(z.max_width_m_s, f.per_seed[k].max_width_m_s);
+  }
+  EXPECT_EQ(f.varies_with_alpha, varies);
+  EXPECT_EQ(f.asymmetric, asym);
+  EXPECT_EQ(f.width_near_paper, width);
+  // The width's sd at one alpha, by hand for the first alpha, is part of its mean.
+  std::vector<double> w;
+  for (std::size_t k = 0; k < 3; ++k) w.push_back(headline_zone(*specs[k], results[k].alpha(0)).width_m_s());
+  const double m = (w[0] + w[1] + w[2]) / 3.0;
+  const double sd0 = std::sqrt(((w[0] - m) * (w[0] - m) + (w[1] - m) * (w[1] - m) + (w[2] - m) * (w[2] - m)) / 2.0);
+  EXPECT_LE(sd0, f.width_sd_m_s * static_cast<double>(results[0].alpha_size()) + 1e-12);
 }
