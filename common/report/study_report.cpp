@@ -237,7 +237,14 @@ std::string render_study_report(const experiment::StudySpec& study, const std::v
         md << " The width's variation with alpha fails on every one: the spread over alpha stays within three times "
               "the seed-to-seed noise of the width at a single alpha, and the widest alpha moves from seed to seed, "
               "so the alpha-dependence one seed shows is noise.";
-      if (width == 0) md << " No replicated variant's maximum width stays within 25 % of 0.6 m/s on enough seeds.";
+      if (width == 0) {
+        const auto nearest = std::min_element(replication.findings.begin(), replication.findings.end(), [](const auto& a, const auto& b) {
+          return std::abs(a.mean_max_width_m_s - 0.6) < std::abs(b.mean_max_width_m_s - 0.6);
+        });
+        md << fmt::format(" No replicated variant's maximum width stays within 25 % of 0.6 m/s (0.45 ... 0.75 m/s) on enough "
+                          "seeds: the nearest, {}, has {:.3f} ± {:.3f} m/s over its seeds, {} of them within.",
+                          nearest->variant, nearest->mean_max_width_m_s, nearest->sd_max_width_m_s, nearest->width_near_paper);
+      }
       if (asym == 0) md << " No replicated variant's zone is off-centre by more than its seed-to-seed noise on enough seeds.";
       md << "\n";
     }
