@@ -102,6 +102,14 @@ BenchmarkSpec load_benchmark(const std::string& path) {
   spec.training = load_experiment(training);
   if (!spec.training.learned())
     throw InputError(fmt::format("{}: training: '{}' trains no detector (it has no learned block)", path, training));
+  for (int c = 0; c < b.candidate_size(); ++c) {
+    const std::string p = resolve(base, b.candidate(c));
+    if (!fs::is_regular_file(p)) throw InputError(fmt::format("{}: candidate[{}]: '{}' is not a readable file", path, c, p));
+    if (!load_experiment(p).learned())
+      throw InputError(fmt::format("{}: candidate[{}]: '{}' trains no detector (it has no learned block)", path, c, p));
+    spec.candidates.push_back(p);
+  }
+  if (spec.candidates.empty()) spec.candidates.push_back(training);
   spec.bootstrap_seed = b.has_bootstrap_seed() ? b.bootstrap_seed() : 1;
   spec.bootstrap_resamples = b.has_bootstrap_resamples() ? b.bootstrap_resamples() : 2000;
   if (spec.bootstrap_resamples < 100 || spec.bootstrap_resamples > 100000)

@@ -40,6 +40,7 @@ struct BenchmarkSetSpec {
 struct BenchmarkSpec {
   std::string path, name;
   ExperimentSpec training;
+  std::vector<std::string> candidates;  ///< detector-training experiments (paths), the training's first by default
   std::vector<BenchmarkSetSpec> sets;
   std::uint64_t bootstrap_seed = 0;
   unsigned bootstrap_resamples = 2000;

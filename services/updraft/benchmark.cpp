@@ -44,7 +44,7 @@ CLI::App* add_benchmark_command(CLI::App& app, BenchmarkOptions& options) {
       ->check(CLI::ExistingFile);
   c->add_option("--model", options.models,
                 "a learned detector's checkpoint, LABEL=PATH or PATH; repeat to judge several, which the validation flights "
-                "choose between (default: train the manifest's training experiment first)");
+                "choose between (default: train the manifest's candidates first)");
   c->add_option("--out", options.out_dir, "output folder (default out/benchmark-<name>)");
   return c;
 }
@@ -54,9 +54,11 @@ int run_benchmark(const BenchmarkOptions& options) {
   const std::string dir = options.out_dir.empty() ? "out/benchmark-" + spec.name : options.out_dir;
   std::vector<experiment::Candidate> candidates;
   std::vector<std::string> paths;
-  if (options.models.empty()) {
-    paths.push_back(experiment::train_model(spec.training.source, model_root(dir)));
-    candidates.push_back({"learned", learning::load_checkpoint(paths.back())});
+  if (options.models.empty()) {  // the manifest's candidates, trained (or found trained) beside the output
+    for (const auto& c : spec.candidates) {
+      paths.push_back(experiment::train_model(c, model_root(dir)));
+      candidates.push_back({experiment::load_experiment(c).name(), learning::load_checkpoint(paths.back())});
+    }
   }
   for (const auto& m : options.models) {
     const auto eq = m.find('=');
