@@ -49,6 +49,8 @@ void check_flights(const std::string& where, config::LearnedSource& src, const E
   if (!src.has_vario_noise_max_m_s()) src.set_vario_noise_max_m_s(0.1);
   if (!(src.vario_noise_max_m_s() >= 0.1 && src.vario_noise_max_m_s() <= 5.0))
     fail("vario_noise_max_m_s", fmt::format("{} is out of range; allowed 0.1 ... 5 m/s", src.vario_noise_max_m_s()));
+  if (src.has_swing_max_m_s() && !(src.swing_max_m_s() >= 0.0 && src.swing_max_m_s() <= 5.0))
+    fail("swing_max_m_s", fmt::format("{} is out of range; allowed 0 ... 5 m/s", src.swing_max_m_s()));
   for (const double v : src.fix_interval_s()) {
     if (!(v >= scenario.proto.live().step_s() && v <= 60.0))
       fail("fix_interval_s", fmt::format("{} s is out of range; allowed {} (the scenario's step) ... 60 s", v,

@@ -189,6 +189,7 @@ void check_learned(Checker lc, ExperimentSpec& spec, const std::string& base_dir
     sc.number("turbulence_sigma_max_m_s", scenario_spec.proto.live().turbulence_sigma_m_s(), 10,
               "m/s (at least the scenario's turbulence_sigma_m_s)", scenario_spec.proto.live().turbulence_sigma_m_s());
     sc.number("vario_noise_max_m_s", 0.1, 5, "m/s", 0.1);
+    if (src->has_swing_max_m_s()) sc.number("swing_max_m_s", 0, 5, "m/s");
     for (int k = 0; k < src->fix_interval_s_size(); ++k) {
       const double v = src->fix_interval_s(k);
       if (!(v >= scenario_spec.proto.live().step_s() && v <= 60.0))

@@ -37,6 +37,10 @@ RecordedFlight record_flight(const ExperimentSpec& scenario, const config::Learn
   const double sigma0 = scenario.proto.live().turbulence_sigma_m_s();
   air.proto.mutable_live()->set_turbulence_sigma_m_s(rng.uniform(sigma0, src.turbulence_sigma_max_m_s()));
   const double vario_sd = rng.uniform(0.1, src.vario_noise_max_m_s());
+  // (Drawn only where asked: sets without it fly as they did.)
+  const bool slow_swing = type.circling_m_s > 15.0;  // a sailplane's phugoid, else a pendulum
+  const double swing_m_s = src.swing_max_m_s() > 0.0 ? rng.uniform(0.0, src.swing_max_m_s()) : 0.0;
+  const double swing_period_s = src.swing_max_m_s() > 0.0 ? (slow_swing ? rng.uniform(15.0, 30.0) : rng.uniform(4.0, 7.0)) : 6.0;
   // Its own field: thermals no other flight of any set flies through.
   const auto field = make_thermal_field(scenario, derive_seed(seed, name_key("field")));
   TruthPilot pilot = scenario_pilot(scenario);
@@ -48,6 +52,8 @@ RecordedFlight record_flight(const ExperimentSpec& scenario, const config::Learn
     lo.interval_s = interval;
     lo.tas = tas;
     lo.vario_sd_m_s = vario_sd;
+    lo.swing_m_s = swing_m_s;
+    lo.swing_period_s = swing_period_s;
     r.observations = flightlog::read_flight(record_igc(flight, lo, derive_seed(seed, name_key("logger")))).track.observations;
   } else {
     r.observations = autopilot_observations(scenario, flight, interval, derive_seed(seed, name_key("autopilot")));

@@ -74,6 +74,7 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
   SlowError gnss(o.gnss_altitude_sd_m, 30.0, derive_seed(seed, name_key("gnss altitude")));
   SlowError baro(o.pressure_altitude_sd_m, 10.0, derive_seed(seed, name_key("pressure altitude")));
   Rng noise(derive_seed(seed, name_key("logger")));
+  const double swing_phase = o.swing_m_s > 0.0 ? Rng(derive_seed(seed, name_key("swing"))).uniform(0.0, 2.0 * M_PI) : 0.0;
   const physics::LocalFrame frame{o.origin_latitude_deg, o.origin_longitude_deg};
   const auto every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(o.interval_s / f.step_s)));
   const std::int64_t day0_us = (days_from_civil(o.year, o.month, o.day) * 86400LL + o.start_hour_utc * 3600LL) * 1000000LL;
@@ -91,8 +92,11 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
     x.latitude_deg = as_recorded(frame.latitude_deg(s.y_m));
     x.longitude_deg = as_recorded(frame.longitude_deg(s.x_m));
     x.valid_3d = true;
-    x.pressure_altitude_m = std::round(s.z_m + baro.next(dt));
-    x.gnss_altitude_m = std::round(s.z_m + gnss.next(dt));
+    const double swing_m =
+        o.swing_m_s > 0.0 ? o.swing_m_s * o.swing_period_s / (2.0 * M_PI) * std::sin(2.0 * M_PI * s.t_s / o.swing_period_s + swing_phase)
+                          : 0.0;
+    x.pressure_altitude_m = std::round(s.z_m + swing_m + baro.next(dt));
+    x.gnss_altitude_m = std::round(s.z_m + swing_m + gnss.next(dt));
     x.extensions["FXA"] = 5;
     if (o.tas) {
       const double tas_kmh = 3.6 * (s.airspeed_m_s + o.airspeed_sd_m_s * noise.normal());

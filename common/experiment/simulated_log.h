@@ -22,6 +22,11 @@ struct LoggerOptions {
   double airspeed_sd_m_s = 0.3;           ///< TAS noise per fix
   double vario_sd_m_s = 0.1;              ///< TE vario noise per fix, after its lag
   double vario_tau_s = 1.0;               ///< the TE vario's own time constant
+  /// The aircraft swinging in height as it flies: a paraglider's pendulum under its wing, a
+  /// sailplane's phugoid. Its height (baro and GNSS alike) goes up and down by
+  /// swing_m_s x period / (2 pi) with this period; a total-energy vario does not see it.
+  double swing_m_s = 0.0;
+  double swing_period_s = 6.0;
   double origin_latitude_deg = 53.77;     ///< the field's (0, 0) (Olsztyn, where the real log flew)
   double origin_longitude_deg = 20.42;
   int year = 2026, month = 6, day = 21;   ///< take-off date
