@@ -133,6 +133,11 @@ BenchmarkSpec load_benchmark(const std::string& path) {
     if (!s.real_flights().empty()) {
       out.real = true;
       out.real_flights_dir = resolve(base, s.real_flights());
+      if (!fs::is_directory(out.real_flights_dir) && s.skip_if_missing()) {
+        out.missing = true;
+        spec.sets.push_back(std::move(out));
+        continue;
+      }
       if (!fs::is_directory(out.real_flights_dir))
         throw InputError(fmt::format("{}.real_flights: '{}' is not a folder", where, out.real_flights_dir));
       for (const auto& e : fs::directory_iterator(out.real_flights_dir))
@@ -349,6 +354,11 @@ BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candi
     out.name = s.name;
     out.what = s.what;
     out.real = s.real;
+    out.missing = s.missing;
+    if (s.missing) {
+      r.sets.push_back(std::move(out));
+      continue;
+    }
     if (s.real) judge_real(s, r, out);
     else judge_simulated(spec, s, r, out);
     r.sets.push_back(std::move(out));

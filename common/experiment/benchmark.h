@@ -35,6 +35,7 @@ struct BenchmarkSetSpec {
   // Real:
   std::string real_flights_dir;
   std::vector<std::string> real_logs;  ///< the folder's .igc files, sorted
+  bool missing = false;                ///< skip_if_missing and the folder is not there: left out
 };
 
 struct BenchmarkSpec {
@@ -81,6 +82,7 @@ struct BenchmarkMethod {
 struct BenchmarkSet {
   std::string name, what;
   bool real = false;
+  bool missing = false;  ///< left out: its folder is not there
   std::size_t flights = 0;
   double hours = 0.0;
   std::vector<BenchmarkMethod> methods;

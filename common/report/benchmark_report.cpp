@@ -83,6 +83,11 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
   std::vector<std::string> closed_lines, alarm_lines, real_lines;
   std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0;
   for (const auto& s : r.sets) {
+    if (s.missing) {
+      md += fmt::format("## {}\n\nLeft out: its folder is not there ({}).\n\n", s.name, s.what);
+      j["sets"][s.name] = {{"missing", true}};
+      continue;
+    }
     md += fmt::format("## {}\n\n{}{} flights, {:.1f} h.\n\n", s.name, s.what.empty() ? "" : s.what + ". ", s.flights, s.hours);
     nlohmann::json js;
     js["what"] = s.what;

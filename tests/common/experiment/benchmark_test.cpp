@@ -91,6 +91,8 @@ TEST(BenchmarkManifest, BadManifestsAreOneLineNamingTheFieldAndTheFile) {
   EXPECT_THAT(refusal(manifest("set { name: \"a\" scenario: \"" + kAllen + "\" seed: 1 overrides: \"live { nonsense: 1 }\" " + set + " }")),
               HasSubstr("set[0].overrides:"));
   EXPECT_THAT(refusal(manifest("set { name: \"a\" real_flights: \"/no/such/folder\" }")), HasSubstr("is not a folder"));
+  // ... unless the set may be left out, which it then is, and says so.
+  EXPECT_EQ(refusal(manifest("set { name: \"a\" real_flights: \"/no/such/folder\" skip_if_missing: true }")), "no error");
   EXPECT_THAT(refusal("name: \"m\"\ntraining: \"" + kAllen + "\"\nset { name: \"a\" real_flights: \"" + kDir + "\" }"),
               HasSubstr("trains no detector"));
   EXPECT_THAT(refusal(manifest("")), HasSubstr("set: missing; at least one held-out set"));
