@@ -125,9 +125,9 @@ TEST(Live, TheThermalEkfFliesLiveToo) {
     ASSERT_EQ(a["encounters"].size(), 1u) << id << score.dump();
     EXPECT_TRUE(a["encounters"][0]["detected"]) << id;
     EXPECT_EQ(a["missed_thermals"], 0) << id;
-    // One: its "rising" starts on the thermal's rim, where the true w is still below the
-    // label's 0.5 m/s (a false alarm, as every method's is counted).
-    EXPECT_EQ(a["false_alarms"], 1) << id;
+    // None: the EKF's "rising" (thermalling) starts once its low-passed netto passes the
+    // trigger, inside the core, where the true w is past the label's 0.5 m/s.
+    EXPECT_EQ(a["false_alarms"], 0) << id;
   }
 }
 
