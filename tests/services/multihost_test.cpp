@@ -256,7 +256,8 @@ class SecureAtScale : public MultiHost {
     const auto t0 = std::chrono::steady_clock::now();
     Subprocess& farm = start(kA, "updraft-farm",
                              with(kA, {"--out", out_dir, "--no-plots", "--await-workers", std::to_string(total_workers),
-                                       "--progress-fd", std::to_string(FarmProgress::kFd)}),
+                                       "--await-s", std::to_string(join_bound.count()), "--progress-fd",
+                                       std::to_string(FarmProgress::kFd)}),
                              {}, FarmProgress::kFd);
     FarmProgress progress(farm);
     start(kB, "updraft-atmosphere", with(kB, {}));
@@ -266,6 +267,9 @@ class SecureAtScale : public MultiHost {
         start(host, "updraft-worker", with(host, {"--name", std::string(1, static_cast<char>('a' + host)) + std::to_string(i)}));
       }
     }
+    // The farm holds the work until every worker is alive (or `join_bound` has passed): on a
+    // slow machine the secure handshakes of 30 take 50 s, and with the default 10 s the
+    // sweep could end before the last worker joined, so the test would never see it join.
     // Every worker, the atmosphere and the glider alive, as the farm's progress counts them
     // (read from its progress pipe: no participant of the test's own could join this secure
     // domain inside the namespaces). The bounds keep a stalled start a failure with the logs,
