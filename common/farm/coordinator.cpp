@@ -178,8 +178,11 @@ ResultOutcome Coordinator::result(const Instance& worker, std::uint64_t order_id
   ++done_count_;
   outputs_[key.alpha_index][key.run_index] = std::move(outputs);
   counted_by_[i] = worker;
-  contributors_.insert(worker);
-  auto& control = has_control_[worker];
+  // has_control_ holds each instance from its first counted result until it is forgotten
+  // (and a forgotten instance's results are refused): a new entry is a new contributor.
+  const auto [control_at, first] = has_control_.try_emplace(worker);
+  if (first) ++contributors_;
+  auto& control = control_at->second;
   control.resize(runs_per_alpha_.size(), false);
   control[key.alpha_index] = true;
   // Strike the run off the outstanding order that holds it (at most one: an order taken

@@ -124,8 +124,10 @@ class Coordinator {
   const PresenceBook& presence() const { return presence_; }
   /// The role the sweep waits for (no live member of it while work remains), if any.
   std::optional<Role> waiting_for() const;
-  /// Worker instances whose results counted.
-  const std::set<Instance>& contributors() const { return contributors_; }
+  /// How many worker instances had results counted: a process restarted is counted once for
+  /// each of its lives, and so is one forgotten (lost past forget_lost_after) that came back
+  /// and counted again. A count, not a set: over hours of restarts nothing grows but it.
+  std::size_t contributors() const { return contributors_; }
   std::size_t integrity_errors() const { return integrity_errors_; }
   /// The current order timeout.
   std::chrono::milliseconds order_timeout() const;
@@ -171,7 +173,7 @@ class Coordinator {
   std::map<std::uint64_t, Outstanding> outstanding_;
   std::map<Instance, unsigned> load_;                     ///< outstanding orders through each member
   std::map<Instance, std::vector<bool>> has_control_;     ///< per worker: alphas it has returned a result for
-  std::set<Instance> contributors_;
+  std::size_t contributors_ = 0;
   std::map<std::pair<Instance, Instance>, unsigned> link_failures_;  ///< (upstream, downstream)
   std::size_t integrity_errors_ = 0;
   std::uint64_t next_order_id_ = 1;

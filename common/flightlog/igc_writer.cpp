@@ -27,6 +27,10 @@ std::pair<long, long> degrees_minutes(double deg) {
   return {d, m};
 }
 
+/// The hemisphere by the value as written: what rounds to 0 is N or E, not "S 0", which
+/// reads back as -0 and is written again as N (the IGC round-trip fuzzer checks this).
+bool south_or_west(double deg, long d, long m) { return deg < 0 && (d != 0 || m != 0); }
+
 }  // namespace
 
 std::vector<Extension> lx_extensions(bool with_tas) {
@@ -58,7 +62,8 @@ std::string igc_text(const Flight& f) {
     const auto [lat_d, lat_m] = degrees_minutes(x.latitude_deg);
     const auto [lon_d, lon_m] = degrees_minutes(x.longitude_deg);
     std::string b = fmt::format("B{:02}{:02}{:02}{:02}{:05}{}{:03}{:05}{}{}", day_s / 3600, day_s / 60 % 60, day_s % 60,
-                                lat_d, lat_m, x.latitude_deg < 0 ? 'S' : 'N', lon_d, lon_m, x.longitude_deg < 0 ? 'W' : 'E',
+                                lat_d, lat_m, south_or_west(x.latitude_deg, lat_d, lat_m) ? 'S' : 'N', lon_d, lon_m,
+                                south_or_west(x.longitude_deg, lon_d, lon_m) ? 'W' : 'E',
                                 x.valid_3d ? 'A' : 'V');
     b += field(std::lround(x.pressure_altitude_m), 5, "pressure altitude");
     b += field(std::lround(x.gnss_altitude_m), 5, "GNSS altitude");

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <memory>
+#include <set>
 #include <stdexcept>
 
 #include "util/error.h"
@@ -171,6 +172,120 @@ Message parse_message(Cursor c) {
   msg.data = c.rest();
   return msg;
 }
+
+/// The indexes held against what they index. A message index (after its chunk) must list
+/// exactly that chunk's messages of its channel, by log time and offset in the chunk's
+/// records; a chunk index (in the summary) must name a chunk that is there, with its length,
+/// time span, compression and sizes, and the message indexes read after it. Where the summary
+/// indexes chunks, it indexes all of them. Both indexes are optional (spec), so a file
+/// without them is whole; one that is wrong would send a reader that seeks by it astray.
+class IndexCheck {
+ public:
+  using Entries = std::vector<std::pair<std::uint64_t, std::uint64_t>>;  ///< (log time, offset in the records)
+  struct Chunk {
+    std::uint64_t length = 0;  ///< the whole record, header included
+    std::uint64_t start_ns = 0, end_ns = 0;
+    std::string compression;
+    std::uint64_t compressed_size = 0, uncompressed_size = 0;
+    std::map<std::uint16_t, std::uint64_t> index_offsets;  ///< the message indexes read after it
+    std::uint64_t index_length = 0;
+  };
+
+  /// A chunk at `offset`, with its messages per channel; their entries are kept until the
+  /// next chunk (only its message indexes need them).
+  void chunk(std::uint64_t offset, Chunk c, std::map<std::uint16_t, Entries> messages) {
+    chunks_[offset] = std::move(c);
+    last_ = offset;
+    messages_ = std::move(messages);
+    for (auto& [channel, entries] : messages_) std::sort(entries.begin(), entries.end());
+  }
+
+  void message_index(std::uint64_t offset, std::uint64_t record_length, Cursor c) {
+    if (!last_) throw Malformed("a message index before any chunk");
+    const std::uint16_t channel = c.u16();
+    Entries listed;
+    for (Cursor e = c.sub(); !e.done();) {
+      const auto time_ns = e.u64();
+      listed.emplace_back(time_ns, e.u64());
+    }
+    std::sort(listed.begin(), listed.end());
+    Chunk& chunk = chunks_.at(*last_);
+    if (!chunk.index_offsets.emplace(channel, offset).second) {
+      throw Malformed(fmt::format("a second message index of channel {} for the chunk at byte {}", channel, *last_));
+    }
+    chunk.index_length += record_length;
+    const Entries& held = messages_[channel];
+    if (listed != held) {
+      const auto [l, h] = std::mismatch(listed.begin(), listed.end(), held.begin(), held.end());
+      throw Malformed(fmt::format(
+          "message index of channel {}: {} entries for the {} message(s) of the chunk at byte {}; first difference: {}",
+          channel, listed.size(), held.size(), *last_,
+          l == listed.end() ? fmt::format("the chunk's message at log time {} is not listed", h->first)
+                            : fmt::format("log time {} at offset {}, where the chunk has {}", l->first, l->second,
+                                          h == held.end() ? std::string("no more messages")
+                                                          : fmt::format("log time {} at offset {}", h->first, h->second))));
+    }
+  }
+
+  void chunk_index(Cursor c) {
+    Chunk said;
+    said.start_ns = c.u64();
+    said.end_ns = c.u64();
+    const std::uint64_t at = c.u64();
+    said.length = c.u64();
+    for (Cursor m = c.sub(); !m.done();) {
+      const auto channel = m.u16();
+      said.index_offsets[channel] = m.u64();
+    }
+    said.index_length = c.u64();
+    said.compression = c.str();
+    said.compressed_size = c.u64();
+    said.uncompressed_size = c.u64();
+    const auto it = chunks_.find(at);
+    if (it == chunks_.end()) throw Malformed(fmt::format("chunk index: no chunk starts at byte {}", at));
+    const Chunk& is = it->second;
+    const auto differs = [&](const char* what, auto a, auto b) {
+      if (a != b) throw Malformed(fmt::format("chunk index of the chunk at byte {}: {} {}, where the chunk has {}", at, what, a, b));
+    };
+    differs("length", said.length, is.length);
+    differs("message start time", said.start_ns, is.start_ns);
+    differs("message end time", said.end_ns, is.end_ns);
+    differs("compression", said.compression, is.compression);
+    differs("compressed size", said.compressed_size, is.compressed_size);
+    differs("uncompressed size", said.uncompressed_size, is.uncompressed_size);
+    if (!said.index_offsets.empty()) {  // a writer that wrote no message indexes names none
+      for (const auto& [channel, offset] : said.index_offsets) {
+        const auto read = is.index_offsets.find(channel);
+        if (read == is.index_offsets.end() || read->second != offset) {
+          throw Malformed(fmt::format("chunk index of the chunk at byte {}: channel {}'s message index at byte {}, where "
+                                      "{}",
+                                      at, channel, offset,
+                                      read == is.index_offsets.end() ? std::string("the chunk has none")
+                                                                     : fmt::format("it is at byte {}", read->second)));
+        }
+      }
+      differs("message index length", said.index_length, is.index_length);
+    }
+    if (!indexed_.insert(at).second) throw Malformed(fmt::format("a second chunk index of the chunk at byte {}", at));
+  }
+
+  /// At the footer: where the summary indexes chunks, every chunk is indexed.
+  void complete() const {
+    if (indexed_.empty() || indexed_.size() == chunks_.size()) return;
+    for (const auto& [offset, c] : chunks_) {
+      if (!indexed_.count(offset)) {
+        throw Malformed(fmt::format("the summary indexes {} of the {} chunks; the chunk at byte {} has no chunk index",
+                                    indexed_.size(), chunks_.size(), offset));
+      }
+    }
+  }
+
+ private:
+  std::map<std::uint64_t, Chunk> chunks_;
+  std::optional<std::uint64_t> last_;
+  std::map<std::uint16_t, Entries> messages_;  ///< the last chunk's
+  std::set<std::uint64_t> indexed_;
+};
 
 Statistics parse_statistics(Cursor c) {
   Statistics s;
@@ -491,6 +606,7 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
   bool seen_header = false;
   std::map<std::uint16_t, Schema> schemas;
   std::map<std::uint16_t, Channel> channels;
+  IndexCheck indexes;
   const auto fail = [&](std::uint64_t offset, const std::string& what) {
     scan.error = fmt::format("{}: at byte {}: {}", path, offset, what);
     return scan;
@@ -546,7 +662,7 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
       case Op::kMessageIndex:
       case Op::kChunkIndex:
       case Op::kSummaryOffset:
-        break;  // indexes this reader does not use
+        break;  // inside a chunk, where the spec has none: nothing seeks by them there
       default:
         if (op == 0) throw Malformed("a record with opcode 0x00, which is invalid (garbage in place of records?)");
         if (op < 0x80 && chunked) throw Malformed(fmt::format("a {} record inside a chunk", op_name(op)));
@@ -593,16 +709,24 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
           break;
         case Op::kChunk: {
           if (!in_data) throw Malformed("a chunk after the data section's end");
-          c.u64();
-          c.u64();
+          IndexCheck::Chunk chunk;
+          chunk.length = 9 + length;
+          chunk.start_ns = c.u64();
+          chunk.end_ns = c.u64();
           const auto uncompressed_size = c.u64();
           const auto crc = c.u32();
           const auto compression = c.str();
-          const auto records = decompress(compression, c.bytes64(), uncompressed_size);
+          const auto stored = c.bytes64();
+          chunk.compression = compression;
+          chunk.compressed_size = stored.size();
+          chunk.uncompressed_size = uncompressed_size;
+          const auto records = decompress(compression, stored, uncompressed_size);
           if (crc != 0 && crc_of(0, records.data(), records.size()) != crc) {
             throw Malformed(fmt::format("chunk CRC mismatch: its records give 0x{:08x}, the chunk says 0x{:08x}",
                                         crc_of(0, records.data(), records.size()), crc));
           }
+          std::map<std::uint16_t, IndexCheck::Entries> messages;
+          std::uint64_t first_ns = UINT64_MAX, last_ns = 0;
           std::size_t in = 0;
           while (in < records.size()) {
             Cursor rc(records.data() + in, records.size() - in, "chunked record");
@@ -611,12 +735,33 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
             if (n > records.size() - in - 9) {
               throw Malformed(fmt::format("chunk: its {} record at {} runs past the chunk's end", op_name(inner), in));
             }
-            take(inner, Cursor(records.data() + in + 9, static_cast<std::size_t>(n), op_name(inner)), ready, true);
+            const Cursor inner_body(records.data() + in + 9, static_cast<std::size_t>(n), op_name(inner));
+            take(inner, inner_body, ready, true);
+            if (static_cast<Op>(inner) == Op::kMessage) {
+              Cursor m = inner_body;  // parsed whole by take: these fields are there
+              const auto channel = m.u16();
+              m.u32();
+              const auto log_time_ns = m.u64();
+              messages[channel].emplace_back(log_time_ns, in);
+              first_ns = std::min(first_ns, log_time_ns);
+              last_ns = std::max(last_ns, log_time_ns);
+            }
             in += 9 + static_cast<std::size_t>(n);
           }
+          if (!messages.empty() && (chunk.start_ns != first_ns || chunk.end_ns != last_ns)) {
+            throw Malformed(fmt::format("chunk: its messages span log times {} to {}, where its header says {} to {}",
+                                        first_ns, last_ns, chunk.start_ns, chunk.end_ns));
+          }
+          indexes.chunk(record_at, std::move(chunk), std::move(messages));
           ++scan.chunks;
           break;
         }
+        case Op::kMessageIndex:
+          if (in_data) indexes.message_index(record_at, 9 + length, c);
+          break;
+        case Op::kChunkIndex:
+          indexes.chunk_index(c);
+          break;
         case Op::kDataEnd: {
           const auto crc = c.u32();
           if (crc != 0 && crc != crc_before) {
@@ -647,6 +792,7 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
             }
           }
           if (in_data) throw Malformed("a footer before the data section's end (no data end record)");
+          indexes.complete();
           scan.has_summary = summary_start != 0 && crc != 0;
           char tail[sizeof kMagic];
           if (size - at != sizeof kMagic || std::fread(tail, 1, sizeof tail, file.get()) != sizeof tail ||
@@ -657,7 +803,7 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
         }
         default:
           if (op == 0) throw Malformed("a record with opcode 0x00, which is invalid (garbage in place of records?)");
-          break;  // message and chunk indexes, summary offsets, records this reader does not use
+          break;  // summary offsets and other records this reader does not use
       }
       for (const auto& hand_over : ready) hand_over();
     } catch (const Malformed& e) {

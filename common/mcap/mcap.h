@@ -149,8 +149,10 @@ struct ReadCallbacks {
 /// Reads `path` from the start, record by record, and hands each schema, channel and
 /// message over in file order. A chunk's messages are handed over only after its CRC and
 /// decompression checked out, so what arrives is valid; reading stops at the first problem
-/// (a truncated record, a bad CRC, a message on an unknown channel, garbage), which the
-/// result names. Throws InputError only when the file cannot be opened or is not MCAP.
+/// (a truncated record, a bad CRC, a message on an unknown channel, garbage, an index that
+/// does not match what it indexes: a message index not listing its chunk's messages, a
+/// chunk index naming no chunk or another span, size or message index, a chunk left out of
+/// the summary's indexes), which the result names. Throws InputError only when the file cannot be opened or is not MCAP.
 Scan read(const std::string& path, const ReadCallbacks& callbacks);
 
 }  // namespace updraft::mcap

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 #include <utility>
 
@@ -124,6 +125,80 @@ Subprocess::Subprocess(std::vector<std::string> argv, SpawnOptions options) : gr
     throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
   }
   pid_ = pid;
+  if (out_fd_ >= 0) {
+    if (pipe2(wake_, O_CLOEXEC) != 0) {
+      // Nothing may read the pipes: the child cannot go on for long, so it is not kept.
+      const int error = errno;
+      kill(group_ ? -pid_ : pid_, SIGKILL);
+      while (waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+      }
+      for (int fd : {out_fd_, err_fd_, report_fd_})
+        if (fd >= 0) close(fd);
+      pid_ = -1;
+      throw std::runtime_error(std::string("pipe: ") + std::strerror(error));
+    }
+    drained_ = false;
+    try {
+      drainer_ = std::thread([this] { drain(); });
+    } catch (const std::system_error& e) {  // no thread: as above, the child is not kept
+      kill(group_ ? -pid_ : pid_, SIGKILL);
+      while (waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+      }
+      for (int fd : {out_fd_, err_fd_, report_fd_, wake_[0], wake_[1]})
+        if (fd >= 0) close(fd);
+      pid_ = -1;
+      throw std::runtime_error(std::string("thread: ") + e.what());
+    }
+  }
+}
+
+void Subprocess::drain() {
+  char buf[16384];
+  int fds_open = 2;
+  while (fds_open > 0) {
+    pollfd fds[3] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}, {wake_[0], POLLIN, 0}};  // a negative fd is ignored
+    if (poll(fds, 3, -1) < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    if (fds[2].revents != 0) break;  // told to stop
+    for (int i = 0; i < 2; ++i) {
+      if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      int& fd = i == 0 ? out_fd_ : err_fd_;
+      const ssize_t n = read(fd, buf, sizeof buf);
+      if (n > 0) {
+        std::lock_guard lock(mu_);
+        (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
+      } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
+        // At its end (the child closed it, or ended): poll would report it ready for ever.
+        close(fd);
+        fd = -1;
+        --fds_open;
+      }
+    }
+    grown_.notify_all();
+  }
+  {
+    std::lock_guard lock(mu_);
+    drained_ = true;
+  }
+  grown_.notify_all();
+}
+
+void Subprocess::stop_drain() {
+  if (!drainer_.joinable()) return;
+  const char byte = 1;
+  while (write(wake_[1], &byte, 1) < 0 && errno == EINTR) {
+  }
+  drainer_.join();
+  for (int& fd : wake_) {
+    close(fd);
+    fd = -1;
+  }
+}
+
+void Subprocess::settle(std::unique_lock<std::mutex>& lock, std::chrono::milliseconds grace) {
+  grown_.wait_for(lock, grace, [this] { return drained_; });
 }
 
 Subprocess::~Subprocess() {
@@ -140,6 +215,7 @@ Subprocess::~Subprocess() {
       }
     }
   }
+  stop_drain();  // a grandchild may still hold the pipes open: the thread is told to stop
   for (int fd : {out_fd_, err_fd_, report_fd_})
     if (fd >= 0) close(fd);
 }
@@ -172,47 +248,14 @@ bool Subprocess::running() {
   return false;
 }
 
-void Subprocess::pump(int timeout_ms) {
-  if (out_fd_ < 0 && err_fd_ < 0) {
-    if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
-    return;
-  }
-  // Drain whatever is there (up to 1 MiB a call), waiting at most `timeout_ms` for the first
-  // byte. A pipe at its end (the child closed it, or exited) is closed here: poll would
-  // report it ready for ever, and a wait on it would spin.
-  char buf[16384];
-  for (int round = 0; round < 64; ++round) {
-    pollfd fds[2] = {{out_fd_, POLLIN, 0}, {err_fd_, POLLIN, 0}};  // a negative fd is ignored
-    if (out_fd_ < 0 && err_fd_ < 0) return;
-    if (poll(fds, 2, round == 0 ? timeout_ms : 0) <= 0) return;
-    bool got = false;
-    for (int i = 0; i < 2; ++i) {
-      if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      int& fd = i == 0 ? out_fd_ : err_fd_;
-      const ssize_t n = read(fd, buf, sizeof buf);
-      if (n > 0) {
-        (i == 0 ? out_ : err_).append(buf, static_cast<std::size_t>(n));
-        got = true;
-      } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
-        close(fd);
-        fd = -1;
-      }
-    }
-    if (!got) return;
-  }
-}
-
 int Subprocess::wait(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (running()) {
     if (std::chrono::steady_clock::now() > deadline) return -1;
-    pump(20);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  for (int i = 0; i < 50 && (out_fd_ >= 0 || err_fd_ >= 0); ++i) {  // what is left in the pipes
-    const auto before = out_.size() + err_.size();
-    pump(0);
-    if (out_.size() + err_.size() == before) break;
-  }
+  std::unique_lock lock(mu_);
+  settle(lock, std::chrono::milliseconds(500));
   return exit_code_;
 }
 
@@ -224,18 +267,37 @@ int Subprocess::stop(std::chrono::milliseconds grace) {
   return wait(std::chrono::seconds(10));
 }
 
-bool Subprocess::wait_for(std::string& text, const std::function<bool(const std::string&)>& predicate,
+bool Subprocess::wait_for(const std::string& text, const std::function<bool(const std::string&)>& predicate,
                           std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!predicate(text)) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    if (!running()) {
-      wait(std::chrono::milliseconds(0));
-      return predicate(text);
+  // The predicate sees a copy, outside the lock (the reader thread goes on meanwhile), taken
+  // when the text has grown, at most every 10 ms: a chatty child costs a copy per slice.
+  std::string seen;
+  bool first = true;
+  for (;;) {
+    bool ended = false;
+    {
+      std::unique_lock lock(mu_);
+      if (!first) {
+        grown_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(20)),
+                          [&] { return text.size() != seen.size() || drained_; });
+      }
+      if (first || text.size() != seen.size()) seen = text;  // output only grows
+      ended = drained_;
     }
-    pump(20);
+    const auto evaluated = std::chrono::steady_clock::now();
+    if (predicate(seen)) return true;
+    if (evaluated > deadline) return false;
+    if (ended || !running()) {  // no more will come, or soon none: decide on all of it
+      std::unique_lock lock(mu_);
+      settle(lock, std::chrono::milliseconds(500));
+      seen = text;
+      lock.unlock();
+      return predicate(seen);
+    }
+    first = false;
+    std::this_thread::sleep_until(evaluated + std::chrono::milliseconds(10));
   }
-  return true;
 }
 
 bool Subprocess::wait_for_stderr(const std::function<bool(const std::string&)>& predicate,
@@ -248,13 +310,13 @@ bool Subprocess::wait_for_stdout(const std::function<bool(const std::string&)>& 
   return wait_for(out_, predicate, timeout);
 }
 
-const std::string& Subprocess::stderr_text() {
-  pump(0);
+std::string Subprocess::stderr_text() const {
+  std::lock_guard lock(mu_);
   return err_;
 }
 
-const std::string& Subprocess::stdout_text() {
-  pump(0);
+std::string Subprocess::stdout_text() const {
+  std::lock_guard lock(mu_);
   return out_;
 }
 
@@ -282,7 +344,6 @@ bool Subprocess::wait_for_report(std::string& into, std::chrono::milliseconds ti
     const bool open = read_report(into);
     if (into.size() > before) return true;
     if (!open || std::chrono::steady_clock::now() > deadline) return false;
-    pump(0);  // a child blocked on full output pipes would write no report
     pollfd fd{report_fd_, POLLIN, 0};
     poll(&fd, 1, 20);
   }

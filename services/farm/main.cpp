@@ -210,9 +210,9 @@ class Farm {
       experiment::OutputOptions out;
       out.plots = options_.plots;
       out.how_computed = plan.size() == 1
-                             ? fmt::format("over DDS by {} worker process(es)", coordinator_.contributors().size())
+                             ? fmt::format("over DDS by {} worker process(es)", coordinator_.contributors())
                              : fmt::format("over DDS by {} worker process(es), one of {} experiments swept together",
-                                           coordinator_.contributors().size(), plan.size());
+                                           coordinator_.contributors(), plan.size());
       if (var.restored > 0) {
         out.how_computed += fmt::format(" ({} of the {} runs resumed from the run log of an earlier farm)", var.restored,
                                         spec.total_runs());

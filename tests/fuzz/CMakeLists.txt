@@ -13,7 +13,11 @@ updraft_fuzzer(experiment LIBS updraft_experiment)
 updraft_fuzzer(polar LIBS updraft_physics)
 updraft_fuzzer(checkpoint LIBS updraft_learning)
 updraft_fuzzer(igc LIBS updraft_flightlog)
+updraft_fuzzer(igc_round_trip LIBS updraft_flightlog)
 updraft_fuzzer(wire LIBS updraft_dds)
+updraft_fuzzer(progress LIBS updraft_dds)
+updraft_fuzzer(foxglove LIBS updraft_foxglove)
+updraft_fuzzer(mcap_round_trip LIBS updraft_mcap)
 
 # The wire corpus's generator: one valid sample of each type (run by scripts/fuzz --seeds).
 add_executable(wire_seeds wire_seeds.cpp)

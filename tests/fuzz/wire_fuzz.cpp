@@ -2,12 +2,18 @@
 // picks the type; the rest is the serialized payload (encapsulation header, then CDR) as
 // it comes off the wire. What deserializes goes through the same check() the services
 // run before they use a sample (a plan of the quick preset for the sweep's types).
+// Property: whatever deserializes serializes again, and that serialization deserializes to
+// the same value: its own serialization again, byte for byte (bytes, not ==, so that a NaN
+// compares equal to itself). A sample a reader accepts is one a writer could have sent.
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "dds/service.h"
 #include "dds/wire.h"
@@ -28,9 +34,14 @@ const std::string& sweep_id() {
 
 const std::string kSender = "0123456789abcdef01234567";
 
-/// Deserializes `T` from the payload; false when it does not deserialize.
+[[noreturn]] void broken(const char* what) {
+  std::fprintf(stderr, "wire_fuzz: round trip broken: %s\n", what);
+  std::abort();
+}
+
+/// Deserializes `T` from `size` bytes; false when they do not deserialize.
 template <class T>
-bool read(const std::uint8_t* data, std::size_t size, T& sample) {
+bool deserialize(const std::uint8_t* data, std::size_t size, T& sample) {
   if (size == 0) return false;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
   std::memcpy(payload.data, data, size);
@@ -41,6 +52,30 @@ bool read(const std::uint8_t* data, std::size_t size, T& sample) {
   } catch (...) {  // Fast CDR throws on a payload shorter than it says
     return false;
   }
+}
+
+/// The sample's serialization, as a writer of ours would send it.
+template <class T>
+std::vector<std::uint8_t> serialize(T& sample) {
+  typename wire::Topic<T>::PubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  try {
+    if (!type.serialize(&sample, &payload)) broken("a deserialized sample does not serialize");
+  } catch (...) {
+    broken("serializing a deserialized sample throws");
+  }
+  return {payload.data, payload.data + payload.length};
+}
+
+/// Deserializes `T`, and checks the round trip of what did.
+template <class T>
+bool read(const std::uint8_t* data, std::size_t size, T& sample) {
+  if (!deserialize(data, size, sample)) return false;
+  const std::vector<std::uint8_t> once = serialize(sample);
+  T again;
+  if (!deserialize(once.data(), once.size(), again)) broken("a sample's own serialization does not deserialize");
+  if (serialize(again) != once) broken("serialize(deserialize(serialize(x))) differs from serialize(x)");
+  return true;
 }
 
 template <class T>

@@ -1,12 +1,17 @@
 // Writes the wire fuzzer's seed corpus: one valid sample of each type, serialized as a
-// writer would, behind its type byte. Usage: wire_seeds DIR (tests/fuzz/corpus/wire).
+// writer would, behind its type byte. Usage: wire_seeds DIR (tests/fuzz/corpus/wire)
+// [PROGRESS_DIR] (tests/fuzz/corpus/progress: two progress frames as the farm's writer puts
+// them in its pipe, behind the byte that sets the fuzzer's piece size).
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "dds/progress_pipe.h"
 #include "dds/service.h"
 #include "dds/wire.h"
 
@@ -31,8 +36,8 @@ void write_seed(const std::string& dir, int kind, const char* name, T sample) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: wire_seeds DIR\n");
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: wire_seeds WIRE_DIR [PROGRESS_DIR]\n");
     return 2;
   }
   const std::string dir = argv[1];
@@ -139,5 +144,31 @@ int main(int argc, char** argv) {
   f.peak_m_s({3.0});
   write_seed(dir, 10, "thermal_field", f);
   std::printf("wire_seeds: 11 seeds in %s\n", dir.c_str());
+  if (argc == 3) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0) return 1;
+    {
+      wire::ProgressPipeWriter writer(fds[1]);
+      updraft::sweep::SweepProgress progress;
+      progress.sweep_id(id);
+      progress.runs_total(700);
+      progress.workers_alive(2);
+      progress.atmospheres_alive(1);
+      progress.gliders_alive(1);
+      progress.runs_done(128);
+      progress.runs_per_s(2.5);
+      writer.write(progress);
+      progress.runs_done(700);
+      progress.complete(true);
+      writer.write(progress);
+    }
+    close(fds[1]);
+    std::string frames(1, static_cast<char>(7));  // pieces of 8 bytes
+    char buf[8192];
+    for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) frames.append(buf, static_cast<std::size_t>(n));
+    close(fds[0]);
+    std::ofstream(std::string(argv[2]) + "/two_frames", std::ios::binary) << frames;
+    std::printf("wire_seeds: a seed of %zu bytes in %s\n", frames.size(), argv[2]);
+  }
   return 0;
 }

@@ -316,7 +316,9 @@ TEST_F(FoxgloveAndMcap, AKilledRecordingIsReadUpToItsLastChunkAndADamagedOnePlay
   auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "224", "--chunk-s", "0.3", "--topics",
                           "detections,live_flight_states"});
   ASSERT_TRUE(wait_recording<updraft::msg::LiveFlightState>(224)) << recorder.stderr_text();  // --topics order
-  start(live(224, dir_.path() + "/live"));
+  // (the EKF: its detections come at once, where the default learned detector is trained
+  // first, which instrumented takes longer than the test waits)
+  start(live(224, dir_.path() + "/live", {"--method", "ekf"}));
   // (some chunks' worth of flight, detections among them: the file grows chunk by chunk,
   // and our reader reads a file still being written up to its last whole chunk)
   const auto recorded = [&] {

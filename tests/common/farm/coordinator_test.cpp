@@ -191,7 +191,7 @@ TEST_F(CoordinatorTest, ALostWorkersOrdersGoToTheOthersFirst) {
   EXPECT_EQ(again[0].runs, orders[0].runs);
   finish();
   EXPECT_TRUE(c_.complete());
-  EXPECT_THAT(c_.contributors(), ::testing::ElementsAre("w2"));
+  EXPECT_EQ(c_.contributors(), 1u);  // w2 alone: w1 delivered nothing
 }
 
 TEST_F(CoordinatorTest, ARestartedWorkerUnderTheSameNameIsANewMemberTheOldLeaseNeverTouches) {
@@ -209,7 +209,7 @@ TEST_F(CoordinatorTest, ARestartedWorkerUnderTheSameNameIsANewMemberTheOldLeaseN
   for (const auto& o : to_new) deliver(o);
   finish();
   EXPECT_TRUE(c_.complete());
-  EXPECT_THAT(c_.contributors(), ::testing::ElementsAre("new"));
+  EXPECT_EQ(c_.contributors(), 1u);  // the new instance alone
 }
 
 TEST_F(CoordinatorTest, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice) {
@@ -395,6 +395,8 @@ TEST_F(CoordinatorTest, MembersLostLongAgoAreForgottenSoMemoryStaysBounded) {
   // the glider), not of all 200
   EXPECT_LE(most_kept, 9u);
   EXPECT_LE(most_holdings, 7u * 2 * 4);
+  // AND every one of the 200 is still counted as a contributor (a count, not a set of them)
+  EXPECT_EQ(c.contributors(), 200u);
   // AND a forgotten worker's late result is refused, not counted nor compared
   EXPECT_EQ(c.result("w0", 1, {0, 1}, outputs_of({0, 1}), now).verdict, Verdict::kNotHolder);
 }

@@ -382,3 +382,33 @@ TEST(Yardstick, ScoresAsTheWorkspacesIndependentToolsDo) {
     EXPECT_NEAR(y.sinking_hours, e.sink_h, 1e-9) << e.name;
   }
 }
+
+namespace updraft::flightlog {
+namespace {
+
+TEST(IgcWriter, APositionThatRoundsToZeroIsWrittenNorthOrEastAndReadsBackTheSame) {
+  // GIVEN a fix a hair south and west of 0 (less than half of the record's 0.001 minute),
+  // (seen in review of the IGC round-trip fuzzer's property): it was written "0000000S", read back as -0,
+  // and written again as N, so writer and reader disagreed
+  Flight f;
+  f.day = 1;
+  f.month = 6;
+  f.year = 2024;
+  Fix x;
+  x.utc_us = 36'000'000'000;
+  x.latitude_deg = -1e-7;
+  x.longitude_deg = -2e-7;
+  x.valid_3d = true;
+  f.fixes.push_back(x);
+  const std::string text = igc_text(f);
+  // THEN it is written as 0 north and east, and what is read gives the same text again
+  EXPECT_NE(text.find("B1000000000000N00000000EA"), std::string::npos) << text;
+  EXPECT_EQ(igc_text(parse_igc(text, "zero.igc")), text);
+  // AND a position that rounds to a thousandth of a minute south and west keeps S and W
+  f.fixes[0].latitude_deg = -1.0 / 60000;
+  f.fixes[0].longitude_deg = -1.0 / 60000;
+  EXPECT_NE(igc_text(f).find("B1000000000001S00000001WA"), std::string::npos) << igc_text(f);
+}
+
+}  // namespace
+}  // namespace updraft::flightlog

@@ -50,6 +50,27 @@ std::vector<std::pair<std::size_t, std::size_t>> chunks_of(const std::string& b)
   return out;
 }
 
+/// The offset of every record with opcode `op`, data and summary sections alike.
+std::vector<std::size_t> records_of(const std::string& b, char op) {
+  std::vector<std::size_t> out;
+  for (std::size_t at = 8; at + 9 <= b.size();) {
+    std::uint64_t length = 0;
+    for (int i = 7; i >= 0; --i) length = (length << 8) | static_cast<unsigned char>(b[at + 1 + i]);
+    if (b[at] == op) out.push_back(at);
+    if (b[at] == '\x02') break;  // the footer
+    at += 9 + length;
+  }
+  return out;
+}
+
+/// Adds `delta` to the little-endian uint64 at `at`.
+void bump_u64(std::string& b, std::size_t at, int delta) {
+  std::uint64_t v = 0;
+  for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[at + static_cast<std::size_t>(i)]);
+  v += static_cast<std::uint64_t>(delta);
+  for (std::size_t i = 0; i < 8; ++i) b[at + i] = static_cast<char>((v >> (8 * i)) & 0xFF);
+}
+
 /// A recording of two channels, `n` messages each, with payloads that differ per message;
 /// small chunks so that it has several.
 void write_sample(const std::string& path, int n, const std::string& compression, bool close = true) {
@@ -166,6 +187,71 @@ TEST_P(McapTest, AFlippedByteInAChunkIsCaughtAndNoneOfItsMessagesIsGiven) {
   EXPECT_LT(r.messages.size(), all.messages.size());
   EXPECT_EQ(r.scan.chunks, 2u);
   for (std::size_t i = 0; i < r.messages.size(); ++i) EXPECT_EQ(r.messages[i].data, all.messages[i].data);
+}
+
+TEST_P(McapTest, AMessageIndexThatDoesNotListItsChunksMessagesIsCaught) {
+  write_sample(path_, 500, GetParam());
+  const std::string whole = bytes_of(path_);
+  const auto indexes = records_of(whole, '\x07');
+  ASSERT_GT(indexes.size(), 4u);
+  // GIVEN the third message index's first entry pointing one byte past its message (the
+  // entry after the channel id and the array's length), or at another log time
+  for (const std::size_t field : {9u + 2 + 4 + 8, 9u + 2 + 4}) {
+    std::string bytes = whole;
+    bump_u64(bytes, indexes[2] + field, 1);
+    write_bytes(path_, bytes);
+    // WHEN it is read, THEN the read stops there, naming the index and what differs
+    const Read r = read_all(path_);
+    EXPECT_NE(r.scan.error.find(": at byte " + std::to_string(indexes[2]) + ": message index of channel"),
+              std::string::npos)
+        << r.scan.error;
+    EXPECT_NE(r.scan.error.find("first difference"), std::string::npos) << r.scan.error;
+  }
+}
+
+TEST_P(McapTest, AChunkIndexThatNamesNoChunkOrAnotherSpanIsCaught) {
+  write_sample(path_, 500, GetParam());
+  const std::string whole = bytes_of(path_);
+  const auto indexes = records_of(whole, '\x08');
+  const auto chunks = chunks_of(whole);
+  ASSERT_EQ(indexes.size(), chunks.size());
+  // GIVEN the second chunk index's chunk offset (after the two times) off by one byte, its
+  // start time, or its chunk length
+  struct Case {
+    std::size_t field;
+    std::string says;
+  };
+  for (const Case& c : {Case{9 + 16, "chunk index: no chunk starts at byte " + std::to_string(chunks[1].first + 1)},
+                        Case{9, "chunk index of the chunk at byte " + std::to_string(chunks[1].first) + ": message start time"},
+                        Case{9 + 24, "chunk index of the chunk at byte " + std::to_string(chunks[1].first) + ": length"}}) {
+    std::string bytes = whole;
+    bump_u64(bytes, indexes[1] + c.field, 1);
+    write_bytes(path_, bytes);
+    // THEN every message is read (the data section is whole), and the index is named
+    const Read r = read_all(path_);
+    EXPECT_EQ(r.messages.size(), 1000u);
+    EXPECT_NE(r.scan.error.find(": at byte " + std::to_string(indexes[1]) + ": " + c.says), std::string::npos)
+        << r.scan.error;
+  }
+}
+
+TEST_P(McapTest, ASummaryThatLeavesAChunkUnindexedIsCaught) {
+  write_sample(path_, 500, GetParam());
+  std::string bytes = bytes_of(path_);
+  const auto indexes = records_of(bytes, '\x08');
+  const auto chunks = chunks_of(bytes);
+  ASSERT_GT(indexes.size(), 2u);
+  // GIVEN the third chunk index turned into a private record (0x80: readers skip those),
+  // and the footer's summary CRC zeroed (no CRC: the footer's own check is off)
+  bytes[indexes[2]] = '\x80';
+  const std::size_t footer = records_of(bytes, '\x02').at(0);
+  for (std::size_t i = 0; i < 4; ++i) bytes[footer + 9 + 16 + i] = 0;
+  write_bytes(path_, bytes);
+  // THEN the footer names the chunk left out
+  const Read r = read_all(path_);
+  EXPECT_NE(r.scan.error.find("the chunk at byte " + std::to_string(chunks[2].first) + " has no chunk index"),
+            std::string::npos)
+      << r.scan.error;
 }
 
 INSTANTIATE_TEST_SUITE_P(Compression, McapTest, ::testing::Values("zstd", ""),

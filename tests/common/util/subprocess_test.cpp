@@ -121,3 +121,17 @@ TEST(Subprocess, AGroupLeaderThatEndedStillHasItsExitCode) {
   killed.signal(SIGKILL);
   EXPECT_EQ(killed.wait(10s), 128 + SIGKILL);
 }
+
+TEST(Subprocess, AChildNobodyWaitsOnNeverBlocksOnAFullPipe) {
+  // GIVEN a captured child that logs 1 MB on stderr (sixteen pipes' worth), then leaves a
+  // mark, while the test waits on another child only: the one that waits for the mark
+  const std::string flag = ::testing::TempDir() + "subprocess-mark-" + std::to_string(getpid());
+  std::remove(flag.c_str());
+  Subprocess loud({"/bin/sh", "-c", "head -c 1000000 /dev/zero | tr '\\0' x >&2; : > " + flag}, captured());
+  Subprocess waiter({"/bin/sh", "-c", "while [ ! -e " + flag + " ]; do sleep 0.02; done"});
+  // THEN the loud child was read meanwhile: it got to its mark, and every byte is kept
+  EXPECT_EQ(waiter.wait(30s), 0) << "the loud child blocked in a write nobody read";
+  EXPECT_EQ(loud.wait(10s), 0);
+  EXPECT_EQ(loud.stderr_text(), std::string(1000000, 'x'));
+  std::remove(flag.c_str());
+}
