@@ -18,7 +18,7 @@
 
 namespace {
 
-namespace dds = updraft::dds;
+namespace up = updraft::dds;
 
 [[noreturn]] void broken(const char* what) {
   std::fprintf(stderr, "progress_fuzz: property broken: %s\n", what);
@@ -29,7 +29,7 @@ namespace dds = updraft::dds;
 std::string lean_cdr(updraft::sweep::SweepProgress p) {
   p.output_dir("");
   p.farm("");
-  return dds::encode_cdr(p);
+  return up::encode_cdr(p);
 }
 
 /// `p` through ProgressPipeWriter, a pipe and a fresh reader.
@@ -38,7 +38,7 @@ void round_trip(const updraft::sweep::SweepProgress& p) {
   if (pipe2(fds, O_CLOEXEC) != 0) broken("no pipe");
   bool written = false;
   {
-    dds::ProgressPipeWriter writer(fds[1]);
+    up::ProgressPipeWriter writer(fds[1]);
     written = writer.write(p);
   }
   std::string bytes;
@@ -47,10 +47,10 @@ void round_trip(const updraft::sweep::SweepProgress& p) {
   for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) bytes.append(buf, static_cast<std::size_t>(n));
   close(fds[0]);
   if (!written) {  // only a sample too long for one frame is not sent
-    if (lean_cdr(p).size() + 4 <= dds::ProgressPipeReader::kMaxFrameBytes) broken("a sample that fits was not written");
+    if (lean_cdr(p).size() + 4 <= up::ProgressPipeReader::kMaxFrameBytes) broken("a sample that fits was not written");
     return;
   }
-  dds::ProgressPipeReader reader;
+  up::ProgressPipeReader reader;
   reader.feed(bytes);
   const auto back = reader.take();
   if (!reader.failed().empty() || !back) broken("the writer's own frame is not read back");
@@ -63,15 +63,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   const std::size_t piece = data[0] % 64 + 1;
   const std::string_view stream(reinterpret_cast<const char*>(data + 1), size - 1);
-  dds::ProgressPipeReader whole;
-  dds::ProgressPipeReader in_pieces;
+  up::ProgressPipeReader whole;
+  up::ProgressPipeReader in_pieces;
   whole.feed(stream);
   for (std::size_t at = 0; at < stream.size(); at += piece) in_pieces.feed(stream.substr(at, piece));
   const auto a = whole.take();
   const auto b = in_pieces.take();
   if (whole.failed() != in_pieces.failed()) broken("the failure depends on how the stream was cut");
   if (a.has_value() != b.has_value()) broken("the sample depends on how the stream was cut");
-  if (a && dds::encode_cdr(*a) != dds::encode_cdr(*b)) broken("the newest sample depends on how the stream was cut");
+  if (a && up::encode_cdr(*a) != up::encode_cdr(*b)) broken("the newest sample depends on how the stream was cut");
   if (a) round_trip(*a);
   return 0;
 }
