@@ -167,6 +167,11 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
                                  "permissions grant no more: Cyclone DDS refuses a document naming a higher id)",
                                  domain_id, kMaxSecureDomain));
   }
+  // spdlog's registry is made on first use; made here, before the first participant starts
+  // Fast DDS's threads (which log from our listeners), they all see it made. Made lazily on
+  // one of them, the others would find it through the uninstrumented library's static guard
+  // alone, which ThreadSanitizer cannot see (it reported a race on the logger's level).
+  (void)spdlog::default_logger_raw();
   auto* factory = DomainParticipantFactory::get_instance();
   if (!std::filesystem::is_regular_file(profiles_file)) {
     throw InputError(fmt::format("{}: QoS profiles file not found", profiles_file));
