@@ -41,36 +41,58 @@ struct LiveOptions {
   std::optional<double> real_time_factor;  ///< overrides the live block's (0 = as fast as answered)
 };
 
+/// What a live flight has flown: each aircraft's pose, its sensors' random stream and the
+/// next step. It outlives the participant, so that a glider whose participant is renewed
+/// mid-flight (a Discovery Server lost, a secure handshake hung: dds::with_participant_renewal)
+/// goes on from the step it had reached, with the same noise, instead of flying it again.
+struct Fleet {
+  struct Aircraft {
+    std::string id;
+    updraft::Rng rng;
+    physics::RouteFlight flight;
+  };
+  std::vector<Aircraft> aircraft;
+  std::uint32_t next_step = 0;  ///< the first not yet flown by every aircraft
+
+  Fleet(const experiment::ExperimentSpec& spec, const LiveOptions& o) {
+    const double alpha_rad = updraft::deg_to_rad(o.alpha_deg);
+    if (!spec.aircraft.covers(alpha_rad)) {
+      throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
+    }
+    const auto& live = spec.proto.live();
+    const auto route = experiment::make_route(spec);
+    const unsigned n = o.fleet > 0 ? o.fleet : 1;
+    for (unsigned i = 0; i < n; ++i) {
+      const std::string id = o.fleet > 0 ? fmt::format("{}{}", o.id_prefix, o.first + i) : o.aircraft_id;
+      const double north_m = o.start_north_m + i * live.glider_spacing_m();
+      aircraft.push_back({id, updraft::Rng(updraft::derive_seed(live.seed(), updraft::name_key(id))),
+                          physics::RouteFlight(spec.aircraft, alpha_rad, route,
+                                               {0.0, 0.0, north_m, live.start_altitude_m(), 0.0, 0.0})});
+    }
+  }
+  bool all_finished() const {
+    return std::all_of(aircraft.begin(), aircraft.end(), [](const Aircraft& a) { return a.flight.finished(); });
+  }
+};
+
 /// Live mode: flies the experiment's route on a simulation clock, one aircraft or a fleet.
 /// Each step it tells the atmosphere where its aircraft are (one sample for all), flies one
 /// step each in the air it is told of, and publishes what each aircraft's sensors measure.
+/// One is made for each participant; the fleet it flies is the process's.
 class LiveGlider {
  public:
-  LiveGlider(dds::ServiceContext& ctx, const LiveOptions& o)
+  LiveGlider(dds::ServiceContext& ctx, const LiveOptions& o, Fleet& fleet)
       : ctx_(ctx),
         options_(o),
         sensors_(ctx.spec.aircraft, ctx.spec.noise),
-        route_(experiment::make_route(ctx.spec)),
+        aircraft_(fleet.aircraft),
+        fleet_(fleet),
         presence_(ctx.participant, farm::Role::kGlider, ctx.name, ctx.sweep_id),
         positions_(ctx.participant),
         states_(ctx.participant),
         air_(
             ctx.participant, [this](const msg::LiveAirBatch& a, const auto& info) { on_air(a, info); },
-            {dds::partition_of("glider", ctx.instance)}) {
-    const double alpha_rad = updraft::deg_to_rad(o.alpha_deg);
-    if (!ctx.spec.aircraft.covers(alpha_rad)) {
-      throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
-    }
-    const auto& live = ctx.spec.proto.live();
-    const unsigned n = o.fleet > 0 ? o.fleet : 1;
-    for (unsigned i = 0; i < n; ++i) {
-      const std::string id = o.fleet > 0 ? fmt::format("{}{}", o.id_prefix, o.first + i) : o.aircraft_id;
-      const double north_m = o.start_north_m + i * live.glider_spacing_m();
-      aircraft_.push_back({id, updraft::Rng(updraft::derive_seed(live.seed(), updraft::name_key(id))),
-                           physics::RouteFlight(ctx.spec.aircraft, alpha_rad, route_,
-                                                {0.0, 0.0, north_m, live.start_altitude_m(), 0.0, 0.0})});
-    }
-  }
+            {dds::partition_of("glider", ctx.instance)}) {}
 
   int run() {
     const auto& live = ctx_.spec.proto.live();
@@ -85,11 +107,14 @@ class LiveGlider {
     }
     const auto wall_start = std::chrono::steady_clock::now();
     updraft::DurationHistogram lag;  // how late each step ended past its due time
-    std::uint32_t step = 0;
+    std::uint32_t step = fleet_.next_step;
+    const std::uint32_t first_step = step;
+    const double first_t_s = aircraft_.front().flight.pose().t_s;  // the clock restarts from here
+    if (first_step > 0) spdlog::info("{}: going on from step {} ({:.1f} s flown)", ctx_.name, first_step, first_t_s);
     msg::GliderPositionBatch p;
     p.fleet(ctx_.instance);
     for (const auto& a : aircraft_) p.aircraft_id().push_back(a.id);
-    for (; step < steps && !all_finished() && !ctx_.stop.stop_requested(); ++step) {
+    for (; step < steps && !fleet_.all_finished() && !ctx_.stop.stop_requested(); fleet_.next_step = ++step) {
       presence_.assert_alive();
       const double t_s = aircraft_.front().flight.pose().t_s;
       p.step(step);
@@ -120,24 +145,25 @@ class LiveGlider {
       }
       if (rtf > 0) {
         const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                          std::chrono::duration<double>((t_s + dt_s) / rtf));
+                                          std::chrono::duration<double>((t_s - first_t_s + dt_s) / rtf));
         lag.add(std::chrono::duration<double>(std::chrono::steady_clock::now() - due).count());
         std::this_thread::sleep_until(due);
       }
     }
-    // Flown: a new participant asked for from here on would fly it all again.
-    if (step == steps || all_finished()) ctx_.stop.finish_work();
+    // Flown: a renewal asked for from here on would find nothing left to fly.
+    if (step == steps || fleet_.all_finished()) ctx_.stop.finish_work();
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     const auto& last = aircraft_.front().flight.pose();
     spdlog::info("{}: flew {} steps of {} aircraft ({:.1f} s simulated) in {:.2f} s wall ({:.0f} flight states/s), "
                  "first at ({:.0f}, {:.0f}, {:.0f}) m",
-                 ctx_.name, step, aircraft_.size(), last.t_s, wall_s,
-                 wall_s > 0 ? static_cast<double>(step) * static_cast<double>(aircraft_.size()) / wall_s : 0.0, last.x_m,
+                 ctx_.name, step - first_step, aircraft_.size(), last.t_s - first_t_s, wall_s,
+                 wall_s > 0 ? static_cast<double>(step - first_step) * static_cast<double>(aircraft_.size()) / wall_s : 0.0,
+                 last.x_m,
                  last.y_m, last.z_m);
     if (rtf > 0) {
       // Held: 99 % of the steps ended within their own slot, and the flight took its time.
       const double slot_s = dt_s / rtf;
-      const bool held = lag.quantile_s(0.99) < slot_s && wall_s < (last.t_s + dt_s) / rtf + slot_s;
+      const bool held = lag.quantile_s(0.99) < slot_s && wall_s < (last.t_s - first_t_s + dt_s) / rtf + slot_s;
       spdlog::info("{}: real time x{}: steps ended late by p50 {:.1f} ms, p99 {:.1f} ms, worst {:.1f} ms ({})", ctx_.name,
                    rtf, 1e3 * lag.quantile_s(0.5), 1e3 * lag.quantile_s(0.99), 1e3 * lag.max_s(),
                    held ? "kept real time" : "behind real time");
@@ -146,19 +172,10 @@ class LiveGlider {
     // What was written still reaches every matched reader (see updraft-detector).
     if (!states_.wait_for_acknowledgments(std::chrono::seconds(2)))
       spdlog::warn("{}: stopping before every reader acknowledged the last flight states (2 s)", ctx_.name);
-    return step == steps || all_finished() ? 0 : 1;
+    return step == steps || fleet_.all_finished() ? 0 : 1;
   }
 
  private:
-  struct Aircraft {
-    std::string id;
-    updraft::Rng rng;
-    physics::RouteFlight flight;
-  };
-
-  bool all_finished() const {
-    return std::all_of(aircraft_.begin(), aircraft_.end(), [](const Aircraft& a) { return a.flight.finished(); });
-  }
 
   void on_air(const msg::LiveAirBatch& a, const eprosima::fastdds::dds::SampleInfo& info) {
     if (!drops_.admit(dds::check(a), info, "live air") || a.fleet() != ctx_.instance) return;
@@ -181,8 +198,8 @@ class LiveGlider {
   dds::ServiceContext& ctx_;
   const LiveOptions options_;
   const physics::SensorModel sensors_;
-  const std::vector<physics::RouteLeg> route_;
-  std::vector<Aircraft> aircraft_;
+  std::vector<Fleet::Aircraft>& aircraft_;
+  Fleet& fleet_;
   std::uint64_t unwritten_ = 0;  ///< flight states the writer refused (readers lagging)
   std::mutex mutex_;
   std::condition_variable cv_;
@@ -215,7 +232,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1000.0));
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
+  std::optional<Fleet> fleet;
   updraft::dds::exit_fast(updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveGlider(ctx, live_options).run() : updraft::dds::Stage(ctx, updraft::dds::glider_stage(ctx.plan)).run();
+    if (!live) return updraft::dds::Stage(ctx, updraft::dds::glider_stage(ctx.plan)).run();
+    if (!fleet) fleet.emplace(ctx.spec, live_options);  // the first participant's; a renewed one goes on with it
+    return LiveGlider(ctx, live_options, *fleet).run();
   }));
 }

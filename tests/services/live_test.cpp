@@ -167,3 +167,64 @@ TEST(Live, TheAtmosphereFreesTheWriterOfEveryFleetThatLeft) {
   ASSERT_EQ(atmosphere.wait(30s), 0) << atmosphere.stderr_text();
   EXPECT_THAT(atmosphere.stderr_text(), ::testing::HasSubstr("0 fleet writer(s) kept, 2 freed after their fleet left"));
 }
+
+TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReached) {
+  // GIVEN a 40-s live flight (400 steps) whose processes discover each other through a
+  // Discovery Server on loopback (BACKUP, its files in the test's folder), and a reader of its
+  // flight states
+  TempDir tmp;
+  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  text.replace(text.find("duration_s: 200"), 15, "duration_s: 40");
+  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
+  const std::string experiment = tmp.path() + "/quick-40s.textproto";
+  std::ofstream(experiment) << text;
+  const std::string domain = "176";
+  updraft::test::Subprocess server({"/bin/sh", "-c",
+                                    "cd " + tmp.path() + " && exec fast-discovery-server -i 0 -l 127.0.0.1 -p 11976 -b -x " +
+                                        UPDRAFT_SOURCE_DIR "/deploy/dds/discovery_server.xml"});
+  ASSERT_TRUE(server.wait_for_stdout([](const std::string& o) { return o.find("Server is running") != std::string::npos; }, 30s))
+      << server.stdout_text() << server.stderr_text();
+  const std::map<std::string, std::string> client{{"ROS_DISCOVERY_SERVER", "127.0.0.1:11976"}};
+  updraft::test::Subprocess atmosphere({UPDRAFT_BIN_DIR "/updraft-atmosphere", experiment, "--live", "--domain", domain}, client);
+  const auto count_lines = [](const std::string& s) { return std::count(s.begin(), s.end(), '\n'); };
+  // Flies once and returns every flight state the reader printed, and the glider's log.
+  const auto fly = [&](bool stopped_midway, std::string* log) {
+    updraft::test::Subprocess states({UPDRAFT_BIN_DIR "/updraft", "echo", "live_flight_states", "--domain", domain, "--count", "400"},
+                                     client);
+    updraft::test::Subprocess glider({UPDRAFT_BIN_DIR "/updraft-glider", experiment, "--live", "--alpha-deg", "1", "--domain",
+                                      domain, "--real-time-factor", stopped_midway ? "4" : "0"},
+                                     client);
+    if (stopped_midway) {
+      // WHEN, a quarter of the way, the glider is stopped past the server's lease (20 s, Fast
+      // DDS's default: the fault itself). Woken, it has lost the server, and flies on only once
+      // it has made a new participant (dds::with_participant_renewal).
+      EXPECT_TRUE(states.wait_for_stdout([&](const std::string& o) { return count_lines(o) >= 100; }, 60s))
+          << glider.stderr_text();
+      glider.signal(SIGSTOP);
+      std::this_thread::sleep_for(21s);
+      glider.signal(SIGCONT);
+    }
+    EXPECT_EQ(glider.wait(120s), 0) << glider.stderr_text();
+    EXPECT_EQ(states.wait(30s), 0) << states.stderr_text();
+    *log = glider.stderr_text();
+    std::vector<std::string> lines;
+    std::istringstream in(states.stdout_text());
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  };
+  std::string reference_log;
+  const auto reference = fly(false, &reference_log);
+  ASSERT_EQ(reference.size(), 400u) << reference_log;
+  std::string log;
+  const auto renewed = fly(true, &log);
+  // THEN it made a new participant and went on from where it was: every step's flight state
+  // once, in order, with the same sensor noise, as in the flight nobody stopped
+  EXPECT_THAT(log, ::testing::HasSubstr("starting again with it")) << log;
+  EXPECT_THAT(log, ::testing::ContainsRegex("going on from step [0-9]+ \\([0-9.]+ s flown\\)")) << log;
+  ASSERT_EQ(renewed.size(), reference.size()) << log;
+  for (std::size_t i = 0; i < reference.size(); ++i) ASSERT_EQ(renewed[i], reference[i]) << "flight state " << i;
+  atmosphere.signal(SIGTERM);
+  EXPECT_EQ(atmosphere.wait(30s), 0) << atmosphere.stderr_text();
+  server.signal(SIGTERM);
+  server.wait(10s);
+}
