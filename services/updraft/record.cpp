@@ -14,6 +14,7 @@
 #include "dds/recording.h"
 #include "dds/security.h"
 #include "dds/service.h"
+#include "dds/topics.h"
 #include "mcap/mcap.h"
 #include "util/error.h"
 
@@ -147,6 +148,13 @@ int run_play(const PlayOptions& options) {
          }
          writers[ch.id] = std::make_unique<dds::RawWriter>(participant, t);
          topic_of[ch.id] = ch.topic;
+         if (t.topic == dds::Topic<sweep::ServiceStatus>::kName) {
+           // A presence sample is its writer's claim about itself: the services and the web
+           // view take one only from the instance it names (wire::check), so a replayed roster
+           // never joins a live sweep as the processes it names.
+           spdlog::info("play: presence goes to the default partition, for echo, the bridge and foreign readers; "
+                        "the farm, the workers and the web view refuse it (not from the instance it names)");
+         }
        },
        [&](const mcap::Message& m) {
          if (stop.stop_requested()) return;
