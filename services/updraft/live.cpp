@@ -21,6 +21,7 @@
 #include "learning/classifier.h"
 #include "util/error.h"
 #include "util/histogram.h"
+#include "util/last_event.h"
 #include "util/subprocess.h"
 #include "web.h"
 #include "bridge.h"
@@ -79,8 +80,7 @@ int run_live(const LiveOptions& options) {
   std::mutex mutex;
   std::map<std::string, Track> tracks;
   DurationHistogram latency;  // flight state written -> its detection received here
-  // When the last detection came, written by the reader's thread and read by this one.
-  std::atomic<std::chrono::steady_clock::rep> last_detection{std::chrono::steady_clock::now().time_since_epoch().count()};
+  LastEvent last_detection;  // marked by the reader's thread, read by this one
   std::optional<dds::TopicNaming> naming;
   if (options.ros_naming) {
     naming = dds::ros_naming(dds::Topic<msg::ThermalDetection>::kName, msg::ThermalDetectionPubSubType().getName());
@@ -124,7 +124,7 @@ int run_live(const LiveOptions& options) {
         auto& t = tracks[d.aircraft_id()];
         t.detections.push_back({static_cast<double>(d.measured_time_us()) / 1e6, static_cast<learning::Verdict>(d.verdict())});
         t.outputs.push_back(d.output());
-        last_detection.store(std::chrono::steady_clock::now().time_since_epoch().count());
+        last_detection.mark();
       },
       {}, {}, dds::Topic<msg::ThermalDetection>::kProfile, naming);
 
@@ -182,11 +182,7 @@ int run_live(const LiveOptions& options) {
     failed += *g->exit_code() != 0 ? 1 : 0;
   }
   // The last detections are on their way: wait until none came for a second (10 s at most).
-  auto since_last = [&] {
-    return std::chrono::steady_clock::now() -
-           std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(last_detection.load()));
-  };
-  for (int i = 0; i < 100 && since_last() < 1s; ++i) std::this_thread::sleep_for(100ms);
+  last_detection.wait_quiet(1s, 10s);
   for (auto* p : {atmosphere.get(), detector.get()}) p->signal(SIGTERM);
   for (auto* p : {atmosphere.get(), detector.get()}) p->stop(10s);
   if (stop.stop_requested()) return 130;
