@@ -70,10 +70,16 @@ int echo(const EchoOptions& options) {
               if (s.sequence <= at->second) continue;
               at->second = s.sequence;
             }
-            if (options.times) {
-              const nlohmann::ordered_json line{{"sample", s.json},
-                                                {"source_time_ns", s.times.source_ns},
-                                                {"reception_time_ns", s.times.reception_ns}};
+            if (options.times || options.writer) {
+              nlohmann::ordered_json line{{"sample", s.json}};
+              if (options.times) {
+                line["source_time_ns"] = s.times.source_ns;
+                line["reception_time_ns"] = s.times.reception_ns;
+              }
+              if (options.writer) {
+                line["writer"] = s.writer;
+                line["sequence"] = s.sequence;
+              }
               std::fputs((line.dump() + "\n").c_str(), stdout);
             } else {
               std::fputs((s.json.dump() + "\n").c_str(), stdout);

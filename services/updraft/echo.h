@@ -15,6 +15,9 @@ struct EchoOptions {
   /// Each line as {"sample": ..., "source_time_ns": ..., "reception_time_ns": ...}: when its
   /// writer stamped it and when it arrived here (for latency figures).
   bool times = false;
+  /// Each line as {"sample": ..., "writer": GUID, "sequence": N}: which writer wrote it, and
+  /// its sequence number there (a gap is a sample lost on the way; with --times, both).
+  bool writer = false;
   std::string security;  ///< PKI folder: read (replay: write) under DDS-Security
 };
 

@@ -159,6 +159,8 @@ int main(int argc, char** argv) {
   echo->add_option("--count", echo_options.count, "stop after this many samples");
   echo->add_flag("--times", echo_options.times,
                  "each line as {sample, source_time_ns, reception_time_ns}: when it was written and when it arrived");
+  echo->add_flag("--writer", echo_options.writer,
+                 "each line as {sample, writer, sequence}: the writer's GUID and the sample's sequence number there");
   echo->add_flag("--ros-naming", echo_options.ros_naming, "the topic under ROS 2 names (rt/ prefix, dds_ type)");
   echo->add_option("--security", echo_options.security, "PKI folder: read as the subscriber role, under DDS-Security");
 

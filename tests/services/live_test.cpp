@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <signal.h>
 #include <sstream>
@@ -187,10 +188,11 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   const std::map<std::string, std::string> client{{"ROS_DISCOVERY_SERVER", "127.0.0.1:11976"}};
   updraft::test::Subprocess atmosphere({UPDRAFT_BIN_DIR "/updraft-atmosphere", experiment, "--live", "--domain", domain}, client);
   const auto count_lines = [](const std::string& s) { return std::count(s.begin(), s.end(), '\n'); };
-  // Flies once and returns every flight state the reader printed, and the glider's log.
+  // Flies once and returns every flight state the reader printed (with its writer and
+  // sequence number there), and the glider's log.
   const auto fly = [&](bool stopped_midway, std::string* log) {
-    updraft::test::Subprocess states({UPDRAFT_BIN_DIR "/updraft", "echo", "live_flight_states", "--domain", domain, "--count", "400"},
-                                     client);
+    updraft::test::Subprocess states(
+        {UPDRAFT_BIN_DIR "/updraft", "echo", "live_flight_states", "--domain", domain, "--count", "400", "--writer"}, client);
     updraft::test::Subprocess glider({UPDRAFT_BIN_DIR "/updraft-glider", experiment, "--live", "--alpha-deg", "1", "--domain",
                                       domain, "--real-time-factor", stopped_midway ? "4" : "0"},
                                      client);
@@ -207,14 +209,25 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
     EXPECT_EQ(glider.wait(120s), 0) << glider.stderr_text();
     EXPECT_EQ(states.wait(30s), 0) << states.stderr_text();
     *log = glider.stderr_text();
-    std::vector<std::string> lines;
+    std::vector<nlohmann::json> lines;
     std::istringstream in(states.stdout_text());
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
     return lines;
+  };
+  // Each writer's samples, numbered 1, 2, ... with none missing: how many writers there were.
+  const auto writers_without_gaps = [](const std::vector<nlohmann::json>& lines) {
+    std::map<std::string, std::int64_t> last;
+    for (const auto& l : lines) {
+      auto& n = last[l.at("writer").get<std::string>()];
+      EXPECT_EQ(l.at("sequence").get<std::int64_t>(), n + 1) << l.dump();
+      n = l.at("sequence").get<std::int64_t>();
+    }
+    return last.size();
   };
   std::string reference_log;
   const auto reference = fly(false, &reference_log);
   ASSERT_EQ(reference.size(), 400u) << reference_log;
+  EXPECT_EQ(writers_without_gaps(reference), 1u);
   std::string log;
   const auto renewed = fly(true, &log);
   // THEN it made a new participant and went on from where it was: every step's flight state
@@ -222,7 +235,10 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   EXPECT_THAT(log, ::testing::HasSubstr("starting again with it")) << log;
   EXPECT_THAT(log, ::testing::ContainsRegex("going on from step [0-9]+ \\([0-9.]+ s flown\\)")) << log;
   ASSERT_EQ(renewed.size(), reference.size()) << log;
-  for (std::size_t i = 0; i < reference.size(); ++i) ASSERT_EQ(renewed[i], reference[i]) << "flight state " << i;
+  for (std::size_t i = 0; i < reference.size(); ++i)
+    ASSERT_EQ(renewed[i].at("sample"), reference[i].at("sample")) << "flight state " << i;
+  // ... from the old participant's writer, then the new one's, neither losing one on the way
+  EXPECT_EQ(writers_without_gaps(renewed), 2u);
   atmosphere.signal(SIGTERM);
   EXPECT_EQ(atmosphere.wait(30s), 0) << atmosphere.stderr_text();
   server.signal(SIGTERM);
