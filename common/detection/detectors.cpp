@@ -404,54 +404,95 @@ double ThermalEkf::step(double dt_s, double x_m, double y_m, double z_m_s, doubl
   return innovation;
 }
 
-Method method_from_name(const std::string& name) {
-  for (Method m : {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator, Method::kMlp, Method::kLearned})
-    if (method_name(m) == name) return m;
-  throw InputError(fmt::format("--method {}: unknown; allowed: neuron, netto, ekf, locator, mlp, learned", name));
+namespace {
+
+std::unique_ptr<Detector> make_neuron(const DetectorOptions& options, const SinkPolar*) {
+  if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");
+  if (options.model->detector)
+    throw InputError(fmt::format("model {} is a learned detector: run it with --method learned", options.model->model_id));
+  return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model), options.certainty_tolerance);
 }
 
-bool method_needs_model(Method m) { return m == Method::kNeuron || m == Method::kMlp || m == Method::kLearned; }
+std::unique_ptr<Detector> make_mlp(const DetectorOptions& options, const SinkPolar*) {
+  if (!options.model || !options.model->classifier.mlp)
+    throw InputError("the mlp detector needs a checkpoint with a hidden layer (a sweep with network { hidden_units: N })");
+  return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model), options.certainty_tolerance);
+}
+
+std::unique_ptr<Detector> make_learned(const DetectorOptions& options, const SinkPolar* polar) {
+  if (!options.model || !options.model->detector)
+    throw InputError("the learned detector needs a learned detector's checkpoint (--model, format version 3: made by a "
+                     "detector-training sweep, see deploy/experiments/learned.textproto)");
+  return std::make_unique<LearnedDetector>(std::make_shared<const learning::Model>(*options.model), *polar, options.locator,
+                                           options.ekf, options.learned_centring);
+}
+
+}  // namespace
+
+const std::vector<MethodEntry>& method_table() {
+  static const std::vector<MethodEntry> table{
+      {Method::kNeuron, "neuron", "the paper's network (needs --model: a sweep's model.pb)", true, false, make_neuron},
+      {Method::kNetto, "netto", "low-passed netto against a threshold", false, true,
+       [](const DetectorOptions& o, const SinkPolar* p) -> std::unique_ptr<Detector> {
+         return std::make_unique<NettoDetector>(*p, o.netto);
+       }},
+      {Method::kEkf, "ekf", "ArduPilot's thermal EKF (AP_Soaring)", false, true,
+       [](const DetectorOptions& o, const SinkPolar* p) -> std::unique_ptr<Detector> {
+         return std::make_unique<EkfDetector>(*p, o.ekf);
+       }},
+      {Method::kLocator, "locator", "netto, with the lift's centre as a netto-weighted centroid of recent positions", false, true,
+       [](const DetectorOptions& o, const SinkPolar* p) -> std::unique_ptr<Detector> {
+         return std::make_unique<LocatorDetector>(*p, o.locator);
+       }},
+      {Method::kMlp, "mlp", "a network with a hidden layer (needs --model)", true, false, make_mlp},
+      {Method::kLearned, "learned", "the learned detector (a detector-training sweep's model.pb)", true, true, make_learned},
+  };
+  return table;
+}
+
+namespace {
+
+const MethodEntry& entry_of(Method m) {
+  for (const auto& e : method_table())
+    if (e.method == m) return e;
+  throw InputError("unknown detector method");
+}
+
+}  // namespace
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> out;
+  for (const auto& e : method_table()) out.emplace_back(e.name);
+  return out;
+}
+
+std::string method_list() {
+  std::string out;
+  for (const auto& e : method_table()) out += (out.empty() ? "" : ", ") + std::string(e.name);
+  return out;
+}
+
+Method method_from_name(const std::string& name) {
+  for (const auto& e : method_table())
+    if (e.name == name) return e.method;
+  throw InputError(fmt::format("--method {}: unknown; allowed: {}", name, method_list()));
+}
+
+bool method_needs_model(Method m) { return entry_of(m).needs_model; }
 
 std::string method_name(Method m) {
-  switch (m) {
-    case Method::kNeuron: return "neuron";
-    case Method::kNetto: return "netto";
-    case Method::kEkf: return "ekf";
-    case Method::kLocator: return "locator";
-    case Method::kMlp: return "mlp";
-    case Method::kLearned: return "learned";
-  }
+  for (const auto& e : method_table())
+    if (e.method == m) return e.name;
   return "?";
 }
 
 std::vector<Method> all_methods() { return {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator}; }
 
 std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar* polar_or_null) {
-  if (options.method != Method::kNeuron && options.method != Method::kMlp && !polar_or_null)
-    throw InputError(fmt::format("the {} detector needs the aircraft's sink polar", method_name(options.method)));
-  switch (options.method) {
-    case Method::kNeuron:
-      if (!options.model) throw InputError("the neuron detector needs a model checkpoint (--model)");
-      if (options.model->detector)
-        throw InputError(fmt::format("model {} is a learned detector: run it with --method learned", options.model->model_id));
-      return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
-                                              options.certainty_tolerance);
-    case Method::kMlp:
-      if (!options.model || !options.model->classifier.mlp)
-        throw InputError("the mlp detector needs a checkpoint with a hidden layer (a sweep with network { hidden_units: N })");
-      return std::make_unique<NeuronDetector>(std::make_shared<const learning::Model>(*options.model),
-                                              options.certainty_tolerance);
-    case Method::kLearned:
-      if (!options.model || !options.model->detector)
-        throw InputError("the learned detector needs a learned detector's checkpoint (--model, format version 3: made by a "
-                         "detector-training sweep, see deploy/experiments/learned.textproto)");
-      return std::make_unique<LearnedDetector>(std::make_shared<const learning::Model>(*options.model), *polar_or_null,
-                                               options.locator, options.ekf, options.learned_centring);
-    case Method::kNetto: return std::make_unique<NettoDetector>(*polar_or_null, options.netto);
-    case Method::kEkf: return std::make_unique<EkfDetector>(*polar_or_null, options.ekf);
-    case Method::kLocator: return std::make_unique<LocatorDetector>(*polar_or_null, options.locator);
-  }
-  throw InputError("unknown detector method");
+  const auto& e = entry_of(options.method);
+  if (e.needs_polar && !polar_or_null)
+    throw InputError(fmt::format("the {} detector needs the aircraft's sink polar", e.name));
+  return e.make(options, polar_or_null);
 }
 
 }  // namespace updraft::detection

@@ -69,6 +69,23 @@ std::string method_name(Method m);
 std::vector<Method> all_methods();
 /// Whether the method runs a checkpoint (--model): neuron, mlp, learned.
 bool method_needs_model(Method m);
+
+struct DetectorOptions;
+/// The one table of the methods: a new detector is its class and one row here (and its
+/// enumerator). The CLI's method lists, their help and make_detector read it.
+struct MethodEntry {
+  Method method;
+  const char* name;
+  const char* summary;  ///< for help texts
+  bool needs_model;     ///< runs a checkpoint (--model)
+  bool needs_polar;     ///< the aircraft's sink polar
+  std::unique_ptr<Detector> (*make)(const DetectorOptions&, const SinkPolar* polar_or_null);
+};
+const std::vector<MethodEntry>& method_table();
+/// Every method's name, in the table's order ("neuron", "netto", ...), and as one
+/// comma-separated line.
+std::vector<std::string> method_names();
+std::string method_list();
 /// What updraft-detector and updraft live run unless told otherwise: the method that did best
 /// in `updraft compare` and on simulated and real logs (README, "Which detector, and why").
 inline constexpr const char* kDefaultMethodName = "learned";

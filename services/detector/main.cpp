@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
                  "learned (a learned detector's --model; without one, the shipped one is trained first), netto, "
                  "ekf, locator, neuron (the paper's network, needs --model) or mlp (a --model with a hidden layer)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));
+      ->check(CLI::IsMember(updraft::detection::method_names()));
   app.add_option("--model", detector.model,
                  "model checkpoint (model.pb): for learned, of a detector-training experiment (deploy/experiments/"
                  "learned.textproto); for neuron and mlp, of the paper's sweep")

@@ -12,11 +12,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include "dds/service.h"
 #include "dds/catalogue.h"
 #include "dds/participant.h"
 #include "dds/profile_gen.h"
 #include "dds/security.h"
+#include "dds/service.h"
+#include "detection/detectors.h"
 #include "experiment/config.h"
 #include "experiment/output.h"
 #include "experiment/sweep.h"
@@ -236,7 +237,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   live->add_option("--method", live_options.method, "the detector's method: netto, ekf, locator, learned, neuron or mlp")
       ->capture_default_str()
-      ->check(CLI::IsMember({"neuron", "netto", "ekf", "locator", "mlp", "learned"}));
+      ->check(CLI::IsMember(updraft::detection::method_names()));
   live->add_option("--polar", live_options.polar,
                    "speed polar for netto, ekf and locator: three AIRSPEED_KMH:SINK_M_S points (default: fitted to the aircraft)");
   live->add_flag("--no-plots", live_no_plots, "skip the flight plot");

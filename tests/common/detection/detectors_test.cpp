@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "util/error.h"
 #include "util/units.h"
@@ -336,4 +337,40 @@ TEST(Detectors, MethodsByName) {
   DetectorOptions neuron;
   neuron.method = Method::kNeuron;
   EXPECT_THROW(make_detector(neuron, ask21()), InputError);
+}
+
+TEST(Detectors, TheMethodTableIsWhatNamesModelsAndPolarsAreReadFrom) {
+  // Every row's name round-trips, each name once, in the table's order for the CLI's lists.
+  const auto& table = method_table();
+  ASSERT_EQ(table.size(), 6u);
+  std::vector<std::string> names;
+  for (const auto& e : table) {
+    EXPECT_EQ(method_from_name(e.name), e.method) << e.name;
+    EXPECT_EQ(method_name(e.method), e.name);
+    EXPECT_EQ(method_needs_model(e.method), e.needs_model) << e.name;
+    names.emplace_back(e.name);
+  }
+  EXPECT_EQ(method_names(), names);
+  EXPECT_EQ(method_list(), "neuron, netto, ekf, locator, mlp, learned");
+  EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
+  // A row that needs the polar is refused without one, naming the method; one that does not
+  // makes its detector from the options alone.
+  for (const auto& e : table) {
+    if (!e.needs_polar) continue;
+    DetectorOptions o;
+    o.method = e.method;
+    try {
+      make_detector(o, nullptr);
+      ADD_FAILURE() << e.name << " made without a polar";
+    } catch (const InputError& err) {
+      EXPECT_EQ(std::string(err.what()), std::string("the ") + e.name + " detector needs the aircraft's sink polar");
+    }
+  }
+  for (Method m : {Method::kNetto, Method::kEkf, Method::kLocator}) {
+    DetectorOptions o;
+    o.method = m;
+    const auto d = make_detector(o, ask21());
+    ASSERT_TRUE(d);
+    EXPECT_EQ(d->id().rfind(method_name(m) + "(", 0), 0u) << d->id();
+  }
 }
