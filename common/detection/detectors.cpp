@@ -8,6 +8,7 @@
 #include "detection/learned_inputs.h"
 #include "util/error.h"
 #include "util/units.h"
+#include "physics/turn.h"
 
 namespace updraft::detection {
 
@@ -205,7 +206,7 @@ class EkfDetector final : public Detector {
   double expected_climb_m_s() const {
     const auto& x = filter_->state();
     const double v = airspeed_m_s_;
-    const double radius_m = v * v / (kGravity_m_s2 * std::tan(options_.circling_bank_rad));
+    const double radius_m = physics::turn_radius_m(v, options_.circling_bank_rad);
     const double lift = x(0) * std::exp(-(radius_m * radius_m) / (x(1) * x(1)));
     return lift - kinematics_.polar().sink_m_s(v, options_.circling_bank_rad, density_ratio_);
   }

@@ -7,6 +7,7 @@
 #include "physics/atmosphere.h"
 #include "util/error.h"
 #include "util/units.h"
+#include "physics/turn.h"
 
 namespace updraft::detection {
 
@@ -41,7 +42,7 @@ std::optional<Motion> Kinematics::update(const Observation& o) {
   m.turn_rate_rad_s = first_track_ ? 0.0 : wrap_pi(m.track_rad - last_track_rad_) / m.dt_s;
   first_track_ = false;
   const double v = o.m.airspeed_m_s;
-  m.bank_rad = std::clamp(std::atan(v * m.turn_rate_rad_s / kGravity_m_s2), -options_.max_bank_rad,
+  m.bank_rad = std::clamp(physics::bank_for_turn_rate_rad(v, m.turn_rate_rad_s), -options_.max_bank_rad,
                           options_.max_bank_rad);
   m.circling = std::abs(m.bank_rad) > options_.circling_bank_rad;
   m.te_climb_m_s = o.m.vertical_speed_m_s;

@@ -16,6 +16,7 @@
 #include "physics/turbulence.h"
 #include "util/rng.h"
 #include "util/units.h"
+#include "physics/turn.h"
 
 namespace updraft::experiment {
 
@@ -170,7 +171,7 @@ GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::Ro
     if (!closed_loop) continue;
     if (p.circling && in) {
       // The ideal: a circle of this bank and speed centred on the thermal, at this sink.
-      const double r_m = s.horizontal_airspeed_m_s * s.horizontal_airspeed_m_s / (kGravity_m_s2 * std::tan(bank));
+      const double r_m = physics::turn_radius_m(s.horizontal_airspeed_m_s, bank);
       const double sink_m_s = (w_thermal + gust) - s.vertical_speed_m_s;
       const double w_ideal = field.vertical_m_s(in->x_m + r_m, in->y_m, z, t);
       gs.ideal_climb_m += (w_ideal - sink_m_s) * dt;
@@ -189,7 +190,7 @@ GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::Ro
     } else if (p.circling && p.circling_s >= live.min_circling_s() && p.since_rising_s >= live.exit_after_s()) {
       want = false;
     }
-    const double r_m = s.horizontal_airspeed_m_s * s.horizontal_airspeed_m_s / (kGravity_m_s2 * std::tan(bank));
+    const double r_m = physics::turn_radius_m(s.horizontal_airspeed_m_s, bank);
     if (want && !p.circling) {  // roll in: the centre is r to the right
       p.cx_m = p.x_m + r_m * std::cos(p.heading_rad);
       p.cy_m = p.y_m - r_m * std::sin(p.heading_rad);

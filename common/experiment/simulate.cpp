@@ -10,6 +10,7 @@
 #include "util/error.h"
 #include "util/rng.h"
 #include "util/units.h"
+#include "physics/turn.h"
 
 namespace updraft::experiment {
 
@@ -148,7 +149,7 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
     const bool enter = pilot.blind ? since_exit_s >= blind_glide_s : feel >= pilot.enter_m_s && since_exit_s >= pilot.rearm_s;
     if (!circling && enter && z < pilot.ceiling_m - 100.0) {
       circling = true;  // roll in to the right: the centre is a radius to the right
-      const double r = type.circling_m_s * type.circling_m_s / (kGravity_m_s2 * std::tan(type.circling_bank_rad));
+      const double r = physics::turn_radius_m(type.circling_m_s, type.circling_bank_rad);
       cx = x + r * std::cos(heading);
       cy = y - r * std::sin(heading);
       turned_rad = 0.0;
@@ -187,7 +188,7 @@ SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::Therm
     if (circling) {
       // (The speed and bank of the circle, also on the step it rolled in.)
       const double vc = type.circling_m_s;
-      const double r = vc * vc / (kGravity_m_s2 * std::tan(type.circling_bank_rad));
+      const double r = physics::turn_radius_m(vc, type.circling_bank_rad);
       const double omega = vc / r;
       // On around the circle, whose centre moves with the air: over ground the glider goes at
       // its airspeed plus the wind (the angle is taken about the centre before it moves).

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "util/units.h"
+#include "physics/turn.h"
 
 namespace updraft::physics {
 
@@ -36,7 +37,7 @@ GlideState RouteFlight::step(double dt_s, const AirAt& air) {
   if (leg) {
     if (circling) {
       // Rate of turn g tan(bank) / V_H (coordinated turn).
-      const double turn = kGravity_m_s2 * std::tan(pose_.bank_rad) / s.horizontal_airspeed_m_s * dt_s;
+      const double turn = turn_rate_rad_s(s.horizontal_airspeed_m_s, pose_.bank_rad) * dt_s;
       pose_.heading_rad = std::remainder(pose_.heading_rad + turn, 2.0 * M_PI);
       leg_done_ += std::abs(turn);
       if (leg_done_ >= 2.0 * M_PI * leg->turns) {

@@ -1,4 +1,5 @@
 #include "physics/flight.h"
+#include "physics/turn.h"
 
 #include <gtest/gtest.h>
 
@@ -52,4 +53,20 @@ TEST(RouteFlight, LiftAndWindMoveTheGlider) {
   EXPECT_NEAR(f.pose().x_m, 6.0, 1e-9);
   EXPECT_NEAR(f.pose().z_m, 500.0 + 2.0 * (1.0 - s.sink_rate_m_s), 1e-9);
   EXPECT_NEAR(s.vertical_speed_m_s, 1.0 - s.sink_rate_m_s, 1e-12);
+}
+
+TEST(Turn, RadiusRateAndBankOfACoordinatedTurnAgree) {
+  using namespace updraft::physics;
+  const double bank_rad = updraft::deg_to_rad(40.0);
+  // 20 m/s at 40 deg: 48.6 m (ArduPilot's loiter circle in the EKF's options says 49 m).
+  EXPECT_NEAR(turn_radius_m(20.0, bank_rad), 400.0 / (9.80665 * std::tan(bank_rad)), 1e-12);
+  EXPECT_NEAR(turn_radius_m(20.0, bank_rad), 48.6, 0.05);
+  // Once round the circle: V / r is the rate, and the bank is got back from it.
+  for (double v : {8.0, 20.0, 45.0}) {
+    EXPECT_NEAR(turn_rate_rad_s(v, bank_rad) * turn_radius_m(v, bank_rad), v, 1e-9 * v);
+    EXPECT_NEAR(bank_for_turn_rate_rad(v, turn_rate_rad_s(v, bank_rad)), bank_rad, 1e-12);
+  }
+  // Twice the speed at one bank: four times the radius, half the rate.
+  EXPECT_NEAR(turn_radius_m(40.0, bank_rad), 4.0 * turn_radius_m(20.0, bank_rad), 1e-9);
+  EXPECT_NEAR(turn_rate_rad_s(40.0, bank_rad), 0.5 * turn_rate_rad_s(20.0, bank_rad), 1e-12);
 }
