@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "flightlog/igc.h"
 #include "flightlog/igc_writer.h"
 #include "physics/geo.h"
 #include "util/rng.h"
@@ -31,30 +32,6 @@ class SlowError {
   double x_ = 0.0;
 };
 
-/// Days from 1970-01-01 (the reader's own arithmetic, so that times agree to the second).
-std::int64_t days_from_civil(int y, int m, int d) {
-  y -= m <= 2;
-  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
-  const unsigned yoe = static_cast<unsigned>(y - era * 400);
-  const unsigned doy = (153 * static_cast<unsigned>(m + (m > 2 ? -3 : 9)) + 2) / 5 + static_cast<unsigned>(d) - 1;
-  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
-}
-
-/// Degrees rounded as a B record holds them (thousandths of a minute), the way the reader
-/// turns them back into degrees.
-double as_recorded(double deg) {
-  const double a = std::abs(deg);
-  long d = static_cast<long>(a);
-  long m = std::lround((a - static_cast<double>(d)) * 60000.0);
-  if (m >= 60000) {
-    ++d;
-    m -= 60000;
-  }
-  const double back = static_cast<double>(d) + static_cast<double>(m) / 60000.0;
-  return deg < 0 ? -back : back;
-}
-
 }  // namespace
 
 std::string truth_path_of(const std::string& igc_path) {
@@ -77,7 +54,7 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
   const double swing_phase = o.swing_m_s > 0.0 ? Rng(derive_seed(seed, name_key("swing"))).uniform(0.0, 2.0 * M_PI) : 0.0;
   const physics::LocalFrame frame{o.origin_latitude_deg, o.origin_longitude_deg};
   const auto every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(o.interval_s / f.step_s)));
-  const std::int64_t day0_us = (days_from_civil(o.year, o.month, o.day) * 86400LL + o.start_hour_utc * 3600LL) * 1000000LL;
+  const std::int64_t day0_us = (flightlog::days_from_civil(o.year, o.month, o.day) * 86400LL + o.start_hour_utc * 3600LL) * 1000000LL;
   double vario = f.steps.empty() ? 0.0 : f.steps.front().climb_m_s;
   double last_t = 0.0;
   for (std::size_t k = 0; k < f.steps.size(); ++k) {
@@ -89,8 +66,8 @@ flightlog::Flight record_igc(const SimulatedFlight& f, const LoggerOptions& o, s
     last_t = s.t_s;
     flightlog::Fix x;
     x.utc_us = day0_us + static_cast<std::int64_t>(std::llround(s.t_s)) * 1000000LL;
-    x.latitude_deg = as_recorded(frame.latitude_deg(s.y_m));
-    x.longitude_deg = as_recorded(frame.longitude_deg(s.x_m));
+    x.latitude_deg = flightlog::as_recorded_deg(frame.latitude_deg(s.y_m));
+    x.longitude_deg = flightlog::as_recorded_deg(frame.longitude_deg(s.x_m));
     x.valid_3d = true;
     const double swing_m =
         o.swing_m_s > 0.0 ? o.swing_m_s * o.swing_period_s / (2.0 * M_PI) * std::sin(2.0 * M_PI * s.t_s / o.swing_period_s + swing_phase)

@@ -57,4 +57,8 @@ Flight read_igc(const std::string& path);
 /// The same from text (`name` for messages).
 Flight parse_igc(const std::string& text, const std::string& name);
 
+/// Days from 1970-01-01 to y-m-d (proleptic Gregorian), as the reader counts them for a
+/// fix's utc_us: a writer that means its times to read back to the second uses this too.
+std::int64_t days_from_civil(int y, int m, int d);
+
 }  // namespace updraft::flightlog

@@ -15,7 +15,12 @@ std::string field(long v, unsigned width, const std::string& what) {
   return s;
 }
 
-/// Degrees as the record has them: whole degrees and thousandths of a minute.
+/// The hemisphere by the value as written: what rounds to 0 is N or E, not "S 0", which
+/// reads back as -0 and is written again as N (the IGC round-trip fuzzer checks this).
+bool south_or_west(double deg, long d, long m) { return deg < 0 && (d != 0 || m != 0); }
+
+}  // namespace
+
 std::pair<long, long> degrees_minutes(double deg) {
   const double a = std::abs(deg);
   long d = static_cast<long>(a);
@@ -27,11 +32,11 @@ std::pair<long, long> degrees_minutes(double deg) {
   return {d, m};
 }
 
-/// The hemisphere by the value as written: what rounds to 0 is N or E, not "S 0", which
-/// reads back as -0 and is written again as N (the IGC round-trip fuzzer checks this).
-bool south_or_west(double deg, long d, long m) { return deg < 0 && (d != 0 || m != 0); }
-
-}  // namespace
+double as_recorded_deg(double deg) {
+  const auto [d, m] = degrees_minutes(deg);
+  const double back = static_cast<double>(d) + static_cast<double>(m) / 60000.0;
+  return south_or_west(deg, d, m) ? -back : back;
+}
 
 std::vector<Extension> lx_extensions(bool with_tas) {
   std::vector<Extension> e{{"FXA", 36, 38}};

@@ -7,6 +7,7 @@
 /// Flight, fix for fix (tested).
 
 #include <string>
+#include <utility>
 
 #include "flightlog/igc.h"
 
@@ -20,5 +21,10 @@ std::vector<Extension> lx_extensions(bool with_tas);
 /// (extension values by code, written right-aligned, zero-padded, '-' first when negative).
 /// Throws std::invalid_argument for a value that does not fit its field.
 std::string igc_text(const Flight& flight);
+
+/// Degrees as a B record holds them: whole degrees and thousandths of a minute (of |deg|).
+std::pair<long, long> degrees_minutes(double deg);
+/// Degrees as they read back from a B record igc_text wrote (what rounds to 0 is N or E).
+double as_recorded_deg(double deg);
 
 }  // namespace updraft::flightlog

@@ -410,5 +410,40 @@ TEST(IgcWriter, APositionThatRoundsToZeroIsWrittenNorthOrEastAndReadsBackTheSame
   EXPECT_NE(igc_text(f).find("B1000000000001S00000001WA"), std::string::npos) << igc_text(f);
 }
 
+TEST(IgcWriter, DegreesAsRecordedAreWhatTheReaderGivesBackAndDaysAreItsDays) {
+  // GIVEN positions either side of the equator and the meridian, one a hair off a whole
+  // minute's rounding, and one that rounds up to the next degree
+  Flight f;
+  f.day = 29;
+  f.month = 2;
+  f.year = 2024;
+  const std::vector<std::pair<double, double>> at{
+      {53.770832, 20.494401}, {-33.9249, -18.4241}, {0.0000083, -0.0000083}, {47.9999999, -122.9999999}};
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    Fix x;
+    x.utc_us = (days_from_civil(2024, 2, 29) * 86400 + 36'000 + static_cast<std::int64_t>(i)) * 1'000'000;
+    x.latitude_deg = at[i].first;
+    x.longitude_deg = at[i].second;
+    x.valid_3d = true;
+    f.fixes.push_back(x);
+  }
+  // THEN as_recorded_deg is, bit for bit, what the reader makes of the written record, and
+  // the times read back are the writer's (the reader counts days as days_from_civil does)
+  const auto back = parse_igc(igc_text(f), "at.igc");
+  ASSERT_EQ(back.fixes.size(), at.size());
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    EXPECT_EQ(back.fixes[i].latitude_deg, as_recorded_deg(at[i].first)) << i;
+    EXPECT_EQ(back.fixes[i].longitude_deg, as_recorded_deg(at[i].second)) << i;
+    EXPECT_EQ(back.fixes[i].utc_us, f.fixes[i].utc_us) << i;
+  }
+  EXPECT_EQ(as_recorded_deg(47.9999999), 48.0);
+  EXPECT_EQ(degrees_minutes(47.9999999), (std::pair<long, long>{48, 0}));
+  EXPECT_EQ(degrees_minutes(-33.9249), (std::pair<long, long>{33, 55494}));
+  // 2024-02-29 is day 19 782 since 1970-01-01; 1970-01-01 is day 0; 2000-03-01 day 11 017.
+  EXPECT_EQ(days_from_civil(2024, 2, 29), 19782);
+  EXPECT_EQ(days_from_civil(1970, 1, 1), 0);
+  EXPECT_EQ(days_from_civil(2000, 3, 1), 11017);
+}
+
 }  // namespace
 }  // namespace updraft::flightlog
