@@ -19,6 +19,7 @@
 #include "experiment/scoring.h"
 #include "experiment/sweep.h"
 #include "learning/classifier.h"
+#include "report/tables.h"
 #include "util/error.h"
 #include "util/histogram.h"
 #include "util/last_event.h"
@@ -248,19 +249,13 @@ int run_live(const LiveOptions& options) {
                  all_encounters, all_missed, all_false_alarms);
   }
   std::ofstream(fs::path(out_dir) / "score.json") << report.dump(2) << "\n";
-  if (options.plots && !tracks.empty()) {
-    const std::string script = std::string(UPDRAFT_SOURCE_DIR) + "/scripts/plot_live.py";
-    const std::string first = (fs::path(out_dir) / fmt::format("flight_{}.csv", tracks.begin()->first)).string();
-    SpawnOptions o;
-    o.output = SpawnOptions::Output::kLogFile;
-    o.log_file = logs + "/plot.log";
-    if (Subprocess({"/usr/bin/python3", script, first}, o).wait(std::chrono::minutes(5)) != 0) {
-      spdlog::warn("plotting failed; see {}/logs/plot.log", out_dir);
-    }
-  }
   // The services' logs go with the results (the glider's says whether it kept real time).
   fs::remove_all(fs::path(out_dir) / "logs");
   fs::rename(logs, fs::path(out_dir) / "logs");
+  if (options.plots && !tracks.empty()) {
+    report::plot("plot_live.py", {(fs::path(out_dir) / fmt::format("flight_{}.csv", tracks.begin()->first)).string()},
+                 (fs::path(out_dir) / "logs").string());
+  }
   spdlog::info("live run scored; results in {}", out_dir);
   return 0;
 }
