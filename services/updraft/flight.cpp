@@ -12,6 +12,7 @@
 #include "dds/recording.h"
 #include "dds/security.h"
 #include "dds/service.h"
+#include "dds/wire.h"
 #include "experiment/simulated_log.h"
 #include "flightlog/evaluate.h"
 #include "foxglove/scene.h"
@@ -149,20 +150,7 @@ int run_replay(const ReplayOptions& options) {
           stop.wait_for(std::chrono::duration_cast<std::chrono::milliseconds>(wait)))
         break;
     }
-    msg::LiveFlightState s;
-    s.aircraft_id(id);
-    s.time_us(static_cast<std::uint64_t>(track.utc_us[i]));
-    s.x_m(o.x_m);
-    s.y_m(o.y_m);
-    s.z_m(o.z_m);
-    s.airspeed_m_s(o.m.airspeed_m_s);
-    s.horizontal_airspeed_m_s(o.m.horizontal_airspeed_m_s);
-    s.ground_speed_m_s(o.m.ground_speed_m_s);
-    s.vertical_speed_m_s(o.m.vertical_speed_m_s);
-    s.alpha_rad(o.m.alpha_rad);
-    s.lift_to_drag(o.m.lift_to_drag);
-    s.glide_angle_rad(o.m.glide_angle_rad);
-    s.flight_path_angle_rad(o.m.flight_path_angle_rad);
+    const auto s = dds::live_state(id, static_cast<std::uint64_t>(track.utc_us[i]), o.x_m, o.y_m, o.z_m, o.m);
     eprosima::fastrtps::Time_t when;
     when.seconds = static_cast<std::int32_t>(track.utc_us[i] / 1000000);
     when.nanosec = static_cast<std::uint32_t>(track.utc_us[i] % 1000000) * 1000u;
