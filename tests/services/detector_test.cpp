@@ -4,6 +4,7 @@
 #include "learning/classifier.h"
 #include "physics/sensors.h"
 #include "util/units.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -46,8 +47,8 @@ namespace {
 // Only inside this namespace: Fast DDS's operators make Eigen's and Protobuf's ambiguous.
 using namespace eprosima::fastdds::dds;
 
-const std::string kBin = UPDRAFT_BIN_DIR;
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+using updraft::test::kBin;
+using updraft::test::kQuick;
 constexpr int kDomain = 170;
 
 /// Bare Fast DDS endpoints on the detector's topics, as another team's program would have.

@@ -22,6 +22,7 @@
 #include "dds/pubsub.h"
 #include "dds/topics.h"
 #include "mcap/mcap.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 
 using namespace std::chrono_literals;
@@ -35,8 +36,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+using updraft::test::kBin;
+using updraft::test::kQuick;
 const std::string kNodeDir = UPDRAFT_SOURCE_DIR "/tests/node";
 
 class FoxgloveAndMcap : public ::testing::Test {

@@ -20,6 +20,7 @@
 #include "experiment/run.h"
 #include "learning/classifier.h"
 #include "support/netns.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 #include "util/units.h"
 
@@ -33,8 +34,8 @@ using ::testing::HasSubstr;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+using updraft::test::kBin;
+using updraft::test::kQuick;
 
 class Interop : public ::testing::Test {
  protected:

@@ -19,6 +19,7 @@
 #include "support/echo_watch.h"
 #include "support/farm_progress.h"
 #include "support/netns.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
@@ -37,7 +38,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
+using updraft::test::kBin;
 constexpr int kA = 0, kB = 1, kC = 2;
 
 class MultiHost : public ::testing::Test {
@@ -142,7 +143,7 @@ TEST_F(MultiHost, MulticastDiscoveryAcrossThreeHostsSurvivesALinkCut) {
   EXPECT_THAT(log, ::testing::ContainsRegex("worker c1 \\(instance [0-9a-f]{24}\\) joined \\(pid [0-9]+ on "));
   EXPECT_THAT(log, ::testing::ContainsRegex("worker c1 \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); re-issuing its "
                                             "[0-9]+ order\\(s\\), [1-9][0-9]* unfinished runs"));
-  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
   EXPECT_TRUE(updraft::test::swept_like_in_process(out(), reference(), 2, 2));
 }
 

@@ -13,6 +13,7 @@
 #include <set>
 
 #include "support/farm_progress.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
@@ -31,7 +32,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
+using updraft::test::kBin;
 
 class Secure : public ::testing::Test {
  protected:

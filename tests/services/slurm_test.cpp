@@ -20,6 +20,7 @@
 
 #include "support/echo_watch.h"
 #include "support/netns.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweeps.h"
@@ -35,7 +36,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
+using updraft::test::kBin;
 const std::string kSource = UPDRAFT_SOURCE_DIR;
 
 bool installed(const char* path) { return access(path, X_OK) == 0; }
@@ -295,7 +296,7 @@ TEST_F(SlurmThreeNodes, ASweepOverThreeNodesIsByteIdenticalWithWorkersOnEveryNod
   std::map<std::string, int> per_host;
   for (const auto& [name, host] : workers(log)) ++per_host[host];
   EXPECT_EQ(per_host, (std::map<std::string, int>{{"n1", 2}, {"n2", 2}, {"n3", 2}})) << log;
-  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2 * kNodes));
 }
 
@@ -324,7 +325,7 @@ TEST_F(SlurmThreeNodes, UnderDdsSecurityEveryNodesProcessesUseThatNodesIdentity)
     EXPECT_THAT(line_with(log, "updraft-worker " + name + ": instance"),
                 HasSubstr("secure as " + pki + "/hosts/" + host + "/worker/"));
   }
-  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, kNodes));
 }
 
@@ -361,7 +362,7 @@ TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice
   ASSERT_TRUE(eventually([&] { return queue().empty(); }, 300s)) << queue() << job_log(id);
   // THEN its runs were done elsewhere, nothing counted twice, and the bytes are in-process's
   const std::string log = job_log(id);
-  EXPECT_THAT(log, ::testing::ContainsRegex("all 21000 runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 

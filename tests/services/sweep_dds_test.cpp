@@ -22,6 +22,7 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/plan.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 #include "support/sweep_logs.h"
 #include "support/sweep_watch.h"
@@ -43,7 +44,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
+using updraft::test::kBin;
 const std::string kSource = UPDRAFT_SOURCE_DIR;
 
 /// A domain id of its own for each test, away from the other test binaries' (150 ... 199).
@@ -376,8 +377,7 @@ TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice
   const std::string log = farm.stderr_text();
   EXPECT_THAT(log, ::testing::ContainsRegex("worker paused .* lost"));
   EXPECT_THAT(log, ::testing::ContainsRegex("worker paused .* alive again"));
-  EXPECT_THAT(log, ::testing::ContainsRegex("all " + std::to_string(total()) +
-                                            " runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, total())) << log;
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 

@@ -18,6 +18,7 @@
 
 #include "experiment/config.h"
 #include "support/netns.h"
+#include "support/paths.h"
 #include "support/subprocess.h"
 
 using namespace std::chrono_literals;
@@ -31,8 +32,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = UPDRAFT_BIN_DIR;
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+using updraft::test::kBin;
+using updraft::test::kQuick;
 const std::string kCheck = UPDRAFT_SOURCE_DIR "/tests/web/web_check.py";
 
 class Web : public ::testing::Test {

@@ -19,6 +19,13 @@ inline int progress_of(const std::string& log, const std::string& prefix = "prog
   return best;
 }
 
+/// The farm's closing count in its log: all `runs` in, any duplicates matched byte for byte,
+/// and none that failed its integrity checks.
+inline bool all_runs_in_intact(const std::string& log, int runs) {
+  return std::regex_search(log, std::regex("all " + std::to_string(runs) +
+                                           " runs in; [0-9]+ duplicate results matched byte for byte, 0 integrity errors"));
+}
+
 /// The instance (GUID prefix) a service logged at start.
 inline std::string instance_in(const std::string& log) {
   std::smatch m;
