@@ -297,6 +297,9 @@ TEST_F(SlurmThreeNodes, ASweepOverThreeNodesIsByteIdenticalWithWorkersOnEveryNod
   for (const auto& [name, host] : workers(log)) ++per_host[host];
   EXPECT_EQ(per_host, (std::map<std::string, int>{{"n1", 2}, {"n2", 2}, {"n3", 2}})) << log;
   EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
+  // Contributors (workers whose results counted) can be fewer than the workers started: the
+  // farm starts once --await-workers joined or its await ran out (10 s; a loaded machine can
+  // take longer to start them), and one that joins late may find every order taken.
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, 2 * kNodes));
 }
 
@@ -326,6 +329,9 @@ TEST_F(SlurmThreeNodes, UnderDdsSecurityEveryNodesProcessesUseThatNodesIdentity)
                 HasSubstr("secure as " + pki + "/hosts/" + host + "/worker/"));
   }
   EXPECT_TRUE(updraft::test::all_runs_in_intact(log, 21000)) << log;
+  // Contributors (workers whose results counted) can be fewer than the workers started: the
+  // farm starts once --await-workers joined or its await ran out (10 s; a loaded machine can
+  // take longer to start them), and one that joins late may find every order taken.
   EXPECT_TRUE(updraft::test::swept_like_in_process(out, reference(), 2, kNodes));
 }
 

@@ -174,6 +174,9 @@ TEST_P(EqualityTest, ResultsAreByteIdenticalToInProcess) {
   // Every flight state crossed the loopback interface (what data-sharing spares, below).
   EXPECT_GE(loopback_bytes() - sent_before, flight_bytes_of(experiment_));
   // The in-process bytes, and more than one worker really shared the work.
+  // Contributors (workers whose results counted) can be fewer than the workers started: the
+  // farm starts once --await-workers joined or its await ran out (10 s; a loaded machine can
+  // take longer to start them), and one that joins late may find every order taken.
   EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
   EXPECT_FALSE(fs::exists(out + ".state"));
   EXPECT_FALSE(fs::exists(out + ".logs"));
@@ -220,6 +223,9 @@ TEST_P(SharedEqualityTest, ResultsThroughSharedMemoryAreByteIdenticalToInProcess
   const std::uint64_t sent = loopback_bytes() - sent_before;
   const std::uint64_t flights = flight_bytes_of(experiment_);
   EXPECT_LT(sent, flights / 10) << sent << " bytes on the loopback interface, " << flights << " of flight states";
+  // Contributors (workers whose results counted) can be fewer than the workers started: the
+  // farm starts once --await-workers joined or its await ran out (10 s; a loaded machine can
+  // take longer to start them), and one that joins late may find every order taken.
   EXPECT_TRUE(swept_like_in_process(out, reference(), std::min(workers, 2), workers));
   // The farm aggregated alphas while the sweep ran (the last one, at least, at the end).
   std::smatch m;
