@@ -274,9 +274,9 @@ def report(args, out, roles, farm, sweeps, faults, samples, detections_path, end
     received = sum(w["count"] for w in writers.values())
     # Lost on the way: gaps in a writer's sequence once the reader had it. Apart from those,
     # a writer's first samples may never reach the reader: a detector that starts gets the
-    # flight states' history (the last 1000 per aircraft, TRANSIENT_LOCAL) at once, detects
-    # in a burst before the reader has matched its writer, and its own history keeps the
-    # last 1000 of those per aircraft: counted apart, as stale detections of a new writer.
+    # flight states' history (the glider writer's last 1000, TRANSIENT_LOCAL) at once, detects
+    # in a burst before the reader has matched its writer, and its own writer keeps only its
+    # last 1000: counted apart, as stale detections of a new writer.
     missing = sum(w["missing"] for w in writers.values())
     before_match = sum(w["first"] - 1 for w in writers.values())
     last_detector = roles["detector"].log_text()
