@@ -171,11 +171,13 @@ def chaos_soak(args):
             # The farm's sweep ended: check it, start the next.
             if farm.restart_at is None and not farm.alive():
                 rc = farm.proc.returncode
-                if rc == 0:
-                    got = open(os.path.join(sweep_out(sweep_k), "results.pb"), "rb").read()
+                results = os.path.join(sweep_out(sweep_k), "results.pb")
+                if rc == 0 and os.path.exists(results):
+                    got = open(results, "rb").read()
                     sweeps.append({"sweep": sweep_k, "identical": got == reference_bytes, "farm_restarts": sweep_restarts,
                                    "wall_s": round(t - sweep_started, 1)})
                     shutil.rmtree(sweep_out(sweep_k), ignore_errors=True)
+                    shutil.rmtree(sweep_out(sweep_k) + ".state", ignore_errors=True)
                     sweep_k += 1
                     sweep_started, sweep_restarts = t, 0
                 else:
@@ -229,7 +231,11 @@ def chaos_soak(args):
         if farm.restart_at is not None:
             sweep_restarts += 1
             farm.start(now())
-        farm_rc = farm.proc.wait(1800)
+        try:
+            farm_rc = farm.proc.wait(1800)
+        except subprocess.TimeoutExpired:  # a stalled last sweep is a finding, reported below
+            farm.proc.kill()
+            farm_rc = farm.proc.wait()
         if farm_rc == 0:
             got = open(os.path.join(sweep_out(sweep_k), "results.pb"), "rb").read()
             sweeps.append({"sweep": sweep_k, "identical": got == reference_bytes, "farm_restarts": sweep_restarts,
@@ -243,7 +249,11 @@ def chaos_soak(args):
             end_rc[name] = roles[name].terminate()
         time.sleep(2)  # the reader prints what it took (it reads every 100 ms)
         reader.send_signal(signal.SIGTERM)
-        reader.wait(30)
+        try:
+            reader.wait(30)
+        except subprocess.TimeoutExpired:
+            reader.kill()
+            reader.wait()
         reader_out.close()
         return report(args, out, roles, farm, sweeps, faults, samples, detections_path, end_rc, now())
     finally:
