@@ -19,6 +19,20 @@ using updraft::test::read_file;
 using updraft::test::TempDir;
 namespace fs = std::filesystem;
 
+namespace {
+
+/// The quick preset with a live flight of `seconds`, written into `dir`; returns its path.
+std::string quick_flight_of(const std::string& dir, int seconds) {
+  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
+  text.replace(text.find("duration_s: 200"), 15, "duration_s: " + std::to_string(seconds));
+  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
+  const std::string path = dir + "/quick-" + std::to_string(seconds) + "s.textproto";
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
 TEST(Live, TwoGlidersFindTheKnownThermal) {
   TempDir tmp;
   const std::string out = tmp.path() + "/live";
@@ -135,11 +149,7 @@ TEST(Live, TheThermalEkfFliesLiveToo) {
 TEST(Live, TheAtmosphereFreesTheWriterOfEveryFleetThatLeft) {
   // GIVEN a live atmosphere that outlives the fleets it serves (a 5 s flight each)
   TempDir tmp;
-  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
-  text.replace(text.find("duration_s: 200"), 15, "duration_s: 5");
-  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
-  const std::string experiment = tmp.path() + "/quick-5s.textproto";
-  std::ofstream(experiment) << text;
+  const std::string experiment = quick_flight_of(tmp.path(), 5);
   const std::string domain = "177";
   updraft::test::Subprocess atmosphere({UPDRAFT_BIN_DIR "/updraft-atmosphere", experiment, "--live", "--domain", domain});
   // (A reader of the flight states, so that a fleet does not wait for one before it flies.)
@@ -174,11 +184,7 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   // Discovery Server on loopback (BACKUP, its files in the test's folder), and a reader of its
   // flight states
   TempDir tmp;
-  std::string text = read_file(UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto");
-  text.replace(text.find("duration_s: 200"), 15, "duration_s: 40");
-  text.replace(text.find("../aircraft/"), 12, UPDRAFT_SOURCE_DIR "/deploy/aircraft/");
-  const std::string experiment = tmp.path() + "/quick-40s.textproto";
-  std::ofstream(experiment) << text;
+  const std::string experiment = quick_flight_of(tmp.path(), 40);
   const std::string domain = "176";
   updraft::test::Subprocess server({"/bin/sh", "-c",
                                     "cd " + tmp.path() + " && exec fast-discovery-server -i 0 -l 127.0.0.1 -p 11976 -b -x " +
