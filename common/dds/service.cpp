@@ -223,6 +223,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
         renew.store(true);
         stop.request_stop();
       };
+      auto ticked = std::chrono::steady_clock::now();
       for (;;) {
         {
           std::unique_lock lock(done_mutex);
@@ -230,6 +231,16 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
         }
         if (stop.stop_requested() || stop.work_finished()) break;
         const auto now = std::chrono::steady_clock::now();
+        // A 250-ms wait that took longer than a lease: this process was frozen.
+        const auto frozen = now - ticked;
+        ticked = now;
+        if (frozen > policy.frozen_bound && budget_left(now)) {
+          spdlog::warn("this process was frozen for {:.1f} s, past its participant's lease: every peer has dropped it "
+                       "(Fast DDS 2.9.1 does not always match it again): starting again with a new participant",
+                       std::chrono::duration<double>(frozen).count());
+          renew_now(now);
+          break;
+        }
         // A client that lost its server: a new participant looks for one, and takes over
         // once it has found one (farm/server_watch.h). Till then the old one goes on. (Once
         // lost, the old one is not trusted again: that it hears a server's announcement

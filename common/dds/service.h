@@ -160,6 +160,12 @@ struct RenewalPolicy {
   /// A Discovery Server lost this long and not back: a new participant looks for one, and
   /// replaces the old one once it has found one (farm/server_watch.h).
   std::chrono::milliseconds server_bound{5000};
+  /// The process was frozen (SIGSTOP, a debugger, a paused VM) longer than this: past its
+  /// participant's lease (10 s, deploy/dds/profiles.xml) every peer has dropped it, and
+  /// Fast DDS 2.9.1 does not always match its endpoints again (found by the chaos soak: a
+  /// glider stopped 17.8 s was "alive again" to the farm, but no order it was given ever
+  /// came back), so it starts again with a new participant.
+  std::chrono::milliseconds frozen_bound{10000};
   unsigned max_per_minute = 6;
   std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
   static RenewalPolicy from_environment();

@@ -232,7 +232,8 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   const auto renewed = fly(true, &log);
   // THEN it made a new participant and went on from where it was: every step's flight state
   // once, in order, with the same sensor noise, as in the flight nobody stopped
-  EXPECT_THAT(log, ::testing::HasSubstr("starting again with it")) << log;
+  // (Frozen past its lease, it renews on waking; else, the server lost, once it finds one.)
+  EXPECT_THAT(log, ::testing::ContainsRegex("starting again with (it|a new participant)")) << log;
   EXPECT_THAT(log, ::testing::ContainsRegex("going on from step [0-9]+ \\([0-9.]+ s flown\\)")) << log;
   ASSERT_EQ(renewed.size(), reference.size()) << log;
   for (std::size_t i = 0; i < reference.size(); ++i)

@@ -387,6 +387,38 @@ TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
 }
 
+TEST_F(DistributedSweep, AGliderFrozenPastItsParticipantsLeaseStartsAgainWithANewOneAndTheSweepFinishes) {
+  // GIVEN a sweep under way (plain discovery: no server whose loss would renew anything)
+  domain_ = domain_for(17);
+  write_experiment(2500);
+  const std::string out = tmp_.path() + "/dds";
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  start("updraft-atmosphere");
+  Subprocess& glider = start("updraft-glider");
+  start("updraft-worker", {"--name", "w1"});
+  start("updraft-worker", {"--name", "w2"});
+  wait_workers_alive(2);
+  wait_progress(total() / 10);
+  const std::string old_instance = instance_in(glider.stderr_text());
+  // WHEN the glider is frozen past its participant's 10-s lease (the fault itself: every peer
+  // drops it; the chaos soak saw one such glider "alive again" to the farm that then never
+  // returned an order, stalling the sweep for 24 minutes)
+  glider.signal(SIGSTOP);
+  std::this_thread::sleep_for(12s);
+  glider.signal(SIGCONT);
+  // THEN it sees that it was frozen and starts again with a new participant, which the farm
+  // takes on, and the sweep ends with the in-process bytes
+  ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text() << "\nthe glider's log:\n" << glider.stderr_text();
+  EXPECT_THAT(glider.stderr_text(), ::testing::ContainsRegex("this process was frozen for 1[0-9]\\.[0-9] s"));
+  const std::string new_instance = instance_in(glider.stderr_text().substr(glider.stderr_text().find("was frozen for")));
+  ASSERT_FALSE(new_instance.empty()) << glider.stderr_text();
+  EXPECT_NE(new_instance, old_instance);
+  const std::string log = farm.stderr_text();
+  EXPECT_THAT(log, ::testing::ContainsRegex("glider [^ ]+ \\(instance " + new_instance + "\\) joined"));
+  EXPECT_TRUE(updraft::test::all_runs_in_intact(log, total())) << log;
+  EXPECT_EQ(read_file(out + "/results.pb"), reference());
+}
+
 TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   domain_ = domain_for(13);
   write_experiment(500);
