@@ -1,10 +1,12 @@
 #include "benchmark.h"
+#include "command.h"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 
 #include "experiment/benchmark.h"
 #include "experiment/output.h"
@@ -35,19 +37,6 @@ std::string source_commit() {
 }
 
 }  // namespace
-
-CLI::App* add_benchmark_command(CLI::App& app, BenchmarkOptions& options) {
-  auto* c = app.add_subcommand("benchmark", "judge a frozen learned detector and the hand-made methods once on held-out sets");
-  options.manifest = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/benchmark.textproto";
-  c->add_option("manifest", options.manifest, "benchmark manifest (schema: Benchmark in idl/experiment.proto)")
-      ->capture_default_str()
-      ->check(CLI::ExistingFile);
-  c->add_option("--model", options.models,
-                "a learned detector's checkpoint, LABEL=PATH or PATH; repeat to judge several, which the validation flights "
-                "choose between (default: train the manifest's candidates first)");
-  c->add_option("--out", options.out_dir, "output folder (default out/benchmark-<name>)");
-  return c;
-}
 
 int run_benchmark(const BenchmarkOptions& options) {
   const auto spec = experiment::load_benchmark(options.manifest);
@@ -82,5 +71,25 @@ int run_benchmark(const BenchmarkOptions& options) {
                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), dir);
   return 0;
 }
+
+namespace {
+
+CommandRun add_benchmark(CLI::App& app) {
+  auto options = std::make_shared<BenchmarkOptions>();
+  auto* c = app.add_subcommand("benchmark", "judge a frozen learned detector and the hand-made methods once on held-out sets");
+  options->manifest = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/benchmark.textproto";
+  c->add_option("manifest", options->manifest, "benchmark manifest (schema: Benchmark in idl/experiment.proto)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  c->add_option("--model", options->models,
+                "a learned detector's checkpoint, LABEL=PATH or PATH; repeat to judge several, which the validation flights "
+                "choose between (default: train the manifest's candidates first)");
+  c->add_option("--out", options->out_dir, "output folder (default out/benchmark-<name>)");
+  return [options] { return run_benchmark(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({150, "benchmark", add_benchmark});
+
+}  // namespace
 
 }  // namespace updraft::cli

@@ -7,10 +7,6 @@
 #include <string>
 #include <vector>
 
-namespace CLI {
-class App;
-}
-
 namespace updraft::cli {
 
 struct BenchmarkOptions {
@@ -21,8 +17,6 @@ struct BenchmarkOptions {
   std::string out_dir;  ///< default out/benchmark-<name>
 };
 
-/// Adds the subcommand to `app`, its options into `options`.
-CLI::App* add_benchmark_command(CLI::App& app, BenchmarkOptions& options);
 int run_benchmark(const BenchmarkOptions& options);
 
 }  // namespace updraft::cli

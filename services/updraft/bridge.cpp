@@ -1,7 +1,9 @@
 // websocketpp over standalone asio (Debian's libasio-dev), not Boost's.
 #define ASIO_STANDALONE
 #include "bridge.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -12,6 +14,7 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <memory>
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
 
@@ -352,5 +355,46 @@ int run_bridge(const BridgeOptions& options) {
                c.clients_dropped, c.frames_sent, c.samples_dropped);
   return 0;
 }
+
+namespace {
+
+CommandRun add_bridge(CLI::App& app) {
+  auto options = std::make_shared<BridgeOptions>();
+  auto origin = std::make_shared<std::vector<double>>();
+  auto* c = app.add_subcommand("bridge", "serve what a DDS domain carries to Foxglove (its WebSocket protocol)");
+  c->add_option("--foxglove", options->port, "port of the Foxglove WebSocket server (0: any free port)")
+      ->required()
+      ->check(CLI::Range(0, 65535));
+  c->add_option("--bind", options->bind, "address to listen on (localhost unless told otherwise)")->capture_default_str();
+  c->add_option("--topics", options->topics,
+                "topics to serve (default: all but the sweep's routed ones): " + dds::catalogue_names(false))
+      ->delimiter(',');
+  c->add_option("--origin", *origin,
+                "LAT,LON in degrees: where x = y = 0 of the flight states is, for the map (default: the Olsztyn flight's start)")
+      ->delimiter(',')
+      ->expected(2);
+  c->add_option("--client-backlog-bytes", options->max_client_backlog_bytes,
+                "drop a client with more than this waiting to be sent to it")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 32));
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_option("--security", options->security, "PKI folder: read as the subscriber role, under DDS-Security");
+  return [options, origin] {
+    if (!origin->empty()) {
+      const double lat = (*origin)[0], lon = (*origin)[1];
+      if (!(lat >= -89 && lat <= 89 && lon >= -180 && lon <= 180))
+        throw InputError(fmt::format("bridge: --origin {},{} is out of range (latitude [-89, 89], longitude [-180, 180] "
+                                     "degrees; a flat earth needs a latitude short of the poles)",
+                                     lat, lon));
+      options->origin.latitude_deg = lat;
+      options->origin.longitude_deg = lon;
+    }
+    return run_bridge(*options);
+  };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({70, "bridge", add_bridge});
+
+}  // namespace
 
 }  // namespace updraft::cli

@@ -1,9 +1,12 @@
 #include "compare.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "experiment/compare.h"
 #include "experiment/output.h"
@@ -88,5 +91,38 @@ int run_compare(const CompareCliOptions& options) {
   spdlog::info("comparison in {}/comparison.md", dir);
   return 0;
 }
+
+namespace {
+
+CommandRun add_compare(CLI::App& app) {
+  auto options = std::make_shared<CompareCliOptions>();
+  for (const char* s : {"sitl-1", "sitl-2", "sitl-3", "scenario-allen"})
+    options->experiments.push_back(std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/" + s + ".textproto");
+  // ArduPilot's noises, then more process noise, more measurement noise, a vaguer first guess.
+  options->ekf_q = {"0.001:0.03", "0.001:1", "0.01:0.03", "0.001:0.03:0.8", "0.001:0.03:0.45:2500",
+                    "0.001:0.03:0.8:2500", "0.001:1:0.8:2500"};
+  auto no_plots = std::make_shared<bool>(false);
+  auto* c = app.add_subcommand("compare", "every detector on the same simulated flights (noise, gusts, closed loop), one table");
+  c->add_option("experiment", options->experiments, "scenario files (their live { } blocks), each a section")->capture_default_str();
+  c->add_option("--model", options->model, "neuron checkpoint (default: train one on each scenario first)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--learned-model", options->learned_model,
+                "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--ekf-q", options->ekf_q,
+                "the EKF's noises to try as well, each Q_STRENGTH_SD:Q_OTHER_SD[:R_M_S[:FIRST_GUESS_VAR_M2]] (\"\" for none)")
+      ->capture_default_str();
+  c->add_option("--gliders", options->gliders, "gliders per method")->capture_default_str()->check(CLI::Range(1u, 1000u));
+  c->add_option("--out", options->out_dir, "output folder (default out/<experiment name>-compare)");
+  c->add_flag("--no-plots", *no_plots, "skip the plot");
+  return [options, no_plots] {
+    options->plots = !*no_plots;
+    return run_compare(*options);
+  };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({130, "compare", add_compare});
+
+}  // namespace
 
 }  // namespace updraft::cli

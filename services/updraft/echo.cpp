@@ -1,5 +1,7 @@
 #include "echo.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -94,5 +96,26 @@ int echo(const EchoOptions& options) {
       dds::RenewalPolicy::from_environment());
   return 0;
 }
+
+namespace {
+
+CommandRun add_echo(CLI::App& app) {
+  auto options = std::make_shared<EchoOptions>();
+  auto* c = app.add_subcommand("echo", "print every sample of one of updraft's topics as a JSON line");
+  c->add_option("topic", options->topic, "one of: " + echo_topics())->required();
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_option("--count", options->count, "stop after this many samples");
+  c->add_flag("--times", options->times,
+              "each line as {sample, source_time_ns, reception_time_ns}: when it was written and when it arrived");
+  c->add_flag("--writer", options->writer,
+              "each line as {sample, writer, sequence}: the writer's GUID and the sample's sequence number there");
+  c->add_flag("--ros-naming", options->ros_naming, "the topic under ROS 2 names (rt/ prefix, dds_ type)");
+  c->add_option("--security", options->security, "PKI folder: read as the subscriber role, under DDS-Security");
+  return [options] { return echo(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({40, "echo", add_echo});
+
+}  // namespace
 
 }  // namespace updraft::cli

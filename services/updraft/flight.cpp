@@ -1,5 +1,7 @@
 #include "flight.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -7,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include <memory>
 
 #include "dds/pubsub.h"
 #include "dds/recording.h"
@@ -175,5 +178,49 @@ int run_replay(const ReplayOptions& options) {
   spdlog::info("replayed {} of {} flight states of {} as aircraft {}", written, track.observations.size(), options.igc, id);
   return stop.stop_requested() ? 130 : 0;
 }
+
+namespace {
+
+CommandRun add_flight(CLI::App& app) {
+  auto options = std::make_shared<FlightOptions>();
+  auto no_plots = std::make_shared<bool>(false);
+  auto* c = app.add_subcommand("flight", "run every detector on a real flight log (IGC) and score them against the pilot's climbs");
+  c->add_option("igc", options->igc, "IGC flight log, or a folder of them (with their truth files, if simulated)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  c->add_option("--model", options->model, "neuron checkpoint (default: train one on the quick preset first)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--learned-model", options->learned_model,
+                "the learned detector's checkpoint (default: train one, deploy/experiments/learned.textproto)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--polar", options->polar,
+                "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points (default: estimated from the log's straight "
+                "glides, drawn toward its class's polar)");
+  c->add_option("--out", options->out_dir, "output folder (default out/flight-<log name>)");
+  c->add_flag("--no-plots", *no_plots, "skip the flight plot");
+  return [options, no_plots] {
+    options->plots = !*no_plots;
+    return run_flight(*options);
+  };
+}
+
+CommandRun add_replay(CLI::App& app) {
+  auto options = std::make_shared<ReplayOptions>();
+  auto* c = app.add_subcommand("replay", "publish a flight log (IGC) as live flight states, with its own timestamps");
+  c->add_option("igc", options->igc, "IGC flight log")->required()->check(CLI::ExistingFile);
+  c->add_option("--speed", options->speed, "log seconds per wall second (0 = as fast as possible)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100000.0));
+  c->add_option("--aircraft-id", options->aircraft_id, "aircraft id (default: the log's competition id)");
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_option("--mcap", options->mcap,
+                "also write the replayed flight states, and the fixes as foxglove.LocationFix, into this MCAP file");
+  c->add_option("--security", options->security, "PKI folder: publish as the glider role, under DDS-Security");
+  return [options] { return run_replay(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({110, "flight", add_flight}) && register_command({120, "replay", add_replay});
+
+}  // namespace
 
 }  // namespace updraft::cli

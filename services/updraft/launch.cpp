@@ -1,5 +1,7 @@
 #include "launch.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
@@ -291,5 +293,50 @@ int run_distributed(const RunOptions& options) {
   }
   return result;
 }
+
+namespace {
+
+CommandRun add_run(CLI::App& app) {
+  auto options = std::make_shared<RunOptions>();
+  options->experiments = {kDefaultExperiment};
+  auto no_plots = std::make_shared<bool>(false);
+  auto max_restarts = std::make_shared<unsigned>(options->restarts.max_restarts_per_minute);
+  auto* c = app.add_subcommand("run", "run the sweep as separate DDS processes on this machine");
+  c->add_option("experiment", options->experiments,
+                "experiment file (Protobuf text format); several are swept together, sharded as one sweep, each into "
+                "<out>/<file stem>")
+      ->capture_default_str();
+  c->add_option("--workers", options->workers, "worker processes kept alive")->capture_default_str()->check(CLI::Range(1u, 256u));
+  c->add_option("--gliders", options->gliders, "glider processes")->capture_default_str()->check(CLI::Range(1u, 64u));
+  c->add_option("--atmospheres", options->atmospheres, "atmosphere processes")->capture_default_str()->check(CLI::Range(1u, 64u));
+  c->add_option("--lanes", options->lanes, "runs each worker trains together")->capture_default_str()->check(CLI::Range(1u, 4096u));
+  c->add_option("--chunk", options->chunk, "runs per work order (default: the farm's)")->check(CLI::Range(1u, 65536u));
+  c->add_option("--max-restarts", *max_restarts, "restarts of one child per minute before giving up")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1000u));
+  c->add_option("--out", options->out_dir, "output folder (default out/<first experiment's name>)");
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_flag("--no-plots", *no_plots, "skip the PNG plots");
+  c->add_flag("--data-sharing,!--no-data-sharing", options->data_sharing,
+              "air and flight-state batches through shared memory (Fast DDS data-sharing) rather than UDP (never under "
+              "--secure; a child killed mid-sweep may take a peer down with it, which is then restarted)");
+  c->add_flag("--keep-logs", options->keep_logs, "keep <out>.logs after a clean sweep too (CPU and phases per process)");
+  c->add_option("--secure", options->security,
+                "run every process under DDS-Security with the PKI in this folder (default <out>.pki, made if missing)")
+      ->expected(0, 1);
+  return [options, no_plots, max_restarts, c]() -> int {
+    if (c->count("--secure") > 0 && options->security.empty()) {
+      const auto first = experiment::load_experiment(options->experiments.front());
+      options->security = (options->out_dir.empty() ? default_out_dir(first.name()) : options->out_dir) + ".pki";
+    }
+    options->plots = !*no_plots;
+    options->restarts.max_restarts_per_minute = *max_restarts;
+    dds::exit_fast(run_distributed(*options));  // its children are gone by then
+  };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({20, "run", add_run});
+
+}  // namespace
 
 }  // namespace updraft::cli

@@ -1,5 +1,7 @@
 #include "live.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
@@ -9,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "dds/pubsub.h"
@@ -259,5 +262,51 @@ int run_live(const LiveOptions& options) {
   spdlog::info("live run scored; results in {}", out_dir);
   return 0;
 }
+
+namespace {
+
+CommandRun add_live(CLI::App& app) {
+  auto options = std::make_shared<LiveOptions>();
+  options->experiment = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/quick.textproto";
+  auto no_plots = std::make_shared<bool>(false);
+  auto* c = app.add_subcommand("live", "fly gliders through a thermal field and score live detections");
+  c->add_option("experiment", options->experiment, "experiment file (its live { } block)")->capture_default_str();
+  c->add_option("--model", options->model,
+                "model checkpoint for learned, neuron and mlp (default: train one first: deploy/experiments/learned.textproto, "
+                "or the quick preset)");
+  c->add_option("--gliders", options->gliders, "gliders flying at once (one fleet process)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 100000u));
+  c->add_option("--out", options->out_dir, "output folder (default out/<experiment name>-live)");
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_option("--secure", options->security, "every process under DDS-Security with the PKI in this folder (updraft pki init)")
+      ->check(CLI::ExistingDirectory);
+  c->add_flag("--ros-naming", options->ros_naming, "publish detections under ROS 2 names");
+  c->add_option("--wait-subscribers", options->wait_subscribers,
+                "fly only once this many readers of the detections topic (other programs') are discovered")
+      ->capture_default_str();
+  c->add_option("--method", options->method, "the detector's method: netto, ekf, locator, learned, neuron or mlp")
+      ->capture_default_str()
+      ->check(CLI::IsMember(detection::method_names()));
+  c->add_option("--polar", options->polar,
+                "speed polar for netto, ekf and locator: three AIRSPEED_KMH:SINK_M_S points (default: fitted to the aircraft)");
+  c->add_flag("--no-plots", *no_plots, "skip the flight plot");
+  c->add_option("--web", options->web_port, "serve the live web view on this port while flying")->check(CLI::Range(1, 65535));
+  c->add_option("--real-time-factor", options->real_time_factor,
+                "simulated seconds per wall second (0 = as fast as possible; default: the live block's)")
+      ->check(CLI::Range(0.0, 1000.0));
+  c->add_option("--foxglove", options->foxglove_port,
+                "serve the flight to Foxglove (its WebSocket protocol) on this port while flying (0: any free port)")
+      ->check(CLI::Range(0, 65535));
+  c->add_option("--web-bind", options->web_bind, "address the web view listens on")->capture_default_str();
+  return [options, no_plots] {
+    options->plots = !*no_plots;
+    return run_live(*options);
+  };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({80, "live", add_live});
+
+}  // namespace
 
 }  // namespace updraft::cli

@@ -1,5 +1,7 @@
 #include "record.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -199,5 +201,41 @@ int run_play(const PlayOptions& options) {
   }
   return 0;
 }
+
+namespace {
+
+CommandRun add_record(CLI::App& app) {
+  auto options = std::make_shared<RecordOptions>();
+  auto* c = app.add_subcommand("record", "record updraft's topics of a DDS domain into an MCAP file until Ctrl-C");
+  c->add_option("file", options->file, "MCAP file to write")->required();
+  c->add_option("--topics", options->topics,
+                "topics to record (default: all but the sweep's routed ones): " + dds::catalogue_names(false))
+      ->delimiter(',');
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_option("--security", options->security, "PKI folder: read as the subscriber role, under DDS-Security");
+  c->add_option("--chunk-s", options->chunk_s, "a chunk reaches the file at least this often (s)")->capture_default_str();
+  return [options] { return run_record(*options); };
+}
+
+CommandRun add_play(CLI::App& app) {
+  auto options = std::make_shared<PlayOptions>();
+  auto* c = app.add_subcommand("play", "publish an MCAP recording over DDS again, with its original timing");
+  c->add_option("file", options->file, "MCAP file (updraft record, or any with updraft's topics as cdr)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--topics", options->topics, "topics to play (default: all of the file's updraft topics)")->delimiter(',');
+  c->add_option("--speed", options->speed, "recorded seconds per wall second (0 = as fast as possible)")
+      ->capture_default_str();
+  c->add_option("--wait-readers", options->wait_readers,
+                "before the first sample, wait up to 30 s for this many readers of each topic")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  add_dds_options(*c, options->domain, options->qos);
+  return [options] { return run_play(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({50, "record", add_record}) && register_command({60, "play", add_play});
+
+}  // namespace
 
 }  // namespace updraft::cli

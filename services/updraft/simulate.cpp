@@ -1,9 +1,12 @@
 #include "simulate.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <memory>
 
 #include "experiment/live.h"
 #include "experiment/simulated_log.h"
@@ -72,5 +75,32 @@ int run_simulate(const SimulateOptions& options) {
   spdlog::info("{} logs with their truth in {}", files, options.igc_dir);
   return 0;
 }
+
+namespace {
+
+CommandRun add_simulate(CLI::App& app) {
+  auto options = std::make_shared<SimulateOptions>();
+  options->scenario = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/scenario-xc.textproto";
+  auto* c = app.add_subcommand("simulate", "simulated flights through a scenario's thermals, as IGC logs with their truth");
+  c->add_option("scenario", options->scenario, "experiment file (its live { } block)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  c->add_option("--igc", options->igc_dir, "write the logs (and their truth) into this folder")->required();
+  c->add_option("--gliders", options->gliders, "flights")->capture_default_str()->check(CLI::Range(1u, 10000u));
+  c->add_option("--types", options->types,
+                "glider types, in turn (discus-2b, ask-21, ka-8, ls-8-18m, paraglider, hang-glider, uav; default the sailplanes)")
+      ->delimiter(',');
+  c->add_option("--intervals", options->intervals_s, "seconds between fixes (each a log of its own)")
+      ->delimiter(',')
+      ->capture_default_str();
+  c->add_option("--tas", options->tas, "the LX TAS/VAT extensions: with, without, both")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"with", "without", "both"}));
+  return [options] { return run_simulate(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({140, "simulate", add_simulate});
+
+}  // namespace
 
 }  // namespace updraft::cli

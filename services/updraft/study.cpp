@@ -1,11 +1,14 @@
 #include "study.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "experiment/output.h"
 #include "experiment/study.h"
@@ -142,5 +145,31 @@ int run_study(const StudyOptions& options) {
   spdlog::info("study report in {}/study.md", root);
   return 0;
 }
+
+namespace {
+
+CommandRun add_study(CLI::App& app) {
+  auto options = std::make_shared<StudyOptions>();
+  options->study = std::string(UPDRAFT_SOURCE_DIR) + "/deploy/studies/paper-zone.textproto";
+  auto no_plots = std::make_shared<bool>(false);
+  auto* c = app.add_subcommand("study", "sweep every variant of a study and compare their zones of uncertainty");
+  c->add_option("study", options->study, "study file (schema: Study in idl/experiment.proto)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  c->add_option("--out", options->out_dir, "output folder (default out/<study name>)");
+  c->add_flag("--no-plots", *no_plots, "skip the plots");
+  c->add_option("--workers", options->workers,
+                "sweep each variant over DDS through the farm with this many workers (default: in process)")
+      ->check(CLI::Range(1u, 256u));
+  c->add_option("--domain", options->domain, "DDS domain id for --workers (default: $UPDRAFT_DOMAIN_ID, else 0)");
+  return [options, no_plots] {
+    options->plots = !*no_plots;
+    return run_study(*options);
+  };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({160, "study", add_study});
+
+}  // namespace
 
 }  // namespace updraft::cli

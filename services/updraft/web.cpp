@@ -1,5 +1,7 @@
 #include "web.h"
+#include "command.h"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -9,6 +11,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <memory>
 
 #include "dds/pubsub.h"
 #include "dds/service.h"
@@ -237,5 +240,21 @@ int run_web(const WebOptions& options) {
   }
   return 0;
 }
+
+namespace {
+
+CommandRun add_web(CLI::App& app) {
+  auto options = std::make_shared<WebOptions>();
+  auto* c = app.add_subcommand("web", "serve a live web view of what a DDS domain carries (gliders, thermals, sweeps)");
+  c->add_option("--port", options->port, "port")->capture_default_str()->check(CLI::Range(1, 65535));
+  c->add_option("--bind", options->bind, "address to listen on (localhost unless told otherwise)")->capture_default_str();
+  add_dds_options(*c, options->domain, options->qos);
+  c->add_flag("--ros-naming", options->ros_naming, "read detections under ROS 2 names");
+  return [options] { return run_web(*options); };
+}
+
+[[maybe_unused]] const bool kRegistered = register_command({90, "web", add_web});
+
+}  // namespace
 
 }  // namespace updraft::cli

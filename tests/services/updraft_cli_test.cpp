@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -87,6 +88,38 @@ TEST(UpdraftCli, QuickPresetWritesTheWholeFolderAndRepeatsByteForByte) {
   EXPECT_EQ(read_file(fs::path(a) / "model.pb"), read_file(fs::path(b) / "model.pb"));
   // No staging folder left behind.
   for (const auto& e : fs::directory_iterator(tmp.path())) EXPECT_THAT(e.path().string(), ::testing::Not(HasSubstr("partial")));
+}
+
+TEST(UpdraftCli, EveryCommandRegistersItselfInItsOrderAndAnswersItsOwnHelp) {
+  // GIVEN the command, whose main knows no subcommand by name (services/updraft/command.h)
+  std::string out;
+  ASSERT_EQ(run_command({kUpdraft, "--help"}, &out, nullptr), 0);
+  // THEN --help lists every command's file, in the order they register with
+  std::vector<std::string> listed;
+  std::istringstream in(out.substr(out.find("Subcommands:")));
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("  ", 0) == 0 && line.size() > 2 && line[2] != ' ') listed.push_back(line.substr(2, line.find(' ', 2) - 2));
+  const std::vector<std::string> expected{"sweep",   "run",      "pki",       "echo",  "record", "play",
+                                          "bridge",  "live",     "web",       "dds-profile", "flight", "replay",
+                                          "compare", "simulate", "benchmark", "study", "report"};
+  EXPECT_EQ(listed, expected) << out;
+  // ... and each parses its own options: its help names it and an option of its own
+  const std::map<std::string, std::string> own{
+      {"sweep", "--in-process"},   {"run", "--workers"},         {"pki", "init"},         {"echo", "--writer"},
+      {"record", "--chunk-s"},     {"play", "--wait-readers"},   {"bridge", "--foxglove"}, {"live", "--method"},
+      {"web", "--port"},           {"dds-profile", "--peers"},   {"flight", "--learned-model"},
+      {"replay", "--aircraft-id"}, {"compare", "--ekf-q"},       {"simulate", "--intervals"},
+      {"benchmark", "manifest"},   {"study", "--workers"},       {"report", "folder"}};
+  for (const auto& name : expected) {
+    std::string help;
+    EXPECT_EQ(run_command({kUpdraft, name, "--help"}, &help, nullptr), 0) << name;
+    EXPECT_THAT(help, HasSubstr("updraft " + name)) << help;
+    EXPECT_THAT(help, HasSubstr(own.at(name))) << help;
+  }
+  // ... and a command's own check still runs after parsing: sweep without --in-process
+  std::string err;
+  EXPECT_EQ(run_command({kUpdraft, "sweep"}, nullptr, &err), 2);
+  EXPECT_THAT(err, HasSubstr("add --in-process"));
 }
 
 TEST(UpdraftCli, BadExperimentIsOneErrorLineAndExitTwo) {
