@@ -64,7 +64,7 @@ target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOU
 # Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
 # reports themselves (study, comparison, flight).
 add_library(updraft_report STATIC report/tables.cpp report/study_report.cpp report/flight_report.cpp report/compare_report.cpp
-            report/benchmark_report.cpp)
+            report/benchmark_report.cpp report/live_report.cpp)
 target_link_libraries(updraft_report PUBLIC updraft_experiment updraft_flightlog updraft_util nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(updraft_report PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -55,6 +55,113 @@ struct Flyer {
 
 namespace {
 
+/// The thermal the glider is in (within two radii of its centre), if any.
+std::optional<physics::ThermalField::View> thermal_around(const physics::ThermalField& field, double x, double y, double z,
+                                                          double t) {
+  std::optional<physics::ThermalField::View> in;
+  double near = std::numeric_limits<double>::infinity();
+  for (const auto& v : field.views(z, t)) {
+    const double d = std::hypot(x - v.x_m, y - v.y_m);
+    if (d < 2.0 * v.radius_m && d < near) {
+      near = d;
+      in = v;
+    }
+  }
+  return in;
+}
+
+/// A call's thermal estimate, judged only near a thermal: there is a true centre to
+/// compare with.
+void judge_estimate(const detection::Call& call, const std::optional<physics::ThermalField::View>& in, GliderScore& gs) {
+  if (!call.thermal) return;
+  ++gs.estimates;
+  if (!in) return;
+  const Eigen::Vector2d err(call.thermal->x_m - in->x_m, call.thermal->y_m - in->y_m);
+  gs.centre_errors_m.push_back(err.norm());
+  ++gs.estimates_near;
+  if (call.thermal->covariance) {
+    const Eigen::Matrix2d pos = call.thermal->covariance->block<2, 2>(2, 2);
+    gs.nees.push_back(err.dot(pos.ldlt().solve(err)));
+  }
+}
+
+/// The closed-loop pilot's step: whether to circle, and where that takes it.
+/// `call` is the method's, `centre` the common locator's (under the common rule).
+void fly_pilot(Pilot& p, const Course& course, const config::Live& live, const physics::GlideState& s, double bank, double dt,
+               bool says_rising, bool own, const std::optional<detection::Call>& call,
+               const std::optional<detection::Call>& centre, GliderScore& gs) {
+  // The pilot: advice from the method where it gives it (its own rule), else enter on
+  // "rising" and leave after exit_after_s without it (once min_circling_s has passed).
+  p.since_rising_s = says_rising ? 0.0 : p.since_rising_s + dt;
+  bool want = p.circling;
+  if (own && call && call->thermalling) {
+    want = *call->thermalling;
+  } else if (!p.circling && says_rising) {
+    want = true;
+  } else if (p.circling && p.circling_s >= live.min_circling_s() && p.since_rising_s >= live.exit_after_s()) {
+    want = false;
+  }
+  const double r_m = physics::turn_radius_m(s.horizontal_airspeed_m_s, bank);
+  if (want && !p.circling) {  // roll in: the centre is r to the right
+    p.cx_m = p.x_m + r_m * std::cos(p.heading_rad);
+    p.cy_m = p.y_m - r_m * std::sin(p.heading_rad);
+    p.circling_s = 0.0;
+  }
+  if (!want && p.circling) p.heading_rad = course.legs[p.leg].first;  // roll out onto the course
+  p.circling = want;
+  if (p.circling) {
+    gs.circling_s += dt;
+    p.circling_s += dt;
+    // On around the circle, whose centre moves with the air (the angle about the centre
+    // before it moves: over ground the glider goes at its airspeed plus the wind).
+    const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
+    // Steer the circle onto the estimate (the method's own, or the common locator's), at
+    // most at half the airspeed.
+    const auto& estimate = own ? (call ? call->thermal : std::nullopt) : (centre ? centre->thermal : std::nullopt);
+    if (estimate) {
+      const double dx = estimate->x_m - p.cx_m, dy = estimate->y_m - p.cy_m;
+      const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
+      if (d > 0) {
+        p.cx_m += dx / d * step;
+        p.cy_m += dy / d * step;
+      }
+    }
+    p.cx_m += live.wind_east_m_s() * dt;
+    p.cy_m += live.wind_north_m_s() * dt;
+    p.x_m = p.cx_m + r_m * std::sin(ang);
+    p.y_m = p.cy_m + r_m * std::cos(ang);
+    p.heading_rad = ang + M_PI / 2;
+  } else {
+    p.heading_rad = course.legs[p.leg].first;
+    p.x_m += (s.horizontal_airspeed_m_s * std::sin(p.heading_rad) + live.wind_east_m_s()) * dt;
+    p.y_m += (s.horizontal_airspeed_m_s * std::cos(p.heading_rad) + live.wind_north_m_s()) * dt;
+    p.leg_done_m += s.horizontal_airspeed_m_s * dt;
+    if (p.leg_done_m >= course.legs[p.leg].second) {
+      p.leg = (p.leg + 1) % course.legs.size();
+      p.leg_done_m = 0.0;
+    }
+  }
+  p.z_m += s.vertical_speed_m_s * dt;
+}
+
+/// The flight's calls scored against its truth.
+void score_calls(const std::vector<TruthSample>& truth, const std::vector<DetectionSample>& calls, const config::Live& live,
+                 GliderScore& gs) {
+  ScoringOptions so;
+  so.core_threshold_m_s = live.core_threshold_m_s();
+  const auto score = score_flight(truth, calls, so);
+  gs.hours = truth.empty() ? 0.0 : (truth.back().t_s - truth.front().t_s) / 3600.0;
+  gs.encounters = score.encounters.size();
+  gs.missed = score.missed;
+  gs.false_alarms = score.false_alarms;
+  for (const auto& e : score.encounters)
+    if (e.detected) {
+      ++gs.detected;
+      gs.delay_sum_s += e.delay_s;
+      gs.max_delay_s = std::max(gs.max_delay_s, e.delay_s);
+    }
+}
+
 /// One glider of one method, flown and scored; `trace` filled for the first glider.
 GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::RouteLeg>& legs,
                        const detection::SinkPolar& polar, const CompareOptions& options, detection::Method method, unsigned g,
@@ -134,30 +241,8 @@ GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::Ro
       gs.sink_s += dt;
       if (says_rising) gs.rising_in_sink_s += dt;
     }
-    // The thermal the glider is in (within two radii of its centre), if any.
-    const physics::ThermalField::View* in = nullptr;
-    double near = std::numeric_limits<double>::infinity();
-    const auto views = field.views(z, t);
-    for (const auto& v : views) {
-      const double d = std::hypot(x - v.x_m, y - v.y_m);
-      if (d < 2.0 * v.radius_m && d < near) {
-        near = d;
-        in = &v;
-      }
-    }
-    if (call && call->thermal) {
-      ++gs.estimates;
-      // Judged only near a thermal: there is a true centre to compare with.
-      if (in) {
-        const Eigen::Vector2d err(call->thermal->x_m - in->x_m, call->thermal->y_m - in->y_m);
-        gs.centre_errors_m.push_back(err.norm());
-        ++gs.estimates_near;
-        if (call->thermal->covariance) {
-          const Eigen::Matrix2d pos = call->thermal->covariance->block<2, 2>(2, 2);
-          gs.nees.push_back(err.dot(pos.ldlt().solve(err)));
-        }
-      }
-    }
+    const auto in = thermal_around(field, x, y, z, t);
+    if (call) judge_estimate(*call, in, gs);
     if (trace) {
       trace->t_s.push_back(t);
       trace->x_m.push_back(x);
@@ -178,73 +263,9 @@ GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::Ro
       gs.climb_in_thermal_m += (w_thermal - sink_m_s) * dt;  // the gusts are neither's doing
       gs.circling_in_thermal_s += dt;
     }
-    // The pilot: advice from the method where it gives it (its own rule), else enter on
-    // "rising" and leave after exit_after_s without it (once min_circling_s has passed).
-    p.since_rising_s = says_rising ? 0.0 : p.since_rising_s + dt;
-    bool want = p.circling;
-    const bool own = options.policy == ClosedLoopPolicy::kOwn;
-    if (own && call && call->thermalling) {
-      want = *call->thermalling;
-    } else if (!p.circling && says_rising) {
-      want = true;
-    } else if (p.circling && p.circling_s >= live.min_circling_s() && p.since_rising_s >= live.exit_after_s()) {
-      want = false;
-    }
-    const double r_m = physics::turn_radius_m(s.horizontal_airspeed_m_s, bank);
-    if (want && !p.circling) {  // roll in: the centre is r to the right
-      p.cx_m = p.x_m + r_m * std::cos(p.heading_rad);
-      p.cy_m = p.y_m - r_m * std::sin(p.heading_rad);
-      p.circling_s = 0.0;
-    }
-    if (!want && p.circling) p.heading_rad = course.legs[p.leg].first;  // roll out onto the course
-    p.circling = want;
-    if (p.circling) {
-      gs.circling_s += dt;
-      p.circling_s += dt;
-      // On around the circle, whose centre moves with the air (the angle about the centre
-      // before it moves: over ground the glider goes at its airspeed plus the wind).
-      const double ang = std::atan2(p.x_m - p.cx_m, p.y_m - p.cy_m) + s.horizontal_airspeed_m_s / r_m * dt;
-      // Steer the circle onto the estimate (the method's own, or the common locator's), at
-      // most at half the airspeed.
-      const auto& estimate = own ? (call ? call->thermal : std::nullopt) : (centre ? centre->thermal : std::nullopt);
-      if (estimate) {
-        const double dx = estimate->x_m - p.cx_m, dy = estimate->y_m - p.cy_m;
-        const double d = std::hypot(dx, dy), step = std::min(d, 0.5 * s.horizontal_airspeed_m_s * dt);
-        if (d > 0) {
-          p.cx_m += dx / d * step;
-          p.cy_m += dy / d * step;
-        }
-      }
-      p.cx_m += live.wind_east_m_s() * dt;
-      p.cy_m += live.wind_north_m_s() * dt;
-      p.x_m = p.cx_m + r_m * std::sin(ang);
-      p.y_m = p.cy_m + r_m * std::cos(ang);
-      p.heading_rad = ang + M_PI / 2;
-    } else {
-      p.heading_rad = course.legs[p.leg].first;
-      p.x_m += (s.horizontal_airspeed_m_s * std::sin(p.heading_rad) + live.wind_east_m_s()) * dt;
-      p.y_m += (s.horizontal_airspeed_m_s * std::cos(p.heading_rad) + live.wind_north_m_s()) * dt;
-      p.leg_done_m += s.horizontal_airspeed_m_s * dt;
-      if (p.leg_done_m >= course.legs[p.leg].second) {
-        p.leg = (p.leg + 1) % course.legs.size();
-        p.leg_done_m = 0.0;
-      }
-    }
-    p.z_m += s.vertical_speed_m_s * dt;
+    fly_pilot(p, course, live, s, bank, dt, says_rising, options.policy == ClosedLoopPolicy::kOwn, call, centre, gs);
   }
-  ScoringOptions so;
-  so.core_threshold_m_s = live.core_threshold_m_s();
-  const auto score = score_flight(truth, calls, so);
-  gs.hours = truth.empty() ? 0.0 : (truth.back().t_s - truth.front().t_s) / 3600.0;
-  gs.encounters = score.encounters.size();
-  gs.missed = score.missed;
-  gs.false_alarms = score.false_alarms;
-  for (const auto& e : score.encounters)
-    if (e.detected) {
-      ++gs.detected;
-      gs.delay_sum_s += e.delay_s;
-      gs.max_delay_s = std::max(gs.max_delay_s, e.delay_s);
-    }
+  score_calls(truth, calls, live, gs);
   if (closed_loop) gs.gain_m = p.z_m - live.start_altitude_m();
   return gs;
 }

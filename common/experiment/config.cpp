@@ -226,27 +226,10 @@ std::vector<double> make_grid(double min, double max, double step, const std::st
   return grid;
 }
 
-double ExperimentSpec::alpha_rad(std::size_t i) const { return deg_to_rad(alpha_deg.at(i)); }
+namespace {
 
-ExperimentSpec parse_experiment(const std::string& text, const std::string& source, const std::string& base_dir) {
-  ExperimentSpec spec;
-  spec.source = source;
-  gpb::TextFormat::Parser parser;
-  CollectFirstError errors;
-  gpb::TextFormat::ParseInfoTree tree;
-  parser.RecordErrorsTo(&errors);
-  parser.WriteLocationsTo(&tree);
-  if (!parser.ParseFromString(text, &spec.proto)) {
-    throw InputError(fmt::format("{}:{}", source, errors.first.empty() ? " parse error" : errors.first));
-  }
-
-  Checker top(&spec.proto, &tree, source, "");
-  const std::string name = top.text("name");
-  if (!std::regex_match(name, std::regex("[A-Za-z0-9_.-]+"))) {
-    top.fail("name", fmt::format("'{}' may hold only letters, digits, '_', '.', '-' (it names the output folder)", name));
-  }
-  for (const char* block : {"aircraft", "features", "training", "sweep", "network"}) top.require_message(block);
-
+/// The aircraft and its polar file (relative to `base_dir`).
+void check_aircraft(Checker& top, ExperimentSpec& spec, const std::string& base_dir) {
   // Aircraft and its polar.
   Checker ac = top.nested("aircraft");
   const std::string polar_file = ac.text("polar_file");
@@ -271,10 +254,13 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
   const double aspect_ratio = span_m * span_m / area_m2;
   spec.aircraft = physics::Aircraft{aircraft_name, mass_kg, area_m2, chord_m, span_m, deg_to_rad(incidence_deg),
                                     physics::Polar(physics::finite_wing(table, aspect_ratio, e), cd0)};
+}
 
+/// The air, sensors, features, network and training blocks of the paper's experiment.
+void check_model_blocks(Checker& top, ExperimentSpec& spec) {
   // Air.
   Checker air = top.nested("air");
-  const double altitude_m = air.number("altitude_m", 0, 11000, "m", 0.0);
+  air.number("altitude_m", 0, 11000, "m", 0.0);
   air.number("wind_along_track_m_s", -50, 50, "m/s", 0.0);
 
   // Sensors.
@@ -323,7 +309,10 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
     for (const char* f : {"w_mean_m_s", "w_sd_m_s"})
       if (tr.has(f)) tr.fail(f, "is for w_distribution: NORMAL only");
   }
+}
 
+/// The sweep's grids, each alpha inside the polar and giving a steady glide.
+void check_sweep(Checker& top, ExperimentSpec& spec) {
   // Sweep.
   Checker sw = top.nested("sweep");
   const double a_min = sw.number("alpha_min_deg", -90, 90, "deg");
@@ -369,10 +358,10 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
                                            spec.aircraft.lift_coefficient(a_rad)));
     }
   }
-  (void)altitude_m;
+}
 
-  if (spec.proto.has_learned()) check_learned(top.nested("learned"), spec, base_dir);
-
+/// The live block, always filled in (its defaults), so that any experiment can be flown live.
+void check_live(Checker& top, ExperimentSpec& spec, const std::string& source) {
   // Live mode: always filled in (defaults), so that any experiment can be flown live.
   Checker lv = top.nested("live");
   auto* live = spec.proto.mutable_live();
@@ -431,6 +420,36 @@ ExperimentSpec parse_experiment(const std::string& text, const std::string& sour
     tc.number("strength", 0, 20, "", std::nullopt, true);
     tc.number("radius", 0, 5000, "", std::nullopt, true);
   }
+}
+
+}  // namespace
+
+double ExperimentSpec::alpha_rad(std::size_t i) const { return deg_to_rad(alpha_deg.at(i)); }
+
+ExperimentSpec parse_experiment(const std::string& text, const std::string& source, const std::string& base_dir) {
+  ExperimentSpec spec;
+  spec.source = source;
+  gpb::TextFormat::Parser parser;
+  CollectFirstError errors;
+  gpb::TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &spec.proto)) {
+    throw InputError(fmt::format("{}:{}", source, errors.first.empty() ? " parse error" : errors.first));
+  }
+
+  Checker top(&spec.proto, &tree, source, "");
+  const std::string name = top.text("name");
+  if (!std::regex_match(name, std::regex("[A-Za-z0-9_.-]+"))) {
+    top.fail("name", fmt::format("'{}' may hold only letters, digits, '_', '.', '-' (it names the output folder)", name));
+  }
+  for (const char* block : {"aircraft", "features", "training", "sweep", "network"}) top.require_message(block);
+
+  check_aircraft(top, spec, base_dir);
+  check_model_blocks(top, spec);
+  check_sweep(top, spec);
+  if (spec.proto.has_learned()) check_learned(top.nested("learned"), spec, base_dir);
+  check_live(top, spec, source);
   return spec;
 }
 

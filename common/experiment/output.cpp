@@ -79,6 +79,15 @@ std::string shipped_experiment(const std::string& name) {
   return std::string(UPDRAFT_SOURCE_DIR) + "/deploy/experiments/" + name + ".textproto";
 }
 
+std::string model_root(const std::string& out_dir) {
+  const auto parent = std::filesystem::path(out_dir).parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
+std::string train_shipped_model(const std::string& name, const std::string& out_dir) {
+  return train_model(shipped_experiment(name), model_root(out_dir));
+}
+
 std::string train_model(const std::string& experiment, const std::string& out_root) {
   const auto spec = load_experiment(experiment);
   spdlog::info("no --model: training one first ({} runs of {})", spec.total_runs(), spec.name());

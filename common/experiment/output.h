@@ -31,6 +31,12 @@ std::string shipped_experiment(const std::string& name);
 /// Sweeps `experiment` in process (no plots) into `out_root`/<its name>-model and returns the
 /// path of the model it exports: how a command that needs a model gets one when given none.
 std::string train_model(const std::string& experiment, const std::string& out_root);
+/// Where a model trained for the output folder `out_dir` goes: beside it ("." when it has
+/// no parent).
+std::string model_root(const std::string& out_dir);
+/// train_model of the shipped experiment `name` ("quick": the paper's neuron; "learned": the
+/// learned detector) into model_root(`out_dir`): the model a command uses when given none.
+std::string train_shipped_model(const std::string& name, const std::string& out_dir);
 
 /// (Re)draws the PNG plots of an existing output folder from its results.json.
 /// The results in `out_dir` when that folder is complete and was swept from exactly this

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "detection/kinematics.h"
 #include "physics/geo.h"
@@ -253,6 +254,215 @@ std::string wind_text(double east, double north) {
 
 const char* altitude_source_name(AltitudeSource s) { return s == AltitudeSource::kGnss ? "GNSS" : "pressure"; }
 
+namespace {
+
+/// The extensions this reader uses, each in the unit the fixes show; null where absent or
+/// fitting no unit.
+struct Units {
+  std::map<std::string, ExtensionUnit> all;
+  const ExtensionUnit* tas = nullptr;
+  const ExtensionUnit* gsp = nullptr;
+  const ExtensionUnit* trt = nullptr;
+  const ExtensionUnit* vat = nullptr;
+  const ExtensionUnit* var = nullptr;  ///< only without VAT
+};
+
+/// Each extension's unit from the fixes (the airspeed last: it is compared with the ground
+/// speed less the wind), each noted as used or dropped.
+void calibrate_units(const Flight& flight, const Path& p, const std::vector<bool>& circling, const ReadOptions& o,
+                     FlightReading& r, Units& u) {
+  for (const auto& e : flight.extensions) {
+    Quantity q;
+    if (!quantity_of(e.code, &q) || u.all.count(e.code)) continue;
+    u.all[e.code] = calibrate_on_path(flight, p, circling, e.code, q, &r.wind, o);
+  }
+  for (const auto& [code, unit] : u.all) {
+    r.extensions.push_back(unit);
+    (unit.used ? r.estimated : r.dropped).push_back(unit.note);
+  }
+  const auto use = [&](const char* code) -> const ExtensionUnit* {
+    const auto it = u.all.find(code);
+    return it != u.all.end() && it->second.used ? &it->second : nullptr;
+  };
+  u.tas = use("TAS");
+  u.gsp = use("GSP");
+  u.trt = use("TRT");
+  u.vat = use("VAT");
+  u.var = u.vat ? nullptr : use("VAR");
+}
+
+/// The observation at path point `i`, causal: rates over the last rate_span_s (or the last
+/// step, if longer) since `segment_start`; none where it has no airspeed or climb.
+std::optional<detection::Observation> observation_at(const Flight& flight, const Path& p, std::size_t i,
+                                                     std::size_t segment_start, const Units& u, const WindSeries& wind,
+                                                     const ReadOptions& o, bool* wind_from_later) {
+  std::size_t j = i - 1;
+  while (j > segment_start && p.t_s[i] - p.t_s[j] < o.rate_span_s) --j;
+  const double dt = p.t_s[i] - p.t_s[j];
+  const std::size_t k = p.fix[i];
+  detection::Observation ob;
+  ob.t_s = p.t_s[i];
+  ob.x_m = p.x_m[i];
+  ob.y_m = p.y_m[i];
+  ob.z_m = p.z_m[i];
+  double ge = (p.x_m[i] - p.x_m[j]) / dt, gn = (p.y_m[i] - p.y_m[j]) / dt;
+  if (u.trt) {
+    const double v = raw_at(flight, k, "TRT");
+    if (std::isfinite(v)) ob.track_rad = v * u.trt->si_per_count;
+  }
+  double gs = std::hypot(ge, gn);
+  if (u.gsp) {
+    const double v = raw_at(flight, k, "GSP");
+    if (std::isfinite(v)) {
+      const double track = std::isfinite(ob.track_rad) ? ob.track_rad : std::atan2(ge, gn);
+      gs = v * u.gsp->si_per_count;
+      ge = gs * std::sin(track);
+      gn = gs * std::cos(track);
+    }
+  }
+  const auto w = wind.at(ob.t_s);
+  if (w.known) {
+    ob.wind_east_m_s = w.east_m_s;
+    ob.wind_north_m_s = w.north_m_s;
+    *wind_from_later |= w.from_later;
+  }
+  double airspeed = std::nan("");
+  if (u.tas) airspeed = raw_at(flight, k, "TAS") * u.tas->si_per_count;
+  const bool logged_airspeed = std::isfinite(airspeed);
+  if (!logged_airspeed) {
+    // The mean speed through the air of the steps between fixes over the last
+    // airspeed_window_s (a step's own is as noisy as fixes quantised to 0.001' make it;
+    // the mean of their lengths, not the length of their mean, holds in a turn too).
+    const double we = w.known ? w.east_m_s : 0.0, wn = w.known ? w.north_m_s : 0.0;
+    double sum = 0.0;
+    std::size_t steps = 0;
+    for (std::size_t k = i; k > segment_start && p.t_s[i] - p.t_s[k - 1] <= o.airspeed_window_s; --k) {
+      const double step = p.t_s[k] - p.t_s[k - 1];
+      sum += std::hypot((p.x_m[k] - p.x_m[k - 1]) / step - we, (p.y_m[k] - p.y_m[k - 1]) / step - wn);
+      ++steps;
+    }
+    airspeed = steps ? sum / static_cast<double>(steps) : std::hypot(ge - we, gn - wn);
+  }
+  double vz = std::nan("");
+  bool te = false;
+  if (u.vat) {
+    vz = raw_at(flight, k, "VAT") * u.vat->si_per_count;
+    te = std::isfinite(vz);
+  } else if (u.var) {
+    vz = raw_at(flight, k, "VAR") * u.var->si_per_count;
+  }
+  if (!std::isfinite(vz)) vz = (p.z_m[i] - p.z_m[j]) / dt;
+  // Without a logged airspeed its changes are the wind's and the fixes' noise as much as
+  // the aircraft's: no total-energy correction from them.
+  ob.te_compensated = te || !logged_airspeed;
+  ob.m.airspeed_m_s = airspeed;
+  ob.m.ground_speed_m_s = gs;
+  ob.m.vertical_speed_m_s = vz;
+  ob.m.horizontal_airspeed_m_s =
+      std::isfinite(airspeed) && std::abs(vz) < airspeed ? std::sqrt(airspeed * airspeed - vz * vz) : detection::kNotMeasured;
+  ob.m.flight_path_angle_rad = std::atan2(vz, gs);
+  ob.m.alpha_rad = ob.m.lift_to_drag = ob.m.glide_angle_rad = detection::kNotMeasured;
+  if (!(airspeed > 0.0) || !std::isfinite(vz)) return std::nullopt;
+  return ob;
+}
+
+/// What stands in for what the log lacks, and the wind it read from the circles.
+void note_assumptions(FlightReading& r, const Units& u, const ReadOptions& o, bool wind_from_later) {
+  if (!u.tas)
+    r.assumed.push_back(r.wind.circles().empty()
+                            ? "airspeed: no TAS and no circle to find the wind from: the ground speed stands in for it"
+                            : "airspeed: no TAS: the ground velocity less the circles' wind stands in for it (no "
+                              "total-energy correction from its changes)");
+  if (!u.vat && !u.var)
+    r.assumed.push_back(fmt::format("climb: no vario (VAT, VAR): the {} altitude's slope over {:.0f} s stands in for it",
+                                    altitude_source_name(r.altitude), o.rate_span_s));
+  else if (u.var)
+    r.assumed.push_back("climb: a plain vario (VAR), total-energy corrected from the airspeed's changes where TAS is logged");
+  if (wind_from_later)
+    r.assumed.push_back(fmt::format("wind: before the first circle ({:.0f} s into the log) the first five circles'",
+                                    r.wind.circles().front().end_s));
+  r.assumed.push_back("no angle of attack, L/D or glide angle: detectors that use them run without (neuron: set to their "
+                      "training mean)");
+  if (!r.wind.circles().empty()) {
+    const auto all = r.wind.overall();
+    double lo = 1e300, hi = 0.0;
+    for (const auto& c : r.wind.circles()) {
+      const double s = std::hypot(c.east_m_s, c.north_m_s);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+    r.estimated.push_back(fmt::format("wind: {} in the median of {} circles ({:.1f} to {:.1f} m/s circle by circle); the EKF "
+                                      "and the locator drift their centres with it", wind_text(all.east_m_s, all.north_m_s),
+                                      r.wind.circles().size(), lo, hi));
+  }
+}
+
+/// The class: the header's word for it, else the speeds it flew.
+void read_class(const Flight& flight, const std::vector<bool>& obs_circling, FlightReading& r) {
+  const auto& obs = r.track.observations;
+  if (auto h = class_from_header(flight)) {
+    r.aircraft = *h;
+    r.read.push_back("class: " + r.aircraft.reason);
+    return;
+  }
+  std::vector<double> circle_speeds, straight;
+  for (const auto& c : r.wind.circles()) circle_speeds.push_back(c.airspeed_m_s);
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    if (!obs_circling[i]) straight.push_back(obs[i].m.airspeed_m_s);
+  r.aircraft = class_from_speeds(circle_speeds, straight);
+  r.estimated.push_back("class: " + r.aircraft.reason);
+}
+
+/// The straight glides, far from any circling: the mean airspeed and sink of
+/// half-overlapping windows of glide_window_s.
+std::vector<GlideSample> straight_glides(const std::vector<detection::Observation>& obs, const std::vector<bool>& obs_circling,
+                                         const ReadOptions& o) {
+  std::vector<GlideSample> glides;
+  std::vector<char> near(obs.size(), 0);
+  double last_circling = -1e300;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (obs_circling[i]) last_circling = obs[i].t_s;
+    near[i] = obs[i].t_s - last_circling < o.straight_margin_s;
+  }
+  double next_circling = 1e300;
+  for (std::size_t i = obs.size(); i-- > 0;) {
+    if (obs_circling[i]) next_circling = obs[i].t_s;
+    near[i] = near[i] || next_circling - obs[i].t_s < o.straight_margin_s;
+  }
+  for (std::size_t i = 0; i < obs.size();) {
+    std::size_t j = i;
+    double sum_v = 0.0;
+    bool clean = true;
+    while (j + 1 < obs.size() && obs[j + 1].t_s - obs[i].t_s <= o.glide_window_s) {
+      ++j;
+      clean = clean && !near[j] && obs[j].t_s - obs[j - 1].t_s <= o.gap_s;
+      sum_v += obs[j].m.airspeed_m_s;
+    }
+    const double span = obs[j].t_s - obs[i].t_s;
+    if (clean && !near[i] && j > i && span >= 0.5 * o.glide_window_s)
+      glides.push_back({sum_v / static_cast<double>(j - i), -(obs[j].z_m - obs[i].z_m) / span});
+    i = j > i + 1 ? (i + j) / 2 : i + 1;  // half-overlapping windows
+  }
+  return glides;
+}
+
+/// The polar from the straight glides, drawn toward the class's; the class's own where no
+/// airspeed sorts the glides.
+void read_polar(FlightReading& r, const std::vector<GlideSample>& glides, bool have_tas, const ReadOptions& o) {
+  const auto& profile = detection::class_profile(r.aircraft.aircraft_class);
+  if (have_tas || r.wind.circles().size() >= kMinWindCircles) {
+    r.polar = fit_polar(glides, profile, o.polar);
+  } else {
+    r.polar.polar = profile.polar();
+    r.polar.note = fmt::format("the {} polar {} (km/h:m/s): no TAS and {} circles to find the wind from (at least {} needed), "
+                               "so no airspeed to sort the glides by", detection::aircraft_class_name(profile.aircraft_class),
+                               profile.polar_text(), r.wind.circles().size(), kMinWindCircles);
+  }
+  (r.polar.estimated ? r.estimated : r.assumed).push_back("polar: " + r.polar.note);
+}
+
+}  // namespace
+
 FlightReading read_flight(const Flight& flight, const ReadOptions& o) {
   if (flight.fixes.empty()) throw InputError(fmt::format("{}: no fixes (B records)", flight.path));
   FlightReading r;
@@ -274,30 +484,9 @@ FlightReading read_flight(const Flight& flight, const ReadOptions& o) {
   }
   const auto circling = circling_mask(provisional, o.circling);
   r.wind = WindSeries(circling_wind(p.t_s, p.x_m, p.y_m, circling, o.wind));
+  Units units;
+  calibrate_units(flight, p, circling, o, r, units);
 
-  // Each extension this reader uses, in the unit the fixes show (the airspeed last: it is
-  // compared with the ground speed less the wind).
-  std::map<std::string, ExtensionUnit> units;
-  for (const auto& e : flight.extensions) {
-    Quantity q;
-    if (!quantity_of(e.code, &q) || units.count(e.code)) continue;
-    units[e.code] = calibrate_on_path(flight, p, circling, e.code, q, &r.wind, o);
-  }
-  for (const auto& [code, u] : units) {
-    r.extensions.push_back(u);
-    (u.used ? r.estimated : r.dropped).push_back(u.note);
-  }
-  const auto use = [&](const char* code) -> const ExtensionUnit* {
-    const auto it = units.find(code);
-    return it != units.end() && it->second.used ? &it->second : nullptr;
-  };
-  const ExtensionUnit* tas = use("TAS");
-  const ExtensionUnit* gsp = use("GSP");
-  const ExtensionUnit* trt = use("TRT");
-  const ExtensionUnit* vat = use("VAT");
-  const ExtensionUnit* var = vat ? nullptr : use("VAR");
-
-  // The observations, causal: rates over the last rate_span_s (or the last step, if longer).
   bool wind_from_later = false;
   std::size_t segment_start = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -305,162 +494,18 @@ FlightReading read_flight(const Flight& flight, const ReadOptions& o) {
       segment_start = i;
       continue;  // no rate yet
     }
-    std::size_t j = i - 1;
-    while (j > segment_start && p.t_s[i] - p.t_s[j] < o.rate_span_s) --j;
-    const double dt = p.t_s[i] - p.t_s[j];
-    const std::size_t k = p.fix[i];
-    detection::Observation ob;
-    ob.t_s = p.t_s[i];
-    ob.x_m = p.x_m[i];
-    ob.y_m = p.y_m[i];
-    ob.z_m = p.z_m[i];
-    double ge = (p.x_m[i] - p.x_m[j]) / dt, gn = (p.y_m[i] - p.y_m[j]) / dt;
-    if (trt) {
-      const double v = raw_at(flight, k, "TRT");
-      if (std::isfinite(v)) ob.track_rad = v * trt->si_per_count;
+    if (auto ob = observation_at(flight, p, i, segment_start, units, r.wind, o, &wind_from_later)) {
+      r.track.observations.push_back(*ob);
+      r.track.utc_us.push_back(flight.fixes[p.fix[i]].utc_us);
     }
-    double gs = std::hypot(ge, gn);
-    if (gsp) {
-      const double v = raw_at(flight, k, "GSP");
-      if (std::isfinite(v)) {
-        const double track = std::isfinite(ob.track_rad) ? ob.track_rad : std::atan2(ge, gn);
-        gs = v * gsp->si_per_count;
-        ge = gs * std::sin(track);
-        gn = gs * std::cos(track);
-      }
-    }
-    const auto w = r.wind.at(ob.t_s);
-    if (w.known) {
-      ob.wind_east_m_s = w.east_m_s;
-      ob.wind_north_m_s = w.north_m_s;
-      wind_from_later |= w.from_later;
-    }
-    double airspeed = std::nan("");
-    if (tas) airspeed = raw_at(flight, k, "TAS") * tas->si_per_count;
-    const bool logged_airspeed = std::isfinite(airspeed);
-    if (!logged_airspeed) {
-      // The mean speed through the air of the steps between fixes over the last
-      // airspeed_window_s (a step's own is as noisy as fixes quantised to 0.001' make it;
-      // the mean of their lengths, not the length of their mean, holds in a turn too).
-      const double we = w.known ? w.east_m_s : 0.0, wn = w.known ? w.north_m_s : 0.0;
-      double sum = 0.0;
-      std::size_t steps = 0;
-      for (std::size_t k = i; k > segment_start && p.t_s[i] - p.t_s[k - 1] <= o.airspeed_window_s; --k) {
-        const double step = p.t_s[k] - p.t_s[k - 1];
-        sum += std::hypot((p.x_m[k] - p.x_m[k - 1]) / step - we, (p.y_m[k] - p.y_m[k - 1]) / step - wn);
-        ++steps;
-      }
-      airspeed = steps ? sum / static_cast<double>(steps) : std::hypot(ge - we, gn - wn);
-    }
-    double vz = std::nan("");
-    bool te = false;
-    if (vat) {
-      vz = raw_at(flight, k, "VAT") * vat->si_per_count;
-      te = std::isfinite(vz);
-    } else if (var) {
-      vz = raw_at(flight, k, "VAR") * var->si_per_count;
-    }
-    if (!std::isfinite(vz)) vz = (p.z_m[i] - p.z_m[j]) / dt;
-    // Without a logged airspeed its changes are the wind's and the fixes' noise as much as
-    // the aircraft's: no total-energy correction from them.
-    ob.te_compensated = te || !logged_airspeed;
-    ob.m.airspeed_m_s = airspeed;
-    ob.m.ground_speed_m_s = gs;
-    ob.m.vertical_speed_m_s = vz;
-    ob.m.horizontal_airspeed_m_s =
-        std::isfinite(airspeed) && std::abs(vz) < airspeed ? std::sqrt(airspeed * airspeed - vz * vz) : detection::kNotMeasured;
-    ob.m.flight_path_angle_rad = std::atan2(vz, gs);
-    ob.m.alpha_rad = ob.m.lift_to_drag = ob.m.glide_angle_rad = detection::kNotMeasured;
-    if (!(airspeed > 0.0) || !std::isfinite(vz)) continue;
-    r.track.observations.push_back(ob);
-    r.track.utc_us.push_back(flight.fixes[k].utc_us);
   }
   if (r.track.observations.empty())
     throw InputError(fmt::format("{}: no fix with a speed and a climb to read (of {} usable)", flight.path, p.size()));
+  note_assumptions(r, units, o, wind_from_later);
 
-  // What stands in for what the log lacks.
-  if (!tas)
-    r.assumed.push_back(r.wind.circles().empty()
-                            ? "airspeed: no TAS and no circle to find the wind from: the ground speed stands in for it"
-                            : "airspeed: no TAS: the ground velocity less the circles' wind stands in for it (no "
-                              "total-energy correction from its changes)");
-  if (!vat && !var)
-    r.assumed.push_back(fmt::format("climb: no vario (VAT, VAR): the {} altitude's slope over {:.0f} s stands in for it",
-                                    altitude_source_name(r.altitude), o.rate_span_s));
-  else if (var)
-    r.assumed.push_back("climb: a plain vario (VAR), total-energy corrected from the airspeed's changes where TAS is logged");
-  if (wind_from_later)
-    r.assumed.push_back(fmt::format("wind: before the first circle ({:.0f} s into the log) the first five circles'",
-                                    r.wind.circles().front().end_s));
-  r.assumed.push_back("no angle of attack, L/D or glide angle: detectors that use them run without (neuron: set to their "
-                      "training mean)");
-  if (!r.wind.circles().empty()) {
-    const auto all = r.wind.overall();
-    double lo = 1e300, hi = 0.0;
-    for (const auto& c : r.wind.circles()) {
-      const double s = std::hypot(c.east_m_s, c.north_m_s);
-      lo = std::min(lo, s);
-      hi = std::max(hi, s);
-    }
-    r.estimated.push_back(fmt::format("wind: {} in the median of {} circles ({:.1f} to {:.1f} m/s circle by circle); the EKF "
-                                      "and the locator drift their centres with it", wind_text(all.east_m_s, all.north_m_s),
-                                      r.wind.circles().size(), lo, hi));
-  }
-
-  // The class: the header's word for it, else the speeds it flew.
-  const auto& obs = r.track.observations;
-  std::vector<bool> obs_circling = circling_mask(r.track, o.circling);
-  if (auto h = class_from_header(flight)) {
-    r.aircraft = *h;
-    r.read.push_back("class: " + r.aircraft.reason);
-  } else {
-    std::vector<double> circle_speeds, straight;
-    for (const auto& c : r.wind.circles()) circle_speeds.push_back(c.airspeed_m_s);
-    for (std::size_t i = 0; i < obs.size(); ++i)
-      if (!obs_circling[i]) straight.push_back(obs[i].m.airspeed_m_s);
-    r.aircraft = class_from_speeds(circle_speeds, straight);
-    r.estimated.push_back("class: " + r.aircraft.reason);
-  }
-
-  // The polar from the straight glides, far from any circling.
-  std::vector<GlideSample> glides;
-  {
-    std::vector<char> near(obs.size(), 0);
-    double last_circling = -1e300;
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      if (obs_circling[i]) last_circling = obs[i].t_s;
-      near[i] = obs[i].t_s - last_circling < o.straight_margin_s;
-    }
-    double next_circling = 1e300;
-    for (std::size_t i = obs.size(); i-- > 0;) {
-      if (obs_circling[i]) next_circling = obs[i].t_s;
-      near[i] = near[i] || next_circling - obs[i].t_s < o.straight_margin_s;
-    }
-    for (std::size_t i = 0; i < obs.size();) {
-      std::size_t j = i;
-      double sum_v = 0.0;
-      bool clean = true;
-      while (j + 1 < obs.size() && obs[j + 1].t_s - obs[i].t_s <= o.glide_window_s) {
-        ++j;
-        clean = clean && !near[j] && obs[j].t_s - obs[j - 1].t_s <= o.gap_s;
-        sum_v += obs[j].m.airspeed_m_s;
-      }
-      const double span = obs[j].t_s - obs[i].t_s;
-      if (clean && !near[i] && j > i && span >= 0.5 * o.glide_window_s)
-        glides.push_back({sum_v / static_cast<double>(j - i), -(obs[j].z_m - obs[i].z_m) / span});
-      i = j > i + 1 ? (i + j) / 2 : i + 1;  // half-overlapping windows
-    }
-  }
-  const auto& profile = detection::class_profile(r.aircraft.aircraft_class);
-  if (tas || r.wind.circles().size() >= kMinWindCircles) {
-    r.polar = fit_polar(glides, profile, o.polar);
-  } else {
-    r.polar.polar = profile.polar();
-    r.polar.note = fmt::format("the {} polar {} (km/h:m/s): no TAS and {} circles to find the wind from (at least {} needed), "
-                               "so no airspeed to sort the glides by", detection::aircraft_class_name(profile.aircraft_class),
-                               profile.polar_text(), r.wind.circles().size(), kMinWindCircles);
-  }
-  (r.polar.estimated ? r.estimated : r.assumed).push_back("polar: " + r.polar.note);
+  const std::vector<bool> obs_circling = circling_mask(r.track, o.circling);
+  read_class(flight, obs_circling, r);
+  read_polar(r, straight_glides(r.track.observations, obs_circling, o), units.tas != nullptr, o);
 
   for (const auto* lines : {&r.read, &r.assumed, &r.estimated, &r.dropped})
     r.track.notes.insert(r.track.notes.end(), lines->begin(), lines->end());

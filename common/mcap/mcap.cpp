@@ -587,75 +587,162 @@ void Writer::finish() {
 
 // ---- Reader --------------------------------------------------------------------------
 
-Scan read(const std::string& path, const ReadCallbacks& callbacks) {
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "rb"));
-  if (!file) throw InputError(fmt::format("{}: cannot open: {}", path, std::strerror(errno)));
-  std::fseek(file.get(), 0, SEEK_END);
-  const auto size = static_cast<std::uint64_t>(std::ftell(file.get()));
-  std::fseek(file.get(), 0, SEEK_SET);
-  char magic[sizeof kMagic];
-  if (size < sizeof kMagic || std::fread(magic, 1, sizeof magic, file.get()) != sizeof magic ||
-      std::memcmp(magic, kMagic, sizeof magic) != 0) {
-    throw InputError(fmt::format("{}: not an MCAP file (it does not begin with the MCAP magic bytes)", path));
+namespace {
+
+/// One pass over an MCAP file: every record checked as it comes (the spec's layout, CRCs,
+/// indexes against what they index), schemas, channels and messages handed over in order.
+class Reading {
+ public:
+  Reading(const std::string& path, const ReadCallbacks& callbacks) : path_(path), callbacks_(callbacks) {}
+
+  Scan run() {
+    open();
+    std::uint64_t at = sizeof kMagic;
+    std::string body;
+    while (true) {
+      if (at == size_) return fail(at, "the file ends without a footer (truncated, for example by a killed recorder)");
+      if (size_ - at < 9) return fail(at, fmt::format("truncated record header ({} bytes left of 9)", size_ - at));
+      char head[9];
+      if (std::fread(head, 1, 9, file_.get()) != 9) return fail(at, "read failed");
+      Cursor hc(head, 9, "record header");
+      const std::uint8_t op = hc.u8();
+      const std::uint64_t length = hc.u64();
+      if (length > size_ - at - 9) {
+        return fail(at, fmt::format("{} record of {} bytes, but the file ends {} bytes after its header (truncated)",
+                                    op_name(op), length, size_ - at - 9));
+      }
+      body.resize(static_cast<std::size_t>(length));
+      if (length > 0 && std::fread(body.data(), 1, body.size(), file_.get()) != body.size()) return fail(at, "read failed");
+      const std::uint64_t record_at = at;
+      at += 9 + length;
+      if (!seen_header_ && op != static_cast<std::uint8_t>(Op::kHeader)) {
+        return fail(record_at, fmt::format("the first record is a {} record, not the header", op_name(op)));
+      }
+      const std::uint32_t crc_before = data_crc_;
+      if (in_data_) data_crc_ = crc_of(crc_of(data_crc_, head, 9), body.data(), body.size());
+      try {
+        Cursor c(body.data(), body.size(), op_name(op));
+        std::vector<std::function<void()>> ready;
+        if (static_cast<Op>(op) == Op::kFooter) {
+          footer(c, record_at, at);
+          return scan_;
+        }
+        record(op, c, length, record_at, crc_before, ready);
+        for (const auto& hand_over : ready) hand_over();
+      } catch (const Malformed& e) {
+        return fail(record_at, e.what());
+      }
+    }
   }
 
-  Scan scan;
-  std::uint64_t at = sizeof kMagic;
-  std::uint32_t data_crc = crc_of(0, magic, sizeof magic);
-  bool in_data = true;
-  bool seen_header = false;
-  std::map<std::uint16_t, Schema> schemas;
-  std::map<std::uint16_t, Channel> channels;
-  IndexCheck indexes;
-  const auto fail = [&](std::uint64_t offset, const std::string& what) {
-    scan.error = fmt::format("{}: at byte {}: {}", path, offset, what);
-    return scan;
-  };
-  // Schemas, channels and messages, in or out of chunks: checked, then handed over.
-  const auto take = [&](std::uint8_t op, Cursor body, std::vector<std::function<void()>>& out, bool chunked) {
+ private:
+  void open() {
+    file_.reset(std::fopen(path_.c_str(), "rb"));
+    if (!file_) throw InputError(fmt::format("{}: cannot open: {}", path_, std::strerror(errno)));
+    std::fseek(file_.get(), 0, SEEK_END);
+    size_ = static_cast<std::uint64_t>(std::ftell(file_.get()));
+    std::fseek(file_.get(), 0, SEEK_SET);
+    char magic[sizeof kMagic];
+    if (size_ < sizeof kMagic || std::fread(magic, 1, sizeof magic, file_.get()) != sizeof magic ||
+        std::memcmp(magic, kMagic, sizeof magic) != 0) {
+      throw InputError(fmt::format("{}: not an MCAP file (it does not begin with the MCAP magic bytes)", path_));
+    }
+    data_crc_ = crc_of(0, magic, sizeof magic);
+  }
+
+  Scan fail(std::uint64_t offset, const std::string& what) {
+    scan_.error = fmt::format("{}: at byte {}: {}", path_, offset, what);
+    return scan_;
+  }
+
+  /// Every record but the footer, at the top level.
+  void record(std::uint8_t op, Cursor c, std::uint64_t length, std::uint64_t record_at, std::uint32_t crc_before,
+              std::vector<std::function<void()>>& ready) {
+    switch (static_cast<Op>(op)) {
+      case Op::kHeader:
+        if (seen_header_) throw Malformed("a second header record");
+        seen_header_ = true;
+        c.str();
+        c.str();
+        break;
+      case Op::kSchema:
+      case Op::kChannel:
+      case Op::kMessage:
+        if (in_data_) take(op, c, ready, false);
+        break;
+      case Op::kChunk:
+        if (!in_data_) throw Malformed("a chunk after the data section's end");
+        read_chunk(c, length, record_at, ready);
+        break;
+      case Op::kMessageIndex:
+        if (in_data_) indexes_.message_index(record_at, 9 + length, c);
+        break;
+      case Op::kChunkIndex:
+        indexes_.chunk_index(c);
+        break;
+      case Op::kDataEnd: {
+        const auto crc = c.u32();
+        if (crc != 0 && crc != crc_before) {
+          throw Malformed(fmt::format("data section CRC mismatch: its bytes give 0x{:08x}, the data end says 0x{:08x}",
+                                      crc_before, crc));
+        }
+        in_data_ = false;
+        break;
+      }
+      case Op::kStatistics:
+        scan_.statistics = parse_statistics(c);
+        break;
+      default:
+        if (op == 0) throw Malformed("a record with opcode 0x00, which is invalid (garbage in place of records?)");
+        break;  // summary offsets and other records this reader does not use
+    }
+  }
+
+  /// Schemas, channels and messages, in or out of chunks: checked, then handed over.
+  void take(std::uint8_t op, Cursor body, std::vector<std::function<void()>>& out, bool chunked) {
     switch (static_cast<Op>(op)) {
       case Op::kSchema: {
         auto s = parse_schema(body);
         if (s.id == 0) break;  // reserved for "no schema": readers ignore such a record (spec)
-        if (const auto it = schemas.find(s.id); it != schemas.end()) {
+        if (const auto it = schemas_.find(s.id); it != schemas_.end()) {
           if (it->second.name != s.name || it->second.encoding != s.encoding || it->second.data != s.data) {
             throw Malformed(fmt::format("schema {} defined twice, differently ('{}', then '{}')", s.id, it->second.name, s.name));
           }
           break;  // a repeat of one already handed over
         }
-        schemas[s.id] = s;
-        out.emplace_back([&callbacks, s] {
-          if (callbacks.on_schema) callbacks.on_schema(s);
+        schemas_[s.id] = s;
+        out.emplace_back([this, s] {
+          if (callbacks_.on_schema) callbacks_.on_schema(s);
         });
         break;
       }
       case Op::kChannel: {
         auto ch = parse_channel(body);
-        if (ch.schema_id != 0 && !schemas.count(ch.schema_id)) {
+        if (ch.schema_id != 0 && !schemas_.count(ch.schema_id)) {
           throw Malformed(fmt::format("channel {} ('{}') names schema {}, which no record before it defines", ch.id,
                                       ch.topic, ch.schema_id));
         }
-        if (const auto it = channels.find(ch.id); it != channels.end()) {
+        if (const auto it = channels_.find(ch.id); it != channels_.end()) {
           if (it->second.topic != ch.topic || it->second.schema_id != ch.schema_id ||
               it->second.message_encoding != ch.message_encoding || it->second.metadata != ch.metadata) {
             throw Malformed(fmt::format("channel {} defined twice, differently ('{}', then '{}')", ch.id, it->second.topic, ch.topic));
           }
           break;
         }
-        channels[ch.id] = ch;
-        out.emplace_back([&callbacks, ch] {
-          if (callbacks.on_channel) callbacks.on_channel(ch);
+        channels_[ch.id] = ch;
+        out.emplace_back([this, ch] {
+          if (callbacks_.on_channel) callbacks_.on_channel(ch);
         });
         break;
       }
       case Op::kMessage: {
         auto msg = parse_message(body);
-        if (!channels.count(msg.channel_id)) {
+        if (!channels_.count(msg.channel_id)) {
           throw Malformed(fmt::format("message on channel {}, which no record before it defines", msg.channel_id));
         }
-        out.emplace_back([&callbacks, &scan, m = std::move(msg)] {
-          ++scan.messages;
-          if (callbacks.on_message) callbacks.on_message(m);
+        out.emplace_back([this, m = std::move(msg)] {
+          ++scan_.messages;
+          if (callbacks_.on_message) callbacks_.on_message(m);
         });
         break;
       }
@@ -668,148 +755,101 @@ Scan read(const std::string& path, const ReadCallbacks& callbacks) {
         if (op < 0x80 && chunked) throw Malformed(fmt::format("a {} record inside a chunk", op_name(op)));
         break;  // private records (0x80 and up) and others this reader does not use
     }
-  };
+  }
 
-  std::string body;
-  while (true) {
-    if (at == size) return fail(at, "the file ends without a footer (truncated, for example by a killed recorder)");
-    if (size - at < 9) return fail(at, fmt::format("truncated record header ({} bytes left of 9)", size - at));
-    char head[9];
-    if (std::fread(head, 1, 9, file.get()) != 9) return fail(at, "read failed");
-    Cursor hc(head, 9, "record header");
-    const std::uint8_t op = hc.u8();
-    const std::uint64_t length = hc.u64();
-    if (length > size - at - 9) {
-      return fail(at, fmt::format("{} record of {} bytes, but the file ends {} bytes after its header (truncated)",
-                                  op_name(op), length, size - at - 9));
+  /// A chunk: its records decompressed, checked against its CRC and its header's times,
+  /// taken, and kept for the indexes to be checked against.
+  void read_chunk(Cursor c, std::uint64_t length, std::uint64_t record_at, std::vector<std::function<void()>>& ready) {
+    IndexCheck::Chunk chunk;
+    chunk.length = 9 + length;
+    chunk.start_ns = c.u64();
+    chunk.end_ns = c.u64();
+    const auto uncompressed_size = c.u64();
+    const auto crc = c.u32();
+    const auto compression = c.str();
+    const auto stored = c.bytes64();
+    chunk.compression = compression;
+    chunk.compressed_size = stored.size();
+    chunk.uncompressed_size = uncompressed_size;
+    const auto records = decompress(compression, stored, uncompressed_size);
+    if (crc != 0 && crc_of(0, records.data(), records.size()) != crc) {
+      throw Malformed(fmt::format("chunk CRC mismatch: its records give 0x{:08x}, the chunk says 0x{:08x}",
+                                  crc_of(0, records.data(), records.size()), crc));
     }
-    body.resize(static_cast<std::size_t>(length));
-    if (length > 0 && std::fread(body.data(), 1, body.size(), file.get()) != body.size()) return fail(at, "read failed");
-    const std::uint64_t record_at = at;
-    at += 9 + length;
-    if (!seen_header && op != static_cast<std::uint8_t>(Op::kHeader)) {
-      return fail(record_at, fmt::format("the first record is a {} record, not the header", op_name(op)));
-    }
-    const std::uint32_t crc_before = data_crc;
-    if (in_data) data_crc = crc_of(crc_of(data_crc, head, 9), body.data(), body.size());
-    try {
-      Cursor c(body.data(), body.size(), op_name(op));
-      std::vector<std::function<void()>> ready;
-      switch (static_cast<Op>(op)) {
-        case Op::kHeader:
-          if (seen_header) throw Malformed("a second header record");
-          seen_header = true;
-          c.str();
-          c.str();
-          break;
-        case Op::kSchema:
-        case Op::kChannel:
-        case Op::kMessage:
-          if (in_data) take(op, c, ready, false);
-          break;
-        case Op::kChunk: {
-          if (!in_data) throw Malformed("a chunk after the data section's end");
-          IndexCheck::Chunk chunk;
-          chunk.length = 9 + length;
-          chunk.start_ns = c.u64();
-          chunk.end_ns = c.u64();
-          const auto uncompressed_size = c.u64();
-          const auto crc = c.u32();
-          const auto compression = c.str();
-          const auto stored = c.bytes64();
-          chunk.compression = compression;
-          chunk.compressed_size = stored.size();
-          chunk.uncompressed_size = uncompressed_size;
-          const auto records = decompress(compression, stored, uncompressed_size);
-          if (crc != 0 && crc_of(0, records.data(), records.size()) != crc) {
-            throw Malformed(fmt::format("chunk CRC mismatch: its records give 0x{:08x}, the chunk says 0x{:08x}",
-                                        crc_of(0, records.data(), records.size()), crc));
-          }
-          std::map<std::uint16_t, IndexCheck::Entries> messages;
-          std::uint64_t first_ns = UINT64_MAX, last_ns = 0;
-          std::size_t in = 0;
-          while (in < records.size()) {
-            Cursor rc(records.data() + in, records.size() - in, "chunked record");
-            const std::uint8_t inner = rc.u8();
-            const std::uint64_t n = rc.u64();
-            if (n > records.size() - in - 9) {
-              throw Malformed(fmt::format("chunk: its {} record at {} runs past the chunk's end", op_name(inner), in));
-            }
-            const Cursor inner_body(records.data() + in + 9, static_cast<std::size_t>(n), op_name(inner));
-            take(inner, inner_body, ready, true);
-            if (static_cast<Op>(inner) == Op::kMessage) {
-              Cursor m = inner_body;  // parsed whole by take: these fields are there
-              const auto channel = m.u16();
-              m.u32();
-              const auto log_time_ns = m.u64();
-              messages[channel].emplace_back(log_time_ns, in);
-              first_ns = std::min(first_ns, log_time_ns);
-              last_ns = std::max(last_ns, log_time_ns);
-            }
-            in += 9 + static_cast<std::size_t>(n);
-          }
-          if (!messages.empty() && (chunk.start_ns != first_ns || chunk.end_ns != last_ns)) {
-            throw Malformed(fmt::format("chunk: its messages span log times {} to {}, where its header says {} to {}",
-                                        first_ns, last_ns, chunk.start_ns, chunk.end_ns));
-          }
-          indexes.chunk(record_at, std::move(chunk), std::move(messages));
-          ++scan.chunks;
-          break;
-        }
-        case Op::kMessageIndex:
-          if (in_data) indexes.message_index(record_at, 9 + length, c);
-          break;
-        case Op::kChunkIndex:
-          indexes.chunk_index(c);
-          break;
-        case Op::kDataEnd: {
-          const auto crc = c.u32();
-          if (crc != 0 && crc != crc_before) {
-            throw Malformed(fmt::format("data section CRC mismatch: its bytes give 0x{:08x}, the data end says 0x{:08x}",
-                                        crc_before, crc));
-          }
-          in_data = false;
-          break;
-        }
-        case Op::kStatistics:
-          scan.statistics = parse_statistics(c);
-          break;
-        case Op::kFooter: {
-          const auto summary_start = c.u64();
-          c.u64();
-          const auto crc = c.u32();
-          if (summary_start != 0 && crc != 0) {
-            if (summary_start > record_at) throw Malformed("footer: its summary starts after the footer");
-            // From the summary's start through the footer's field before its CRC.
-            const std::uint64_t span = record_at + 9 + 16 - summary_start;
-            std::string bytes(static_cast<std::size_t>(span), '\0');
-            std::fseek(file.get(), static_cast<long>(summary_start), SEEK_SET);
-            if (std::fread(bytes.data(), 1, bytes.size(), file.get()) != bytes.size()) throw Malformed("footer: read failed");
-            std::fseek(file.get(), static_cast<long>(at), SEEK_SET);
-            const auto got = crc_of(0, bytes.data(), bytes.size());
-            if (got != crc) {
-              throw Malformed(fmt::format("summary CRC mismatch: its bytes give 0x{:08x}, the footer says 0x{:08x}", got, crc));
-            }
-          }
-          if (in_data) throw Malformed("a footer before the data section's end (no data end record)");
-          indexes.complete();
-          scan.has_summary = summary_start != 0 && crc != 0;
-          char tail[sizeof kMagic];
-          if (size - at != sizeof kMagic || std::fread(tail, 1, sizeof tail, file.get()) != sizeof tail ||
-              std::memcmp(tail, kMagic, sizeof tail) != 0) {
-            return fail(at, "the footer is not followed by the closing magic bytes and the end of the file");
-          }
-          return scan;
-        }
-        default:
-          if (op == 0) throw Malformed("a record with opcode 0x00, which is invalid (garbage in place of records?)");
-          break;  // summary offsets and other records this reader does not use
+    std::map<std::uint16_t, IndexCheck::Entries> messages;
+    std::uint64_t first_ns = UINT64_MAX, last_ns = 0;
+    std::size_t in = 0;
+    while (in < records.size()) {
+      Cursor rc(records.data() + in, records.size() - in, "chunked record");
+      const std::uint8_t inner = rc.u8();
+      const std::uint64_t n = rc.u64();
+      if (n > records.size() - in - 9) {
+        throw Malformed(fmt::format("chunk: its {} record at {} runs past the chunk's end", op_name(inner), in));
       }
-      for (const auto& hand_over : ready) hand_over();
-    } catch (const Malformed& e) {
-      return fail(record_at, e.what());
+      const Cursor inner_body(records.data() + in + 9, static_cast<std::size_t>(n), op_name(inner));
+      take(inner, inner_body, ready, true);
+      if (static_cast<Op>(inner) == Op::kMessage) {
+        Cursor m = inner_body;  // parsed whole by take: these fields are there
+        const auto channel = m.u16();
+        m.u32();
+        const auto log_time_ns = m.u64();
+        messages[channel].emplace_back(log_time_ns, in);
+        first_ns = std::min(first_ns, log_time_ns);
+        last_ns = std::max(last_ns, log_time_ns);
+      }
+      in += 9 + static_cast<std::size_t>(n);
+    }
+    if (!messages.empty() && (chunk.start_ns != first_ns || chunk.end_ns != last_ns)) {
+      throw Malformed(fmt::format("chunk: its messages span log times {} to {}, where its header says {} to {}",
+                                  first_ns, last_ns, chunk.start_ns, chunk.end_ns));
+    }
+    indexes_.chunk(record_at, std::move(chunk), std::move(messages));
+    ++scan_.chunks;
+  }
+
+  /// The footer: the summary's CRC, the indexes complete, and the closing magic bytes.
+  void footer(Cursor c, std::uint64_t record_at, std::uint64_t at) {
+    const auto summary_start = c.u64();
+    c.u64();
+    const auto crc = c.u32();
+    if (summary_start != 0 && crc != 0) {
+      if (summary_start > record_at) throw Malformed("footer: its summary starts after the footer");
+      // From the summary's start through the footer's field before its CRC.
+      const std::uint64_t span = record_at + 9 + 16 - summary_start;
+      std::string bytes(static_cast<std::size_t>(span), '\0');
+      std::fseek(file_.get(), static_cast<long>(summary_start), SEEK_SET);
+      if (std::fread(bytes.data(), 1, bytes.size(), file_.get()) != bytes.size()) throw Malformed("footer: read failed");
+      std::fseek(file_.get(), static_cast<long>(at), SEEK_SET);
+      const auto got = crc_of(0, bytes.data(), bytes.size());
+      if (got != crc) {
+        throw Malformed(fmt::format("summary CRC mismatch: its bytes give 0x{:08x}, the footer says 0x{:08x}", got, crc));
+      }
+    }
+    if (in_data_) throw Malformed("a footer before the data section's end (no data end record)");
+    indexes_.complete();
+    scan_.has_summary = summary_start != 0 && crc != 0;
+    char tail[sizeof kMagic];
+    if (size_ - at != sizeof kMagic || std::fread(tail, 1, sizeof tail, file_.get()) != sizeof tail ||
+        std::memcmp(tail, kMagic, sizeof tail) != 0) {
+      fail(at, "the footer is not followed by the closing magic bytes and the end of the file");
     }
   }
-}
+
+  const std::string path_;
+  const ReadCallbacks& callbacks_;
+  std::unique_ptr<std::FILE, FileCloser> file_;
+  std::uint64_t size_ = 0;
+  Scan scan_;
+  std::uint32_t data_crc_ = 0;
+  bool in_data_ = true;
+  bool seen_header_ = false;
+  std::map<std::uint16_t, Schema> schemas_;
+  std::map<std::uint16_t, Channel> channels_;
+  IndexCheck indexes_;
+};
+
+}  // namespace
+
+Scan read(const std::string& path, const ReadCallbacks& callbacks) { return Reading(path, callbacks).run(); }
 
 }  // namespace updraft::mcap

@@ -30,6 +30,113 @@ std::string method_name(const BenchmarkMethod& m) { return m.label; }
 
 }  // namespace
 
+namespace {
+
+/// What the targets say, gathered over the sets.
+struct Targets {
+  std::vector<std::string> closed_lines, alarm_lines, real_lines;
+  std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0;
+};
+
+/// A set of real flights: each method's thermals called and false starts, by the yardstick.
+void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
+                      nlohmann::json& js, Targets& targets) {
+  MarkdownTable t({"method", "thermals called", "false starts per hour of sinking straight flight",
+                   "flights over 80 % \"rising\"", "\"rising\" of its calls, mean over flights"},
+                  "lrrrr");
+  for (const auto& m : s.methods) {
+    t.row({method_name(m), fmt::format("{} / {} ({:.0f} %)", m.real.called, m.real.thermals,
+                                       m.real.thermals ? 100.0 * m.real.called / m.real.thermals : 0.0),
+           fmt::format("{} ({} in {:.1f} h)", cell(false_starts_per_hour(m.real), "{:.1f}"), m.real.false_starts,
+                       m.real.sinking_hours),
+           fmt::format("{}", m.flights_over_80), fmt::format("{:.0f} %", 100.0 * m.real.rising_share)});
+    js["methods"][method_name(m)] = {{"thermals", m.real.thermals},         {"called", m.real.called},
+                                     {"false_starts", m.real.false_starts}, {"sinking_hours", m.real.sinking_hours},
+                                     {"flights_over_80", m.flights_over_80}, {"rising_share", m.real.rising_share}};
+  }
+  md += "Read as `updraft flight` reads them (no polar given: each log's own estimate), scored with the polar-free "
+        "yardstick (`flightlog/yardstick.h`, the rules of `../shared/tools/score_track.py`).\n\n" +
+        t.str() + "\n";
+  const double netto = false_starts_per_hour(s.methods.front().real);
+  const double fs = false_starts_per_hour(learned->real);
+  targets.real_lines.push_back(fmt::format(
+      "{}: learned calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
+      "a third of netto's {:.1f}, i.e. {:.1f}), {} flights over 80 % \"rising\" (target 0)",
+      s.name, learned->real.thermals ? 100.0 * learned->real.called / learned->real.thermals : 0.0, fs, netto, netto / 3.0,
+      learned->flights_over_80));
+}
+
+/// A simulated set, open loop against the truth.
+void open_loop_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
+                       const experiment::BenchmarkMethod& best, nlohmann::json& js, Targets& targets) {
+  MarkdownTable t({"method", "false alarms/h", "mean delay (s)", "cores missed", "cost (s/h)", "cost against the best",
+                   "false alarms/h against the best", "delay against the best (s)"},
+                  "lrrrrrrr");
+  for (const auto& m : s.methods) {
+    const bool is_best = &m == &best;
+    t.row({method_name(m) + (is_best ? " (best hand-made)" : ""), fmt::format("{:.1f}", m.judged.false_alarms_per_hour),
+           fmt::format("{:.1f}", m.judged.mean_delay_s), fmt::format("{} / {}", m.judged.missed, m.judged.encounters),
+           fmt::format("{:.0f}", m.judged.cost), is_best ? "–" : with_interval(m.cost_diff, "{:+.0f}"),
+           is_best ? "–" : with_interval(m.false_alarms_diff, "{:+.1f}"), is_best ? "–" : with_interval(m.delay_diff, "{:+.1f}")});
+    js["methods"][method_name(m)]["open_loop"] = {{"false_alarms_per_hour", m.judged.false_alarms_per_hour},
+                                                  {"mean_delay_s", m.judged.mean_delay_s},
+                                                  {"missed", m.judged.missed},
+                                                  {"encounters", m.judged.encounters},
+                                                  {"cost_s_per_h", m.judged.cost},
+                                                  {"cost_diff", interval_json(m.cost_diff)},
+                                                  {"false_alarms_diff", interval_json(m.false_alarms_diff)},
+                                                  {"delay_diff", interval_json(m.delay_diff)}};
+  }
+  md += "### Open loop, against the truth\n\n" + t.str() + "\n";
+  const auto& netto = s.methods.front();
+  targets.alarm_lines.push_back(fmt::format("{}: learned {:.1f} false alarms/h at {:.1f} s into a core, tuned netto {:.1f} at {:.1f} s: {}",
+                                    s.name, learned->judged.false_alarms_per_hour, learned->judged.mean_delay_s,
+                                    netto.judged.false_alarms_per_hour, netto.judged.mean_delay_s,
+                                    learned->judged.false_alarms_per_hour < netto.judged.false_alarms_per_hour &&
+                                            learned->judged.mean_delay_s <= netto.judged.mean_delay_s
+                                        ? "met"
+                                        : "not met"));
+}
+
+/// A simulated set, closed loop: one rule for every method, and each method's own.
+void closed_loop_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
+                         nlohmann::json& js, Targets& targets) {
+  const auto& bc = s.methods[*s.best_closed];
+  MarkdownTable c({"method", "altitude gained per hour (m)", "against the best hand-made", "climb against the ideal",
+                   "circling"},
+                  "lrrrr");
+  MarkdownTable own({"method", "altitude gained per hour (m)", "climb against the ideal", "circling"}, "lrrr");
+  for (const auto& m : s.methods) {
+    const bool is_best = &m == &bc;
+    c.row({method_name(m) + (is_best ? " (best hand-made)" : ""), with_interval(m.common->altitude_gain_i, "{:+.0f}"),
+           is_best ? "–" : with_interval(m.gain_diff, "{:+.0f}"), with_interval(m.common->climb_fraction_i, "{:.2f}"),
+           fmt::format("{:.0f} %", 100.0 * m.common->circling_fraction)});
+    own.row({method_name(m), with_interval(m.own->altitude_gain_i, "{:+.0f}"), with_interval(m.own->climb_fraction_i, "{:.2f}"),
+             fmt::format("{:.0f} %", 100.0 * m.own->circling_fraction)});
+    js["methods"][method_name(m)]["closed_loop"] = {{"gliders", m.common->flights},
+                                                    {"gain_m_per_h", interval_json(m.common->altitude_gain_i)},
+                                                    {"gain_diff", interval_json(m.gain_diff)},
+                                                    {"own_rule_gain_m_per_h", interval_json(m.own->altitude_gain_i)}};
+  }
+  md += fmt::format("### Closed loop, one rule for every method ({} gliders each)\n\nEach circles right on \"rising\", "
+                    "leaves after the scenario's exit_after_s without it (once min_circling_s has passed) and steers "
+                    "its circle onto a locator's estimate: the methods differ only in their calls.\n\n",
+                    bc.common->flights) +
+        c.str() + "\n### Closed loop, each method's own rule\n\nThe EKF on its own thermalling advice and centre, "
+                  "the learned detector with its own centring, the others as above.\n\n" +
+        own.str() + "\n";
+  ++targets.closed_sets;
+  const bool wins = learned->gain_diff.value > 0.0;
+  targets.closed_wins += wins;
+  targets.closed_apart += wins && excludes_zero(learned->gain_diff);
+  targets.closed_lines.push_back(fmt::format("{}: learned {} m/h against {}'s {} m/h, paired difference {}", s.name,
+                                     cell(learned->common->altitude_gain_m_per_h, "{:+.0f}"), method_name(bc),
+                                     cell(bc.common->altitude_gain_m_per_h, "{:+.0f}"),
+                                     with_interval(learned->gain_diff, "{:+.0f}")));
+}
+
+}  // namespace
+
 void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experiment::BenchmarkResult& r,
                             const BenchmarkProvenance& p, const std::string& dir) {
   std::filesystem::create_directories(dir);
@@ -80,8 +187,7 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
   md += "## Settings, chosen on the validation flights\n\n" + tuned.str() + "\n";
 
   // Targets, gathered over the sets.
-  std::vector<std::string> closed_lines, alarm_lines, real_lines;
-  std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0;
+  Targets targets;
   for (const auto& s : r.sets) {
     if (s.missing) {
       md += fmt::format("## {}\n\nLeft out: its folder is not there ({}).\n\n", s.name, s.what);
@@ -98,107 +204,26 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
     js["best_hand_made"] = method_name(best);
     const auto* learned = &s.methods.at(chosen);
     if (s.real) {
-      MarkdownTable t({"method", "thermals called", "false starts per hour of sinking straight flight",
-                       "flights over 80 % \"rising\"", "\"rising\" of its calls, mean over flights"},
-                      "lrrrr");
-      for (const auto& m : s.methods) {
-        t.row({method_name(m), fmt::format("{} / {} ({:.0f} %)", m.real.called, m.real.thermals,
-                                           m.real.thermals ? 100.0 * m.real.called / m.real.thermals : 0.0),
-               fmt::format("{} ({} in {:.1f} h)", cell(false_starts_per_hour(m.real), "{:.1f}"), m.real.false_starts,
-                           m.real.sinking_hours),
-               fmt::format("{}", m.flights_over_80), fmt::format("{:.0f} %", 100.0 * m.real.rising_share)});
-        js["methods"][method_name(m)] = {{"thermals", m.real.thermals},         {"called", m.real.called},
-                                         {"false_starts", m.real.false_starts}, {"sinking_hours", m.real.sinking_hours},
-                                         {"flights_over_80", m.flights_over_80}, {"rising_share", m.real.rising_share}};
-      }
-      md += "Read as `updraft flight` reads them (no polar given: each log's own estimate), scored with the polar-free "
-            "yardstick (`flightlog/yardstick.h`, the rules of `../shared/tools/score_track.py`).\n\n" +
-            t.str() + "\n";
-      const double netto = false_starts_per_hour(s.methods.front().real);
-      const double fs = false_starts_per_hour(learned->real);
-      real_lines.push_back(fmt::format(
-          "{}: learned calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
-          "a third of netto's {:.1f}, i.e. {:.1f}), {} flights over 80 % \"rising\" (target 0)",
-          s.name, learned->real.thermals ? 100.0 * learned->real.called / learned->real.thermals : 0.0, fs, netto, netto / 3.0,
-          learned->flights_over_80));
+      real_set_section(md, s, learned, js, targets);
     } else {
-      MarkdownTable t({"method", "false alarms/h", "mean delay (s)", "cores missed", "cost (s/h)", "cost against the best",
-                       "false alarms/h against the best", "delay against the best (s)"},
-                      "lrrrrrrr");
-      for (const auto& m : s.methods) {
-        const bool is_best = &m == &best;
-        t.row({method_name(m) + (is_best ? " (best hand-made)" : ""), fmt::format("{:.1f}", m.judged.false_alarms_per_hour),
-               fmt::format("{:.1f}", m.judged.mean_delay_s), fmt::format("{} / {}", m.judged.missed, m.judged.encounters),
-               fmt::format("{:.0f}", m.judged.cost), is_best ? "–" : with_interval(m.cost_diff, "{:+.0f}"),
-               is_best ? "–" : with_interval(m.false_alarms_diff, "{:+.1f}"), is_best ? "–" : with_interval(m.delay_diff, "{:+.1f}")});
-        js["methods"][method_name(m)]["open_loop"] = {{"false_alarms_per_hour", m.judged.false_alarms_per_hour},
-                                                      {"mean_delay_s", m.judged.mean_delay_s},
-                                                      {"missed", m.judged.missed},
-                                                      {"encounters", m.judged.encounters},
-                                                      {"cost_s_per_h", m.judged.cost},
-                                                      {"cost_diff", interval_json(m.cost_diff)},
-                                                      {"false_alarms_diff", interval_json(m.false_alarms_diff)},
-                                                      {"delay_diff", interval_json(m.delay_diff)}};
-      }
-      md += "### Open loop, against the truth\n\n" + t.str() + "\n";
-      const auto& netto = s.methods.front();
-      alarm_lines.push_back(fmt::format("{}: learned {:.1f} false alarms/h at {:.1f} s into a core, tuned netto {:.1f} at {:.1f} s: {}",
-                                        s.name, learned->judged.false_alarms_per_hour, learned->judged.mean_delay_s,
-                                        netto.judged.false_alarms_per_hour, netto.judged.mean_delay_s,
-                                        learned->judged.false_alarms_per_hour < netto.judged.false_alarms_per_hour &&
-                                                learned->judged.mean_delay_s <= netto.judged.mean_delay_s
-                                            ? "met"
-                                            : "not met"));
-      if (s.best_closed) {
-        const auto& bc = s.methods[*s.best_closed];
-        MarkdownTable c({"method", "altitude gained per hour (m)", "against the best hand-made", "climb against the ideal",
-                         "circling"},
-                        "lrrrr");
-        MarkdownTable own({"method", "altitude gained per hour (m)", "climb against the ideal", "circling"}, "lrrr");
-        for (const auto& m : s.methods) {
-          const bool is_best = &m == &bc;
-          c.row({method_name(m) + (is_best ? " (best hand-made)" : ""), with_interval(m.common->altitude_gain_i, "{:+.0f}"),
-                 is_best ? "–" : with_interval(m.gain_diff, "{:+.0f}"), with_interval(m.common->climb_fraction_i, "{:.2f}"),
-                 fmt::format("{:.0f} %", 100.0 * m.common->circling_fraction)});
-          own.row({method_name(m), with_interval(m.own->altitude_gain_i, "{:+.0f}"), with_interval(m.own->climb_fraction_i, "{:.2f}"),
-                   fmt::format("{:.0f} %", 100.0 * m.own->circling_fraction)});
-          js["methods"][method_name(m)]["closed_loop"] = {{"gliders", m.common->flights},
-                                                          {"gain_m_per_h", interval_json(m.common->altitude_gain_i)},
-                                                          {"gain_diff", interval_json(m.gain_diff)},
-                                                          {"own_rule_gain_m_per_h", interval_json(m.own->altitude_gain_i)}};
-        }
-        md += fmt::format("### Closed loop, one rule for every method ({} gliders each)\n\nEach circles right on \"rising\", "
-                          "leaves after the scenario's exit_after_s without it (once min_circling_s has passed) and steers "
-                          "its circle onto a locator's estimate: the methods differ only in their calls.\n\n",
-                          bc.common->flights) +
-              c.str() + "\n### Closed loop, each method's own rule\n\nThe EKF on its own thermalling advice and centre, "
-                        "the learned detector with its own centring, the others as above.\n\n" +
-              own.str() + "\n";
-        ++closed_sets;
-        const bool wins = learned->gain_diff.value > 0.0;
-        closed_wins += wins;
-        closed_apart += wins && excludes_zero(learned->gain_diff);
-        closed_lines.push_back(fmt::format("{}: learned {} m/h against {}'s {} m/h, paired difference {}", s.name,
-                                           cell(learned->common->altitude_gain_m_per_h, "{:+.0f}"), method_name(bc),
-                                           cell(bc.common->altitude_gain_m_per_h, "{:+.0f}"),
-                                           with_interval(learned->gain_diff, "{:+.0f}")));
-      }
+      open_loop_section(md, s, learned, best, js, targets);
+      if (s.best_closed) closed_loop_section(md, s, learned, js, targets);
     }
     j["sets"][s.name] = js;
   }
   md += "## Targets\n\n";
-  if (closed_sets) {
+  if (targets.closed_sets) {
     md += fmt::format("- Closed loop (one rule): the learned detector climbs more than the best tuned hand-made method on {} "
                       "of {} sets (target: all), its paired 95 % interval excluding 0 on {} (target: at least half).\n",
-                      closed_wins, closed_sets, closed_apart);
-    for (const auto& l : closed_lines) md += "  - " + l + "\n";
+                      targets.closed_wins, targets.closed_sets, targets.closed_apart);
+    for (const auto& l : targets.closed_lines) md += "  - " + l + "\n";
   }
-  if (!alarm_lines.empty()) {
+  if (!targets.alarm_lines.empty()) {
     md += "- False alarms (open loop): fewer than tuned netto's, at the same or less delay into a core:\n";
-    for (const auto& l : alarm_lines) md += "  - " + l + "\n";
+    for (const auto& l : targets.alarm_lines) md += "  - " + l + "\n";
   }
-  for (const auto& l : real_lines) md += "- Real flights: " + l + ".\n";
-  j["targets"] = {{"closed_loop_sets", closed_sets}, {"closed_loop_wins", closed_wins}, {"closed_loop_apart", closed_apart}};
+  for (const auto& l : targets.real_lines) md += "- Real flights: " + l + ".\n";
+  j["targets"] = {{"closed_loop_sets", targets.closed_sets}, {"closed_loop_wins", targets.closed_wins}, {"closed_loop_apart", targets.closed_apart}};
   write_text(dir + "/benchmark.md", md);
   write_json(dir + "/benchmark.json", j);
 }

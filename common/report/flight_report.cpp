@@ -31,70 +31,65 @@ double rising_share(const flightlog::MethodRun& m) {
   return m.calls.empty() ? 0.0 : static_cast<double>(n) / static_cast<double>(m.calls.size());
 }
 
-void write_report(const flightlog::Flight& flight, const flightlog::FlightEvaluation& e, const std::string& dir,
-                  const FlightResult& r) {
-  const auto& reading = e.reading;
-  const auto& obs = reading.track.observations;
-  {
-    std::ofstream csv(dir + "/track.csv");
-    csv << "time_s,x_m,y_m,z_m,airspeed_m_s,vario_m_s,netto_m_s,circling,climb";
-    for (const auto& m : e.methods) csv << ",verdict_" << m.method << ",output_" << m.method;
-    csv << "\n";
-    std::vector<int> climb_of(obs.size(), -1);
-    for (std::size_t k = 0; k < e.climbs.size(); ++k)
-      for (std::size_t i = e.climbs[k].first; i <= e.climbs[k].last; ++i) climb_of[i] = static_cast<int>(k);
-    std::vector<std::size_t> next(e.methods.size(), 0);
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      const auto& o = obs[i];
-      csv << fmt::format("{:.1f},{:.1f},{:.1f},{:.1f},{:.3f},{:.3f},{:.3f},{},{}", o.t_s, o.x_m, o.y_m, o.z_m,
-                         o.m.airspeed_m_s, o.m.vertical_speed_m_s, e.netto_m_s[i], e.circling[i] ? 1 : 0, climb_of[i]);
-      for (std::size_t m = 0; m < e.methods.size(); ++m) {
-        const auto& r = e.methods[m];
-        auto& j = next[m];
-        if (j < r.calls.size() && r.calls[j].t_s == o.t_s) {
-          csv << "," << static_cast<int>(r.calls[j].verdict) << "," << fmt::format("{:.4f}", r.output[j]);
-          ++j;
-        } else {
-          csv << ",,";
-        }
+/// track.csv: every observation, with each method's verdict and output where it made a call.
+void write_track_csv(const flightlog::FlightEvaluation& e, const std::string& dir) {
+  const auto& obs = e.reading.track.observations;
+  std::ofstream csv(dir + "/track.csv");
+  csv << "time_s,x_m,y_m,z_m,airspeed_m_s,vario_m_s,netto_m_s,circling,climb";
+  for (const auto& m : e.methods) csv << ",verdict_" << m.method << ",output_" << m.method;
+  csv << "\n";
+  std::vector<int> climb_of(obs.size(), -1);
+  for (std::size_t k = 0; k < e.climbs.size(); ++k)
+    for (std::size_t i = e.climbs[k].first; i <= e.climbs[k].last; ++i) climb_of[i] = static_cast<int>(k);
+  std::vector<std::size_t> next(e.methods.size(), 0);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const auto& o = obs[i];
+    csv << fmt::format("{:.1f},{:.1f},{:.1f},{:.1f},{:.3f},{:.3f},{:.3f},{},{}", o.t_s, o.x_m, o.y_m, o.z_m,
+                       o.m.airspeed_m_s, o.m.vertical_speed_m_s, e.netto_m_s[i], e.circling[i] ? 1 : 0, climb_of[i]);
+    for (std::size_t m = 0; m < e.methods.size(); ++m) {
+      const auto& r = e.methods[m];
+      auto& j = next[m];
+      if (j < r.calls.size() && r.calls[j].t_s == o.t_s) {
+        csv << "," << static_cast<int>(r.calls[j].verdict) << "," << fmt::format("{:.4f}", r.output[j]);
+        ++j;
+      } else {
+        csv << ",,";
       }
-      csv << "\n";
     }
+    csv << "\n";
   }
-  nlohmann::json score;
-  score["file"] = flight.path;
-  score["fixes"] = flight.fixes.size();
-  score["observations"] = obs.size();
-  score["hours"] = obs.empty() ? 0.0 : (obs.back().t_s - obs.front().t_s) / 3600.0;
-  score["polar_kmh_m_s"] = polar_points_text(*e.polar);
-  score["polar_source"] = e.polar_source;
-  score["notes"] = reading.track.notes;
-  {
-    nlohmann::json rd;
-    rd["altitude"] = flightlog::altitude_source_name(reading.altitude);
-    rd["aircraft_class"] = detection::aircraft_class_name(reading.aircraft.aircraft_class);
-    rd["aircraft_class_from_header"] = reading.aircraft.from_header;
-    rd["aircraft_class_reason"] = reading.aircraft.reason;
-    rd["polar_kmh_m_s"] = polar_points_text(*e.polar);
-    rd["polar_estimated"] = reading.polar.estimated;
-    rd["estimated_polar_kmh_m_s"] = polar_points_text(reading.polar.polar);
-    rd["circles"] = reading.wind.circles().size();
-    if (!reading.wind.circles().empty()) {
-      const auto w = reading.wind.overall();
-      rd["wind_east_m_s"] = w.east_m_s;
-      rd["wind_north_m_s"] = w.north_m_s;
-    }
-    for (const auto& u : reading.extensions)
-      rd["extensions"][u.code] = {{"used", u.used}, {"unit", u.unit}, {"fit", u.fit}, {"correlation", u.correlation},
-                                  {"samples", u.samples}, {"note", u.note}};
-    rd["read"] = reading.read;
-    rd["assumed"] = reading.assumed;
-    rd["estimated"] = reading.estimated;
-    rd["dropped"] = reading.dropped;
-    score["reading"] = rd;
+}
+
+/// What the reader read, assumed, estimated and left out, for score.json.
+nlohmann::json reading_json(const flightlog::FlightEvaluation& e) {
+  const auto& reading = e.reading;
+  nlohmann::json rd;
+  rd["altitude"] = flightlog::altitude_source_name(reading.altitude);
+  rd["aircraft_class"] = detection::aircraft_class_name(reading.aircraft.aircraft_class);
+  rd["aircraft_class_from_header"] = reading.aircraft.from_header;
+  rd["aircraft_class_reason"] = reading.aircraft.reason;
+  rd["polar_kmh_m_s"] = polar_points_text(*e.polar);
+  rd["polar_estimated"] = reading.polar.estimated;
+  rd["estimated_polar_kmh_m_s"] = polar_points_text(reading.polar.polar);
+  rd["circles"] = reading.wind.circles().size();
+  if (!reading.wind.circles().empty()) {
+    const auto w = reading.wind.overall();
+    rd["wind_east_m_s"] = w.east_m_s;
+    rd["wind_north_m_s"] = w.north_m_s;
   }
-  for (const auto& c : e.climbs)
-    score["climbs"].push_back({{"start_s", c.start_s}, {"end_s", c.end_s}, {"gain_m", c.gain_m}, {"rate_m_s", c.rate_m_s}});
+  for (const auto& u : reading.extensions)
+    rd["extensions"][u.code] = {{"used", u.used}, {"unit", u.unit}, {"fit", u.fit}, {"correlation", u.correlation},
+                                {"samples", u.samples}, {"note", u.note}};
+  rd["read"] = reading.read;
+  rd["assumed"] = reading.assumed;
+  rd["estimated"] = reading.estimated;
+  rd["dropped"] = reading.dropped;
+  return rd;
+}
+
+/// Each method's scores against the climbs (and the truth, where there is one) into `score`.
+void add_method_scores(nlohmann::json& score, const flightlog::FlightEvaluation& e, const FlightResult& r) {
+  const auto& reading = e.reading;
   for (const auto& m : e.methods) {
     nlohmann::json j;
     j["id"] = m.id;
@@ -135,6 +130,57 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
                                                         {"flight_hours", ts.flight_hours}};
     }
   }
+}
+
+/// The report's section against a simulated log's truth.
+void write_truth_section(std::ostream& md, const flightlog::FlightEvaluation& e, const FlightResult& r) {
+  const auto& reading = e.reading;
+  md << fmt::format("\n## Against the truth\n\nA simulated log (`{}` beside it: the true w at each fix). The glider "
+                    "circled in {} climbs of a minute or more that gained 30 m or more; the climbs found in the log "
+                    "overlap {} of them, and {} found are not the glider's.\n\n",
+                    fs::path(r.truth->path).filename().string(), r.climbs.circled, r.climbs.found, r.climbs.spurious);
+  MarkdownTable t({"method", "core encounters", "missed", "mean / max delay (s)", "false alarms per hour"}, "lrrrr");
+  for (std::size_t i = 0; i < e.methods.size(); ++i) {
+    const auto& ts = r.truth_scores[i];
+    t.row({e.methods[i].method, fmt::format("{}", ts.encounters.size()), fmt::format("{}", ts.missed),
+           fmt::format("{:.1f} / {:.1f}", ts.mean_delay_s, ts.max_delay_s), fmt::format("{:.1f}", ts.false_alarms_per_hour)});
+  }
+  md << t.str()
+     << "\nA core encounter: entering air whose true w is 1 m/s or more; its delay: until the first \"rising\" in it. A "
+        "false alarm: a \"rising\" episode that starts where the true w <= 0 (gusts are not lift).\n";
+  // What the reader estimated from the log, against what the simulation flew.
+  if (r.truth->wind_m_s && !reading.wind.circles().empty()) {
+    const auto w = reading.wind.overall();
+    md << fmt::format("\nWind from the circles: {:.2f}, {:.2f} m/s east, north; the truth {:.2f}, {:.2f} m/s (off by {:.2f} "
+                      "m/s).\n", w.east_m_s, w.north_m_s, (*r.truth->wind_m_s)[0], (*r.truth->wind_m_s)[1],
+                      std::hypot(w.east_m_s - (*r.truth->wind_m_s)[0], w.north_m_s - (*r.truth->wind_m_s)[1]));
+  }
+  if (r.truth->polar) {
+    const auto& [a, b, c] = *r.truth->polar;
+    const double v = r.truth->cruise_m_s;
+    const double truth = (a * v + b) * v + c, used = e.polar->sink_m_s(v);
+    md << fmt::format("Sink at the glider's cruise speed, {:.0f} km/h: {:.2f} m/s in the polar the detectors ran with ({}), "
+                      "{:.2f} m/s in the glider's own.\n", 3.6 * v, used, e.polar_source, truth);
+  }
+}
+
+void write_report(const flightlog::Flight& flight, const flightlog::FlightEvaluation& e, const std::string& dir,
+                  const FlightResult& r) {
+  const auto& reading = e.reading;
+  const auto& obs = reading.track.observations;
+  write_track_csv(e, dir);
+  nlohmann::json score;
+  score["file"] = flight.path;
+  score["fixes"] = flight.fixes.size();
+  score["observations"] = obs.size();
+  score["hours"] = obs.empty() ? 0.0 : (obs.back().t_s - obs.front().t_s) / 3600.0;
+  score["polar_kmh_m_s"] = polar_points_text(*e.polar);
+  score["polar_source"] = e.polar_source;
+  score["notes"] = reading.track.notes;
+  score["reading"] = reading_json(e);
+  for (const auto& c : e.climbs)
+    score["climbs"].push_back({{"start_s", c.start_s}, {"end_s", c.end_s}, {"gain_m", c.gain_m}, {"rate_m_s", c.rate_m_s}});
+  add_method_scores(score, e, r);
   write_json(dir + "/score.json", score);
 
   std::ofstream md(dir + "/report.md");
@@ -173,35 +219,7 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
                       e.climbs.size(), m.score.median_lead_s, m.score.rising_in_sink_per_hour,
                       100.0 * m.score.rising_fraction_in_climbs, 100.0 * rising_share(m), missing.empty() ? "none" : missing);
   }
-  if (r.truth) {
-    md << fmt::format("\n## Against the truth\n\nA simulated log (`{}` beside it: the true w at each fix). The glider "
-                      "circled in {} climbs of a minute or more that gained 30 m or more; the climbs found in the log "
-                      "overlap {} of them, and {} found are not the glider's.\n\n",
-                      fs::path(r.truth->path).filename().string(), r.climbs.circled, r.climbs.found, r.climbs.spurious);
-    MarkdownTable t({"method", "core encounters", "missed", "mean / max delay (s)", "false alarms per hour"}, "lrrrr");
-    for (std::size_t i = 0; i < e.methods.size(); ++i) {
-      const auto& ts = r.truth_scores[i];
-      t.row({e.methods[i].method, fmt::format("{}", ts.encounters.size()), fmt::format("{}", ts.missed),
-             fmt::format("{:.1f} / {:.1f}", ts.mean_delay_s, ts.max_delay_s), fmt::format("{:.1f}", ts.false_alarms_per_hour)});
-    }
-    md << t.str()
-       << "\nA core encounter: entering air whose true w is 1 m/s or more; its delay: until the first \"rising\" in it. A "
-          "false alarm: a \"rising\" episode that starts where the true w <= 0 (gusts are not lift).\n";
-    // What the reader estimated from the log, against what the simulation flew.
-    if (r.truth->wind_m_s && !reading.wind.circles().empty()) {
-      const auto w = reading.wind.overall();
-      md << fmt::format("\nWind from the circles: {:.2f}, {:.2f} m/s east, north; the truth {:.2f}, {:.2f} m/s (off by {:.2f} "
-                        "m/s).\n", w.east_m_s, w.north_m_s, (*r.truth->wind_m_s)[0], (*r.truth->wind_m_s)[1],
-                        std::hypot(w.east_m_s - (*r.truth->wind_m_s)[0], w.north_m_s - (*r.truth->wind_m_s)[1]));
-    }
-    if (r.truth->polar) {
-      const auto& [a, b, c] = *r.truth->polar;
-      const double v = r.truth->cruise_m_s;
-      const double truth = (a * v + b) * v + c, used = e.polar->sink_m_s(v);
-      md << fmt::format("Sink at the glider's cruise speed, {:.0f} km/h: {:.2f} m/s in the polar the detectors ran with ({}), "
-                        "{:.2f} m/s in the glider's own.\n", 3.6 * v, used, e.polar_source, truth);
-    }
-  }
+  if (r.truth) write_truth_section(md, e, r);
   md << "\nThe locator's verdicts are the netto variometer's (it adds a centre estimate, which a real flight cannot "
         "check). The neuron was trained on a simulated glider with ideal sensors (the quick preset); a real glider "
         "at other speeds with the inputs it lacks set to their training mean is far outside what it learned.\n";

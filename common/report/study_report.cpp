@@ -64,43 +64,10 @@ Replication replicate(const experiment::StudySpec& study, const std::vector<Stud
 }
 }  // namespace
 
-std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& all_rows,
-                                const std::string& how) {
-  const auto replication = replicate(study, all_rows);
-  const auto& rows = replication.originals;
-  std::ostringstream md;
-  md << "# Study: " << study.name << "\n\n";
-  const auto& base = study.variants.front().spec;
-  const double grid_step = base.proto.sweep().w_eval_step_m_s();
-  const bool replicated = !replication.findings.empty();
-  md << fmt::format(
-      "Base experiment: `{}`; each variant changes it by its overrides (the experiment's text format): one axis "
-      "at a time, and grids of several axes together. Each has its own folder here with report.md, results.pb and "
-      "plots; swept {}. Zone: as each variant's sweep.zone_definition says (the base: {}). The paper's findings, as "
-      "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than {}; the "
-      "zone is asymmetric about w = 0 (its mean centre beyond {}, or its extents above and below 0 differing by "
-      "twice that).\n\n",
-      study.base, how, experiment::zone_definition_text(base),
-      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the width at one alpha, from the "
-                               "replicates below)", *replication.thresholds.spread_m_s)
-                 : std::string("two grid steps"),
-      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the mean centre)", *replication.thresholds.centre_m_s)
-                 : fmt::format("half a grid step ({:.3f} m/s)", 0.5 * grid_step));
-  MarkdownTable t({"variant", "axis", "overrides", "max width (m/s) at alpha", "spread over alpha (m/s)",
-                   "mean centre (m/s)", "extent above / below 0 (m/s)", "≈ 0.6 at most", "varies with alpha",
-                   "asymmetric", "distance to the paper"},
-                  "lllrrrrcccr");
-  for (const auto& r : rows) {
-    const auto& z = r.zones;
-    const auto d = experiment::distance_to_paper(r.variant->spec, z);
-    t.row({r.variant->name, r.variant->axis.empty() ? "–" : r.variant->axis,
-           r.variant->overrides.empty() ? "(base)" : "`" + r.variant->overrides + "`",
-           fmt::format("{:.3f} at {} deg", z.max_width_m_s, z.max_alpha_deg), fmt::format("{:.3f}", z.spread_m_s),
-           fmt::format("{:+.3f}", z.mean_centre_m_s), fmt::format("{:.3f} / {:.3f}", z.mean_above_m_s, z.mean_below_m_s),
-           yes_no(z.width_near_paper), yes_no(z.varies_with_alpha), yes_no(z.asymmetric), fmt::format("{:.2f}", d.total())});
-  }
-  md << t.str();
+namespace {
 
+/// Which variants reproduce each finding, and the one closest to all three.
+void write_closest(std::ostream& md, const std::vector<StudyRow>& rows) {
   md << "\n## Which variants reproduce the paper's findings\n\n";
   md << "- maximum width ≈ 0.6 m/s: " << who(rows, [](const auto& z) { return z.width_near_paper; }) << "\n";
   md << "- width varies with alpha: " << who(rows, [](const auto& z) { return z.varies_with_alpha; }) << "\n";
@@ -150,8 +117,12 @@ std::string render_study_report(const experiment::StudySpec& study, const std::v
       md << "\n";
     }
   }
+}
 
-  // A finding no variant reproduces: which came nearest, and what holds it back.
+/// A finding no variant reproduces: which came nearest, and what holds it back.
+void write_unreproduced(std::ostream& md, const std::vector<StudyRow>& rows, const experiment::ExperimentSpec& base,
+                        const Replication& replication) {
+  const bool replicated = !replication.findings.empty();
   const bool any_width = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.width_near_paper; });
   const bool any_spread = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.varies_with_alpha; });
   const bool any_asym = std::any_of(rows.begin(), rows.end(), [](const auto& r) { return r.zones.asymmetric; });
@@ -187,68 +158,114 @@ std::string render_study_report(const experiment::StudySpec& study, const std::v
           b->zones.mean_centre_m_s, b->variant->name, replicated ? *replication.thresholds.centre_m_s : 0.5 * step);
     }
   }
-  if (replicated) {
-    const std::size_t need = static_cast<std::size_t>(std::ceil(experiment::kReplicatedShare * static_cast<double>(study.seeds) - 1e-9));
-    md << fmt::format(
-        "\n## Replicated over {} seeds\n\nEach replicated variant swept again from {} sweep seeds (its own, and the "
-        "ones after it), every run's output at each control w the mean over {} noisy draws of the control inputs "
-        "(none with ideal sensors): what holds on one seed but not on another is noise. Thresholds, per variant: "
-        "the spread over alpha must exceed three times the seed-to-seed standard deviation of the width at one "
-        "alpha (the range noise alone gives a handful of alphas), and at least two grid steps; the mean centre three "
-        "times its seed-to-seed standard deviation, and at least half a grid step. A finding holds when it does on "
-        "{} seeds of {} or more.\n\n",
-        study.seeds, study.seeds, study.variants.back().spec.proto.sweep().control_noise_draws() > 1
-                                      ? fmt::format("{}", study.variants.back().spec.proto.sweep().control_noise_draws())
-                                      : std::string("1"),
-        need, study.seeds);
-    MarkdownTable t({"variant", "seeds", "max width (m/s), mean ± sd", "widest alpha (seeds)", "width sd at one alpha",
-                     "spread threshold", "centre threshold", "≈ 0.6 at most", "varies with alpha", "asymmetric"},
-                    "lrrrrrrrrr");
-    for (const auto& f : replication.findings)
-      t.row({f.variant, fmt::format("{}", f.seeds), fmt::format("{:.3f} ± {:.3f}", f.mean_max_width_m_s, f.sd_max_width_m_s),
-             fmt::format("{} deg ({} of {})", f.widest_alpha_deg, f.widest_alpha_agrees, f.seeds),
-             fmt::format("{:.4f}", f.width_sd_m_s), fmt::format("{:.3f}", *f.thresholds.spread_m_s),
-             fmt::format("{:.3f}", *f.thresholds.centre_m_s), fmt::format("{} of {}", f.width_near_paper, f.seeds),
-             fmt::format("{} of {}", f.varies_with_alpha, f.seeds), fmt::format("{} of {}", f.asymmetric, f.seeds)});
-    md << t.str();
-    md << "\n### The study's answer, seed by seed\n\n";
-    std::vector<std::string> all_hold;
-    for (const auto& f : replication.findings) {
-      const bool width = f.width_near_paper >= need, varies = f.varies_with_alpha >= need, asym = f.asymmetric >= need;
-      if (width && varies && asym) all_hold.push_back(f.variant);
-      md << fmt::format("- **{}**: maximum width ≈ 0.6 m/s {} ({} of {} seeds); varies with alpha {} ({} of {}; its "
-                        "widest alpha is {} deg on {} of them); asymmetric {} ({} of {}, mean centre {:+.3f} m/s).\n",
-                        f.variant, width ? "holds" : "fails", f.width_near_paper, f.seeds, varies ? "holds" : "fails",
-                        f.varies_with_alpha, f.seeds, f.widest_alpha_deg, f.widest_alpha_agrees, asym ? "holds" : "fails",
-                        f.asymmetric, f.seeds, f.mean_centre_m_s);
-    }
-    if (!all_hold.empty()) {
-      md << fmt::format("\nThe paper's three findings hold together, on {} seeds of {} or more, for: {}.\n", need, study.seeds,
-                        fmt::format("{}", fmt::join(all_hold, ", ")));
-    } else {
-      md << fmt::format("\nNo replicated variant reproduces all three findings on {} seeds of {}.", need, study.seeds);
-      std::size_t width = 0, varies = 0, asym = 0;
-      for (const auto& f : replication.findings) {
-        width += f.width_near_paper >= need;
-        varies += f.varies_with_alpha >= need;
-        asym += f.asymmetric >= need;
-      }
-      if (varies == 0)
-        md << " The width's variation with alpha fails on every one: the spread over alpha stays within three times "
-              "the seed-to-seed noise of the width at a single alpha, and the widest alpha moves from seed to seed, "
-              "so the alpha-dependence one seed shows is noise.";
-      if (width == 0) {
-        const auto nearest = std::min_element(replication.findings.begin(), replication.findings.end(), [](const auto& a, const auto& b) {
-          return std::abs(a.mean_max_width_m_s - 0.6) < std::abs(b.mean_max_width_m_s - 0.6);
-        });
-        md << fmt::format(" No replicated variant's maximum width stays within 25 % of 0.6 m/s (0.45 ... 0.75 m/s) on enough "
-                          "seeds: the nearest, {}, has {:.3f} ± {:.3f} m/s over its seeds, {} of them within.",
-                          nearest->variant, nearest->mean_max_width_m_s, nearest->sd_max_width_m_s, nearest->width_near_paper);
-      }
-      if (asym == 0) md << " No replicated variant's zone is off-centre by more than its seed-to-seed noise on enough seeds.";
-      md << "\n";
-    }
+}
+
+/// The findings over the replicates' seeds: what holds on enough of them.
+void write_replication(std::ostream& md, const experiment::StudySpec& study, const Replication& replication) {
+  const std::size_t need = static_cast<std::size_t>(std::ceil(experiment::kReplicatedShare * static_cast<double>(study.seeds) - 1e-9));
+  md << fmt::format(
+      "\n## Replicated over {} seeds\n\nEach replicated variant swept again from {} sweep seeds (its own, and the "
+      "ones after it), every run's output at each control w the mean over {} noisy draws of the control inputs "
+      "(none with ideal sensors): what holds on one seed but not on another is noise. Thresholds, per variant: "
+      "the spread over alpha must exceed three times the seed-to-seed standard deviation of the width at one "
+      "alpha (the range noise alone gives a handful of alphas), and at least two grid steps; the mean centre three "
+      "times its seed-to-seed standard deviation, and at least half a grid step. A finding holds when it does on "
+      "{} seeds of {} or more.\n\n",
+      study.seeds, study.seeds, study.variants.back().spec.proto.sweep().control_noise_draws() > 1
+                                    ? fmt::format("{}", study.variants.back().spec.proto.sweep().control_noise_draws())
+                                    : std::string("1"),
+      need, study.seeds);
+  MarkdownTable t({"variant", "seeds", "max width (m/s), mean ± sd", "widest alpha (seeds)", "width sd at one alpha",
+                   "spread threshold", "centre threshold", "≈ 0.6 at most", "varies with alpha", "asymmetric"},
+                  "lrrrrrrrrr");
+  for (const auto& f : replication.findings)
+    t.row({f.variant, fmt::format("{}", f.seeds), fmt::format("{:.3f} ± {:.3f}", f.mean_max_width_m_s, f.sd_max_width_m_s),
+           fmt::format("{} deg ({} of {})", f.widest_alpha_deg, f.widest_alpha_agrees, f.seeds),
+           fmt::format("{:.4f}", f.width_sd_m_s), fmt::format("{:.3f}", *f.thresholds.spread_m_s),
+           fmt::format("{:.3f}", *f.thresholds.centre_m_s), fmt::format("{} of {}", f.width_near_paper, f.seeds),
+           fmt::format("{} of {}", f.varies_with_alpha, f.seeds), fmt::format("{} of {}", f.asymmetric, f.seeds)});
+  md << t.str();
+  md << "\n### The study's answer, seed by seed\n\n";
+  std::vector<std::string> all_hold;
+  for (const auto& f : replication.findings) {
+    const bool width = f.width_near_paper >= need, varies = f.varies_with_alpha >= need, asym = f.asymmetric >= need;
+    if (width && varies && asym) all_hold.push_back(f.variant);
+    md << fmt::format("- **{}**: maximum width ≈ 0.6 m/s {} ({} of {} seeds); varies with alpha {} ({} of {}; its "
+                      "widest alpha is {} deg on {} of them); asymmetric {} ({} of {}, mean centre {:+.3f} m/s).\n",
+                      f.variant, width ? "holds" : "fails", f.width_near_paper, f.seeds, varies ? "holds" : "fails",
+                      f.varies_with_alpha, f.seeds, f.widest_alpha_deg, f.widest_alpha_agrees, asym ? "holds" : "fails",
+                      f.asymmetric, f.seeds, f.mean_centre_m_s);
   }
+  if (!all_hold.empty()) {
+    md << fmt::format("\nThe paper's three findings hold together, on {} seeds of {} or more, for: {}.\n", need, study.seeds,
+                      fmt::format("{}", fmt::join(all_hold, ", ")));
+  } else {
+    md << fmt::format("\nNo replicated variant reproduces all three findings on {} seeds of {}.", need, study.seeds);
+    std::size_t width = 0, varies = 0, asym = 0;
+    for (const auto& f : replication.findings) {
+      width += f.width_near_paper >= need;
+      varies += f.varies_with_alpha >= need;
+      asym += f.asymmetric >= need;
+    }
+    if (varies == 0)
+      md << " The width's variation with alpha fails on every one: the spread over alpha stays within three times "
+            "the seed-to-seed noise of the width at a single alpha, and the widest alpha moves from seed to seed, "
+            "so the alpha-dependence one seed shows is noise.";
+    if (width == 0) {
+      const auto nearest = std::min_element(replication.findings.begin(), replication.findings.end(), [](const auto& a, const auto& b) {
+        return std::abs(a.mean_max_width_m_s - 0.6) < std::abs(b.mean_max_width_m_s - 0.6);
+      });
+      md << fmt::format(" No replicated variant's maximum width stays within 25 % of 0.6 m/s (0.45 ... 0.75 m/s) on enough "
+                        "seeds: the nearest, {}, has {:.3f} ± {:.3f} m/s over its seeds, {} of them within.",
+                        nearest->variant, nearest->mean_max_width_m_s, nearest->sd_max_width_m_s, nearest->width_near_paper);
+    }
+    if (asym == 0) md << " No replicated variant's zone is off-centre by more than its seed-to-seed noise on enough seeds.";
+    md << "\n";
+  }
+}
+
+}  // namespace
+
+std::string render_study_report(const experiment::StudySpec& study, const std::vector<StudyRow>& all_rows,
+                                const std::string& how) {
+  const auto replication = replicate(study, all_rows);
+  const auto& rows = replication.originals;
+  std::ostringstream md;
+  md << "# Study: " << study.name << "\n\n";
+  const auto& base = study.variants.front().spec;
+  const double grid_step = base.proto.sweep().w_eval_step_m_s();
+  const bool replicated = !replication.findings.empty();
+  md << fmt::format(
+      "Base experiment: `{}`; each variant changes it by its overrides (the experiment's text format): one axis "
+      "at a time, and grids of several axes together. Each has its own folder here with report.md, results.pb and "
+      "plots; swept {}. Zone: as each variant's sweep.zone_definition says (the base: {}). The paper's findings, as "
+      "tested here: the maximum width is within 25 % of 0.6 m/s; the width varies with alpha by more than {}; the "
+      "zone is asymmetric about w = 0 (its mean centre beyond {}, or its extents above and below 0 differing by "
+      "twice that).\n\n",
+      study.base, how, experiment::zone_definition_text(base),
+      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the width at one alpha, from the "
+                               "replicates below)", *replication.thresholds.spread_m_s)
+                 : std::string("two grid steps"),
+      replicated ? fmt::format("{:.3f} m/s (three times the seed-to-seed spread of the mean centre)", *replication.thresholds.centre_m_s)
+                 : fmt::format("half a grid step ({:.3f} m/s)", 0.5 * grid_step));
+  MarkdownTable t({"variant", "axis", "overrides", "max width (m/s) at alpha", "spread over alpha (m/s)",
+                   "mean centre (m/s)", "extent above / below 0 (m/s)", "≈ 0.6 at most", "varies with alpha",
+                   "asymmetric", "distance to the paper"},
+                  "lllrrrrcccr");
+  for (const auto& r : rows) {
+    const auto& z = r.zones;
+    const auto d = experiment::distance_to_paper(r.variant->spec, z);
+    t.row({r.variant->name, r.variant->axis.empty() ? "–" : r.variant->axis,
+           r.variant->overrides.empty() ? "(base)" : "`" + r.variant->overrides + "`",
+           fmt::format("{:.3f} at {} deg", z.max_width_m_s, z.max_alpha_deg), fmt::format("{:.3f}", z.spread_m_s),
+           fmt::format("{:+.3f}", z.mean_centre_m_s), fmt::format("{:.3f} / {:.3f}", z.mean_above_m_s, z.mean_below_m_s),
+           yes_no(z.width_near_paper), yes_no(z.varies_with_alpha), yes_no(z.asymmetric), fmt::format("{:.2f}", d.total())});
+  }
+  md << t.str();
+
+  write_closest(md, rows);
+  write_unreproduced(md, rows, base, replication);
+  if (replicated) write_replication(md, study, replication);
   md << "\nFiles: `study.json`, `zones.csv` (per variant and alpha, the headline zone), `study.png` (zone width and "
         "centre against alpha, per variant), and one folder per variant (and per replicate).\n";
   return md.str();

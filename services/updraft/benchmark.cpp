@@ -10,7 +10,6 @@
 
 #include "experiment/benchmark.h"
 #include "experiment/output.h"
-#include "live.h"
 #include "report/benchmark_report.h"
 #include "util/error.h"
 #include "util/subprocess.h"
@@ -45,7 +44,7 @@ int run_benchmark(const BenchmarkOptions& options) {
   std::vector<std::string> paths;
   if (options.models.empty()) {  // the manifest's candidates, trained (or found trained) beside the output
     for (const auto& c : spec.candidates) {
-      paths.push_back(experiment::train_model(c, model_root(dir)));
+      paths.push_back(experiment::train_model(c, experiment::model_root(dir)));
       candidates.push_back({experiment::load_experiment(c).name(), learning::load_checkpoint(paths.back())});
     }
   }

@@ -10,7 +10,6 @@
 
 #include "experiment/compare.h"
 #include "experiment/output.h"
-#include "live.h"
 #include "report/compare_report.h"
 #include "report/tables.h"
 #include "util/error.h"
@@ -24,7 +23,7 @@ int run_compare(const CompareCliOptions& options) {
   for (const auto& e : options.experiments) specs.push_back(experiment::load_experiment(e));
   if (specs.empty()) throw InputError("compare: no scenario");
   const std::string dir = options.out_dir.empty() ? "out/" + specs.front().name() + "-compare" : options.out_dir;
-  const auto learned = learning::load_checkpoint(options.learned_model.empty() ? train_learned_model(model_root(dir))
+  const auto learned = learning::load_checkpoint(options.learned_model.empty() ? experiment::train_shipped_model("learned", dir)
                                                                                : options.learned_model);
   std::vector<experiment::EkfNoise> ekf_grid;
   for (const auto& q : options.ekf_q) {
@@ -47,7 +46,7 @@ int run_compare(const CompareCliOptions& options) {
   std::vector<report::ScenarioComparison> scenarios;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const auto& spec = specs[i];
-    const std::string model_path = options.model.empty() ? experiment::train_model(options.experiments[i], model_root(dir)) : options.model;
+    const std::string model_path = options.model.empty() ? experiment::train_model(options.experiments[i], experiment::model_root(dir)) : options.model;
     experiment::CompareOptions o;
     o.gliders = options.gliders;
     o.detector.model = learning::load_checkpoint(model_path);

@@ -16,13 +16,13 @@
 #include "dds/security.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "experiment/output.h"
 #include "experiment/simulated_log.h"
 #include "flightlog/evaluate.h"
 #include "foxglove/scene.h"
 #include "report/flight_report.h"
 #include "report/tables.h"
 #include "launch.h"
-#include "live.h"
 #include "util/error.h"
 #include "util/subprocess.h"
 
@@ -85,8 +85,8 @@ int run_flight(const FlightOptions& options) {
     detectors.push_back(o);
   }
   detectors[3].model =
-      learning::load_checkpoint(options.model.empty() ? train_default_model(model_root(dir)) : options.model);
-  detectors[4].model = learning::load_checkpoint(options.learned_model.empty() ? train_learned_model(model_root(dir))
+      learning::load_checkpoint(options.model.empty() ? experiment::train_shipped_model("quick", dir) : options.model);
+  detectors[4].model = learning::load_checkpoint(options.learned_model.empty() ? experiment::train_shipped_model("learned", dir)
                                                                                : options.learned_model);
   fs::create_directories(dir);
   if (!folder) {

@@ -62,13 +62,19 @@ void start(Child& c) {
   ++c.starts;
 }
 
-}  // namespace
+/// What a distributed sweep is set up with, before any child starts.
+struct Setup {
+  std::vector<std::string> experiments;  ///< those not yet swept
+  bool per_experiment = false;
+  std::string out_dir;
+  std::string logs;  ///< <out>.logs
+  int domain = 0;
+  std::string qos;
+  bool data_sharing = false;  ///< never under --secure: Fast DDS shares no memory with a secure endpoint
+};
 
-int run_distributed(const RunOptions& options) {
-  dds::StopSignal stop;
-  const bool per_experiment = options.folder_per_experiment.value_or(options.experiments.size() > 1);
-  const std::string out_dir =
-      options.out_dir.empty() ? "out/" + experiment::load_experiment(options.experiments.front()).name() : options.out_dir;
+/// The experiments of `options` still to sweep: one already swept into its own folder is kept.
+std::vector<std::string> experiments_to_sweep(const RunOptions& options, bool per_experiment, const std::string& out_dir) {
   std::vector<std::string> experiments;
   for (const auto& path : options.experiments) {
     const auto spec = experiment::load_experiment(path);
@@ -79,45 +85,33 @@ int run_distributed(const RunOptions& options) {
     }
     experiments.push_back(path);
   }
-  if (experiments.empty()) {
-    spdlog::info("every experiment is swept already; results in {}", out_dir);
-    return 0;
-  }
-  const auto plan = experiment::load_plan(experiments);
-  const auto& spec = plan.variant(0);
-  const int domain = dds::resolve_domain_id(options.domain);
-  const std::string qos = dds::resolve_profiles_file(options.qos);
-  const std::string logs = out_dir + ".logs";
-  // Fast DDS shares no memory with a secure endpoint: under --secure everything goes by UDP.
-  const bool data_sharing = options.data_sharing && options.security.empty();
-  if (!options.security.empty() && !fs::exists(fs::path(options.security) / "identity_ca.pem")) {
-    dds::pki_init(options.security, {});
-    spdlog::info("made a PKI for this machine in {} (its CA keys in {}/ca)", options.security, options.security);
-  }
-  fs::create_directories(logs);
-  const std::string bin = executable_dir();
+  return experiments;
+}
 
+/// The farm, the atmospheres, the gliders and the workers, with their arguments and logs.
+std::vector<Child> make_children(const RunOptions& options, const Setup& setup, const std::string& sweep_name) {
+  const std::string bin = executable_dir();
   std::vector<Child> children;
   auto add = [&](const std::string& name, const std::string& exe, std::vector<std::string> extra) {
-    Child c{name, {bin + "/" + exe}, logs + "/" + name + ".log", exe.substr(exe.find('-') + 1), nullptr};
-    c.argv.insert(c.argv.end(), experiments.begin(), experiments.end());
-    c.argv.insert(c.argv.end(), {"--domain", std::to_string(domain), "--qos", qos, "--name", name});
+    Child c{name, {bin + "/" + exe}, setup.logs + "/" + name + ".log", exe.substr(exe.find('-') + 1), nullptr};
+    c.argv.insert(c.argv.end(), setup.experiments.begin(), setup.experiments.end());
+    c.argv.insert(c.argv.end(), {"--domain", std::to_string(setup.domain), "--qos", setup.qos, "--name", name});
     if (!options.security.empty()) c.argv.insert(c.argv.end(), {"--security", options.security});
     c.argv.insert(c.argv.end(), extra.begin(), extra.end());
     fs::remove(c.log);
     children.push_back(std::move(c));
   };
   // The farm waits (up to 10 s) for the workers started here, so that all share the sweep.
-  std::vector<std::string> farm_args{"--out", out_dir, "--await-workers", std::to_string(options.workers), "--progress-fd",
+  std::vector<std::string> farm_args{"--out", setup.out_dir, "--await-workers", std::to_string(options.workers), "--progress-fd",
                                      std::to_string(kProgressFd)};
   if (!options.plots) farm_args.push_back("--no-plots");
-  if (per_experiment) farm_args.push_back("--folder-per-experiment");
+  if (setup.per_experiment) farm_args.push_back("--folder-per-experiment");
   if (options.chunk > 0) farm_args.insert(farm_args.end(), {"--chunk", std::to_string(options.chunk)});
   add("farm", "updraft-farm", farm_args);
   // The farm's orders have max(lanes, chunk rounded down to the lanes) runs: what the bulk
   // types are bounded to under data-sharing.
   std::vector<std::string> bulk_args;
-  if (data_sharing) {
+  if (setup.data_sharing) {
     const unsigned chunk = options.chunk > 0 ? options.chunk : farm::CoordinatorOptions{}.chunk;
     bulk_args = {"--data-sharing-runs", std::to_string(std::max(options.lanes, chunk))};
   }
@@ -126,171 +120,259 @@ int run_distributed(const RunOptions& options) {
   for (unsigned i = 0; i < options.workers; ++i) {
     auto args = bulk_args;
     args.insert(args.end(), {"--lanes", std::to_string(options.lanes)});
-    add(fmt::format("{}-w{}", spec.name(), i + 1), "updraft-worker", args);
+    add(fmt::format("{}-w{}", sweep_name, i + 1), "updraft-worker", args);
+  }
+  return children;
+}
+
+/// The farm's progress, read from its pipe (dds/progress_pipe.h says why not over DDS), a
+/// new pipe at each of its starts.
+class FarmProgress {
+ public:
+  explicit FarmProgress(std::string sweep_id) : sweep_id_(std::move(sweep_id)) {}
+
+  /// What the farm wrote since the last call; its latest progress of this sweep, or null
+  /// while it has said none since its last start.
+  const sweep::SweepProgress* poll(Child& farm) {
+    if (farm.starts != progress_of_) {  // started again: a new pipe, and nothing said yet
+      progress_of_ = farm.starts;
+      reader_.reset();
+      have_ = false;
+    }
+    bytes_.clear();
+    farm.process->read_report(bytes_);
+    const bool had_failed = !reader_.failed().empty();
+    reader_.feed(bytes_);
+    if (!had_failed && !reader_.failed().empty())
+      spdlog::error("updraft run: the farm's progress pipe carried {}; supervising on exit codes alone", reader_.failed());
+    if (auto p = reader_.take(); p && p->sweep_id() == sweep_id_) {
+      latest_ = std::move(*p);
+      have_ = true;
+    }
+    return have_ ? &latest_ : nullptr;
   }
 
-  // Progress comes from the farm through a pipe (dds/progress_pipe.h says why not over DDS).
-  dds::ProgressPipeReader progress;
-  sweep::SweepProgress latest;
-  bool have_progress = false;
-  const std::string sweep_id = dds::sweep_id_of(plan);
-  unsigned progress_of = 0;  // which start of the farm the reader's bytes come from
-  std::string bytes;
+ private:
+  const std::string sweep_id_;
+  dds::ProgressPipeReader reader_;
+  sweep::SweepProgress latest_;
+  bool have_ = false;
+  unsigned progress_of_ = 0;  // which start of the farm the reader's bytes come from
+  std::string bytes_;
+};
 
-  // The supervision is a state machine (util/supervisor.h): this loop only feeds it what
-  // happened and carries out what it decides.
-  std::vector<SupervisedChild> specs;
-  for (const auto& c : children) specs.push_back({c.name, c.role, c.role == "farm"});
-  SupervisorOptions supervision;
-  supervision.restarts = options.restarts;
-  Supervisor supervisor(specs, supervision);
-  auto child = [&](const std::string& name) -> Child& {
-    for (auto& c : children)
-      if (c.name == name) return c;
-    throw std::logic_error("no child " + name);
-  };
-  ProgressBar bar("sweep " + spec.name());
-  int result = -1;
-  std::string failure;
-  std::vector<std::pair<std::string, int>> exits;  // started children that could not start
-  auto carry_out = [&](const std::vector<Supervisor::Action>& actions) {
-    for (const auto& a : actions) {
-      switch (a.kind) {
-        case Supervisor::Action::Kind::kStart: {
-          Child& c = child(a.child);
-          if (a.restart > 0) {
-            bar.interrupt();
-            spdlog::warn("{}: {}", c.name, a.why);
-            std::ofstream(c.log, std::ios::app) << fmt::format("--- updraft run: {}\n", a.why);
-          }
-          try {
-            start(c);
-          } catch (const std::exception& e) {
-            std::ofstream(c.log, std::ios::app) << e.what() << "\n";
-            exits.emplace_back(c.name, 127);
-          }
-          break;
-        }
-        case Supervisor::Action::Kind::kSignal: {
-          Child& c = child(a.child);
-          if (a.why != "stopping") {
-            bar.interrupt();
-            spdlog::warn("{}", a.why);
-          }
-          if (c.process) c.process->signal(a.signal);
-          break;
-        }
-        case Supervisor::Action::Kind::kLog:
-          bar.interrupt();
-          spdlog::warn("{}", a.why);
-          break;
-        case Supervisor::Action::Kind::kFinish:
-          result = a.exit_code;
-          if (a.exit_code == 3) failure = fmt::format("the farm found integrity errors:\n{}", tail_of(child("farm").log, 8));
-          if (!supervisor.cause().empty())
-            failure = fmt::format("{}. Its last lines:\n{}", a.why, tail_of(child(supervisor.cause()).log, 8));
-          break;
-      }
-    }
-  };
-  carry_out(supervisor.start(Clock::now()));
-  spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {} (bulk samples by {}); "
-               "logs in {}",
-               spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
-               options.atmospheres, options.gliders, options.workers, domain, data_sharing ? "data-sharing" : "UDP", logs);
-
-  // Data-sharing segments of children that ended: a killed one leaves its own in /dev/shm,
-  // removed once no other process maps them (a reader keeps a writer's pool mapped until it
-  // drops the writer), within a second of that and at the end.
-  std::set<int> ended;
-  auto swept_at = Clock::now();
-  const auto remove_segments_of_ended = [&] {
-    for (auto it = ended.begin(); it != ended.end();) {
+/// Data-sharing segments of children that ended: a killed one leaves its own in /dev/shm,
+/// removed once no other process maps them (a reader keeps a writer's pool mapped until it
+/// drops the writer), within a second of that and at the end.
+class EndedSegments {
+ public:
+  void ended(int pid) { ended_.insert(pid); }
+  void remove_if_due(Clock::time_point now) {
+    if (ended_.empty() || now - swept_at_ < 1s) return;
+    swept_at_ = now;
+    remove();
+  }
+  void remove() {
+    for (auto it = ended_.begin(); it != ended_.end();) {
       for (const auto& name : dds::remove_stale_data_sharing_segments(*it)) {
         spdlog::debug("removed /dev/shm/{}, left by pid {}", name, *it);
       }
       // Kept while a live process still maps one of its segments.
       const bool left = !dds::data_sharing_segments_of(*it).empty();
-      it = left ? std::next(it) : ended.erase(it);
+      it = left ? std::next(it) : ended_.erase(it);
     }
-  };
+  }
+
+ private:
+  std::set<int> ended_;
+  Clock::time_point swept_at_ = Clock::now();
+};
+
+/// The children and their supervisor (util/supervisor.h): the supervision is a state
+/// machine; this only feeds it what happened and carries out what it decides.
+class Launch {
+ public:
+  Launch(std::vector<Child> children, const RunOptions& options, const std::string& sweep_name)
+      : children_(std::move(children)), supervisor_(specs(children_), supervision(options)), bar_("sweep " + sweep_name) {}
+
+  Supervisor& supervisor() { return supervisor_; }
+  ProgressBar& bar() { return bar_; }
+  std::vector<Child>& children() { return children_; }
+  /// The sweep's exit code once the supervisor has finished, else -1; and why it failed.
+  int result() const { return result_; }
+  const std::string& failure() const { return failure_; }
+
+  Child& child(const std::string& name) {
+    for (auto& c : children_)
+      if (c.name == name) return c;
+    throw std::logic_error("no child " + name);
+  }
+
+  void carry_out(const std::vector<Supervisor::Action>& actions) {
+    for (const auto& a : actions) carry_out(a);
+  }
+
+  /// Tells the supervisor of every child that exited (and of each that could not start).
+  void report_exits(Clock::time_point now, EndedSegments* segments) {
+    for (auto& c : children_) {
+      if (!c.process || !supervisor_.running(c.name) || c.process->running()) continue;
+      const int code = *c.process->exit_code();
+      if (segments) segments->ended(c.process->pid());
+      carry_out(supervisor_.exited(c.name, code, now));
+    }
+    for (auto [name, code] : std::exchange(could_not_start_, {})) carry_out(supervisor_.exited(name, code, now));
+  }
+
+ private:
+  static std::vector<SupervisedChild> specs(const std::vector<Child>& children) {
+    std::vector<SupervisedChild> out;
+    for (const auto& c : children) out.push_back({c.name, c.role, c.role == "farm"});
+    return out;
+  }
+  static SupervisorOptions supervision(const RunOptions& options) {
+    SupervisorOptions s;
+    s.restarts = options.restarts;
+    return s;
+  }
+
+  void carry_out(const Supervisor::Action& a) {
+    switch (a.kind) {
+      case Supervisor::Action::Kind::kStart: {
+        Child& c = child(a.child);
+        if (a.restart > 0) {
+          bar_.interrupt();
+          spdlog::warn("{}: {}", c.name, a.why);
+          std::ofstream(c.log, std::ios::app) << fmt::format("--- updraft run: {}\n", a.why);
+        }
+        try {
+          start(c);
+        } catch (const std::exception& e) {
+          std::ofstream(c.log, std::ios::app) << e.what() << "\n";
+          could_not_start_.emplace_back(c.name, 127);
+        }
+        break;
+      }
+      case Supervisor::Action::Kind::kSignal: {
+        Child& c = child(a.child);
+        if (a.why != "stopping") {
+          bar_.interrupt();
+          spdlog::warn("{}", a.why);
+        }
+        if (c.process) c.process->signal(a.signal);
+        break;
+      }
+      case Supervisor::Action::Kind::kLog:
+        bar_.interrupt();
+        spdlog::warn("{}", a.why);
+        break;
+      case Supervisor::Action::Kind::kFinish:
+        result_ = a.exit_code;
+        if (a.exit_code == 3) failure_ = fmt::format("the farm found integrity errors:\n{}", tail_of(child("farm").log, 8));
+        if (!supervisor_.cause().empty())
+          failure_ = fmt::format("{}. Its last lines:\n{}", a.why, tail_of(child(supervisor_.cause()).log, 8));
+        break;
+    }
+  }
+
+  std::vector<Child> children_;
+  Supervisor supervisor_;
+  ProgressBar bar_;
+  int result_ = -1;
+  std::string failure_;
+  std::vector<std::pair<std::string, int>> could_not_start_;
+};
+
+/// The last words of a sweep: where its results, state and logs are; removes the logs of a
+/// clean one (unless kept).
+void report_end(int result, const Launch& launch, const RunOptions& options, const Setup& setup, const std::string& name,
+                unsigned restarts) {
+  if (result == 0 && restarts == 0 && !options.keep_logs) {
+    fs::remove_all(setup.logs);
+    spdlog::info("sweep {} done; results in {}", name, setup.out_dir);
+  } else if (result == 0) {
+    spdlog::info("sweep {} done after {} restart(s); results in {}; logs of the restarted children kept in {}", name, restarts,
+                 setup.out_dir, setup.logs);
+  } else if (result == 130) {
+    spdlog::warn("interrupted; finished runs are kept in {} (run again to resume); logs in {}",
+                 setup.per_experiment ? setup.out_dir + "/*.state" : setup.out_dir + ".state", setup.logs);
+  } else {
+    spdlog::error("{}logs in {}", launch.failure(), setup.logs);
+  }
+}
+
+}  // namespace
+
+int run_distributed(const RunOptions& options) {
+  dds::StopSignal stop;
+  Setup setup;
+  setup.per_experiment = options.folder_per_experiment.value_or(options.experiments.size() > 1);
+  setup.out_dir =
+      options.out_dir.empty() ? "out/" + experiment::load_experiment(options.experiments.front()).name() : options.out_dir;
+  setup.experiments = experiments_to_sweep(options, setup.per_experiment, setup.out_dir);
+  if (setup.experiments.empty()) {
+    spdlog::info("every experiment is swept already; results in {}", setup.out_dir);
+    return 0;
+  }
+  const auto plan = experiment::load_plan(setup.experiments);
+  const auto& spec = plan.variant(0);
+  setup.domain = dds::resolve_domain_id(options.domain);
+  setup.qos = dds::resolve_profiles_file(options.qos);
+  setup.logs = setup.out_dir + ".logs";
+  setup.data_sharing = options.data_sharing && options.security.empty();
+  if (!options.security.empty() && !fs::exists(fs::path(options.security) / "identity_ca.pem")) {
+    dds::pki_init(options.security, {});
+    spdlog::info("made a PKI for this machine in {} (its CA keys in {}/ca)", options.security, options.security);
+  }
+  fs::create_directories(setup.logs);
+
+  Launch launch(make_children(options, setup, spec.name()), options, spec.name());
+  Supervisor& supervisor = launch.supervisor();
+  FarmProgress progress(dds::sweep_id_of(plan));
+  EndedSegments segments;
+  launch.carry_out(supervisor.start(Clock::now()));
+  spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {} (bulk samples by {}); "
+               "logs in {}",
+               spec.name(), plan.size() > 1 ? fmt::format(" and {} more experiment(s), {} runs", plan.size() - 1, plan.total_runs()) : "",
+               options.atmospheres, options.gliders, options.workers, setup.domain, setup.data_sharing ? "data-sharing" : "UDP",
+               setup.logs);
 
   std::string waiting_for;
   bool interrupted = false;
-  while (result < 0) {
+  while (launch.result() < 0) {
     // 20 ms: how late a child's exit is seen, on the way out of every sweep.
     if (stop.wait_for(20ms) && !interrupted) {
       interrupted = true;
-      carry_out(supervisor.stop(130, "interrupted", Clock::now()));
+      launch.carry_out(supervisor.stop(130, "interrupted", Clock::now()));
     }
     const auto now = Clock::now();
-    for (auto& c : children) {
-      if (!c.process || !supervisor.running(c.name) || c.process->running()) continue;
-      const int code = *c.process->exit_code();
-      if (data_sharing) ended.insert(c.process->pid());
-      carry_out(supervisor.exited(c.name, code, now));
-    }
-    if (!ended.empty() && now - swept_at >= 1s) {
-      swept_at = now;
-      remove_segments_of_ended();
-    }
-    for (auto [name, code] : std::exchange(exits, {})) carry_out(supervisor.exited(name, code, now));
-    carry_out(supervisor.tick(now));
-    if (Child& farm = child("farm"); farm.process) {
-      if (farm.starts != progress_of) {  // started again: a new pipe, and nothing said yet
-        progress_of = farm.starts;
-        progress.reset();
-        have_progress = false;
-      }
-      bytes.clear();
-      farm.process->read_report(bytes);
-      const bool had_failed = !progress.failed().empty();
-      progress.feed(bytes);
-      if (!had_failed && !progress.failed().empty())
-        spdlog::error("updraft run: the farm's progress pipe carried {}; supervising on exit codes alone", progress.failed());
-      if (auto p = progress.take(); p && p->sweep_id() == sweep_id) {
-        latest = std::move(*p);
-        have_progress = true;
-      }
-    }
-    if (!have_progress) continue;
-    const sweep::SweepProgress& p = latest;
+    launch.report_exits(now, setup.data_sharing ? &segments : nullptr);
+    segments.remove_if_due(now);
+    launch.carry_out(supervisor.tick(now));
+    Child& farm = launch.child("farm");
+    const sweep::SweepProgress* p = farm.process ? progress.poll(farm) : nullptr;
+    if (!p) continue;
     // The farm says what it needs; the supervisor decides what to do about it.
     // (A farm that is down says nothing: its last sample is stale.)
-    carry_out(supervisor.need(supervisor.running("farm") ? p.waiting_for() : std::string(), now));
-    if (p.waiting_for() != waiting_for) {
-      waiting_for = p.waiting_for();
-      bar.interrupt();
+    launch.carry_out(supervisor.need(supervisor.running("farm") ? p->waiting_for() : std::string(), now));
+    if (p->waiting_for() != waiting_for) {
+      waiting_for = p->waiting_for();
+      launch.bar().interrupt();
       if (waiting_for.empty()) {
         spdlog::info("sweep {}: going on", spec.name());
       } else {
         spdlog::warn("sweep {}: waiting for the {} (none alive)", spec.name(), waiting_for);
       }
     }
-    std::string extra = fmt::format(" workers {}", p.workers_alive());
-    if (!p.waiting_for().empty()) extra += fmt::format(", waiting for the {}", p.waiting_for());
-    bar.update(p.runs_done(), p.runs_total(), extra);
+    std::string extra = fmt::format(" workers {}", p->workers_alive());
+    if (!p->waiting_for().empty()) extra += fmt::format(", waiting for the {}", p->waiting_for());
+    launch.bar().update(p->runs_done(), p->runs_total(), extra);
   }
-  bar.finish();
-  if (interrupted) result = 130;
-  for (auto& c : children) {
-    if (data_sharing && c.process) ended.insert(c.process->pid());
-  }
-  remove_segments_of_ended();
-
-  const unsigned restarts = supervisor.restarts();
-  if (result == 0 && restarts == 0 && !options.keep_logs) {
-    fs::remove_all(logs);
-    spdlog::info("sweep {} done; results in {}", spec.name(), out_dir);
-  } else if (result == 0) {
-    spdlog::info("sweep {} done after {} restart(s); results in {}; logs of the restarted children kept in {}", spec.name(),
-                 restarts, out_dir, logs);
-  } else if (result == 130) {
-    spdlog::warn("interrupted; finished runs are kept in {} (run again to resume); logs in {}",
-                 per_experiment ? out_dir + "/*.state" : out_dir + ".state", logs);
-  } else {
-    spdlog::error("{}logs in {}", failure, logs);
-  }
+  launch.bar().finish();
+  const int result = interrupted ? 130 : launch.result();
+  for (auto& c : launch.children())
+    if (setup.data_sharing && c.process) segments.ended(c.process->pid());
+  segments.remove();
+  report_end(result, launch, options, setup, spec.name(), supervisor.restarts());
   return result;
 }
 

@@ -33,14 +33,4 @@ struct LiveOptions {
 
 int run_live(const LiveOptions& options);
 
-/// Where a model trained for the output folder `out_dir` goes: beside it ("." when it has
-/// no parent).
-std::string model_root(const std::string& out_dir);
-/// Trains the quick preset in process into `out_root`/quick-model and returns its model's path.
-std::string train_default_model(const std::string& out_root);
-/// Trains the learned detector (deploy/experiments/learned.textproto) in process into
-/// `out_root`/learned-model and returns its model's path.
-std::string train_learned_model(const std::string& out_root);
-
-
 }  // namespace updraft::cli
