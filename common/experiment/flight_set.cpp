@@ -54,7 +54,14 @@ RecordedFlight record_flight(const ExperimentSpec& scenario, const config::Learn
     lo.vario_sd_m_s = vario_sd;
     lo.swing_m_s = swing_m_s;
     lo.swing_period_s = swing_period_s;
-    r.observations = flightlog::read_flight(record_igc(flight, lo, derive_seed(seed, name_key("logger")))).track.observations;
+    // Read as `updraft flight` reads a log given no polar, polar included: the class's polar
+    // moved to the log's own straight glides (flightlog/polar_fit.h). The detectors then
+    // learn and are judged on netto with the error a log's own estimate has (which takes in
+    // the air between thermals), as they run on a real log, rather than on the glider's own
+    // polar off by a share.
+    auto reading = flightlog::read_flight(record_igc(flight, lo, derive_seed(seed, name_key("logger"))));
+    r.observations = std::move(reading.track.observations);
+    r.polar = reading.polar.polar;
   } else {
     r.observations = autopilot_observations(scenario, flight, interval, derive_seed(seed, name_key("autopilot")));
   }

@@ -20,7 +20,10 @@ namespace updraft::experiment {
 struct RecordedFlight {
   std::vector<detection::Observation> observations;
   std::vector<double> w_true_m_s;  ///< the thermals' w at each observation (without the gust)
-  detection::SinkPolar polar;      ///< the detector's polar: the glider's, off by the set's polar error
+  /// The detector's polar: for a log, the reader's estimate from its glides (as `updraft
+  /// flight` runs the detectors); for the UAV's autopilot, the glider's, off by the set's
+  /// polar error.
+  detection::SinkPolar polar;
   std::string glider_type;
   double interval_s = 0.0;
   bool tas = false;
@@ -29,7 +32,8 @@ struct RecordedFlight {
 
 /// Flight `i` of a source (config::LearnedSource: scenario, glider types and fix intervals in
 /// turn, recorder, TAS share, rougher air, a pilot who feels the air or a blind one) flown
-/// through `scenario`, from `seed`; the detector's polar off the glider's by up to
+/// through `scenario`, from `seed`. A log (source.igc) is read as `updraft flight` reads one,
+/// its polar estimated from its glides; the autopilot's polar is the glider's off by up to
 /// `polar_error` (a share of the sink).
 RecordedFlight record_flight(const ExperimentSpec& scenario, const config::LearnedSource& source, std::size_t i,
                              std::uint64_t seed, double polar_error);

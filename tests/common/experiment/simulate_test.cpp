@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "experiment/flight_set.h"
 #include "experiment/flight_truth.h"
 #include "experiment/live.h"
 #include "experiment/simulated_log.h"
@@ -14,6 +15,7 @@
 
 #include <fstream>
 #include <map>
+#include <set>
 
 using namespace updraft;
 using namespace updraft::experiment;
@@ -155,4 +157,32 @@ TEST(FlightTruth, ABrokenTruthFileNamesTheFileAndTheField) {
               ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(path + ": fixes: t_s, w_m_s, z_m and circling must have one entry per fix")));
   std::ofstream(path) << R"({"interval_s": 1})";
   EXPECT_THAT([&] { read_truth(path); }, ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(path + ": tas: missing")));
+}
+
+TEST(RecordedFlights, ALogsDetectorsRunWithThePolarItsReaderEstimatesFromItsGlidesAsUpdraftFlightRunsThem) {
+  // GIVEN paraglider logs of scenario-xc's day, as the learned detector's training and the
+  // benchmark record them
+  const auto scenario = load_experiment(UPDRAFT_SOURCE_DIR "/deploy/experiments/scenario-xc.textproto");
+  config::LearnedSource src;
+  src.set_igc(true);
+  src.add_glider_type("paraglider");
+  src.add_fix_interval_s(1);
+  src.set_tas_fraction(0.0);
+  src.set_turbulence_sigma_max_m_s(0.6);
+  src.set_vario_noise_max_m_s(0.3);
+  const auto own = glider_type("paraglider", scenario).polar;  // the class's typical polar
+  std::set<long> offsets_mm_s;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+    const auto r = record_flight(scenario, src, 0, seed, 0.1);
+    // THEN its polar is the reader's estimate: the class's polar moved up or down, by one
+    // offset at every airspeed, to the log's own glides (flightlog/polar_fit.h), by no more
+    // than wings of a class differ; not the glider's own polar scaled by the polar error,
+    // which the autopilot sources keep
+    const double offset = r.polar.sink_m_s(8.0) - own.sink_m_s(8.0);
+    for (double v : {9.0, 11.0, 14.0}) EXPECT_NEAR(r.polar.sink_m_s(v) - own.sink_m_s(v), offset, 1e-9) << "seed " << seed;
+    EXPECT_LE(std::abs(offset), flightlog::PolarFitOptions{}.max_offset_m_s + 1e-9);
+    offsets_mm_s.insert(std::lround(1000 * offset));
+  }
+  // ... estimated log by log
+  EXPECT_GT(offsets_mm_s.size(), 1u);
 }
