@@ -46,7 +46,7 @@ target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
-add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp farm/handshake_watch.cpp farm/server_watch.cpp)
+add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp)
 target_link_libraries(updraft_farm PUBLIC updraft_experiment fmt::fmt)
 
 # DDS: participant, typed writer/reader wrapper, presence, wire validation; services link this.
@@ -55,7 +55,8 @@ find_package(tinyxml2 REQUIRED)
 find_package(OpenSSL 3 REQUIRED)
 add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp dds/presence.cpp
             dds/dynamic.cpp dds/profile_gen.cpp dds/security.cpp dds/catalogue.cpp dds/recording.cpp
-            dds/progress_pipe.cpp dds/data_sharing.cpp dds/stages.cpp)
+            dds/progress_pipe.cpp dds/data_sharing.cpp dds/stages.cpp
+            dds/handshake_watch.cpp dds/server_watch.cpp)
 target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_mcap updraft_experiment updraft_farm spdlog::spdlog CLI11::CLI11
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

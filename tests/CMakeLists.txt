@@ -57,7 +57,7 @@ updraft_test(flightlog_test
   SOURCES common/flightlog/igc_test.cpp common/flightlog/reading_test.cpp
   LIBS updraft_flightlog)
 updraft_test(farm_test
-  SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp common/farm/handshake_watch_test.cpp common/farm/server_watch_test.cpp
+  SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp
           common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp common/util/recent_map_test.cpp common/util/wedge_guard_test.cpp common/util/last_event_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
@@ -76,7 +76,7 @@ target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp
-          common/dds/stage_test.cpp
+          common/dds/stage_test.cpp common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp
   LIBS updraft_dds echo_probe_types)
 
 updraft_test(cli_test

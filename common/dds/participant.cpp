@@ -18,8 +18,8 @@
 #include <utility>
 
 #include "dds/security.h"
-#include "farm/handshake_watch.h"
-#include "farm/server_watch.h"
+#include "dds/handshake_watch.h"
+#include "dds/server_watch.h"
 #include "detectionsTypeObject.h"
 #include "sweepTypeObject.h"
 #include "updraftTypeObject.h"
@@ -67,7 +67,7 @@ bool announce_types_from_environment() {
   return v && std::string(v) == "1";
 }
 
-/// Announced by every updraft participant: its process, "host/pid" (farm/handshake_watch.h).
+/// Announced by every updraft participant: its process, "host/pid" (dds/handshake_watch.h).
 constexpr const char* kProcessProperty = "updraft.process";
 
 static std::string process_key() { return fmt::format("{}/{}", host_name(), getpid()); }
@@ -88,14 +88,14 @@ class Participant::Watcher : public DomainParticipantListener {
     switch (info.status) {
       case Status::DISCOVERED_PARTICIPANT:
         spdlog::debug("participant {} discovered{}", peer, secure ? " (secure: handshake starts)" : "");
-        watch.discovered(peer, secure, farm::HandshakeWatch::Clock::now(), process);
+        watch.discovered(peer, secure, HandshakeWatch::Clock::now(), process);
         if (client) servers.discovered(peer);
         break;
       case Status::REMOVED_PARTICIPANT:
       case Status::DROPPED_PARTICIPANT:
         spdlog::debug("participant {} {}", peer, info.status == Status::REMOVED_PARTICIPANT ? "removed" : "dropped (lease expired)");
         watch.removed(peer);
-        if (client) servers.removed(peer, farm::ServerWatch::Clock::now());
+        if (client) servers.removed(peer, ServerWatch::Clock::now());
         break;
       default: break;
     }
@@ -105,7 +105,7 @@ class Participant::Watcher : public DomainParticipantListener {
     const bool authorised = info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT;
     spdlog::debug("participant {} {}", peer, authorised ? "authenticated" : "refused by authentication");
     std::lock_guard lock(mutex);
-    watch.settled(peer, farm::HandshakeWatch::Clock::now(), authorised);
+    watch.settled(peer, HandshakeWatch::Clock::now(), authorised);
   }
   void on_subscriber_discovery(DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
@@ -118,8 +118,8 @@ class Participant::Watcher : public DomainParticipantListener {
     if (info.status == Status::REMOVED_READER) of_topic.erase(reader);
   }
   mutable std::mutex mutex;
-  farm::HandshakeWatch watch;
-  farm::ServerWatch servers;
+  HandshakeWatch watch;
+  ServerWatch servers;
   bool client = false;  ///< a Discovery Server's client: `servers` is watched
   /// Readers discovered, by topic: (their participant's instance, their GUID).
   std::map<std::string, std::set<std::pair<std::string, std::string>>> readers;
@@ -127,7 +127,7 @@ class Participant::Watcher : public DomainParticipantListener {
 
 std::optional<std::chrono::milliseconds> Participant::server_lost_for(std::chrono::milliseconds bound) const {
   std::lock_guard lock(watcher_->mutex);
-  return watcher_->servers.lost_for(farm::ServerWatch::Clock::now(), bound);
+  return watcher_->servers.lost_for(ServerWatch::Clock::now(), bound);
 }
 
 bool Participant::has_server() const {
@@ -135,10 +135,10 @@ bool Participant::has_server() const {
   return watcher_->servers.known();
 }
 
-std::optional<farm::HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
+std::optional<HandshakeWatch::Stall> Participant::stalled_peer(std::chrono::milliseconds bound) const {
   if (!secure_) return std::nullopt;
   std::lock_guard lock(watcher_->mutex);
-  return watcher_->watch.stalled(farm::HandshakeWatch::Clock::now(), bound);
+  return watcher_->watch.stalled(HandshakeWatch::Clock::now(), bound);
 }
 
 int Participant::remote_readers(const std::string& topic) const {
@@ -212,7 +212,7 @@ Participant::Participant(int domain_id, const std::string& profiles_file, const 
     for (const auto& s : qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers) {
       servers.insert(instance_id(s.guidPrefix));
     }
-    watcher_->servers = farm::ServerWatch(std::move(servers));
+    watcher_->servers = ServerWatch(std::move(servers));
     watcher_->client = protocol == DiscoveryProtocol_t::CLIENT || protocol == DiscoveryProtocol_t::SUPER_CLIENT ||
                        (protocol == DiscoveryProtocol_t::SIMPLE && environment_servers);
   }

@@ -7,7 +7,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/GuidPrefix_t.hpp>
 
-#include "farm/handshake_watch.h"
+#include "dds/handshake_watch.h"
 
 #include <chrono>
 #include <cstdint>
@@ -72,12 +72,12 @@ class Participant {
 
   /// A secure peer (its participant's GUID prefix) whose DDS-Security handshake with this
   /// participant has not ended, while no other handshake of it ended either, for `bound`
-  /// (longer with many pending, and where the peer has the lower id: farm/handshake_watch.h); nullopt without
+  /// (longer with many pending, and where the peer has the lower id: dds/handshake_watch.h); nullopt without
   /// security.
-  std::optional<farm::HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
+  std::optional<HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const;
   /// How long since this participant lost the last Discovery Server it had, when it has
   /// none now and that was more than `bound` ago (Fast DDS 2.9.1 never registers with it
-  /// again: farm/server_watch.h); nullopt otherwise, and without a server.
+  /// again: dds/server_watch.h); nullopt otherwise, and without a server.
   std::optional<std::chrono::milliseconds> server_lost_for(std::chrono::milliseconds bound) const;
   /// A Discovery Server's client that knows a server now.
   bool has_server() const;

@@ -242,7 +242,7 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
           break;
         }
         // A client that lost its server: a new participant looks for one, and takes over
-        // once it has found one (farm/server_watch.h). Till then the old one goes on. (Once
+        // once it has found one (dds/server_watch.h). Till then the old one goes on. (Once
         // lost, the old one is not trusted again: that it hears a server's announcement
         // does not mean it is registered with it.)
         if (!probe) {

@@ -149,7 +149,7 @@ class Inbox {
 
 /// The handshake watchdog of a secure process: how long a secure peer's handshake may stay
 /// unfinished, with no other one ending, before the process makes itself a new participant
-/// (farm/handshake_watch.h, which adds a fifth per secure peer known; and it doubles with
+/// (dds/handshake_watch.h, which adds a fifth per secure peer known; and it doubles with
 /// each renewal in the last minute), and how many new participants it may make. The bound
 /// is UPDRAFT_HANDSHAKE_TIMEOUT_S (default 1.5 s, so 2.7 s with 4 peers: a handshake ends
 /// after 0, 1 or 2 of Fast DDS's 1-s resends here, or never; a stalled one costs the start
@@ -158,7 +158,7 @@ class Inbox {
 struct RenewalPolicy {
   std::chrono::milliseconds handshake_bound{1500};
   /// A Discovery Server lost this long and not back: a new participant looks for one, and
-  /// replaces the old one once it has found one (farm/server_watch.h).
+  /// replaces the old one once it has found one (dds/server_watch.h).
   std::chrono::milliseconds server_bound{5000};
   /// The process was frozen (SIGSTOP, a debugger, a paused VM) longer than this: past its
   /// participant's lease (10 s, deploy/dds/profiles.xml) every peer has dropped it, and

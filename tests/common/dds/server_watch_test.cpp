@@ -1,9 +1,9 @@
 // A Discovery Server lost and not regained.
-#include "farm/server_watch.h"
+#include "dds/server_watch.h"
 
 #include <gtest/gtest.h>
 
-using updraft::farm::ServerWatch;
+using updraft::dds::ServerWatch;
 using namespace std::chrono_literals;
 
 namespace {

@@ -17,7 +17,7 @@
 #include <set>
 #include <string>
 
-namespace updraft::farm {
+namespace updraft::dds {
 
 class ServerWatch {
  public:
@@ -48,4 +48,4 @@ class ServerWatch {
   std::optional<Clock::time_point> lost_at_;
 };
 
-}  // namespace updraft::farm
+}  // namespace updraft::dds

@@ -40,7 +40,7 @@
 #include <optional>
 #include <string>
 
-namespace updraft::farm {
+namespace updraft::dds {
 
 class HandshakeWatch {
  public:
@@ -78,4 +78,4 @@ class HandshakeWatch {
   std::string self_;
 };
 
-}  // namespace updraft::farm
+}  // namespace updraft::dds

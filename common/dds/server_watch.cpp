@@ -1,6 +1,6 @@
-#include "farm/server_watch.h"
+#include "dds/server_watch.h"
 
-namespace updraft::farm {
+namespace updraft::dds {
 
 bool ServerWatch::is_default_server_prefix(const std::string& peer) {
   // 44.53.NN.5f.45.50.52.4f.53.49.4d.41: "DS", the server's id, "_EPROSIMA"
@@ -23,4 +23,4 @@ std::optional<std::chrono::milliseconds> ServerWatch::lost_for(Clock::time_point
   return std::chrono::duration_cast<std::chrono::milliseconds>(now - *lost_at_);
 }
 
-}  // namespace updraft::farm
+}  // namespace updraft::dds

@@ -1,8 +1,8 @@
-#include "farm/handshake_watch.h"
+#include "dds/handshake_watch.h"
 
 #include <algorithm>
 
-namespace updraft::farm {
+namespace updraft::dds {
 
 void HandshakeWatch::discovered(const std::string& peer, bool secure, Clock::time_point now, const std::string& process) {
   if (!process.empty() && !process_.count(peer)) {
@@ -54,4 +54,4 @@ std::optional<HandshakeWatch::Stall> HandshakeWatch::stalled(Clock::time_point n
   return oldest;
 }
 
-}  // namespace updraft::farm
+}  // namespace updraft::dds

@@ -1,11 +1,11 @@
 // Secure peers whose handshake never ends.
-#include "farm/handshake_watch.h"
+#include "dds/handshake_watch.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 
-using updraft::farm::HandshakeWatch;
+using updraft::dds::HandshakeWatch;
 using namespace std::chrono_literals;
 
 namespace {
