@@ -134,15 +134,24 @@ std::string sweep_id_of(const experiment::SweepPlan& plan) {
 
 std::string default_process_id() { return fmt::format("{}-{}", host_name(), getpid()); }
 
+namespace {
+
+/// A bound in seconds from the environment variable `name`, where it is set.
+std::optional<std::chrono::milliseconds> bound_from_environment(const char* name) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return std::nullopt;
+  char* end = nullptr;
+  const double s = std::strtod(v, &end);
+  if (*end != '\0' || !(s > 0.0) || s > 3600.0) throw InputError(fmt::format("{}='{}': allowed (0, 3600] seconds", name, v));
+  return std::chrono::milliseconds(static_cast<long long>(s * 1000.0));
+}
+
+}  // namespace
+
 RenewalPolicy RenewalPolicy::from_environment() {
   RenewalPolicy p;
-  if (const char* v = std::getenv("UPDRAFT_HANDSHAKE_TIMEOUT_S"); v && *v) {
-    char* end = nullptr;
-    const double s = std::strtod(v, &end);
-    if (*end != '\0' || !(s > 0.0) || s > 3600.0)
-      throw InputError(fmt::format("UPDRAFT_HANDSHAKE_TIMEOUT_S='{}': allowed (0, 3600] seconds", v));
-    p.handshake_bound = std::chrono::milliseconds(static_cast<long long>(s * 1000.0));
-  }
+  if (const auto b = bound_from_environment("UPDRAFT_HANDSHAKE_TIMEOUT_S")) p.handshake_bound = *b;
+  if (const auto b = bound_from_environment("UPDRAFT_FROZEN_BOUND_S")) p.frozen_bound = *b;
   return p;
 }
 
@@ -223,21 +232,31 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
         renew.store(true);
         stop.request_stop();
       };
-      auto ticked = std::chrono::steady_clock::now();
       for (;;) {
+        const auto waited_from = std::chrono::steady_clock::now();
         {
           std::unique_lock lock(done_mutex);
           if (done_cv.wait_for(lock, std::chrono::milliseconds(250), [&] { return done; })) break;
         }
         if (stop.stop_requested() || stop.work_finished()) break;
         const auto now = std::chrono::steady_clock::now();
-        // A 250-ms wait that took longer than a lease: this process was frozen.
-        const auto frozen = now - ticked;
-        ticked = now;
-        if (frozen > policy.frozen_bound && budget_left(now)) {
+        // A 250-ms wait that took longer than a lease: this process was frozen. (The wait
+        // alone: making a probe participant below may take seconds.)
+        const auto frozen = now - waited_from;
+        if (frozen > policy.frozen_bound) {
+          if (!budget_left(now)) {
+            spdlog::warn("this process was frozen for {:.1f} s, past its participant's lease; {} new participants in "
+                         "the last minute already, so going on with this one",
+                         std::chrono::duration<double>(frozen).count(), renewals.size());
+            continue;
+          }
           spdlog::warn("this process was frozen for {:.1f} s, past its participant's lease: every peer has dropped it "
                        "(Fast DDS 2.9.1 does not always match it again): starting again with a new participant",
                        std::chrono::duration<double>(frozen).count());
+          if (probe) {  // frozen as long: no better than the old one
+            util::WedgeGuard guard(kRenewalBound, on_wedged);
+            probe.reset();
+          }
           renew_now(now);
           break;
         }

@@ -165,7 +165,7 @@ struct RenewalPolicy {
   /// Fast DDS 2.9.1 does not always match its endpoints again (found by the chaos soak: a
   /// glider stopped 17.8 s was "alive again" to the farm, but no order it was given ever
   /// came back), so it starts again with a new participant.
-  std::chrono::milliseconds frozen_bound{10000};
+  std::chrono::milliseconds frozen_bound{10000};  ///< $UPDRAFT_FROZEN_BOUND_S overrides
   unsigned max_per_minute = 6;
   std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
   static RenewalPolicy from_environment();

@@ -199,9 +199,12 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   const auto fly = [&](bool stopped_midway, std::string* log) {
     updraft::test::Subprocess states(
         {UPDRAFT_BIN_DIR "/updraft", "echo", "live_flight_states", "--domain", domain, "--count", "400", "--writer"}, client);
+    // (Its freeze is not what renews it here: that path has its test in sweep_dds_test.cpp.)
+    auto glider_env = client;
+    glider_env["UPDRAFT_FROZEN_BOUND_S"] = "600";
     updraft::test::Subprocess glider({UPDRAFT_BIN_DIR "/updraft-glider", experiment, "--live", "--alpha-deg", "1", "--domain",
                                       domain, "--real-time-factor", stopped_midway ? "4" : "0"},
-                                     client);
+                                     glider_env);
     if (stopped_midway) {
       // WHEN, a quarter of the way, the glider is stopped past the server's lease (20 s, Fast
       // DDS's default: the fault itself). Woken, it has lost the server, and flies on only once
@@ -238,8 +241,9 @@ TEST(Live, AGliderWhoseParticipantIsRenewedMidFlightGoesOnFromTheStepItHadReache
   const auto renewed = fly(true, &log);
   // THEN it made a new participant and went on from where it was: every step's flight state
   // once, in order, with the same sensor noise, as in the flight nobody stopped
-  // (Frozen past its lease, it renews on waking; else, the server lost, once it finds one.)
-  EXPECT_THAT(log, ::testing::ContainsRegex("starting again with (it|a new participant)")) << log;
+  // (the server lost, a new participant looked for one, and took over once it found it)
+  EXPECT_THAT(log, ::testing::HasSubstr("the new participant has found a Discovery Server: starting again with it")) << log;
+  EXPECT_THAT(log, ::testing::Not(::testing::HasSubstr("was frozen for"))) << log;
   EXPECT_THAT(log, ::testing::ContainsRegex("going on from step [0-9]+ \\([0-9.]+ s flown\\)")) << log;
   ASSERT_EQ(renewed.size(), reference.size()) << log;
   for (std::size_t i = 0; i < reference.size(); ++i)

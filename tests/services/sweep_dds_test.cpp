@@ -409,7 +409,7 @@ TEST_F(DistributedSweep, AGliderFrozenPastItsParticipantsLeaseStartsAgainWithANe
   // THEN it sees that it was frozen and starts again with a new participant, which the farm
   // takes on, and the sweep ends with the in-process bytes
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text() << "\nthe glider's log:\n" << glider.stderr_text();
-  EXPECT_THAT(glider.stderr_text(), ::testing::ContainsRegex("this process was frozen for 1[0-9]\\.[0-9] s"));
+  ASSERT_THAT(glider.stderr_text(), ::testing::ContainsRegex("this process was frozen for 1[0-9]\\.[0-9] s"));
   const std::string new_instance = instance_in(glider.stderr_text().substr(glider.stderr_text().find("was frozen for")));
   ASSERT_FALSE(new_instance.empty()) << glider.stderr_text();
   EXPECT_NE(new_instance, old_instance);
@@ -417,6 +417,8 @@ TEST_F(DistributedSweep, AGliderFrozenPastItsParticipantsLeaseStartsAgainWithANe
   EXPECT_THAT(log, ::testing::ContainsRegex("glider [^ ]+ \\(instance " + new_instance + "\\) joined"));
   EXPECT_TRUE(updraft::test::all_runs_in_intact(log, total())) << log;
   EXPECT_EQ(read_file(out + "/results.pb"), reference());
+  // ... while the processes nobody froze kept their participants
+  EXPECT_THAT(log, ::testing::Not(::testing::HasSubstr("was frozen for"))) << log;
 }
 
 TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {

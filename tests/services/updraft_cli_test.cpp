@@ -116,10 +116,15 @@ TEST(UpdraftCli, EveryCommandRegistersItselfInItsOrderAndAnswersItsOwnHelp) {
     EXPECT_THAT(help, HasSubstr("updraft " + name)) << help;
     EXPECT_THAT(help, HasSubstr(own.at(name))) << help;
   }
-  // ... and a command's own check still runs after parsing: sweep without --in-process
+  // ... and a command's own checks still run after parsing: sweep without --in-process, a
+  // bridge whose map origin is off the flat earth
   std::string err;
   EXPECT_EQ(run_command({kUpdraft, "sweep"}, nullptr, &err), 2);
   EXPECT_THAT(err, HasSubstr("add --in-process"));
+  err.clear();
+  EXPECT_EQ(run_command({kUpdraft, "bridge", "--foxglove", "0", "--origin", "95,3"}, nullptr, &err), 2);
+  EXPECT_THAT(err, HasSubstr("bridge: --origin 95,3 is out of range (latitude [-89, 89]"));
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }
 
 TEST(UpdraftCli, BadExperimentIsOneErrorLineAndExitTwo) {

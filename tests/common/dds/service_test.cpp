@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
+#include <cstdlib>
+
 namespace {
 
 bool blocked(int sig) {
@@ -47,4 +50,27 @@ TEST(StopSignal, ASignalRequestsTheStop) {
   bool stopped = false;
   for (int i = 0; i < 50 && !stopped; ++i) stopped = stop.wait_for(std::chrono::milliseconds(100));
   EXPECT_TRUE(stopped);
+}
+
+TEST(RenewalPolicy, TheEnvironmentSetsItsBoundsAndABadOneIsOneLineNamingTheVariable) {
+  // GIVEN no setting: the defaults (a lease's 10 s for a freeze, 1.5 s for a handshake)
+  ::unsetenv("UPDRAFT_FROZEN_BOUND_S");
+  ::unsetenv("UPDRAFT_HANDSHAKE_TIMEOUT_S");
+  EXPECT_EQ(updraft::dds::RenewalPolicy::from_environment().frozen_bound, std::chrono::milliseconds(10000));
+  // WHEN each is set THEN each is taken, in seconds
+  ::setenv("UPDRAFT_FROZEN_BOUND_S", "600", 1);
+  ::setenv("UPDRAFT_HANDSHAKE_TIMEOUT_S", "2.5", 1);
+  const auto p = updraft::dds::RenewalPolicy::from_environment();
+  EXPECT_EQ(p.frozen_bound, std::chrono::milliseconds(600000));
+  EXPECT_EQ(p.handshake_bound, std::chrono::milliseconds(2500));
+  // ... and one out of range is refused, naming it and what it allows
+  ::setenv("UPDRAFT_FROZEN_BOUND_S", "-1", 1);
+  try {
+    (void)updraft::dds::RenewalPolicy::from_environment();
+    ADD_FAILURE() << "accepted -1";
+  } catch (const std::exception& e) {
+    EXPECT_STREQ(e.what(), "UPDRAFT_FROZEN_BOUND_S='-1': allowed (0, 3600] seconds");
+  }
+  ::unsetenv("UPDRAFT_FROZEN_BOUND_S");
+  ::unsetenv("UPDRAFT_HANDSHAKE_TIMEOUT_S");
 }
