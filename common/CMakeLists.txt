@@ -33,33 +33,49 @@ endif()
 add_library(updraft_detection STATIC detection/sink_polar.cpp detection/aircraft_class.cpp detection/kinematics.cpp detection/learned_inputs.cpp detection/detectors.cpp)
 target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
+# An experiment file read and checked (experiment/config.h): below everything that runs one,
+# the simulated flights included, so that it knows none of them.
+add_library(updraft_config STATIC experiment/config.cpp)
+target_link_libraries(updraft_config PUBLIC updraft_learning updraft_detection updraft_proto updraft_util fmt::fmt)
+
 add_library(updraft_experiment STATIC
-  experiment/config.cpp experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
+  experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
   experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
   experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp
   experiment/flight_set.cpp experiment/tuning.cpp experiment/benchmark.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
-target_link_libraries(updraft_experiment PUBLIC updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
+target_link_libraries(updraft_experiment PUBLIC updraft_config updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
                       spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
-add_library(updraft_farm STATIC farm/presence.cpp farm/coordinator.cpp farm/worker_book.cpp)
-target_link_libraries(updraft_farm PUBLIC updraft_experiment fmt::fmt)
+# Who is in the sweep (roles, members, their leases): what presence carries (no DDS, no clock).
+add_library(updraft_presence STATIC farm/presence.cpp)
+target_include_directories(updraft_presence PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(updraft_presence PUBLIC fmt::fmt)
 
-# DDS: participant, typed writer/reader wrapper, presence, wire validation; services link this.
+# The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
+add_library(updraft_farm STATIC farm/coordinator.cpp farm/worker_book.cpp)
+target_link_libraries(updraft_farm PUBLIC updraft_presence updraft_experiment fmt::fmt)
+
+# DDS as transport: participant, typed writer/reader wrapper, presence, the checks of its own
+# topics, the Fast DDS workarounds. It knows no model: nothing here links the experiment.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(tinyxml2 REQUIRED)
 find_package(OpenSSL 3 REQUIRED)
 add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.cpp dds/wire.cpp dds/presence.cpp
             dds/dynamic.cpp dds/profile_gen.cpp dds/security.cpp dds/catalogue.cpp dds/recording.cpp
-            dds/progress_pipe.cpp dds/data_sharing.cpp dds/stages.cpp
+            dds/progress_pipe.cpp dds/data_sharing.cpp
             dds/handshake_watch.cpp dds/server_watch.cpp)
-target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_mcap updraft_experiment updraft_farm spdlog::spdlog CLI11::CLI11
+target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_mcap updraft_presence updraft_physics updraft_util spdlog::spdlog CLI11::CLI11
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The sweep's pipeline over DDS: its services' skeleton with the plan, the checks of its
+# samples against the plan, the model calls that fill them, and its three stages.
+add_library(updraft_pipeline STATIC pipeline/wire.cpp pipeline/service.cpp pipeline/stages.cpp)
+target_link_libraries(updraft_pipeline PUBLIC updraft_dds updraft_farm updraft_experiment)
 
 
 # Report writers shared by every command: Markdown, CSV, JSON, the plot launcher; and the
@@ -79,7 +95,7 @@ if(UPDRAFT_FUZZ)
   # libFuzzer's coverage where the fuzz targets (tests/fuzz) parse and check.
   set_property(SOURCE experiment/config.cpp experiment/plan.cpp physics/polar.cpp learning/classifier.cpp
                flightlog/igc.cpp flightlog/real_flight.cpp flightlog/reading.cpp flightlog/units.cpp flightlog/wind.cpp
-               flightlog/classify.cpp flightlog/polar_fit.cpp dds/wire.cpp
+               flightlog/classify.cpp flightlog/polar_fit.cpp dds/wire.cpp pipeline/wire.cpp
                APPEND PROPERTY COMPILE_OPTIONS "-fsanitize=fuzzer-no-link")
 endif()
 

@@ -74,10 +74,11 @@ target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
 target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
 updraft_test(dds_test
-  SOURCES common/dds/dynamic_test.cpp common/dds/wire_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
+  SOURCES common/dds/dynamic_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp
-          common/dds/stage_test.cpp common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp
-  LIBS updraft_dds echo_probe_types)
+          common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp
+          common/pipeline/wire_test.cpp common/pipeline/stage_test.cpp
+  LIBS updraft_pipeline echo_probe_types)
 
 updraft_test(cli_test
   SOURCES services/updraft_cli_test.cpp
@@ -92,7 +93,7 @@ if(UPDRAFT_BUILD_BENCHMARKS)
   target_compile_definitions(training_bench PRIVATE ${UPDRAFT_TEST_DEFINES})
   # The coordinator's ceiling: pipelines that answer orders at once (scripts/bench-farm).
   add_executable(synthetic_pipelines bench/synthetic_pipelines.cpp)
-  target_link_libraries(synthetic_pipelines PRIVATE updraft_dds)
+  target_link_libraries(synthetic_pipelines PRIVATE updraft_pipeline)
   add_executable(live_bench bench/live_bench.cpp)
   target_link_libraries(live_bench PRIVATE updraft_dds)
   add_dependencies(live_bench updraft-detector)
@@ -103,7 +104,7 @@ endif()
 add_executable(foreign_writer support/foreign_writer.cpp)
 target_link_libraries(foreign_writer PRIVATE updraft_idl)
 add_executable(sweep_dds_test services/sweep_dds_test.cpp support/sweep_watch.cpp)
-target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_dds updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
+target_link_libraries(sweep_dds_test PRIVATE updraft_experiment updraft_pipeline updraft_test_support GTest::gtest GTest::gmock GTest::gtest_main)
 target_compile_definitions(sweep_dds_test PRIVATE ${UPDRAFT_TEST_DEFINES})
 add_dependencies(sweep_dds_test updraft foreign_writer)
 gtest_discover_tests(sweep_dds_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS process)

@@ -26,7 +26,6 @@
 #include "dds/security.h"
 #include "dds/wire.h"
 #include "util/error.h"
-#include "util/rng.h"
 #include "util/subprocess.h"
 #include "util/wedge_guard.h"
 
@@ -113,23 +112,6 @@ bool StopSignal::wait_for(std::chrono::milliseconds timeout) {
   cv_.wait_for(lock, timeout, [&] { return stop_.load() || notified_; });
   notified_ = false;
   return stop_.load();
-}
-
-std::string sweep_id_of(const experiment::ExperimentSpec& spec) {
-  std::string bytes;
-  spec.proto.SerializeToString(&bytes);
-  std::ifstream polar(spec.polar_path, std::ios::binary);
-  std::ostringstream polar_bytes;
-  polar_bytes << polar.rdbuf();
-  bytes += polar_bytes.str();
-  return fmt::format("s-{:016x}", name_key(bytes));
-}
-
-std::string sweep_id_of(const experiment::SweepPlan& plan) {
-  if (plan.size() == 1) return sweep_id_of(plan.variant(0));
-  std::string bytes;
-  for (std::size_t v = 0; v < plan.size(); ++v) bytes += sweep_id_of(plan.variant(v)) + "/" + plan.name(v) + "\n";
-  return fmt::format("s-{:016x}", name_key(bytes));
 }
 
 std::string default_process_id() { return fmt::format("{}-{}", host_name(), getpid()); }
@@ -382,6 +364,7 @@ void exit_fast(int code) {
 }
 
 int run_service(const std::string& name, const ServiceOptions& options,
+                const std::function<ServiceLoad(unsigned shared_runs)>& load,
                 const std::function<int(ServiceContext&)>& body) {
   // Flight-state batches and lock-step blocks are megabytes each, made and freed all the
   // time. glibc would map and unmap each (and trim its heaps), so that every one costs
@@ -396,40 +379,29 @@ int run_service(const std::string& name, const ServiceOptions& options,
   phases.exec_to_main_s = seconds_since_exec();
   try {
     StopSignal stop;
-    const auto plan_at = Steady::now();
-    const auto plan = experiment::load_plan(options.experiments);
-    phases.plan_s = seconds_since(plan_at);
     const int domain = resolve_domain_id(options.domain);
     // The role is the service's: updraft-farm -> farm.
     const auto security = security_for(options.security, name.substr(name.find('-') + 1), options.security_host);
     const std::string profiles = resolve_profiles_file(options.qos);
-    const std::string sweep_id = sweep_id_of(plan);
-    std::optional<BulkBounds> shared;
     if (options.data_sharing_runs > 0 && security) {
       spdlog::warn("--data-sharing-runs: no data-sharing under DDS-Security (Fast DDS shares no memory with a secure "
                    "endpoint); the bulk samples go by UDP");
-    } else if (options.data_sharing_runs > 0) {
-      shared = bulk_bounds(plan, options.data_sharing_runs, sweep_id);
-      spdlog::info("data-sharing on this host: air batches up to {} kB, flight states up to {} kB (orders of up to {} runs)",
-                   shared->air_bytes / 1024, shared->flight_bytes / 1024, options.data_sharing_runs);
     }
+    const auto plan_at = Steady::now();
+    const ServiceLoad loaded = load(security ? 0 : options.data_sharing_runs);
+    phases.plan_s = seconds_since(plan_at);
     const auto make = [&] {
       auto participant = std::make_unique<Participant>(domain, profiles, options.name.empty() ? name : options.name,
                                                        security ? &*security : nullptr);
-      if (shared) {
-        participant->bound_type(Topic<sweep::AirBatch>::kName, shared->air_bytes);
-        participant->bound_type(Topic<sweep::FlightStateBatch>::kName, shared->flight_bytes);
-      }
+      for (const auto& [type, bytes] : loaded.shared_types) participant->bound_type(type, bytes);
       return participant;
     };
     const int rc = with_participant_renewal(
         stop, make,
         [&](Participant& participant) {
-          ServiceContext ctx{plan, plan.variant(0), sweep_id, participant, stop,
+          ServiceContext ctx{loaded.sweep_id, participant, stop,
                              options.name.empty() ? default_process_id() : options.name, participant.instance()};
-          spdlog::info("{} {}: instance {}, experiment {}{} (sweep {}), DDS domain {}{}", name, ctx.name, ctx.instance,
-                       ctx.spec.name(), plan.size() > 1 ? fmt::format(" and {} more", plan.size() - 1) : "",
-                       ctx.sweep_id, domain,
+          spdlog::info("{} {}: instance {}, {}, DDS domain {}{}", name, ctx.name, ctx.instance, loaded.what, domain,
                        security ? fmt::format(", secure as {}", security->identity_certificate) : "");
           return body(ctx);
         },

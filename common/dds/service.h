@@ -1,6 +1,6 @@
 #pragma once
-/// The one process skeleton of every updraft service: command line -> experiment file and
-/// DDS participant -> application object (its constructor throws on failure) -> run until
+/// The one process skeleton of every updraft service: command line -> what it serves (the
+/// pipeline's plan: pipeline/service.h) and DDS participant -> application object (its constructor throws on failure) -> run until
 /// SIGINT/SIGTERM or done -> orderly stop.
 
 #include <CLI/CLI.hpp>
@@ -16,11 +16,10 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "dds/participant.h"
-#include "experiment/config.h"
-#include "experiment/plan.h"
 
 namespace updraft::dds {
 
@@ -198,11 +197,16 @@ double seconds_since_exec();
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
                              const std::function<int(Participant&)>& body, const RenewalPolicy& policy, ServicePhases* phases = nullptr);
 
-/// What a service body gets: the validated plan (its first experiment as `spec`, the one
-/// live modes use), its sweep id and the participant.
+/// What a service reads before its first participant: the sweep id its presence and samples
+/// carry, and the most bytes of each topic type it sends by data-sharing (none: UDP only).
+struct ServiceLoad {
+  std::string sweep_id;
+  std::string what;  ///< for the start's log line: "experiment paper (sweep s-...)"
+  std::vector<std::pair<std::string, std::uint32_t>> shared_types;  ///< topic type name, bound in bytes
+};
+
+/// What a service body gets: its sweep id and the participant.
 struct ServiceContext {
-  const experiment::SweepPlan& plan;
-  const experiment::ExperimentSpec& spec;
   std::string sweep_id;
   Participant& participant;
   StopSignal& stop;
@@ -211,14 +215,12 @@ struct ServiceContext {
 };
 
 /// Runs `body` inside the skeleton; returns the process exit code (0 done, 2 bad input,
-/// 1 other failure). Logs through one spdlog logger named `name`.
+/// 1 other failure). Logs through one spdlog logger named `name`. `load(shared_runs)` reads
+/// what the service serves (the "plan" phase of ServicePhases); `shared_runs` is
+/// --data-sharing-runs, or 0 under DDS-Security, which shares no memory.
 int run_service(const std::string& name, const ServiceOptions& options,
+                const std::function<ServiceLoad(unsigned shared_runs)>& load,
                 const std::function<int(ServiceContext&)>& body);
-
-/// Content hash of an experiment (the parsed file and its polar's bytes): "s-" + 16 hex.
-std::string sweep_id_of(const experiment::ExperimentSpec& spec);
-/// Of a plan: its one experiment's, or a hash of its variants' ids and names, in order.
-std::string sweep_id_of(const experiment::SweepPlan& plan);
 
 /// "<host>-<pid>", the default id of a process.
 std::string default_process_id();

@@ -1,38 +1,34 @@
 #pragma once
-/// The boundary between the wire and the models: conversions of DDS samples, and the checks
-/// every sample passes before use. A sample from any writer (ours or foreign) may carry NaN,
-/// infinities, out-of-range values, another sweep's id, or speak for an instance that is not
-/// its writer's; `check` says why it is refused (nullopt: fine).
+/// The checks every sample of the transport's own topics passes before use (presence and
+/// the live flight), and the live flight's conversions. A sample from any writer (ours or
+/// foreign) may carry NaN, infinities, out-of-range values, or speak for an instance that is
+/// not its writer's; `check` says why it is refused (nullopt: fine). The sweep's samples are
+/// checked against their plan by the pipeline (pipeline/wire.h), with the helpers below.
 
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "dds/pubsub.h"
 #include "dds/topics.h"
-#include "experiment/order.h"
-#include "experiment/plan.h"
-#include "experiment/run.h"
-#include "farm/coordinator.h"
-#include "farm/worker_book.h"
+#include "farm/presence.h"
+#include "physics/sensors.h"
 
 namespace updraft::dds {
 
-/// Sweep samples are checked against the plan: their alpha indices count over its variants,
-/// and all runs and control sets of one sample are of one variant, whose shapes apply.
+/// Largest speed (m/s) any field may carry; beyond it a sample is nonsense for a glider.
+constexpr double kMaxSpeed_m_s = 200.0;
+/// Largest air speed (m/s) any field of the air may carry.
+constexpr double kMaxAir_m_s = 50.0;
+
 /// `sender`: the instance that wrote the sample (sender_instance(info)); a sample names the
-/// instance that sent it (status.instance, route.farm for orders, route.atmosphere for air,
-/// route.glider for flight states, route.worker for results) and must be telling the truth.
+/// instance that sent it (status.instance; the pipeline's route fields) and must be telling
+/// the truth: refused where `named` (the sample's `field`) is another.
+Refusal check_sender(const std::string& named, const char* field, const std::string& sender);
+/// Refused where a value of `field` is not finite or beyond +-`limit`.
+Refusal check_values(const std::vector<double>& v, double limit, const char* field);
+
 Refusal check(const sweep::ServiceStatus& s, const std::string& sender);
-Refusal check(const sweep::WorkOrder& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
-              const std::string& sender);
-Refusal check(const sweep::AirBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
-              const std::string& sender);
-Refusal check(const sweep::FlightStateBatch& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
-              const std::string& sender);
-Refusal check(const sweep::RunResults& s, const experiment::SweepPlan& plan, const std::string& sweep_id,
-              const std::string& sender);
 Refusal check(const msg::LiveFlightState& s);
 Refusal check(const msg::ThermalDetection& d);
 Refusal check(const msg::ThermalEstimate& e);
@@ -41,30 +37,6 @@ Refusal check(const msg::LiveAirBatch& s);
 Refusal check(const msg::LiveThermalField& s);
 
 farm::Member member_of(const sweep::ServiceStatus& s);
-std::vector<experiment::RunKey> runs_of(const std::vector<sweep::RunRef>& refs);
-std::vector<sweep::RunRef> refs_of(const std::vector<experiment::RunKey>& runs);
-
-/// The air's truth for an order: its runs' training sets, then its control sets (check()
-/// the order first).
-void fill_air(sweep::AirBatch& batch, const experiment::SweepPlan& plan);
-/// Flies an order's air: fills the teacher and the measured states (check() the air first).
-void fill_flight(sweep::FlightStateBatch& out, const sweep::AirBatch& air, const experiment::SweepPlan& plan);
-/// The variant of a checked sample's runs.
-std::size_t variant_of(const std::vector<sweep::RunRef>& runs, const experiment::SweepPlan& plan);
-/// What a worker needs from a flight-state batch (check() it first): its arrays are moved
-/// into the order's buffers, which the order's views point into (`b` is left empty).
-farm::OrderData order_data_of(sweep::FlightStateBatch&& b);
-
-/// The largest air batch and flight-state batch, serialized (encapsulation included), of an
-/// order of up to `max_runs` runs of any of the plan's variants carrying the control set of
-/// every alpha of its variant, with route instances of up to 64 characters: the bounds of
-/// the bulk types under data-sharing (Participant::bound_type). Throws InputError when such
-/// an order would not fit in 2 GiB.
-struct BulkBounds {
-  std::uint32_t air_bytes = 0;
-  std::uint32_t flight_bytes = 0;
-};
-BulkBounds bulk_bounds(const experiment::SweepPlan& plan, std::size_t max_runs, const std::string& sweep_id);
 
 /// A live flight state: what the aircraft measured, where it was and when.
 msg::LiveFlightState live_state(const std::string& aircraft_id, std::uint64_t time_us, double x_m, double y_m,

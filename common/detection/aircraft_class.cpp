@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "util/error.h"
 #include "util/units.h"
 
 namespace updraft::detection {
@@ -58,6 +59,56 @@ const ClassProfile& class_profile(AircraftClass c) {
     case AircraftClass::kSailplane: break;
   }
   return kSailplane;
+}
+
+namespace {
+
+constexpr double kKmh = 1.0 / 3.6;
+
+GliderType from_store(const std::string& name, double v1_kmh, double w1, double v2_kmh, double w2, double v3_kmh,
+                      double w3, double cruise_kmh, double circling_kmh) {
+  const auto polar = SinkPolar::from_points(
+      {PolarPoint{v1_kmh * kKmh, w1}, PolarPoint{v2_kmh * kKmh, w2}, PolarPoint{v3_kmh * kKmh, w3}},
+      name);
+  return {name, polar, cruise_kmh * kKmh, circling_kmh * kKmh, deg_to_rad(40.0)};
+}
+
+}  // namespace
+
+std::vector<GliderType> sailplanes() {
+  // XCSoar's PolarStore (km/h, m/s): Discus 2b 312 kg; ASK-21 (PIL) 468 kg; Ka 8 290 kg;
+  // LS-8 (18 m) 325 kg. Speeds: cruise and circling as pilots fly them.
+  return {from_store("discus-2b", 105, 0.66, 150, 1.05, 200, 2.00, 120, 90),
+          from_store("ask-21", 74.1, 0.67, 101.9, 0.90, 166.7, 2.68, 100, 80),
+          from_store("ka-8", 74.1, 0.76, 101.9, 1.27, 166.7, 4.64, 85, 72),
+          from_store("ls-8-18m", 80, 0.51, 94, 0.56, 173, 2.00, 115, 88)};
+}
+
+GliderType aircraft_type(const physics::Aircraft& aircraft) {
+  const auto polar = SinkPolar::from_aircraft(aircraft);
+  const double v_ms = polar.min_sink_airspeed_m_s();
+  return {"uav", polar, 1.3 * v_ms, 1.1 * v_ms, deg_to_rad(40.0)};
+}
+
+std::vector<GliderType> free_flyers() {
+  std::vector<GliderType> out;
+  for (const auto c : {AircraftClass::kParaglider, AircraftClass::kHangGlider}) {
+    const auto& p = class_profile(c);
+    out.push_back({aircraft_class_name(c), p.polar(), p.cruise_m_s, p.circling_m_s, p.circling_bank_rad});
+  }
+  return out;
+}
+
+GliderType glider_type(const std::string& name, const physics::Aircraft& aircraft) {
+  if (name == "uav") return aircraft_type(aircraft);
+  std::string names = "uav";
+  auto known = sailplanes();
+  for (auto& t : free_flyers()) known.push_back(t);
+  for (auto& t : known) {
+    if (t.name == name) return t;
+    names += ", " + t.name;
+  }
+  throw InputError(fmt::format("glider type '{}': unknown; known: {}", name, names));
 }
 
 }  // namespace updraft::detection

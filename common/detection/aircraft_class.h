@@ -4,6 +4,7 @@
 /// glides starts from, and the glider types the simulated logs fly.
 
 #include <string>
+#include <vector>
 
 #include "detection/sink_polar.h"
 
@@ -34,5 +35,31 @@ struct ClassProfile {
 /// 32 km/h, 1.15 at trim speed, 39 km/h, 2.0 at full speed bar, 52 km/h). Hang glider: an
 /// intermediate flex wing (about 0.9 m/s at 38 km/h, 1.05 at 50 km/h, 2.3 at 80 km/h).
 const ClassProfile& class_profile(AircraftClass c);
+
+/// A glider type the simulated logs fly: its still-air sink polar and the speeds and bank its
+/// pilot flies.
+struct GliderType {
+  std::string name;  ///< "discus-2b", ...: letters, digits, '-'
+  SinkPolar polar;
+  double cruise_m_s = 0.0;
+  double circling_m_s = 0.0;
+  double circling_bank_rad = 0.0;
+};
+
+/// Sailplanes from XCSoar's polar store (three points each, at the listed dry mass): a
+/// standard-class Discus 2b, the ASK 21 trainer, the club-class Ka 8 and the 18 m LS-8;
+/// flown at the speeds their pilots use (cruise near the speed of best glide in still air,
+/// circling a little above minimum sink at 40 deg of bank).
+std::vector<GliderType> sailplanes();
+/// A paraglider and a hang glider ("paraglider", "hang-glider"): their class's typical polar
+/// and speeds (class_profile).
+std::vector<GliderType> free_flyers();
+/// An experiment's own aircraft (the paper's airframe) as a glider type, "uav": its polar
+/// fitted to the aircraft's steady glides, cruising at 1.3 and circling at 1.1 times its
+/// minimum-sink speed, at 40 deg of bank.
+GliderType aircraft_type(const physics::Aircraft& aircraft);
+/// By name among sailplanes(), free_flyers() and "uav" (aircraft_type of `aircraft`);
+/// InputError naming the choices.
+GliderType glider_type(const std::string& name, const physics::Aircraft& aircraft);
 
 }  // namespace updraft::detection

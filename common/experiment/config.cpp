@@ -13,7 +13,7 @@
 #include <set>
 #include <sstream>
 
-#include "experiment/simulate.h"
+#include "detection/aircraft_class.h"
 #include "util/error.h"
 #include "util/text_file.h"
 #include "util/units.h"
@@ -200,7 +200,7 @@ void check_learned(Checker lc, ExperimentSpec& spec, const std::string& base_dir
     }
     for (const auto& t : src->glider_type()) {
       try {
-        (void)glider_type(t, scenario_spec);
+        (void)detection::glider_type(t, scenario_spec.aircraft);
       } catch (const InputError& e) {
         sc.fail("glider_type", e.what());
       }

@@ -16,16 +16,6 @@ namespace updraft::experiment {
 
 namespace {
 
-constexpr double kKmh = 1.0 / 3.6;
-
-GliderType from_store(const std::string& name, double v1_kmh, double w1, double v2_kmh, double w2, double v3_kmh,
-                      double w3, double cruise_kmh, double circling_kmh) {
-  const auto polar = detection::SinkPolar::from_points(
-      {detection::PolarPoint{v1_kmh * kKmh, w1}, detection::PolarPoint{v2_kmh * kKmh, w2}, detection::PolarPoint{v3_kmh * kKmh, w3}},
-      name);
-  return {name, polar, cruise_kmh * kKmh, circling_kmh * kKmh, deg_to_rad(40.0)};
-}
-
 double density_ratio(double z_m) {
   return physics::IsaAtmosphere::density_kg_m3(std::clamp(z_m, 0.0, physics::IsaAtmosphere::kMaxAltitude_m)) /
          physics::IsaAtmosphere::kSeaLevelDensity_kg_m3;
@@ -38,40 +28,10 @@ double wrap_2pi(double a) {
 
 }  // namespace
 
-std::vector<GliderType> sailplanes() {
-  // XCSoar's PolarStore (km/h, m/s): Discus 2b 312 kg; ASK-21 (PIL) 468 kg; Ka 8 290 kg;
-  // LS-8 (18 m) 325 kg. Speeds: cruise and circling as pilots fly them.
-  return {from_store("discus-2b", 105, 0.66, 150, 1.05, 200, 2.00, 120, 90),
-          from_store("ask-21", 74.1, 0.67, 101.9, 0.90, 166.7, 2.68, 100, 80),
-          from_store("ka-8", 74.1, 0.76, 101.9, 1.27, 166.7, 4.64, 85, 72),
-          from_store("ls-8-18m", 80, 0.51, 94, 0.56, 173, 2.00, 115, 88)};
-}
-
-GliderType aircraft_type(const ExperimentSpec& spec) {
-  const auto polar = detection::SinkPolar::from_aircraft(spec.aircraft);
-  const double v_ms = polar.min_sink_airspeed_m_s();
-  return {"uav", polar, 1.3 * v_ms, 1.1 * v_ms, deg_to_rad(40.0)};
-}
-
-std::vector<GliderType> free_flyers() {
-  std::vector<GliderType> out;
-  for (const auto c : {detection::AircraftClass::kParaglider, detection::AircraftClass::kHangGlider}) {
-    const auto& p = detection::class_profile(c);
-    out.push_back({detection::aircraft_class_name(c), p.polar(), p.cruise_m_s, p.circling_m_s, p.circling_bank_rad});
-  }
-  return out;
-}
+GliderType aircraft_type(const ExperimentSpec& spec) { return detection::aircraft_type(spec.aircraft); }
 
 GliderType glider_type(const std::string& name, const ExperimentSpec& spec) {
-  if (name == "uav") return aircraft_type(spec);
-  std::string names = "uav";
-  auto known = sailplanes();
-  for (auto& t : free_flyers()) known.push_back(t);
-  for (auto& t : known) {
-    if (t.name == name) return t;
-    names += ", " + t.name;
-  }
-  throw InputError(fmt::format("glider type '{}': unknown; known: {}", name, names));
+  return detection::glider_type(name, spec.aircraft);
 }
 
 TruthPilot scenario_pilot(const ExperimentSpec& spec) {

@@ -20,29 +20,14 @@
 
 namespace updraft::experiment {
 
-/// A glider type: its still-air sink polar and the speeds and bank its pilot flies.
-struct GliderType {
-  std::string name;  ///< "discus-2b", ...: letters, digits, '-'
-  detection::SinkPolar polar;
-  double cruise_m_s = 0.0;
-  double circling_m_s = 0.0;
-  double circling_bank_rad = 0.0;
-};
+/// The glider types (detection/aircraft_class.h), here where the simulated flights use them.
+using detection::free_flyers;
+using detection::GliderType;
+using detection::sailplanes;
 
-/// Sailplanes from XCSoar's polar store (three points each, at the listed dry mass): a
-/// standard-class Discus 2b, the ASK 21 trainer, the club-class Ka 8 and the 18 m LS-8;
-/// flown at the speeds their pilots use (cruise near the speed of best glide in still air,
-/// circling a little above minimum sink at 40 deg of bank).
-std::vector<GliderType> sailplanes();
-/// A paraglider and a hang glider ("paraglider", "hang-glider"): their class's typical polar
-/// and speeds (detection/aircraft_class.h).
-std::vector<GliderType> free_flyers();
-/// The experiment's own aircraft (the paper's airframe) as a glider type: its polar fitted
-/// to the aircraft's steady glides, cruising at 1.3 and circling at 1.1 times its minimum-sink
-/// speed, at 40 deg of bank.
+/// The experiment's own aircraft as a glider type (detection::aircraft_type), and a type by
+/// name with it as "uav" (detection::glider_type).
 GliderType aircraft_type(const ExperimentSpec& spec);
-/// By name among sailplanes(), free_flyers() and "uav" (aircraft_type); InputError naming
-/// the choices.
 GliderType glider_type(const std::string& name, const ExperimentSpec& spec);
 
 /// How the simulated pilot flies. It feels the air (the true vertical air speed with the

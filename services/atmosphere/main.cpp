@@ -1,4 +1,4 @@
-// updraft-atmosphere: the air's truth. Sweep mode (a dds::Stage): the vertical and horizontal
+// updraft-atmosphere: the air's truth. Sweep mode (a pipeline::Stage): the vertical and horizontal
 // air velocity of each work order's data sets, pushed to the glider of its route. Live mode: the air at
 // each glider's position in the experiment's thermal field.
 #include <spdlog/spdlog.h>
@@ -8,13 +8,15 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
-#include "dds/stages.h"
+#include "pipeline/stages.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
 #include "experiment/live.h"
 
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace msg = updraft::msg;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
@@ -27,7 +29,7 @@ using namespace std::chrono_literals;
 /// (thermal centres, radii, peak updraft) once a simulated second, for views and scoring.
 class LiveAtmosphere {
  public:
-  explicit LiveAtmosphere(dds::ServiceContext& ctx)
+  explicit LiveAtmosphere(pipeline::ServiceContext& ctx)
       : ctx_(ctx),
         field_(experiment::make_thermal_field(ctx.spec)),
         reference_height_m_(ctx.spec.proto.live().start_altitude_m()),
@@ -92,7 +94,7 @@ class LiveAtmosphere {
     field_published_us_ = time_us;
   }
 
-  dds::ServiceContext& ctx_;
+  pipeline::ServiceContext& ctx_;
   const physics::ThermalField field_;
   const double reference_height_m_;
   dds::DropLog drops_;
@@ -118,7 +120,7 @@ int main(int argc, char** argv) {
   app.add_flag("--live", live, "live mode: air at the gliders' positions from the experiment's thermal field");
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
-  updraft::dds::exit_fast(updraft::dds::run_service("updraft-atmosphere", options, [&](updraft::dds::ServiceContext& ctx) {
-    return live ? LiveAtmosphere(ctx).run() : updraft::dds::Stage(ctx, updraft::dds::atmosphere_stage(ctx.plan)).run();
+  updraft::dds::exit_fast(updraft::pipeline::run_service("updraft-atmosphere", options, [&](updraft::pipeline::ServiceContext& ctx) {
+    return live ? LiveAtmosphere(ctx).run() : updraft::pipeline::Stage(ctx, updraft::pipeline::atmosphere_stage(ctx.plan)).run();
   }));
 }

@@ -13,6 +13,7 @@
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
 #include "detection/detectors.h"
 #include "experiment/output.h"
 #include "learning/classifier.h"
@@ -22,6 +23,7 @@
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace msg = updraft::msg;
 namespace detection = updraft::detection;
 namespace learning = updraft::learning;
@@ -57,7 +59,7 @@ detection::DetectorOptions detector_options(const DetectorOptions& o, const updr
 
 class Detector {
  public:
-  Detector(dds::ServiceContext& ctx, const DetectorOptions& options)
+  Detector(pipeline::ServiceContext& ctx, const DetectorOptions& options)
       : ctx_(ctx),
         options_(detector_options(options, ctx.spec)),
         polar_(polar_of(options, ctx.spec)),
@@ -181,7 +183,7 @@ class Detector {
     if (!dds::check(e) && thermals_.write(e, source_time)) ++estimates_;
   }
 
-  dds::ServiceContext& ctx_;
+  pipeline::ServiceContext& ctx_;
   const detection::DetectorOptions options_;
   const std::optional<detection::SinkPolar> polar_;
   const std::unique_ptr<detection::Detector> probe_;  ///< checks the options at start
@@ -249,8 +251,8 @@ int main(int argc, char** argv) {
                        "deploy/experiments/quick.textproto)\n", detector.method);
     return 2;
   }
-  const int rc = updraft::dds::run_service("updraft-detector", options,
-                                           [&](updraft::dds::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
+  const int rc = updraft::pipeline::run_service("updraft-detector", options,
+                                           [&](updraft::pipeline::ServiceContext& ctx) { return Detector(ctx, detector).run(); });
   trained.remove();  // exit_fast destroys nothing of main's: the trained model's folder goes now
   updraft::dds::exit_fast(rc);
 }

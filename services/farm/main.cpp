@@ -17,6 +17,8 @@
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 #include "experiment/output.h"
 #include "experiment/run_log.h"
 #include "experiment/sweep.h"
@@ -26,6 +28,7 @@
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
@@ -54,7 +57,7 @@ struct Incoming {
 
 class Farm {
  public:
-  Farm(dds::ServiceContext& ctx, const FarmOptions& options)
+  Farm(pipeline::ServiceContext& ctx, const FarmOptions& options)
       : ctx_(ctx),
         options_(options),
         out_dir_(options.out_dir.empty() ? "out/" + ctx.spec.name() : options.out_dir),
@@ -66,7 +69,7 @@ class Farm {
         results_(
             ctx.participant,
             [this](sweep::RunResults& r, const auto& info) {
-              if (drops_.admit(dds::check(r, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
+              if (drops_.admit(pipeline::check(r, ctx_.plan, ctx_.sweep_id, dds::sender_instance(info)), info, "run results") &&
                   drops_.admit(destination(r.route()), info, "run results")) {
                 inbox_.push(Incoming{std::move(r), dds::writer_id(info)});
               }
@@ -81,7 +84,7 @@ class Farm {
       var.ahead = std::make_unique<experiment::AheadAggregation>(plan.variant(v));
       var.out_dir = experiment::variant_out_dir(plan, v, out_dir_, options.folder_per_experiment);
       var.log = std::make_unique<experiment::RunLog>(
-          var.out_dir + ".state", plan.variant(v), dds::sweep_id_of(plan.variant(v)),
+          var.out_dir + ".state", plan.variant(v), pipeline::sweep_id_of(plan.variant(v)),
           [this, v, &var](std::size_t a, std::uint32_t r, std::vector<double> y) {
             if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) counted(var, {a, r});
           });
@@ -278,10 +281,10 @@ class Farm {
   void handle(const Incoming& in) {
     const auto& r = in.results;
     const auto now = Clock::now();
-    const auto runs = dds::runs_of(r.runs());
+    const auto runs = pipeline::runs_of(r.runs());
     const std::size_t n = r.grid_points();
     const auto& worker = r.route().worker();
-    const std::size_t v = dds::variant_of(r.runs(), ctx_.plan);
+    const std::size_t v = pipeline::variant_of(r.runs(), ctx_.plan);
     Variant& var = variants_[v];
     for (std::size_t i = 0; i < runs.size(); ++i) {
       std::vector<double> y(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
@@ -318,7 +321,7 @@ class Farm {
     w.route().glider(o.route.glider);
     w.route().worker(o.route.worker);
     w.order_id(o.id);
-    w.runs(dds::refs_of(o.runs));
+    w.runs(pipeline::refs_of(o.runs));
     w.control_alphas(o.control_alphas);
     // KEEP_LAST routed writers do not block; a lost order is re-issued when overdue.
     if (!orders_.write(o.route.atmosphere, w)) spdlog::warn("order {} not written; it will be re-issued when overdue", o.id);
@@ -368,7 +371,7 @@ class Farm {
     }
   }
 
-  dds::ServiceContext& ctx_;
+  pipeline::ServiceContext& ctx_;
   const FarmOptions options_;
   const std::string out_dir_;
   farm::Coordinator coordinator_;
@@ -437,6 +440,6 @@ int main(int argc, char** argv) {
   farm.plots = !no_plots;
   if (options.experiments.size() > 1) farm.folder_per_experiment = true;
   farm.coordinator.min_order_timeout = std::chrono::seconds(timeout_s);
-  updraft::dds::exit_fast(updraft::dds::run_service("updraft-farm", options,
-                                   [&](updraft::dds::ServiceContext& ctx) { return Farm(ctx, farm).run(); }));
+  updraft::dds::exit_fast(updraft::pipeline::run_service("updraft-farm", options,
+                                   [&](updraft::pipeline::ServiceContext& ctx) { return Farm(ctx, farm).run(); }));
 }

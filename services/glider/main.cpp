@@ -14,8 +14,9 @@
 #include "dds/presence.h"
 #include "dds/pubsub.h"
 #include "dds/service.h"
-#include "dds/stages.h"
+#include "pipeline/stages.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
 #include "experiment/live.h"
 #include "util/error.h"
 #include "util/histogram.h"
@@ -24,6 +25,7 @@
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace msg = updraft::msg;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
@@ -81,7 +83,7 @@ struct Fleet {
 /// One is made for each participant; the fleet it flies is the process's.
 class LiveGlider {
  public:
-  LiveGlider(dds::ServiceContext& ctx, const LiveOptions& o, Fleet& fleet)
+  LiveGlider(pipeline::ServiceContext& ctx, const LiveOptions& o, Fleet& fleet)
       : ctx_(ctx),
         options_(o),
         sensors_(ctx.spec.aircraft, ctx.spec.noise),
@@ -195,7 +197,7 @@ class LiveGlider {
     return a;
   }
 
-  dds::ServiceContext& ctx_;
+  pipeline::ServiceContext& ctx_;
   const LiveOptions options_;
   const physics::SensorModel sensors_;
   std::vector<Fleet::Aircraft>& aircraft_;
@@ -233,8 +235,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (live && !updraft::dds::one_experiment(options, "--live")) return 2;
   std::optional<Fleet> fleet;
-  updraft::dds::exit_fast(updraft::dds::run_service("updraft-glider", options, [&](updraft::dds::ServiceContext& ctx) {
-    if (!live) return updraft::dds::Stage(ctx, updraft::dds::glider_stage(ctx.plan)).run();
+  updraft::dds::exit_fast(updraft::pipeline::run_service("updraft-glider", options, [&](updraft::pipeline::ServiceContext& ctx) {
+    if (!live) return updraft::pipeline::Stage(ctx, updraft::pipeline::glider_stage(ctx.plan)).run();
     if (!fleet) fleet.emplace(ctx.spec, live_options);  // the first participant's; a renewed one goes on with it
     return LiveGlider(ctx, live_options, *fleet).run();
   }));

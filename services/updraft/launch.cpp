@@ -18,6 +18,7 @@
 #include "dds/pubsub.h"
 #include "dds/security.h"
 #include "dds/service.h"
+#include "pipeline/service.h"
 #include "experiment/config.h"
 #include "experiment/output.h"
 #include "farm/coordinator.h"
@@ -327,7 +328,7 @@ int run_distributed(const RunOptions& options) {
 
   Launch launch(make_children(options, setup, spec.name()), options, spec.name());
   Supervisor& supervisor = launch.supervisor();
-  FarmProgress progress(dds::sweep_id_of(plan));
+  FarmProgress progress(pipeline::sweep_id_of(plan));
   EndedSegments segments;
   launch.carry_out(supervisor.start(Clock::now()));
   spdlog::info("sweep {}{}: farm, {} atmosphere(s), {} glider(s) and {} worker(s) on DDS domain {} (bulk samples by {}); "

@@ -1,10 +1,11 @@
-// updraft-worker: trains and evaluates the runs that reach it (a dds::Stage of
-// dds::WorkerTraining). The glider pushes each order's flight states (with the teacher
+// updraft-worker: trains and evaluates the runs that reach it (a pipeline::Stage of
+// pipeline::WorkerTraining). The glider pushes each order's flight states (with the teacher
 // values) into this instance's partition; a farm::WorkerBook holds the orders until their
 // control sets are in; results go to the farm of each order's route. The worker asks for
 // nothing and joins nothing.
 #include "dds/service.h"
-#include "dds/stages.h"
+#include "pipeline/service.h"
+#include "pipeline/stages.h"
 
 namespace {
 
@@ -23,9 +24,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1u, 4096u));
   CLI11_PARSE(app, argc, argv);
-  updraft::dds::exit_fast(updraft::dds::run_service("updraft-worker", options,
-                                   [&](updraft::dds::ServiceContext& ctx) {
-                                     updraft::dds::WorkerTraining training(ctx.plan, ctx.instance, worker.lanes);
-                                     return updraft::dds::Stage(ctx, training.spec()).run();
+  updraft::dds::exit_fast(updraft::pipeline::run_service("updraft-worker", options,
+                                   [&](updraft::pipeline::ServiceContext& ctx) {
+                                     updraft::pipeline::WorkerTraining training(ctx.plan, ctx.instance, worker.lanes);
+                                     return updraft::pipeline::Stage(ctx, training.spec()).run();
                                    }));
 }

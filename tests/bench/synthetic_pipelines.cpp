@@ -13,10 +13,13 @@
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
 
@@ -106,7 +109,7 @@ int main(int argc, char** argv) {
   try {
     udds::StopSignal stop;
     const auto spec = updraft::experiment::load_experiment(options.experiments.front());
-    const std::string sweep_id = udds::sweep_id_of(spec);
+    const std::string sweep_id = updraft::pipeline::sweep_id_of(spec);
     const int domain = udds::resolve_domain_id(options.domain);
     const std::string qos = udds::resolve_profiles_file(options.qos);
     Pipeline::Inbox inbox(stop);

@@ -15,12 +15,14 @@
 #include <string>
 #include <vector>
 
-#include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 
 namespace {
 
 namespace wire = updraft::dds;
+namespace pipeline = updraft::pipeline;
 
 const updraft::experiment::SweepPlan& plan() {
   static const auto p = updraft::experiment::load_plan({UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto"});
@@ -28,7 +30,7 @@ const updraft::experiment::SweepPlan& plan() {
 }
 
 const std::string& sweep_id() {
-  static const std::string id = wire::sweep_id_of(plan());
+  static const std::string id = pipeline::sweep_id_of(plan());
   return id;
 }
 
@@ -81,7 +83,7 @@ bool read(const std::uint8_t* data, std::size_t size, T& sample) {
 template <class T>
 void sweep_sample(const std::uint8_t* data, std::size_t size) {
   T s;
-  if (read(data, size, s)) (void)wire::check(s, plan(), sweep_id(), kSender);
+  if (read(data, size, s)) (void)pipeline::check(s, plan(), sweep_id(), kSender);
 }
 
 template <class T>
@@ -103,7 +105,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 2: {
       updraft::sweep::FlightStateBatch b;
       // A batch that passes its check must also convert to what a worker holds.
-      if (read(data, size, b) && !wire::check(b, plan(), sweep_id(), kSender)) (void)wire::order_data_of(std::move(b));
+      if (read(data, size, b) && !pipeline::check(b, plan(), sweep_id(), kSender)) (void)pipeline::order_data_of(std::move(b));
       break;
     }
     case 3: sweep_sample<updraft::sweep::RunResults>(data, size); break;

@@ -12,12 +12,14 @@
 #include <string>
 
 #include "dds/progress_pipe.h"
-#include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 
 namespace {
 
 namespace wire = updraft::dds;
+namespace pipeline = updraft::pipeline;
 
 template <class T>
 void write_seed(const std::string& dir, int kind, const char* name, T sample) {
@@ -42,7 +44,7 @@ int main(int argc, char** argv) {
   }
   const std::string dir = argv[1];
   const auto plan = updraft::experiment::load_plan({UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto"});
-  const std::string id = wire::sweep_id_of(plan);
+  const std::string id = pipeline::sweep_id_of(plan);
   const std::string me = "0123456789abcdef01234567";
   updraft::sweep::OrderRoute route;
   route.farm(me);
@@ -67,7 +69,7 @@ int main(int argc, char** argv) {
   air.order_id(7);
   air.runs({ref});
   air.control_alphas({2});
-  wire::fill_air(air, plan);
+  pipeline::fill_air(air, plan);
   write_seed(dir, 1, "air_batch", air);
 
   updraft::sweep::FlightStateBatch flight;
@@ -76,7 +78,7 @@ int main(int argc, char** argv) {
   flight.order_id(7);
   flight.runs({ref});
   flight.control_alphas({2});
-  wire::fill_flight(flight, air, plan);
+  pipeline::fill_flight(flight, air, plan);
   write_seed(dir, 2, "flight_state_batch", flight);
 
   updraft::sweep::RunResults results;

@@ -21,6 +21,8 @@
 #include "dds/data_sharing.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 #include "experiment/plan.h"
 #include "support/paths.h"
 #include "support/subprocess.h"
@@ -158,8 +160,8 @@ std::uint64_t loopback_bytes() {
 /// from the type's size per run.
 std::uint64_t flight_bytes_of(const std::string& experiment) {
   const auto plan = updraft::experiment::load_plan({experiment});
-  const std::string id = updraft::dds::sweep_id_of(plan);
-  const std::uint64_t per_run = updraft::dds::bulk_bounds(plan, 2, id).flight_bytes - updraft::dds::bulk_bounds(plan, 1, id).flight_bytes;
+  const std::string id = updraft::pipeline::sweep_id_of(plan);
+  const std::uint64_t per_run = updraft::pipeline::bulk_bounds(plan, 2, id).flight_bytes - updraft::pipeline::bulk_bounds(plan, 1, id).flight_bytes;
   return per_run * plan.total_runs();
 }
 

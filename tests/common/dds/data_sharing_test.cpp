@@ -22,11 +22,14 @@
 #include "dds/pubsub.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 #include "support/subprocess.h"
 
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace sweep = updraft::sweep;
 namespace experiment = updraft::experiment;
 namespace fs = std::filesystem;
@@ -89,7 +92,7 @@ TEST(DataSharingSegments, OnlyTheEndedProcesssSegmentsThatNobodyMapsAreRemoved) 
 /// An order of `runs` runs of alpha 3 with the control sets of `controls`, flown.
 sweep::FlightStateBatch flown_order(const experiment::SweepPlan& plan, unsigned runs, std::vector<std::uint32_t> controls) {
   sweep::AirBatch air;
-  air.sweep_id(dds::sweep_id_of(plan));
+  air.sweep_id(pipeline::sweep_id_of(plan));
   for (auto* id : {&air.route().farm(), &air.route().atmosphere(), &air.route().glider(), &air.route().worker()}) *id = kInstance;
   air.order_id(1);
   for (unsigned r = 0; r < runs; ++r) {
@@ -99,21 +102,21 @@ sweep::FlightStateBatch flown_order(const experiment::SweepPlan& plan, unsigned 
     air.runs().push_back(ref);
   }
   air.control_alphas(std::move(controls));
-  dds::fill_air(air, plan);
+  pipeline::fill_air(air, plan);
   sweep::FlightStateBatch b;
   b.sweep_id(air.sweep_id());
   b.route(air.route());
   b.order_id(air.order_id());
   b.runs(air.runs());
   b.control_alphas(air.control_alphas());
-  dds::fill_flight(b, air, plan);
+  pipeline::fill_flight(b, air, plan);
   return b;
 }
 
 TEST(BulkBounds, TheBoundsHoldTheLargestOrderAndLittleMore) {
   // GIVEN the quick preset (7 alphas, 8 runs each) and orders of up to 8 runs
   const experiment::SweepPlan plan({experiment::load_experiment(kQuick)});
-  const auto bounds = dds::bulk_bounds(plan, 8, dds::sweep_id_of(plan));
+  const auto bounds = pipeline::bulk_bounds(plan, 8, pipeline::sweep_id_of(plan));
   // WHEN the largest order is flown: 8 runs and the control set of every alpha
   const auto largest = flown_order(plan, 8, {0, 1, 2, 3, 4, 5, 6});
   const std::size_t bytes = dds::serialized_bytes(largest);
@@ -121,10 +124,10 @@ TEST(BulkBounds, TheBoundsHoldTheLargestOrderAndLittleMore) {
   EXPECT_LE(bytes, bounds.flight_bytes);
   EXPECT_LE(bounds.flight_bytes, bytes + 4 * (64 - kInstance.size()) + 64 + 8);
   // and the bound grows with the runs an order may carry
-  const auto twice = dds::bulk_bounds(plan, 16, dds::sweep_id_of(plan));
+  const auto twice = pipeline::bulk_bounds(plan, 16, pipeline::sweep_id_of(plan));
   EXPECT_GT(twice.flight_bytes, bounds.flight_bytes + 7 * 8 * (8 * experiment::air_samples(plan.variant(0), experiment::DataSet::kTraining)));
   EXPECT_GT(twice.air_bytes, bounds.air_bytes);
-  EXPECT_THROW(dds::bulk_bounds(plan, 0, "s"), std::invalid_argument);
+  EXPECT_THROW(pipeline::bulk_bounds(plan, 0, "s"), std::invalid_argument);
 }
 
 /// What a reader received, for a test to wait on.
@@ -153,7 +156,7 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 void deliver(bool bounded, std::size_t& segments_while_matched, Received& got) {
   const std::string profiles = dds::resolve_profiles_file("");
   const experiment::SweepPlan plan({experiment::load_experiment(kQuick)});
-  const auto bounds = dds::bulk_bounds(plan, 8, dds::sweep_id_of(plan));
+  const auto bounds = pipeline::bulk_bounds(plan, 8, pipeline::sweep_id_of(plan));
   dds::Participant glider(kDomain, profiles, "glider");
   dds::Participant worker(kDomain, profiles, "worker");
   if (bounded) {

@@ -1,5 +1,5 @@
 #pragma once
-/// The sweep's three pipeline stages as specs of the one template (dds/stage.h); their
+/// The sweep's three pipeline stages as specs of the one template (pipeline/stage.h); their
 /// services only wire them to a participant. Each spec keeps a reference to the plan.
 
 #include <Eigen/Dense>
@@ -7,10 +7,10 @@
 #include <map>
 #include <string>
 
-#include "dds/stage.h"
+#include "pipeline/stage.h"
 #include "farm/worker_book.h"
 
-namespace updraft::dds {
+namespace updraft::pipeline {
 
 /// Work order -> the air's truth for its runs' training sets and its control sets, to the
 /// glider of its route.
@@ -44,4 +44,4 @@ class WorkerTraining {
   std::map<std::size_t, Eigen::MatrixXd> control_inputs_;
 };
 
-}  // namespace updraft::dds
+}  // namespace updraft::pipeline

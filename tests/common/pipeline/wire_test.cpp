@@ -1,7 +1,7 @@
 // The wire checks and conversions of sweep samples against a plan of two experiments swept
 // together: plan-wide alpha indices, one variant per sample, that variant's shapes, and the
 // same air and flight bits as the variant swept alone. No DDS traffic.
-#include "dds/wire.h"
+#include "pipeline/wire.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,12 +10,13 @@
 
 #include <cstring>
 
-#include "dds/service.h"
+#include "pipeline/service.h"
 #include "util/error.h"
 
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace sweep = updraft::sweep;
 namespace experiment = updraft::experiment;
 using updraft::InputError;
@@ -71,7 +72,7 @@ sweep::AirBatch air_for(const sweep::WorkOrder& o, const experiment::SweepPlan& 
   b.order_id(o.order_id());
   b.runs(o.runs());
   b.control_alphas(o.control_alphas());
-  dds::fill_air(b, plan);
+  pipeline::fill_air(b, plan);
   return b;
 }
 
@@ -110,29 +111,29 @@ TEST(SweepPlan, TwoExperimentsOfOneNameAreRefused) {
 TEST(SweepPlan, ASweepIdNamesTheWholePlan) {
   const auto plan = plan_of_two();
   const auto one = plan_of_one(plan.variant(0));
-  EXPECT_EQ(dds::sweep_id_of(one), dds::sweep_id_of(plan.variant(0))) << "a plan of one keeps its experiment's id";
-  EXPECT_NE(dds::sweep_id_of(plan), dds::sweep_id_of(one));
-  EXPECT_NE(dds::sweep_id_of(plan), dds::sweep_id_of(plan_of_one(plan.variant(1))));
+  EXPECT_EQ(pipeline::sweep_id_of(one), pipeline::sweep_id_of(plan.variant(0))) << "a plan of one keeps its experiment's id";
+  EXPECT_NE(pipeline::sweep_id_of(plan), pipeline::sweep_id_of(one));
+  EXPECT_NE(pipeline::sweep_id_of(plan), pipeline::sweep_id_of(plan_of_one(plan.variant(1))));
 }
 
 TEST(WireChecks, AnOrderOfOneVariantPassesOneMixingTwoIsRefused) {
   const auto plan = plan_of_two();
-  const std::string id = dds::sweep_id_of(plan);
-  EXPECT_EQ(dds::check(order({{7, 0}, {13, 4}}, {7, 13}, id), plan, id, kInstance), std::nullopt);
-  EXPECT_EQ(dds::check(order({{6, 7}}, {6}, id), plan, id, kInstance), std::nullopt);
-  const auto runs = dds::check(order({{13, 5}}, {}, id), plan, id, kInstance);
+  const std::string id = pipeline::sweep_id_of(plan);
+  EXPECT_EQ(pipeline::check(order({{7, 0}, {13, 4}}, {7, 13}, id), plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(pipeline::check(order({{6, 7}}, {6}, id), plan, id, kInstance), std::nullopt);
+  const auto runs = pipeline::check(order({{13, 5}}, {}, id), plan, id, kInstance);
   ASSERT_TRUE(runs) << "variant 1 has 5 runs per alpha, not variant 0's 8";
   EXPECT_THAT(*runs, HasSubstr("runs[0].run_index 5 out of range (0 ... 4)"));
-  const auto twice = dds::check(order({{7, 0}}, {7, 7}, id), plan, id, kInstance);
+  const auto twice = pipeline::check(order({{7, 0}}, {7, 7}, id), plan, id, kInstance);
   ASSERT_TRUE(twice);
   EXPECT_THAT(*twice, HasSubstr("control_alphas[1] = 7 repeats control_alphas[0]"));
-  const auto mixed = dds::check(order({{6, 7}, {7, 0}}, {}, id), plan, id, kInstance);
+  const auto mixed = pipeline::check(order({{6, 7}, {7, 0}}, {}, id), plan, id, kInstance);
   ASSERT_TRUE(mixed);
   EXPECT_THAT(*mixed, HasSubstr("runs[1] is of variant 1 (vy-only), runs[0] of 0 (quick)"));
-  const auto control = dds::check(order({{7, 0}}, {6}, id), plan, id, kInstance);
+  const auto control = pipeline::check(order({{7, 0}}, {6}, id), plan, id, kInstance);
   ASSERT_TRUE(control);
   EXPECT_THAT(*control, HasSubstr("control_alphas[0] = 6 out of range (7 ... 13, the runs' variant vy-only)"));
-  const auto beyond = dds::check(order({{14, 0}}, {}, id), plan, id, kInstance);
+  const auto beyond = pipeline::check(order({{14, 0}}, {}, id), plan, id, kInstance);
   ASSERT_TRUE(beyond);
   EXPECT_THAT(*beyond, HasSubstr("runs[0].alpha_index 14 out of range (0 ... 13)"));
 }
@@ -140,33 +141,33 @@ TEST(WireChecks, AnOrderOfOneVariantPassesOneMixingTwoIsRefused) {
 TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   const auto plan = plan_of_two();
   const auto alone = plan_of_one(plan.variant(1));
-  const std::string id = dds::sweep_id_of(plan);
+  const std::string id = pipeline::sweep_id_of(plan);
   // WHEN variant 1's runs (2, 3) and (4, 0) and its control set at alpha 2 go over the plan
   const auto o = order({{9, 3}, {11, 0}}, {9}, id);
   const auto air = air_for(o, plan);
   // THEN the air is what the variant swept alone gives at its own keys
-  const auto air_alone = air_for(order({{2, 3}, {4, 0}}, {2}, dds::sweep_id_of(alone)), alone);
+  const auto air_alone = air_for(order({{2, 3}, {4, 0}}, {2}, pipeline::sweep_id_of(alone)), alone);
   const auto quick = plan_of_one(plan.variant(0));
-  const auto air_of_quick = air_for(order({{2, 3}, {4, 0}}, {2}, dds::sweep_id_of(quick)), quick);
+  const auto air_of_quick = air_for(order({{2, 3}, {4, 0}}, {2}, pipeline::sweep_id_of(quick)), quick);
   ASSERT_FALSE(same_bits(air_alone.vertical_air_m_s(), air_of_quick.vertical_air_m_s())) << "the variants' air must differ";
   EXPECT_TRUE(same_bits(air.vertical_air_m_s(), air_alone.vertical_air_m_s()));
   EXPECT_TRUE(same_bits(air.horizontal_air_m_s(), air_alone.horizontal_air_m_s()));
-  EXPECT_EQ(dds::check(air, plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(pipeline::check(air, plan, id, kInstance), std::nullopt);
   // ... and so is what the aircraft measures through it, in the variant's window of 4
   sweep::FlightStateBatch flight, flight_alone;
   flight.sweep_id(id);
   flight.route(o.route());
   flight.runs(o.runs());
   flight.control_alphas(o.control_alphas());
-  dds::fill_flight(flight, air, plan);
-  dds::fill_flight(flight_alone, air_alone, alone);
+  pipeline::fill_flight(flight, air, plan);
+  pipeline::fill_flight(flight_alone, air_alone, alone);
   EXPECT_EQ(flight.window(), 4u);
   EXPECT_TRUE(same_bits(flight.vertical_speed_m_s(), flight_alone.vertical_speed_m_s()));
   EXPECT_TRUE(same_bits(flight.teacher_vertical_air_m_s(), flight_alone.teacher_vertical_air_m_s()));
-  EXPECT_EQ(dds::check(flight, plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(pipeline::check(flight, plan, id, kInstance), std::nullopt);
   // A batch in variant 0's window, but naming variant 1's runs, is refused.
   flight.window(8);
-  const auto refused = dds::check(flight, plan, id, kInstance);
+  const auto refused = pipeline::check(flight, plan, id, kInstance);
   ASSERT_TRUE(refused);
   EXPECT_THAT(*refused, HasSubstr("window 8 (the experiment's is 4)"));
   // Results are of the variant's grid (41 points at 0.1 m/s, not quick's 81).
@@ -176,10 +177,10 @@ TEST(WireChecks, AVariantsAirAndFlightAreItsOwnBitsAndShapes) {
   results.runs(o.runs());
   results.grid_points(41);
   results.outputs(std::vector<double>(2 * 41, 0.5));
-  EXPECT_EQ(dds::check(results, plan, id, kInstance), std::nullopt);
+  EXPECT_EQ(pipeline::check(results, plan, id, kInstance), std::nullopt);
   results.grid_points(81);
   results.outputs(std::vector<double>(2 * 81, 0.5));
-  const auto grid = dds::check(results, plan, id, kInstance);
+  const auto grid = pipeline::check(results, plan, id, kInstance);
   ASSERT_TRUE(grid);
   EXPECT_THAT(*grid, HasSubstr("grid_points 81, the experiment's runs give 41"));
 }
@@ -189,7 +190,7 @@ TEST(WireChecks, AWorkerTakesOverAFlightBatchsArraysAndViewsEachRunAndControlSet
   // and 5 (quick: ideal sensors, one state per sample)
   const auto plan = plan_of_one(experiment::load_experiment(kQuick));
   const auto& spec = plan.variant(0);
-  const std::string id = dds::sweep_id_of(plan);
+  const std::string id = pipeline::sweep_id_of(plan);
   const auto o = order({{3, 1}, {3, 6}}, {3, 5}, id);
   const auto air = air_for(o, plan);
   sweep::FlightStateBatch b;
@@ -198,11 +199,11 @@ TEST(WireChecks, AWorkerTakesOverAFlightBatchsArraysAndViewsEachRunAndControlSet
   b.order_id(o.order_id());
   b.runs(o.runs());
   b.control_alphas(o.control_alphas());
-  dds::fill_flight(b, air, plan);
-  ASSERT_EQ(dds::check(b, plan, id, kInstance), std::nullopt);
+  pipeline::fill_flight(b, air, plan);
+  ASSERT_EQ(pipeline::check(b, plan, id, kInstance), std::nullopt);
   const double* airspeed = b.airspeed_m_s().data();
   // WHEN the worker takes it in
-  const auto d = dds::order_data_of(std::move(b));
+  const auto d = pipeline::order_data_of(std::move(b));
   // THEN its arrays were moved, not copied, and each view is that run's or set's own flight
   EXPECT_EQ(d.buffers->states.column[0].data(), airspeed);
   EXPECT_TRUE(b.airspeed_m_s().empty());

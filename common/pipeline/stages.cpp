@@ -1,11 +1,11 @@
-#include "dds/stages.h"
+#include "pipeline/stages.h"
 
 #include <algorithm>
 
-#include "dds/wire.h"
+#include "pipeline/wire.h"
 #include "experiment/run.h"
 
-namespace updraft::dds {
+namespace updraft::pipeline {
 
 StageSpec<sweep::WorkOrder, sweep::AirBatch> atmosphere_stage(const experiment::SweepPlan& plan) {
   StageSpec<sweep::WorkOrder, sweep::AirBatch> s;
@@ -100,4 +100,4 @@ const Eigen::MatrixXd& WorkerTraining::control_inputs(const experiment::Experime
   return it->second;
 }
 
-}  // namespace updraft::dds
+}  // namespace updraft::pipeline

@@ -1,8 +1,8 @@
 // The stage template in one process (Fast DDS delivers within it): a stage answers what is
 // routed through it into the partition of the next instance of the route, drops what is
 // routed through another instance, holds what its book holds, and drops a lost farm's orders.
-#include "dds/stage.h"
-#include "dds/stages.h"
+#include "pipeline/stage.h"
+#include "pipeline/stages.h"
 
 #include <gtest/gtest.h>
 
@@ -23,6 +23,7 @@
 namespace {
 
 namespace dds = updraft::dds;
+namespace pipeline = updraft::pipeline;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
@@ -41,7 +42,7 @@ sweep::AirBatch air_of(const experiment::SweepPlan& plan, std::uint64_t order_id
                        const std::string& atmosphere, const std::string& glider, const std::string& worker = kWorker,
                        unsigned first_run = 0, unsigned runs = 2, bool with_control = false) {
   sweep::AirBatch air;
-  air.sweep_id(dds::sweep_id_of(plan));
+  air.sweep_id(pipeline::sweep_id_of(plan));
   air.route().farm(farm);
   air.route().atmosphere(atmosphere);
   air.route().glider(glider);
@@ -54,7 +55,7 @@ sweep::AirBatch air_of(const experiment::SweepPlan& plan, std::uint64_t order_id
     air.runs().push_back(ref);
   }
   if (with_control) air.control_alphas({1});
-  dds::fill_air(air, plan);
+  pipeline::fill_air(air, plan);
   return air;
 }
 
@@ -78,7 +79,7 @@ struct Outputs {
 template <class In, class Out, class Book>
 class Serving {
  public:
-  Serving(dds::ServiceContext& ctx, dds::StageSpec<In, Out, Book> spec) : stage_(ctx, std::move(spec)), stop_(ctx.stop) {
+  Serving(pipeline::ServiceContext& ctx, pipeline::StageSpec<In, Out, Book> spec) : stage_(ctx, std::move(spec)), stop_(ctx.stop) {
     thread_ = std::thread([this] { stage_.run(); });
   }
   ~Serving() {
@@ -87,17 +88,17 @@ class Serving {
   }
 
  private:
-  dds::Stage<In, Out, Book> stage_;
+  pipeline::Stage<In, Out, Book> stage_;
   dds::StopSignal& stop_;
   std::thread thread_;
 };
 
 struct Fixture {
   experiment::SweepPlan plan{{experiment::load_experiment(kQuick)}};
-  std::string sweep_id = dds::sweep_id_of(plan);
+  std::string sweep_id = pipeline::sweep_id_of(plan);
   dds::StopSignal stop;
   dds::Participant participant;
-  dds::ServiceContext ctx;
+  pipeline::ServiceContext ctx;
   explicit Fixture(int domain)
       : participant(domain, dds::resolve_profiles_file(""), "stage"),
         ctx{plan, plan.variant(0), sweep_id, participant, stop, "t", participant.instance()} {}
@@ -111,7 +112,7 @@ TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsThe
   dds::Reader<sweep::FlightStateBatch> reader(
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
-  Serving serving(f.ctx, dds::glider_stage(f.plan));
+  Serving serving(f.ctx, pipeline::glider_stage(f.plan));
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
   // WHEN an order routed through another glider comes first, then one routed through this one,
   // then one of another sweep
@@ -123,7 +124,7 @@ TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsThe
   ASSERT_TRUE(writer.write(foreign));
   auto last = air_of(f.plan, 4, kWorker, peer.instance(), f.ctx.instance);
   last.runs()[1].run_index(5);  // other runs than order 2's
-  dds::fill_air(last, f.plan);
+  pipeline::fill_air(last, f.plan);
   ASSERT_TRUE(writer.write(last));
   // THEN order 2 is answered with the model's flight states and its order's head, in kWorker's
   // partition; 1 and 3, which came before 4 through the same reliable writer, never are
@@ -137,8 +138,8 @@ TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsThe
     ASSERT_EQ(got.by_order.count(id), 1u) << id;
     sweep::FlightStateBatch expected;
     expected.sweep_id(f.sweep_id);
-    dds::copy_order_head(*sent_air, expected);
-    dds::fill_flight(expected, *sent_air, f.plan);
+    pipeline::copy_order_head(*sent_air, expected);
+    pipeline::fill_flight(expected, *sent_air, f.plan);
     EXPECT_FALSE(expected.airspeed_m_s().empty());
     EXPECT_TRUE(got.by_order.at(id) == expected) << "order " << id;
   }
@@ -149,7 +150,7 @@ struct HoldingBook {
   static inline std::atomic<bool> release{false};
   static inline std::atomic<int> accepted{0};
   static inline std::atomic<int> forgotten{0};
-  dds::ArrivalOrder<sweep::AirBatch> held;
+  pipeline::ArrivalOrder<sweep::AirBatch> held;
   farm::Intake accept(sweep::AirBatch a) {
     ++accepted;
     return held.accept(std::move(a));
@@ -189,15 +190,15 @@ TEST(Stage, HoldsWhatItsBookHoldsAndDropsTheOrdersOfAFarmThatIsLost) {
   dds::Reader<sweep::FlightStateBatch> reader(
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
-  const auto glider = dds::glider_stage(f.plan);
-  auto spec = dds::StageSpec<sweep::AirBatch, sweep::FlightStateBatch, HoldingBook>();
+  const auto glider = pipeline::glider_stage(f.plan);
+  auto spec = pipeline::StageSpec<sweep::AirBatch, sweep::FlightStateBatch, HoldingBook>();
   spec.role = glider.role;
   spec.input_what = glider.input_what;
   spec.next_role = glider.next_role;
   spec.self = glider.self;
   spec.next = glider.next;
-  spec.compute = [&](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const HoldingBook&, dds::StageSteps& s) {
-    return glider.compute(air, out, dds::ArrivalOrder<sweep::AirBatch>(), s);
+  spec.compute = [&](const sweep::AirBatch& air, sweep::FlightStateBatch& out, const HoldingBook&, pipeline::StageSteps& s) {
+    return glider.compute(air, out, pipeline::ArrivalOrder<sweep::AirBatch>(), s);
   };
   spec.watched = {farm::Role::kFarm};
   HoldingBook::release = false;
@@ -234,8 +235,8 @@ sweep::FlightStateBatch flown(const experiment::SweepPlan& plan, std::uint64_t o
       air_of(plan, order_id, kOtherInstance, kOtherInstance, glider, worker, first_run, runs, with_control);
   sweep::FlightStateBatch b;
   b.sweep_id(air.sweep_id());
-  dds::copy_order_head(air, b);
-  dds::fill_flight(b, air, plan);
+  pipeline::copy_order_head(air, b);
+  pipeline::fill_flight(b, air, plan);
   return b;
 }
 
@@ -265,7 +266,7 @@ TEST(Stage, TheWorkersStageHoldsAnOrderForItsControlSetAndTrainsTheInProcessBits
   dds::Reader<sweep::RunResults> reader(
       peer, [&](sweep::RunResults& r, const auto&) { got.take(r); }, {dds::partition_of("farm", kOtherInstance)});
   dds::Writer<sweep::FlightStateBatch> writer(peer, {dds::partition_of("worker", f.ctx.instance)});
-  dds::WorkerTraining training(f.plan, f.ctx.instance, 2);
+  pipeline::WorkerTraining training(f.plan, f.ctx.instance, 2);
   Serving serving(f.ctx, training.spec());
   ASSERT_TRUE(writer.wait_for_readers(1, 20s));
   // WHEN order 1 (3 runs: two lane groups) comes without alpha 1's control set, order 2 (1

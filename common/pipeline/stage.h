@@ -3,11 +3,11 @@
 /// reads the samples routed into its own partition ("<role>.<instance>") and admits those
 /// that pass the wire checks and are addressed to this instance (the rest are dropped and
 /// counted, see DropLog). It holds what it admitted in a book until it is ready, computes
-/// each ready item's output with a pure model function (experiment/, through dds/wire.h's
+/// each ready item's output with a pure model function (experiment/, through pipeline/wire.h's
 /// packing), and writes the output into the partition of the instance that comes next in
 /// the item's route.
 ///
-/// The three stages are this template with their own spec (dds/stages.h):
+/// The three stages are this template with their own spec (pipeline/stages.h):
 /// - the atmosphere: work order -> air, held in arrival order;
 /// - the glider: air -> flight states, held in arrival order;
 /// - the worker: flight states -> run results for the farm. Its book is a farm::WorkerBook,
@@ -35,11 +35,23 @@
 
 #include "dds/presence.h"
 #include "dds/pubsub.h"
-#include "dds/service.h"
-#include "dds/wire.h"
 #include "farm/worker_book.h"
+#include "pipeline/service.h"
+#include "pipeline/wire.h"
 
-namespace updraft::dds {
+namespace updraft::pipeline {
+
+using dds::DropLog;
+using dds::Inbox;
+using dds::KeptAlive;
+using dds::partition_of;
+using dds::PresenceEvent;
+using dds::PresenceWatch;
+using dds::Reader;
+using dds::Refusal;
+using dds::RoutedWriter;
+using dds::sender_instance;
+using dds::StopSignal;
 
 /// What a stage admitted, held in arrival order: the atmosphere's and the glider's book.
 /// farm::WorkerBook has the same calls.
@@ -103,7 +115,7 @@ struct StageSpec {
   /// arrays, never copy or unpack them. Unset: the sample itself.
   std::function<Item(In&&)> intake;
   /// Fills `out` (its sweep id already set) from `item`, the plan's model code through
-  /// dds/wire.h's packing; false when it stopped midway on a stop request (nothing is
+  /// pipeline/wire.h's packing; false when it stopped midway on a stop request (nothing is
   /// written). The spec's maker captures the plan.
   std::function<bool(const Item& item, Out& out, const Book& book, StageSteps& steps)> compute;
   unsigned lanes = 1;  ///< announced in presence: orders come in multiples of it
@@ -284,4 +296,4 @@ class Stage {
   std::optional<PresenceWatch> watch_;
 };
 
-}  // namespace updraft::dds
+}  // namespace updraft::pipeline
