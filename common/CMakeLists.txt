@@ -38,14 +38,24 @@ target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 add_library(updraft_config STATIC experiment/config.cpp)
 target_link_libraries(updraft_config PUBLIC updraft_learning updraft_detection updraft_proto updraft_util fmt::fmt)
 
+find_package(nlohmann_json 3 REQUIRED)
+# Simulated flights with truth, and how detectors are scored on them: the pilot, the live
+# flight's models, simulated logs and their truth, flight sets by role, the compare harness,
+# scoring against the truth and bootstrap intervals. Below every sweep and benchmark.
+add_library(updraft_simulation STATIC
+  simulation/simulate.cpp simulation/simulated_log.cpp simulation/flight_truth.cpp simulation/flight_set.cpp
+  simulation/live.cpp simulation/compare.cpp simulation/scoring.cpp simulation/bootstrap.cpp)
+target_link_libraries(updraft_simulation PUBLIC updraft_config updraft_detection updraft_flightlog updraft_physics
+                      updraft_util nlohmann_json::nlohmann_json)
+
 add_library(updraft_experiment STATIC
   experiment/run.cpp experiment/flight_columns.cpp experiment/order.cpp experiment/aggregate.cpp experiment/sweep.cpp
-  experiment/output.cpp experiment/run_log.cpp experiment/scoring.cpp experiment/live.cpp experiment/live_view.cpp
-  experiment/compare.cpp experiment/study.cpp experiment/plan.cpp experiment/simulate.cpp experiment/simulated_log.cpp experiment/flight_truth.cpp experiment/learned.cpp experiment/bootstrap.cpp
-  experiment/flight_set.cpp experiment/tuning.cpp experiment/benchmark.cpp)
+  experiment/output.cpp experiment/run_log.cpp experiment/live_view.cpp
+  experiment/study.cpp experiment/plan.cpp experiment/learned.cpp
+  experiment/tuning.cpp experiment/benchmark.cpp)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of the run log's records
-target_link_libraries(updraft_experiment PUBLIC updraft_config updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
+target_link_libraries(updraft_experiment PUBLIC updraft_simulation updraft_config updraft_learning updraft_detection updraft_flightlog updraft_proto updraft_util
                       spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 target_compile_definitions(updraft_experiment PRIVATE
   UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

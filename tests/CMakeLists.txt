@@ -37,8 +37,8 @@ updraft_test(learning_test
   LIBS updraft_learning)
 updraft_test(experiment_test
   SOURCES common/experiment/config_test.cpp common/experiment/run_test.cpp common/experiment/aggregate_test.cpp
-          common/experiment/scoring_test.cpp common/experiment/live_view_test.cpp
-          common/experiment/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp common/experiment/options_test.cpp common/experiment/order_test.cpp common/experiment/simulate_test.cpp common/experiment/bootstrap_test.cpp
+          common/simulation/scoring_test.cpp common/experiment/live_view_test.cpp
+          common/simulation/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp common/experiment/options_test.cpp common/experiment/order_test.cpp common/simulation/simulate_test.cpp common/simulation/bootstrap_test.cpp
           common/experiment/log_estimates_test.cpp common/experiment/benchmark_test.cpp
   LIBS updraft_experiment)
 updraft_test(report_test

@@ -8,9 +8,9 @@
 #include <regex>
 #include <set>
 
-#include "experiment/flight_set.h"
+#include "simulation/flight_set.h"
 #include "experiment/learned.h"
-#include "experiment/simulate.h"
+#include "simulation/simulate.h"
 #include "experiment/study.h"
 #include "flightlog/reading.h"
 #include "util/error.h"
@@ -59,7 +59,7 @@ void check_flights(const std::string& where, config::LearnedSource& src, const E
   }
   for (const auto& t : src.glider_type()) {
     try {
-      (void)glider_type(t, scenario);
+      (void)simulation::glider_type(t, scenario);
     } catch (const InputError& e) {
       fail("glider_type", e.what());
     }
@@ -69,7 +69,7 @@ void check_flights(const std::string& where, config::LearnedSource& src, const E
 /// The paired difference of a method's per-flight ratio from the best's (the same flights):
 /// sum(num) / sum(den) of each, resampled together.
 template <typename Num, typename Den>
-Interval paired(const std::vector<Judged>& a, const std::vector<Judged>& b, Num num, Den den, std::uint64_t seed,
+simulation::Interval paired(const std::vector<Judged>& a, const std::vector<Judged>& b, Num num, Den den, std::uint64_t seed,
                 unsigned resamples) {
   std::vector<double> an, ad, bn, bd;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -78,7 +78,7 @@ Interval paired(const std::vector<Judged>& a, const std::vector<Judged>& b, Num 
     bn.push_back(num(b[i]));
     bd.push_back(den(b[i]));
   }
-  return paired_ratio_difference(an, ad, bn, bd, seed, resamples);
+  return simulation::paired_ratio_difference(an, ad, bn, bd, seed, resamples);
 }
 
 }  // namespace
@@ -198,7 +198,7 @@ const detection::DetectorOptions& tuned(const BenchmarkResult& r, std::size_t m)
 void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, BenchmarkResult& r, BenchmarkSet& out) {
   const auto& l = spec.training.proto.learned();
   const std::uint64_t seed = derive_seed(derive_seed(s.seed, name_key("benchmark")), name_key(s.name));
-  const auto flights = record_flights(*s.scenario, s.flights, s.flights.flights(), seed, l.polar_error());
+  const auto flights = simulation::record_flights(*s.scenario, s.flights, s.flights.flights(), seed, l.polar_error());
   const auto costs = learned_costs(spec.training);
   out.flights = flights.size();
   for (const auto& f : flights) out.hours += f.hours();
@@ -231,7 +231,7 @@ void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, Bench
   // Closed loop: the scenario's aircraft, its gliders from the set's seed.
   ExperimentSpec scenario = *s.scenario;
   scenario.proto.mutable_live()->set_seed(derive_seed(seed, name_key("closed loop")));
-  CompareOptions o;
+  simulation::CompareOptions o;
   o.gliders = s.closed_loop_gliders;
   o.alpha_rad = scenario.alpha_rad(0);
   o.closed_loop = true;
@@ -245,10 +245,10 @@ void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, Bench
       o.methods.push_back(out.methods[m].method);
       o.per_method[out.methods[m].method] = tuned(r, m);
     }
-    o.policy = ClosedLoopPolicy::kCommon;
-    auto common = compare_detectors(scenario, polar, o);
-    o.policy = ClosedLoopPolicy::kOwn;
-    auto own = compare_detectors(scenario, polar, o);
+    o.policy = simulation::ClosedLoopPolicy::kCommon;
+    auto common = simulation::compare_detectors(scenario, polar, o);
+    o.policy = simulation::ClosedLoopPolicy::kOwn;
+    auto own = simulation::compare_detectors(scenario, polar, o);
     for (std::size_t i = 0; i < which.size(); ++i) {
       out.methods[which[i]].common = std::move(common.methods[i]);
       out.methods[which[i]].own = std::move(own.methods[i]);
@@ -266,7 +266,7 @@ void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, Bench
         out.methods[m].common->altitude_gain_m_per_h > out.methods[best_closed].common->altitude_gain_m_per_h)
       best_closed = m;
   out.best_closed = best_closed;
-  const auto gains = [](const MethodComparison& c, std::vector<double>& gain, std::vector<double>& hours) {
+  const auto gains = [](const simulation::MethodComparison& c, std::vector<double>& gain, std::vector<double>& hours) {
     for (const auto& g : c.gliders) {
       gain.push_back(g.gain_m);
       hours.push_back(g.hours);
@@ -277,7 +277,7 @@ void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, Bench
   for (std::size_t m = 0; m < out.methods.size(); ++m) {
     std::vector<double> g, h;
     gains(*out.methods[m].common, g, h);
-    out.methods[m].gain_diff = paired_ratio_difference(
+    out.methods[m].gain_diff = simulation::paired_ratio_difference(
         g, h, bg, bh, derive_seed(spec.bootstrap_seed, name_key(s.name + "/closed/" + out.methods[m].label)),
         spec.bootstrap_resamples);
   }

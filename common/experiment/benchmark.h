@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "experiment/bootstrap.h"
-#include "experiment/compare.h"
+#include "simulation/bootstrap.h"
+#include "simulation/compare.h"
 #include "experiment/config.h"
 #include "experiment/tuning.h"
 #include "flightlog/yardstick.h"
@@ -70,10 +70,10 @@ struct BenchmarkMethod {
   Judged judged;
   std::vector<Judged> per_flight;
   /// Paired differences from the set's best hand-made method (negative: fewer, better).
-  Interval cost_diff, false_alarms_diff, delay_diff;
+  simulation::Interval cost_diff, false_alarms_diff, delay_diff;
   // Closed loop: one rule for all, each method's own; gain per hour's paired difference.
-  std::optional<MethodComparison> common, own;
-  Interval gain_diff;
+  std::optional<simulation::MethodComparison> common, own;
+  simulation::Interval gain_diff;
   // Real flights, against the yardstick:
   flightlog::YardstickScore real;
   std::size_t flights_over_80 = 0;  ///< flights where "rising" is more than 80 % of its calls

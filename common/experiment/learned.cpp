@@ -10,13 +10,13 @@
 
 #include "detection/kinematics.h"
 #include "detection/learned_inputs.h"
-#include "experiment/live.h"
-#include "experiment/scoring.h"
-#include "experiment/simulate.h"
-#include "experiment/simulated_log.h"
+#include "simulation/live.h"
+#include "simulation/scoring.h"
+#include "simulation/simulate.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/reading.h"
 #include "learning/lockstep.h"
-#include "experiment/flight_set.h"
+#include "simulation/flight_set.h"
 #include "experiment/tuning.h"
 #include "learning/metrics.h"
 #include "util/error.h"
@@ -35,7 +35,7 @@ std::size_t series_length(const config::LearnedTraining& l) {
 
 /// The inputs at every observation of a recorded flight (from 4 s of past on, as the
 /// detector calls), appended to `out`; the times to `t_s` if given.
-void append_inputs(const RecordedFlight& r, std::size_t length, PastSamples& out, std::vector<double>* t_s) {
+void append_inputs(const simulation::RecordedFlight& r, std::size_t length, PastSamples& out, std::vector<double>* t_s) {
   detection::Kinematics k(r.polar);
   detection::InputHistory h;
   std::vector<std::array<double, kSummaryInputs>> summaries;
@@ -82,9 +82,9 @@ std::shared_ptr<const LearnedData> build_data(const ExperimentSpec& spec) {
     const auto& src = l.source(si);
     const auto scenario = load_experiment(spec.learned_scenarios.at(static_cast<std::size_t>(si)));
     const std::uint64_t source_seed = derive_seed(base, static_cast<std::uint64_t>(si));
-    for (const auto& r : record_flights(scenario, src, src.flights(), source_seed, l.polar_error()))
+    for (const auto& r : simulation::record_flights(scenario, src, src.flights(), source_seed, l.polar_error()))
       append_inputs(r, length, data->training, nullptr);
-    for (auto& r : record_flights(scenario, src, src.validation_flights(), derive_seed(source_seed, name_key("validation")),
+    for (auto& r : simulation::record_flights(scenario, src, src.validation_flights(), derive_seed(source_seed, name_key("validation")),
                                   l.polar_error())) {
       ValidationFlight v;
       append_inputs(r, length, v.samples, &v.t_s);

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "experiment/config.h"
-#include "experiment/flight_set.h"
+#include "simulation/flight_set.h"
 #include "experiment/tuning.h"
 #include "learning/detector_model.h"
 #include "results.pb.h"
@@ -50,7 +50,7 @@ struct ValidationFlight {
 struct LearnedData {
   PastSamples training;
   std::vector<ValidationFlight> validation;
-  std::vector<RecordedFlight> validation_flights;  ///< the same flights as observations, for other methods
+  std::vector<simulation::RecordedFlight> validation_flights;  ///< the same flights as observations, for other methods
   double validation_hours = 0.0;
 };
 std::shared_ptr<const LearnedData> learned_data(const ExperimentSpec& spec);

@@ -26,8 +26,8 @@ void finish(Judged& j, const CallCosts& c) {
 
 Judged judge_flight(const FlightCalls& f, const CallCosts& costs) {
   Judged j;
-  std::vector<TruthSample> truth;
-  std::vector<DetectionSample> calls;
+  std::vector<simulation::TruthSample> truth;
+  std::vector<simulation::DetectionSample> calls;
   truth.reserve(f.t_s.size());
   calls.reserve(f.t_s.size());
   for (std::size_t i = 0; i < f.t_s.size(); ++i) {
@@ -40,7 +40,7 @@ Judged judge_flight(const FlightCalls& f, const CallCosts& costs) {
     }
   }
   if (truth.empty()) return j;
-  const auto s = score_flight(truth, calls, costs.scoring);
+  const auto s = simulation::score_flight(truth, calls, costs.scoring);
   j.encounters = s.encounters.size();
   j.missed = s.missed;
   j.false_alarms = s.false_alarms;
@@ -101,7 +101,7 @@ Thresholds best_thresholds(const std::vector<FlightScores>& flights, double firs
   return best;
 }
 
-std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<RecordedFlight>& flights) {
+std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<simulation::RecordedFlight>& flights) {
   const bool netto_score = options.method == detection::Method::kNetto || options.method == detection::Method::kLocator ||
                            options.method == detection::Method::kEkf;
   std::vector<DetectorRun> out;
@@ -125,7 +125,7 @@ std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options,
   return out;
 }
 
-Tuning tune_method(const detection::DetectorOptions& base, const std::vector<RecordedFlight>& flights, const CallCosts& costs) {
+Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs) {
   Tuning best;
   best.judged.cost = std::numeric_limits<double>::infinity();
   const auto consider = [&](const Judged& j, const detection::DetectorOptions& o, const std::string& setting) {

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "detection/detectors.h"
-#include "experiment/flight_set.h"
-#include "experiment/scoring.h"
+#include "simulation/flight_set.h"
+#include "simulation/scoring.h"
 
 namespace updraft::experiment {
 
@@ -22,7 +22,7 @@ struct CallCosts {
   double delay = 10.0;
   double miss_s = 300.0;
   double sink = 1.0;
-  ScoringOptions scoring;  ///< cores, and what a false alarm is
+  simulation::ScoringOptions scoring;  ///< cores, and what a false alarm is
 };
 
 struct Judged {
@@ -69,7 +69,7 @@ struct DetectorRun {
   FlightCalls calls;
   FlightScores scores;
 };
-std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<RecordedFlight>& flights);
+std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options, const std::vector<simulation::RecordedFlight>& flights);
 
 /// A method tuned: its settings (options), how they read, and what they cost on the flights.
 struct Tuning {
@@ -80,6 +80,6 @@ struct Tuning {
 };
 /// The least-cost setting of `base`'s method on `flights` (the learned method's model's
 /// rising_on and rising_off are set in `options.model`).
-Tuning tune_method(const detection::DetectorOptions& base, const std::vector<RecordedFlight>& flights, const CallCosts& costs);
+Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs);
 
 }  // namespace updraft::experiment

@@ -12,14 +12,14 @@
 namespace updraft::report {
 namespace fs = std::filesystem;
 
-std::string with_interval(const experiment::Interval& i, const char* format) {
+std::string with_interval(const simulation::Interval& i, const char* format) {
   if (!std::isfinite(i.value)) return "–";
   return fmt::format("{} [{}, {}]", cell(i.value, format), cell(i.lo, format), cell(i.hi, format));
 }
 
 namespace {
 
-nlohmann::json interval_json(const experiment::Interval& i) {
+nlohmann::json interval_json(const simulation::Interval& i) {
   return {{"value", number_or_null(i.value)}, {"lo", number_or_null(i.lo)}, {"hi", number_or_null(i.hi)}};
 }
 
@@ -109,7 +109,7 @@ void write_compare_report(const std::vector<ScenarioComparison>& scenarios, cons
       md << "(missed: a share of the encounters; rising in sink: a share of the time)\n\n" << t.str() << "\n";
     }
     if (!sc.ekf_tuning.empty()) {
-      const auto best = experiment::most_consistent(sc.ekf_tuning);
+      const auto best = simulation::most_consistent(sc.ekf_tuning);
       md << "### The EKF's process noise\n\n";
       md << "The thermal EKF on the same flights with other noises: process noise (q_strength_sd, q_other_sd: "
             "standard deviations added per second, squared; ArduPilot's SOAR_Q1 and SOAR_Q2 are 0.001 and 0.03), "

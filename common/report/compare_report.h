@@ -6,15 +6,15 @@
 #include <string>
 #include <vector>
 
-#include "experiment/compare.h"
+#include "simulation/compare.h"
 
 namespace updraft::report {
 
 struct ScenarioComparison {
   const experiment::ExperimentSpec* spec = nullptr;
-  std::vector<experiment::Comparison> runs;  ///< open loop, then closed loop where the scenario has it
+  std::vector<simulation::Comparison> runs;  ///< open loop, then closed loop where the scenario has it
   unsigned gliders = 0;
-  std::vector<experiment::EkfTuning> ekf_tuning;  ///< the EKF at other process noises (may be empty)
+  std::vector<simulation::EkfTuning> ekf_tuning;  ///< the EKF at other process noises (may be empty)
 };
 
 /// Writes comparison.md, comparison.json and flights.csv (the first glider of each method,
@@ -22,6 +22,6 @@ struct ScenarioComparison {
 void write_compare_report(const std::vector<ScenarioComparison>& scenarios, const std::string& dir);
 
 /// "12.3 [10.1, 14.2]"
-std::string with_interval(const experiment::Interval& i, const char* format);
+std::string with_interval(const simulation::Interval& i, const char* format);
 
 }  // namespace updraft::report

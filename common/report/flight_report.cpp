@@ -232,10 +232,10 @@ void write_report(const flightlog::Flight& flight, const flightlog::FlightEvalua
 
 }  // namespace
 
-void score_with_truth(FlightResult& r, experiment::FlightTruth truth, const experiment::ScoringOptions& options) {
+void score_with_truth(FlightResult& r, simulation::FlightTruth truth, const simulation::ScoringOptions& options) {
   r.truth_scores.clear();
-  for (const auto& m : r.evaluation.methods) r.truth_scores.push_back(experiment::score_against_truth(truth, m.calls, options));
-  r.climbs = experiment::match_climbs(truth, r.evaluation.climbs);
+  for (const auto& m : r.evaluation.methods) r.truth_scores.push_back(simulation::score_against_truth(truth, m.calls, options));
+  r.climbs = simulation::match_climbs(truth, r.evaluation.climbs);
   r.truth = std::move(truth);
 }
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "experiment/flight_truth.h"
+#include "simulation/flight_truth.h"
 #include "flightlog/evaluate.h"
 
 namespace updraft::report {
@@ -18,13 +18,13 @@ namespace updraft::report {
 struct FlightResult {
   flightlog::Flight flight;
   flightlog::FlightEvaluation evaluation;
-  std::optional<experiment::FlightTruth> truth;
-  std::vector<experiment::FlightScore> truth_scores;
-  experiment::ClimbMatch climbs;
+  std::optional<simulation::FlightTruth> truth;
+  std::vector<simulation::FlightScore> truth_scores;
+  simulation::ClimbMatch climbs;
 };
 
 /// Scores the evaluation's methods against `truth` (and the climbs found against its own).
-void score_with_truth(FlightResult& r, experiment::FlightTruth truth, const experiment::ScoringOptions& options = {});
+void score_with_truth(FlightResult& r, simulation::FlightTruth truth, const simulation::ScoringOptions& options = {});
 
 /// Writes track.csv, score.json and report.md into `dir`.
 void write_flight_report(const FlightResult& r, const std::string& dir);

@@ -29,7 +29,7 @@ void write_track_csv(const LiveTrack& t, const fs::path& path) {
   if (!csv) throw InputError(path.string() + ": cannot write");
 }
 
-nlohmann::json aircraft_json(const LiveTrack& t, const experiment::FlightScore& score) {
+nlohmann::json aircraft_json(const LiveTrack& t, const simulation::FlightScore& score) {
   nlohmann::json encounters = nlohmann::json::array();
   for (const auto& e : score.encounters) {
     encounters.push_back({{"enter_s", e.enter_s}, {"exit_s", e.exit_s}, {"detected", e.detected}, {"delay_s", e.delay_s}});
@@ -66,7 +66,7 @@ void write_live_report(const LiveRun& run, std::map<std::string, LiveTrack>& tra
   std::size_t all_encounters = 0, all_missed = 0, all_false_alarms = 0;
   for (auto& [id, t] : tracks) {
     std::sort(t.truth.begin(), t.truth.end(), [](auto& a, auto& b) { return a.t_s < b.t_s; });
-    const auto score = experiment::score_flight(t.truth, t.detections, {run.core_threshold_m_s});
+    const auto score = simulation::score_flight(t.truth, t.detections, {run.core_threshold_m_s});
     report["aircraft"][id] = aircraft_json(t, score);
     write_track_csv(t, fs::path(dir) / fmt::format("flight_{}.csv", id));
     all_encounters += score.encounters.size();

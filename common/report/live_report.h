@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 #include "util/histogram.h"
 
 namespace updraft::report {
@@ -15,8 +15,8 @@ namespace updraft::report {
 /// One aircraft's live flight as received: the truth at each step, and each detection with
 /// its detector's output.
 struct LiveTrack {
-  std::vector<experiment::TruthSample> truth;
-  std::vector<experiment::DetectionSample> detections;
+  std::vector<simulation::TruthSample> truth;
+  std::vector<simulation::DetectionSample> detections;
   std::vector<double> outputs;  ///< per detection
 };
 
@@ -30,7 +30,7 @@ struct LiveRun {
   unsigned gliders = 0;
 };
 
-/// Scores each track's detections against its truth (experiment::score_flight, the truth
+/// Scores each track's detections against its truth (simulation::score_flight, the truth
 /// sorted by time first) and writes into `dir`: score.json (the run, the latency from flight
 /// state to detection, per aircraft its encounters, misses, false alarms and delays) and
 /// flight_<id>.csv (one row per detection beside the truth at its time). Logs the scores:

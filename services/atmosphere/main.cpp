@@ -11,7 +11,7 @@
 #include "pipeline/stages.h"
 #include "dds/wire.h"
 #include "pipeline/service.h"
-#include "experiment/live.h"
+#include "simulation/live.h"
 
 namespace {
 
@@ -21,6 +21,7 @@ namespace msg = updraft::msg;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
+namespace simulation = updraft::simulation;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 
@@ -31,7 +32,7 @@ class LiveAtmosphere {
  public:
   explicit LiveAtmosphere(pipeline::ServiceContext& ctx)
       : ctx_(ctx),
-        field_(experiment::make_thermal_field(ctx.spec)),
+        field_(simulation::make_thermal_field(ctx.spec)),
         reference_height_m_(ctx.spec.proto.live().start_altitude_m()),
         presence_(ctx.participant, farm::Role::kAtmosphere, ctx.name, ctx.sweep_id),
         air_(ctx.participant, "glider"),

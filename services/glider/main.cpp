@@ -17,7 +17,7 @@
 #include "pipeline/stages.h"
 #include "dds/wire.h"
 #include "pipeline/service.h"
-#include "experiment/live.h"
+#include "simulation/live.h"
 #include "util/error.h"
 #include "util/histogram.h"
 #include "util/units.h"
@@ -30,6 +30,7 @@ namespace msg = updraft::msg;
 namespace sweep = updraft::sweep;
 namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
+namespace simulation = updraft::simulation;
 namespace physics = updraft::physics;
 using namespace std::chrono_literals;
 
@@ -62,7 +63,7 @@ struct Fleet {
       throw updraft::InputError(fmt::format("--alpha-deg {} is outside the aircraft's polar", o.alpha_deg));
     }
     const auto& live = spec.proto.live();
-    const auto route = experiment::make_route(spec);
+    const auto route = simulation::make_route(spec);
     const unsigned n = o.fleet > 0 ? o.fleet : 1;
     for (unsigned i = 0; i < n; ++i) {
       const std::string id = o.fleet > 0 ? fmt::format("{}{}", o.id_prefix, o.first + i) : o.aircraft_id;

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "experiment/compare.h"
+#include "simulation/compare.h"
 #include "experiment/output.h"
 #include "report/compare_report.h"
 #include "report/tables.h"
@@ -25,10 +25,10 @@ int run_compare(const CompareCliOptions& options) {
   const std::string dir = options.out_dir.empty() ? "out/" + specs.front().name() + "-compare" : options.out_dir;
   const auto learned = learning::load_checkpoint(options.learned_model.empty() ? experiment::train_shipped_model("learned", dir)
                                                                                : options.learned_model);
-  std::vector<experiment::EkfNoise> ekf_grid;
+  std::vector<simulation::EkfNoise> ekf_grid;
   for (const auto& q : options.ekf_q) {
     if (q.empty()) continue;
-    experiment::EkfNoise n;
+    simulation::EkfNoise n;
     double v[4] = {n.q_strength_sd, n.q_other_sd, n.r_m_s, n.initial_position_var_m2};
     // Two to four numbers, colon-separated, and nothing after them.
     int used = 0, got = 0;
@@ -47,7 +47,7 @@ int run_compare(const CompareCliOptions& options) {
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const auto& spec = specs[i];
     const std::string model_path = options.model.empty() ? experiment::train_model(options.experiments[i], experiment::model_root(dir)) : options.model;
-    experiment::CompareOptions o;
+    simulation::CompareOptions o;
     o.gliders = options.gliders;
     o.detector.model = learning::load_checkpoint(model_path);
     o.detector.certainty_tolerance = spec.proto.sweep().certainty_tolerance();
@@ -60,10 +60,10 @@ int run_compare(const CompareCliOptions& options) {
                  spec.proto.live().duration_s(), spec.proto.live().closed_loop() ? " and closed loop" : "");
     report::ScenarioComparison sc{&spec, {}, o.gliders, {}};
     o.closed_loop = false;
-    sc.runs.push_back(experiment::compare_detectors(spec, polar, o));
+    sc.runs.push_back(simulation::compare_detectors(spec, polar, o));
     if (spec.proto.live().closed_loop()) {
       o.closed_loop = true;
-      sc.runs.push_back(experiment::compare_detectors(spec, polar, o));
+      sc.runs.push_back(simulation::compare_detectors(spec, polar, o));
     }
     for (const auto& c : sc.runs)
       for (const auto& m : c.methods)
@@ -74,7 +74,7 @@ int run_compare(const CompareCliOptions& options) {
                                                  report::with_interval(m.climb_fraction_i, "{:.2f}"))
                                    : "");
     if (!ekf_grid.empty()) {
-      sc.ekf_tuning = experiment::tune_ekf(spec, polar, o, ekf_grid);
+      sc.ekf_tuning = simulation::tune_ekf(spec, polar, o, ekf_grid);
       for (const auto& e : sc.ekf_tuning)
         spdlog::info("  ekf q {:g}/{:g} r {:g} p0 {:g}: NEES {} open loop{}", e.noise.q_strength_sd, e.noise.q_other_sd,
                      e.noise.r_m_s, e.noise.initial_position_var_m2,

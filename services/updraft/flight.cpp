@@ -17,7 +17,7 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/output.h"
-#include "experiment/simulated_log.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/evaluate.h"
 #include "foxglove/scene.h"
 #include "report/flight_report.h"
@@ -46,8 +46,8 @@ report::FlightResult evaluate_log(const std::string& path, const std::optional<d
           : fmt::format("the {} class's typical polar ({})", class_name, reading.polar.note);
   const auto used = polar ? *polar : reading.polar.polar;
   r.evaluation = flightlog::evaluate_flight(std::move(reading), used, source, detectors);
-  const std::string truth = experiment::truth_path_of(path);
-  if (fs::is_regular_file(truth)) report::score_with_truth(r, experiment::read_truth(truth));
+  const std::string truth = simulation::truth_path_of(path);
+  if (fs::is_regular_file(truth)) report::score_with_truth(r, simulation::read_truth(truth));
   return r;
 }
 

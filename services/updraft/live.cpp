@@ -19,7 +19,7 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/output.h"
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 #include "experiment/sweep.h"
 #include "learning/classifier.h"
 #include "report/live_report.h"

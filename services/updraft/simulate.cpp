@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <memory>
 
-#include "experiment/live.h"
-#include "experiment/simulated_log.h"
+#include "simulation/live.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/igc_writer.h"
 #include "report/tables.h"
 #include "util/error.h"
@@ -20,11 +20,11 @@ namespace fs = std::filesystem;
 
 int run_simulate(const SimulateOptions& options) {
   const auto spec = experiment::load_experiment(options.scenario);
-  std::vector<experiment::GliderType> types;
+  std::vector<simulation::GliderType> types;
   if (options.types.empty()) {
-    types = experiment::sailplanes();
+    types = simulation::sailplanes();
   } else {
-    for (const auto& t : options.types) types.push_back(experiment::glider_type(t, spec));
+    for (const auto& t : options.types) types.push_back(simulation::glider_type(t, spec));
   }
   std::vector<bool> tas_modes;
   if (options.tas == "with" || options.tas == "both") tas_modes.push_back(true);
@@ -33,9 +33,9 @@ int run_simulate(const SimulateOptions& options) {
   for (unsigned i : options.intervals_s)
     if (i < 1 || i > 60) throw InputError(fmt::format("--intervals: {} s is out of range; allowed 1 ... 60 s", i));
   fs::create_directories(options.igc_dir);
-  const auto field = experiment::make_thermal_field(spec);
+  const auto field = simulation::make_thermal_field(spec);
   const auto& live = spec.proto.live();
-  const experiment::TruthPilot pilot = experiment::scenario_pilot(spec);
+  const simulation::TruthPilot pilot = simulation::scenario_pilot(spec);
   Rng starts(derive_seed(live.seed(), name_key("simulate starts")));
   report::MarkdownTable table({"log", "glider", "hours", "circling climbs", "fixes"}, "llrrr");
   std::size_t files = 0;
@@ -44,22 +44,22 @@ int run_simulate(const SimulateOptions& options) {
     const double half = 0.5 * live.field_half_width_m();
     const double x = starts.uniform(-half, half), y = starts.uniform(-half, half);
     const std::uint64_t seed = derive_seed(live.seed(), g);
-    auto flight = experiment::simulate_flight(spec, field, type, pilot, x, y, seed);
+    auto flight = simulation::simulate_flight(spec, field, type, pilot, x, y, seed);
     flight.id = fmt::format("{}-g{}-{}", spec.name(), g + 1, type.name);
     flight.competition_id = fmt::format("S{}", g + 1);
     std::size_t climbs = 0;
-    for (const auto& e : experiment::circling_episodes(flight))
+    for (const auto& e : simulation::circling_episodes(flight))
       if (e.duration_s(flight) >= 60.0 && e.gain_m(flight) >= 30.0) ++climbs;
     for (unsigned interval : options.intervals_s) {
       for (bool tas : tas_modes) {
-        experiment::LoggerOptions lo;
+        simulation::LoggerOptions lo;
         lo.interval_s = interval;
         lo.tas = tas;
-        const auto log = experiment::record_igc(flight, lo, derive_seed(seed, interval * 2 + (tas ? 1 : 0)));
+        const auto log = simulation::record_igc(flight, lo, derive_seed(seed, interval * 2 + (tas ? 1 : 0)));
         const std::string stem = fmt::format("{}-{}s{}", flight.id, interval, tas ? "" : "-notas");
         const std::string path = (fs::path(options.igc_dir) / (stem + ".igc")).string();
         report::write_text(path, flightlog::igc_text(log));
-        report::write_json(experiment::truth_path_of(path), experiment::truth_json(flight, log, field, lo));
+        report::write_json(simulation::truth_path_of(path), simulation::truth_json(flight, log, field, lo));
         table.row({stem + ".igc", type.name, fmt::format("{:.2f}", flight.steps.back().t_s / 3600.0),
                    fmt::format("{}", climbs), fmt::format("{}", log.fixes.size())});
         ++files;

@@ -7,14 +7,15 @@
 
 #include <cmath>
 
-#include "experiment/live.h"
-#include "experiment/simulate.h"
-#include "experiment/simulated_log.h"
+#include "simulation/live.h"
+#include "simulation/simulate.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/reading.h"
 #include "util/units.h"
 
 using namespace updraft;
 using namespace updraft::experiment;
+using namespace updraft::simulation;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "experiment/simulated_log.h"
+#include "simulation/simulated_log.h"
 
 #include <fmt/format.h>
 
@@ -11,7 +11,7 @@
 #include "util/rng.h"
 #include "util/units.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 namespace {
 
@@ -137,4 +137,4 @@ nlohmann::json truth_json(const SimulatedFlight& f, const flightlog::Flight& log
   return j;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

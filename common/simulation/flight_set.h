@@ -15,7 +15,7 @@
 #include "detection/sink_polar.h"
 #include "experiment/config.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 struct RecordedFlight {
   std::vector<detection::Observation> observations;
@@ -35,12 +35,12 @@ struct RecordedFlight {
 /// through `scenario`, from `seed`. A log (source.igc) is read as `updraft flight` reads one,
 /// its polar estimated from its glides; the autopilot's polar is the glider's off by up to
 /// `polar_error` (a share of the sink).
-RecordedFlight record_flight(const ExperimentSpec& scenario, const config::LearnedSource& source, std::size_t i,
+RecordedFlight record_flight(const experiment::ExperimentSpec& scenario, const config::LearnedSource& source, std::size_t i,
                              std::uint64_t seed, double polar_error);
 
 /// Flights 0 ... count-1 of a source, flight i from derive_seed(seed, i), on `threads` threads
 /// (0: the machine's cores; the flights do not depend on it).
-std::vector<RecordedFlight> record_flights(const ExperimentSpec& scenario, const config::LearnedSource& source,
+std::vector<RecordedFlight> record_flights(const experiment::ExperimentSpec& scenario, const config::LearnedSource& source,
                                            std::size_t count, std::uint64_t seed, double polar_error, unsigned threads = 0);
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

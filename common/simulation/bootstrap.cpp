@@ -1,4 +1,4 @@
-#include "experiment/bootstrap.h"
+#include "simulation/bootstrap.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include "learning/metrics.h"
 #include "util/rng.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 Interval bootstrap(std::size_t units, const std::function<double(const std::vector<std::size_t>&)>& statistic,
                    std::uint64_t seed, unsigned resamples, double level) {
@@ -71,4 +71,4 @@ Interval paired_ratio_difference(const std::vector<double>& a, const std::vector
                    seed, resamples);
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

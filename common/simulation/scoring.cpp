@@ -1,8 +1,8 @@
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 
 #include <algorithm>
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 namespace {
 
 /// True w at time t: the latest truth sample at or before t (the first one before it).
@@ -60,4 +60,4 @@ FlightScore score_flight(const std::vector<TruthSample>& truth, const std::vecto
   return score;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "experiment/simulate.h"
+#include "simulation/simulate.h"
 #include "flightlog/igc.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 struct LoggerOptions {
   double interval_s = 1.0;                ///< between B records: whole seconds
@@ -46,4 +46,4 @@ nlohmann::json truth_json(const SimulatedFlight& f, const flightlog::Flight& log
 /// The truth file beside an IGC log: `<path without .igc>.truth.json`.
 std::string truth_path_of(const std::string& igc_path);
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

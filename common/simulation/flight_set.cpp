@@ -1,4 +1,4 @@
-#include "experiment/flight_set.h"
+#include "simulation/flight_set.h"
 
 #include <algorithm>
 #include <atomic>
@@ -6,19 +6,19 @@
 #include <mutex>
 #include <thread>
 
-#include "experiment/live.h"
-#include "experiment/simulate.h"
-#include "experiment/simulated_log.h"
+#include "simulation/live.h"
+#include "simulation/simulate.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/reading.h"
 #include "util/rng.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 double RecordedFlight::hours() const {
   return observations.size() > 1 ? (observations.back().t_s - observations.front().t_s) / 3600.0 : 0.0;
 }
 
-RecordedFlight record_flight(const ExperimentSpec& scenario, const config::LearnedSource& src, std::size_t i,
+RecordedFlight record_flight(const experiment::ExperimentSpec& scenario, const config::LearnedSource& src, std::size_t i,
                              std::uint64_t seed, double polar_error) {
   std::vector<GliderType> types;
   for (const auto& t : src.glider_type()) types.push_back(glider_type(t, scenario));
@@ -33,7 +33,7 @@ RecordedFlight record_flight(const ExperimentSpec& scenario, const config::Learn
   const bool tas = rng.uniform01() < src.tas_fraction();
   const double polar_factor = 1.0 + polar_error * rng.uniform(-1.0, 1.0);
   // This flight's air and vario: somewhere between the scenario's and the roughest asked for.
-  ExperimentSpec air = scenario;
+  experiment::ExperimentSpec air = scenario;
   const double sigma0 = scenario.proto.live().turbulence_sigma_m_s();
   air.proto.mutable_live()->set_turbulence_sigma_m_s(rng.uniform(sigma0, src.turbulence_sigma_max_m_s()));
   const double vario_sd = rng.uniform(0.1, src.vario_noise_max_m_s());
@@ -73,7 +73,7 @@ RecordedFlight record_flight(const ExperimentSpec& scenario, const config::Learn
   return r;
 }
 
-std::vector<RecordedFlight> record_flights(const ExperimentSpec& scenario, const config::LearnedSource& source,
+std::vector<RecordedFlight> record_flights(const experiment::ExperimentSpec& scenario, const config::LearnedSource& source,
                                            std::size_t count, std::uint64_t seed, double polar_error, unsigned threads) {
   std::vector<std::optional<RecordedFlight>> slots(count);
   const unsigned n = std::max(1u, std::min<unsigned>(threads ? threads : std::thread::hardware_concurrency(),
@@ -101,4 +101,4 @@ std::vector<RecordedFlight> record_flights(const ExperimentSpec& scenario, const
   return out;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

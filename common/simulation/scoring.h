@@ -7,7 +7,7 @@
 
 #include "learning/metrics.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 /// Air truth at the aircraft, time-ordered.
 struct TruthSample {
@@ -49,4 +49,4 @@ struct FlightScore {
 FlightScore score_flight(const std::vector<TruthSample>& truth, const std::vector<DetectionSample>& detections,
                          const ScoringOptions& options = {});
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -1,13 +1,13 @@
 // Simulated flights with truth, and the logs a recorder writes of them.
-#include "experiment/simulate.h"
+#include "simulation/simulate.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "experiment/flight_set.h"
-#include "experiment/flight_truth.h"
-#include "experiment/live.h"
-#include "experiment/simulated_log.h"
+#include "simulation/flight_set.h"
+#include "simulation/flight_truth.h"
+#include "simulation/live.h"
+#include "simulation/simulated_log.h"
 #include "flightlog/igc_writer.h"
 #include "flightlog/reading.h"
 #include "support/subprocess.h"
@@ -19,6 +19,7 @@
 
 using namespace updraft;
 using namespace updraft::experiment;
+using namespace updraft::simulation;
 
 namespace {
 

@@ -1,8 +1,8 @@
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 
 #include <gtest/gtest.h>
 
-using namespace updraft::experiment;
+using namespace updraft::simulation;
 using updraft::learning::Verdict;
 
 TEST(Scoring, ScriptedFlightByHand) {

@@ -1,4 +1,4 @@
-#include "experiment/flight_truth.h"
+#include "simulation/flight_truth.h"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,7 @@
 #include "util/error.h"
 #include "util/text_file.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 FlightTruth read_truth(const std::string& path) {
   nlohmann::json j;
@@ -97,4 +97,4 @@ ClimbMatch match_climbs(const FlightTruth& truth, const std::vector<flightlog::C
   return m;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -18,7 +18,7 @@
 #include "experiment/config.h"
 #include "physics/thermals.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 /// The glider types (detection/aircraft_class.h), here where the simulated flights use them.
 using detection::free_flyers;
@@ -27,8 +27,8 @@ using detection::sailplanes;
 
 /// The experiment's own aircraft as a glider type (detection::aircraft_type), and a type by
 /// name with it as "uav" (detection::glider_type).
-GliderType aircraft_type(const ExperimentSpec& spec);
-GliderType glider_type(const std::string& name, const ExperimentSpec& spec);
+GliderType aircraft_type(const experiment::ExperimentSpec& spec);
+GliderType glider_type(const std::string& name, const experiment::ExperimentSpec& spec);
 
 /// How the simulated pilot flies. It feels the air (the true vertical air speed with the
 /// gusts, low-passed), never sees the thermals' centres.
@@ -59,7 +59,7 @@ struct TruthPilot {
 
 /// The pilot for a scenario: cloud base at 80 % of the convective layer (Allen's updrafts end
 /// at its top), landing below 150 m.
-TruthPilot scenario_pilot(const ExperimentSpec& spec);
+TruthPilot scenario_pilot(const experiment::ExperimentSpec& spec);
 
 /// One step of a simulated flight (the truth of it).
 struct FlightStep {
@@ -87,7 +87,7 @@ struct SimulatedFlight {
 
 /// The live block's field flown by one glider of `type` from (x, y) at the live block's start
 /// altitude, for its duration at its step (ending early if it lands), seeded by `seed`.
-SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::ThermalField& field, const GliderType& type,
+SimulatedFlight simulate_flight(const experiment::ExperimentSpec& spec, const physics::ThermalField& field, const GliderType& type,
                                 const TruthPilot& pilot, double x_m, double y_m, std::uint64_t seed);
 
 /// Time-ordered circling episodes of a simulated flight (first and last step indices).
@@ -101,7 +101,7 @@ std::vector<Episode> circling_episodes(const SimulatedFlight& f);
 /// What an autopilot measures along the flight, every `interval_s`: position, height, true
 /// airspeed and a total-energy variometer with the experiment's sensor noise (airspeed and
 /// vertical speed), the wind known; other inputs not measured (NaN).
-std::vector<detection::Observation> autopilot_observations(const ExperimentSpec& spec, const SimulatedFlight& f,
+std::vector<detection::Observation> autopilot_observations(const experiment::ExperimentSpec& spec, const SimulatedFlight& f,
                                                            double interval_s, std::uint64_t seed);
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -1,4 +1,4 @@
-#include "experiment/bootstrap.h"
+#include "simulation/bootstrap.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include "util/rng.h"
 
 using namespace updraft;
-using namespace updraft::experiment;
+using namespace updraft::simulation;
 
 TEST(Bootstrap, TheIntervalOfAMeanCoversTheTrueMeanAboutAsOftenAsItSays) {
   // GIVEN 200 samples of 40 units each from a population of mean 3, sd 2

@@ -10,11 +10,11 @@
 #include <vector>
 
 #include "detection/detectors.h"
-#include "experiment/bootstrap.h"
+#include "simulation/bootstrap.h"
 #include "experiment/config.h"
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 /// One glider's scores with one method.
 struct GliderScore {
@@ -92,7 +92,7 @@ struct CompareOptions {
   ClosedLoopPolicy policy = ClosedLoopPolicy::kOwn;
 };
 
-Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options);
+Comparison compare_detectors(const experiment::ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options);
 
 /// The noises the thermal EKF assumes (EkfOptions): process noise per second, measurement
 /// noise, and the variance of its first guess of the centre.
@@ -108,10 +108,10 @@ struct EkfTuning {
   std::optional<MethodComparison> closed_loop;  ///< where the scenario flies closed loop
 };
 /// Every setting of `grid`, in order; the other EKF settings are options'.
-std::vector<EkfTuning> tune_ekf(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
+std::vector<EkfTuning> tune_ekf(const experiment::ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
                                 const std::vector<EkfNoise>& grid);
 /// The index of the most consistent setting: its open-loop mean NEES nearest 2 (in ratio,
 /// |log(NEES / 2)|); none for an empty list or where no setting made an estimate.
 std::optional<std::size_t> most_consistent(const std::vector<EkfTuning>& tunings);
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 struct Interval {
   double value = std::numeric_limits<double>::quiet_NaN();  ///< the statistic on every unit (NaN: none)
@@ -30,4 +30,4 @@ Interval ratio_interval(const std::vector<double>& numerator, const std::vector<
 Interval paired_ratio_difference(const std::vector<double>& a, const std::vector<double>& a_den, const std::vector<double>& b,
                                  const std::vector<double>& b_den, std::uint64_t seed, unsigned resamples = 2000);
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -1,4 +1,4 @@
-#include "experiment/simulate.h"
+#include "simulation/simulate.h"
 
 #include <fmt/format.h>
 
@@ -12,7 +12,7 @@
 #include "util/units.h"
 #include "physics/turn.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 namespace {
 
@@ -28,13 +28,13 @@ double wrap_2pi(double a) {
 
 }  // namespace
 
-GliderType aircraft_type(const ExperimentSpec& spec) { return detection::aircraft_type(spec.aircraft); }
+GliderType aircraft_type(const experiment::ExperimentSpec& spec) { return detection::aircraft_type(spec.aircraft); }
 
-GliderType glider_type(const std::string& name, const ExperimentSpec& spec) {
+GliderType glider_type(const std::string& name, const experiment::ExperimentSpec& spec) {
   return detection::glider_type(name, spec.aircraft);
 }
 
-TruthPilot scenario_pilot(const ExperimentSpec& spec) {
+TruthPilot scenario_pilot(const experiment::ExperimentSpec& spec) {
   TruthPilot p;
   p.ceiling_m = 0.8 * spec.proto.live().layer_depth_m();
   p.floor_m = std::min(150.0, 0.5 * spec.proto.live().start_altitude_m());
@@ -44,7 +44,7 @@ TruthPilot scenario_pilot(const ExperimentSpec& spec) {
 double Episode::gain_m(const SimulatedFlight& f) const { return f.steps[last].z_m - f.steps[first].z_m; }
 double Episode::duration_s(const SimulatedFlight& f) const { return f.steps[last].t_s - f.steps[first].t_s; }
 
-SimulatedFlight simulate_flight(const ExperimentSpec& spec, const physics::ThermalField& field, const GliderType& type,
+SimulatedFlight simulate_flight(const experiment::ExperimentSpec& spec, const physics::ThermalField& field, const GliderType& type,
                                 const TruthPilot& pilot, double x_m, double y_m, std::uint64_t seed) {
   const auto& live = spec.proto.live();
   SimulatedFlight f(type);
@@ -202,7 +202,7 @@ std::vector<Episode> circling_episodes(const SimulatedFlight& f) {
   return out;
 }
 
-std::vector<detection::Observation> autopilot_observations(const ExperimentSpec& spec, const SimulatedFlight& f,
+std::vector<detection::Observation> autopilot_observations(const experiment::ExperimentSpec& spec, const SimulatedFlight& f,
                                                            double interval_s, std::uint64_t seed) {
   Rng rng(derive_seed(seed, name_key("autopilot sensors")));
   const auto every = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(interval_s / f.step_s)));
@@ -229,4 +229,4 @@ std::vector<detection::Observation> autopilot_observations(const ExperimentSpec&
   return out;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

@@ -1,4 +1,4 @@
-#include "experiment/compare.h"
+#include "simulation/compare.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -9,7 +9,7 @@
 #include <mutex>
 #include <thread>
 
-#include "experiment/live.h"
+#include "simulation/live.h"
 #include "physics/flight.h"
 #include "physics/sensors.h"
 #include "physics/thermals.h"
@@ -18,7 +18,7 @@
 #include "util/units.h"
 #include "physics/turn.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 namespace {
 
@@ -163,7 +163,7 @@ void score_calls(const std::vector<TruthSample>& truth, const std::vector<Detect
 }
 
 /// One glider of one method, flown and scored; `trace` filled for the first glider.
-GliderScore fly_glider(const ExperimentSpec& spec, const std::vector<physics::RouteLeg>& legs,
+GliderScore fly_glider(const experiment::ExperimentSpec& spec, const std::vector<physics::RouteLeg>& legs,
                        const detection::SinkPolar& polar, const CompareOptions& options, detection::Method method, unsigned g,
                        bool closed_loop, FlightTrace* trace, std::string* id) {
   const auto& live = spec.proto.live();
@@ -332,7 +332,7 @@ MethodComparison aggregate(std::string method, std::string id, std::vector<Glide
 
 }  // namespace
 
-std::vector<EkfTuning> tune_ekf(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
+std::vector<EkfTuning> tune_ekf(const experiment::ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options,
                                 const std::vector<EkfNoise>& grid) {
   std::vector<EkfTuning> out;
   for (const auto& n : grid) {
@@ -369,7 +369,7 @@ std::optional<std::size_t> most_consistent(const std::vector<EkfTuning>& tunings
   return best;
 }
 
-Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
+Comparison compare_detectors(const experiment::ExperimentSpec& spec, const detection::SinkPolar& polar, const CompareOptions& options) {
   const auto& live = spec.proto.live();
   const auto legs = make_route(spec);
   const auto still = physics::steady_glide(spec.aircraft, options.alpha_rad, {}, live.start_altitude_m());
@@ -409,4 +409,4 @@ Comparison compare_detectors(const ExperimentSpec& spec, const detection::SinkPo
   return out;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

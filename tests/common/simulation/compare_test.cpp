@@ -1,4 +1,4 @@
-#include "experiment/compare.h"
+#include "simulation/compare.h"
 
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 
 using namespace updraft;
 using namespace updraft::experiment;
+using namespace updraft::simulation;
 
 namespace {
 

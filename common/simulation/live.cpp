@@ -1,12 +1,12 @@
-#include "experiment/live.h"
+#include "simulation/live.h"
 
 #include "util/units.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
-physics::ThermalField make_thermal_field(const ExperimentSpec& spec) { return make_thermal_field(spec, spec.proto.live().seed()); }
+physics::ThermalField make_thermal_field(const experiment::ExperimentSpec& spec) { return make_thermal_field(spec, spec.proto.live().seed()); }
 
-physics::ThermalField make_thermal_field(const ExperimentSpec& spec, std::uint64_t seed) {
+physics::ThermalField make_thermal_field(const experiment::ExperimentSpec& spec, std::uint64_t seed) {
   const auto& live = spec.proto.live();
   physics::ThermalFieldConfig c;
   c.model = live.thermal_model() == config::Live::GAUSSIAN ? physics::ThermalModel::kGaussian
@@ -29,7 +29,7 @@ physics::ThermalField make_thermal_field(const ExperimentSpec& spec, std::uint64
   return physics::ThermalField(c, std::move(ups));
 }
 
-std::vector<physics::RouteLeg> make_route(const ExperimentSpec& spec) {
+std::vector<physics::RouteLeg> make_route(const experiment::ExperimentSpec& spec) {
   std::vector<physics::RouteLeg> route;
   for (const auto& leg : spec.proto.live().route()) {
     physics::RouteLeg r;
@@ -47,4 +47,4 @@ std::vector<physics::RouteLeg> make_route(const ExperimentSpec& spec) {
   return route;
 }
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation

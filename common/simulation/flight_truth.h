@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "experiment/scoring.h"
+#include "simulation/scoring.h"
 #include "flightlog/real_flight.h"
 
-namespace updraft::experiment {
+namespace updraft::simulation {
 
 struct FlightTruth {
   std::string path;
@@ -48,4 +48,4 @@ struct ClimbMatch {
 ClimbMatch match_climbs(const FlightTruth& truth, const std::vector<flightlog::Climb>& found,
                         const flightlog::ClimbOptions& options = {});
 
-}  // namespace updraft::experiment
+}  // namespace updraft::simulation
