@@ -66,7 +66,7 @@ target_include_directories(updraft_presence PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_presence PUBLIC fmt::fmt)
 
 # The coordinator's and worker's decisions as pure state machines (no DDS, no clock).
-add_library(updraft_farm STATIC farm/coordinator.cpp farm/worker_book.cpp)
+add_library(updraft_farm STATIC farm/coordinator.cpp farm/worker_book.cpp farm/farm_loop.cpp)
 target_link_libraries(updraft_farm PUBLIC updraft_presence updraft_experiment fmt::fmt)
 
 # DDS as transport: participant, typed writer/reader wrapper, presence, the checks of its own

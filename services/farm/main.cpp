@@ -1,8 +1,9 @@
-// updraft-farm: the sweep coordinator's shell. Wires farm::Coordinator (assignment,
-// liveliness loss, re-issue, ownership of results, duplicates) to DDS: presence in, orders
-// out to the atmosphere of each route, results in from the workers, every counted result
-// appended to its variant's run log; then aggregates and writes each variant's output folder
-// as soon as all its runs are in (a plan of one experiment: one folder, <out> itself).
+// updraft-farm: the sweep coordinator's shell. Wires farm::FarmLoop (the farm's decisions
+// over its Coordinator: assignment, liveliness loss, re-issue, ownership of results,
+// duplicates, finished alphas) to DDS and disk: presence in, orders out to the atmosphere of
+// each route, results in from the workers, every counted result appended to its variant's
+// run log; each alpha aggregated as soon as its runs are in, and each variant's output
+// folder written at the end (a plan of one experiment: one folder, <out> itself).
 #include <sys/stat.h>
 #include <spdlog/spdlog.h>
 
@@ -22,7 +23,7 @@
 #include "experiment/output.h"
 #include "experiment/run_log.h"
 #include "experiment/sweep.h"
-#include "farm/coordinator.h"
+#include "farm/farm_loop.h"
 #include "util/subprocess.h"
 
 namespace {
@@ -55,13 +56,13 @@ struct Incoming {
   std::string writer;
 };
 
-class Farm {
+class Farm : farm::FarmEffects {
  public:
   Farm(pipeline::ServiceContext& ctx, const FarmOptions& options)
       : ctx_(ctx),
         options_(options),
         out_dir_(options.out_dir.empty() ? "out/" + ctx.spec.name() : options.out_dir),
-        coordinator_(ctx.plan.runs_per_alpha(), ctx.plan.variant_of_alpha(), options.coordinator),
+        loop_(ctx.plan.runs_per_alpha(), ctx.plan.variant_of_alpha(), options.coordinator, *this),
         presence_(ctx.participant, farm::Role::kFarm, ctx.name, ctx.sweep_id),
         orders_(ctx.participant, "atmosphere"),
         progress_(ctx.participant),
@@ -85,8 +86,8 @@ class Farm {
       var.out_dir = experiment::variant_out_dir(plan, v, out_dir_, options.folder_per_experiment);
       var.log = std::make_unique<experiment::RunLog>(
           var.out_dir + ".state", plan.variant(v), pipeline::sweep_id_of(plan.variant(v)),
-          [this, v, &var](std::size_t a, std::uint32_t r, std::vector<double> y) {
-            if (coordinator_.restore(ctx_.plan.global(v, {a, r}), std::move(y))) counted(var, {a, r});
+          [this, v](std::size_t a, std::uint32_t r, std::vector<double> y) {
+            (void)loop_.restore(ctx_.plan.global(v, {a, r}), std::move(y));
           });
       var.restored = var.done;
       if (var.log->cut_bytes() > 0) {
@@ -97,54 +98,40 @@ class Farm {
         spdlog::info("resuming from {}: {} of {} runs persisted", var.log->dir(), var.done, plan.variant(v).total_runs());
       }
     }
-    spdlog::info("farm {}: {} runs to do{}, output {}", ctx.name, coordinator_.total() - coordinator_.done(),
+    spdlog::info("farm {}: {} runs to do{}, output {}", ctx.name, coordinator().total() - coordinator().done(),
                  plan.size() > 1 ? fmt::format(" over {} experiments swept together", plan.size()) : "", out_dir_);
   }
 
   int run() {
     started_ = Clock::now();
-    started_done_ = coordinator_.done();
-    while (!ctx_.stop.stop_requested() && !coordinator_.complete()) {
+    started_done_ = coordinator().done();
+    while (!ctx_.stop.stop_requested() && !loop_.complete()) {
       presence_.assert_alive();
       for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
       const auto now = Clock::now();
-      if (const auto r = coordinator_.expire(now); !r.orders.empty()) {
-        spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", r.orders.size(),
-                     coordinator_.order_timeout().count(), r.runs);
-      }
-      const bool awaiting = coordinator_.presence().alive_count(farm::Role::kWorker) < options_.await_workers &&
+      const bool awaiting = coordinator().presence().alive_count(farm::Role::kWorker) < options_.await_workers &&
                             now - started_ < options_.await_for;
-      if (!awaiting) {
-        for (const auto& order : coordinator_.assign(now)) {
-          if (first_order_ == Clock::time_point{}) {
-            first_order_ = now;
-            // The fixed cost of a start, as this farm sees it: exec, participant, discovery
-            // and presence of everyone, the wait for the workers.
-            spdlog::info("first order {:.0f} ms after exec: {} worker(s), {} glider(s), {} atmosphere(s) alive",
-                         1e3 * dds::seconds_since_exec(), coordinator_.presence().alive_count(farm::Role::kWorker),
-                         coordinator_.presence().alive_count(farm::Role::kGlider),
-                         coordinator_.presence().alive_count(farm::Role::kAtmosphere));
-          }
-          send(order);
-        }
+      if (const auto t = loop_.tick(now, awaiting); !t.overdue.orders.empty()) {
+        spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", t.overdue.orders.size(),
+                     coordinator().order_timeout().count(), t.overdue.runs);
       }
       report(now, false);
       aggregate_finished_alphas();  // after the orders went out: the workers compute meanwhile
       orders_.release_unmatched();
       ctx_.stop.wait_for(100ms);
     }
-    if (!coordinator_.complete()) {
-      spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator_.done(), coordinator_.total(),
+    if (!loop_.complete()) {
+      spdlog::info("stopped with {} of {} runs done; they are kept in {}", coordinator().done(), coordinator().total(),
                    ctx_.plan.size() == 1 ? variants_.front().log->dir() : out_dir_ + "/*.state");
       return 130;
     }
     ctx_.stop.finish_work();  // a renewal asked for from here on would start the sweep again
     const double collected_s = std::chrono::duration<double>(Clock::now() - first_order_).count();
     spdlog::info("all {} runs in; {} duplicate results matched byte for byte, {} integrity errors, {} samples dropped",
-                 coordinator_.total(), same_, coordinator_.integrity_errors(), drops_.total());
+                 coordinator().total(), loop_.same(), coordinator().integrity_errors(), drops_.total());
     spdlog::info("collected {} results in {:.2f} s from the first order ({:.0f} results/s); farm CPU so far {:.2f} s",
-                 coordinator_.total() - started_done_, collected_s,
-                 collected_s > 0 ? static_cast<double>(coordinator_.total() - started_done_) / collected_s : 0.0,
+                 coordinator().total() - started_done_, collected_s,
+                 collected_s > 0 ? static_cast<double>(coordinator().total() - started_done_) / collected_s : 0.0,
                  updraft::process_cpu_s());
     write_finished_variants();
     report(Clock::now(), true);
@@ -152,7 +139,7 @@ class Farm {
     // The final progress sample must reach its readers (updraft run, a web view) before this
     // process and its writer go: a reliable writer deleted with unacknowledged samples drops them.
     if (!progress_.wait_for_acknowledgments(2000ms)) spdlog::warn("the final progress sample was not acknowledged in 2 s");
-    return coordinator_.integrity_errors() == 0 ? 0 : 3;
+    return coordinator().integrity_errors() == 0 ? 0 : 3;
   }
 
  private:
@@ -165,28 +152,54 @@ class Farm {
     std::size_t done = 0;
     std::size_t restored = 0;  ///< of `done`, read back from the run log at start
     bool written = false;
+    bool unflushed = false;  ///< runs appended to its log since the last flush
     std::unique_ptr<experiment::AheadAggregation> ahead;  ///< its alphas, as their runs come in
   };
+
+  const farm::Coordinator& coordinator() const { return loop_.coordinator(); }
 
   /// Aggregates each alpha whose runs are all in, as soon as they are: the work in process
   /// does after the sweep, done here while the workers compute the other alphas (with
   /// liveliness asserted meanwhile: an alpha of many runs takes seconds).
   void aggregate_finished_alphas() {
-    if (coordinator_.complete()) return;  // the end's work now: write_finished_variants
+    if (loop_.complete()) return;  // the end's work now: write_finished_variants
     const auto& plan = ctx_.plan;
-    for (std::size_t v = 0; v < plan.size(); ++v) {
+    while (const auto a = loop_.take_finished_alpha()) {
+      const std::size_t v = plan.variant_of(*a);
       Variant& var = variants_[v];
       if (var.written) continue;
-      while (const auto a = var.ahead->ready()) {
-        presence_.busy([&] { var.ahead->aggregate(*a, coordinator_.outputs()[plan.first_alpha(v) + *a]); });
-      }
+      presence_.busy([&] { var.ahead->aggregate(*a - plan.first_alpha(v), coordinator().outputs()[*a]); });
     }
   }
 
-  /// A run of variant `v` counted (from a worker or the run log).
-  void counted(Variant& var, const experiment::RunKey& local) {
+  // The loop's effects (farm::FarmEffects).
+  void send(const farm::Order& o) override;
+  void persist(const experiment::RunKey& k, const std::vector<double>& outputs) override {
+    const std::size_t v = ctx_.plan.variant_of(k.alpha_index);
+    const auto local = ctx_.plan.local(k);
+    variants_[v].log->append(local.alpha_index, local.run_index, outputs);
+    variants_[v].unflushed = true;
+  }
+  void flush() override {
+    for (auto& var : variants_) {
+      if (!var.unflushed) continue;
+      var.log->flush();
+      var.unflushed = false;
+    }
+  }
+  void counted(const experiment::RunKey& k) override {
+    Variant& var = variants_[ctx_.plan.variant_of(k.alpha_index)];
     ++var.done;
-    var.ahead->counted(local.alpha_index);
+    var.ahead->counted(ctx_.plan.local(k).alpha_index);
+  }
+  void refused(const farm::Instance& worker, std::uint64_t order_id, const experiment::RunKey& k) override {
+    drops_.admit(fmt::format("run {} is not held by {} under order {}", describe_run(k), who(worker), order_id),
+                 writer_, "a run result");
+  }
+  void integrity_error(const experiment::RunKey& k, const farm::Instance& worker,
+                       const farm::Instance& counted_from) override {
+    spdlog::error("integrity error: run {} from {} differs from the result counted from {}", describe_run(k), who(worker),
+                  counted_from.empty() ? "the run log" : who(counted_from));
   }
 
   /// Aggregates what is left and writes every variant (all its runs are in), and removes
@@ -200,7 +213,7 @@ class Farm {
       if (var.written || var.done < spec.total_runs()) continue;
       // A plan of one experiment is aggregated where the coordinator holds it; a variant of
       // several gets its own alphas' copy.
-      const auto& all = coordinator_.outputs();
+      const auto& all = coordinator().outputs();
       std::optional<experiment::SweepOutputs> slice;
       if (plan.size() > 1) {
         const auto first = all.begin() + static_cast<long>(plan.first_alpha(v));
@@ -213,9 +226,9 @@ class Farm {
       experiment::OutputOptions out;
       out.plots = options_.plots;
       out.how_computed = plan.size() == 1
-                             ? fmt::format("over DDS by {} worker process(es)", coordinator_.contributors())
+                             ? fmt::format("over DDS by {} worker process(es)", coordinator().contributors())
                              : fmt::format("over DDS by {} worker process(es), one of {} experiments swept together",
-                                           coordinator_.contributors(), plan.size());
+                                           coordinator().contributors(), plan.size());
       if (var.restored > 0) {
         out.how_computed += fmt::format(" ({} of the {} runs resumed from the run log of an earlier farm)", var.restored,
                                         spec.total_runs());
@@ -246,7 +259,7 @@ class Farm {
   }
 
   std::string who(const farm::Instance& i) const {
-    const farm::Member* m = coordinator_.presence().find(i);
+    const farm::Member* m = coordinator().presence().find(i);
     return m ? farm::describe(*m) : "instance " + i;
   }
 
@@ -254,7 +267,7 @@ class Farm {
     const auto now = Clock::now();
     switch (e.kind) {
       case dds::PresenceEvent::Kind::kSeen: {
-        const auto change = coordinator_.member_seen(e.member, now);
+        const auto change = loop_.seen(e.member, now);
         if (change == farm::PresenceBook::Change::kJoined) {
           spdlog::info("{} joined (pid {} on {}, {} lane(s)), {:.0f} ms after this farm's exec", farm::describe(e.member),
                        e.member.pid, e.member.host, e.member.lanes, 1e3 * dds::seconds_since_exec());
@@ -264,15 +277,16 @@ class Farm {
         break;
       }
       case dds::PresenceEvent::Kind::kAlive:
-        if (coordinator_.member_alive(e.member.instance, now) == farm::PresenceBook::Change::kBack) {
+        if (loop_.alive(e.member.instance, now) == farm::PresenceBook::Change::kBack) {
           spdlog::info("{} alive again", who(e.member.instance));
         }
         break;
       case dds::PresenceEvent::Kind::kLost: {
-        if (!coordinator_.presence().is_alive(e.member.instance)) break;
-        const auto r = coordinator_.member_lost(e.member.instance, now);
-        spdlog::warn("{} lost (liveliness); re-issuing its {} order(s), {} unfinished runs", who(e.member.instance),
-                     r.orders.size(), r.runs);
+        const std::string lost = who(e.member.instance);
+        if (const auto r = loop_.lost(e.member.instance, now)) {
+          spdlog::warn("{} lost (liveliness); re-issuing its {} order(s), {} unfinished runs", lost, r->orders.size(),
+                       r->runs);
+        }
         break;
       }
     }
@@ -280,59 +294,23 @@ class Farm {
 
   void handle(const Incoming& in) {
     const auto& r = in.results;
-    const auto now = Clock::now();
-    const auto runs = pipeline::runs_of(r.runs());
+    const auto keys = pipeline::runs_of(r.runs());
     const std::size_t n = r.grid_points();
-    const auto& worker = r.route().worker();
-    const std::size_t v = pipeline::variant_of(r.runs(), ctx_.plan);
-    Variant& var = variants_[v];
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      std::vector<double> y(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
-      const auto& k = runs[i];
-      const auto outcome = coordinator_.result(worker, r.order_id(), k, std::move(y), now);
-      switch (outcome.verdict) {
-        case farm::Verdict::kCounted: {
-          const auto local = ctx_.plan.local(k);
-          var.log->append(local.alpha_index, local.run_index, coordinator_.outputs()[k.alpha_index][k.run_index]);
-          counted(var, local);
-          break;
-        }
-        case farm::Verdict::kSame:
-          ++same_;
-          break;
-        case farm::Verdict::kIntegrityError:
-          spdlog::error("integrity error: run {} from {} differs from the result counted from {}", describe_run(k),
-                        who(worker), outcome.counted_from.empty() ? "the run log" : who(outcome.counted_from));
-          break;
-        case farm::Verdict::kNotHolder:
-          drops_.admit(fmt::format("run {} is not held by {} under order {}", describe_run(k), who(worker), r.order_id()),
-                       in.writer, "a run result");
-          break;
-      }
+    std::vector<farm::RunOutputs> runs(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      runs[i].key = keys[i];
+      runs[i].outputs.assign(r.outputs().begin() + static_cast<long>(i * n), r.outputs().begin() + static_cast<long>((i + 1) * n));
     }
-    var.log->flush();
-  }
-
-  void send(const farm::Order& o) {
-    sweep::WorkOrder w;
-    w.sweep_id(ctx_.sweep_id);
-    w.route().farm(ctx_.instance);
-    w.route().atmosphere(o.route.atmosphere);
-    w.route().glider(o.route.glider);
-    w.route().worker(o.route.worker);
-    w.order_id(o.id);
-    w.runs(pipeline::refs_of(o.runs));
-    w.control_alphas(o.control_alphas);
-    // KEEP_LAST routed writers do not block; a lost order is re-issued when overdue.
-    if (!orders_.write(o.route.atmosphere, w)) spdlog::warn("order {} not written; it will be re-issued when overdue", o.id);
+    writer_ = in.writer;
+    (void)loop_.results(r.route().worker(), r.order_id(), std::move(runs), Clock::now());
   }
 
   void report(Clock::time_point now, bool complete) {
     // Absence is worth a line once the services had time to join (2 s), then every 10 s.
-    const auto waiting = now - started_ > 2s ? coordinator_.waiting_for() : std::nullopt;
+    const auto waiting = now - started_ > 2s ? coordinator().waiting_for() : std::nullopt;
     if (waiting != waiting_for_ || (waiting && now - waiting_logged_ > 10s)) {
       if (waiting) {
-        const auto since = coordinator_.presence().absent_since(*waiting);
+        const auto since = coordinator().presence().absent_since(*waiting);
         spdlog::warn("waiting for the {}: none alive{}", farm::role_name(*waiting),
                      since ? fmt::format(" for {:.1f} s", std::chrono::duration<double>(now - *since).count())
                            : " yet");
@@ -344,22 +322,22 @@ class Farm {
     }
     if (!complete && now - last_progress_ < 250ms) return;
     last_progress_ = now;
-    const auto& presence = coordinator_.presence();
+    const auto& presence = coordinator().presence();
     sweep::SweepProgress p;
     p.sweep_id(ctx_.sweep_id);
     p.farm(ctx_.instance);
-    p.runs_done(static_cast<std::uint32_t>(coordinator_.done()));
-    p.runs_total(static_cast<std::uint32_t>(coordinator_.total()));
+    p.runs_done(static_cast<std::uint32_t>(coordinator().done()));
+    p.runs_total(static_cast<std::uint32_t>(coordinator().total()));
     p.workers_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kWorker)));
     p.atmospheres_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kAtmosphere)));
     p.gliders_alive(static_cast<std::uint32_t>(presence.alive_count(farm::Role::kGlider)));
     const double elapsed_s = std::chrono::duration<double>(now - started_).count();
-    p.runs_per_s(elapsed_s > 0 ? static_cast<double>(coordinator_.done() - started_done_) / elapsed_s : 0.0);
+    p.runs_per_s(elapsed_s > 0 ? static_cast<double>(coordinator().done() - started_done_) / elapsed_s : 0.0);
     p.complete(complete);
     p.output_dir(out_dir_);
     // (like the log line, only once the services had time to join)
     p.waiting_for(waiting ? farm::role_name(*waiting) : "");
-    p.integrity_errors(static_cast<std::uint32_t>(coordinator_.integrity_errors()));
+    p.integrity_errors(static_cast<std::uint32_t>(coordinator().integrity_errors()));
     p.dropped(drops_.total());
     if (!progress_.write(p)) spdlog::warn("a progress sample was not written (its readers lag)");
     if (options_.progress_pipe) options_.progress_pipe->write(p);  // dropped when full: the next one supersedes it
@@ -374,8 +352,8 @@ class Farm {
   pipeline::ServiceContext& ctx_;
   const FarmOptions options_;
   const std::string out_dir_;
-  farm::Coordinator coordinator_;
-  std::size_t same_ = 0;
+  farm::FarmLoop loop_;
+  std::string writer_;  ///< the writer of the results sample being handled, for the drop log
   Clock::time_point started_;
   Clock::time_point first_order_{};
   std::size_t started_done_ = 0;
@@ -393,6 +371,29 @@ class Farm {
   dds::PresenceWatch watch_;
   dds::Reader<sweep::RunResults> results_;
 };
+
+void Farm::send(const farm::Order& o) {
+  if (first_order_ == Clock::time_point{}) {
+    first_order_ = Clock::now();
+    // The fixed cost of a start, as this farm sees it: exec, participant, discovery and
+    // presence of everyone, the wait for the workers.
+    spdlog::info("first order {:.0f} ms after exec: {} worker(s), {} glider(s), {} atmosphere(s) alive",
+                 1e3 * dds::seconds_since_exec(), coordinator().presence().alive_count(farm::Role::kWorker),
+                 coordinator().presence().alive_count(farm::Role::kGlider),
+                 coordinator().presence().alive_count(farm::Role::kAtmosphere));
+  }
+  sweep::WorkOrder w;
+  w.sweep_id(ctx_.sweep_id);
+  w.route().farm(ctx_.instance);
+  w.route().atmosphere(o.route.atmosphere);
+  w.route().glider(o.route.glider);
+  w.route().worker(o.route.worker);
+  w.order_id(o.id);
+  w.runs(pipeline::refs_of(o.runs));
+  w.control_alphas(o.control_alphas);
+  // KEEP_LAST routed writers do not block; a lost order is re-issued when overdue.
+  if (!orders_.write(o.route.atmosphere, w)) spdlog::warn("order {} not written; it will be re-issued when overdue", o.id);
+}
 
 }  // namespace
 

@@ -15,7 +15,7 @@
 #include <tuple>
 
 #include "experiment/run_log.h"
-#include "farm/coordinator.h"
+#include "farm/farm_loop.h"
 #include "farm/worker_book.h"
 #include "util/error.h"
 #include "util/rng.h"
@@ -85,7 +85,7 @@ std::vector<double> expected_outputs(const RunKey& k, std::uint32_t grid_points)
   return v;
 }
 
-class Simulation {
+class Simulation : farm::FarmEffects {
  public:
   explicit Simulation(const SimOptions& o)
       : o_(o), nemesis_(derive_seed(o.seed, 1)), network_(derive_seed(o.seed, 2)), supervisor_(children(o), policy()) {
@@ -115,7 +115,7 @@ class Simulation {
       e.fn();
       if (now_ > o_.faults_for_s + o_.settle_bound_s + 1.0 && result_.ok && !finished_) {
         fail(fmt::format("the sweep did not end within {} s after the faults stopped ({} of {} runs done)",
-                         o_.settle_bound_s, coordinator_ ? coordinator_->done() : 0, total_runs_));
+                         o_.settle_bound_s, loop_ ? loop_->coordinator().done() : 0, total_runs_));
       }
     }
     if (result_.ok && !finished_) fail("the simulation ran out of events before the sweep ended");
@@ -412,13 +412,19 @@ class Simulation {
     c.orders_per_worker = 2;
     c.min_order_timeout = std::chrono::milliseconds(3000);
     c.forget_lost_after = std::chrono::milliseconds(static_cast<long long>(kForgetAfter_s * 1000));
-    coordinator_ = std::make_unique<farm::Coordinator>(o_.alphas, o_.runs_per_alpha, c);
+    // The farm's own loop, as updraft-farm runs it, with this simulator as its effects.
+    loop_ = std::make_unique<farm::FarmLoop>(std::vector<std::uint32_t>(o_.alphas, o_.runs_per_alpha),
+                                             std::vector<std::size_t>(o_.alphas, 0), c,
+                                             static_cast<farm::FarmEffects&>(*this));
+    loop_->sabotage_for_tests(o_.sabotage);
     farm_instance_ = p.instance;
     last_heard_.clear();
     lost_at_.clear();
     assigned_.clear();
     assigned_to_.clear();
     logged_.assign(total_runs_, 0);
+    counted_.assign(total_runs_, 0);
+    aggregated_.assign(o_.alphas, 0);
     try {
       log_ = std::make_unique<experiment::RunLog>(
           o_.dir, shape_,
@@ -427,7 +433,7 @@ class Simulation {
             if (outputs != expected_outputs(k, o_.grid_points))
               fail(fmt::format("the run log gave run ({}, {}) other bytes than were computed", alpha, run));
             ++logged_[index(k)];
-            if (!coordinator_->restore(k, std::move(outputs)))
+            if (!loop_->restore(k, std::move(outputs)))
               fail(fmt::format("the run log holds run ({}, {}) twice", alpha, run));
           },
           experiment::RunLogOptions{false});
@@ -439,49 +445,79 @@ class Simulation {
     if (log_->cut_bytes() > 0) ++cut_logs_;
   }
   void stop_farm() {
-    coordinator_.reset();
+    loop_.reset();
     log_.reset();
   }
   bool farm_running() {
     Process* f = find("farm");
-    return f && f->up && !f->paused && coordinator_;
+    return f && f->up && !f->paused && loop_;
   }
   void farm_presence(const farm::Member& m) {
     last_heard_[m.instance] = now_;
-    if (coordinator_->member_seen(m, time(now_)) != farm::PresenceBook::Change::kNone) lost_at_.erase(m.instance);
+    if (loop_->seen(m, time(now_)) != farm::PresenceBook::Change::kNone) lost_at_.erase(m.instance);
   }
   void log_run(const RunKey& k, const std::vector<double>& outputs) {
     if (logged_[index(k)]++ > 0) fail(fmt::format("run ({}, {}) was logged twice", k.alpha_index, k.run_index));
     log_->append(k.alpha_index, k.run_index, outputs);
   }
+  // The farm loop's effects: what updraft-farm does with them, the simulator does here, and
+  // checks.
+  void send(const farm::Order& order) override {
+    for (const auto& k : order.runs) {
+      assigned_.insert({order.route.worker, order.id, index(k)});
+      ++assigned_to_[order.route.worker];
+    }
+    Message m;
+    m.kind = Message::Kind::kOrder;
+    m.to_instance = order.route.atmosphere;
+    m.to = process_of(m.to_instance);
+    m.farm = farm_instance_;
+    m.order = order;
+    send("farm", m);
+  }
+  void persist(const RunKey& k, const std::vector<double>& outputs) override {
+    if (outputs != expected_outputs(k, o_.grid_points))
+      fail(fmt::format("run ({}, {}) counted with other bytes than computed", k.alpha_index, k.run_index));
+    log_run(k, outputs);
+  }
+  void flush() override { log_->flush(); }
+  void counted(const RunKey& k) override {
+    if (counted_[index(k)]++ > 0) fail(fmt::format("run ({}, {}) was counted twice", k.alpha_index, k.run_index));
+  }
+  void refused(const Instance&, std::uint64_t, const RunKey&) override {}
+  void integrity_error(const RunKey& k, const Instance&, const Instance&) override {
+    fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", k.alpha_index, k.run_index));
+  }
+  /// The alphas the loop hands out as finished: each once, with every run of it counted.
+  void aggregate_finished_alphas() {
+    while (const auto a = loop_->take_finished_alpha()) {
+      if (aggregated_[*a]++ > 0) fail(fmt::format("alpha {} was aggregated twice", *a));
+      std::uint32_t in = 0;
+      for (std::uint32_t r = 0; r < o_.runs_per_alpha; ++r) in += counted_[index({*a, r})] > 0 ? 1 : 0;
+      if (in < o_.runs_per_alpha)
+        fail(fmt::format("alpha {} was aggregated before its last run: {} of its {} runs in", *a, in, o_.runs_per_alpha));
+    }
+  }
+
   void farm_results(const Message& m) {
     if (m.farm != farm_instance_) return;  // another farm's order (the wire check refuses it)
-    for (const auto& r : m.results) {
-      const auto out = coordinator_->result(m.from_worker, m.order.id, r.key, r.outputs, time(now_));
-      if (m.forged) {
-        if (out.verdict != farm::Verdict::kNotHolder)
-          fail(fmt::format("a forged result for run ({}, {}) from {} under order {} was not refused", r.key.alpha_index,
-                           r.key.run_index, m.from_worker, m.order.id));
-        continue;
-      }
-      switch (out.verdict) {
-        case farm::Verdict::kCounted:
-          if (coordinator_->outputs()[r.key.alpha_index][r.key.run_index] != expected_outputs(r.key, o_.grid_points))
-            fail(fmt::format("run ({}, {}) counted with other bytes than computed", r.key.alpha_index, r.key.run_index));
-          log_run(r.key, r.outputs);
-          break;
-        case farm::Verdict::kSame:
-          ++result_.second_holders;
-          if (o_.sabotage == Sabotage::kLogDuplicates) log_run(r.key, r.outputs);
-          break;
-        case farm::Verdict::kIntegrityError:
-          fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", r.key.alpha_index, r.key.run_index));
-          break;
-        case farm::Verdict::kNotHolder: ++result_.refused; break;
-      }
+    std::vector<farm::RunOutputs> runs;
+    for (const auto& r : m.results) runs.push_back({r.key, r.outputs});
+    const auto tally = loop_->results(m.from_worker, m.order.id, std::move(runs), time(now_));
+    if (m.forged && tally.refused != m.results.size()) {
+      fail(fmt::format("a forged result for run ({}, {}) from {} under order {} was not refused",
+                       m.results.front().key.alpha_index, m.results.front().key.run_index, m.from_worker, m.order.id));
     }
-    log_->flush();
-    if (coordinator_->complete()) {
+    if (!m.forged) {
+      result_.second_holders += tally.same;
+      result_.refused += tally.refused;
+    }
+    aggregate_finished_alphas();
+    if (loop_->complete()) {
+      // Every alpha was handed out to aggregate in this farm's life, once.
+      for (std::size_t a = 0; a < o_.alphas; ++a) {
+        if (aggregated_[a] != 1) fail(fmt::format("the sweep ended with alpha {} handed out {} times", a, aggregated_[a]));
+      }
       result_.finished_at_s = now_;
       result_.settled_in_s = std::max(0.0, now_ - o_.faults_for_s);
       exit_process(*find("farm"), 0);
@@ -492,29 +528,16 @@ class Simulation {
     at(now_ + kTick_s, [this] { farm_tick(); });
     if (!farm_running()) return;
     const auto t = time(now_);
-    if (o_.sabotage != Sabotage::kIgnoreLoss) {
-      for (const auto& [instance, heard] : last_heard_) {
-        if (now_ - heard > kLease_s && coordinator_->presence().is_alive(instance)) {
-          result_.reissued_orders += coordinator_->member_lost(instance, t).orders.size();
-          lost_at_[instance] = now_;
-          ++result_.members_lost;
-        }
+    for (const auto& [instance, heard] : last_heard_) {
+      if (now_ - heard <= kLease_s) continue;
+      if (const auto lost = loop_->lost(instance, t)) {
+        result_.reissued_orders += lost->orders.size();
+        lost_at_[instance] = now_;
+        ++result_.members_lost;
       }
     }
-    result_.reissued_orders += coordinator_->expire(t).orders.size();
-    for (const auto& order : coordinator_->assign(t)) {
-      for (const auto& k : order.runs) {
-        assigned_.insert({order.route.worker, order.id, index(k)});
-        ++assigned_to_[order.route.worker];
-      }
-      Message m;
-      m.kind = Message::Kind::kOrder;
-      m.to_instance = order.route.atmosphere;
-      m.to = process_of(m.to_instance);
-      m.farm = farm_instance_;
-      m.order = order;
-      send("farm", m);
-    }
+    result_.reissued_orders += loop_->tick(t).overdue.orders.size();
+    aggregate_finished_alphas();
     for (const auto& q : procs_) {
       if (q.role != Role::kWorker) continue;
       Message m;
@@ -523,7 +546,7 @@ class Simulation {
       m.member = {Role::kFarm, "farm", farm_instance_, "host-a", 0, 1};
       send("farm", m);
     }
-    const auto waiting = coordinator_->waiting_for();
+    const auto waiting = loop_->coordinator().waiting_for();
     act(supervisor_.need(waiting ? farm::role_name(*waiting) : "", t));
     check_invariants();
   }
@@ -539,13 +562,13 @@ class Simulation {
         it = died_at_.erase(it);
         continue;
       }
-      if (now_ - it->second > kLossNoticed_s && coordinator_->orders_through(it->first) > 0)
+      if (now_ - it->second > kLossNoticed_s && loop_->coordinator().orders_through(it->first) > 0)
         fail(fmt::format("{} died {:.1f} s ago and still has {} order(s) routed through it", it->first, now_ - it->second,
-                         coordinator_->orders_through(it->first)));
+                         loop_->coordinator().orders_through(it->first)));
       ++it;
     }
     for (const auto& [instance, since] : paused_at_)
-      if (now_ - since > kLossNoticed_s && coordinator_->orders_through(instance) > 0)
+      if (now_ - since > kLossNoticed_s && loop_->coordinator().orders_through(instance) > 0)
         fail(fmt::format("{} has been stopped for {:.1f} s and still has order(s) routed through it", instance, now_ - since));
   }
   void check_memory() {
@@ -559,12 +582,12 @@ class Simulation {
       const auto a = assigned_to_.find(instance);
       if (a != assigned_to_.end()) holdings += a->second;
     }
-    if (coordinator_->instances_kept() > kept)
+    if (loop_->coordinator().instances_kept() > kept)
       fail(fmt::format("the coordinator keeps {} instances; {} are alive or were lost in the last {} s",
-                       coordinator_->instances_kept(), kept, kForgetAfter_s));
-    if (coordinator_->holdings_kept() > holdings)
+                       loop_->coordinator().instances_kept(), kept, kForgetAfter_s));
+    if (loop_->coordinator().holdings_kept() > holdings)
       fail(fmt::format("the coordinator keeps {} holdings; those of members alive or lost lately are {}",
-                       coordinator_->holdings_kept(), holdings));
+                       loop_->coordinator().holdings_kept(), holdings));
   }
 
   // --- the nemesis ------------------------------------------------------------------------
@@ -651,7 +674,7 @@ class Simulation {
     }
   }
   void forge() {
-    if (!coordinator_ || last_heard_.empty()) return;
+    if (!loop_ || last_heard_.empty()) return;
     std::vector<Instance> workers;
     for (const auto& [instance, heard] : last_heard_)
       if (process_of(instance).rfind("worker", 0) == 0) workers.push_back(instance);
@@ -712,7 +735,7 @@ class Simulation {
   std::map<Instance, double> died_at_, paused_at_;
   // The farm: its coordination state and log, and what the simulator keeps beside them
   // to check them.
-  std::unique_ptr<farm::Coordinator> coordinator_;
+  std::unique_ptr<farm::FarmLoop> loop_;
   std::unique_ptr<experiment::RunLog> log_;
   Instance farm_instance_;
   experiment::RunLogShape shape_;
@@ -722,7 +745,8 @@ class Simulation {
   std::map<Instance, double> last_heard_, lost_at_;
   std::set<std::tuple<Instance, std::uint64_t, std::size_t>> assigned_;
   std::map<Instance, std::size_t> assigned_to_;
-  std::vector<int> logged_;
+  std::vector<int> logged_, counted_;  ///< per run: times logged, times counted (this farm's life)
+  std::vector<int> aggregated_;         ///< per alpha: times handed out as finished
 };
 
 }  // namespace

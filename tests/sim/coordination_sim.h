@@ -1,14 +1,18 @@
 #pragma once
 /// A deterministic simulation of the sweep's coordination, as FoundationDB tests its own:
-/// the farm's Coordinator, the workers' WorkerBooks, the presence book, the run log and the
-/// supervisor's policy (the state machines updraft-farm, updraft-worker and `updraft run`
-/// wire to DDS) run in one process on a simulated clock and network; the shells around them
-/// are the simulator's, written to do what the services do. A seeded nemesis loses,
+/// the farm's own loop (farm::FarmLoop over its Coordinator, the class updraft-farm runs),
+/// the workers' WorkerBooks, the presence book, the run log and the supervisor's policy (the
+/// state machines updraft-farm, updraft-worker and `updraft run` wire to DDS) run in one
+/// process on a simulated clock and network. The farm's effects (orders sent, runs persisted
+/// and counted, alphas finished) are the simulator's, and checked; the transport (presence
+/// leases, hops) and the workers' shell around their books are the simulator's, written to
+/// do what the services do. A seeded nemesis loses,
 /// duplicates, delays and reorders messages, partitions the processes, crashes them (a
 /// restart is a new instance under the same name), pauses them past their lease, crashes
 /// the farm and tears or corrupts its log's tail, and forges results from instances that
 /// never held the run. Invariants are checked as it goes:
 /// - a run counts once, with the bytes computed for it, and the log holds it once;
+/// - an alpha is handed out to aggregate once, with all its runs counted;
 /// - no order stays routed through an instance dead (or stopped) for its lease, the longest
 ///   a message is held up and a tick (4.8 s), once the farm has run that long;
 /// - once the faults stop, the sweep ends within a bound;
@@ -19,15 +23,13 @@
 #include <cstdint>
 #include <string>
 
+#include "farm/farm_loop.h"
+
 namespace updraft::sim {
 
-/// Deliberate defects in the shell around the coordination, to show that the invariants
+/// The defects planted in the farm's own loop (farm::Sabotage), to show that the invariants
 /// catch them.
-enum class Sabotage {
-  kNone,
-  kLogDuplicates,  ///< the farm logs a run's result again when a second holder's matches
-  kIgnoreLoss,     ///< the farm never tells the coordinator that a member's lease ran out
-};
+using farm::Sabotage;
 
 struct SimOptions {
   std::uint64_t seed = 1;

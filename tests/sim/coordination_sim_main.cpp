@@ -25,16 +25,19 @@ int main(int argc, char** argv) {
   app.add_option("--events", events, "run seeds until this many simulated events in all");
   app.add_option("--faults-s", faults_s, "simulated seconds of faults per seed")->capture_default_str();
   app.add_option("--sabotage", sabotage, "a deliberate defect to show the invariants catch it")
-      ->check(CLI::IsMember({"none", "log-duplicates", "ignore-loss"}));
+      ->check(CLI::IsMember({"none", "log-duplicates", "ignore-loss", "count-duplicates", "aggregate-early"}));
   CLI11_PARSE(app, argc, argv);
   if (!seed && seeds == 0 && events == 0) seeds = 100;
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("coordination_sim.{}", getpid());
   updraft::sim::SimOptions o;
   o.dir = dir.string();
   o.faults_for_s = faults_s;
-  o.sabotage = sabotage == "log-duplicates" ? updraft::sim::Sabotage::kLogDuplicates
-               : sabotage == "ignore-loss"  ? updraft::sim::Sabotage::kIgnoreLoss
-                                            : updraft::sim::Sabotage::kNone;
+  using updraft::sim::Sabotage;
+  o.sabotage = sabotage == "log-duplicates"     ? Sabotage::kLogDuplicates
+               : sabotage == "ignore-loss"      ? Sabotage::kIgnoreLoss
+               : sabotage == "count-duplicates" ? Sabotage::kCountDuplicates
+               : sabotage == "aggregate-early"  ? Sabotage::kAggregateEarly
+                                                : Sabotage::kNone;
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t total_events = 0, total_faults = 0, failed = 0, ran = 0;
   double worst_settle_s = 0.0;

@@ -74,24 +74,29 @@ TEST(CoordinationSim, ASeedReplaysExactly) {
   EXPECT_NE(a.events, c.events);
 }
 
-TEST(CoordinationSim, TheInvariantsCatchADefectInTheShell) {
+namespace {
+
+/// The first failure among seeds 1 ... 50 with `sabotage` planted in the farm's loop.
+std::string caught_with(const updraft::test::TempDir& dir, Sabotage sabotage) {
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    auto o = options_in(dir, seed);
+    o.sabotage = sabotage;
+    const auto r = simulate(o);
+    if (!r.ok) return r.failure;
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(CoordinationSim, TheInvariantsCatchEachDefectPlantedInTheFarmsOwnLoop) {
   updraft::test::TempDir dir;
   // A farm that logs a run again when a second holder's result matches: some seed shows it.
-  std::string caught;
-  for (std::uint64_t seed = 1; seed <= 50 && caught.empty(); ++seed) {
-    auto o = options_in(dir, seed);
-    o.sabotage = Sabotage::kLogDuplicates;
-    const auto r = simulate(o);
-    if (!r.ok) caught = r.failure;
-  }
-  EXPECT_THAT(caught, HasSubstr("was logged twice"));
+  EXPECT_THAT(caught_with(dir, Sabotage::kLogDuplicates), HasSubstr("was logged twice"));
   // A farm that never tells its coordinator of a lease that ran out.
-  caught.clear();
-  for (std::uint64_t seed = 1; seed <= 50 && caught.empty(); ++seed) {
-    auto o = options_in(dir, seed);
-    o.sabotage = Sabotage::kIgnoreLoss;
-    const auto r = simulate(o);
-    if (!r.ok) caught = r.failure;
-  }
-  EXPECT_THAT(caught, HasSubstr("order(s) routed through it"));
+  EXPECT_THAT(caught_with(dir, Sabotage::kIgnoreLoss), HasSubstr("order(s) routed through it"));
+  // A farm that counts a duplicate again.
+  EXPECT_THAT(caught_with(dir, Sabotage::kCountDuplicates), HasSubstr("was counted twice"));
+  // A farm that aggregates an alpha before its last run is in.
+  EXPECT_THAT(caught_with(dir, Sabotage::kAggregateEarly), HasSubstr("was aggregated before its last run"));
 }

@@ -1,0 +1,189 @@
+// The farm's loop as pure code: what updraft-farm does with each event, seen through its
+// effects (recorded here), with no process, disk or clock.
+#include "farm/farm_loop.h"
+
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <map>
+
+using namespace updraft::farm;
+using updraft::experiment::RunKey;
+using ::testing::ElementsAre;
+using namespace std::chrono_literals;
+
+namespace {
+
+/// Everything the loop asked of its process, in order.
+class Recorder : public FarmEffects {
+ public:
+  void send(const Order& o) override { sent.push_back(o); }
+  void persist(const RunKey& k, const std::vector<double>& y) override {
+    persisted.push_back(k);
+    persisted_outputs.push_back(y);
+  }
+  void flush() override { ++flushes; }
+  void counted(const RunKey& k) override { ++counts[{k.alpha_index, k.run_index}]; }
+  void refused(const Instance& worker, std::uint64_t order_id, const RunKey& k) override {
+    refusals.push_back(fmt::format("{} {} ({}, {})", worker, order_id, k.alpha_index, k.run_index));
+  }
+  void integrity_error(const RunKey& k, const Instance& worker, const Instance& counted_from) override {
+    errors.push_back(fmt::format("({}, {}) from {}, counted from {}", k.alpha_index, k.run_index, worker, counted_from));
+  }
+
+  std::vector<Order> sent;
+  std::vector<RunKey> persisted;
+  std::vector<std::vector<double>> persisted_outputs;
+  int flushes = 0;
+  std::map<std::pair<std::size_t, std::uint32_t>, int> counts;
+  std::vector<std::string> refusals, errors;
+};
+
+std::vector<double> outputs_of(const RunKey& k) { return {0.5 * static_cast<double>(k.alpha_index), 0.01 * k.run_index}; }
+
+std::vector<RunOutputs> results_of(const Order& o, double salt = 0.0) {
+  std::vector<RunOutputs> out;
+  for (const auto& k : o.runs) {
+    auto y = outputs_of(k);
+    y[0] += salt;
+    out.push_back({k, y});
+  }
+  return out;
+}
+
+class FarmLoopTest : public ::testing::Test {
+ protected:
+  /// GIVEN a sweep of 2 alphas x 4 runs, orders of 2 runs, 2 in flight per worker, one
+  /// atmosphere, one glider and two workers
+  FarmLoopTest() : loop_({4, 4}, {0, 0}, options(), effects_) {
+    loop_.seen({Role::kAtmosphere, "atm", "a1", "h1", 1, 1}, t_);
+    loop_.seen({Role::kGlider, "gl", "g1", "h1", 2, 1}, t_);
+    loop_.seen({Role::kWorker, "w1", "w1", "h1", 3, 1}, t_);
+    loop_.seen({Role::kWorker, "w2", "w2", "h1", 4, 1}, t_);
+  }
+  static CoordinatorOptions options() {
+    CoordinatorOptions o;
+    o.chunk = 2;
+    o.orders_per_worker = 2;
+    return o;
+  }
+  Recorder effects_;
+  FarmLoop loop_;
+  Time t_{};
+};
+
+TEST_F(FarmLoopTest, ATickSendsEveryWorkersOrdersAndNoneWhileItWaitsForWorkers) {
+  EXPECT_EQ(loop_.tick(t_, /*hold_orders=*/true).sent, 0u);
+  EXPECT_TRUE(effects_.sent.empty());
+  const auto t = loop_.tick(t_);
+  // 8 runs in orders of 2, two per worker: all four orders go out, each once
+  EXPECT_EQ(t.sent, 4u);
+  ASSERT_EQ(effects_.sent.size(), 4u);
+  std::map<Instance, int> per_worker;
+  for (const auto& o : effects_.sent) ++per_worker[o.route.worker];
+  EXPECT_EQ(per_worker["w1"], 2);
+  EXPECT_EQ(per_worker["w2"], 2);
+  EXPECT_EQ(loop_.tick(t_).sent, 0u);  // their pipelines are full
+}
+
+TEST_F(FarmLoopTest, ACountedRunIsPersistedAndCountedOnceAndItsAlphaFinishesWithItsLastRun) {
+  loop_.tick(t_);
+  const auto orders = effects_.sent;
+  // WHEN the orders of alpha 0 but its last run come in
+  std::vector<Order> alpha0, alpha1;
+  for (const auto& o : orders) (o.runs.front().alpha_index == 0 ? alpha0 : alpha1).push_back(o);
+  ASSERT_EQ(alpha0.size(), 2u);
+  const auto tally = loop_.results(alpha0[0].route.worker, alpha0[0].id, results_of(alpha0[0]), t_);
+  EXPECT_EQ(tally.counted, 2u);
+  EXPECT_EQ(effects_.flushes, 1);  // once per sample, not per run
+  EXPECT_THAT(effects_.persisted, ElementsAre(alpha0[0].runs[0], alpha0[0].runs[1]));
+  EXPECT_EQ(effects_.persisted_outputs[1], outputs_of(alpha0[0].runs[1]));
+  auto last = results_of(alpha0[1]);
+  const auto missing = last.back();
+  last.pop_back();
+  loop_.results(alpha0[1].route.worker, alpha0[1].id, last, t_);
+  // THEN alpha 0 is not finished with 3 of its 4 runs in
+  EXPECT_EQ(loop_.take_finished_alpha(), std::nullopt);
+  // WHEN its last run comes, and then again from the same holder (a duplicate sample)
+  loop_.results(alpha0[1].route.worker, alpha0[1].id, {missing}, t_);
+  const auto again = loop_.results(alpha0[1].route.worker, alpha0[1].id, {missing}, t_);
+  // THEN it is finished once; the duplicate matched and was neither persisted nor counted
+  EXPECT_EQ(loop_.take_finished_alpha(), std::optional<std::size_t>(0));
+  EXPECT_EQ(loop_.take_finished_alpha(), std::nullopt);
+  EXPECT_EQ(again.same, 1u);
+  EXPECT_EQ(loop_.same(), 1u);
+  EXPECT_EQ(effects_.persisted.size(), 4u);
+  for (const auto& [key, n] : effects_.counts) EXPECT_EQ(n, 1) << "run (" << key.first << ", " << key.second << ")";
+  EXPECT_FALSE(loop_.complete());
+}
+
+TEST_F(FarmLoopTest, AResultFromANonHolderIsRefusedAndDifferentBytesAreAnIntegrityError) {
+  loop_.tick(t_);
+  const Order o = effects_.sent.front();
+  const Instance other = o.route.worker == "w1" ? "w2" : "w1";
+  // a worker that never held these runs under this order
+  const auto forged = loop_.results(other, o.id, results_of(o), t_);
+  EXPECT_EQ(forged.refused, 2u);
+  EXPECT_EQ(effects_.refusals.size(), 2u);
+  EXPECT_TRUE(effects_.persisted.empty());
+  // the holder's result counts; the same holder again with other bytes is an integrity error
+  loop_.results(o.route.worker, o.id, results_of(o), t_);
+  const auto differs = loop_.results(o.route.worker, o.id, results_of(o, 1.0), t_);
+  EXPECT_EQ(differs.integrity_errors, 2u);
+  ASSERT_EQ(effects_.errors.size(), 2u);
+  EXPECT_THAT(effects_.errors[0], ::testing::HasSubstr("from " + o.route.worker + ", counted from " + o.route.worker));
+  EXPECT_EQ(effects_.persisted.size(), 2u);
+}
+
+TEST_F(FarmLoopTest, ALostWorkersOrdersGoToTheOtherAndALossTwiceChangesNothing) {
+  loop_.tick(t_);
+  effects_.sent.clear();
+  const auto lost = loop_.lost("w1", t_ + 1s);
+  ASSERT_TRUE(lost.has_value());
+  EXPECT_EQ(lost->orders.size(), 2u);
+  EXPECT_EQ(lost->runs, 4u);
+  EXPECT_EQ(loop_.lost("w1", t_ + 2s), std::nullopt);
+  EXPECT_EQ(loop_.lost("never-seen", t_ + 2s), std::nullopt);
+  // w2's pipeline is full: its runs wait until it answers
+  EXPECT_EQ(loop_.tick(t_ + 2s).sent, 0u);
+}
+
+TEST_F(FarmLoopTest, RunsReadBackFromTheLogCountFinishTheirAlphaAndATwiceLoggedRunIsSaidSo) {
+  for (std::uint32_t r = 0; r < 4; ++r) EXPECT_TRUE(loop_.restore({1, r}, outputs_of({1, r})));
+  EXPECT_FALSE(loop_.restore({1, 2}, outputs_of({1, 2})));
+  EXPECT_EQ(loop_.take_finished_alpha(), std::optional<std::size_t>(1));
+  EXPECT_EQ(effects_.counts.size(), 4u);
+  EXPECT_TRUE(effects_.persisted.empty());  // read back, not written again
+  // only alpha 0's runs go out
+  loop_.tick(t_);
+  for (const auto& o : effects_.sent)
+    for (const auto& k : o.runs) EXPECT_EQ(k.alpha_index, 0u);
+}
+
+TEST_F(FarmLoopTest, EachPlantedSabotageChangesWhatTheLoopDoes) {
+  // (so that the simulator's catching them is about this code: tests/sim)
+  loop_.sabotage_for_tests(Sabotage::kIgnoreLoss);
+  EXPECT_EQ(loop_.lost("w1", t_), std::nullopt);
+  loop_.sabotage_for_tests(Sabotage::kCountDuplicates);
+  loop_.tick(t_);
+  const Order o = effects_.sent.front();
+  loop_.results(o.route.worker, o.id, results_of(o), t_);
+  loop_.results(o.route.worker, o.id, results_of(o), t_);
+  EXPECT_EQ((effects_.counts[{o.runs[0].alpha_index, o.runs[0].run_index}]), 2);
+  loop_.sabotage_for_tests(Sabotage::kLogDuplicates);
+  loop_.results(o.route.worker, o.id, results_of(o), t_);
+  EXPECT_EQ(effects_.persisted.size(), 4u);
+}
+
+TEST(FarmLoopSabotage, AnAlphaHandedOutEarlyIsHandedOutOneRunBeforeItsLast) {
+  Recorder effects;
+  FarmLoop loop({3}, {0}, {}, effects);
+  loop.sabotage_for_tests(Sabotage::kAggregateEarly);
+  loop.restore({0, 0}, {1.0});
+  EXPECT_EQ(loop.take_finished_alpha(), std::nullopt);
+  loop.restore({0, 1}, {1.0});
+  EXPECT_EQ(loop.take_finished_alpha(), std::optional<std::size_t>(0));
+}
+
+}  // namespace
