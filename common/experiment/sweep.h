@@ -48,6 +48,9 @@ class AheadAggregation {
   void counted(std::size_t alpha);
   /// An alpha whose runs are all in and that is not aggregated yet, if any.
   std::optional<std::size_t> ready() const;
+  /// Whether its alphas are aggregated one by one as they come in: not a learned detector's,
+  /// whose runs are judged together once all are in (finish).
+  bool per_alpha() const { return !spec_.learned(); }
   /// Aggregates `alpha` from its outputs (outputs[alpha][run], all in).
   void aggregate(std::size_t alpha, const std::vector<std::vector<double>>& outputs_by_run);
   std::size_t aggregated() const { return aggregated_count_; }

@@ -167,7 +167,7 @@ class Farm : farm::FarmEffects {
     while (const auto a = loop_.take_finished_alpha()) {
       const std::size_t v = plan.variant_of(*a);
       Variant& var = variants_[v];
-      if (var.written) continue;
+      if (var.written || !var.ahead->per_alpha()) continue;
       presence_.busy([&] { var.ahead->aggregate(*a - plan.first_alpha(v), coordinator().outputs()[*a]); });
     }
   }

@@ -623,9 +623,10 @@ TEST(UpdraftCli, ALearnedDetectorStudyKeepsTheBestVariantsModel) {
   TempDir tmp;
   std::string err;
   const std::string out = tmp.path() + "/study";
-  // WHEN it runs
+  // WHEN it runs through the farm, its three variants as one sweep (a farm that aggregated a
+  // learned variant's one alpha as it finished, with others still running, crashed here)
   ASSERT_EQ(run_command({kUpdraft, "study", UPDRAFT_TEST_DATA_DIR "/studies/learned-tiny.textproto", "--out", out,
-                         "--no-plots"},
+                         "--workers", "2", "--domain", "212", "--no-plots"},
                         nullptr, &err),
             0)
       << err;

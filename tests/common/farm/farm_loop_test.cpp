@@ -22,8 +22,12 @@ class Recorder : public FarmEffects {
   void persist(const RunKey& k, const std::vector<double>& y) override {
     persisted.push_back(k);
     persisted_outputs.push_back(y);
+    sequence += "persist ";
   }
-  void flush() override { ++flushes; }
+  void flush() override {
+    ++flushes;
+    sequence += "flush ";
+  }
   void counted(const RunKey& k) override { ++counts[{k.alpha_index, k.run_index}]; }
   void refused(const Instance& worker, std::uint64_t order_id, const RunKey& k) override {
     refusals.push_back(fmt::format("{} {} ({}, {})", worker, order_id, k.alpha_index, k.run_index));
@@ -36,6 +40,7 @@ class Recorder : public FarmEffects {
   std::vector<RunKey> persisted;
   std::vector<std::vector<double>> persisted_outputs;
   int flushes = 0;
+  std::string sequence;  ///< "persist persist flush ...": what reached the run log, in order
   std::map<std::pair<std::size_t, std::uint32_t>, int> counts;
   std::vector<std::string> refusals, errors;
 };
@@ -96,7 +101,7 @@ TEST_F(FarmLoopTest, ACountedRunIsPersistedAndCountedOnceAndItsAlphaFinishesWith
   ASSERT_EQ(alpha0.size(), 2u);
   const auto tally = loop_.results(alpha0[0].route.worker, alpha0[0].id, results_of(alpha0[0]), t_);
   EXPECT_EQ(tally.counted, 2u);
-  EXPECT_EQ(effects_.flushes, 1);  // once per sample, not per run
+  EXPECT_EQ(effects_.sequence, "persist persist flush ");  // flushed once per sample, after its runs
   EXPECT_THAT(effects_.persisted, ElementsAre(alpha0[0].runs[0], alpha0[0].runs[1]));
   EXPECT_EQ(effects_.persisted_outputs[1], outputs_of(alpha0[0].runs[1]));
   auto last = results_of(alpha0[1]);
@@ -125,7 +130,9 @@ TEST_F(FarmLoopTest, AResultFromANonHolderIsRefusedAndDifferentBytesAreAnIntegri
   // a worker that never held these runs under this order
   const auto forged = loop_.results(other, o.id, results_of(o), t_);
   EXPECT_EQ(forged.refused, 2u);
-  EXPECT_EQ(effects_.refusals.size(), 2u);
+  EXPECT_THAT(effects_.refusals,
+              ElementsAre(fmt::format("{} {} ({}, {})", other, o.id, o.runs[0].alpha_index, o.runs[0].run_index),
+                          fmt::format("{} {} ({}, {})", other, o.id, o.runs[1].alpha_index, o.runs[1].run_index)));
   EXPECT_TRUE(effects_.persisted.empty());
   // the holder's result counts; the same holder again with other bytes is an integrity error
   loop_.results(o.route.worker, o.id, results_of(o), t_);
@@ -159,6 +166,37 @@ TEST_F(FarmLoopTest, RunsReadBackFromTheLogCountFinishTheirAlphaAndATwiceLoggedR
   loop_.tick(t_);
   for (const auto& o : effects_.sent)
     for (const auto& k : o.runs) EXPECT_EQ(k.alpha_index, 0u);
+}
+
+TEST_F(FarmLoopTest, AnOverdueOrderIsReissuedEvenWhileOrdersAreHeld) {
+  loop_.tick(t_);
+  // no results for longer than the order timeout (30 s by default), while waiting for workers
+  const auto t = loop_.tick(t_ + 31s, /*hold_orders=*/true);
+  EXPECT_EQ(t.overdue.orders.size(), 4u);
+  EXPECT_EQ(t.overdue.runs, 8u);
+  EXPECT_EQ(t.sent, 0u);
+}
+
+TEST_F(FarmLoopTest, AnIntegrityErrorNamesTheHolderWhoseResultCounted) {
+  loop_.tick(t_);
+  std::vector<Order> of_w1, of_w2;
+  for (const auto& o : effects_.sent) (o.route.worker == "w1" ? of_w1 : of_w2).push_back(o);
+  // GIVEN w1 lost, w2 done with its own orders and given w1's, and w2's results of them in
+  loop_.lost("w1", t_ + 1s);
+  for (const auto& o : of_w2) loop_.results("w2", o.id, results_of(o), t_ + 1s);
+  effects_.sent.clear();
+  loop_.tick(t_ + 1s);
+  ASSERT_EQ(effects_.sent.size(), 2u);
+  for (const auto& o : effects_.sent) {
+    ASSERT_EQ(o.route.worker, "w2");
+    loop_.results("w2", o.id, results_of(o), t_ + 2s);
+  }
+  // WHEN w1's late results of its first order arrive, with other bytes
+  const auto late = loop_.results("w1", of_w1[0].id, results_of(of_w1[0], 1.0), t_ + 3s);
+  // THEN each is an integrity error naming w2, whose result counted
+  EXPECT_EQ(late.integrity_errors, 2u);
+  ASSERT_EQ(effects_.errors.size(), 2u);
+  EXPECT_THAT(effects_.errors[0], ::testing::HasSubstr("from w1, counted from w2"));
 }
 
 TEST_F(FarmLoopTest, EachPlantedSabotageChangesWhatTheLoopDoes) {
