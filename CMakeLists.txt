@@ -6,6 +6,13 @@ option(UPDRAFT_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(UPDRAFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/sanitize)" OFF)
 option(UPDRAFT_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz)" OFF)
 option(UPDRAFT_TSAN "Build with ThreadSanitizer (scripts/tsan)" OFF)
+# Each target's sources compiled in batches, one translation unit each: the headers (Fast DDS,
+# Protobuf, Eigen, spdlog) are parsed and their templates compiled once a batch rather than
+# once a file. It is what lets CI's three builds fit (docs/hardening.md has the figures).
+# Files with flags of their own (the SIMD kernels, the fuzz coverage) stay alone, and so does
+# generated code (idl/). OFF rebuilds one file at a time, for editing.
+option(UPDRAFT_UNITY_BUILD "Compile each target's sources in batches (CMAKE_UNITY_BUILD)" ON)
+set(CMAKE_UNITY_BUILD ${UPDRAFT_UNITY_BUILD})
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -7,8 +7,9 @@ protobuf_generate(TARGET updraft_proto LANGUAGE cpp
                   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 target_include_directories(updraft_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(updraft_proto PUBLIC protobuf::libprotobuf)
-# Generated code is not ours to warn about.
+# Generated code is not ours to warn about, and protoc's files each define the same statics.
 target_compile_options(updraft_proto PRIVATE -w)
+set_target_properties(updraft_proto PROPERTIES UNITY_BUILD OFF)
 
 # DDS topic types: fastddsgen generates the types and their PubSubTypes, and (a second run
 # with -typeobject) the type objects. The types are taken from the first run: with

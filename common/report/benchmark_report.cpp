@@ -20,10 +20,6 @@ double false_starts_per_hour(const flightlog::YardstickScore& y) {
   return y.sinking_hours > 0 ? static_cast<double>(y.false_starts) / y.sinking_hours : NAN;
 }
 
-nlohmann::json interval_json(const simulation::Interval& i) {
-  return {{"value", number_or_null(i.value)}, {"lo", number_or_null(i.lo)}, {"hi", number_or_null(i.hi)}};
-}
-
 bool excludes_zero(const simulation::Interval& i) { return (i.lo > 0.0 && i.hi > 0.0) || (i.lo < 0.0 && i.hi < 0.0); }
 
 std::string method_name(const BenchmarkMethod& m) { return m.label; }

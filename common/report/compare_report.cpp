@@ -17,13 +17,6 @@ std::string with_interval(const simulation::Interval& i, const char* format) {
   return fmt::format("{} [{}, {}]", cell(i.value, format), cell(i.lo, format), cell(i.hi, format));
 }
 
-namespace {
-
-nlohmann::json interval_json(const simulation::Interval& i) {
-  return {{"value", number_or_null(i.value)}, {"lo", number_or_null(i.lo)}, {"hi", number_or_null(i.hi)}};
-}
-
-}  // namespace
 
 void write_compare_report(const std::vector<ScenarioComparison>& scenarios, const std::string& dir) {
   nlohmann::json j;

@@ -13,6 +13,10 @@ std::string cell(double v, const char* format) { return std::isfinite(v) ? fmt::
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
+nlohmann::json interval_json(const simulation::Interval& i) {
+  return {{"value", number_or_null(i.value)}, {"lo", number_or_null(i.lo)}, {"hi", number_or_null(i.hi)}};
+}
+
 const char* yes_no(bool b) { return b ? "yes" : "no"; }
 
 MarkdownTable::MarkdownTable(std::vector<std::string> header, std::string align)

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include "simulation/bootstrap.h"
 
 namespace updraft::report {
 
@@ -17,6 +18,8 @@ namespace updraft::report {
 std::string cell(double v, const char* format);
 /// A number for JSON: the number, or null where it is missing.
 nlohmann::json number_or_null(double v);
+/// A bootstrap interval for JSON: {"value", "lo", "hi"}, each a number or null.
+nlohmann::json interval_json(const simulation::Interval& i);
 /// "yes" / "no".
 const char* yes_no(bool b);
 

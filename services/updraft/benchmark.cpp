@@ -87,7 +87,7 @@ CommandRun add_benchmark(CLI::App& app) {
   return [options] { return run_benchmark(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({150, "benchmark", add_benchmark});
+[[maybe_unused]] const bool kBenchmarkRegistered = register_command({150, "benchmark", add_benchmark});
 
 }  // namespace
 

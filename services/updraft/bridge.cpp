@@ -24,6 +24,7 @@
 #include "foxglove/protocol.h"
 #include "idl_texts.h"
 #include "util/error.h"
+#include "util/wall_clock.h"
 
 namespace updraft::cli {
 namespace {
@@ -37,11 +38,6 @@ constexpr std::uint64_t kMaxPendingSamples = 200000;
 constexpr std::size_t kMaxClientMessageBytes = 1 << 20;
 constexpr const char* kLocationTopic = "/updraft/location";
 constexpr const char* kSceneTopic = "/updraft/scene";
-
-std::uint64_t now_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
 
 }  // namespace
 
@@ -92,7 +88,7 @@ struct FoxgloveBridge::Impl {
           samples_dropped.fetch_add(1);
           return;
         }
-        asio::post(io, [this, t, s, at = now_ns()] {
+        asio::post(io, [this, t, s, at = util::unix_time_ns()] {
           pending.fetch_sub(1);
           deliver(*t, s, at);
         });
@@ -297,7 +293,7 @@ struct FoxgloveBridge::Impl {
     scene_timer.async_wait([this](const asio::error_code& ec) {
       if (ec || stopping) return;  // cancelled: stopping
       if (subscribed(scene_channel)) {
-        const auto at = now_ns();
+        const auto at = util::unix_time_ns();
         publish(scene_channel, scene.update(at), at);
       }
       schedule_scene();
@@ -309,7 +305,7 @@ struct FoxgloveBridge::Impl {
   Server server;
   asio::steady_timer scene_timer;
   int port = 0;
-  std::string session_id = fmt::format("{:x}", now_ns());
+  std::string session_id = fmt::format("{:x}", util::unix_time_ns());
   std::map<Handle, Client, std::owner_less<Handle>> clients;
   std::map<std::uint32_t, foxglove::Channel> channels;
   std::map<std::string, std::uint32_t> channel_of_topic;
@@ -393,7 +389,7 @@ CommandRun add_bridge(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({70, "bridge", add_bridge});
+[[maybe_unused]] const bool kBridgeRegistered = register_command({70, "bridge", add_bridge});
 
 }  // namespace
 

@@ -3,7 +3,9 @@
 /// options to the app and returns what runs it once the command line is parsed; one line at
 /// the file's end registers it:
 ///
-///     const bool kRegistered = register_command({60, "echo", add_echo});
+///     const bool kEchoRegistered = register_command({60, "echo", add_echo});
+///
+/// (named after the command: the unity build compiles several command files as one)
 ///
 /// main.cpp knows no command by name: it adds them all (in their order, which is that of
 /// `updraft --help`), parses, and runs the one given.

@@ -120,7 +120,7 @@ CommandRun add_compare(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({130, "compare", add_compare});
+[[maybe_unused]] const bool kCompareRegistered = register_command({130, "compare", add_compare});
 
 }  // namespace
 

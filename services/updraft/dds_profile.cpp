@@ -42,7 +42,7 @@ CommandRun add_dds_profile(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({100, "dds-profile", add_dds_profile});
+[[maybe_unused]] const bool kDdsProfileRegistered = register_command({100, "dds-profile", add_dds_profile});
 
 }  // namespace
 }  // namespace updraft::cli

@@ -114,7 +114,7 @@ CommandRun add_echo(CLI::App& app) {
   return [options] { return echo(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({40, "echo", add_echo});
+[[maybe_unused]] const bool kEchoRegistered = register_command({40, "echo", add_echo});
 
 }  // namespace
 

@@ -219,7 +219,7 @@ CommandRun add_replay(CLI::App& app) {
   return [options] { return run_replay(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({110, "flight", add_flight}) && register_command({120, "replay", add_replay});
+[[maybe_unused]] const bool kFlightRegistered = register_command({110, "flight", add_flight}) && register_command({120, "replay", add_replay});
 
 }  // namespace
 

@@ -418,7 +418,7 @@ CommandRun add_run(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({20, "run", add_run});
+[[maybe_unused]] const bool kRunRegistered = register_command({20, "run", add_run});
 
 }  // namespace
 

@@ -278,7 +278,7 @@ CommandRun add_live(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({80, "live", add_live});
+[[maybe_unused]] const bool kLiveRegistered = register_command({80, "live", add_live});
 
 }  // namespace
 

@@ -53,7 +53,7 @@ CommandRun add_pki(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({30, "pki", add_pki});
+[[maybe_unused]] const bool kPkiRegistered = register_command({30, "pki", add_pki});
 
 }  // namespace
 }  // namespace updraft::cli

@@ -19,14 +19,10 @@
 #include "dds/topics.h"
 #include "mcap/mcap.h"
 #include "util/error.h"
+#include "util/wall_clock.h"
 
 namespace updraft::cli {
 namespace {
-
-std::uint64_t now_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
 
 /// The topics a command names, or by default every one that carries samples.
 std::vector<const dds::CatalogueTopic*> chosen_topics(const std::vector<std::string>& names, const char* command) {
@@ -85,7 +81,7 @@ int run_record(const RecordOptions& options) {
         dropped.fetch_add(1);
         return;
       }
-      inbox.push({i, s, now_ns()});
+      inbox.push({i, s, util::unix_time_ns()});
     }));
   }
   spdlog::info("recording {} topic(s) of DDS domain {} into {}", topics.size(), participant.domain_id(), options.file);
@@ -234,7 +230,7 @@ CommandRun add_play(CLI::App& app) {
   return [options] { return run_play(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({50, "record", add_record}) && register_command({60, "play", add_play});
+[[maybe_unused]] const bool kRecordRegistered = register_command({50, "record", add_record}) && register_command({60, "play", add_play});
 
 }  // namespace
 

@@ -21,7 +21,7 @@ CommandRun add_report(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({170, "report", add_report});
+[[maybe_unused]] const bool kReportRegistered = register_command({170, "report", add_report});
 
 }  // namespace
 }  // namespace updraft::cli

@@ -99,7 +99,7 @@ CommandRun add_simulate(CLI::App& app) {
   return [options] { return run_simulate(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({140, "simulate", add_simulate});
+[[maybe_unused]] const bool kSimulateRegistered = register_command({140, "simulate", add_simulate});
 
 }  // namespace
 

@@ -168,7 +168,7 @@ CommandRun add_study(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({160, "study", add_study});
+[[maybe_unused]] const bool kStudyRegistered = register_command({160, "study", add_study});
 
 }  // namespace
 

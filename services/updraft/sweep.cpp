@@ -76,7 +76,7 @@ CommandRun add_sweep(CLI::App& app) {
   };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({10, "sweep", add_sweep});
+[[maybe_unused]] const bool kSweepRegistered = register_command({10, "sweep", add_sweep});
 
 }  // namespace
 }  // namespace updraft::cli

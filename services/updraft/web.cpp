@@ -253,7 +253,7 @@ CommandRun add_web(CLI::App& app) {
   return [options] { return run_web(*options); };
 }
 
-[[maybe_unused]] const bool kRegistered = register_command({90, "web", add_web});
+[[maybe_unused]] const bool kWebRegistered = register_command({90, "web", add_web});
 
 }  // namespace
 

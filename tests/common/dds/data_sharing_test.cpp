@@ -25,6 +25,7 @@
 #include "pipeline/service.h"
 #include "pipeline/wire.h"
 #include "support/subprocess.h"
+#include "support/paths.h"
 
 namespace {
 
@@ -36,8 +37,8 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using ::testing::HasSubstr;
 
-constexpr int kDomain = 188;
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+constexpr int kSharingDomain = 188;
+using updraft::test::kQuick;
 const std::string kInstance = "0123456789abcdef01234567";
 const char* kFlights = dds::Topic<sweep::FlightStateBatch>::kName;
 
@@ -157,8 +158,8 @@ void deliver(bool bounded, std::size_t& segments_while_matched, Received& got) {
   const std::string profiles = dds::resolve_profiles_file("");
   const experiment::SweepPlan plan({experiment::load_experiment(kQuick)});
   const auto bounds = pipeline::bulk_bounds(plan, 8, pipeline::sweep_id_of(plan));
-  dds::Participant glider(kDomain, profiles, "glider");
-  dds::Participant worker(kDomain, profiles, "worker");
+  dds::Participant glider(kSharingDomain, profiles, "glider");
+  dds::Participant worker(kSharingDomain, profiles, "worker");
   if (bounded) {
     glider.bound_type(kFlights, bounds.flight_bytes);
     worker.bound_type(kFlights, bounds.flight_bytes);
@@ -199,7 +200,7 @@ TEST(DataSharing, ABoundedBulkTypeGoesThroughSharedMemoryAndAnUnboundedOneDoesNo
 
 TEST(DataSharing, AWriterRefusesASampleOverItsBoundAndABoundComesBeforeTheTopic) {
   const experiment::SweepPlan plan({experiment::load_experiment(kQuick)});
-  dds::Participant p(kDomain + 1, dds::resolve_profiles_file(""), "glider");
+  dds::Participant p(kSharingDomain + 1, dds::resolve_profiles_file(""), "glider");
   const auto sample = flown_order(plan, 2, {});
   p.bound_type(kFlights, static_cast<std::uint32_t>(dds::serialized_bytes(sample) - 1));
   dds::Writer<sweep::FlightStateBatch> writer(p, {"worker.x"});

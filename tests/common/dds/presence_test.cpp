@@ -21,7 +21,7 @@ using updraft::dds::Participant;
 using updraft::dds::PresenceEvent;
 using updraft::farm::Role;
 
-constexpr int kDomain = 186;
+constexpr int kPresenceDomain = 186;
 
 struct Seen {
   std::mutex mutex;
@@ -41,9 +41,9 @@ struct Seen {
 
 TEST(PresencePartitions, AWatchOfSomeRolesSeesOnlyThemAndADefaultReaderSeesEveryone) {
   const std::string profiles = updraft::dds::resolve_profiles_file("");
-  Participant farm_p(kDomain, profiles, "farm");
-  Participant worker_p(kDomain, profiles, "worker");
-  Participant glider_p(kDomain, profiles, "glider");
+  Participant farm_p(kPresenceDomain, profiles, "farm");
+  Participant worker_p(kPresenceDomain, profiles, "worker");
+  Participant glider_p(kPresenceDomain, profiles, "glider");
   updraft::dds::Presence farm(farm_p, Role::kFarm, "the-farm", "s-1");
   updraft::dds::Presence worker(worker_p, Role::kWorker, "the-worker", "s-1");
   updraft::dds::Presence glider(glider_p, Role::kGlider, "the-glider", "s-1");
@@ -90,7 +90,7 @@ TEST(PresencePartitions, AnIdentityWhosePermissionsPredateThemStillAnnouncesAndW
   o.grants = old;
   updraft::dds::pki_issue(pki, "worker", "h1", o);
   const auto files = updraft::dds::security_files(pki, "worker", "h1");
-  Participant p(kDomain + 1, updraft::dds::resolve_profiles_file(""), "old-worker", &files);
+  Participant p(kPresenceDomain + 1, updraft::dds::resolve_profiles_file(""), "old-worker", &files);
   // THEN its presence and its watch of three roles are made (in the default partition)
   // rather than refused ...
   updraft::dds::DropLog drops;

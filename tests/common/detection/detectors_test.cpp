@@ -7,6 +7,7 @@
 
 #include "util/error.h"
 #include "util/units.h"
+#include "support/polars.h"
 
 using namespace updraft;
 using namespace updraft::detection;
@@ -14,9 +15,7 @@ using learning::Verdict;
 
 namespace {
 
-SinkPolar ask21() {
-  return SinkPolar::from_points({{{80.0 / 3.6, 0.70}, {100.0 / 3.6, 0.82}, {140.0 / 3.6, 1.60}}});
-}
+using test::ask21;
 
 /// Straight east at 25 m/s, 1 s apart, in air rising at w(t): the vario reads w - sink.
 Observation straight(const SinkPolar& p, double t_s, double w_m_s) {

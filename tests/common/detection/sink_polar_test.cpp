@@ -8,17 +8,14 @@
 #include "physics/atmosphere.h"
 #include "util/error.h"
 #include "util/units.h"
+#include "support/polars.h"
 
 using namespace updraft;
 using namespace updraft::detection;
 
 namespace {
 
-// ASK 21's published polar, as three points: 80 km/h 0.70 m/s, 100 km/h 0.82 m/s,
-// 140 km/h 1.60 m/s.
-SinkPolar ask21() {
-  return SinkPolar::from_points({{{80.0 / 3.6, 0.70}, {100.0 / 3.6, 0.82}, {140.0 / 3.6, 1.60}}});
-}
+using test::ask21;
 
 physics::Aircraft parabolic_aircraft() {
   // CL = 0.1 + 5.5 alpha, CD = 0.012 + 0.025 CL^2; 350 kg, 12 m^2.

@@ -19,7 +19,7 @@ using namespace updraft::simulation;
 
 namespace {
 
-const ExperimentSpec& xc() {
+const ExperimentSpec& two_hour_xc() {
   static const ExperimentSpec spec = [] {
     auto s = load_experiment(UPDRAFT_SOURCE_DIR "/deploy/experiments/scenario-xc.textproto");
     s.proto.mutable_live()->set_duration_s(7200);
@@ -49,12 +49,10 @@ std::string case_name(const ::testing::TestParamInfo<Case>& info) {
 
 class LogEstimates : public ::testing::TestWithParam<Case> {};
 
-}  // namespace
-
 TEST_P(LogEstimates, WindAndPolarComeWithinTheirStatedErrorsOfTheTruth) {
   // GIVEN a glider flown through the field, logged without TAS
   const auto& c = GetParam();
-  const auto& spec = xc();
+  const auto& spec = two_hour_xc();
   const auto field = make_thermal_field(spec);
   auto type = glider_type(c.type, spec);
   type.polar = type.polar.scaled(c.sink_factor);
@@ -107,3 +105,5 @@ INSTANTIATE_TEST_SUITE_P(Classes, LogEstimates,
                                            Case{"hang-glider", 1.0, 1, 4}, Case{"hang-glider", 1.25, 5, 12},
                                            Case{"discus-2b", 1.0, 1, 5}, Case{"ka-8", 1.0, 4, 6}),
                          case_name);
+
+}  // namespace

@@ -435,8 +435,6 @@ Coordinator two_variants() {
 
 std::size_t variant_of(std::size_t alpha) { return alpha < 2 ? 0 : 1; }
 
-}  // namespace
-
 TEST(CoordinatorPlan, VariantsAreShardedTogetherButNoOrderMixesThem) {
   Coordinator c = two_variants();
   c.member_seen(member(Role::kWorker, "w", "w1"), Time{});
@@ -563,3 +561,5 @@ TEST_F(CoordinatorTest, AGliderThatReachesTheWorkerIsPreferredToOneThatDoesNot) 
   c_.expire(t_);
   for (const auto& o : c_.assign(t_)) EXPECT_EQ(o.route.glider, "g2");
 }
+
+}  // namespace

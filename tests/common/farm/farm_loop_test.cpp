@@ -45,12 +45,12 @@ class Recorder : public FarmEffects {
   std::vector<std::string> refusals, errors;
 };
 
-std::vector<double> outputs_of(const RunKey& k) { return {0.5 * static_cast<double>(k.alpha_index), 0.01 * k.run_index}; }
+std::vector<double> loop_outputs_of(const RunKey& k) { return {0.5 * static_cast<double>(k.alpha_index), 0.01 * k.run_index}; }
 
 std::vector<RunOutputs> results_of(const Order& o, double salt = 0.0) {
   std::vector<RunOutputs> out;
   for (const auto& k : o.runs) {
-    auto y = outputs_of(k);
+    auto y = loop_outputs_of(k);
     y[0] += salt;
     out.push_back({k, y});
   }
@@ -103,7 +103,7 @@ TEST_F(FarmLoopTest, ACountedRunIsPersistedAndCountedOnceAndItsAlphaFinishesWith
   EXPECT_EQ(tally.counted, 2u);
   EXPECT_EQ(effects_.sequence, "persist persist flush ");  // flushed once per sample, after its runs
   EXPECT_THAT(effects_.persisted, ElementsAre(alpha0[0].runs[0], alpha0[0].runs[1]));
-  EXPECT_EQ(effects_.persisted_outputs[1], outputs_of(alpha0[0].runs[1]));
+  EXPECT_EQ(effects_.persisted_outputs[1], loop_outputs_of(alpha0[0].runs[1]));
   auto last = results_of(alpha0[1]);
   const auto missing = last.back();
   last.pop_back();
@@ -157,8 +157,8 @@ TEST_F(FarmLoopTest, ALostWorkersOrdersGoToTheOtherAndALossTwiceChangesNothing) 
 }
 
 TEST_F(FarmLoopTest, RunsReadBackFromTheLogCountFinishTheirAlphaAndATwiceLoggedRunIsSaidSo) {
-  for (std::uint32_t r = 0; r < 4; ++r) EXPECT_TRUE(loop_.restore({1, r}, outputs_of({1, r})));
-  EXPECT_FALSE(loop_.restore({1, 2}, outputs_of({1, 2})));
+  for (std::uint32_t r = 0; r < 4; ++r) EXPECT_TRUE(loop_.restore({1, r}, loop_outputs_of({1, r})));
+  EXPECT_FALSE(loop_.restore({1, 2}, loop_outputs_of({1, 2})));
   EXPECT_EQ(loop_.take_finished_alpha(), std::optional<std::size_t>(1));
   EXPECT_EQ(effects_.counts.size(), 4u);
   EXPECT_TRUE(effects_.persisted.empty());  // read back, not written again

@@ -19,6 +19,7 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/run.h"
+#include "support/paths.h"
 
 namespace {
 
@@ -29,8 +30,8 @@ namespace farm = updraft::farm;
 namespace experiment = updraft::experiment;
 using namespace std::chrono_literals;
 
-constexpr int kDomain = 182;  // and the next two
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+constexpr int kStageDomain = 182;  // and the next two
+using updraft::test::kQuick;
 
 const std::string kWorker = "0123456789abcdef01234567";
 const std::string kOtherInstance = "fedcba9876543210fedcba98";
@@ -106,9 +107,9 @@ struct Fixture {
 
 TEST(Stage, AnswersWhatIsRoutedThroughItIntoTheNextInstancesPartitionAndDropsTheRest) {
   // GIVEN a glider stage, a writer into its partition and a reader of worker kWorker's
-  Fixture f(kDomain);
+  Fixture f(kStageDomain);
   Outputs got;
-  dds::Participant peer(kDomain, dds::resolve_profiles_file(""), "peer");
+  dds::Participant peer(kStageDomain, dds::resolve_profiles_file(""), "peer");
   dds::Reader<sweep::FlightStateBatch> reader(
       peer, [&](sweep::FlightStateBatch& b, const auto&) { got.take(b); }, {dds::partition_of("worker", kWorker)});
   dds::Writer<sweep::AirBatch> writer(peer, {dds::partition_of("glider", f.ctx.instance)});
@@ -175,9 +176,9 @@ bool eventually(Done&& done) {
 TEST(Stage, HoldsWhatItsBookHoldsAndDropsTheOrdersOfAFarmThatIsLost) {
   // GIVEN a stage whose book holds its orders, watching the farms, and a farm whose
   // liveliness is asserted until it goes (its lease must not run out on its own)
-  Fixture f(kDomain + 1);
+  Fixture f(kStageDomain + 1);
   Outputs got;
-  dds::Participant peer(kDomain + 1, dds::resolve_profiles_file(""), "peer");
+  dds::Participant peer(kStageDomain + 1, dds::resolve_profiles_file(""), "peer");
   auto farm_presence = std::make_unique<dds::Presence>(peer, farm::Role::kFarm, "farm", f.sweep_id);
   std::atomic<bool> farm_alive{true};
   std::thread farm_loop([&] {
@@ -260,9 +261,9 @@ struct Results {
 
 TEST(Stage, TheWorkersStageHoldsAnOrderForItsControlSetAndTrainsTheInProcessBits) {
   // GIVEN a worker stage training 2 lanes at a time, and the farm's reader
-  Fixture f(kDomain + 2);
+  Fixture f(kStageDomain + 2);
   Results got;
-  dds::Participant peer(kDomain + 2, dds::resolve_profiles_file(""), "peer");
+  dds::Participant peer(kStageDomain + 2, dds::resolve_profiles_file(""), "peer");
   dds::Reader<sweep::RunResults> reader(
       peer, [&](sweep::RunResults& r, const auto&) { got.take(r); }, {dds::partition_of("farm", kOtherInstance)});
   dds::Writer<sweep::FlightStateBatch> writer(peer, {dds::partition_of("worker", f.ctx.instance)});

@@ -12,6 +12,7 @@
 
 #include "pipeline/service.h"
 #include "util/error.h"
+#include "support/paths.h"
 
 namespace {
 
@@ -22,7 +23,7 @@ namespace experiment = updraft::experiment;
 using updraft::InputError;
 using ::testing::HasSubstr;
 
-const std::string kQuick = UPDRAFT_SOURCE_DIR "/deploy/experiments/quick.textproto";
+using updraft::test::kQuick;
 const std::string kInstance = "0123456789abcdef01234567";
 
 /// GIVEN the quick preset (7 alphas x 8 runs, window 8, training w in +-2 m/s, grid step
