@@ -2,7 +2,9 @@
 /// The one shell of the sweep's pipeline stages: admit -> hold -> compute -> push. A stage
 /// reads the samples routed into its own partition ("<role>.<instance>") and admits those
 /// that pass the wire checks and are addressed to this instance (the rest are dropped and
-/// counted, see DropLog). It holds what it admitted in a book until it is ready, computes
+/// counted, see DropLog). It holds what it admitted in a book until it is ready (what it
+/// admits, holds, drops for a lost farm and takes next is farm::StageLoop, pure code that the
+/// coordination simulator drives too; this shell wires it to DDS and the clock), computes
 /// each ready item's output with a pure model function (experiment/, through pipeline/wire.h's
 /// packing), and writes the output into the partition of the instance that comes next in
 /// the item's route.
@@ -35,6 +37,7 @@
 
 #include "dds/presence.h"
 #include "dds/pubsub.h"
+#include "farm/stage_loop.h"
 #include "farm/worker_book.h"
 #include "pipeline/service.h"
 #include "pipeline/wire.h"
@@ -167,11 +170,12 @@ class Stage {
     idle_since_ = Clock::now();
     while (!ctx_.stop.stop_requested()) {
       tick();
+      loop_.tick(Clock::now());
       auto taken = inbox_.take();
       for (auto& entry : taken) std::visit([this](auto& x) { this->hold(x); }, entry);
       bool worked = false;
       while (!ctx_.stop.stop_requested()) {
-        auto item = book_.next();
+        auto item = loop_.next();
         if (!item || !answer(*item)) break;
         worked = true;
         tick();
@@ -183,7 +187,7 @@ class Stage {
       if (taken.empty() && !worked) ctx_.stop.wait_for(std::chrono::milliseconds(200));
     }
     spdlog::info("{} {}: {} runs done; answered {} of {} admitted orders ({} duplicates); dropped {} samples",
-                 farm::role_name(spec_.role), ctx_.name, runs_done_, answered_, admitted_, duplicates_, drops_.total());
+                 farm::role_name(spec_.role), ctx_.name, runs_done_, answered_, loop_.admitted(), loop_.duplicates(), drops_.total());
     return 0;
   }
 
@@ -218,22 +222,17 @@ class Stage {
     return spec_.intake(std::move(sample));
   }
 
-  void hold(Item& item) {
-    ++admitted_;
-    if (book_.accept(std::move(item)) == farm::Intake::kDuplicate) ++duplicates_;
-  }
+  void hold(Item& item) { loop_.admit(std::move(item)); }
 
   void hold(const PresenceEvent& e) {
     const auto now = Clock::now();
     switch (e.kind) {
-      case PresenceEvent::Kind::kSeen: peers_.seen(e.member, now); break;
-      case PresenceEvent::Kind::kAlive: peers_.alive(e.member.instance, now); break;
+      case PresenceEvent::Kind::kSeen: loop_.seen(e.member, now); break;
+      case PresenceEvent::Kind::kAlive: loop_.alive(e.member.instance, now); break;
       case PresenceEvent::Kind::kLost: {
-        const farm::Member* m = peers_.find(e.member.instance);
-        if (peers_.lost(e.member.instance, now) == farm::PresenceBook::Change::kLost && m && m->role == farm::Role::kFarm) {
-          const std::size_t dropped = book_.forget_farm(m->instance);
-          spdlog::warn("farm {} lost; {} of its orders dropped", farm::describe(*m), dropped);
-        }
+        const farm::Member* m = loop_.peers().find(e.member.instance);
+        const std::string who = m ? farm::describe(*m) : e.member.instance;
+        if (const auto dropped = loop_.lost(e.member.instance, now)) spdlog::warn("farm {} lost; {} of its orders dropped", who, *dropped);
         break;
       }
     }
@@ -243,7 +242,7 @@ class Stage {
   bool answer(const Item& item) {
     Out& out = out_;  // reused: its arrays keep their capacity
     out.sweep_id(ctx_.sweep_id);
-    if (!spec_.compute(item, out, book_, steps_)) return false;
+    if (!spec_.compute(item, out, loop_.book(), steps_)) return false;
     if (!out_writer_.write(spec_.next(item), out)) {
       spdlog::warn("the output of order {} was not written; the farm re-issues it when overdue", out.order_id());
     } else {
@@ -259,8 +258,8 @@ class Stage {
     absence_logged_ = now;
     std::string missing;
     for (farm::Role r : spec_.watched) {
-      if (peers_.alive_count(r) > 0) continue;
-      const auto since = peers_.absent_since(r);
+      if (loop_.peers().alive_count(r) > 0) continue;
+      const auto since = loop_.peers().absent_since(r);
       missing += fmt::format("{}{} (none alive{})", missing.empty() ? "" : ", ", farm::role_name(r),
                              since ? fmt::format(" for {:.0f} s", std::chrono::duration<double>(now - *since).count()) : " yet");
     }
@@ -268,8 +267,8 @@ class Stage {
     const char* role = farm::role_name(spec_.role);
     if (!missing.empty()) {
       spdlog::warn("{} {}: no work for {:.0f} s; waiting for {}", role, ctx_.name, idle_s, missing);
-    } else if (book_.waiting() > 0) {
-      spdlog::warn("{} {}: {} order(s) wait for their control set", role, ctx_.name, book_.waiting());
+    } else if (loop_.book().waiting() > 0) {
+      spdlog::warn("{} {}: {} order(s) wait for their control set", role, ctx_.name, loop_.book().waiting());
     } else {
       spdlog::info("{} {}: no work for {:.0f} s", role, ctx_.name, idle_s);
     }
@@ -278,11 +277,8 @@ class Stage {
   ServiceContext& ctx_;
   const Spec spec_;
   DropLog drops_;
-  Book book_;
-  farm::PresenceBook peers_;  ///< of the watched roles
-  std::uint64_t admitted_ = 0;
+  farm::StageLoop<Book> loop_;  ///< the book, the watched roles' presence, the counts
   std::uint64_t answered_ = 0;
-  std::uint64_t duplicates_ = 0;
   std::uint64_t runs_done_ = 0;
   Clock::time_point idle_since_;
   Clock::time_point absence_logged_{};

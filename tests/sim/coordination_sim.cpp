@@ -16,6 +16,7 @@
 
 #include "experiment/run_log.h"
 #include "farm/farm_loop.h"
+#include "farm/stage_loop.h"
 #include "farm/worker_book.h"
 #include "util/error.h"
 #include "util/rng.h"
@@ -68,11 +69,18 @@ struct Process {
   unsigned incarnation = 0;
   double started_at = 0.0;
   std::vector<Message> held;  ///< arrived while paused
-  // A worker's state: its book, what it computes, and the farm incarnation it serves.
-  std::unique_ptr<farm::WorkerBook> book;
+  // A worker's state: its loop (the one updraft-worker runs), what it computes, and the
+  // farms it hears.
+  std::unique_ptr<farm::StageLoop<farm::WorkerBook>> loop;
   std::optional<farm::OrderData> current;
   bool done_while_paused = false;
   std::map<Instance, double> farms_heard;  ///< farm instances alive to this worker, last heard
+  // What the simulator watches of it, by this incarnation's event count: when each order
+  // was taken into its book and when each farm was last lost to it, and what it computed.
+  std::uint64_t events = 0;
+  std::map<std::pair<Instance, std::uint64_t>, std::uint64_t> admitted_at;
+  std::map<Instance, std::uint64_t> farm_lost_at;
+  std::map<std::pair<Instance, std::uint64_t>, std::uint64_t> computed_at;
 };
 
 std::string process_of(const Instance& i) { return i.substr(0, i.find('#')); }
@@ -227,13 +235,20 @@ class Simulation : farm::FarmEffects {
     p.held.clear();
     p.current.reset();
     p.farms_heard.clear();
+    p.events = 0;
+    p.admitted_at.clear();
+    p.farm_lost_at.clear();
+    p.computed_at.clear();
     ++p.incarnation;
     p.instance = fmt::format("{}#{}", p.name, p.incarnation);
     p.started_at = now_;
     if (p.role == Role::kFarm) {
       start_farm(p);
     } else {
-      if (p.role == Role::kWorker) p.book = std::make_unique<farm::WorkerBook>();
+      if (p.role == Role::kWorker) {
+        p.loop = std::make_unique<farm::StageLoop<farm::WorkerBook>>();
+        p.loop->sabotage_for_tests(o_.stage_sabotage);
+      }
       heartbeat(p.name, p.incarnation);
     }
   }
@@ -246,16 +261,18 @@ class Simulation : farm::FarmEffects {
       m.to = "farm";
       m.member = {p.role, p.name, p.instance, p.role == Role::kWorker ? "host-b" : "host-a", p.incarnation, 4};
       send(p.name, m);
-      // A worker drops the queued orders of a farm whose liveliness it lost, as
-      // updraft-worker does.
+      // A farm not heard for its lease is lost to a worker, as Fast DDS's liveliness tells
+      // updraft-worker; its loop drops the farm's queued orders.
       for (auto it = p.farms_heard.begin(); it != p.farms_heard.end();) {
         if (now_ - it->second <= kLease_s) {
           ++it;
           continue;
         }
-        p.book->forget_farm(it->first);
+        p.loop->lost(it->first, time(now_));
+        p.farm_lost_at[it->first] = ++p.events;
         it = p.farms_heard.erase(it);
       }
+      if (p.loop) p.loop->tick(time(now_));
     }
     at(now_ + kHeartbeat_s, [this, name, incarnation] { heartbeat(name, incarnation); });
   }
@@ -352,7 +369,10 @@ class Simulation : farm::FarmEffects {
         break;
       }
       case Role::kWorker:
-        if (m.kind == Message::Kind::kPresence) p.farms_heard[m.member.instance] = now_;
+        if (m.kind == Message::Kind::kPresence) {
+          p.farms_heard[m.member.instance] = now_;
+          p.loop->seen(m.member, time(now_));
+        }
         worker_order(p, m);
         break;
       default: break;
@@ -371,13 +391,26 @@ class Simulation : farm::FarmEffects {
     d.teacher_m_s.resize(d.runs.size());
     d.flown.resize(d.runs.size());
     for (std::uint32_t a : m.order.control_alphas) d.control.push_back({a, experiment::FlightView{}});
-    if (p.book->accept(std::move(d)) == farm::WorkerBook::Intake::kDuplicate) return;
+    const std::pair<Instance, std::uint64_t> key{d.farm, d.order_id};
+    if (p.loop->admit(std::move(d)) == farm::Intake::kQueued) p.admitted_at[key] = ++p.events;
     maybe_compute(p);
   }
   void maybe_compute(Process& p) {
     if (p.current || p.paused || !p.up) return;
-    auto next = p.book->next();
+    auto next = p.loop->next();
     if (!next) return;
+    // A lost farm's orders leave the book, and so does the memory of them (it would grow
+    // with every sweep): an order that comes again after its farm was lost may be
+    // computed again.
+    const std::pair<Instance, std::uint64_t> key{next->farm, next->order_id};
+    const auto lost = p.farm_lost_at.find(key.first);
+    const std::uint64_t lost_at = lost == p.farm_lost_at.end() ? 0 : lost->second;
+    const auto before = p.computed_at.find(key);
+    if (before != p.computed_at.end() && before->second > lost_at)
+      fail(fmt::format("{} computed order {} of {} twice", p.instance, key.second, key.first));
+    if (lost_at > p.admitted_at[key])
+      fail(fmt::format("{} computed order {} of {}, which it had lost since the order came", p.instance, key.second, key.first));
+    p.computed_at[key] = ++p.events;
     const double took = kComputePerRun_s * static_cast<double>(next->runs.size());
     p.current = std::move(next);
     at(now_ + took, [this, name = p.name, inc = p.incarnation] {

@@ -1,18 +1,21 @@
 #pragma once
 /// A deterministic simulation of the sweep's coordination, as FoundationDB tests its own:
 /// the farm's own loop (farm::FarmLoop over its Coordinator, the class updraft-farm runs),
-/// the workers' WorkerBooks, the presence book, the run log and the supervisor's policy (the
-/// state machines updraft-farm, updraft-worker and `updraft run` wire to DDS) run in one
-/// process on a simulated clock and network. The farm's effects (orders sent, runs persisted
-/// and counted, alphas finished) are the simulator's, and checked; the transport (presence
-/// leases, hops) and the workers' shell around their books are the simulator's, written to
-/// do what the services do. A seeded nemesis loses,
+/// the workers' own loop (farm::StageLoop over a WorkerBook, the class updraft-worker runs),
+/// the presence book, the run log and the supervisor's policy (the state machines
+/// updraft-farm, updraft-worker and `updraft run` wire to DDS) run in one process on a
+/// simulated clock and network. The farm's effects (orders sent, runs persisted and counted,
+/// alphas finished) and what each worker computes are the simulator's, and checked; the
+/// transport (presence leases, hops) and the time a compute takes are the simulator's,
+/// written to do what the services do. A seeded nemesis loses,
 /// duplicates, delays and reorders messages, partitions the processes, crashes them (a
 /// restart is a new instance under the same name), pauses them past their lease, crashes
 /// the farm and tears or corrupts its log's tail, and forges results from instances that
 /// never held the run. Invariants are checked as it goes:
 /// - a run counts once, with the bytes computed for it, and the log holds it once;
 /// - an alpha is handed out to aggregate once, with all its runs counted;
+/// - a worker computes an order once, and never one of a farm lost to it since the order came
+///   (its orders are dropped at the loss: nobody would count them);
 /// - no order stays routed through an instance dead (or stopped) for its lease, the longest
 ///   a message is held up and a tick (4.8 s), once the farm has run that long;
 /// - once the faults stop, the sweep ends within a bound;
@@ -24,12 +27,15 @@
 #include <string>
 
 #include "farm/farm_loop.h"
+#include "farm/stage_loop.h"
 
 namespace updraft::sim {
 
 /// The defects planted in the farm's own loop (farm::Sabotage), to show that the invariants
 /// catch them.
 using farm::Sabotage;
+/// The defects planted in the workers' loop (farm::StageSabotage).
+using farm::StageSabotage;
 
 struct SimOptions {
   std::uint64_t seed = 1;
@@ -42,6 +48,7 @@ struct SimOptions {
   double mean_fault_interval_s = 0.3;
   std::string dir;  ///< for the farm's run log (a folder of its own)
   Sabotage sabotage = Sabotage::kNone;
+  StageSabotage stage_sabotage = StageSabotage::kNone;
 };
 
 struct SimResult {

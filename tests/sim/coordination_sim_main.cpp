@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--events", events, "run seeds until this many simulated events in all");
   app.add_option("--faults-s", faults_s, "simulated seconds of faults per seed")->capture_default_str();
   app.add_option("--sabotage", sabotage, "a deliberate defect to show the invariants catch it")
-      ->check(CLI::IsMember({"none", "log-duplicates", "ignore-loss", "count-duplicates", "aggregate-early"}));
+      ->check(CLI::IsMember({"none", "log-duplicates", "ignore-loss", "count-duplicates", "aggregate-early",
+                             "keep-lost-farms-orders", "compute-duplicates"}));
   CLI11_PARSE(app, argc, argv);
   if (!seed && seeds == 0 && events == 0) seeds = 100;
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("coordination_sim.{}", getpid());
@@ -38,6 +39,10 @@ int main(int argc, char** argv) {
                : sabotage == "count-duplicates" ? Sabotage::kCountDuplicates
                : sabotage == "aggregate-early"  ? Sabotage::kAggregateEarly
                                                 : Sabotage::kNone;
+  using updraft::sim::StageSabotage;
+  o.stage_sabotage = sabotage == "keep-lost-farms-orders" ? StageSabotage::kKeepLostFarmsOrders
+                     : sabotage == "compute-duplicates"   ? StageSabotage::kComputeDuplicates
+                                                          : StageSabotage::kNone;
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t total_events = 0, total_faults = 0, failed = 0, ran = 0;
   double worst_settle_s = 0.0;

@@ -76,11 +76,14 @@ TEST(CoordinationSim, ASeedReplaysExactly) {
 
 namespace {
 
-/// The first failure among seeds 1 ... 50 with `sabotage` planted in the farm's loop.
-std::string caught_with(const updraft::test::TempDir& dir, Sabotage sabotage) {
-  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+/// The first failure among seeds 1 ... `seeds` with `sabotage` planted in the farm's loop,
+/// or `stage_sabotage` in the workers'.
+std::string caught_with(const updraft::test::TempDir& dir, Sabotage sabotage,
+                        StageSabotage stage_sabotage = StageSabotage::kNone, std::uint64_t seeds = 50) {
+  for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
     auto o = options_in(dir, seed);
     o.sabotage = sabotage;
+    o.stage_sabotage = stage_sabotage;
     const auto r = simulate(o);
     if (!r.ok) return r.failure;
   }
@@ -99,4 +102,15 @@ TEST(CoordinationSim, TheInvariantsCatchEachDefectPlantedInTheFarmsOwnLoop) {
   EXPECT_THAT(caught_with(dir, Sabotage::kCountDuplicates), HasSubstr("was counted twice"));
   // A farm that aggregates an alpha before its last run is in.
   EXPECT_THAT(caught_with(dir, Sabotage::kAggregateEarly), HasSubstr("was aggregated before its last run"));
+}
+
+TEST(CoordinationSim, TheInvariantsCatchEachDefectPlantedInTheWorkersOwnLoop) {
+  updraft::test::TempDir dir;
+  // A worker that keeps the queued orders of a farm it lost, and computes them for nobody.
+  // Rarer: a worker's queue is mostly empty by the time a farm's lease runs out (3 seeds of
+  // the first 500 show it, the first at seed 50), so it gets 500 (2.4 s).
+  EXPECT_THAT(caught_with(dir, Sabotage::kNone, StageSabotage::kKeepLostFarmsOrders, 500),
+              HasSubstr("which it had lost since the order came"));
+  // A worker that computes an order the network delivered twice, twice.
+  EXPECT_THAT(caught_with(dir, Sabotage::kNone, StageSabotage::kComputeDuplicates), ::testing::ContainsRegex("computed order [0-9]+ of .* twice"));
 }
