@@ -9,8 +9,10 @@ option(UPDRAFT_TSAN "Build with ThreadSanitizer (scripts/tsan)" OFF)
 # Each target's sources compiled in batches, one translation unit each: the headers (Fast DDS,
 # Protobuf, Eigen, spdlog) are parsed and their templates compiled once a batch rather than
 # once a file. It is what lets CI's three builds fit (docs/hardening.md has the figures).
-# Files with flags of their own (the SIMD kernels, the fuzz coverage) stay alone, and so does
-# generated code (idl/). OFF rebuilds one file at a time, for editing.
+# Files with flags of their own (the SIMD kernels, the fuzz coverage) stay alone, and so do
+# generated code (idl/) and the two files that open a Fast DDS namespace (common/dds). OFF
+# rebuilds one file at a time, for editing, and is how to check that every file includes what
+# it uses (a batch hides a missing include).
 option(UPDRAFT_UNITY_BUILD "Compile each target's sources in batches (CMAKE_UNITY_BUILD)" ON)
 set(CMAKE_UNITY_BUILD ${UPDRAFT_UNITY_BUILD})
 

@@ -81,6 +81,9 @@ add_library(updraft_dds STATIC dds/participant.cpp dds/drop_log.cpp dds/service.
 target_link_libraries(updraft_dds PUBLIC updraft_idl updraft_mcap updraft_presence updraft_physics updraft_util spdlog::spdlog CLI11::CLI11
                       Threads::Threads nlohmann_json::nlohmann_json tinyxml2::tinyxml2 OpenSSL::Crypto)
 target_compile_definitions(updraft_dds PRIVATE UPDRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Each opens a Fast DDS namespace into updraft::dds, which a unity batch would carry into
+# the files after it.
+set_source_files_properties(dds/participant.cpp dds/dynamic.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # The sweep's pipeline over DDS: its services' skeleton with the plan, the checks of its
 # samples against the plan, the model calls that fill them, and its three stages.

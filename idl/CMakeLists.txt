@@ -48,5 +48,7 @@ add_library(updraft_idl STATIC ${UPDRAFT_IDL_SOURCES} ${UPDRAFT_IDL_OUT}/idl_tex
 target_include_directories(updraft_idl PUBLIC ${UPDRAFT_IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(updraft_idl PUBLIC fastrtps fastcdr)
 target_compile_options(updraft_idl PRIVATE -w)
+# Not batched by the unity build: fastddsgen's files put `using namespace` at global scope.
+set_target_properties(updraft_idl PROPERTIES UNITY_BUILD OFF)
 # The detections IDL is the contract for other tools: installed with the project.
 install(FILES detections.idl DESTINATION share/updraft/idl)

@@ -73,6 +73,7 @@ add_library(echo_probe_types STATIC ${PROBE_OUT}/echo_probe.cxx ${PROBE_OUT}/ech
 target_include_directories(echo_probe_types PUBLIC ${PROBE_OUT})
 target_link_libraries(echo_probe_types PUBLIC fastrtps fastcdr)
 target_compile_options(echo_probe_types PRIVATE -w)
+set_target_properties(echo_probe_types PROPERTIES UNITY_BUILD OFF)  # generated: see idl/CMakeLists.txt
 updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp

@@ -33,6 +33,9 @@ class StageLoop {
   /// A member lost this long is forgotten (a long-lived worker hears a farm for each sweep).
   static constexpr std::chrono::minutes kForgetLostAfter{10};
 
+  explicit StageLoop(std::chrono::milliseconds forget_lost_after = kForgetLostAfter)
+      : forget_lost_after_(forget_lost_after) {}
+
   /// An item that passed the wire checks: into the book, or counted as a duplicate.
   Intake admit(Item item) {
     ++admitted_;
@@ -51,13 +54,17 @@ class StageLoop {
   void alive(const Instance& instance, Time now) { peers_.alive(instance, now); }
 
   /// A watched peer's liveliness lost. When it is a farm, lost now: its orders leave the
-  /// book (nobody would count them), and how many did is returned.
+  /// book (nobody would count them), and how many did is returned. So they do for an
+  /// instance the book does not know (forgotten long ago, back by its liveliness alone and
+  /// lost again before its next presence sample) when orders of it are held.
   std::optional<std::size_t> lost(const Instance& instance, Time now) {
     const Member* m = peers_.find(instance);
-    const bool farm_lost = peers_.lost(instance, now) == PresenceBook::Change::kLost && m && m->role == Role::kFarm;
-    if (!farm_lost) return std::nullopt;
+    const bool now_lost = peers_.lost(instance, now) == PresenceBook::Change::kLost;
+    if (m && (!now_lost || m->role != Role::kFarm)) return std::nullopt;
     if (sabotage_ == StageSabotage::kKeepLostFarmsOrders) return 0;
-    return book_.forget_farm(instance);
+    const std::size_t dropped = book_.forget_farm(instance);
+    if (!m && dropped == 0) return std::nullopt;
+    return dropped;
   }
 
   /// The next item ready to compute, taken out of the book.
@@ -71,7 +78,7 @@ class StageLoop {
   }
 
   /// Between items: forgets peers lost long ago.
-  void tick(Time now) { peers_.forget_lost(now, std::chrono::duration_cast<std::chrono::milliseconds>(kForgetLostAfter)); }
+  void tick(Time now) { peers_.forget_lost(now, forget_lost_after_); }
 
   const Book& book() const { return book_; }
   const PresenceBook& peers() const { return peers_; }
@@ -81,6 +88,7 @@ class StageLoop {
   void sabotage_for_tests(StageSabotage s) { sabotage_ = s; }
 
  private:
+  std::chrono::milliseconds forget_lost_after_;
   Book book_;
   PresenceBook peers_;  ///< of the watched roles
   std::uint64_t admitted_ = 0;

@@ -81,6 +81,7 @@ struct Process {
   std::map<std::pair<Instance, std::uint64_t>, std::uint64_t> admitted_at;
   std::map<Instance, std::uint64_t> farm_lost_at;
   std::map<std::pair<Instance, std::uint64_t>, std::uint64_t> computed_at;
+  std::set<std::pair<Instance, std::uint64_t>> queued;  ///< taken in, not yet taken out
 };
 
 std::string process_of(const Instance& i) { return i.substr(0, i.find('#')); }
@@ -239,6 +240,7 @@ class Simulation : farm::FarmEffects {
     p.admitted_at.clear();
     p.farm_lost_at.clear();
     p.computed_at.clear();
+    p.queued.clear();
     ++p.incarnation;
     p.instance = fmt::format("{}#{}", p.name, p.incarnation);
     p.started_at = now_;
@@ -268,7 +270,19 @@ class Simulation : farm::FarmEffects {
           ++it;
           continue;
         }
-        p.loop->lost(it->first, time(now_));
+        std::size_t held = 0;
+        for (auto q = p.queued.begin(); q != p.queued.end();) {
+          if (q->first != it->first) {
+            ++q;
+            continue;
+          }
+          ++held;
+          q = p.queued.erase(q);
+        }
+        const auto dropped = p.loop->lost(it->first, time(now_));
+        if (!dropped || *dropped != held)
+          fail(fmt::format("{} lost {} while holding {} of its orders, and its loop dropped {}", p.instance, it->first, held,
+                           dropped ? std::to_string(*dropped) : "none: it did not see a farm lost"));
         p.farm_lost_at[it->first] = ++p.events;
         it = p.farms_heard.erase(it);
       }
@@ -392,7 +406,10 @@ class Simulation : farm::FarmEffects {
     d.flown.resize(d.runs.size());
     for (std::uint32_t a : m.order.control_alphas) d.control.push_back({a, experiment::FlightView{}});
     const std::pair<Instance, std::uint64_t> key{d.farm, d.order_id};
-    if (p.loop->admit(std::move(d)) == farm::Intake::kQueued) p.admitted_at[key] = ++p.events;
+    if (p.loop->admit(std::move(d)) == farm::Intake::kQueued) {
+      p.admitted_at[key] = ++p.events;
+      p.queued.insert(key);
+    }
     maybe_compute(p);
   }
   void maybe_compute(Process& p) {
@@ -408,8 +425,13 @@ class Simulation : farm::FarmEffects {
     const auto before = p.computed_at.find(key);
     if (before != p.computed_at.end() && before->second > lost_at)
       fail(fmt::format("{} computed order {} of {} twice", p.instance, key.second, key.first));
-    if (lost_at > p.admitted_at[key])
+    p.queued.erase(key);
+    const auto admitted = p.admitted_at.find(key);
+    if (admitted == p.admitted_at.end()) {
+      fail(fmt::format("{} computed order {} of {}, which it never took in", p.instance, key.second, key.first));
+    } else if (lost_at > admitted->second) {
       fail(fmt::format("{} computed order {} of {}, which it had lost since the order came", p.instance, key.second, key.first));
+    }
     p.computed_at[key] = ++p.events;
     const double took = kComputePerRun_s * static_cast<double>(next->runs.size());
     p.current = std::move(next);

@@ -110,7 +110,7 @@ TEST(CoordinationSim, TheInvariantsCatchEachDefectPlantedInTheWorkersOwnLoop) {
   // Rarer: a worker's queue is mostly empty by the time a farm's lease runs out (3 seeds of
   // the first 500 show it, the first at seed 50), so it gets 500 (2.4 s).
   EXPECT_THAT(caught_with(dir, Sabotage::kNone, StageSabotage::kKeepLostFarmsOrders, 500),
-              HasSubstr("which it had lost since the order came"));
+              ::testing::ContainsRegex("while holding [1-9][0-9]* of its orders, and its loop dropped 0"));
   // A worker that computes an order the network delivered twice, twice.
   EXPECT_THAT(caught_with(dir, Sabotage::kNone, StageSabotage::kComputeDuplicates), ::testing::ContainsRegex("computed order [0-9]+ of .* twice"));
 }

@@ -70,25 +70,54 @@ TEST(StageLoop, AFarmLostTakesItsQueuedOrdersWithItAndNoOtherFarms) {
   EXPECT_EQ(drain(loop), (Orders{{"f1", 3}}));
 }
 
-TEST(StageLoop, ALostPeerThatIsNoFarmOrNeverSeenDropsNothing) {
+TEST(StageLoop, ALostPeerThatIsNoFarmDropsNothingButIsLost) {
   const Time t0{};
   WorkerLoop loop;
   loop.seen(peer(Role::kGlider, "g1"), t0);
   loop.admit(farm_order("g1", 1));  // an order whose farm field names the glider: kept
   EXPECT_FALSE(loop.lost("g1", t0 + 1s));
-  EXPECT_FALSE(loop.lost("stranger", t0 + 1s));
+  EXPECT_FALSE(loop.peers().is_alive("g1")) << "the glider is lost all the same";
+  EXPECT_FALSE(loop.lost("stranger", t0 + 1s)) << "nobody's, holding nothing";
   EXPECT_EQ(drain(loop), (Orders{{"g1", 1}}));
 }
 
-TEST(StageLoop, PeersLostLongAgoAreForgottenAtATick) {
+TEST(StageLoop, AFarmLostWithNothingQueuedDropsNoneAndOneBackByLivelinessIsLostAgain) {
+  const Time t0{};
+  WorkerLoop loop;
+  loop.seen(peer(Role::kFarm, "f1"), t0);
+  EXPECT_EQ(loop.lost("f1", t0 + 1s), std::optional<std::size_t>(0));
+  loop.alive("f1", t0 + 2s);
+  EXPECT_TRUE(loop.peers().is_alive("f1"));
+  loop.admit(farm_order("f1", 1));
+  EXPECT_EQ(loop.lost("f1", t0 + 3s), std::optional<std::size_t>(1));
+  EXPECT_FALSE(loop.next());
+}
+
+TEST(StageLoop, AFarmTheBookForgotThatIsLostWithOrdersHeldHasThemDropped) {
+  // GIVEN a farm forgotten long after a loss, whose orders came in again before its next
+  // presence sample (its liveliness alone came back)
+  const Time t0{};
+  WorkerLoop loop;
+  loop.seen(peer(Role::kFarm, "f1"), t0);
+  loop.lost("f1", t0 + 1s);
+  loop.tick(t0 + 1s + 11min);
+  ASSERT_EQ(loop.peers().find("f1"), nullptr);
+  loop.alive("f1", t0 + 12min);
+  loop.admit(farm_order("f1", 7));
+  // WHEN it is lost again, THEN its order leaves the book all the same
+  EXPECT_EQ(loop.lost("f1", t0 + 13min), std::optional<std::size_t>(1));
+  EXPECT_FALSE(loop.next());
+}
+
+TEST(StageLoop, PeersLostTenMinutesAgoAreForgottenAtATick) {
   const Time t0{};
   WorkerLoop loop;
   loop.seen(peer(Role::kFarm, "f1"), t0);
   loop.seen(peer(Role::kFarm, "f2"), t0);
   loop.lost("f1", t0 + 1s);
-  loop.tick(t0 + 1s + WorkerLoop::kForgetLostAfter - 1s);
+  loop.tick(t0 + 1s + 9min + 59s);
   EXPECT_EQ(loop.peers().size(), 2u) << "lost, but not long enough ago";
-  loop.tick(t0 + 2s + WorkerLoop::kForgetLostAfter);
+  loop.tick(t0 + 2s + 10min);
   EXPECT_EQ(loop.peers().size(), 1u);
   EXPECT_EQ(loop.peers().find("f1"), nullptr);
   EXPECT_NE(loop.peers().find("f2"), nullptr) << "alive: kept";
