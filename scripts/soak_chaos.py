@@ -25,7 +25,9 @@ What it reports:
 import csv, json, os, random, re, shutil, signal, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.path.join(ROOT, "build", "bin")
+# UPDRAFT_BIN: binaries of their own (a copy of build/bin), so that a build meanwhile does not
+# replace them under a running soak.
+BIN = os.environ.get("UPDRAFT_BIN") or os.path.join(ROOT, "build", "bin")
 RUNNING = []  # every process started, killed if the soak itself is stopped
 
 

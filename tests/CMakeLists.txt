@@ -77,7 +77,7 @@ set_target_properties(echo_probe_types PROPERTIES UNITY_BUILD OFF)  # generated:
 updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp
-          common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp
+          common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp common/dds/wire_bytes_test.cpp
           common/pipeline/wire_test.cpp common/pipeline/stage_test.cpp
   LIBS updraft_pipeline echo_probe_types)
 
@@ -95,6 +95,9 @@ if(UPDRAFT_BUILD_BENCHMARKS)
   # The coordinator's ceiling: pipelines that answer orders at once (scripts/bench-farm).
   add_executable(synthetic_pipelines bench/synthetic_pipelines.cpp)
   target_link_libraries(synthetic_pipelines PRIVATE updraft_pipeline)
+  # What a participant renewal leaves in resident memory (docs/hardening.md).
+  add_executable(renewal_memory bench/renewal_memory.cpp)
+  target_link_libraries(renewal_memory PRIVATE updraft_dds)
   add_executable(live_bench bench/live_bench.cpp)
   target_link_libraries(live_bench PRIVATE updraft_dds)
   add_dependencies(live_bench updraft-detector)

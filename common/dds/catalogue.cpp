@@ -56,12 +56,15 @@ struct TypedReader : RawReader::Impl {
       : on_sample_(std::move(on_sample)),
         reader_(
             participant,
-            [this](const T& sample, const eprosima::fastdds::dds::SampleInfo& info) {
-              on_sample_({encode_cdr(sample), ns_of(info.source_timestamp), writer_id(info)});
+            [this](const T&, const eprosima::fastdds::dds::SampleInfo& info) {
+              // The bytes as received: a sample that decoded, carried on in its writer's own
+              // byte order and layout, not re-encoded in ours.
+              on_sample_({wire_bytes_, ns_of(info.source_timestamp), writer_id(info)});
             },
-            topic.partitions) {}
+            topic.partitions, {}, Topic<T>::kProfile, std::nullopt, &wire_bytes_) {}
   int matched() const override { return reader_.matched(); }
   RawReader::OnSample on_sample_;
+  std::string wire_bytes_;  // the listener thread's only
   Reader<T> reader_;
 };
 
@@ -78,6 +81,9 @@ struct TypedWriter : RawWriter::Impl {
     }
     eprosima::fastrtps::Time_t stamp(static_cast<std::int32_t>(source_time_ns / 1000000000ull),
                                      static_cast<std::uint32_t>(source_time_ns % 1000000000ull));
+    // The bytes go out as given (they decoded, so they are a sample of T): a player sends
+    // what was recorded, in its writer's byte order and layout.
+    GivenPayload given(cdr);
     return writer->write(sample_, stamp);
   }
   int matched() const override {

@@ -3,7 +3,9 @@
 /// the recorder, the player, the Foxglove bridge): its short name, DDS name, IDL type and
 /// file, QoS profile, partitions; and a reader and writer of its serialized samples (CDR,
 /// XCDR1, with the 4-byte encapsulation header: the bytes on the wire, which MCAP's "cdr"
-/// encoding and Foxglove's decoder expect).
+/// encoding and Foxglove's decoder expect). Both carry those bytes as they are, in their
+/// first writer's byte order and layout: what is recorded, bridged or played is what was
+/// received, not this library's encoding of it.
 
 #include <chrono>
 #include <cstdint>
@@ -39,7 +41,7 @@ std::string catalogue_names(bool include_routed = true);
 
 /// One serialized sample as it came off the wire.
 struct RawSample {
-  std::string cdr;                   ///< encapsulation header and payload
+  std::string cdr;                   ///< encapsulation header and payload, byte for byte as received
   std::uint64_t source_time_ns = 0;  ///< its writer's stamp (SampleInfo::source_timestamp)
   std::string writer;                ///< its writer's GUID
 };
@@ -62,7 +64,7 @@ class RawReader {
 };
 
 /// Writes serialized samples of one catalogue topic: each is decoded into its type first,
-/// so what cannot be a sample of it is refused, never sent.
+/// so what cannot be a sample of it is refused, never sent; what is sent is the bytes given.
 class RawWriter {
  public:
   RawWriter(Participant& participant, const CatalogueTopic& topic);

@@ -1,5 +1,8 @@
 #include <spdlog/spdlog.h>
 
+#include <map>
+#include <mutex>
+
 #include "dds/pubsub.h"
 
 namespace updraft::dds {
@@ -33,5 +36,27 @@ void check_deleted(const eprosima::fastrtps::types::ReturnCode_t& rc, const char
   if (rc != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
     spdlog::warn("the {} of {} could not be deleted (Fast DDS return code {})", what, topic, rc());
 }
+
+namespace detail {
+
+void log_unreadable_payload(const std::string& type, const unsigned char* data, std::uint32_t length, const char* why) {
+  static std::mutex mutex;
+  static std::map<std::string, std::uint64_t> refused;
+  std::uint64_t n = 0;
+  {
+    std::lock_guard lock(mutex);
+    n = ++refused[type];
+  }
+  // The 1st, 10th, 100th ... of a type: a writer that sends them at a high rate logs a few lines.
+  std::uint64_t m = n;
+  while (m % 10 == 0) m /= 10;
+  if (m != 1) return;
+  const std::string encapsulation = length >= 2 ? fmt::format("0x{:02x}{:02x}", data[0], data[1]) : "none";
+  spdlog::warn("refused a {} payload of {} bytes that its generated code cannot read (encapsulation {}: {}); {} of this "
+               "type refused so far",
+               type, length, encapsulation, why, n);
+}
+
+}  // namespace detail
 
 }  // namespace updraft::dds

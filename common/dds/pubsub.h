@@ -14,9 +14,12 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/rtps/common/InstanceHandle.h>
+#include <fastdds/rtps/common/SerializedPayload.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <condition_variable>
 #include <functional>
 #include <map>
@@ -59,10 +62,75 @@ inline std::string instance_of_handle(const eprosima::fastrtps::rtps::InstanceHa
   return instance_id(guid.guidPrefix);
 }
 
+namespace detail {
+/// Set on a thread while a reader takes samples whose payloads are to be kept (see
+/// Reader's `wire_bytes`): each payload taken is copied here, as it came off the wire.
+inline thread_local std::string* kept_payload = nullptr;
+/// Set on a thread while a writer writes a sample whose bytes were given (GivenPayload):
+/// these go on the wire in place of the sample's own serialization.
+inline thread_local const std::string* given_payload = nullptr;
+
+/// Logs, the first time only for each type, a payload its generated code could not read.
+void log_unreadable_payload(const std::string& type, const unsigned char* data, std::uint32_t length, const char* why);
+}  // namespace detail
+
+/// While it lives, a Writer's write() on this thread puts `bytes` (encapsulation header and
+/// body, as RawSample::cdr) on the wire instead of serializing the sample it is given: how
+/// a tool that carries samples without looking into them sends on exactly what it received.
+/// The sample passed to write() must be these bytes decoded (it gives the key).
+class GivenPayload {
+ public:
+  explicit GivenPayload(const std::string& bytes) : previous_(detail::given_payload) { detail::given_payload = &bytes; }
+  ~GivenPayload() { detail::given_payload = previous_; }
+  GivenPayload(const GivenPayload&) = delete;
+  GivenPayload& operator=(const GivenPayload&) = delete;
+
+ private:
+  const std::string* previous_;
+};
+
+/// A generated type as every reader and writer here registers it:
+/// - a payload its code cannot read (another encapsulation, such as XCDR2's, on which Fast
+///   CDR 1 throws, or a short one) is refused, logged once per type, never thrown into Fast
+///   DDS's threads;
+/// - the payload's own bytes are kept for a reader that asks (detail::kept_payload), and
+///   written as given for a writer that gives them (GivenPayload).
+template <class PubSub>
+class GeneratedType : public PubSub {
+ public:
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const std::string* bytes = detail::given_payload;
+    if (!bytes) return PubSub::serialize(data, payload);
+    if (bytes->size() < 4 || bytes->size() > payload->max_size) return false;
+    std::copy(bytes->begin(), bytes->end(), reinterpret_cast<char*>(payload->data));
+    payload->length = static_cast<std::uint32_t>(bytes->size());
+    // The encapsulation's second byte: its lowest bit is the byte order (CDR_LE = 1).
+    payload->encapsulation = ((*bytes)[1] & 1) ? CDR_LE : CDR_BE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    if (std::string* keep = detail::kept_payload) keep->assign(reinterpret_cast<const char*>(payload->data), payload->length);
+    try {
+      if (PubSub::deserialize(payload, data)) return true;
+      detail::log_unreadable_payload(this->getName(), payload->data, payload->length, "shorter than its fields");
+    } catch (const std::exception& e) {
+      detail::log_unreadable_payload(this->getName(), payload->data, payload->length, e.what());
+    }
+    return false;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
+    if (const std::string* bytes = detail::given_payload) {
+      const auto n = static_cast<std::uint32_t>(bytes->size());
+      return [n] { return n; };
+    }
+    return PubSub::getSerializedSizeProvider(data);
+  }
+};
+
 /// A generated type given a bound (Participant::bound_type): Fast DDS sizes each of its
 /// payloads at the bound, so that it can share them in memory with readers on this host.
 template <class PubSub>
-class BoundedType : public PubSub {
+class BoundedType : public GeneratedType<PubSub> {
  public:
   explicit BoundedType(std::uint32_t max_bytes) { this->m_typeSize = max_bytes; }
   bool is_bounded() const override { return true; }
@@ -73,7 +141,7 @@ class BoundedType : public PubSub {
 template <class T>
 eprosima::fastdds::dds::TopicDataType* new_type(const Participant& participant, const std::string& topic_name) {
   if (const auto bound = participant.type_bound(topic_name)) return new BoundedType<typename Topic<T>::PubSubType>(*bound);
-  return new typename Topic<T>::PubSubType();
+  return new GeneratedType<typename Topic<T>::PubSubType>();
 }
 
 /// What a sample takes on the wire: its CDR body and the 4-byte encapsulation header.
@@ -196,10 +264,15 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   using OnSample = std::function<void(T&, const eprosima::fastdds::dds::SampleInfo&)>;
   using OnLiveliness = std::function<void(const eprosima::fastdds::dds::LivelinessChangedStatus&)>;
 
+  /// With `wire_bytes`, each sample's payload as it came off the wire (encapsulation header
+  /// and body, in its writer's byte order and layout) is in *wire_bytes when on_sample runs.
   Reader(Participant& participant, OnSample on_sample, const std::vector<std::string>& partitions = {},
          OnLiveliness on_liveliness = {}, const char* profile = Topic<T>::kProfile,
-         const std::optional<TopicNaming>& naming = std::nullopt)
-      : participant_(participant), on_sample_(std::move(on_sample)), on_liveliness_(std::move(on_liveliness)) {
+         const std::optional<TopicNaming>& naming = std::nullopt, std::string* wire_bytes = nullptr)
+      : participant_(participant),
+        on_sample_(std::move(on_sample)),
+        on_liveliness_(std::move(on_liveliness)),
+        wire_bytes_(wire_bytes) {
     using namespace eprosima::fastdds::dds;
     const std::string topic_name = naming ? naming->topic : std::string(Topic<T>::kName);
     auto* type = new_type<T>(participant, topic_name);
@@ -237,9 +310,14 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
+    // Fast DDS deserializes in take, on this thread: the type keeps the payload there.
+    detail::kept_payload = wire_bytes_;
     while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      detail::kept_payload = nullptr;
       if (info.valid_data && on_sample_) on_sample_(sample_, info);
+      detail::kept_payload = wire_bytes_;
     }
+    detail::kept_payload = nullptr;
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
@@ -259,6 +337,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Participant& participant_;
   OnSample on_sample_;
   OnLiveliness on_liveliness_;
+  std::string* wire_bytes_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   T sample_;  // reused between takes; only the listener thread touches it

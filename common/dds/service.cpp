@@ -333,6 +333,10 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     if (renewing) guard.emplace(kRenewalBound, on_wedged);
     const auto delete_at = Steady::now();
     participant.reset();
+    // The old participant's heap goes back to the system, rather than stay with glibc as a
+    // step in the process's resident memory after each renewal (tests/bench/renewal_memory
+    // --overlap --trim: 20.3 MB kept against 18.7 MB trimmed, flat over renewals either way).
+    if (renewing) malloc_trim(0);
     t.delete_s += seconds_since(delete_at);
     if (!renewing) {
       if (probe) {

@@ -2,7 +2,7 @@
 // as Foxglove itself connects: it takes the server's advertisements, subscribes to the
 // topics named, decodes each message with the schema that came with its channel (CDR through
 // @foxglove/omgidl-serialization with the advertised OMG IDL; JSON as JSON), and prints one
-// JSON object per topic: how many arrived, the first and last decoded.
+// JSON object per topic: how many arrived, the first and last decoded, and their bytes (hex).
 //   node foxglove_client.js URL SECONDS TOPIC[,TOPIC...] [--unsubscribe-after N]
 // SECONDS count from the first message received (a flight may take a while to start: a
 // sanitized build trains its model ten times slower), at most 150 s in all.
@@ -62,7 +62,10 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   }
   // Decoding is left for the first and the last, so the client keeps up with any rate.
   const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
-  if (t.count === 0) t.first = sub.decode(bytes);
+  if (t.count === 0) {
+    t.first = sub.decode(bytes);
+    t.first_hex = Buffer.from(bytes).toString("hex");  // the message's bytes as they came
+  }
   sub.lastBytes = bytes.slice();
   t.last_timestamp_ns = Number(timestamp);
   t.count += 1;
@@ -81,7 +84,10 @@ client.on("close", () => {
 });
 function finish() {
   for (const sub of bySubscription.values()) {
-    if (sub.lastBytes) result.topics[sub.topic].last = sub.decode(sub.lastBytes);
+    if (sub.lastBytes) {
+      result.topics[sub.topic].last = sub.decode(sub.lastBytes);
+      result.topics[sub.topic].last_hex = Buffer.from(sub.lastBytes).toString("hex");
+    }
   }
   process.stdout.write(JSON.stringify(result) + "\n");
   client.close();

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -22,6 +23,7 @@
 #include "dds/pubsub.h"
 #include "dds/topics.h"
 #include "mcap/mcap.h"
+#include "support/cdr.h"
 #include "support/paths.h"
 #include "support/subprocess.h"
 
@@ -412,6 +414,72 @@ TEST_F(FoxgloveAndMcap, AReplayedIgcFlightIsWrittenAsMcapWithItsFixesOnTheMap) {
   EXPECT_LT(first["timestamp"]["sec"].get<std::uint64_t>(), 1314921600u + 86400u);
   EXPECT_EQ(t["updraft/live/flight_states"]["last_log_time_ns"].get<std::uint64_t>() / 1000,
             t["updraft/live/flight_states"]["last"]["time_us"].get<std::uint64_t>());
+}
+
+}  // namespace
+
+namespace {
+
+updraft::msg::ThermalDetection numbered_detection(std::uint64_t i) {
+  updraft::msg::ThermalDetection d;
+  d.aircraft_id("BE-" + std::to_string(i % 3));
+  d.time_us(100000 * i);
+  d.measured_time_us(100000 * i - 50000);
+  d.verdict(static_cast<std::uint8_t>(i % 3));
+  d.output(-0.5 + 0.001 * static_cast<double>(i % 1000));
+  d.confidence(0.5);
+  d.model_id("a big-endian writer");
+  return d;
+}
+
+TEST_F(FoxgloveAndMcap, ABigEndianWritersSamplesReachFoxgloveAndTheRecordingAsTheyWereSent) {
+  // GIVEN a bridge and a recorder, and a writer that sends its detections big-endian (as a
+  // big-endian host or another vendor may: bytes this library's own writers never produce)
+  const std::string file = dir_.path() + "/big-endian.mcap";
+  auto& bridge = start({kBin + "/updraft", "bridge", "--foxglove", "0", "--domain", "226", "--topics", "detections"});
+  auto& recorder = start({kBin + "/updraft", "record", file, "--domain", "226", "--topics", "detections"});
+  const std::string url = url_of(bridge);
+  updraft::dds::Participant participant(226, updraft::dds::resolve_profiles_file(""), "big-endian-writer");
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(participant);
+  ASSERT_TRUE(writer.wait_for_readers(2, 60s)) << bridge.stderr_text() << recorder.stderr_text();
+  // WHEN it writes one every 20 ms while Foxglove's own client subscribes (the bridge
+  // advertises the topic at its first sample) and takes 2 s of them
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> written{0};
+  std::thread writing([&] {
+    for (std::uint64_t i = 1; !stop && i < 20000; ++i) {
+      const auto d = numbered_detection(i);
+      const std::string bytes = updraft::test::big_endian_cdr(d);
+      {
+        updraft::dds::GivenPayload given(bytes);
+        if (!writer.write(d)) break;
+      }
+      written = i;
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  const json seen = node({"foxglove_client.js", url, "2", "updraft/detections"});
+  stop = true;
+  writing.join();
+  ASSERT_TRUE(writer.wait_for_acknowledgments(10s));
+  recorder.signal(SIGINT);
+  ASSERT_EQ(recorder.wait(30s), 0) << recorder.stderr_text();
+  // THEN the client's first and last messages are the bytes written for them, big-endian
+  const auto& t = seen["topics"]["updraft/detections"];
+  ASSERT_GT(t["count"].get<int>(), 10) << seen.dump();
+  for (const char* which : {"first", "last"}) {
+    const std::uint64_t i = t[which]["time_us"].get<std::uint64_t>() / 100000;
+    EXPECT_EQ(t[std::string(which) + "_hex"], updraft::test::hex(updraft::test::big_endian_cdr(numbered_detection(i))))
+        << which << " (detection " << i << ")";
+    EXPECT_EQ(t[which]["model_id"], "a big-endian writer");
+  }
+  // AND the recording holds every one written, each as its bytes were sent
+  const auto recorded = messages_of(file, "updraft/detections");
+  ASSERT_EQ(recorded.size(), written.load());
+  for (std::size_t k = 0; k < recorded.size(); ++k) {
+    ASSERT_EQ(updraft::test::hex(recorded[k].data), updraft::test::hex(updraft::test::big_endian_cdr(numbered_detection(k + 1))))
+        << "message " << k;
+  }
 }
 
 }  // namespace

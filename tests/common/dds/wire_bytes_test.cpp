@@ -1,0 +1,148 @@
+// The bytes a sample came in as: the catalogue's raw reader (recorder, bridge, echo) hands on
+// a foreign writer's payload byte for byte, the raw writer (player) sends the bytes it is
+// given, and a payload that no generated code can read is refused without harm.
+#include "dds/catalogue.h"
+#include "dds/pubsub.h"
+#include "support/cdr.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace std::chrono_literals;
+using updraft::dds::Participant;
+
+constexpr int kWireDomain = 189;
+
+updraft::msg::ThermalDetection detection(const std::string& aircraft, std::uint64_t time_us) {
+  updraft::msg::ThermalDetection d;
+  d.aircraft_id(aircraft);
+  d.time_us(time_us);
+  d.measured_time_us(time_us - 100000);
+  d.verdict(1);
+  d.output(0.625);
+  d.confidence(0.625);
+  d.model_id("netto");
+  return d;
+}
+
+std::string big_endian(const updraft::msg::ThermalDetection& d) { return updraft::test::big_endian_cdr(d); }
+using updraft::test::hex;
+
+struct Received {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<updraft::dds::RawSample> samples;
+  void add(const updraft::dds::RawSample& s) {
+    std::lock_guard lock(mutex);
+    samples.push_back(s);
+    cv.notify_all();
+  }
+  bool wait_for(std::size_t n, std::chrono::seconds timeout) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, timeout, [&] { return samples.size() >= n; });
+  }
+};
+
+class WireBytes : public ::testing::Test {
+ protected:
+  const std::string profiles_ = updraft::dds::resolve_profiles_file("");
+  Participant writer_side_{kWireDomain, profiles_, "wire-writer"};
+  Participant reader_side_{kWireDomain, profiles_, "wire-reader"};
+};
+
+TEST_F(WireBytes, TheRawReaderHandsOnAForeignWritersBytesAsTheyCameNotReencoded) {
+  // GIVEN a writer that sends a detection big-endian, as another host or vendor may
+  const auto sent = detection("BE-1", 7000000);
+  const std::string be = big_endian(sent);
+  ASSERT_EQ(be[1], 0) << "not a CDR_BE encapsulation: " << hex(be);
+  ASSERT_NE(be, updraft::dds::encode_cdr(sent)) << "this host's own encoding must differ, or the test shows nothing";
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  // WHEN the catalogue's raw reader (what the recorder and the bridge read with) takes it
+  Received got;
+  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+                                 [&](const updraft::dds::RawSample& s) { got.add(s); });
+  ASSERT_TRUE(writer.wait_for_readers(1, 30s));
+  {
+    updraft::dds::GivenPayload given(be);
+    ASSERT_TRUE(writer.write(sent));
+  }
+  ASSERT_TRUE(got.wait_for(1, 30s));
+  // THEN it hands on exactly the bytes sent, which still decode into the sample
+  std::lock_guard lock(got.mutex);
+  EXPECT_EQ(hex(got.samples[0].cdr), hex(be));
+  updraft::msg::ThermalDetection decoded;
+  ASSERT_TRUE(updraft::dds::decode_cdr(got.samples[0].cdr, decoded));
+  EXPECT_EQ(decoded.aircraft_id(), "BE-1");
+  EXPECT_EQ(decoded.time_us(), 7000000u);
+  EXPECT_EQ(decoded.output(), 0.625);
+}
+
+TEST_F(WireBytes, TheRawWriterSendsTheBytesItIsGivenAndRefusesWhatIsNoSample) {
+  // GIVEN the catalogue's raw writer (what `updraft play` writes with) and a raw reader
+  updraft::dds::RawWriter writer(writer_side_, updraft::dds::catalogue_topic("detections"));
+  Received got;
+  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+                                 [&](const updraft::dds::RawSample& s) { got.add(s); });
+  ASSERT_TRUE(writer.wait_for_readers(1, 30s));
+  // WHEN it is given a big-endian detection, a cut one, and then a little-endian one
+  const std::string be = big_endian(detection("BE-2", 8000000));
+  const std::string le = updraft::dds::encode_cdr(detection("LE-2", 9000000));
+  EXPECT_TRUE(writer.write(be, 1700000000123456789ull));
+  EXPECT_FALSE(writer.write(be.substr(0, be.size() / 2), 1700000000123456790ull));
+  EXPECT_TRUE(writer.write(le, 1700000000123456791ull));
+  // THEN the two samples arrive as given, stamped as given, and the cut one never does
+  ASSERT_TRUE(got.wait_for(2, 30s));
+  ASSERT_TRUE(writer.wait_for_acknowledgments(10s));
+  std::lock_guard lock(got.mutex);
+  ASSERT_EQ(got.samples.size(), 2u);
+  EXPECT_EQ(hex(got.samples[0].cdr), hex(be));
+  EXPECT_EQ(got.samples[0].source_time_ns, 1700000000123456789ull);
+  EXPECT_EQ(hex(got.samples[1].cdr), hex(le));
+  EXPECT_EQ(got.samples[1].source_time_ns, 1700000000123456791ull);
+}
+
+TEST_F(WireBytes, APayloadOfAnEncapsulationNoGeneratedCodeReadsIsRefusedAndTheReaderGoesOn) {
+  // GIVEN a foreign writer whose first payload says XCDR2 (encapsulation 0x0007, which Fast
+  // CDR 1 throws on) and whose second is an ordinary sample
+  const auto good = detection("GOOD", 2000000);
+  std::string xcdr2 = updraft::dds::encode_cdr(detection("XCDR2", 1000000));
+  xcdr2[1] = 0x07;
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<std::string> aircraft;
+  std::vector<std::string> bytes;
+  std::string wire;
+  updraft::dds::Reader<updraft::msg::ThermalDetection> reader(
+      reader_side_,
+      [&](const updraft::msg::ThermalDetection& d, const eprosima::fastdds::dds::SampleInfo&) {
+        std::lock_guard lock(mutex);
+        aircraft.push_back(d.aircraft_id());
+        bytes.push_back(wire);
+        cv.notify_all();
+      },
+      {}, {}, updraft::dds::Topic<updraft::msg::ThermalDetection>::kProfile, std::nullopt, &wire);
+  ASSERT_TRUE(writer.wait_for_readers(1, 30s));
+  // WHEN both are written, in this order, reliably
+  {
+    updraft::dds::GivenPayload given(xcdr2);
+    ASSERT_TRUE(writer.write(detection("XCDR2", 1000000)));
+  }
+  ASSERT_TRUE(writer.write(good));
+  ASSERT_TRUE(writer.wait_for_acknowledgments(10s));
+  // THEN the reader, its process still alive, took only the ordinary one, with its bytes
+  std::unique_lock lock(mutex);
+  ASSERT_TRUE(cv.wait_for(lock, 30s, [&] { return !aircraft.empty(); }));
+  EXPECT_EQ(aircraft, std::vector<std::string>{"GOOD"});
+  ASSERT_EQ(bytes.size(), 1u);
+  EXPECT_EQ(hex(bytes[0]), hex(updraft::dds::encode_cdr(good)));
+}
+
+}  // namespace
