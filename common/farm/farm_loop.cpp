@@ -51,6 +51,10 @@ ResultsTally FarmLoop::results(const Instance& worker, std::uint64_t order_id, s
         if (sabotage_ == Sabotage::kCountDuplicates) count(r.key);
         break;
       case Verdict::kIntegrityError:
+        if (sabotage_ == Sabotage::kPassMismatches) {
+          ++tally.same;
+          break;
+        }
         ++tally.integrity_errors;
         effects_.integrity_error(r.key, worker, outcome.counted_from);
         break;

@@ -24,6 +24,7 @@ enum class Sabotage {
   kIgnoreLoss,       ///< never tells the coordinator that a member's lease ran out
   kCountDuplicates,  ///< counts a run again when a second holder's result matches
   kAggregateEarly,   ///< hands an alpha out as finished when all but its last run are in
+  kPassMismatches,   ///< takes a second holder's differing result as the same
 };
 
 /// What the loop does to the world, through its process.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -93,6 +94,16 @@ std::vector<double> expected_outputs(const RunKey& k, std::uint32_t grid_points)
     v[j] = std::sin(0.7 * static_cast<double>(k.alpha_index) + 0.013 * k.run_index + 0.1 * j);
   return v;
 }
+
+/// What the faulty worker (SimOptions::faulty_worker) returns for a run: its true outputs
+/// with the first one a bit off (one unit in the last place), as a bad host's would be.
+std::vector<double> faulty_outputs(const RunKey& k, std::uint32_t grid_points) {
+  auto v = expected_outputs(k, grid_points);
+  v[0] = std::nextafter(v[0], 2.0);
+  return v;
+}
+
+constexpr const char* kFaultyWorker = "worker-1";
 
 class Simulation : farm::FarmEffects {
  public:
@@ -454,7 +465,9 @@ class Simulation : farm::FarmEffects {
     m.farm = p.current->farm;
     m.order.id = p.current->order_id;
     m.from_worker = p.instance;
-    for (const auto& k : p.current->runs) m.results.push_back({k, expected_outputs(k, o_.grid_points)});
+    const bool faulty = o_.faulty_worker && p.name == kFaultyWorker;
+    for (const auto& k : p.current->runs)
+      m.results.push_back({k, faulty ? faulty_outputs(k, o_.grid_points) : expected_outputs(k, o_.grid_points)});
     p.current.reset();
     send(p.name, m);
     maybe_compute(p);
@@ -479,15 +492,17 @@ class Simulation : farm::FarmEffects {
     assigned_to_.clear();
     logged_.assign(total_runs_, 0);
     counted_.assign(total_runs_, 0);
+    held_.assign(total_runs_, {});
     aggregated_.assign(o_.alphas, 0);
     try {
       log_ = std::make_unique<experiment::RunLog>(
           o_.dir, shape_,
           [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
             const RunKey k{alpha, run};
-            if (outputs != expected_outputs(k, o_.grid_points))
+            if (!computed(k, outputs))
               fail(fmt::format("the run log gave run ({}, {}) other bytes than were computed", alpha, run));
             ++logged_[index(k)];
+            held_[index(k)] = outputs;
             if (!loop_->restore(k, std::move(outputs)))
               fail(fmt::format("the run log holds run ({}, {}) twice", alpha, run));
           },
@@ -531,17 +546,28 @@ class Simulation : farm::FarmEffects {
     send("farm", m);
   }
   void persist(const RunKey& k, const std::vector<double>& outputs) override {
-    if (outputs != expected_outputs(k, o_.grid_points))
+    if (!computed(k, outputs))
       fail(fmt::format("run ({}, {}) counted with other bytes than computed", k.alpha_index, k.run_index));
+    if (outputs != expected_outputs(k, o_.grid_points)) ++result_.wrong_counted;
+    held_[index(k)] = outputs;
     log_run(k, outputs);
+  }
+  /// Bytes some worker computed for run `k`: the true ones, or the faulty worker's.
+  bool computed(const RunKey& k, const std::vector<double>& outputs) const {
+    return outputs == expected_outputs(k, o_.grid_points) ||
+           (o_.faulty_worker && outputs == faulty_outputs(k, o_.grid_points));
   }
   void flush() override { log_->flush(); }
   void counted(const RunKey& k) override {
     if (counted_[index(k)]++ > 0) fail(fmt::format("run ({}, {}) was counted twice", k.alpha_index, k.run_index));
   }
-  void refused(const Instance&, std::uint64_t, const RunKey&) override {}
+  void refused(const Instance&, std::uint64_t, const RunKey& k) override { refused_now_.insert(index(k)); }
   void integrity_error(const RunKey& k, const Instance&, const Instance&) override {
-    fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", k.alpha_index, k.run_index));
+    // Only a faulty worker's bytes differ from another holder's; farm_results checks that
+    // each such pair raised one, and no other did.
+    if (!o_.faulty_worker)
+      fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", k.alpha_index, k.run_index));
+    ++result_.integrity_errors;
   }
   /// The alphas the loop hands out as finished: each once, with every run of it counted.
   void aggregate_finished_alphas() {
@@ -558,7 +584,22 @@ class Simulation : farm::FarmEffects {
     if (m.farm != farm_instance_) return;  // another farm's order (the wire check refuses it)
     std::vector<farm::RunOutputs> runs;
     for (const auto& r : m.results) runs.push_back({r.key, r.outputs});
+    // Runs the farm holds with other bytes than these: each must raise an integrity error,
+    // unless its result is refused (the sender does not hold it).
+    std::vector<std::size_t> differ;
+    for (const auto& r : m.results) {
+      const auto& held = held_[index(r.key)];
+      if (!held.empty() && held != r.outputs) differ.push_back(index(r.key));
+    }
+    refused_now_.clear();
     const auto tally = loop_->results(m.from_worker, m.order.id, std::move(runs), time(now_));
+    const auto should_raise = static_cast<std::size_t>(
+        std::count_if(differ.begin(), differ.end(), [&](std::size_t i) { return refused_now_.count(i) == 0; }));
+    if (tally.integrity_errors != should_raise) {
+      fail(fmt::format("a result from {} under order {} raised {} integrity error(s) where the farm held {} run(s) "
+                       "of it with other bytes",
+                       m.from_worker, m.order.id, tally.integrity_errors, should_raise));
+    }
     if (m.forged && tally.refused != m.results.size()) {
       fail(fmt::format("a forged result for run ({}, {}) from {} under order {} was not refused",
                        m.results.front().key.alpha_index, m.results.front().key.run_index, m.from_worker, m.order.id));
@@ -763,7 +804,7 @@ class Simulation : farm::FarmEffects {
         o_.dir, shape_,
         [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
           const RunKey k{alpha, run};
-          if (outputs != expected_outputs(k, o_.grid_points)) fail("the finished log holds other bytes than computed");
+          if (!computed(k, outputs)) fail("the finished log holds other bytes than computed");
           ++in_log[index(k)];
         },
         experiment::RunLogOptions{false});
@@ -801,6 +842,8 @@ class Simulation : farm::FarmEffects {
   std::set<std::tuple<Instance, std::uint64_t, std::size_t>> assigned_;
   std::map<Instance, std::size_t> assigned_to_;
   std::vector<int> logged_, counted_;  ///< per run: times logged, times counted (this farm's life)
+  std::vector<std::vector<double>> held_;  ///< per run: the bytes this farm counted it with
+  std::set<std::size_t> refused_now_;      ///< runs refused in the results being handled
   std::vector<int> aggregated_;         ///< per alpha: times handed out as finished
 };
 

@@ -13,6 +13,8 @@
 /// the farm and tears or corrupts its log's tail, and forges results from instances that
 /// never held the run. Invariants are checked as it goes:
 /// - a run counts once, with the bytes computed for it, and the log holds it once;
+/// - a result whose bytes differ from those the farm counted its run with raises an
+///   integrity error, and no other result does (shown with a faulty worker);
 /// - an alpha is handed out to aggregate once, with all its runs counted;
 /// - a worker computes an order once, and never one of a farm lost to it since the order came
 ///   (its orders are dropped at the loss: nobody would count them);
@@ -49,6 +51,11 @@ struct SimOptions {
   std::string dir;  ///< for the farm's run log (a folder of its own)
   Sabotage sabotage = Sabotage::kNone;
   StageSabotage stage_sabotage = StageSabotage::kNone;
+  /// worker-1, every life of it, returns wrong bytes for every run (one unit in the last
+  /// place off): a genuine worker on a bad host. With one holder per run the farm can only
+  /// see it where a second holder returns the run too, and there it must raise an integrity
+  /// error, each time and only then.
+  bool faulty_worker = false;
 };
 
 struct SimResult {
@@ -65,6 +72,9 @@ struct SimResult {
   /// members', overdue ones), results from a second holder that matched, genuine results
   /// it refused (from an instance it had forgotten).
   std::uint64_t members_lost = 0, reissued_orders = 0, second_holders = 0, refused = 0;
+  /// With a faulty worker: runs counted with its wrong bytes, and integrity errors raised
+  /// (a second holder's bytes differed from those a run counted with).
+  std::uint64_t wrong_counted = 0, integrity_errors = 0;
   double finished_at_s = 0.0;     ///< when the sweep ended (simulated)
   double settled_in_s = 0.0;      ///< from the faults' end to the sweep's
 };

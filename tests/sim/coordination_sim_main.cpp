@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   std::uint64_t first = 1, seeds = 0, events = 0;
   std::string sabotage = "none";
   double faults_s = 30.0;
+  bool faulty_worker = false;
   app.add_option("--seed", seed, "replay this seed alone, printing what it did");
   app.add_option("--first", first, "the first seed of a series")->capture_default_str();
   app.add_option("--seeds", seeds, "how many seeds");
@@ -26,7 +27,8 @@ int main(int argc, char** argv) {
   app.add_option("--faults-s", faults_s, "simulated seconds of faults per seed")->capture_default_str();
   app.add_option("--sabotage", sabotage, "a deliberate defect to show the invariants catch it")
       ->check(CLI::IsMember({"none", "log-duplicates", "ignore-loss", "count-duplicates", "aggregate-early",
-                             "keep-lost-farms-orders", "compute-duplicates"}));
+                             "keep-lost-farms-orders", "compute-duplicates", "pass-mismatches"}));
+  app.add_flag("--faulty-worker", faulty_worker, "worker-1 returns wrong bytes for every run (a genuine worker on a bad host)");
   CLI11_PARSE(app, argc, argv);
   if (!seed && seeds == 0 && events == 0) seeds = 100;
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("coordination_sim.{}", getpid());
@@ -38,13 +40,15 @@ int main(int argc, char** argv) {
                : sabotage == "ignore-loss"      ? Sabotage::kIgnoreLoss
                : sabotage == "count-duplicates" ? Sabotage::kCountDuplicates
                : sabotage == "aggregate-early"  ? Sabotage::kAggregateEarly
+               : sabotage == "pass-mismatches"  ? Sabotage::kPassMismatches
                                                 : Sabotage::kNone;
+  o.faulty_worker = faulty_worker;
   using updraft::sim::StageSabotage;
   o.stage_sabotage = sabotage == "keep-lost-farms-orders" ? StageSabotage::kKeepLostFarmsOrders
                      : sabotage == "compute-duplicates"   ? StageSabotage::kComputeDuplicates
                                                           : StageSabotage::kNone;
   const auto t0 = std::chrono::steady_clock::now();
-  std::uint64_t total_events = 0, total_faults = 0, failed = 0, ran = 0;
+  std::uint64_t total_events = 0, total_faults = 0, failed = 0, ran = 0, wrong_counted = 0, integrity_errors = 0;
   double worst_settle_s = 0.0;
   for (std::uint64_t s = seed ? *seed : first;; ++s) {
     if (seed && s != *seed) break;
@@ -55,6 +59,8 @@ int main(int argc, char** argv) {
     ++ran;
     total_events += r.events;
     total_faults += r.faults;
+    wrong_counted += r.wrong_counted;
+    integrity_errors += r.integrity_errors;
     worst_settle_s = std::max(worst_settle_s, r.settled_in_s);
     if (seed || !r.ok)
       fmt::print("seed {}: {} events, {} faults ({} nemesis actions: {} crashes, {} farm crashes, {} torn or corrupt log tails, {} pauses, "
@@ -64,12 +70,18 @@ int main(int argc, char** argv) {
                  r.messages_lost, r.messages_duplicated, r.messages_delayed, r.members_lost, r.reissued_orders,
                  r.second_holders, r.refused, r.finished_at_s,
                  r.ok ? "" : fmt::format("\n  FAILED: {}\n  replay: {} --seed {}{}", r.failure, argv[0], s,
-                                         sabotage == "none" ? "" : " --sabotage " + sabotage));
+                                         (sabotage == "none" ? "" : " --sabotage " + sabotage) +
+                                             (faulty_worker ? " --faulty-worker" : "")));
     if (!r.ok) ++failed;
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fmt::print("{} seeds, {} simulated events, {} faults injected, in {:.1f} s; worst time to finish after the faults "
              "stopped {:.1f} s simulated; {} seed(s) failed\n",
              ran, total_events, total_faults, wall_s, worst_settle_s, failed);
+  if (faulty_worker) {
+    fmt::print("the faulty worker: {} integrity errors raised where a second holder returned its runs; {} runs counted "
+               "with its wrong bytes (with one holder per run, only a second holder can show them)\n",
+               integrity_errors, wrong_counted);
+  }
   return failed ? 1 : 0;
 }

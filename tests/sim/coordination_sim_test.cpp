@@ -114,3 +114,39 @@ TEST(CoordinationSim, TheInvariantsCatchEachDefectPlantedInTheWorkersOwnLoop) {
   // A worker that computes an order the network delivered twice, twice.
   EXPECT_THAT(caught_with(dir, Sabotage::kNone, StageSabotage::kComputeDuplicates), ::testing::ContainsRegex("computed order [0-9]+ of .* twice"));
 }
+
+TEST(CoordinationSim, AGenuineWorkerThatReturnsWrongBytesRaisesAnIntegrityErrorWhereverASecondHolderReturnsItsRun) {
+  // GIVEN worker-1, every life of it, returning each run a unit in the last place off
+  updraft::test::TempDir dir;
+  std::uint64_t integrity_errors = 0, wrong_counted = 0, second_holders = 0;
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    auto o = options_in(dir, seed);
+    o.faulty_worker = true;
+    const auto r = simulate(o);
+    // THEN every result whose bytes differ from those its run counted with raises exactly
+    // one integrity error, and no other result does (checked at each result)
+    ASSERT_TRUE(r.ok) << "seed " << seed << ": " << r.failure
+                      << "\n  replay: coordination_sim --faulty-worker --seed " << seed;
+    integrity_errors += r.integrity_errors;
+    wrong_counted += r.wrong_counted;
+    second_holders += r.second_holders;
+  }
+  // AND the faults gave second holders enough to see it, both ways: the faulty worker's runs
+  // were checked, and runs it counted went unchecked (one holder per run cannot see them)
+  EXPECT_GT(integrity_errors, 10u);
+  EXPECT_GT(wrong_counted, 10u);
+  EXPECT_GT(second_holders, 10u);
+  // AND a farm that takes a differing result as the same is caught at once
+  EXPECT_THAT(
+      [&] {
+        for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+          auto o = options_in(dir, seed);
+          o.faulty_worker = true;
+          o.sabotage = Sabotage::kPassMismatches;
+          const auto r = simulate(o);
+          if (!r.ok) return r.failure;
+        }
+        return std::string();
+      }(),
+      ::testing::ContainsRegex("raised 0 integrity error\\(s\\) where the farm held [1-9][0-9]* run"));
+}
