@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "dds/participant.h"
+#include "dds/pubsub.h"
 #include "dds/topics.h"
 
 namespace updraft::dds {
@@ -87,6 +88,8 @@ class RawWriter {
 /// when the bytes are not one.
 template <class T>
 bool decode_cdr(const std::string& cdr, T& sample) {
+  if (detail::not_plain_cdr(reinterpret_cast<const unsigned char*>(cdr.data()), static_cast<std::uint32_t>(cdr.size())))
+    return false;
   typename Topic<T>::PubSubType type;
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
   std::copy(cdr.begin(), cdr.end(), payload.data);

@@ -93,7 +93,8 @@ DynamicReader::DynamicReader(Participant& participant, const std::string& topic_
   // The sample to take into exists before the reader: its listener may run at once (a
   // TRANSIENT_LOCAL writer's history arrives as soon as it matches).
   sample_ = DynamicDataFactory::get_instance()->create_data(type_);
-  auto* pubsub = new DynamicPubSubType(type_);
+  // As every typed reader's: a payload it cannot read is refused, not thrown into Fast DDS.
+  auto* pubsub = new GeneratedType<DynamicPubSubType>(type_);
   pubsub->setName((registered_type_name.empty() ? idl_type_name : registered_type_name).c_str());
   auto* topic = participant.topic(topic_name, pubsub);
   SubscriberQos sqos = SUBSCRIBER_QOS_DEFAULT;

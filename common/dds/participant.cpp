@@ -1,5 +1,7 @@
 #include "dds/participant.h"
 
+#include <typeinfo>
+
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -239,8 +241,14 @@ Participant::~Participant() {
 
 Topic* Participant::topic(const std::string& name, TopicDataType* type) {
   std::lock_guard lock(mutex_);
+  const std::string kind = typeid(*type).name();
   if (auto it = topics_.find(name); it != topics_.end()) {
     delete type;
+    if (topic_kinds_[name] != kind) {
+      throw std::logic_error(fmt::format("topic {} is made in this participant with a type of class {}; a reader or "
+                                         "writer with one of class {} cannot share it",
+                                         name, topic_kinds_[name], kind));
+    }
     return it->second;
   }
   // Type information in discovery makes Cyclone DDS 0.10 refuse every endpoint ("pid 75
@@ -255,6 +263,7 @@ Topic* Participant::topic(const std::string& name, TopicDataType* type) {
   Topic* t = participant_->create_topic(name, support.get_type_name(), TOPIC_QOS_DEFAULT);
   if (!t) throw std::runtime_error(fmt::format("cannot create DDS topic {}", name));
   topics_[name] = t;
+  topic_kinds_[name] = kind;
   return t;
 }
 

@@ -58,7 +58,10 @@ class Participant {
   bool secure() const { return secure_; }
   /// This process instance: the participant's GUID prefix, new at every start.
   std::string instance() const;
-  /// The topic of that name, registering its type the first time.
+  /// The topic of that name, registering its type the first time (takes `type`). A topic
+  /// made with one kind of type (a generated type, a bounded one, a dynamic one) is not
+  /// given to a reader or writer of another: that throws std::logic_error, as the samples
+  /// it would take are made by the first one's code.
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TopicDataType* type);
 
   /// Gives the type of topic `name` a bound: no sample of it serializes to more than
@@ -96,6 +99,7 @@ class Participant {
   bool secure_ = false;
   mutable std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::map<std::string, std::string> topic_kinds_;  ///< topic -> the class of its type (typeid)
   std::map<std::string, std::uint32_t> type_bounds_;
 };
 

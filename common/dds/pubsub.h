@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 #include <cstdint>
 #include <condition_variable>
 #include <functional>
@@ -67,11 +68,22 @@ namespace detail {
 /// Reader's `wire_bytes`): each payload taken is copied here, as it came off the wire.
 inline thread_local std::string* kept_payload = nullptr;
 /// Set on a thread while a writer writes a sample whose bytes were given (GivenPayload):
-/// these go on the wire in place of the sample's own serialization.
+/// these go on the wire in place of the sample's own serialization, once (serialize takes
+/// them, so a write that a reader's callback makes inside this one, as same-process
+/// delivery runs readers' listeners within write(), serializes its own sample).
 inline thread_local const std::string* given_payload = nullptr;
 
-/// Logs, the first time only for each type, a payload its generated code could not read.
+/// Logs a payload a type's code could not read: the 1st, 10th, 100th ... of each type.
 void log_unreadable_payload(const std::string& type, const unsigned char* data, std::uint32_t length, const char* why);
+
+/// Why a payload is not plain CDR (XCDR1, either byte order), the only encoding of these
+/// @final types: Fast CDR 1 would read a parameter list (PL_CDR, 0x0002/0x0003) as plain
+/// CDR, garbage that decodes. Null when it is.
+inline const char* not_plain_cdr(const unsigned char* data, std::uint32_t length) {
+  if (length < 4) return "shorter than its encapsulation header";
+  if (data[0] != 0 || data[1] > 1) return "not plain CDR (0x0000 or 0x0001)";
+  return nullptr;
+}
 }  // namespace detail
 
 /// While it lives, a Writer's write() on this thread puts `bytes` (encapsulation header and
@@ -81,6 +93,7 @@ void log_unreadable_payload(const std::string& type, const unsigned char* data, 
 class GivenPayload {
  public:
   explicit GivenPayload(const std::string& bytes) : previous_(detail::given_payload) { detail::given_payload = &bytes; }
+  explicit GivenPayload(std::string&&) = delete;  // the bytes must outlive the write
   ~GivenPayload() { detail::given_payload = previous_; }
   GivenPayload(const GivenPayload&) = delete;
   GivenPayload& operator=(const GivenPayload&) = delete;
@@ -89,18 +102,21 @@ class GivenPayload {
   const std::string* previous_;
 };
 
-/// A generated type as every reader and writer here registers it:
+/// A generated type as every reader and writer here registers it (and, over
+/// DynamicPubSubType, the dynamic reader of `updraft echo`):
 /// - a payload its code cannot read (another encapsulation, such as XCDR2's, on which Fast
-///   CDR 1 throws, or a short one) is refused, logged once per type, never thrown into Fast
-///   DDS's threads;
+///   CDR 1 throws, a parameter list, or a short one) is refused and logged (the 1st, 10th,
+///   100th ... of each type), never thrown into Fast DDS's threads;
 /// - the payload's own bytes are kept for a reader that asks (detail::kept_payload), and
 ///   written as given for a writer that gives them (GivenPayload).
 template <class PubSub>
 class GeneratedType : public PubSub {
  public:
+  using PubSub::PubSub;
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
     const std::string* bytes = detail::given_payload;
     if (!bytes) return PubSub::serialize(data, payload);
+    detail::given_payload = nullptr;  // taken: for this write only
     if (bytes->size() < 4 || bytes->size() > payload->max_size) return false;
     std::copy(bytes->begin(), bytes->end(), reinterpret_cast<char*>(payload->data));
     payload->length = static_cast<std::uint32_t>(bytes->size());
@@ -109,6 +125,10 @@ class GeneratedType : public PubSub {
     return true;
   }
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    if (const char* why = detail::not_plain_cdr(payload->data, payload->length)) {
+      detail::log_unreadable_payload(this->getName(), payload->data, payload->length, why);
+      return false;
+    }
     if (std::string* keep = detail::kept_payload) keep->assign(reinterpret_cast<const char*>(payload->data), payload->length);
     try {
       if (PubSub::deserialize(payload, data)) return true;
@@ -310,14 +330,23 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
-    // Fast DDS deserializes in take, on this thread: the type keeps the payload there.
-    detail::kept_payload = wire_bytes_;
-    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
-      detail::kept_payload = nullptr;
-      if (info.valid_data && on_sample_) on_sample_(sample_, info);
+    // Fast DDS deserializes in take, on this thread: the type keeps the payload there. A
+    // sample whose payload was not kept (its topic registered by another type in this
+    // participant) is not handed on with the bytes of another.
+    const std::string* given = std::exchange(detail::given_payload, nullptr);  // (a write that delivers here)
+    const auto take = [&] {
+      if (wire_bytes_) wire_bytes_->clear();
       detail::kept_payload = wire_bytes_;
+      const bool taken = reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK;
+      detail::kept_payload = nullptr;
+      return taken;
+    };
+    while (take()) {
+      if (!info.valid_data || !on_sample_) continue;
+      if (wire_bytes_ && wire_bytes_->empty()) continue;
+      on_sample_(sample_, info);
     }
-    detail::kept_payload = nullptr;
+    detail::given_payload = given;
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {

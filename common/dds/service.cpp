@@ -333,9 +333,10 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
     if (renewing) guard.emplace(kRenewalBound, on_wedged);
     const auto delete_at = Steady::now();
     participant.reset();
-    // The old participant's heap goes back to the system, rather than stay with glibc as a
-    // step in the process's resident memory after each renewal (tests/bench/renewal_memory
-    // --overlap --trim: 20.3 MB kept against 18.7 MB trimmed, flat over renewals either way).
+    // The old participant's freed heap goes back to the system before the new one is made,
+    // rather than stay with glibc (tests/bench/renewal_memory --trim: 1.0 to 1.6 MB between
+    // renewals; with the new participant running, within 0.3 MB either way, and flat over
+    // ten renewals: they leak nothing there).
     if (renewing) malloc_trim(0);
     t.delete_s += seconds_since(delete_at);
     if (!renewing) {

@@ -110,6 +110,7 @@ class Simulation : farm::FarmEffects {
   explicit Simulation(const SimOptions& o)
       : o_(o), nemesis_(derive_seed(o.seed, 1)), network_(derive_seed(o.seed, 2)), supervisor_(children(o), policy()) {
     total_runs_ = o.alphas * o.runs_per_alpha;
+    persisted_.assign(total_runs_, {});
     shape_ = {fmt::format("sim-{}", o.seed), static_cast<std::uint32_t>(o.alphas), o.runs_per_alpha, o.grid_points};
     for (const auto& c : children(o)) {
       Process p;
@@ -499,8 +500,8 @@ class Simulation : farm::FarmEffects {
           o_.dir, shape_,
           [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
             const RunKey k{alpha, run};
-            if (!computed(k, outputs))
-              fail(fmt::format("the run log gave run ({}, {}) other bytes than were computed", alpha, run));
+            if (outputs != persisted_[index(k)])
+              fail(fmt::format("the run log gave run ({}, {}) other bytes than were persisted", alpha, run));
             ++logged_[index(k)];
             held_[index(k)] = outputs;
             if (!loop_->restore(k, std::move(outputs)))
@@ -528,6 +529,7 @@ class Simulation : farm::FarmEffects {
   }
   void log_run(const RunKey& k, const std::vector<double>& outputs) {
     if (logged_[index(k)]++ > 0) fail(fmt::format("run ({}, {}) was logged twice", k.alpha_index, k.run_index));
+    persisted_[index(k)] = outputs;
     log_->append(k.alpha_index, k.run_index, outputs);
   }
   // The farm loop's effects: what updraft-farm does with them, the simulator does here, and
@@ -546,7 +548,10 @@ class Simulation : farm::FarmEffects {
     send("farm", m);
   }
   void persist(const RunKey& k, const std::vector<double>& outputs) override {
-    if (!computed(k, outputs))
+    // What counts is what the result being handled carries for the run, which a worker
+    // computed.
+    const auto carried = carried_now_.find(index(k));
+    if (carried == carried_now_.end() || outputs != carried->second || !computed(k, outputs))
       fail(fmt::format("run ({}, {}) counted with other bytes than computed", k.alpha_index, k.run_index));
     if (outputs != expected_outputs(k, o_.grid_points)) ++result_.wrong_counted;
     held_[index(k)] = outputs;
@@ -564,9 +569,10 @@ class Simulation : farm::FarmEffects {
   void refused(const Instance&, std::uint64_t, const RunKey& k) override { refused_now_.insert(index(k)); }
   void integrity_error(const RunKey& k, const Instance&, const Instance&) override {
     // Only a faulty worker's bytes differ from another holder's; farm_results checks that
-    // each such pair raised one, and no other did.
+    // each such run raised one, and no other did.
     if (!o_.faulty_worker)
       fail(fmt::format("integrity error on run ({}, {}): two holders' bytes differ", k.alpha_index, k.run_index));
+    raised_now_.insert(index(k));
     ++result_.integrity_errors;
   }
   /// The alphas the loop hands out as finished: each once, with every run of it counted.
@@ -586,19 +592,23 @@ class Simulation : farm::FarmEffects {
     for (const auto& r : m.results) runs.push_back({r.key, r.outputs});
     // Runs the farm holds with other bytes than these: each must raise an integrity error,
     // unless its result is refused (the sender does not hold it).
-    std::vector<std::size_t> differ;
+    std::set<std::size_t> differ;
+    carried_now_.clear();
     for (const auto& r : m.results) {
       const auto& held = held_[index(r.key)];
-      if (!held.empty() && held != r.outputs) differ.push_back(index(r.key));
+      if (!held.empty() && held != r.outputs) differ.insert(index(r.key));
+      carried_now_[index(r.key)] = r.outputs;
     }
     refused_now_.clear();
+    raised_now_.clear();
     const auto tally = loop_->results(m.from_worker, m.order.id, std::move(runs), time(now_));
-    const auto should_raise = static_cast<std::size_t>(
-        std::count_if(differ.begin(), differ.end(), [&](std::size_t i) { return refused_now_.count(i) == 0; }));
-    if (tally.integrity_errors != should_raise) {
+    std::set<std::size_t> should_raise;
+    for (const auto i : differ)
+      if (refused_now_.count(i) == 0) should_raise.insert(i);
+    if (raised_now_ != should_raise || tally.integrity_errors != should_raise.size()) {
       fail(fmt::format("a result from {} under order {} raised {} integrity error(s) where the farm held {} run(s) "
                        "of it with other bytes",
-                       m.from_worker, m.order.id, tally.integrity_errors, should_raise));
+                       m.from_worker, m.order.id, tally.integrity_errors, should_raise.size()));
     }
     if (m.forged && tally.refused != m.results.size()) {
       fail(fmt::format("a forged result for run ({}, {}) from {} under order {} was not refused",
@@ -804,7 +814,7 @@ class Simulation : farm::FarmEffects {
         o_.dir, shape_,
         [&](std::size_t alpha, std::uint32_t run, std::vector<double> outputs) {
           const RunKey k{alpha, run};
-          if (!computed(k, outputs)) fail("the finished log holds other bytes than computed");
+          if (outputs != persisted_[index(k)]) fail("the finished log holds other bytes than were persisted");
           ++in_log[index(k)];
         },
         experiment::RunLogOptions{false});
@@ -844,6 +854,9 @@ class Simulation : farm::FarmEffects {
   std::vector<int> logged_, counted_;  ///< per run: times logged, times counted (this farm's life)
   std::vector<std::vector<double>> held_;  ///< per run: the bytes this farm counted it with
   std::set<std::size_t> refused_now_;      ///< runs refused in the results being handled
+  std::set<std::size_t> raised_now_;       ///< runs it raised an integrity error on
+  std::map<std::size_t, std::vector<double>> carried_now_;  ///< what the results being handled carry
+  std::vector<std::vector<double>> persisted_;  ///< per run: the bytes last given to the log (every farm life)
   std::vector<int> aggregated_;         ///< per alpha: times handed out as finished
 };
 

@@ -2,6 +2,7 @@
 // (tests/data/echo_probe.idl, type objects generated at build time) becomes JSON with every
 // field, in declaration order, nested structs, sequences and arrays included.
 #include "dds/dynamic.h"
+#include "dds/pubsub.h"
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <fastrtps/types/DynamicDataFactory.h>
@@ -59,4 +60,24 @@ TEST(DynamicJson, AnUnregisteredTypeIsAClearError) {
         }
       },
       std::runtime_error);
+}
+
+TEST(DynamicJson, APayloadTheDynamicTypeCannotReadIsRefusedNotThrown) {
+  // GIVEN a sample whose encapsulation says XCDR2 (0x0007), on which Fast CDR 1 throws
+  registerecho_probeTypes();
+  probe::Everything s;
+  s.name("xcdr2");
+  probe::EverythingPubSubType pubsub;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(pubsub.getSerializedSizeProvider(&s)());
+  ASSERT_TRUE(pubsub.serialize(&s, &payload));
+  payload.data[1] = 0x07;
+  // WHEN `updraft echo`'s dynamic type (dds::DynamicReader registers this one) reads it
+  const auto type = updraft::dds::dynamic_type("probe::Everything");
+  updraft::dds::GeneratedType<eprosima::fastrtps::types::DynamicPubSubType> dynamic(type);
+  auto* data = eprosima::fastrtps::types::DynamicDataFactory::get_instance()->create_data(type);
+  // THEN it is refused, not thrown into Fast DDS's listener thread (which terminates)
+  bool read = true;
+  EXPECT_NO_THROW(read = dynamic.deserialize(&payload, data));
+  EXPECT_FALSE(read);
+  eprosima::fastrtps::types::DynamicDataFactory::get_instance()->delete_data(data);
 }

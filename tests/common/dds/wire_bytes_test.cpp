@@ -91,9 +91,10 @@ TEST_F(WireBytes, TheRawWriterSendsTheBytesItIsGivenAndRefusesWhatIsNoSample) {
   updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
                                  [&](const updraft::dds::RawSample& s) { got.add(s); });
   ASSERT_TRUE(writer.wait_for_readers(1, 30s));
-  // WHEN it is given a big-endian detection, a cut one, and then a little-endian one
+  // WHEN it is given a big-endian detection, a cut one, and then a little-endian one with 4
+  // bytes after its last field (longer than this library would encode it, and still a sample)
   const std::string be = big_endian(detection("BE-2", 8000000));
-  const std::string le = updraft::dds::encode_cdr(detection("LE-2", 9000000));
+  const std::string le = updraft::dds::encode_cdr(detection("LE-2", 9000000)) + std::string(4, '\0');
   EXPECT_TRUE(writer.write(be, 1700000000123456789ull));
   EXPECT_FALSE(writer.write(be.substr(0, be.size() / 2), 1700000000123456790ull));
   EXPECT_TRUE(writer.write(le, 1700000000123456791ull));
@@ -143,6 +144,82 @@ TEST_F(WireBytes, APayloadOfAnEncapsulationNoGeneratedCodeReadsIsRefusedAndTheRe
   EXPECT_EQ(aircraft, std::vector<std::string>{"GOOD"});
   ASSERT_EQ(bytes.size(), 1u);
   EXPECT_EQ(hex(bytes[0]), hex(updraft::dds::encode_cdr(good)));
+}
+
+TEST_F(WireBytes, AHistoryDeliveredAtOnceKeepsEachSamplesOwnBytes) {
+  // GIVEN five big-endian detections written before any reader (the topic is TRANSIENT_LOCAL)
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  std::vector<std::string> sent;
+  for (std::uint64_t i = 1; i <= 5; ++i) {
+    const auto d = detection("HISTORY-" + std::to_string(i), i * 1000000);
+    sent.push_back(big_endian(d));
+    updraft::dds::GivenPayload given(sent.back());
+    ASSERT_TRUE(writer.write(d));
+  }
+  // WHEN a raw reader joins and takes the history
+  Received got;
+  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+                                 [&](const updraft::dds::RawSample& s) { got.add(s); });
+  // THEN each sample comes with its own bytes, in order
+  ASSERT_TRUE(got.wait_for(5, 30s));
+  std::lock_guard lock(got.mutex);
+  ASSERT_EQ(got.samples.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(hex(got.samples[i].cdr), hex(sent[i])) << "sample " << i;
+}
+
+TEST_F(WireBytes, AParameterListPayloadIsRefusedRatherThanReadAsPlainCdr) {
+  // GIVEN a foreign writer whose first payload says PL_CDR_LE (0x0003: a parameter list,
+  // which Fast CDR 1 would read as plain CDR, into garbage that decodes)
+  const auto good = detection("GOOD", 2000000);
+  std::string pl = updraft::dds::encode_cdr(detection("PL", 1000000));
+  pl[1] = 0x03;
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  Received got;
+  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+                                 [&](const updraft::dds::RawSample& s) { got.add(s); });
+  ASSERT_TRUE(writer.wait_for_readers(1, 30s));
+  {
+    updraft::dds::GivenPayload given(pl);
+    ASSERT_TRUE(writer.write(detection("PL", 1000000)));
+  }
+  ASSERT_TRUE(writer.write(good));
+  ASSERT_TRUE(writer.wait_for_acknowledgments(10s));
+  // THEN only the plain one is handed on, and the catalogue's decoder refuses the other too
+  ASSERT_TRUE(got.wait_for(1, 30s));
+  std::lock_guard lock(got.mutex);
+  ASSERT_EQ(got.samples.size(), 1u);
+  EXPECT_EQ(hex(got.samples[0].cdr), hex(updraft::dds::encode_cdr(good)));
+  updraft::msg::ThermalDetection d;
+  EXPECT_FALSE(updraft::dds::decode_cdr(pl, d));
+}
+
+TEST(WireBytesBound, GivenBytesOverTheTypesBoundAreNotWritten) {
+  // GIVEN a participant that bounds detections at 64 bytes (as data-sharing bounds a type)
+  Participant p(kWireDomain, updraft::dds::resolve_profiles_file(""), "wire-bound");
+  p.bound_type(updraft::dds::Topic<updraft::msg::ThermalDetection>::kName, 64);
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(p);
+  // WHEN it is given 96 bytes to send
+  const auto d = detection("B", 1);
+  const std::string long_bytes = updraft::dds::encode_cdr(d) + std::string(96 - updraft::dds::encode_cdr(d).size(), '\0');
+  updraft::dds::GivenPayload given(long_bytes);
+  // THEN the write fails rather than run past the payload
+  EXPECT_FALSE(writer.write(d));
+}
+
+TEST(WireBytesTopics, ATopicMadeWithOneKindOfTypeIsNotHandedToAnother) {
+  // GIVEN a participant whose detections topic a typed reader made
+  Participant p(kWireDomain, updraft::dds::resolve_profiles_file(""), "wire-kinds");
+  updraft::dds::Reader<updraft::msg::ThermalDetection> typed(
+      p, [](const updraft::msg::ThermalDetection&, const eprosima::fastdds::dds::SampleInfo&) {});
+  // WHEN a reader of the same topic with the plain generated type (another class) is made
+  // THEN it is refused in one line naming the topic
+  try {
+    p.topic(updraft::dds::Topic<updraft::msg::ThermalDetection>::kName, new updraft::msg::ThermalDetectionPubSubType());
+    FAIL() << "no error";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("topic updraft/detections is made in this participant"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
