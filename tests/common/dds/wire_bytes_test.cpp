@@ -18,7 +18,10 @@ namespace {
 using namespace std::chrono_literals;
 using updraft::dds::Participant;
 
-constexpr int kWireDomain = 189;
+// A domain of its own for each test: ctest runs tests side by side, and two on one domain
+// would read each other's detections.
+constexpr int kRawReaderDomain = 189, kRawWriterDomain = 190, kXcdr2Domain = 191, kHistoryDomain = 192,
+              kParameterListDomain = 194, kBoundDomain = 197, kKindsDomain = 198;
 
 updraft::msg::ThermalDetection detection(const std::string& aircraft, std::uint64_t time_us) {
   updraft::msg::ThermalDetection d;
@@ -50,23 +53,25 @@ struct Received {
   }
 };
 
-class WireBytes : public ::testing::Test {
- protected:
-  const std::string profiles_ = updraft::dds::resolve_profiles_file("");
-  Participant writer_side_{kWireDomain, profiles_, "wire-writer"};
-  Participant reader_side_{kWireDomain, profiles_, "wire-reader"};
+/// A writer's participant and a reader's, on one domain.
+struct Sides {
+  explicit Sides(int domain)
+      : writer(domain, updraft::dds::resolve_profiles_file(""), "wire-writer"),
+        reader(domain, updraft::dds::resolve_profiles_file(""), "wire-reader") {}
+  Participant writer, reader;
 };
 
-TEST_F(WireBytes, TheRawReaderHandsOnAForeignWritersBytesAsTheyCameNotReencoded) {
+TEST(WireBytes, TheRawReaderHandsOnAForeignWritersBytesAsTheyCameNotReencoded) {
+  Sides sides(kRawReaderDomain);
   // GIVEN a writer that sends a detection big-endian, as another host or vendor may
   const auto sent = detection("BE-1", 7000000);
   const std::string be = big_endian(sent);
   ASSERT_EQ(be[1], 0) << "not a CDR_BE encapsulation: " << hex(be);
   ASSERT_NE(be, updraft::dds::encode_cdr(sent)) << "this host's own encoding must differ, or the test shows nothing";
-  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(sides.writer);
   // WHEN the catalogue's raw reader (what the recorder and the bridge read with) takes it
   Received got;
-  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+  updraft::dds::RawReader reader(sides.reader, updraft::dds::catalogue_topic("detections"),
                                  [&](const updraft::dds::RawSample& s) { got.add(s); });
   ASSERT_TRUE(writer.wait_for_readers(1, 30s));
   {
@@ -84,11 +89,12 @@ TEST_F(WireBytes, TheRawReaderHandsOnAForeignWritersBytesAsTheyCameNotReencoded)
   EXPECT_EQ(decoded.output(), 0.625);
 }
 
-TEST_F(WireBytes, TheRawWriterSendsTheBytesItIsGivenAndRefusesWhatIsNoSample) {
+TEST(WireBytes, TheRawWriterSendsTheBytesItIsGivenAndRefusesWhatIsNoSample) {
+  Sides sides(kRawWriterDomain);
   // GIVEN the catalogue's raw writer (what `updraft play` writes with) and a raw reader
-  updraft::dds::RawWriter writer(writer_side_, updraft::dds::catalogue_topic("detections"));
+  updraft::dds::RawWriter writer(sides.writer, updraft::dds::catalogue_topic("detections"));
   Received got;
-  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+  updraft::dds::RawReader reader(sides.reader, updraft::dds::catalogue_topic("detections"),
                                  [&](const updraft::dds::RawSample& s) { got.add(s); });
   ASSERT_TRUE(writer.wait_for_readers(1, 30s));
   // WHEN it is given a big-endian detection, a cut one, and then a little-endian one with 4
@@ -109,20 +115,21 @@ TEST_F(WireBytes, TheRawWriterSendsTheBytesItIsGivenAndRefusesWhatIsNoSample) {
   EXPECT_EQ(got.samples[1].source_time_ns, 1700000000123456791ull);
 }
 
-TEST_F(WireBytes, APayloadOfAnEncapsulationNoGeneratedCodeReadsIsRefusedAndTheReaderGoesOn) {
+TEST(WireBytes, APayloadOfAnEncapsulationNoGeneratedCodeReadsIsRefusedAndTheReaderGoesOn) {
+  Sides sides(kXcdr2Domain);
   // GIVEN a foreign writer whose first payload says XCDR2 (encapsulation 0x0007, which Fast
   // CDR 1 throws on) and whose second is an ordinary sample
   const auto good = detection("GOOD", 2000000);
   std::string xcdr2 = updraft::dds::encode_cdr(detection("XCDR2", 1000000));
   xcdr2[1] = 0x07;
-  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(sides.writer);
   std::mutex mutex;
   std::condition_variable cv;
   std::vector<std::string> aircraft;
   std::vector<std::string> bytes;
   std::string wire;
   updraft::dds::Reader<updraft::msg::ThermalDetection> reader(
-      reader_side_,
+      sides.reader,
       [&](const updraft::msg::ThermalDetection& d, const eprosima::fastdds::dds::SampleInfo&) {
         std::lock_guard lock(mutex);
         aircraft.push_back(d.aircraft_id());
@@ -146,9 +153,10 @@ TEST_F(WireBytes, APayloadOfAnEncapsulationNoGeneratedCodeReadsIsRefusedAndTheRe
   EXPECT_EQ(hex(bytes[0]), hex(updraft::dds::encode_cdr(good)));
 }
 
-TEST_F(WireBytes, AHistoryDeliveredAtOnceKeepsEachSamplesOwnBytes) {
+TEST(WireBytes, AHistoryDeliveredAtOnceKeepsEachSamplesOwnBytes) {
+  Sides sides(kHistoryDomain);
   // GIVEN five big-endian detections written before any reader (the topic is TRANSIENT_LOCAL)
-  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(sides.writer);
   std::vector<std::string> sent;
   for (std::uint64_t i = 1; i <= 5; ++i) {
     const auto d = detection("HISTORY-" + std::to_string(i), i * 1000000);
@@ -158,7 +166,7 @@ TEST_F(WireBytes, AHistoryDeliveredAtOnceKeepsEachSamplesOwnBytes) {
   }
   // WHEN a raw reader joins and takes the history
   Received got;
-  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+  updraft::dds::RawReader reader(sides.reader, updraft::dds::catalogue_topic("detections"),
                                  [&](const updraft::dds::RawSample& s) { got.add(s); });
   // THEN each sample comes with its own bytes, in order
   ASSERT_TRUE(got.wait_for(5, 30s));
@@ -167,15 +175,16 @@ TEST_F(WireBytes, AHistoryDeliveredAtOnceKeepsEachSamplesOwnBytes) {
   for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(hex(got.samples[i].cdr), hex(sent[i])) << "sample " << i;
 }
 
-TEST_F(WireBytes, AParameterListPayloadIsRefusedRatherThanReadAsPlainCdr) {
+TEST(WireBytes, AParameterListPayloadIsRefusedRatherThanReadAsPlainCdr) {
+  Sides sides(kParameterListDomain);
   // GIVEN a foreign writer whose first payload says PL_CDR_LE (0x0003: a parameter list,
   // which Fast CDR 1 would read as plain CDR, into garbage that decodes)
   const auto good = detection("GOOD", 2000000);
   std::string pl = updraft::dds::encode_cdr(detection("PL", 1000000));
   pl[1] = 0x03;
-  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(writer_side_);
+  updraft::dds::Writer<updraft::msg::ThermalDetection> writer(sides.writer);
   Received got;
-  updraft::dds::RawReader reader(reader_side_, updraft::dds::catalogue_topic("detections"),
+  updraft::dds::RawReader reader(sides.reader, updraft::dds::catalogue_topic("detections"),
                                  [&](const updraft::dds::RawSample& s) { got.add(s); });
   ASSERT_TRUE(writer.wait_for_readers(1, 30s));
   {
@@ -195,7 +204,7 @@ TEST_F(WireBytes, AParameterListPayloadIsRefusedRatherThanReadAsPlainCdr) {
 
 TEST(WireBytesBound, GivenBytesOverTheTypesBoundAreNotWritten) {
   // GIVEN a participant that bounds detections at 64 bytes (as data-sharing bounds a type)
-  Participant p(kWireDomain, updraft::dds::resolve_profiles_file(""), "wire-bound");
+  Participant p(kBoundDomain, updraft::dds::resolve_profiles_file(""), "wire-bound");
   p.bound_type(updraft::dds::Topic<updraft::msg::ThermalDetection>::kName, 64);
   updraft::dds::Writer<updraft::msg::ThermalDetection> writer(p);
   // WHEN it is given 96 bytes to send
@@ -208,7 +217,7 @@ TEST(WireBytesBound, GivenBytesOverTheTypesBoundAreNotWritten) {
 
 TEST(WireBytesTopics, ATopicMadeWithOneKindOfTypeIsNotHandedToAnother) {
   // GIVEN a participant whose detections topic a typed reader made
-  Participant p(kWireDomain, updraft::dds::resolve_profiles_file(""), "wire-kinds");
+  Participant p(kKindsDomain, updraft::dds::resolve_profiles_file(""), "wire-kinds");
   updraft::dds::Reader<updraft::msg::ThermalDetection> typed(
       p, [](const updraft::msg::ThermalDetection&, const eprosima::fastdds::dds::SampleInfo&) {});
   // WHEN a reader of the same topic with the plain generated type (another class) is made
