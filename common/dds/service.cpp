@@ -140,9 +140,6 @@ RenewalPolicy RenewalPolicy::from_environment() {
 namespace {
 
 using Steady = std::chrono::steady_clock;
-/// A renewal's deletion and creation take 0.02 ... 1.2 s: past this, Fast DDS is wedged (the
-/// guard's message says 30 s).
-constexpr std::chrono::seconds kRenewalBound{30};
 double seconds_since(Steady::time_point t) { return std::chrono::duration<double>(Steady::now() - t).count(); }
 
 }  // namespace
@@ -163,101 +160,6 @@ double seconds_since_exec() {
   const double now_s = static_cast<double>(boot.tv_sec) + 1e-9 * static_cast<double>(boot.tv_nsec);
   return std::max(0.0, now_s - static_cast<double>(start_ticks) / static_cast<double>(sysconf(_SC_CLK_TCK)));
 }
-
-namespace {
-
-/// The renewal watchdog of one participant's life, looked at after each of its 250-ms
-/// waits: renews (asks the body to stop, `renew` set) for a freeze past the lease, a server
-/// lost and found again by a probe participant, or a secure handshake that hangs; at most
-/// policy.max_per_minute times a minute.
-struct Watch {
-  const RenewalPolicy& policy;
-  StopSignal& stop;
-  std::deque<std::chrono::steady_clock::time_point>& renewals;
-  std::atomic<bool>& renew;
-  Participant* participant;
-  std::unique_ptr<Participant>& probe;  ///< made here: a client looking for a server
-  const std::function<std::unique_ptr<Participant>()>& make;
-  std::function<void()> on_wedged;
-
-  bool budget_left(std::chrono::steady_clock::time_point now) {
-    while (!renewals.empty() && now - renewals.front() > std::chrono::minutes(1)) renewals.pop_front();
-    return renewals.size() < policy.max_per_minute;
-  }
-  void renew_now(std::chrono::steady_clock::time_point now) {
-    renewals.push_back(now);
-    renew.store(true);
-    stop.request_stop();
-  }
-
-  /// One look, `frozen` being how long the last wait took; false once it is over (renewing,
-  /// or going on with this participant for good).
-  bool look(std::chrono::steady_clock::time_point now, std::chrono::steady_clock::duration frozen) {
-    // A 250-ms wait that took longer than a lease: this process was frozen. (The wait
-    // alone: making a probe participant below may take seconds.)
-    if (frozen > policy.frozen_bound) {
-      if (!budget_left(now)) {
-        spdlog::warn("this process was frozen for {:.1f} s, past its participant's lease; {} new participants in "
-                     "the last minute already, so going on with this one",
-                     std::chrono::duration<double>(frozen).count(), renewals.size());
-        return true;
-      }
-      spdlog::warn("this process was frozen for {:.1f} s, past its participant's lease: every peer has dropped it "
-                   "(Fast DDS 2.9.1 does not always match it again): starting again with a new participant",
-                   std::chrono::duration<double>(frozen).count());
-      if (probe) {  // frozen as long: no better than the old one
-        util::WedgeGuard guard(kRenewalBound, on_wedged);
-        probe.reset();
-      }
-      renew_now(now);
-      return false;
-    }
-    // A client that lost its server: a new participant looks for one, and takes over
-    // once it has found one (dds/server_watch.h). Till then the old one goes on. (Once
-    // lost, the old one is not trusted again: that it hears a server's announcement
-    // does not mean it is registered with it.)
-    if (!probe) {
-      if (const auto lost = participant->server_lost_for(policy.server_bound)) {
-        if (!budget_left(now)) return true;  // it goes on with this one meanwhile
-        spdlog::warn("the Discovery Server has been lost for {:.1f} s (Fast DDS 2.9.1 never registers with it "
-                     "again): looking for one with a new participant",
-                     1e-3 * static_cast<double>(lost->count()));
-        try {
-          util::WedgeGuard guard(kRenewalBound, on_wedged);
-          probe = make();
-        } catch (const std::exception& e) {
-          // The main thread tries once more, after deleting the old one.
-          spdlog::error("cannot make a new participant beside the old one ({}): starting again", e.what());
-          renew_now(now);
-          return false;
-        }
-      }
-    } else if (probe->has_server()) {
-      spdlog::warn("the new participant has found a Discovery Server: starting again with it");
-      renew_now(now);
-      return false;
-    }
-    if (!participant->secure()) return true;
-    // Twice as patient after each renewal of the last minute: one that did not help
-    // was more likely load than a hung pair.
-    const bool left = budget_left(now);
-    const auto stall = participant->stalled_peer(policy.handshake_bound * (1u << std::min<std::size_t>(renewals.size(), 8)));
-    if (!stall) return true;
-    if (!left) {
-      spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
-                   "{:.1f} s; {} new participants in the last minute already, so going on with this one",
-                   stall->peer, 1e-3 * static_cast<double>(stall->waited.count()), renewals.size());
-      return false;
-    }
-    spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
-                 "{:.1f} s (Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant",
-                 stall->peer, 1e-3 * static_cast<double>(stall->waited.count()));
-    renew_now(now);
-    return false;
-  }
-};
-
-}  // namespace
 
 int with_participant_renewal(StopSignal& stop, const std::function<std::unique_ptr<Participant>()>& make,
                              const std::function<int(Participant&)>& body, const RenewalPolicy& policy,
@@ -299,7 +201,10 @@ int with_participant_renewal(StopSignal& stop, const std::function<std::unique_p
       }
       done_cv.notify_all();
     };
-    Watch watch{policy, stop, renewals, renew, participant.get(), probe, make, on_wedged};
+    RenewalWatch<Participant> watch(policy, renewals, *participant, probe, make, [&renew, &stop] {
+      renew.store(true);
+      stop.request_stop();
+    }, on_wedged);
     std::thread watchdog([&] {
       for (;;) {
         const auto waited_from = std::chrono::steady_clock::now();

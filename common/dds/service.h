@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "dds/participant.h"
+#include "dds/renewal_watch.h"
 
 namespace updraft::dds {
 
@@ -144,30 +145,6 @@ class Inbox {
   StopSignal& stop_;
   std::mutex mutex_;
   std::deque<T> items_;
-};
-
-/// The handshake watchdog of a secure process: how long a secure peer's handshake may stay
-/// unfinished, with no other one ending, before the process makes itself a new participant
-/// (dds/handshake_watch.h, which adds a fifth per secure peer known; and it doubles with
-/// each renewal in the last minute), and how many new participants it may make. The bound
-/// is UPDRAFT_HANDSHAKE_TIMEOUT_S (default 1.5 s, so 2.7 s with 4 peers: a handshake ends
-/// after 0, 1 or 2 of Fast DDS's 1-s resends here, or never; a stalled one costs the start
-/// its bound and a new handshake, and the quick preset's secure start must stay within 5 s of
-/// its plain one).
-struct RenewalPolicy {
-  std::chrono::milliseconds handshake_bound{1500};
-  /// A Discovery Server lost this long and not back: a new participant looks for one, and
-  /// replaces the old one once it has found one (dds/server_watch.h).
-  std::chrono::milliseconds server_bound{5000};
-  /// The process was frozen (SIGSTOP, a debugger, a paused VM) longer than this: past its
-  /// participant's lease (10 s, deploy/dds/profiles.xml) every peer has dropped it, and
-  /// Fast DDS 2.9.1 does not always match its endpoints again (found by the chaos soak: a
-  /// glider stopped 17.8 s was "alive again" to the farm, but no order it was given ever
-  /// came back), so it starts again with a new participant.
-  std::chrono::milliseconds frozen_bound{10000};  ///< $UPDRAFT_FROZEN_BOUND_S overrides
-  unsigned max_per_minute = 6;
-  std::vector<int> kept_descriptors;  ///< kept open should a hung renewal restart the program
-  static RenewalPolicy from_environment();
 };
 
 /// Runs `body(participant)` with a participant made by `make`, and, when a secure peer's
