@@ -144,6 +144,23 @@ BenchmarkSpec load_benchmark(const std::string& path) {
         if (e.is_regular_file() && e.path().extension() == ".igc") out.real_logs.push_back(e.path().string());
       std::sort(out.real_logs.begin(), out.real_logs.end());
       if (out.real_logs.empty()) throw InputError(fmt::format("{}.real_flights: no .igc files in '{}'", where, out.real_flights_dir));
+      // Held out by construction: a validation log is taken out of the logs judged.
+      for (int v = 0; v < s.validation_logs_size(); ++v) {
+        const std::string& name = s.validation_logs(v);
+        const auto it = std::find_if(out.real_logs.begin(), out.real_logs.end(),
+                                     [&](const std::string& p) { return fs::path(p).filename() == name; });
+        if (it == out.real_logs.end()) {
+          const bool named = std::any_of(out.validation_logs.begin(), out.validation_logs.end(),
+                                         [&](const std::string& p) { return fs::path(p).filename() == name; });
+          throw InputError(fmt::format("{}.validation_logs[{}]: '{}' {}", where, v, name,
+                                       named ? "is named twice" : fmt::format("is no .igc file of '{}'", out.real_flights_dir)));
+        }
+        out.validation_logs.push_back(*it);
+        out.real_logs.erase(it);
+      }
+      if (out.real_logs.empty())
+        throw InputError(fmt::format("{}.validation_logs: every log of '{}' is a validation log; none is left to judge", where,
+                                     out.real_flights_dir));
       spec.sets.push_back(std::move(out));
       continue;
     }
@@ -283,42 +300,44 @@ void judge_simulated(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, Bench
   }
 }
 
-void judge_real(const BenchmarkSetSpec& s, BenchmarkResult& r, BenchmarkSet& out) {
+void judge_real(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, BenchmarkResult& r, BenchmarkSet& out) {
+  const auto logs = read_real_logs(s.real_logs);
+  const auto validation = read_real_logs(s.validation_logs);
+  std::vector<RealLog> every(logs);
+  every.insert(every.end(), validation.begin(), validation.end());
+  const auto costs = learned_costs(spec.training);
+  out.flights = every.size();
+  for (const auto& l : every) out.hours += l.hours;
+  out.held_out_flights = logs.size();
+  for (const auto& l : logs) out.held_out_hours += l.hours;
+  for (const auto& l : validation) {
+    out.validation_logs.push_back(l.name);
+    out.validation_hours += l.hours;
+  }
+  const auto rate = [](const flightlog::YardstickScore& y) {
+    return y.sinking_hours > 0 ? static_cast<double>(y.false_starts) / y.sinking_hours : 0.0;
+  };
   for (std::size_t m = 0; m < r.labels.size(); ++m) {
     BenchmarkMethod bm;
     bm.label = r.labels[m];
     bm.method = tuned(r, m).method;
     bm.hand_made = bm.method != detection::Method::kLearned;
-    out.methods.push_back(bm);
-  }
-  for (const auto& path : s.real_logs) {
-    const auto flight = flightlog::read_igc(path);
-    const auto reading = flightlog::read_flight(flight);
-    ++out.flights;
-    out.hours += reading.track.observations.empty()
-                     ? 0.0
-                     : (reading.track.observations.back().t_s - reading.track.observations.front().t_s) / 3600.0;
-    for (std::size_t m = 0; m < r.labels.size(); ++m) {
-      auto d = detection::make_detector(tuned(r, m), reading.polar.polar);
-      std::vector<flightlog::CallAt> calls;
-      for (const auto& o : reading.track.observations)
-        if (const auto c = d->observe(o)) calls.push_back({o.t_s, c->verdict});
-      const auto y = flightlog::yardstick_score(flight, calls);
-      auto& t = out.methods[m].real;
-      t.thermals += y.thermals;
-      t.called += y.called;
-      t.false_starts += y.false_starts;
-      t.sinking_hours += y.sinking_hours;
-      t.rising_share += y.rising_share;  // summed here, the mean below
-      out.methods[m].flights_over_80 += y.rising_share > 0.8;
+    const auto judged = judge_on_real(tuned(r, m), every, costs);
+    bm.real = judged.score;
+    bm.flights_over_80 = judged.flights_over_80;
+    if (!validation.empty()) {
+      // Its settings for real logs, from the validation logs alone, judged once on the others.
+      bm.real_tuning = tune_on_real(tuned(r, m), validation, costs);
+      bm.real_tuned = judge_on_real(bm.real_tuning->options, logs, costs);
+      bm.real_untuned = judge_on_real(tuned(r, m), logs, costs);
     }
+    out.methods.push_back(std::move(bm));
   }
-  for (auto& bm : out.methods) bm.real.rising_share /= static_cast<double>(std::max<std::size_t>(1, out.flights));
-  const auto rate = [](const flightlog::YardstickScore& y) {
-    return y.sinking_hours > 0 ? static_cast<double>(y.false_starts) / y.sinking_hours : 0.0;
-  };
-  for (std::size_t m = 0; m < out.methods.size(); ++m)
-    if (out.methods[m].hand_made && rate(out.methods[m].real) < rate(out.methods[out.best_hand_made].real)) out.best_hand_made = m;
+  for (std::size_t m = 0; m < out.methods.size(); ++m) {
+    if (!out.methods[m].hand_made) continue;
+    if (rate(out.methods[m].real) < rate(out.methods[out.best_hand_made].real)) out.best_hand_made = m;
+    if (rate(out.methods[m].real_tuned.score) < rate(out.methods[out.best_real_tuned].real_tuned.score)) out.best_real_tuned = m;
+  }
 }
 
 }  // namespace
@@ -359,7 +378,7 @@ BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candi
       r.sets.push_back(std::move(out));
       continue;
     }
-    if (s.real) judge_real(s, r, out);
+    if (s.real) judge_real(spec, s, r, out);
     else judge_simulated(spec, s, r, out);
     r.sets.push_back(std::move(out));
   }

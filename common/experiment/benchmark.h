@@ -34,7 +34,8 @@ struct BenchmarkSetSpec {
   unsigned closed_loop_gliders = 0;
   // Real:
   std::string real_flights_dir;
-  std::vector<std::string> real_logs;  ///< the folder's .igc files, sorted
+  std::vector<std::string> real_logs;  ///< the folder's .igc files, sorted, but for the validation logs
+  std::vector<std::string> validation_logs;  ///< those that choose the settings for real logs
   bool missing = false;                ///< skip_if_missing and the folder is not there: left out
 };
 
@@ -74,9 +75,14 @@ struct BenchmarkMethod {
   // Closed loop: one rule for all, each method's own; gain per hour's paired difference.
   std::optional<simulation::MethodComparison> common, own;
   simulation::Interval gain_diff;
-  // Real flights, against the yardstick:
+  // Real flights, against the yardstick, with the settings of the simulated validation
+  // flights, on every log of the folder (its validation logs too: none chose these settings):
   flightlog::YardstickScore real;
   std::size_t flights_over_80 = 0;  ///< flights where "rising" is more than 80 % of its calls
+  /// Where the set has validation logs: the settings they choose, and on the other logs each
+  /// method with those and with the simulated flights' settings.
+  std::optional<RealTuning> real_tuning;
+  RealJudged real_tuned, real_untuned;
 };
 
 struct BenchmarkSet {
@@ -87,6 +93,11 @@ struct BenchmarkSet {
   double hours = 0.0;
   std::vector<BenchmarkMethod> methods;
   std::size_t best_hand_made = 0;         ///< index: least open-loop cost (real: fewest false starts per hour)
+  std::size_t best_real_tuned = 0;        ///< real, tuned on its validation logs: fewest false starts per hour
+  std::vector<std::string> validation_logs;  ///< real: the file names that tuned it (counted in flights and hours)
+  double validation_hours = 0.0;
+  std::size_t held_out_flights = 0;  ///< real: the others
+  double held_out_hours = 0.0;
   std::optional<std::size_t> best_closed;  ///< index: most climb per hour under the common rule
 };
 

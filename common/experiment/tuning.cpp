@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "util/error.h"
@@ -20,6 +21,34 @@ void finish(Judged& j, const CallCosts& c) {
                           c.miss_s * static_cast<double>(j.missed) + c.sink * j.rising_in_sink_s) /
                              j.hours
                        : 0.0;
+}
+
+/// `base` calling "rising" once its score is above `on`, until at or below `off` (a
+/// network's output for the learned method, the low-passed netto for the others), and how
+/// that reads.
+std::pair<detection::DetectorOptions, std::string> with_thresholds(const detection::DetectorOptions& base, double on, double off) {
+  auto o = base;
+  if (o.method == detection::Method::kLearned) {
+    o.model->detector->rising_on = on;
+    o.model->detector->rising_off = off;
+    return {o, fmt::format("rising above {:.2f} of its output until at or below {:.2f}", on, off)};
+  }
+  o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
+  o.netto.off_m_s = o.locator.netto.off_m_s = off;
+  return {o, fmt::format("rising above {:.1f} m/s of netto until at or below {:.1f} m/s", on, off)};
+}
+
+/// The EKF's search: its trigger starts thermalling, and its exit (the climb the circle is
+/// expected to give against the McCready setting) ends it. `f(options, setting)` for each.
+template <class F>
+void for_each_ekf_setting(const detection::DetectorOptions& base, F&& f) {
+  for (int a = 0; a < kThresholdSteps; ++a)
+    for (const double mc : kEkfMcCready_m_s) {
+      auto o = base;
+      o.ekf.trigger_m_s = a / 10.0;
+      o.ekf.mccready_m_s = mc;
+      f(o, fmt::format("thermalling above {:.1f} m/s of netto, leaving below a McCready {:+.1f} m/s", a / 10.0, mc));
+    }
 }
 
 }  // namespace
@@ -142,11 +171,8 @@ Tuning tune_method(const detection::DetectorOptions& base, const std::vector<sim
       std::vector<FlightScores> scores;
       for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
       const auto t = best_thresholds(scores, kNettoFirstOn_m_s, -1e9, costs);  // 0 ... 1.5 m/s of low-passed netto
-      auto o = base;
-      o.netto.threshold_m_s = o.locator.netto.threshold_m_s = t.on;
-      o.netto.off_m_s = o.locator.netto.off_m_s = t.off;
-      best = {o, fmt::format("rising above {:.1f} m/s of netto until at or below {:.1f} m/s", t.on, t.off), t.judged,
-              kThresholdSteps * std::size(kHysteresis)};
+      auto [o, setting] = with_thresholds(base, t.on, t.off);
+      best = {std::move(o), std::move(setting), t.judged, kThresholdSteps * std::size(kHysteresis)};
       break;
     }
     case detection::Method::kLearned: {
@@ -154,27 +180,134 @@ Tuning tune_method(const detection::DetectorOptions& base, const std::vector<sim
       std::vector<FlightScores> scores;
       for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
       const auto t = best_thresholds(scores, kOutputFirstOn, kOutputFloor, costs);  // -0.6 ... 0.9 of the output
-      auto o = base;
-      o.model->detector->rising_on = t.on;
-      o.model->detector->rising_off = t.off;
-      best = {o, fmt::format("rising above {:.2f} of its output until at or below {:.2f}", t.on, t.off), t.judged,
-              kThresholdSteps * std::size(kHysteresis)};
+      auto [o, setting] = with_thresholds(base, t.on, t.off);
+      best = {std::move(o), std::move(setting), t.judged, kThresholdSteps * std::size(kHysteresis)};
       break;
     }
     case detection::Method::kEkf: {
-      // Its trigger starts thermalling, and its exit (the climb the circle is expected to give
-      // against the McCready setting) ends it: each setting a run of its own.
-      constexpr double kMcCready[] = {-0.6, -0.3, 0.0, 0.3};
-      for (int a = 0; a < kThresholdSteps; ++a)
-        for (const double mc : kMcCready) {
-          auto o = base;
-          o.ekf.trigger_m_s = a / 10.0;
-          o.ekf.mccready_m_s = mc;
-          std::vector<FlightCalls> calls;
-          for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
-          consider(judge_calls(calls, costs), o,
-                   fmt::format("thermalling above {:.1f} m/s of netto, leaving below a McCready {:+.1f} m/s", a / 10.0, mc));
+      // Each setting a run of its own.
+      for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
+        std::vector<FlightCalls> calls;
+        for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
+        consider(judge_calls(calls, costs), o, setting);
+      });
+      break;
+    }
+    default:
+      throw InputError(fmt::format("tune: {} has no threshold to tune", detection::method_name(base.method)));
+  }
+  return best;
+}
+
+std::vector<RealLog> read_real_logs(const std::vector<std::string>& paths) {
+  std::vector<RealLog> out;
+  out.reserve(paths.size());
+  for (const auto& path : paths) {
+    const auto flight = flightlog::read_igc(path);
+    RealLog log{std::filesystem::path(path).filename().string(), flightlog::read_flight(flight),
+                flightlog::yardstick_track(flight), 0.0};
+    const auto& obs = log.reading.track.observations;
+    log.hours = obs.empty() ? 0.0 : (obs.back().t_s - obs.front().t_s) / 3600.0;
+    out.push_back(std::move(log));
+  }
+  return out;
+}
+
+namespace {
+
+/// A detector on one real log: for each observation it answered, the time, the call and the
+/// score its thresholds act on (as run_detector's).
+struct LogRun {
+  std::vector<flightlog::CallAt> calls;
+  std::vector<double> score;
+};
+
+LogRun run_on_log(const detection::DetectorOptions& options, const RealLog& log) {
+  const bool netto_score = options.method != detection::Method::kLearned;
+  auto d = detection::make_detector(options, log.reading.polar.polar);
+  LogRun r;
+  for (const auto& o : log.reading.track.observations)
+    if (const auto c = d->observe(o)) {
+      r.calls.push_back({o.t_s, c->verdict});
+      r.score.push_back(netto_score ? c->netto_m_s : c->output);
+    }
+  return r;
+}
+
+/// Pools each log's calls (one list per log, in `logs`' order) as the yardstick scores them.
+RealJudged pool_real(const std::vector<std::vector<flightlog::CallAt>>& calls, const std::vector<RealLog>& logs,
+                     const CallCosts& c) {
+  RealJudged j;
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const auto y = flightlog::yardstick_score(logs[i].track, calls[i]);
+    j.score.thermals += y.thermals;
+    j.score.called += y.called;
+    j.score.false_starts += y.false_starts;
+    j.score.sinking_hours += y.sinking_hours;
+    j.score.rising_sinking_hours += y.rising_sinking_hours;
+    j.score.rising_share += y.rising_share;
+    j.flights_over_80 += y.rising_share > 0.8;
+    j.hours += logs[i].hours;
+  }
+  if (!logs.empty()) j.score.rising_share /= static_cast<double>(logs.size());
+  const double missed = static_cast<double>(j.score.thermals - j.score.called);
+  j.cost = j.hours > 0 ? (c.false_alarm_s * static_cast<double>(j.score.false_starts) + c.miss_s * missed +
+                          c.sink * 3600.0 * j.score.rising_sinking_hours) /
+                             j.hours
+                       : 0.0;
+  return j;
+}
+
+}  // namespace
+
+RealJudged judge_on_real(const detection::DetectorOptions& options, const std::vector<RealLog>& logs, const CallCosts& costs) {
+  std::vector<std::vector<flightlog::CallAt>> calls;
+  for (const auto& log : logs) calls.push_back(run_on_log(options, log).calls);
+  return pool_real(calls, logs, costs);
+}
+
+RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs) {
+  RealTuning best;
+  best.judged.cost = std::numeric_limits<double>::infinity();
+  const auto consider = [&](RealJudged j, const detection::DetectorOptions& o, std::string setting) {
+    ++best.settings_tried;
+    if (j.cost < best.judged.cost) best = {o, std::move(setting), std::move(j), best.settings_tried};
+  };
+  switch (base.method) {
+    case detection::Method::kNetto:
+    case detection::Method::kLocator:
+    case detection::Method::kLearned: {
+      // One run per log; each setting re-reads its scores (as best_thresholds does).
+      std::vector<LogRun> runs;
+      for (const auto& log : logs) runs.push_back(run_on_log(base, log));
+      const bool learned = base.method == detection::Method::kLearned;
+      if (learned && (!base.model || !base.model->detector)) throw InputError("tune: the learned method needs its model");
+      const double first_on = learned ? kOutputFirstOn : kNettoFirstOn_m_s;
+      const double floor = learned ? kOutputFloor : -1e9;
+      for (int a = 0; a < kThresholdSteps; ++a) {
+        const double on = first_on + a / 10.0;
+        for (const double h : kHysteresis) {
+          const double off = std::max(floor, on - h);
+          std::vector<std::vector<flightlog::CallAt>> calls;
+          for (const auto& r : runs) {
+            std::vector<flightlog::CallAt> c(r.calls);
+            bool rising = false;
+            for (std::size_t i = 0; i < c.size(); ++i) {
+              rising = rising ? r.score[i] > off : r.score[i] > on;
+              c[i].verdict = rising ? learning::Verdict::kRising : learning::Verdict::kUncertain;
+            }
+            calls.push_back(std::move(c));
+          }
+          auto [o, setting] = with_thresholds(base, on, off);
+          consider(pool_real(calls, logs, costs), o, std::move(setting));
         }
+      }
+      break;
+    }
+    case detection::Method::kEkf: {
+      for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
+        consider(judge_on_real(o, logs, costs), o, setting);
+      });
       break;
     }
     default:

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "detection/detectors.h"
+#include "flightlog/reading.h"
+#include "flightlog/yardstick.h"
 #include "simulation/flight_set.h"
 #include "simulation/scoring.h"
 
@@ -54,6 +56,8 @@ inline constexpr double kHysteresis[] = {0.0, 0.2, 0.4, 0.6};
 inline constexpr double kNettoFirstOn_m_s = 0.0;  ///< netto: 0 ... 1.5 m/s
 inline constexpr double kOutputFirstOn = -0.6;    ///< a network's output: -0.6 ... 0.9
 inline constexpr double kOutputFloor = -0.95;     ///< ... ending no lower than this
+/// The EKF's: its trigger 0 ... 1.5 m/s of netto, and its exit's McCready setting.
+inline constexpr double kEkfMcCready_m_s[] = {-0.6, -0.3, 0.0, 0.3};
 struct Thresholds {
   double on = 0.0, off = 0.0;
   Judged judged;
@@ -81,5 +85,39 @@ struct Tuning {
 /// The least-cost setting of `base`'s method on `flights` (the learned method's model's
 /// rising_on and rising_off are set in `options.model`).
 Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs);
+
+/// A real log read as `updraft flight` reads it (no polar given), with what the yardstick
+/// scores its calls against.
+struct RealLog {
+  std::string name;  ///< the file's name
+  flightlog::FlightReading reading;
+  flightlog::YardstickTrack track;
+  double hours = 0.0;  ///< from its first observation to its last
+};
+/// Reads each log; throws InputError naming a file that cannot be read.
+std::vector<RealLog> read_real_logs(const std::vector<std::string>& paths);
+
+/// A method's calls on real logs, scored by the yardstick and pooled.
+struct RealJudged {
+  flightlog::YardstickScore score;  ///< summed over the logs; rising_share the mean over them
+  std::size_t flights_over_80 = 0;  ///< logs where "rising" is more than 80 % of the calls
+  double hours = 0.0;
+  /// What a pilot following the calls loses per hour by the yardstick, the costs of the
+  /// simulated flights': each false start (false_alarm_s), each thermal not called (miss_s),
+  /// each second of "rising" in sinking straight flight (sink).
+  double cost = 0.0;
+};
+RealJudged judge_on_real(const detection::DetectorOptions& options, const std::vector<RealLog>& logs, const CallCosts& costs);
+
+/// The least-cost setting of `base`'s method on real logs by that cost: the same search as
+/// tune_method's (16 thresholds x 4 hysteresis steps; the EKF's trigger x McCready setting),
+/// only judged by the yardstick instead of the truth, which real logs do not have.
+struct RealTuning {
+  detection::DetectorOptions options;
+  std::string setting;
+  RealJudged judged;
+  std::size_t settings_tried = 0;
+};
+RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs);
 
 }  // namespace updraft::experiment

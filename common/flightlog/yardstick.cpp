@@ -17,8 +17,8 @@ struct Sample {
 
 }  // namespace
 
-YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& calls) {
-  YardstickScore out;
+YardstickTrack yardstick_track(const Flight& flight) {
+  YardstickTrack out;
   // Every B record in time order, on the clock of the first (repeats and steps back left out).
   std::vector<Sample> f;
   for (const auto& x : flight.fixes) {
@@ -26,10 +26,8 @@ YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& 
     if (!f.empty() && t <= f.back().t_s) continue;
     f.push_back({t, x.latitude_deg, x.longitude_deg, x.pressure_altitude_m, x.gnss_altitude_m});
   }
-  std::size_t rising_calls = 0;
-  for (const auto& c : calls) rising_calls += c.verdict == learning::Verdict::kRising;
-  out.rising_share = calls.empty() ? 0.0 : static_cast<double>(rising_calls) / static_cast<double>(calls.size());
   if (f.size() < 10) return out;
+  out.scored = true;
   const std::size_t n = f.size();
   std::size_t zero = 0;
   for (const auto& x : f) zero += x.pressure_m == 0.0;
@@ -73,13 +71,7 @@ YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& 
     if (t[k] - t[i] >= 40.0 && top - alt[i] >= 50.0) thermals.emplace_back(t[i], t[k]);
     i = k + 1;
   }
-  out.thermals = thermals.size();
-  for (const auto& thermal : thermals) {
-    const double s = thermal.first;
-    out.called += std::any_of(calls.begin(), calls.end(), [&](const CallAt& c) {
-      return c.verdict == learning::Verdict::kRising && c.t_s >= s - 60.0 && c.t_s <= s + 30.0;
-    });
-  }
+  out.thermals = std::move(thermals);
   // Straight flight: 30 s or more from any circling fix, with a 60-s centred rate of height.
   std::vector<double> circling_t;
   for (std::size_t i = 0; i < n; ++i)
@@ -102,25 +94,49 @@ YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& 
   for (const auto i : straight) rates.push_back(*rate[i]);
   std::sort(rates.begin(), rates.end());
   const double median = rates[rates.size() / 2];
-  std::set<long> sinking;
-  std::size_t sinking_fixes = 0;
-  for (const auto i : straight)
-    if (*rate[i] <= median - 0.3) {
-      sinking.insert(std::lround(t[i]));
-      ++sinking_fixes;
-    }
   std::vector<double> steps;
   for (std::size_t i = 1; i < n; ++i) steps.push_back(t[i] - t[i - 1]);
   std::sort(steps.begin(), steps.end());
-  const double step = steps.empty() ? 1.0 : steps[steps.size() / 2];
-  out.sinking_hours = static_cast<double>(sinking_fixes) * step / 3600.0;
+  out.step_s = steps.empty() ? 1.0 : steps[steps.size() / 2];
+  std::size_t sinking_fixes = 0;
+  for (const auto i : straight)
+    if (*rate[i] <= median - 0.3) {
+      out.sinking.insert(std::lround(t[i]));
+      ++sinking_fixes;
+    }
+  out.sinking_hours = static_cast<double>(sinking_fixes) * out.step_s / 3600.0;
+  return out;
+}
+
+YardstickScore yardstick_score(const YardstickTrack& track, const std::vector<CallAt>& calls) {
+  YardstickScore out;
+  std::vector<double> rising_t;  // in time order
+  for (const auto& c : calls)
+    if (c.verdict == learning::Verdict::kRising) rising_t.push_back(c.t_s);
+  out.rising_share = calls.empty() ? 0.0 : static_cast<double>(rising_t.size()) / static_cast<double>(calls.size());
+  if (!track.scored) return out;
+  out.thermals = track.thermals.size();
+  for (const auto& thermal : track.thermals) {
+    const double s = thermal.first;
+    const auto it = std::lower_bound(rising_t.begin(), rising_t.end(), s - 60.0);
+    out.called += it != rising_t.end() && *it <= s + 30.0;
+  }
+  out.sinking_hours = track.sinking_hours;
   bool was = false;
+  std::size_t rising_sinking = 0;
   for (const auto& c : calls) {
     const bool rising = c.verdict == learning::Verdict::kRising;
-    if (rising && !was && sinking.count(std::lround(c.t_s))) ++out.false_starts;
+    const bool sinking = rising && track.sinking.count(std::lround(c.t_s));
+    if (sinking && !was) ++out.false_starts;
+    rising_sinking += sinking;
     was = rising;
   }
+  out.rising_sinking_hours = static_cast<double>(rising_sinking) * track.step_s / 3600.0;
   return out;
+}
+
+YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& calls) {
+  return yardstick_score(yardstick_track(flight), calls);
 }
 
 }  // namespace updraft::flightlog

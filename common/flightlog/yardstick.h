@@ -9,6 +9,8 @@
 /// (../shared/tools/thermals.py, score_track.py), so that the benchmark's real-flight figures
 /// are theirs.
 
+#include <set>
+#include <utility>
 #include <vector>
 
 #include "flightlog/igc.h"
@@ -22,9 +24,23 @@ struct YardstickScore {
   std::size_t false_starts = 0;
   double sinking_hours = 0.0;  ///< of sinking straight flight
   double rising_share = 0.0;   ///< of all calls
+  double rising_sinking_hours = 0.0;  ///< "rising" calls in sinking straight flight, each for one fix interval
 };
 
-/// `calls` on the clock of the log's first fix (as flightlog::read_flight's observations).
+/// What a flight's calls are scored against, found once: its thermals and its seconds of
+/// sinking straight flight.
+struct YardstickTrack {
+  bool scored = false;  ///< fewer than 10 fixes: only the rising share is scored
+  std::vector<std::pair<double, double>> thermals;  ///< start and end of each circling climb (s)
+  std::set<long> sinking;                            ///< the whole seconds of sinking straight flight
+  double sinking_hours = 0.0;
+  double step_s = 1.0;  ///< the median fix interval
+};
+YardstickTrack yardstick_track(const Flight& flight);
+
+/// `calls` (in time order) on the clock of the log's first fix (as flightlog::read_flight's
+/// observations).
+YardstickScore yardstick_score(const YardstickTrack& track, const std::vector<CallAt>& calls);
 YardstickScore yardstick_score(const Flight& flight, const std::vector<CallAt>& calls);
 
 }  // namespace updraft::flightlog

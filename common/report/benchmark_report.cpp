@@ -34,32 +34,78 @@ struct Targets {
   std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0;
 };
 
-/// A set of real flights: each method's thermals called and false starts, by the yardstick.
+std::string called_cell(const flightlog::YardstickScore& y) {
+  return fmt::format("{} / {} ({:.0f} %)", y.called, y.thermals, y.thermals ? 100.0 * y.called / y.thermals : 0.0);
+}
+std::string false_starts_cell(const flightlog::YardstickScore& y) {
+  return fmt::format("{} ({} in {:.1f} h)", cell(false_starts_per_hour(y), "{:.1f}"), y.false_starts, y.sinking_hours);
+}
+nlohmann::json real_json(const flightlog::YardstickScore& y, std::size_t over_80) {
+  return {{"thermals", y.thermals},         {"called", y.called},         {"false_starts", y.false_starts},
+          {"sinking_hours", y.sinking_hours}, {"flights_over_80", over_80}, {"rising_share", y.rising_share}};
+}
+
+std::string real_target_line(const std::string& what, const experiment::BenchmarkSet& s, const flightlog::YardstickScore& learned,
+                             std::size_t learned_over_80, const flightlog::YardstickScore& netto) {
+  const double n = false_starts_per_hour(netto);
+  return fmt::format(
+      "{} ({}): learned calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
+      "a third of netto's {:.1f}, i.e. {:.1f}), {} flights over 80 % \"rising\" (target 0)",
+      s.name, what, learned.thermals ? 100.0 * learned.called / learned.thermals : 0.0, false_starts_per_hour(learned), n,
+      n / 3.0, learned_over_80);
+}
+
+/// A set of real flights: each method's thermals called and false starts, by the yardstick;
+/// with validation logs, also each method tuned on them, judged on the others.
 void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
                       nlohmann::json& js, Targets& targets) {
   MarkdownTable t({"method", "thermals called", "false starts per hour of sinking straight flight",
                    "flights over 80 % \"rising\"", "\"rising\" of its calls, mean over flights"},
                   "lrrrr");
   for (const auto& m : s.methods) {
-    t.row({method_name(m), fmt::format("{} / {} ({:.0f} %)", m.real.called, m.real.thermals,
-                                       m.real.thermals ? 100.0 * m.real.called / m.real.thermals : 0.0),
-           fmt::format("{} ({} in {:.1f} h)", cell(false_starts_per_hour(m.real), "{:.1f}"), m.real.false_starts,
-                       m.real.sinking_hours),
-           fmt::format("{}", m.flights_over_80), fmt::format("{:.0f} %", 100.0 * m.real.rising_share)});
-    js["methods"][method_name(m)] = {{"thermals", m.real.thermals},         {"called", m.real.called},
-                                     {"false_starts", m.real.false_starts}, {"sinking_hours", m.real.sinking_hours},
-                                     {"flights_over_80", m.flights_over_80}, {"rising_share", m.real.rising_share}};
+    t.row({method_name(m), called_cell(m.real), false_starts_cell(m.real), fmt::format("{}", m.flights_over_80),
+           fmt::format("{:.0f} %", 100.0 * m.real.rising_share)});
+    js["methods"][method_name(m)] = real_json(m.real, m.flights_over_80);
   }
-  md += "Read as `updraft flight` reads them (no polar given: each log's own estimate), scored with the polar-free "
-        "yardstick (`flightlog/yardstick.h`, the rules of `../shared/tools/score_track.py`).\n\n" +
+  md += fmt::format("Read as `updraft flight` reads them (no polar given: each log's own estimate), scored with the polar-free "
+                    "yardstick (`flightlog/yardstick.h`, the rules of `../shared/tools/score_track.py`). Each method with "
+                    "the settings of the simulated validation flights, on all {} logs (none of them chose a setting of "
+                    "these):\n\n",
+                    s.flights) +
         t.str() + "\n";
-  const double netto = false_starts_per_hour(s.methods.front().real);
-  const double fs = false_starts_per_hour(learned->real);
-  targets.real_lines.push_back(fmt::format(
-      "{}: learned calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
-      "a third of netto's {:.1f}, i.e. {:.1f}), {} flights over 80 % \"rising\" (target 0)",
-      s.name, learned->real.thermals ? 100.0 * learned->real.called / learned->real.thermals : 0.0, fs, netto, netto / 3.0,
-      learned->flights_over_80));
+  const auto& netto = s.methods.front();
+  targets.real_lines.push_back(real_target_line(fmt::format("all {} logs, settings of the simulated validation flights", s.flights),
+                                                s, learned->real, learned->flights_over_80, netto.real));
+  if (s.validation_logs.empty()) return;
+  md += fmt::format("Each method's settings for real logs chosen on {} validation logs ({}; {:.1f} h) by the same search, "
+                    "judged by the yardstick at the simulated flights' costs (a false start as a false alarm, a thermal "
+                    "not called as a core missed, a second of \"rising\" in sinking straight flight as one in sinking "
+                    "air), then judged once on the {} others ({:.1f} h), beside the settings of the simulated validation "
+                    "flights on the same {}:\n\n",
+                    s.validation_logs.size(), fmt::join(s.validation_logs, ", "), s.validation_hours, s.held_out_flights,
+                    s.held_out_hours, s.held_out_flights);
+  MarkdownTable h({"method", "setting for real logs (validation cost, s/h)", "thermals called", "false starts per hour",
+                   "flights over 80 % \"rising\"", "simulated flights' settings: thermals called",
+                   "simulated flights' settings: false starts per hour"},
+                  "llrrrrr");
+  for (const auto& m : s.methods) {
+    h.row({method_name(m), fmt::format("{} ({:.0f})", m.real_tuning->setting, m.real_tuning->judged.cost),
+           called_cell(m.real_tuned.score), false_starts_cell(m.real_tuned.score), fmt::format("{}", m.real_tuned.flights_over_80),
+           called_cell(m.real_untuned.score), false_starts_cell(m.real_untuned.score)});
+    auto row = real_json(m.real_tuned.score, m.real_tuned.flights_over_80);
+    row["setting"] = m.real_tuning->setting;
+    row["validation_cost"] = m.real_tuning->judged.cost;
+    row["simulated_settings"] = real_json(m.real_untuned.score, m.real_untuned.flights_over_80);
+    js["held_out"][method_name(m)] = row;
+  }
+  md += h.str() + "\n";
+  js["validation_logs"] = s.validation_logs;
+  js["validation_hours"] = s.validation_hours;
+  js["held_out_flights"] = s.held_out_flights;
+  targets.real_lines.push_back(real_target_line(fmt::format("the {} held-out logs, settings of the real validation logs",
+                                                            s.held_out_flights),
+                                                s, learned->real_tuned.score, learned->real_tuned.flights_over_80,
+                                                netto.real_tuned.score));
 }
 
 /// A simulated set, open loop against the truth.
@@ -150,7 +196,9 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
       "comes from its set's own seed, every flight through thermals of its own). Every method's settings were chosen "
       "on the training experiment's {} validation flights ({:.1f} h) alone, by the same search (16 thresholds at which "
       "\"rising\" starts, 4 hysteresis steps below them at which it ends; for the EKF its trigger and its exit's "
-      "McCready setting) and the same cost; then each set was scored once. A false alarm is a \"rising\" episode that "
+      "McCready setting) and the same cost; then each set was scored once. (A real set's validation logs, where it "
+      "names any, choose each method's settings for real logs by that search too; those settings are judged on its "
+      "other logs alone.) A false alarm is a \"rising\" episode that "
       "starts where the true w is below the label's threshold ({} m/s); a core is w >= 1 m/s. Differences are paired "
       "(the same flights or gliders) from the best tuned hand-made method of each set, with 95 % percentile-bootstrap "
       "intervals ({} resamples).\n\n",

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
+#include <set>
 
 #include "experiment/learned.h"
 #include "flightlog/reading.h"
@@ -96,6 +98,32 @@ TEST(BenchmarkManifest, BadManifestsAreOneLineNamingTheFieldAndTheFile) {
   EXPECT_THAT(refusal("name: \"m\"\ntraining: \"" + kAllen + "\"\nset { name: \"a\" real_flights: \"" + kDir + "\" }"),
               HasSubstr("trains no detector"));
   EXPECT_THAT(refusal(manifest("")), HasSubstr("set: missing; at least one held-out set"));
+  const std::string logs = UPDRAFT_TEST_DATA_DIR "/real";
+  EXPECT_THAT(refusal(manifest("set { name: \"r\" real_flights: \"" + logs + "\" validation_logs: [\"tri.igc\", \"nope.igc\"] }")),
+              HasSubstr("set[0].validation_logs[1]: 'nope.igc' is no .igc file of '" + logs + "'"));
+  EXPECT_THAT(refusal(manifest("set { name: \"r\" real_flights: \"" + logs + "\" validation_logs: [\"tri.igc\", \"tri.igc\"] }")),
+              HasSubstr("set[0].validation_logs[1]: 'tri.igc' is named twice"));
+}
+
+TEST(BenchmarkManifest, ARealSetsValidationLogsAreTakenOutOfTheLogsItJudges) {
+  const std::string logs = UPDRAFT_TEST_DATA_DIR "/real";
+  updraft::test::TempDir tmp;
+  const std::string path = tmp.path() + "/m.textproto";
+  std::ofstream(path) << manifest("set { name: \"r\" real_flights: \"" + logs +
+                                  "\" validation_logs: [\"tri.igc\", \"d3p.igc\"] }");
+  const auto spec = load_benchmark(path);
+  ASSERT_EQ(spec.sets.size(), 1u);
+  EXPECT_EQ(spec.sets[0].validation_logs, (std::vector<std::string>{logs + "/tri.igc", logs + "/d3p.igc"}));
+  EXPECT_EQ(spec.sets[0].real_logs.size(), 6u);
+  for (const auto& l : spec.sets[0].real_logs) EXPECT_THAT(l, ::testing::Not(::testing::AnyOf(HasSubstr("tri"), HasSubstr("d3p"))));
+  // Every log a validation log: nothing left to judge.
+  std::string all;
+  for (const char* name : {"MurphyJ-2022-03-26.igc", "bigflat-first-7000-fixes.igc", "d3p.igc",
+                           "flat-xcontest-100.59-first-6000-fixes.igc", "napret.igc", "out-and-return-record-first-7000-fixes.igc",
+                           "skytraxx21-2023-04-15.igc", "tri.igc"})
+    all += std::string(all.empty() ? "" : ", ") + "\"" + name + "\"";
+  EXPECT_THAT(refusal(manifest("set { name: \"r\" real_flights: \"" + logs + "\" validation_logs: [" + all + "] }")),
+              HasSubstr("every log of '" + logs + "' is a validation log; none is left to judge"));
 }
 
 TEST(Benchmark, EveryMethodIsTunedOnTheValidationFlightsAloneAndTheLearnedOneKeepsItsOwnThresholds) {
@@ -148,10 +176,13 @@ TEST(Benchmark, RealLogsAreReadAsUpdraftFlightReadsThemAndScoredByTheYardstick) 
   const auto& r = small_run();
   const auto& real = r.result.sets[1];
   EXPECT_TRUE(real.real);
-  EXPECT_EQ(real.flights, 8u);  // tests/data/real
+  EXPECT_EQ(real.flights, 8u);  // tests/data/real: its validation logs too, with the simulated flights' settings
+  EXPECT_EQ(real.held_out_flights, 6u);
   // The netto method's figures are the yardstick's on each log, summed.
   std::size_t thermals = 0, called = 0, starts = 0;
-  for (const auto& path : r.spec.sets[1].real_logs) {
+  auto every = r.spec.sets[1].real_logs;
+  every.insert(every.end(), r.spec.sets[1].validation_logs.begin(), r.spec.sets[1].validation_logs.end());
+  for (const auto& path : every) {
     const auto f = flightlog::read_igc(path);
     const auto reading = flightlog::read_flight(f);
     auto d = detection::make_detector(r.result.tunings[0].options, reading.polar.polar);
@@ -167,4 +198,66 @@ TEST(Benchmark, RealLogsAreReadAsUpdraftFlightReadsThemAndScoredByTheYardstick) 
   EXPECT_EQ(real.methods[0].real.called, called);
   EXPECT_EQ(real.methods[0].real.false_starts, starts);
   EXPECT_EQ(thermals, 7u + 15 + 20 + 12 + 7 + 11 + 2 + 2);  // tests/data/real/README.md
+}
+
+TEST(Benchmark, ARealSetsSettingsAreChosenOnItsValidationLogsAloneAndJudgedOnceOnTheOthers) {
+  const auto& r = small_run();
+  const auto& spec = r.spec.sets[1];
+  const auto& real = r.result.sets[1];
+  EXPECT_EQ(real.validation_logs, (std::vector<std::string>{"d3p.igc", "skytraxx21-2023-04-15.igc"}));
+  const auto validation = read_real_logs(spec.validation_logs);
+  const auto held_out = read_real_logs(spec.real_logs);
+  const auto costs = learned_costs(r.spec.training);
+  for (std::size_t m = 0; m < real.methods.size(); ++m) {
+    const auto& bm = real.methods[m];
+    ASSERT_TRUE(bm.real_tuning) << bm.label;
+    EXPECT_EQ(bm.real_tuning->settings_tried, 64u) << bm.label;
+    // The search re-reads one run's scores for each setting: what it found is what the
+    // detector with that setting calls on the validation logs.
+    const auto again = judge_on_real(bm.real_tuning->options, validation, costs);
+    EXPECT_NEAR(again.cost, bm.real_tuning->judged.cost, 1e-9) << bm.label;
+    EXPECT_EQ(again.score.false_starts, bm.real_tuning->judged.score.false_starts) << bm.label;
+    // No worse there than the simulated flights' settings, which it starts from.
+    EXPECT_LE(bm.real_tuning->judged.cost, judge_on_real(r.result.tunings[m].options, validation, costs).cost) << bm.label;
+    // Judged on the other logs alone, with each setting.
+    const auto tuned = judge_on_real(bm.real_tuning->options, held_out, costs);
+    EXPECT_EQ(bm.real_tuned.score.false_starts, tuned.score.false_starts) << bm.label;
+    EXPECT_EQ(bm.real_tuned.score.called, tuned.score.called) << bm.label;
+    const auto untuned = judge_on_real(r.result.tunings[m].options, held_out, costs);
+    EXPECT_EQ(bm.real_untuned.score.false_starts, untuned.score.false_starts) << bm.label;
+    EXPECT_NEAR(bm.real_tuned.hours, real.held_out_hours, 1e-9) << bm.label;
+  }
+}
+
+TEST(Benchmark, ARealSetsSearchFindsTheLeastCostOfEverySettingRunAsItsDetectorRunsIt) {
+  // The search runs each detector once and re-reads its scores for every setting: each
+  // setting run as a detector of its own costs what the search found, and the least of them
+  // is what it chose.
+  const auto& r = small_run();
+  const auto validation = read_real_logs(r.spec.sets[1].validation_logs);
+  const auto costs = learned_costs(r.spec.training);
+  for (const std::size_t m : {std::size_t{0}, std::size_t{3}}) {  // netto, learned
+    const auto& bm = r.result.sets[1].methods[m];
+    const bool learned = bm.method == detection::Method::kLearned;
+    double least = std::numeric_limits<double>::infinity();
+    std::set<double> costs_seen;
+    for (int a = 0; a < kThresholdSteps; ++a)
+      for (const double h : kHysteresis) {
+        auto o = r.result.tunings[m].options;
+        const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
+        const double off = std::max(learned ? kOutputFloor : -1e9, on - h);
+        if (learned) {
+          o.model->detector->rising_on = on;
+          o.model->detector->rising_off = off;
+        } else {
+          o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
+          o.netto.off_m_s = o.locator.netto.off_m_s = off;
+        }
+        const double c = judge_on_real(o, validation, costs).cost;
+        least = std::min(least, c);
+        costs_seen.insert(c);
+      }
+    EXPECT_NEAR(bm.real_tuning->judged.cost, least, 1e-9) << bm.label;
+    EXPECT_GT(costs_seen.size(), 32u) << bm.label << ": the settings tell apart";
+  }
 }

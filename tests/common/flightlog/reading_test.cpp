@@ -380,7 +380,37 @@ TEST(Yardstick, ScoresAsTheWorkspacesIndependentToolsDo) {
     EXPECT_EQ(y.called, e.called) << e.name;
     EXPECT_EQ(y.false_starts, e.false_starts) << e.name;
     EXPECT_NEAR(y.sinking_hours, e.sink_h, 1e-9) << e.name;
+    // Found once and scored many times (a threshold search), it scores the same.
+    const auto track = yardstick_track(f);
+    const auto again = yardstick_score(track, calls);
+    EXPECT_EQ(again.called, y.called) << e.name;
+    EXPECT_EQ(again.false_starts, y.false_starts) << e.name;
+    EXPECT_EQ(again.rising_sinking_hours, y.rising_sinking_hours) << e.name;
   }
+}
+
+TEST(Yardstick, CountsTheHoursOfRisingInSinkingStraightFlight) {
+  // GIVEN calls at every fix of a 1-s log: all "rising", then none.
+  const auto f = real("napret.igc");
+  const auto track = yardstick_track(f);
+  ASSERT_GT(track.sinking_hours, 0.1);
+  std::vector<CallAt> rising, sinking;
+  for (const auto& x : f.fixes) {
+    const double t = static_cast<double>(x.utc_us - f.fixes.front().utc_us) * 1e-6;
+    if (!rising.empty() && t <= rising.back().t_s) continue;
+    rising.push_back({t, learning::Verdict::kRising});
+    sinking.push_back({t, learning::Verdict::kSinking});
+  }
+  // THEN "rising" all along is "rising" in every second of sinking straight flight, and one
+  // start at most; never "rising", none.
+  const auto all = yardstick_score(track, rising);
+  EXPECT_NEAR(all.rising_sinking_hours, track.sinking_hours, 1e-9);
+  EXPECT_LE(all.false_starts, 1u);
+  EXPECT_EQ(all.called, track.thermals.size());
+  const auto none = yardstick_score(track, sinking);
+  EXPECT_EQ(none.rising_sinking_hours, 0.0);
+  EXPECT_EQ(none.false_starts, 0u);
+  EXPECT_EQ(none.called, 0u);
 }
 
 namespace updraft::flightlog {
