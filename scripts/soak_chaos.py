@@ -19,8 +19,11 @@ What it reports:
   sequence numbers as the reader received them; apart from them, a new writer's first
   detections that never reached the reader (see report()); and, for the detector stopped at
   the end, what it says it published against what arrived;
-- each process that lived 20 minutes or more: resident memory and descriptors 10 minutes
-  after its start against its last sample (target: growth at most 5 %);
+- each process that lived 20 minutes or more: resident memory and descriptors from 10 minutes
+  after its start to its end (target: growth at most 5 %). Memory swings with the work (a
+  sweep's batches, then the heap given back between sweeps), so a single sample is a phase of
+  that swing: each end is the highest of the 5 minutes there (from 10 to 15 minutes after its
+  start; its last 5 minutes);
 - any process that died unasked (not by a fault of the soak)."""
 import csv, json, os, random, re, shutil, signal, subprocess, sys, tempfile, time
 
@@ -101,6 +104,22 @@ class Role:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             return self.proc.wait()
+
+
+def memory_growth(key, s):
+    """One process's (name, incarnation) samples [(t, rss_kb, fds)] -> its growth, or None when
+    it lived less than 20 minutes: the highest RSS from 10 to 15 minutes after its start against
+    the highest of its last 5 minutes, descriptors likewise."""
+    start, end = s[0][0], s[-1][0]
+    if end - start < 1200:
+        return None
+    early = [x for x in s if start + 600 <= x[0] <= start + 900]
+    late = [x for x in s if x[0] >= end - 300]
+    base_kb, last_kb = max(x[1] for x in early), max(x[1] for x in late)
+    return {"process": key[0], "incarnation": key[1], "lived_s": round(end - start),
+            "rss_mb_at_10_min": round(base_kb / 1024, 1), "rss_mb_at_end": round(last_kb / 1024, 1),
+            "rss_growth_pct": round(100.0 * (last_kb - base_kb) / base_kb, 1),
+            "fds_at_10_min": max(x[2] for x in early), "fds_at_end": max(x[2] for x in late)}
 
 
 def chaos_soak(args):
@@ -299,17 +318,7 @@ def report(args, out, roles, farm, sweeps, faults, samples, detections_path, end
     series = {}
     for t, name, inc, kb, fds in samples:
         series.setdefault((name, inc), []).append((t, kb, fds))
-    long_lived = []
-    for (name, inc), s in sorted(series.items()):
-        start = s[0][0]
-        if s[-1][0] - start < 1200:
-            continue
-        base = next(x for x in s if x[0] >= start + 600)
-        last = s[-1]
-        long_lived.append({"process": name, "incarnation": inc, "lived_s": round(last[0] - start),
-                           "rss_mb_at_10_min": round(base[1] / 1024, 1), "rss_mb_at_end": round(last[1] / 1024, 1),
-                           "rss_growth_pct": round(100.0 * (last[1] - base[1]) / base[1], 1),
-                           "fds_at_10_min": base[2], "fds_at_end": last[2]})
+    long_lived = [g for key, s in sorted(series.items()) if (g := memory_growth(key, s))]
     died = {r.name: r.died_unasked for r in list(roles.values()) + [farm] if r.died_unasked}
     summary = {
         "seed": args.chaos, "hours": args.hours, "elapsed_s": round(elapsed_s), "gliders": args.gliders,
@@ -348,7 +357,7 @@ def report(args, out, roles, farm, sweeps, faults, samples, detections_path, end
              f"the reader (sequence gaps): {missing}; a new writer's first detections (its burst over the flight "
              f"states' history, before the reader matched it) not received: {before_match}",
              f"- processes that died unasked: {', '.join(f'{n} ({len(d)})' for n, d in died.items()) or 'none'}",
-             "", "| process | incarnation | lived | RSS at 10 min | at end | growth | fds at 10 min | at end |",
+             "", "| process | incarnation | lived | RSS, highest of 10-15 min | of the last 5 min | growth | fds at 10-15 min | at the end |",
              "|---|---|---|---|---|---|---|---|"]
     for p in long_lived:
         lines.append(f"| {p['process']} | {p['incarnation']} | {p['lived_s']} s | {p['rss_mb_at_10_min']} MB | "

@@ -59,6 +59,7 @@ updraft_test(flightlog_test
 updraft_test(farm_test
   SOURCES common/farm/coordinator_test.cpp common/farm/worker_book_test.cpp common/farm/presence_test.cpp common/farm/farm_loop_test.cpp common/farm/stage_loop_test.cpp
           common/util/supervisor_test.cpp common/util/histogram_test.cpp common/util/subprocess_test.cpp common/util/recent_map_test.cpp common/util/wedge_guard_test.cpp common/util/last_event_test.cpp
+          common/util/idle_trim_test.cpp
   LIBS updraft_farm updraft_util)
 # A type only the tests know, for the dynamic-type printer (fastddsgen at build time).
 set(PROBE_OUT ${CMAKE_CURRENT_BINARY_DIR}/probe)

@@ -58,9 +58,9 @@ class RenewalWatch {
   /// `probe`: where a client looking for a server is made (by `make`), to take over.
   /// `renew`: asks the body to stop so that it starts again with a new participant.
   RenewalWatch(const RenewalPolicy& policy, std::deque<Clock::time_point>& renewals, P& participant,
-               std::unique_ptr<P>& probe, const std::function<std::unique_ptr<P>()>& make, std::function<void()> renew,
+               std::unique_ptr<P>& probe, std::function<std::unique_ptr<P>()> make, std::function<void()> renew,
                std::function<void()> on_wedged)
-      : policy_(policy), renewals_(renewals), participant_(participant), probe_(probe), make_(make),
+      : policy_(policy), renewals_(renewals), participant_(participant), probe_(probe), make_(std::move(make)),
         renew_(std::move(renew)), on_wedged_(std::move(on_wedged)) {}
 
   /// One look, `frozen` being how long the last wait took; false once a renewal is asked for
@@ -145,7 +145,7 @@ class RenewalWatch {
   std::deque<Clock::time_point>& renewals_;
   P& participant_;
   std::unique_ptr<P>& probe_;
-  const std::function<std::unique_ptr<P>()>& make_;
+  std::function<std::unique_ptr<P>()> make_;
   std::function<void()> renew_;
   std::function<void()> on_wedged_;
   bool handshakes_given_up_ = false;

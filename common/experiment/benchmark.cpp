@@ -333,11 +333,8 @@ void judge_real(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, BenchmarkR
     }
     out.methods.push_back(std::move(bm));
   }
-  for (std::size_t m = 0; m < out.methods.size(); ++m) {
-    if (!out.methods[m].hand_made) continue;
-    if (rate(out.methods[m].real) < rate(out.methods[out.best_hand_made].real)) out.best_hand_made = m;
-    if (rate(out.methods[m].real_tuned.score) < rate(out.methods[out.best_real_tuned].real_tuned.score)) out.best_real_tuned = m;
-  }
+  for (std::size_t m = 0; m < out.methods.size(); ++m)
+    if (out.methods[m].hand_made && rate(out.methods[m].real) < rate(out.methods[out.best_hand_made].real)) out.best_hand_made = m;
 }
 
 }  // namespace

@@ -93,7 +93,6 @@ struct BenchmarkSet {
   double hours = 0.0;
   std::vector<BenchmarkMethod> methods;
   std::size_t best_hand_made = 0;         ///< index: least open-loop cost (real: fewest false starts per hour)
-  std::size_t best_real_tuned = 0;        ///< real, tuned on its validation logs: fewest false starts per hour
   std::vector<std::string> validation_logs;  ///< real: the file names that tuned it (counted in flights and hours)
   double validation_hours = 0.0;
   std::size_t held_out_flights = 0;  ///< real: the others

@@ -31,7 +31,7 @@ std::pair<detection::DetectorOptions, std::string> with_thresholds(const detecti
   if (o.method == detection::Method::kLearned) {
     o.model->detector->rising_on = on;
     o.model->detector->rising_off = off;
-    return {o, fmt::format("rising above {:.2f} of its output until at or below {:.2f}", on, off)};
+    return {o, fmt::format("rising above {:.2f} of its output until below {:.2f}", on, off)};
   }
   o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
   o.netto.off_m_s = o.locator.netto.off_m_s = off;
@@ -215,23 +215,45 @@ std::vector<RealLog> read_real_logs(const std::vector<std::string>& paths) {
 
 namespace {
 
-/// A detector on one real log: for each observation it answered, the time, the call and the
-/// score its thresholds act on (as run_detector's).
+/// A detector on one real log: for each observation it answered, the time, the call, the
+/// score its thresholds act on (as run_detector's), and whether an observation it could not
+/// answer came before (a gap: the detector starts again there, not "rising").
 struct LogRun {
   std::vector<flightlog::CallAt> calls;
   std::vector<double> score;
+  std::vector<bool> after_gap;
 };
 
 LogRun run_on_log(const detection::DetectorOptions& options, const RealLog& log) {
   const bool netto_score = options.method != detection::Method::kLearned;
   auto d = detection::make_detector(options, log.reading.polar.polar);
   LogRun r;
-  for (const auto& o : log.reading.track.observations)
-    if (const auto c = d->observe(o)) {
-      r.calls.push_back({o.t_s, c->verdict});
-      r.score.push_back(netto_score ? c->netto_m_s : c->output);
+  bool gap = false;
+  for (const auto& o : log.reading.track.observations) {
+    const auto c = d->observe(o);
+    if (!c) {
+      gap = true;
+      continue;
     }
+    r.calls.push_back({o.t_s, c->verdict});
+    r.score.push_back(netto_score ? c->netto_m_s : c->output);
+    r.after_gap.push_back(gap);
+    gap = false;
+  }
   return r;
+}
+
+/// The calls a run's scores make with "rising" above `on` until at or below `off` (netto's
+/// rule), or, for the learned detector, until below `off` (its rule); not "rising" after a gap.
+std::vector<flightlog::CallAt> thresholded(const LogRun& r, double on, double off, bool learned) {
+  std::vector<flightlog::CallAt> c(r.calls);
+  bool rising = false;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (r.after_gap[i]) rising = false;
+    rising = rising ? (learned ? r.score[i] >= off : r.score[i] > off) : r.score[i] > on;
+    c[i].verdict = rising ? learning::Verdict::kRising : learning::Verdict::kUncertain;
+  }
+  return c;
 }
 
 /// Pools each log's calls (one list per log, in `logs`' order) as the yardstick scores them.
@@ -250,7 +272,7 @@ RealJudged pool_real(const std::vector<std::vector<flightlog::CallAt>>& calls, c
     j.hours += logs[i].hours;
   }
   if (!logs.empty()) j.score.rising_share /= static_cast<double>(logs.size());
-  const double missed = static_cast<double>(j.score.thermals - j.score.called);
+  const double missed = static_cast<double>(j.score.thermals) - static_cast<double>(j.score.called);
   j.cost = j.hours > 0 ? (c.false_alarm_s * static_cast<double>(j.score.false_starts) + c.miss_s * missed +
                           c.sink * 3600.0 * j.score.rising_sinking_hours) /
                              j.hours
@@ -271,7 +293,12 @@ RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vecto
   best.judged.cost = std::numeric_limits<double>::infinity();
   const auto consider = [&](RealJudged j, const detection::DetectorOptions& o, std::string setting) {
     ++best.settings_tried;
-    if (j.cost < best.judged.cost) best = {o, std::move(setting), std::move(j), best.settings_tried};
+    best.costs.push_back(j.cost);
+    if (j.cost < best.judged.cost) {
+      best.options = o;
+      best.setting = std::move(setting);
+      best.judged = std::move(j);
+    }
   };
   switch (base.method) {
     case detection::Method::kNetto:
@@ -289,15 +316,7 @@ RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vecto
         for (const double h : kHysteresis) {
           const double off = std::max(floor, on - h);
           std::vector<std::vector<flightlog::CallAt>> calls;
-          for (const auto& r : runs) {
-            std::vector<flightlog::CallAt> c(r.calls);
-            bool rising = false;
-            for (std::size_t i = 0; i < c.size(); ++i) {
-              rising = rising ? r.score[i] > off : r.score[i] > on;
-              c[i].verdict = rising ? learning::Verdict::kRising : learning::Verdict::kUncertain;
-            }
-            calls.push_back(std::move(c));
-          }
+          for (const auto& r : runs) calls.push_back(thresholded(r, on, off, learned));
           auto [o, setting] = with_thresholds(base, on, off);
           consider(pool_real(calls, logs, costs), o, std::move(setting));
         }

@@ -109,14 +109,16 @@ struct RealJudged {
 };
 RealJudged judge_on_real(const detection::DetectorOptions& options, const std::vector<RealLog>& logs, const CallCosts& costs);
 
-/// The least-cost setting of `base`'s method on real logs by that cost: the same search as
+/// The least-cost setting of `base`'s method on real logs by that cost: the same grid as
 /// tune_method's (16 thresholds x 4 hysteresis steps; the EKF's trigger x McCready setting),
-/// only judged by the yardstick instead of the truth, which real logs do not have.
+/// only judged by the yardstick instead of the truth, which real logs do not have (and so
+/// without the delay into a core, which needs the truth).
 struct RealTuning {
   detection::DetectorOptions options;
   std::string setting;
   RealJudged judged;
   std::size_t settings_tried = 0;
+  std::vector<double> costs;  ///< of each setting tried, in the search's order (thresholds, then hysteresis)
 };
 RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs);
 

@@ -20,6 +20,7 @@
 /// from a thread of its own while a compute step that cannot be broken up runs
 /// (StageSteps::busy).
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -41,6 +42,7 @@
 #include "farm/worker_book.h"
 #include "pipeline/service.h"
 #include "pipeline/wire.h"
+#include "util/idle_trim.h"
 
 namespace updraft::pipeline {
 
@@ -183,6 +185,8 @@ class Stage {
       const auto now = Clock::now();
       if (worked) idle_since_ = now;
       log_absence(now);
+      // Idle 2 s after work with nothing waiting (between sweeps, mostly): the free heap goes back.
+      if (heap_trim_.due(now, worked, loop_.book().waiting() > 0)) malloc_trim(0);
       // Woken at once by whatever is pushed meanwhile (Inbox::push notifies the stop signal).
       if (taken.empty() && !worked) ctx_.stop.wait_for(std::chrono::milliseconds(200));
     }
@@ -281,6 +285,7 @@ class Stage {
   std::uint64_t answered_ = 0;
   std::uint64_t runs_done_ = 0;
   Clock::time_point idle_since_;
+  util::IdleTrim heap_trim_{std::chrono::seconds(2)};
   Clock::time_point absence_logged_{};
   Inbox<Entry> inbox_{ctx_.stop};
   KeptAlive presence_;

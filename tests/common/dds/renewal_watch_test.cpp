@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include "dds/handshake_watch.h"
 
 using updraft::dds::HandshakeWatch;
@@ -19,10 +21,12 @@ struct FakeParticipant {
   std::optional<std::chrono::milliseconds> lost;
   bool server = false;
   mutable int stall_asked = 0;
+  mutable std::chrono::milliseconds stall_bound{0};  ///< the patience last asked with
 
   bool secure() const { return secure_; }
-  std::optional<HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds) const {
+  std::optional<HandshakeWatch::Stall> stalled_peer(std::chrono::milliseconds bound) const {
     ++stall_asked;
+    stall_bound = bound;
     return stall;
   }
   std::optional<std::chrono::milliseconds> server_lost_for(std::chrono::milliseconds) const { return lost; }
@@ -40,8 +44,10 @@ struct Life {
   std::unique_ptr<FakeParticipant> probe;
   int probes_made = 0;
   int renewals_asked = 0;
+  bool make_fails = false;
   std::function<std::unique_ptr<FakeParticipant>()> make = [this] {
     ++probes_made;
+    if (make_fails) throw std::runtime_error("no transport");
     return std::make_unique<FakeParticipant>();
   };
   Watch watch{policy, renewals, participant, probe, make, [this] { ++renewals_asked; }, [] { FAIL() << "wedged"; }};
@@ -111,4 +117,49 @@ TEST(RenewalWatch, APlainParticipantIsNeverAskedAboutHandshakes) {
   EXPECT_TRUE(life.watch.look(t0 + 1s, 250ms));
   EXPECT_EQ(life.participant.stall_asked, 0);
   EXPECT_EQ(life.renewals_asked, 0);
+}
+
+TEST(RenewalWatch, EachRenewalOfTheLastMinuteDoublesThePatienceWithAHandshake) {
+  Life fresh(0);
+  fresh.participant.stall = std::nullopt;
+  EXPECT_TRUE(fresh.watch.look(t0 + 1s, 250ms));
+  EXPECT_EQ(fresh.participant.stall_bound, fresh.policy.handshake_bound);
+  Life once(1);
+  EXPECT_TRUE(once.watch.look(t0 + 1s, 250ms));
+  EXPECT_EQ(once.participant.stall_bound, 2 * once.policy.handshake_bound);
+  // A minute on, that renewal no longer counts.
+  EXPECT_TRUE(once.watch.look(t0 + 61s, 250ms));
+  EXPECT_EQ(once.participant.stall_bound, once.policy.handshake_bound);
+}
+
+TEST(RenewalWatch, AFreezeDropsAProbeMadeBeforeItRatherThanTakeItOn) {
+  Life life(0);
+  life.participant.lost = 6s;
+  ASSERT_TRUE(life.watch.look(t0 + 1s, 250ms));
+  ASSERT_TRUE(life.probe);
+  EXPECT_FALSE(life.watch.look(t0 + 2s, 12s));
+  EXPECT_EQ(life.probe, nullptr) << "frozen as long as the old one: the next life makes a new one";
+  EXPECT_EQ(life.renewals_asked, 1);
+}
+
+TEST(RenewalWatch, ALostServerWithTheBudgetSpentMakesNoProbeAndOneThatCannotBeMadeRenews) {
+  Life spent(2);
+  spent.participant.lost = 6s;
+  EXPECT_TRUE(spent.watch.look(t0 + 1s, 250ms));
+  EXPECT_EQ(spent.probes_made, 0);
+  EXPECT_EQ(spent.renewals_asked, 0);
+  Life failing(0);
+  failing.participant.lost = 6s;
+  failing.make_fails = true;
+  EXPECT_FALSE(failing.watch.look(t0 + 1s, 250ms)) << "the main thread tries again after deleting the old one";
+  EXPECT_EQ(failing.probes_made, 1);
+  EXPECT_EQ(failing.renewals_asked, 1);
+  EXPECT_EQ(failing.probe, nullptr);
+}
+
+TEST(RenewalWatch, AFreezeOfExactlyTheBoundIsNone) {
+  Life life(0);
+  EXPECT_TRUE(life.watch.look(t0 + 1s, life.policy.frozen_bound));
+  EXPECT_EQ(life.renewals_asked, 0);
+  EXPECT_FALSE(life.watch.look(t0 + 2s, life.policy.frozen_bound + 1ms));
 }

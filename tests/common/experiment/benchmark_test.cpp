@@ -217,7 +217,7 @@ TEST(Benchmark, ARealSetsSettingsAreChosenOnItsValidationLogsAloneAndJudgedOnceO
     const auto again = judge_on_real(bm.real_tuning->options, validation, costs);
     EXPECT_NEAR(again.cost, bm.real_tuning->judged.cost, 1e-9) << bm.label;
     EXPECT_EQ(again.score.false_starts, bm.real_tuning->judged.score.false_starts) << bm.label;
-    // No worse there than the simulated flights' settings, which it starts from.
+    // No worse there than the simulated flights' settings (a setting of its grid).
     EXPECT_LE(bm.real_tuning->judged.cost, judge_on_real(r.result.tunings[m].options, validation, costs).cost) << bm.label;
     // Judged on the other logs alone, with each setting.
     const auto tuned = judge_on_real(bm.real_tuning->options, held_out, costs);
@@ -229,21 +229,44 @@ TEST(Benchmark, ARealSetsSettingsAreChosenOnItsValidationLogsAloneAndJudgedOnceO
   }
 }
 
-TEST(Benchmark, ARealSetsSearchFindsTheLeastCostOfEverySettingRunAsItsDetectorRunsIt) {
-  // The search runs each detector once and re-reads its scores for every setting: each
-  // setting run as a detector of its own costs what the search found, and the least of them
-  // is what it chose.
+TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
+  // The search runs each detector once and re-reads its scores for every setting (gaps and
+  // each detector's own hysteresis rule included): each setting run as a detector of its own
+  // costs what the search found for it, and the least of them is what it chose. On four test
+  // logs, with gaps where the detectors start again.
   const auto& r = small_run();
-  const auto validation = read_real_logs(r.spec.sets[1].validation_logs);
+  auto logs = read_real_logs({UPDRAFT_TEST_DATA_DIR "/real/napret.igc", UPDRAFT_TEST_DATA_DIR "/real/tri.igc",
+                               UPDRAFT_TEST_DATA_DIR "/real/d3p.igc", UPDRAFT_TEST_DATA_DIR "/real/skytraxx21-2023-04-15.igc"});
+  // And a gap of 2 minutes cut into each, a third of the way through.
+  for (auto& log : logs) {
+    auto& obs = log.reading.track.observations;
+    const double from = obs.front().t_s + (obs.back().t_s - obs.front().t_s) / 3.0;
+    obs.erase(std::remove_if(obs.begin(), obs.end(), [&](const auto& o) { return o.t_s > from && o.t_s < from + 120.0; }),
+              obs.end());
+  }
   const auto costs = learned_costs(r.spec.training);
-  for (const std::size_t m : {std::size_t{0}, std::size_t{3}}) {  // netto, learned
-    const auto& bm = r.result.sets[1].methods[m];
-    const bool learned = bm.method == detection::Method::kLearned;
-    double least = std::numeric_limits<double>::infinity();
-    std::set<double> costs_seen;
+  for (const std::size_t m : {std::size_t{0}, std::size_t{1}, std::size_t{3}}) {  // netto, locator, learned
+    const auto& base = r.result.tunings[m].options;
+    const bool learned = base.method == detection::Method::kLearned;
+    // A gap mid-log, after which the detector calls again: the rule that ends "rising" there is tested.
+    std::size_t gaps = 0;
+    for (const auto& log : logs) {
+      auto d = detection::make_detector(base, log.reading.polar.polar);
+      bool called = false, missing = false;
+      for (const auto& o : log.reading.track.observations) {
+        const bool c = d->observe(o).has_value();
+        gaps += called && missing && c;
+        if (c) called = true, missing = false;
+        else missing = called;
+      }
+    }
+    EXPECT_GT(gaps, 0u) << r.result.labels[m];
+    const auto tuning = tune_on_real(base, logs, costs);
+    ASSERT_EQ(tuning.costs.size(), 64u);
+    std::size_t k = 0;
     for (int a = 0; a < kThresholdSteps; ++a)
       for (const double h : kHysteresis) {
-        auto o = r.result.tunings[m].options;
+        auto o = base;
         const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
         const double off = std::max(learned ? kOutputFloor : -1e9, on - h);
         if (learned) {
@@ -253,11 +276,18 @@ TEST(Benchmark, ARealSetsSearchFindsTheLeastCostOfEverySettingRunAsItsDetectorRu
           o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
           o.netto.off_m_s = o.locator.netto.off_m_s = off;
         }
-        const double c = judge_on_real(o, validation, costs).cost;
-        least = std::min(least, c);
-        costs_seen.insert(c);
+        EXPECT_NEAR(tuning.costs[k++], judge_on_real(o, logs, costs).cost, 1e-9) << r.result.labels[m] << " " << on << " " << off;
       }
-    EXPECT_NEAR(bm.real_tuning->judged.cost, least, 1e-9) << bm.label;
-    EXPECT_GT(costs_seen.size(), 32u) << bm.label << ": the settings tell apart";
+    EXPECT_EQ(tuning.judged.cost, *std::min_element(tuning.costs.begin(), tuning.costs.end()));
+    EXPECT_GT(std::set<double>(tuning.costs.begin(), tuning.costs.end()).size(), 32u) << "the settings tell apart";
+    // The cost is the yardstick's counts at the simulated flights' costs, per hour of flight.
+    const auto& y = tuning.judged.score;
+    const double by_hand = (costs.false_alarm_s * static_cast<double>(y.false_starts) +
+                            costs.miss_s * (static_cast<double>(y.thermals) - static_cast<double>(y.called)) +
+                            costs.sink * 3600.0 * y.rising_sinking_hours) /
+                           tuning.judged.hours;
+    EXPECT_NEAR(tuning.judged.cost, by_hand, 1e-9);
+    EXPECT_GT(y.rising_sinking_hours, 0.0);
+    EXPECT_GT(y.false_starts, 0u);
   }
 }
