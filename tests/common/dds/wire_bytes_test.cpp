@@ -232,3 +232,33 @@ TEST(WireBytesTopics, ATopicMadeWithOneKindOfTypeIsNotHandedToAnother) {
 }
 
 }  // namespace
+
+TEST(WireBytesType, GivenBytesSizeAndFillTheOneWriteTheyAreGivenForAndNoOther) {
+  // No DDS: the wrapped type as a writer calls it, for a payload of another size than this
+  // host would write (a big-endian writer's, with a longer model id).
+  updraft::dds::GeneratedType<updraft::dds::Topic<updraft::msg::ThermalDetection>::PubSubType> type;
+  auto sample = detection("g1", 1000000);
+  const std::uint32_t own = type.getSerializedSizeProvider(&sample)();
+  auto longer = detection("g1", 1000000);
+  longer.model_id("learned(mlp m-0123456789abcdef, rising above 0.30 until below 0.30)");
+  const std::string given = big_endian(longer);
+  ASSERT_GT(given.size(), own);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(given.size()) + 64);
+  {
+    updraft::dds::GivenPayload bytes(given);
+    EXPECT_EQ(type.getSerializedSizeProvider(&sample)(), given.size()) << "Fast DDS sizes the write by the given bytes";
+    ASSERT_TRUE(type.serialize(&sample, &payload));
+    EXPECT_EQ(hex(std::string(reinterpret_cast<const char*>(payload.data), payload.length)), hex(given));
+    EXPECT_EQ(payload.encapsulation, CDR_BE);
+    // Taken by that write: the next one is the sample's own.
+    ASSERT_TRUE(type.serialize(&sample, &payload));
+    EXPECT_EQ(payload.length, own);
+    EXPECT_EQ(payload.encapsulation, CDR_LE);
+  }
+  EXPECT_EQ(type.getSerializedSizeProvider(&sample)(), own) << "given bytes last one scope";
+  // Bytes that do not fit the payload Fast DDS made are not written in part.
+  eprosima::fastrtps::rtps::SerializedPayload_t small(static_cast<std::uint32_t>(given.size()) - 1);
+  updraft::dds::GivenPayload bytes(given);
+  EXPECT_FALSE(type.serialize(&sample, &small));
+  EXPECT_EQ(small.length, 0u);
+}
