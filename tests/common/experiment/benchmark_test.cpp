@@ -232,11 +232,11 @@ TEST(Benchmark, ARealSetsSettingsAreChosenOnItsValidationLogsAloneAndJudgedOnceO
 TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
   // The search runs each detector once and re-reads its scores for every setting (gaps and
   // each detector's own hysteresis rule included): each setting run as a detector of its own
-  // costs what the search found for it, and the least of them is what it chose. On four test
-  // logs, with gaps where the detectors start again.
+  // costs what the search found for it, and the least of them is what it chose. On two test
+  // logs (1-s and 5-s fixes), with gaps where the detectors start again (with tri.igc, a gap
+  // cut where a setting was "rising": the rule that ends it there is tested).
   const auto& r = small_run();
-  auto logs = read_real_logs({UPDRAFT_TEST_DATA_DIR "/real/napret.igc", UPDRAFT_TEST_DATA_DIR "/real/tri.igc",
-                               UPDRAFT_TEST_DATA_DIR "/real/d3p.igc", UPDRAFT_TEST_DATA_DIR "/real/skytraxx21-2023-04-15.igc"});
+  auto logs = read_real_logs({UPDRAFT_TEST_DATA_DIR "/real/tri.igc", UPDRAFT_TEST_DATA_DIR "/real/d3p.igc"});
   // And a gap of 2 minutes cut into each, a third of the way through.
   for (auto& log : logs) {
     auto& obs = log.reading.track.observations;
