@@ -66,7 +66,8 @@ class RenewalWatch {
   /// One look, `frozen` being how long the last wait took; false once a renewal is asked for
   /// (this life is over). A rule that has spent the budget lets this participant go on, and
   /// the others still watch it: a process that gave up on a hung handshake is renewed all the
-  /// same when it is frozen past its lease, or loses its server, with the budget back.
+  /// same when it is frozen past its lease, or loses its server, with the budget back; and
+  /// 10 minutes on, a handshake that hangs is renewed for again.
   bool look(Clock::time_point now, Clock::duration frozen) {
     // A 250-ms wait that took longer than a lease: this process was frozen. (The wait
     // alone: making a probe participant below may take seconds.)
@@ -109,19 +110,24 @@ class RenewalWatch {
       spdlog::warn("the new participant has found a Discovery Server: starting again with it");
       return renew_now(now);
     }
-    if (!participant_.secure() || handshakes_given_up_) return true;
+    if (!participant_.secure()) return true;
+    if (handshakes_given_up_at_) {
+      if (now - *handshakes_given_up_at_ < kHandshakeRearm) return true;
+      handshakes_given_up_at_.reset();  // a hang of later on is a new one
+    }
     // Twice as patient after each renewal of the last minute: one that did not help
     // was more likely load than a hung pair.
     const bool left = budget_left(now);
     const auto stall = participant_.stalled_peer(policy_.handshake_bound * (1u << std::min<std::size_t>(renewals_.size(), 8)));
     if (!stall) return true;
     if (!left) {
-      // For this participant's life: renewals that did not help a minute ago would not now.
+      // For the next 10 minutes of this participant: renewals that did not help a minute ago
+      // would not now.
       spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
                    "{:.1f} s; {} new participants in the last minute already, so going on with this one (still "
                    "watched for freezes and a lost server)",
                    stall->peer, 1e-3 * static_cast<double>(stall->waited.count()), renewals_.size());
-      handshakes_given_up_ = true;
+      handshakes_given_up_at_ = now;
       return true;
     }
     spdlog::warn("the DDS-Security handshake with participant {} has not finished, nor any other of ours, for "
@@ -148,7 +154,9 @@ class RenewalWatch {
   std::function<std::unique_ptr<P>()> make_;
   std::function<void()> renew_;
   std::function<void()> on_wedged_;
-  bool handshakes_given_up_ = false;
+  std::optional<Clock::time_point> handshakes_given_up_at_;
+  /// How long a hung handshake given up on is let be: then it is watched for again.
+  static constexpr std::chrono::minutes kHandshakeRearm{10};
 };
 
 }  // namespace updraft::dds

@@ -92,14 +92,18 @@ TEST(RenewalWatch, AfterGivingUpOnAHungHandshakeALostServerIsStillLookedFor) {
   EXPECT_EQ(life.renewals_asked, 1);
 }
 
-TEST(RenewalWatch, AHandshakeGivenUpOnIsNotRenewedForAgainInThatLife) {
+TEST(RenewalWatch, AHandshakeGivenUpOnIsLetBeForTenMinutesThenWatchedForAgain) {
   Life life(2);
   life.participant.stall = kHung;
   ASSERT_TRUE(life.watch.look(t0 + 1s, 250ms));
   const int asked = life.participant.stall_asked;
   EXPECT_TRUE(life.watch.look(t0 + 70s, 250ms)) << "renewals that did not help then would not now";
+  EXPECT_TRUE(life.watch.look(t0 + 600s, 250ms));
   EXPECT_EQ(life.renewals_asked, 0);
   EXPECT_EQ(life.participant.stall_asked, asked) << "nor is it asked again (nor warned about at every look)";
+  // Ten minutes on, a handshake that hangs (the same peer's or a later one's) is renewed for.
+  EXPECT_FALSE(life.watch.look(t0 + 601s, 250ms));
+  EXPECT_EQ(life.renewals_asked, 1);
 }
 
 TEST(RenewalWatch, AFreezeWithTheBudgetSpentGoesOnAndIsRenewedForOnceTheBudgetIsBack) {
