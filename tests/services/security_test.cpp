@@ -179,8 +179,9 @@ TEST_F(Secure, WithoutACertificateNothingIsReadAndNothingWrittenCounts) {
 
 TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
   // GIVEN a secure farm, atmosphere and glider, and a secure participant (the subscriber's
-  // identity) that announces itself and then stops dead: its handshake with each of them
-  // never ends, as a pair under Fast DDS 2.9.1 now and then does
+  // identity) that announces itself, sends none of its handshake messages, and then stops
+  // dead: its handshake with each of them never ends, as a pair under Fast DDS 2.9.1 now
+  // and then does
   domain_ = 209;
   auto [farm, atm, glider] = start_secure_sweep();
   procs_.push_back(std::make_unique<Subprocess>(std::vector<std::string>{kBin + "/foreign_writer", "freeze", std::to_string(domain_)},

@@ -4,7 +4,7 @@
 // out-of-range values, wrong lengths, another sweep's id, a result that claims to come from
 // another instance, and a plausible result for a run it does not hold.
 // Usage: foreign_writer MODE DOMAIN SWEEP_ID GRID_POINTS FARM ATMOSPHERE GLIDER ALPHA RUN, or
-//        foreign_writer freeze DOMAIN (a secure participant that stops itself at once)
+//        foreign_writer freeze DOMAIN (a secure participant that never ends a handshake, then stops)
 //   MODE: "garbage" (everything) or "forge" (only the plausible forgery);
 //   FARM, ATMOSPHERE, GLIDER: the instances (GUID prefixes) the services logged;
 //   (ALPHA, RUN): a run not done yet, for the plausible forgery.
@@ -19,8 +19,11 @@
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 
+#include <algorithm>
 #include <csignal>
+#include <cstdint>
 #include <memory>
 
 #include <chrono>
@@ -111,13 +114,37 @@ bool add_security(DomainParticipantQos& pqos) {
 
 }  // namespace
 
-/// "freeze": a participant that stops itself (SIGSTOP) as soon as it has announced itself,
-/// before any handshake can finish: to its secure peers, a handshake that never ends.
+/// Whether an RTPS message carries a DATA submessage of the participant stateless message
+/// writer (entity 00 02 01 c3): the authentication handshake's requests, replies and finals.
+bool carries_handshake(const eprosima::fastrtps::rtps::CDRMessage_t& m) {
+  constexpr std::uint32_t kHeader = 20, kSubHeader = 4;
+  constexpr unsigned char kData = 0x15, kStatelessWriter[4] = {0x00, 0x02, 0x01, 0xc3};
+  for (std::uint32_t at = kHeader; at + kSubHeader <= m.length;) {
+    const unsigned char id = m.buffer[at], flags = m.buffer[at + 1];
+    const std::uint32_t length = (flags & 1) ? m.buffer[at + 2] | (m.buffer[at + 3] << 8) : (m.buffer[at + 2] << 8) | m.buffer[at + 3];
+    const std::uint32_t body = at + kSubHeader;
+    // DATA: extra flags (2), octets to inline QoS (2), reader id (4), writer id (4)
+    if (id == kData && body + 12 <= m.length && std::equal(kStatelessWriter, kStatelessWriter + 4, m.buffer + body + 8))
+      return true;
+    if (length == 0) break;  // the last submessage runs to the end
+    at = body + length;
+  }
+  return false;
+}
+
+/// "freeze": a secure participant whose handshakes can never end, which then stops itself
+/// (SIGSTOP): to its secure peers, a handshake that never ends. It sends none of its handshake
+/// messages (Fast DDS's test transport drops them) from the start: a handshake takes about
+/// 10 ms here, and a frozen participant that answered one before its stop had no hung pair
+/// with that peer, which then never renewed (seen in CI, when the stop came late). It runs a
+/// second before stopping, so that every peer has its announcement.
 int freeze(int domain) {
   DomainParticipantQos pqos = PARTICIPANT_QOS_DEFAULT;
   // UDP only, as updraft's processes: a stopped (then killed) process leaves no /dev/shm file.
   pqos.transport().use_builtin_transports = false;
-  pqos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  auto udp = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+  udp->messages_filter_ = [](eprosima::fastrtps::rtps::CDRMessage_t& m) { return carries_handshake(m); };
+  pqos.transport().user_transports.push_back(udp);
   if (!add_security(pqos)) return 2;
   // A pair that hangs is two live participants: the frozen one's lease must not run out
   // before its peers' watch has had its say (up to 1.5 times its bound of about 3.3 s, counted from their
@@ -128,6 +155,7 @@ int freeze(int domain) {
     std::fprintf(stderr, "foreign_writer: no participant\n");
     return 1;
   }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   std::fprintf(stderr, "foreign_writer: participant %s announced; freezing\n", own_instance(p).c_str());
   std::fflush(stderr);
   raise(SIGSTOP);
