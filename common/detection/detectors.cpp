@@ -489,11 +489,44 @@ std::string method_name(Method m) {
 
 std::vector<Method> all_methods() { return {Method::kNeuron, Method::kNetto, Method::kEkf, Method::kLocator}; }
 
+namespace {
+
+/// A method whose "rising" calls wait for a Confirmation.
+class ConfirmedDetector : public Detector {
+ public:
+  ConfirmedDetector(std::unique_ptr<Detector> inner, double confirm_s)
+      : inner_(std::move(inner)), confirm_s_(confirm_s), confirmation_(confirm_s) {}
+  std::optional<Call> observe(const Observation& o) override {
+    auto c = inner_->observe(o);
+    if (!c) {
+      confirmation_.restart();
+      return c;
+    }
+    const bool rising = c->verdict == learning::Verdict::kRising;
+    if (!confirmation_.confirmed(o.t_s, rising) && rising) c->verdict = learning::Verdict::kUncertain;
+    return c;
+  }
+  std::string id() const override { return fmt::format("{}, rising confirmed after {:g} s", inner_->id(), confirm_s_); }
+  std::vector<std::string> missing_inputs() const override { return inner_->missing_inputs(); }
+  std::size_t missing_count() const override { return inner_->missing_count(); }
+
+ private:
+  std::unique_ptr<Detector> inner_;
+  double confirm_s_;
+  Confirmation confirmation_;
+};
+
+}  // namespace
+
 std::unique_ptr<Detector> make_detector(const DetectorOptions& options, const SinkPolar* polar_or_null) {
   const auto& e = entry_of(options.method);
   if (e.needs_polar && !polar_or_null)
     throw InputError(fmt::format("the {} detector needs the aircraft's sink polar", e.name));
-  return e.make(options, polar_or_null);
+  if (!(options.confirm_s >= 0.0 && options.confirm_s <= 600.0))
+    throw InputError(fmt::format("a detector's confirmation time is {} s; allowed: 0 ... 600 s", options.confirm_s));
+  auto d = e.make(options, polar_or_null);
+  if (options.confirm_s > 0.0) return std::make_unique<ConfirmedDetector>(std::move(d), options.confirm_s);
+  return d;
 }
 
 }  // namespace updraft::detection

@@ -134,8 +134,32 @@ struct LocatorOptions {
 /// Where the learned detector says the thermal is (it learns whether; this says where).
 enum class Centring { kLocator, kEkf };
 
+/// A "rising" call held back until the method has made it for `confirm_s` without a break
+/// (a call that is not "rising", or a gap in its calls, starts the wait again): episodes
+/// shorter than that are never called, longer ones are called `confirm_s` late, and end when
+/// the method's do. Meanwhile the call is "uncertain". Pure: times from the observations.
+class Confirmation {
+ public:
+  explicit Confirmation(double confirm_s) : confirm_s_(confirm_s) {}
+  /// Whether a "rising" from the method at `t_s` (`rising`) is called.
+  bool confirmed(double t_s, bool rising) {
+    if (!rising) {
+      since_.reset();
+      return false;
+    }
+    if (!since_) since_ = t_s;
+    return t_s - *since_ >= confirm_s_;
+  }
+  void restart() { since_.reset(); }  ///< a gap: the method starts again
+ private:
+  double confirm_s_;
+  std::optional<double> since_;
+};
+
 struct DetectorOptions {
   Method method = Method::kNetto;
+  /// "rising" called once the method has said it this long (Confirmation); 0: at once.
+  double confirm_s = 0.0;
   Centring learned_centring = Centring::kLocator;  ///< learned: the locator's estimate, or the EKF's
   std::optional<learning::Model> model;  ///< neuron, mlp, learned: required
   double certainty_tolerance = 0.1;      ///< neuron: certain within this of +-1

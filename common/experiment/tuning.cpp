@@ -26,16 +26,26 @@ void finish(Judged& j, const CallCosts& c) {
 /// `base` calling "rising" once its score is above `on`, until at or below `off` (a
 /// network's output for the learned method, the low-passed netto for the others), and how
 /// that reads.
-std::pair<detection::DetectorOptions, std::string> with_thresholds(const detection::DetectorOptions& base, double on, double off) {
+std::pair<detection::DetectorOptions, std::string> with_thresholds(const detection::DetectorOptions& base, double on, double off,
+                                                                   double confirm_s) {
   auto o = base;
+  o.confirm_s = confirm_s;
+  const std::string confirmed = confirm_s > 0 ? fmt::format(", confirmed after {:g} s", confirm_s) : "";
   if (o.method == detection::Method::kLearned) {
     o.model->detector->rising_on = on;
     o.model->detector->rising_off = off;
-    return {o, fmt::format("rising above {:.2f} of its output until below {:.2f}", on, off)};
+    return {o, fmt::format("rising above {:.2f} of its output until below {:.2f}{}", on, off, confirmed)};
   }
   o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
   o.netto.off_m_s = o.locator.netto.off_m_s = off;
-  return {o, fmt::format("rising above {:.1f} m/s of netto until at or below {:.1f} m/s", on, off)};
+  return {o, fmt::format("rising above {:.1f} m/s of netto until at or below {:.1f} m/s{}", on, off, confirmed)};
+}
+
+/// `setting` with its confirmation time.
+std::pair<detection::DetectorOptions, std::string> with_confirmation(detection::DetectorOptions o, std::string setting, double confirm_s) {
+  o.confirm_s = confirm_s;
+  if (confirm_s > 0) setting += fmt::format(", confirmed after {:g} s", confirm_s);
+  return {std::move(o), std::move(setting)};
 }
 
 /// The EKF's search: its trigger starts thermalling, and its exit (the climb the circle is
@@ -116,15 +126,36 @@ std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& fligh
   return out;
 }
 
+FlightCalls confirmed(const FlightCalls& calls, double confirm_s) {
+  FlightCalls out = calls;
+  detection::Confirmation confirmation(confirm_s);
+  for (std::size_t i = 0; i < out.rising.size(); ++i) out.rising[i] = confirmation.confirmed(out.t_s[i], out.rising[i]);
+  return out;
+}
+
+namespace {
+
+std::vector<FlightCalls> confirmed(const std::vector<FlightCalls>& flights, double confirm_s) {
+  std::vector<FlightCalls> out;
+  out.reserve(flights.size());
+  for (const auto& f : flights) out.push_back(confirmed(f, confirm_s));
+  return out;
+}
+
+}  // namespace
+
 Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs) {
-  Thresholds best{0.0, 0.0, {}};
+  Thresholds best{0.0, 0.0, 0.0, {}};
   best.judged.cost = std::numeric_limits<double>::infinity();
   for (int a = 0; a < kThresholdSteps; ++a) {
     const double on = first_on + a / 10.0;
     for (const double h : kHysteresis) {
       const double off = std::max(floor, on - h);
-      const auto j = judge_calls(hysteresis_calls(flights, on, off), costs);
-      if (j.cost < best.judged.cost) best = {on, off, j};
+      const auto calls = hysteresis_calls(flights, on, off);
+      for (const double c : kConfirm_s) {
+        const auto j = judge_calls(confirmed(calls, c), costs);
+        if (j.cost < best.judged.cost) best = {on, off, c, j};
+      }
     }
   }
   return best;
@@ -154,7 +185,9 @@ std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options,
   return out;
 }
 
-Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs) {
+Tuning tune_method(const detection::DetectorOptions& given, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs) {
+  auto base = given;
+  base.confirm_s = 0.0;  // the search confirms the method's own calls
   Tuning best;
   best.judged.cost = std::numeric_limits<double>::infinity();
   const auto consider = [&](const Judged& j, const detection::DetectorOptions& o, const std::string& setting) {
@@ -171,8 +204,8 @@ Tuning tune_method(const detection::DetectorOptions& base, const std::vector<sim
       std::vector<FlightScores> scores;
       for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
       const auto t = best_thresholds(scores, kNettoFirstOn_m_s, -1e9, costs);  // 0 ... 1.5 m/s of low-passed netto
-      auto [o, setting] = with_thresholds(base, t.on, t.off);
-      best = {std::move(o), std::move(setting), t.judged, kThresholdSteps * std::size(kHysteresis)};
+      auto [o, setting] = with_thresholds(base, t.on, t.off, t.confirm_s);
+      best = {std::move(o), std::move(setting), t.judged, kSettingsSearched};
       break;
     }
     case detection::Method::kLearned: {
@@ -180,16 +213,19 @@ Tuning tune_method(const detection::DetectorOptions& base, const std::vector<sim
       std::vector<FlightScores> scores;
       for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
       const auto t = best_thresholds(scores, kOutputFirstOn, kOutputFloor, costs);  // -0.6 ... 0.9 of the output
-      auto [o, setting] = with_thresholds(base, t.on, t.off);
-      best = {std::move(o), std::move(setting), t.judged, kThresholdSteps * std::size(kHysteresis)};
+      auto [o, setting] = with_thresholds(base, t.on, t.off, t.confirm_s);
+      best = {std::move(o), std::move(setting), t.judged, kSettingsSearched};
       break;
     }
     case detection::Method::kEkf: {
-      // Each setting a run of its own.
+      // Each setting a run of its own; its calls confirmed each way.
       for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
         std::vector<FlightCalls> calls;
         for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
-        consider(judge_calls(calls, costs), o, setting);
+        for (const double c : kConfirm_s) {
+          const auto [oc, sc] = with_confirmation(o, setting, c);
+          consider(judge_calls(confirmed(calls, c), costs), oc, sc);
+        }
       });
       break;
     }
@@ -256,6 +292,18 @@ std::vector<flightlog::CallAt> thresholded(const LogRun& r, double on, double of
   return c;
 }
 
+/// A run's calls as they are once each "rising" has held `confirm_s` (after a gap it
+/// starts again), as the detectors make them.
+std::vector<flightlog::CallAt> confirmed_on_log(std::vector<flightlog::CallAt> c, const LogRun& r, double confirm_s) {
+  detection::Confirmation confirmation(confirm_s);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (r.after_gap[i]) confirmation.restart();
+    const bool rising = c[i].verdict == learning::Verdict::kRising;
+    if (!confirmation.confirmed(c[i].t_s, rising) && rising) c[i].verdict = learning::Verdict::kUncertain;
+  }
+  return c;
+}
+
 /// Pools each log's calls (one list per log, in `logs`' order) as the yardstick scores them.
 RealJudged pool_real(const std::vector<std::vector<flightlog::CallAt>>& calls, const std::vector<RealLog>& logs,
                      const CallCosts& c) {
@@ -268,13 +316,14 @@ RealJudged pool_real(const std::vector<std::vector<flightlog::CallAt>>& calls, c
     j.score.sinking_hours += y.sinking_hours;
     j.score.rising_sinking_hours += y.rising_sinking_hours;
     j.score.rising_share += y.rising_share;
+    j.score.late_sum_s += y.late_sum_s;
     j.flights_over_80 += y.rising_share > 0.8;
     j.hours += logs[i].hours;
   }
   if (!logs.empty()) j.score.rising_share /= static_cast<double>(logs.size());
   const double missed = static_cast<double>(j.score.thermals) - static_cast<double>(j.score.called);
   j.cost = j.hours > 0 ? (c.false_alarm_s * static_cast<double>(j.score.false_starts) + c.miss_s * missed +
-                          c.sink * 3600.0 * j.score.rising_sinking_hours) /
+                          c.delay * j.score.late_sum_s + c.sink * 3600.0 * j.score.rising_sinking_hours) /
                              j.hours
                        : 0.0;
   return j;
@@ -288,7 +337,9 @@ RealJudged judge_on_real(const detection::DetectorOptions& options, const std::v
   return pool_real(calls, logs, costs);
 }
 
-RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs) {
+RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs) {
+  auto base = given;
+  base.confirm_s = 0.0;  // the search confirms the method's own calls
   RealTuning best;
   best.judged.cost = std::numeric_limits<double>::infinity();
   const auto consider = [&](RealJudged j, const detection::DetectorOptions& o, std::string setting) {
@@ -317,15 +368,26 @@ RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vecto
           const double off = std::max(floor, on - h);
           std::vector<std::vector<flightlog::CallAt>> calls;
           for (const auto& r : runs) calls.push_back(thresholded(r, on, off, learned));
-          auto [o, setting] = with_thresholds(base, on, off);
-          consider(pool_real(calls, logs, costs), o, std::move(setting));
+          for (const double c : kConfirm_s) {
+            std::vector<std::vector<flightlog::CallAt>> held;
+            for (std::size_t i = 0; i < runs.size(); ++i) held.push_back(confirmed_on_log(calls[i], runs[i], c));
+            auto [o, setting] = with_thresholds(base, on, off, c);
+            consider(pool_real(held, logs, costs), o, std::move(setting));
+          }
         }
       }
       break;
     }
     case detection::Method::kEkf: {
       for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
-        consider(judge_on_real(o, logs, costs), o, setting);
+        std::vector<LogRun> runs;
+        for (const auto& log : logs) runs.push_back(run_on_log(o, log));
+        for (const double c : kConfirm_s) {
+          std::vector<std::vector<flightlog::CallAt>> held;
+          for (const auto& r : runs) held.push_back(confirmed_on_log(r.calls, r, c));
+          auto [oc, sc] = with_confirmation(o, setting, c);
+          consider(pool_real(held, logs, costs), oc, std::move(sc));
+        }
       });
       break;
     }

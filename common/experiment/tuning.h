@@ -3,7 +3,8 @@
 /// flights, and the same search of every method's decision settings on the same flights
 /// (validation flights, never the ones it is then judged on): the threshold at which
 /// "rising" starts and the hysteresis below it at which it ends (for the EKF, its trigger and
-/// its exit's McCready setting), 16 x 4 settings each, by the same cost.
+/// its exit's McCready setting), and how long a "rising" must hold before it is called:
+/// 16 x 4 x 4 settings each, by the same cost.
 
 #include <string>
 #include <vector>
@@ -49,8 +50,8 @@ struct FlightScores {
 };
 std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off);
 
-/// The search every method gets: 16 thresholds 0.1 apart at which "rising" starts, and 4
-/// hysteresis steps below it at which it ends.
+/// The search every method gets: 16 thresholds 0.1 apart at which "rising" starts, 4
+/// hysteresis steps below it at which it ends, and 4 confirmation times.
 inline constexpr int kThresholdSteps = 16;
 inline constexpr double kHysteresis[] = {0.0, 0.2, 0.4, 0.6};
 inline constexpr double kNettoFirstOn_m_s = 0.0;  ///< netto: 0 ... 1.5 m/s
@@ -58,12 +59,20 @@ inline constexpr double kOutputFirstOn = -0.6;    ///< a network's output: -0.6 
 inline constexpr double kOutputFloor = -0.95;     ///< ... ending no lower than this
 /// The EKF's: its trigger 0 ... 1.5 m/s of netto, and its exit's McCready setting.
 inline constexpr double kEkfMcCready_m_s[] = {-0.6, -0.3, 0.0, 0.3};
+/// And for every method and setting, how long its "rising" must hold before it is called
+/// (detection::Confirmation): most false starts on the real validation logs were episodes
+/// of 5 s or less.
+inline constexpr double kConfirm_s[] = {0.0, 2.0, 5.0, 10.0};
+/// The settings each method's search tries.
+inline constexpr std::size_t kSettingsSearched = kThresholdSteps * std::size(kHysteresis) * std::size(kConfirm_s);
+/// `calls` as they are once each "rising" has held `confirm_s` (the detectors' own rule).
+FlightCalls confirmed(const FlightCalls& calls, double confirm_s);
 struct Thresholds {
-  double on = 0.0, off = 0.0;
+  double on = 0.0, off = 0.0, confirm_s = 0.0;
   Judged judged;
 };
-/// The least-cost (on, off) of that search, the first `on` at `first_on`, `off` no lower than
-/// `floor`.
+/// The least-cost (on, off, confirmation) of that search, the first `on` at `first_on`, `off`
+/// no lower than `floor`.
 Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs);
 
 /// Runs a detector over each flight (one detector per flight, its observations in order):
@@ -104,21 +113,23 @@ struct RealJudged {
   double hours = 0.0;
   /// What a pilot following the calls loses per hour by the yardstick, the costs of the
   /// simulated flights': each false start (false_alarm_s), each thermal not called (miss_s),
-  /// each second of "rising" in sinking straight flight (sink).
+  /// each second of "rising" in sinking straight flight (sink), each second a thermal was
+  /// called after its circling began (delay).
   double cost = 0.0;
 };
 RealJudged judge_on_real(const detection::DetectorOptions& options, const std::vector<RealLog>& logs, const CallCosts& costs);
 
 /// The least-cost setting of `base`'s method on real logs by that cost: the same grid as
-/// tune_method's (16 thresholds x 4 hysteresis steps; the EKF's trigger x McCready setting),
-/// only judged by the yardstick instead of the truth, which real logs do not have (and so
-/// without the delay into a core, which needs the truth).
+/// tune_method's (16 thresholds x 4 hysteresis steps, the EKF's trigger x McCready setting;
+/// x 4 confirmation times), only judged by the yardstick instead of the truth, which real
+/// logs do not have: the delay into a core is the time a call came after the pilot began to
+/// circle (YardstickScore::late_sum_s), at the simulated flights' cost per second.
 struct RealTuning {
   detection::DetectorOptions options;
   std::string setting;
   RealJudged judged;
   std::size_t settings_tried = 0;
-  std::vector<double> costs;  ///< of each setting tried, in the search's order (thresholds, then hysteresis)
+  std::vector<double> costs;  ///< of each setting tried, in the search's order (thresholds, hysteresis, confirmation)
 };
 RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs);
 

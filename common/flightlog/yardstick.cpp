@@ -119,7 +119,9 @@ YardstickScore yardstick_score(const YardstickTrack& track, const std::vector<Ca
   for (const auto& thermal : track.thermals) {
     const double s = thermal.first;
     const auto it = std::lower_bound(rising_t.begin(), rising_t.end(), s - 60.0);
-    out.called += it != rising_t.end() && *it <= s + 30.0;
+    if (it == rising_t.end() || *it > s + 30.0) continue;
+    ++out.called;
+    out.late_sum_s += std::max(0.0, *it - s);
   }
   out.sinking_hours = track.sinking_hours;
   bool was = false;

@@ -25,6 +25,10 @@ struct YardstickScore {
   double sinking_hours = 0.0;  ///< of sinking straight flight
   double rising_share = 0.0;   ///< of all calls
   double rising_sinking_hours = 0.0;  ///< "rising" calls in sinking straight flight, each for one fix interval
+  /// Over the thermals called: how long after the circling began the window's first "rising"
+  /// call came (0 where it came before): the pilot's own decision to circle is the reference
+  /// for when the thermal was known, real logs having no truth to time a core by.
+  double late_sum_s = 0.0;
 };
 
 /// What a flight's calls are scored against, found once: its thermals and its seconds of

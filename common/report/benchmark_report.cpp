@@ -80,7 +80,7 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
   md += fmt::format("Each method's settings for real logs chosen on {} validation logs ({}; {:.1f} h) by the same search, "
                     "judged by the yardstick at the simulated flights' costs (a false start as a false alarm, a thermal "
                     "not called as a core missed, a second of \"rising\" in sinking straight flight as one in sinking "
-                    "air), then judged once on the {} others ({:.1f} h), beside the settings of the simulated validation "
+                    "air, a second a thermal was called after its circling began as a second of delay into a core), then judged once on the {} others ({:.1f} h), beside the settings of the simulated validation "
                     "flights on the same {}:\n\n",
                     s.validation_logs.size(), fmt::join(s.validation_logs, ", "), s.validation_hours, s.held_out_flights,
                     s.held_out_hours, s.held_out_flights);
@@ -196,13 +196,15 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
       "comes from its set's own seed, every flight through thermals of its own). Every method's settings were chosen "
       "on the training experiment's {} validation flights ({:.1f} h) alone, by the same search (16 thresholds at which "
       "\"rising\" starts, 4 hysteresis steps below them at which it ends; for the EKF its trigger and its exit's "
-      "McCready setting) and the same cost; then each set was scored once. (A real set's validation logs, where it "
+      "McCready setting; and for every method 4 times its \"rising\" must hold before it is called: {} s) "
+      "and the same cost; then each set was scored once. (A real set's validation logs, where it "
       "names any, choose each method's settings for real logs by that search too; those settings are judged on its "
       "other logs alone.) A false alarm is a \"rising\" episode that "
       "starts where the true w is below the label's threshold ({} m/s); a core is w >= 1 m/s. Differences are paired "
       "(the same flights or gliders) from the best tuned hand-made method of each set, with 95 % percentile-bootstrap "
       "intervals ({} resamples).\n\n",
       models, fmt::join(r.model_ids, ", "), p.commit, p.manifest, spec.training.source, r.validation_flights, r.validation_hours,
+      fmt::join(experiment::kConfirm_s, ", "),
       spec.training.proto.learned().label_w_m_s(), spec.bootstrap_resamples);
   MarkdownTable tuned({"method", "setting chosen on validation", "cost (s/h)", "false alarms/h", "mean delay (s)", "cores missed"},
                       "llrrrr");

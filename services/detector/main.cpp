@@ -34,6 +34,7 @@ struct DetectorOptions {
   std::string polar;  ///< "KMH:SINK,KMH:SINK,KMH:SINK"; empty = fitted to the experiment's aircraft
   bool ros_naming = false;
   std::size_t max_aircraft = 100'000;  ///< per-aircraft state kept; past it the one heard of longest ago goes
+  double confirm_s = 0.0;              ///< detection::DetectorOptions::confirm_s
 };
 
 template <class T>
@@ -53,6 +54,7 @@ detection::DetectorOptions detector_options(const DetectorOptions& o, const updr
   detection::DetectorOptions d;
   d.method = detection::method_from_name(o.method);
   d.certainty_tolerance = spec.proto.sweep().certainty_tolerance();
+  d.confirm_s = o.confirm_s;
   if (!o.model.empty()) d.model = learning::load_checkpoint(o.model);
   return d;
 }
@@ -222,6 +224,11 @@ int main(int argc, char** argv) {
   app.add_option("--polar", detector.polar,
                  "speed polar for the netto-based methods, three AIRSPEED_KMH:SINK_M_S points "
                  "(default: fitted to the experiment's aircraft)");
+  app.add_option("--confirm-s", detector.confirm_s,
+                 "seconds the method must say \"rising\" without a break before it is called (0: at once); "
+                 "`updraft benchmark` reports the one each method's search chose on real validation logs")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 600.0));
   app.add_option("--max-aircraft", detector.max_aircraft,
                  "aircraft whose state is kept (ids come from any writer); past it, the one heard of longest ago "
                  "starts afresh when heard of again")

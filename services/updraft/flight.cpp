@@ -82,6 +82,7 @@ int run_flight(const FlightOptions& options) {
                        detection::Method::kNeuron, detection::Method::kLearned}) {
     detection::DetectorOptions o;
     o.method = m;
+    o.confirm_s = options.confirm_s;
     detectors.push_back(o);
   }
   detectors[3].model =
@@ -197,6 +198,10 @@ CommandRun add_flight(CLI::App& app) {
                 "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points (default: estimated from the log's straight "
                 "glides, drawn toward its class's polar)");
   c->add_option("--out", options->out_dir, "output folder (default out/flight-<log name>)");
+  c->add_option("--confirm-s", options->confirm_s,
+                "seconds each method must say \"rising\" without a break before it is called (0: at once)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 600.0));
   c->add_flag("--no-plots", *no_plots, "skip the flight plot");
   return [options, no_plots] {
     options->plots = !*no_plots;

@@ -18,6 +18,7 @@ struct FlightOptions {
   std::string polar;
   std::string out_dir;
   bool plots = true;
+  double confirm_s = 0.0;  ///< every method's detection::DetectorOptions::confirm_s
 };
 int run_flight(const FlightOptions& options);
 

@@ -237,6 +237,44 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
                         nullptr, &err),
             2);
   EXPECT_THAT(err, HasSubstr("--polar '80:0.7,100': '100' is not AIRSPEED_KMH:SINK_M_S"));
+
+  // AND with a 10-s confirmation (the models of the first run), each method says "rising" in
+  // no row where it did not before, and every method but the neuron (rising on one fix in
+  // several) starts it less often
+  const std::string held = out + "-confirmed";
+  ASSERT_EQ(run_command({kUpdraft, "flight", igc, "--model", tmp.path() + "/q/model.pb", "--learned-model",
+                         tmp.path() + "/learned-model/model.pb", "--confirm-s", "10", "--out", held, "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const auto verdicts = [](const std::string& text) {
+    std::vector<std::vector<bool>> rising(5);
+    std::istringstream in(text);
+    std::string row;
+    std::getline(in, row);
+    while (std::getline(in, row)) {
+      std::vector<std::string> f;
+      std::stringstream ss(row);
+      for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+      f.resize(19);  // a row where none has called yet ends at its last value
+      for (std::size_t m = 0; m < 5; ++m) rising[m].push_back(f[9 + 2 * m] == "2");  // learning::Verdict::kRising
+    }
+    return rising;
+  };
+  const auto plain = verdicts(csv), confirmed = verdicts(read_file(held + "/track.csv"));
+  const auto starts = [](const std::vector<bool>& r) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) n += r[i] && (i == 0 || !r[i - 1]);
+    return n;
+  };
+  for (std::size_t m = 0; m < 5; ++m) {
+    ASSERT_EQ(confirmed[m].size(), plain[m].size());
+    std::size_t extra = 0;
+    for (std::size_t i = 0; i < plain[m].size(); ++i) extra += confirmed[m][i] && !plain[m][i];
+    EXPECT_EQ(extra, 0u) << "method " << m;
+    if (m != 3) EXPECT_LT(starts(confirmed[m]), starts(plain[m])) << "method " << m;
+  }
+  EXPECT_GT(starts(confirmed[0]), 0u);
 }
 
 TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {

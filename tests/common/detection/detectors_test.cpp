@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -52,6 +53,48 @@ TEST(NettoDetector, LowPassAndThresholdByHand) {
   for (int t = 5; t < 12; ++t) c = d->observe(straight(p, t, -2));
   EXPECT_EQ(c->verdict, Verdict::kSinking);
   EXPECT_FALSE(c->thermal);
+}
+
+TEST(ConfirmedDetector, CallsRisingOnlyOnceTheMethodHasHeldItForTheConfirmationTime) {
+  // GIVEN a netto detector (threshold 0.5 m/s, tau 3 s: "rising" from the third step in lift),
+  // with and without a 5-s confirmation, over a gust (rising for 2 s), still air, then 20 s
+  // of lift
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kNetto;
+  options.netto.threshold_m_s = 0.5;
+  options.netto.tau_s = 3.0;
+  auto plain = make_detector(options, p);
+  options.confirm_s = 5.0;
+  auto held = make_detector(options, p);
+  EXPECT_NE(held->id().find("confirmed after 5 s"), std::string::npos) << held->id();
+  const auto w = [](int t) { return t == 2 ? 3.0 : t >= 14 && t < 34 ? 2.0 : 0.0; };
+  std::vector<int> plain_rising, held_rising;
+  for (int t = 0; t < 40; ++t) {
+    const auto a = plain->observe(straight(p, t, w(t)));
+    const auto b = held->observe(straight(p, t, w(t)));
+    ASSERT_EQ(a.has_value(), b.has_value());
+    if (!a) continue;
+    EXPECT_EQ(a->netto_m_s, b->netto_m_s);
+    if (a->verdict == Verdict::kRising) plain_rising.push_back(t);
+    if (b->verdict == Verdict::kRising) held_rising.push_back(t);
+    // held back, a "rising" is "uncertain", never "sinking"
+    if (a->verdict == Verdict::kRising && b->verdict != Verdict::kRising) EXPECT_EQ(b->verdict, Verdict::kUncertain) << t;
+  }
+  // THEN the plain one calls both episodes; the confirmed one only the long one, 5 s after
+  // the plain one began it, and ends it when the plain one does
+  ASSERT_FALSE(plain_rising.empty());
+  ASSERT_FALSE(held_rising.empty());
+  EXPECT_LT(plain_rising.front(), 10);
+  const int long_start = *std::find_if(plain_rising.begin(), plain_rising.end(), [](int t) { return t >= 14; });
+  EXPECT_EQ(held_rising.front(), long_start + 5);
+  EXPECT_EQ(held_rising.back(), plain_rising.back());
+  EXPECT_EQ(held_rising.size(), static_cast<std::size_t>(plain_rising.back() - long_start - 5 + 1));
+  // AND a confirmation time out of range is refused, naming it
+  options.confirm_s = -1.0;
+  EXPECT_THROW(make_detector(options, p), InputError);
+  options.confirm_s = std::nan("");
+  EXPECT_THROW(make_detector(options, p), InputError);
 }
 
 TEST(ThermalEkf, JacobianMatchesFiniteDifferences) {

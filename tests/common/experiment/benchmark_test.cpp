@@ -129,8 +129,8 @@ TEST(BenchmarkManifest, ARealSetsValidationLogsAreTakenOutOfTheLogsItJudges) {
 TEST(Benchmark, EveryMethodIsTunedOnTheValidationFlightsAloneAndTheLearnedOneKeepsItsOwnThresholds) {
   const auto& r = small_run();
   ASSERT_EQ(r.result.labels, (std::vector<std::string>{"netto", "locator", "ekf", "learned"}));
-  // The same search for each (16 x 4 settings), on the training experiment's validation flights.
-  for (const auto& t : r.result.tunings) EXPECT_EQ(t.settings_tried, 64u);
+  // The same search for each (16 x 4 x 4 settings), on the training experiment's validation flights.
+  for (const auto& t : r.result.tunings) EXPECT_EQ(t.settings_tried, 256u);
   EXPECT_EQ(r.result.validation_flights, 3u);
   // Tuned again there, the learned model's thresholds are the ones its training chose on them.
   const auto& learned = *r.result.tunings.back().options.model->detector;
@@ -211,7 +211,7 @@ TEST(Benchmark, ARealSetsSettingsAreChosenOnItsValidationLogsAloneAndJudgedOnceO
   for (std::size_t m = 0; m < real.methods.size(); ++m) {
     const auto& bm = real.methods[m];
     ASSERT_TRUE(bm.real_tuning) << bm.label;
-    EXPECT_EQ(bm.real_tuning->settings_tried, 64u) << bm.label;
+    EXPECT_EQ(bm.real_tuning->settings_tried, 256u) << bm.label;
     // The search re-reads one run's scores for each setting: what it found is what the
     // detector with that setting calls on the validation logs.
     const auto again = judge_on_real(bm.real_tuning->options, validation, costs);
@@ -262,29 +262,37 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
     }
     EXPECT_GT(gaps, 0u) << r.result.labels[m];
     const auto tuning = tune_on_real(base, logs, costs);
-    ASSERT_EQ(tuning.costs.size(), 64u);
+    ASSERT_EQ(tuning.costs.size(), 256u);
     std::size_t k = 0;
+    std::size_t later = 0;  // settings whose calls the longest confirmation makes later: its price
+    double late_unconfirmed = 0.0;
     for (int a = 0; a < kThresholdSteps; ++a)
-      for (const double h : kHysteresis) {
-        auto o = base;
-        const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
-        const double off = std::max(learned ? kOutputFloor : -1e9, on - h);
-        if (learned) {
-          o.model->detector->rising_on = on;
-          o.model->detector->rising_off = off;
-        } else {
-          o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
-          o.netto.off_m_s = o.locator.netto.off_m_s = off;
+      for (const double h : kHysteresis)
+        for (const double confirm_s : kConfirm_s) {
+          auto o = base;
+          const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
+          const double off = std::max(learned ? kOutputFloor : -1e9, on - h);
+          if (learned) {
+            o.model->detector->rising_on = on;
+            o.model->detector->rising_off = off;
+          } else {
+            o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
+            o.netto.off_m_s = o.locator.netto.off_m_s = off;
+          }
+          o.confirm_s = confirm_s;
+          const auto own = judge_on_real(o, logs, costs);
+          EXPECT_NEAR(tuning.costs[k++], own.cost, 1e-9) << r.result.labels[m] << " " << on << " " << off << " " << confirm_s;
+          if (confirm_s == 0.0) late_unconfirmed = own.score.late_sum_s;
+          if (confirm_s == 10.0) later += own.score.late_sum_s > late_unconfirmed;
         }
-        EXPECT_NEAR(tuning.costs[k++], judge_on_real(o, logs, costs).cost, 1e-9) << r.result.labels[m] << " " << on << " " << off;
-      }
     EXPECT_EQ(tuning.judged.cost, *std::min_element(tuning.costs.begin(), tuning.costs.end()));
-    EXPECT_GT(std::set<double>(tuning.costs.begin(), tuning.costs.end()).size(), 32u) << "the settings tell apart";
+    EXPECT_GT(std::set<double>(tuning.costs.begin(), tuning.costs.end()).size(), 128u) << "the settings tell apart";
+    EXPECT_GT(later, 0u) << "a confirmation makes some calls later";
     // The cost is the yardstick's counts at the simulated flights' costs, per hour of flight.
     const auto& y = tuning.judged.score;
     const double by_hand = (costs.false_alarm_s * static_cast<double>(y.false_starts) +
                             costs.miss_s * (static_cast<double>(y.thermals) - static_cast<double>(y.called)) +
-                            costs.sink * 3600.0 * y.rising_sinking_hours) /
+                            costs.delay * y.late_sum_s + costs.sink * 3600.0 * y.rising_sinking_hours) /
                            tuning.judged.hours;
     EXPECT_NEAR(tuning.judged.cost, by_hand, 1e-9);
     EXPECT_GT(y.rising_sinking_hours, 0.0);

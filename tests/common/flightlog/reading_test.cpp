@@ -413,6 +413,32 @@ TEST(Yardstick, CountsTheHoursOfRisingInSinkingStraightFlight) {
   EXPECT_EQ(none.called, 0u);
 }
 
+TEST(Yardstick, TimesEachCalledThermalFromItsCirclingStart) {
+  // GIVEN calls at every fix of a 1-s log, "rising" for 20 s from 12 s after each thermal's
+  // circling began; and from 20 s before it
+  const auto f = real("napret.igc");
+  const auto track = yardstick_track(f);
+  ASSERT_GE(track.thermals.size(), 3u);
+  const auto calls = [&](double from_s) {
+    std::vector<CallAt> out;
+    for (const auto& x : f.fixes) {
+      const double t = static_cast<double>(x.utc_us - f.fixes.front().utc_us) * 1e-6;
+      if (!out.empty() && t <= out.back().t_s) continue;
+      bool rising = false;
+      for (const auto& th : track.thermals) rising |= t >= th.first + from_s && t < th.first + from_s + 20.0;
+      out.push_back({t, rising ? learning::Verdict::kRising : learning::Verdict::kSinking});
+    }
+    return out;
+  };
+  // THEN each is called, 12 s late (to the second of the log's fixes); called early, none late
+  const auto late = yardstick_score(track, calls(12.0));
+  EXPECT_EQ(late.called, track.thermals.size());
+  EXPECT_NEAR(late.late_sum_s, 12.0 * static_cast<double>(track.thermals.size()), static_cast<double>(track.thermals.size()));
+  const auto early = yardstick_score(track, calls(-20.0));
+  EXPECT_EQ(early.called, track.thermals.size());
+  EXPECT_EQ(early.late_sum_s, 0.0);
+}
+
 namespace updraft::flightlog {
 namespace {
 
