@@ -21,6 +21,7 @@ constexpr const char* kPresence = "updraft.presence";
 constexpr const char* kState = "updraft.state";
 constexpr const char* kLive = "updraft.live";
 constexpr const char* kLiveStates = "updraft.live_states";
+constexpr const char* kDetections = "updraft.detections";
 }  // namespace profile
 
 /// Compile-time description of one topic: its name, type, PubSubType and QoS profile.
@@ -48,8 +49,8 @@ UPDRAFT_TOPIC(msg, LiveFlightState, "updraft/live/flight_states", profile::kLive
 UPDRAFT_TOPIC(msg, GliderPositionBatch, "updraft/live/positions", profile::kLive)
 UPDRAFT_TOPIC(msg, LiveAirBatch, "updraft/live/air", profile::kLiveStates)
 UPDRAFT_TOPIC(msg, LiveThermalField, "updraft/live/thermal_field", profile::kState)
-UPDRAFT_TOPIC(msg, ThermalDetection, "updraft/detections", profile::kLiveStates)
-UPDRAFT_TOPIC(msg, ThermalEstimate, "updraft/thermals", profile::kLiveStates)
+UPDRAFT_TOPIC(msg, ThermalDetection, "updraft/detections", profile::kDetections)
+UPDRAFT_TOPIC(msg, ThermalEstimate, "updraft/thermals", profile::kDetections)
 
 #undef UPDRAFT_TOPIC
 

@@ -503,7 +503,10 @@ class ConfirmedDetector : public Detector {
       return c;
     }
     const bool rising = c->verdict == learning::Verdict::kRising;
-    if (!confirmation_.confirmed(o.t_s, rising) && rising) c->verdict = learning::Verdict::kUncertain;
+    if (!confirmation_.confirmed(o.t_s, rising) && rising) {
+      c->verdict = learning::Verdict::kUncertain;
+      if (c->thermalling) c->thermalling = false;
+    }
     return c;
   }
   std::string id() const override { return fmt::format("{}, rising confirmed after {:g} s", inner_->id(), confirm_s_); }

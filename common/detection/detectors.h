@@ -137,7 +137,9 @@ enum class Centring { kLocator, kEkf };
 /// A "rising" call held back until the method has made it for `confirm_s` without a break
 /// (a call that is not "rising", or a gap in its calls, starts the wait again): episodes
 /// shorter than that are never called, longer ones are called `confirm_s` late, and end when
-/// the method's do. Meanwhile the call is "uncertain". Pure: times from the observations.
+/// the method's do. Meanwhile the call is "uncertain" and the method's advice to circle (the
+/// EKF's) is held back with it; its estimate of the thermal is passed on as it is. Pure:
+/// times from the observations.
 class Confirmation {
  public:
   explicit Confirmation(double confirm_s) : confirm_s_(confirm_s) {}
@@ -148,7 +150,7 @@ class Confirmation {
       return false;
     }
     if (!since_) since_ = t_s;
-    return t_s - *since_ >= confirm_s_;
+    return t_s - *since_ >= confirm_s_ - 1e-9;  // times summed step by step (t += dt) fall short by an ulp
   }
   void restart() { since_.reset(); }  ///< a gap: the method starts again
  private:

@@ -211,7 +211,7 @@ Judged judge(const ExperimentSpec& spec, const LearnedData& data, const std::vec
 /// gets (experiment/tuning.h).
 void choose_thresholds(const ExperimentSpec& spec, const LearnedData& data, learning::DetectorModel& model) {
   const auto t = best_thresholds(validation_scores(data, validation_outputs(model, data)), kOutputFirstOn, kOutputFloor,
-                                 learned_costs(spec));
+                                 learned_costs(spec), /*confirm=*/false);
   model.rising_on = t.on;
   model.rising_off = t.off;
 }

@@ -144,7 +144,8 @@ std::vector<FlightCalls> confirmed(const std::vector<FlightCalls>& flights, doub
 
 }  // namespace
 
-Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs) {
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs,
+                           bool confirm) {
   Thresholds best{0.0, 0.0, 0.0, {}};
   best.judged.cost = std::numeric_limits<double>::infinity();
   for (int a = 0; a < kThresholdSteps; ++a) {
@@ -153,6 +154,7 @@ Thresholds best_thresholds(const std::vector<FlightScores>& flights, double firs
       const double off = std::max(floor, on - h);
       const auto calls = hysteresis_calls(flights, on, off);
       for (const double c : kConfirm_s) {
+        if (c > 0 && !confirm) break;
         const auto j = judge_calls(confirmed(calls, c), costs);
         if (j.cost < best.judged.cost) best = {on, off, c, j};
       }

@@ -65,15 +65,18 @@ inline constexpr double kEkfMcCready_m_s[] = {-0.6, -0.3, 0.0, 0.3};
 inline constexpr double kConfirm_s[] = {0.0, 2.0, 5.0, 10.0};
 /// The settings each method's search tries.
 inline constexpr std::size_t kSettingsSearched = kThresholdSteps * std::size(kHysteresis) * std::size(kConfirm_s);
-/// `calls` as they are once each "rising" has held `confirm_s` (the detectors' own rule).
+/// `calls` as they are once each "rising" has held `confirm_s` (the detectors' own rule; the
+/// simulated flights have no gap after their first call, so none is looked for).
 FlightCalls confirmed(const FlightCalls& calls, double confirm_s);
 struct Thresholds {
   double on = 0.0, off = 0.0, confirm_s = 0.0;
   Judged judged;
 };
 /// The least-cost (on, off, confirmation) of that search, the first `on` at `first_on`, `off`
-/// no lower than `floor`.
-Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs);
+/// no lower than `floor`; `confirm` false: no confirmation tried (a learned model's own
+/// thresholds, which its checkpoint carries without one).
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs,
+                           bool confirm = true);
 
 /// Runs a detector over each flight (one detector per flight, its observations in order):
 /// its calls, and its scores (the low-passed netto for the netto methods, the output for a

@@ -204,5 +204,28 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_reader>
+    <!-- Detections and thermal estimates: as updraft.live_states, with 5 000 in the history.
+         A detector that starts (or renews its participant) works through the flight states'
+         history (up to 1 000, from every glider) at once and goes on with the live ones, all
+         before a reader has matched its new writer: in an hour under faults 1 048 were
+         written before the soak's reader matched one, and the first 48 had left a history of
+         1 000. 5 000 holds that burst and 25 s more of that hour's 156 detections a second. -->
+    <data_writer profile_name="updraft.detections">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="updraft.detections">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>5000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
   </profiles>
 </dds>

@@ -379,6 +379,36 @@ TEST(Detector, AnAircraftPushedOutByNewIdsStartsAfreshWithinItsBound) {
   EXPECT_EQ(detected_after_crowding(model_path, model, kDomain + 3, 2, 2, 3), (std::set<std::string>{"z"}));
 }
 
+TEST(Detector, AReaderThatMatchesAfterItsFirstThousandsOfDetectionsGetsEveryOne) {
+  // GIVEN a netto detector that has called every state of a replayed flight (2 469 fixes),
+  // written before any reader of detections was there: as a detector's burst over the flight
+  // states' history is written before the readers have matched its new writer (an hour under
+  // faults lost the first 48 of 1 048 so, from a history of 1 000)
+  const std::string domain = std::to_string(kDomain + 4);
+  const std::string igc = UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc";
+  // (its "rising" confirmed after 5 s, which its detections' model id says)
+  Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "netto", "--polar", "105:0.66,150:1.05,200:2.00",
+                       "--confirm-s", "5", "--domain", domain});
+  std::string out, err;
+  ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "5000", "--domain", domain}, &out, &err), 0) << err;
+  // WHEN a reader matches it then
+  Subprocess detections({kBin + "/updraft", "echo", "detections", "--writer", "--domain", domain, "--count", "2400"});
+  // THEN it gets the first 2 400 of them, from the writer's first sample on, none missing
+  ASSERT_EQ(detections.wait(60s), 0) << detections.stderr_text() << detector.stderr_text();
+  std::vector<std::uint64_t> sequence;
+  std::istringstream lines(detections.stdout_text());
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    const auto j = nlohmann::json::parse(line);
+    sequence.push_back(j["sequence"].get<std::uint64_t>());
+    EXPECT_THAT(j["sample"]["model_id"].get<std::string>(), HasSubstr(", rising confirmed after 5 s")) << line;
+  }
+  ASSERT_EQ(sequence.size(), 2400u);
+  for (std::size_t i = 0; i < sequence.size(); ++i) ASSERT_EQ(sequence[i], i + 1) << "the writer's " << i + 1 << "th";
+  detector.signal(SIGTERM);
+  EXPECT_EQ(detector.wait(30s), 0);
+}
+
 TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
   // GIVEN the thermal EKF detector with a standard-class polar, and two shell subscribers
   const std::string domain = std::to_string(kDomain + 1);

@@ -189,11 +189,18 @@ TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
   Subprocess& frozen = *procs_.back();
   ASSERT_TRUE(frozen.wait_for_stderr([](const std::string& e) { return e.find("freezing") != std::string::npos; }, 30s))
       << frozen.stderr_text();
+  std::smatch m;
+  const std::string frozen_log = frozen.stderr_text();
+  ASSERT_TRUE(std::regex_search(frozen_log, m, std::regex("participant ([0-9a-f]{24}) announced"))) << frozen_log;
+  const std::string stalled = "handshake with participant " + m[1].str() + " has not finished, nor any other of ours";
+  const std::string renewal = "(Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant";
   // THEN each of them, about 2.4 s (or 3 s, by the pair's tie-break) after its last handshake
   // ended with no word from the frozen peer, makes itself a new participant (a new
-  // instance) and goes on
-  for (Subprocess* p : {&farm, &atm, &glider})
-    wait_logged(*p, "(Fast DDS 2.9.1 leaves some pairs hanging): starting again with a new participant");
+  // instance), for that peer, and goes on
+  for (Subprocess* p : {&farm, &atm, &glider}) {
+    wait_logged(*p, stalled);
+    wait_logged(*p, renewal);
+  }
   // AND the sweep, with two secure workers, ends with the in-process bytes: the farm's new
   // instance resumed from its run log and the others joined it
   start("updraft-worker", {"--name", "w1"});
@@ -201,9 +208,16 @@ TEST_F(Secure, AHandshakeThatNeverEndsIsLeftBehindWithANewParticipant) {
   ASSERT_EQ(farm.wait(120s), 0) << farm.stderr_text();
   EXPECT_EQ(read_file(tmp_.path() + "/dds/results.pb"), reference());
   const std::string log = farm.stderr_text();
-  std::size_t instances = 0;
-  for (auto at = log.find(": instance "); at != std::string::npos; at = log.find(": instance ", at + 1)) ++instances;
-  EXPECT_EQ(instances, 2u) << "one participant before the stalled handshake, one after:\n" << log;
+  const auto count = [&log](const std::string& text) {
+    std::size_t n = 0;
+    for (auto at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
+    return n;
+  };
+  // One participant before the stalled handshake, one after it (its new participant never
+  // hears of the stopped peer), and one more for any pair of the sweep's own that Fast DDS
+  // left hanging meanwhile (about one secure start in ten)
+  EXPECT_EQ(count(stalled), 1u) << log;
+  EXPECT_EQ(count(": instance "), 1 + count(renewal)) << log;
   frozen.signal(SIGKILL);  // it cannot take a SIGTERM while stopped
 }
 

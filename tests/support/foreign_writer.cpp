@@ -114,19 +114,22 @@ bool add_security(DomainParticipantQos& pqos) {
 
 }  // namespace
 
-/// Whether an RTPS message carries a DATA submessage of the participant stateless message
-/// writer (entity 00 02 01 c3): the authentication handshake's requests, replies and finals.
+/// Whether an RTPS message carries a DATA (or DATA_FRAG) submessage of the participant
+/// stateless message writer (entity 00 02 01 c3): the authentication handshake's requests,
+/// replies and finals (never protected, whatever the governance says).
 bool carries_handshake(const eprosima::fastrtps::rtps::CDRMessage_t& m) {
   constexpr std::uint32_t kHeader = 20, kSubHeader = 4;
-  constexpr unsigned char kData = 0x15, kStatelessWriter[4] = {0x00, 0x02, 0x01, 0xc3};
+  constexpr unsigned char kPad = 0x01, kInfoTs = 0x09, kData = 0x15, kDataFrag = 0x16;
+  constexpr unsigned char kStatelessWriter[4] = {0x00, 0x02, 0x01, 0xc3};
   for (std::uint32_t at = kHeader; at + kSubHeader <= m.length;) {
     const unsigned char id = m.buffer[at], flags = m.buffer[at + 1];
     const std::uint32_t length = (flags & 1) ? m.buffer[at + 2] | (m.buffer[at + 3] << 8) : (m.buffer[at + 2] << 8) | m.buffer[at + 3];
     const std::uint32_t body = at + kSubHeader;
     // DATA: extra flags (2), octets to inline QoS (2), reader id (4), writer id (4)
-    if (id == kData && body + 12 <= m.length && std::equal(kStatelessWriter, kStatelessWriter + 4, m.buffer + body + 8))
+    if ((id == kData || id == kDataFrag) && body + 12 <= m.length &&
+        std::equal(kStatelessWriter, kStatelessWriter + 4, m.buffer + body + 8))
       return true;
-    if (length == 0) break;  // the last submessage runs to the end
+    if (length == 0 && id != kPad && id != kInfoTs) break;  // the last submessage runs to the end
     at = body + length;
   }
   return false;
@@ -136,8 +139,9 @@ bool carries_handshake(const eprosima::fastrtps::rtps::CDRMessage_t& m) {
 /// (SIGSTOP): to its secure peers, a handshake that never ends. It sends none of its handshake
 /// messages (Fast DDS's test transport drops them) from the start: a handshake takes about
 /// 10 ms here, and a frozen participant that answered one before its stop had no hung pair
-/// with that peer, which then never renewed (seen in CI, when the stop came late). It runs a
-/// second before stopping, so that every peer has its announcement.
+/// with that peer, which then never renewed (seen in CI, when the stop came late). It runs
+/// 300 ms before stopping, so that every peer has its first announcements (well within the
+/// 2.4 s a peer waits before it renews: a renewed peer would hear the frozen one again).
 int freeze(int domain) {
   DomainParticipantQos pqos = PARTICIPANT_QOS_DEFAULT;
   // UDP only, as updraft's processes: a stopped (then killed) process leaves no /dev/shm file.
@@ -155,7 +159,7 @@ int freeze(int domain) {
     std::fprintf(stderr, "foreign_writer: no participant\n");
     return 1;
   }
-  std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   std::fprintf(stderr, "foreign_writer: participant %s announced; freezing\n", own_instance(p).c_str());
   std::fflush(stderr);
   raise(SIGSTOP);

@@ -97,6 +97,37 @@ TEST(ConfirmedDetector, CallsRisingOnlyOnceTheMethodHasHeldItForTheConfirmationT
   EXPECT_THROW(make_detector(options, p), InputError);
 }
 
+TEST(ConfirmedDetector, AGapInTheCallsStartsTheWaitAgain) {
+  // GIVEN lift from t = 10 s to 100 s, with no observation from 25 to 60 s (past the 30-s gap
+  // after which a track starts again), netto with and without a 5-s confirmation
+  const auto p = ask21();
+  DetectorOptions options;
+  options.method = Method::kNetto;
+  options.netto.threshold_m_s = 0.5;
+  options.netto.tau_s = 3.0;
+  auto plain = make_detector(options, p);
+  options.confirm_s = 5.0;
+  auto held = make_detector(options, p);
+  std::vector<int> plain_after, held_after;
+  bool held_before = false;
+  for (int t = 0; t < 100; ++t) {
+    if (t > 24 && t < 60) continue;
+    const double w = t >= 10 ? 2.0 : 0.0;
+    const auto a = plain->observe(straight(p, t, w));
+    const auto b = held->observe(straight(p, t, w));
+    ASSERT_EQ(a.has_value(), b.has_value()) << t;
+    if (!a) continue;
+    if (t < 25) held_before |= b->verdict == Verdict::kRising;
+    if (t >= 60 && a->verdict == Verdict::kRising) plain_after.push_back(t);
+    if (t >= 60 && b->verdict == Verdict::kRising) held_after.push_back(t);
+  }
+  // THEN the episode before the gap is confirmed, and the one after it waits its 5 s afresh
+  ASSERT_TRUE(held_before);
+  ASSERT_FALSE(plain_after.empty());
+  ASSERT_FALSE(held_after.empty());
+  EXPECT_EQ(held_after.front(), plain_after.front() + 5);
+}
+
 TEST(ThermalEkf, JacobianMatchesFiniteDifferences) {
   ThermalEkf f({2.5, 70.0, 30.0, -20.0}, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero(), 0.2);
   const double ax = 75.0, ay = 10.0;

@@ -8,6 +8,7 @@
 
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "experiment/learned.h"
@@ -132,13 +133,19 @@ TEST(Benchmark, EveryMethodIsTunedOnTheValidationFlightsAloneAndTheLearnedOneKee
   // The same search for each (16 x 4 x 4 settings), on the training experiment's validation flights.
   for (const auto& t : r.result.tunings) EXPECT_EQ(t.settings_tried, 256u);
   EXPECT_EQ(r.result.validation_flights, 3u);
-  // Tuned again there, the learned model's thresholds are the ones its training chose on them.
-  const auto& learned = *r.result.tunings.back().options.model->detector;
-  EXPECT_EQ(learned.rising_on, r.model.detector->rising_on);
-  EXPECT_EQ(learned.rising_off, r.model.detector->rising_off);
+  // Tuned again there without a confirmation (as its training searches), the learned model's
+  // thresholds are the ones its training chose on them; the search with one costs no more.
+  const auto data = learned_data(r.spec.training);
+  const auto& tuned = r.result.tunings.back();
+  std::vector<FlightScores> scores;
+  for (auto& run : run_detector(tuned.options, data->validation_flights)) scores.push_back(std::move(run.scores));
+  const auto unconfirmed = best_thresholds(scores, kOutputFirstOn, kOutputFloor, learned_costs(r.spec.training), false);
+  EXPECT_EQ(unconfirmed.confirm_s, 0.0);
+  EXPECT_EQ(unconfirmed.on, r.model.detector->rising_on);
+  EXPECT_EQ(unconfirmed.off, r.model.detector->rising_off);
+  EXPECT_LE(tuned.judged.cost, unconfirmed.judged.cost);
   // And each tuning is the least cost of its search: the netto setting found costs no more on
   // the validation flights than netto's defaults do.
-  const auto data = learned_data(r.spec.training);
   std::vector<FlightCalls> defaults;
   detection::DetectorOptions netto;
   netto.method = detection::Method::kNetto;
@@ -245,9 +252,17 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
               obs.end());
   }
   const auto costs = learned_costs(r.spec.training);
-  for (const std::size_t m : {std::size_t{0}, std::size_t{1}, std::size_t{3}}) {  // netto, locator, learned
+  // The cost is the yardstick's counts at the simulated flights' costs, per hour of flight.
+  const auto by_hand = [&](const RealJudged& j) {
+    const auto& y = j.score;
+    return (costs.false_alarm_s * static_cast<double>(y.false_starts) +
+            costs.miss_s * (static_cast<double>(y.thermals) - static_cast<double>(y.called)) + costs.delay * y.late_sum_s +
+            costs.sink * 3600.0 * y.rising_sinking_hours) /
+           j.hours;
+  };
+  for (const std::size_t m : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{3}}) {  // netto, locator, ekf, learned
     const auto& base = r.result.tunings[m].options;
-    const bool learned = base.method == detection::Method::kLearned;
+    const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
     // A gap mid-log, after which the detector calls again: the rule that ends "rising" there is tested.
     std::size_t gaps = 0;
     for (const auto& log : logs) {
@@ -263,16 +278,20 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
     EXPECT_GT(gaps, 0u) << r.result.labels[m];
     const auto tuning = tune_on_real(base, logs, costs);
     ASSERT_EQ(tuning.costs.size(), 256u);
-    std::size_t k = 0;
-    std::size_t later = 0;  // settings whose calls the longest confirmation makes later: its price
+    std::size_t k = 0, later = 0;  // settings whose calls the longest confirmation makes later: its price
     double late_unconfirmed = 0.0;
+    std::optional<detection::DetectorOptions> least;
+    double least_cost = std::numeric_limits<double>::infinity();
     for (int a = 0; a < kThresholdSteps; ++a)
-      for (const double h : kHysteresis)
+      for (std::size_t second = 0; second < 4; ++second)  // the hysteresis step, or the EKF's McCready setting
         for (const double confirm_s : kConfirm_s) {
           auto o = base;
           const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
-          const double off = std::max(learned ? kOutputFloor : -1e9, on - h);
-          if (learned) {
+          const double off = std::max(learned ? kOutputFloor : -1e9, on - kHysteresis[second]);
+          if (ekf) {
+            o.ekf.trigger_m_s = a / 10.0;
+            o.ekf.mccready_m_s = kEkfMcCready_m_s[second];
+          } else if (learned) {
             o.model->detector->rising_on = on;
             o.model->detector->rising_off = off;
           } else {
@@ -281,20 +300,30 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
           }
           o.confirm_s = confirm_s;
           const auto own = judge_on_real(o, logs, costs);
-          EXPECT_NEAR(tuning.costs[k++], own.cost, 1e-9) << r.result.labels[m] << " " << on << " " << off << " " << confirm_s;
+          EXPECT_NEAR(tuning.costs[k++], own.cost, 1e-9) << r.result.labels[m] << " " << a << " " << second << " " << confirm_s;
+          EXPECT_NEAR(own.cost, by_hand(own), 1e-9);
+          if (own.cost < least_cost) least_cost = own.cost, least = o;
           if (confirm_s == 0.0) late_unconfirmed = own.score.late_sum_s;
           if (confirm_s == 10.0) later += own.score.late_sum_s > late_unconfirmed;
         }
     EXPECT_EQ(tuning.judged.cost, *std::min_element(tuning.costs.begin(), tuning.costs.end()));
     EXPECT_GT(std::set<double>(tuning.costs.begin(), tuning.costs.end()).size(), 128u) << "the settings tell apart";
     EXPECT_GT(later, 0u) << "a confirmation makes some calls later";
-    // The cost is the yardstick's counts at the simulated flights' costs, per hour of flight.
+    // ... and the options it returns are those of the least-cost setting
+    ASSERT_TRUE(least);
+    EXPECT_EQ(tuning.options.confirm_s, least->confirm_s) << r.result.labels[m];
+    if (ekf) {
+      EXPECT_EQ(tuning.options.ekf.trigger_m_s, least->ekf.trigger_m_s);
+      EXPECT_EQ(tuning.options.ekf.mccready_m_s, least->ekf.mccready_m_s);
+    } else if (learned) {
+      EXPECT_EQ(tuning.options.model->detector->rising_on, least->model->detector->rising_on);
+      EXPECT_EQ(tuning.options.model->detector->rising_off, least->model->detector->rising_off);
+    } else {
+      EXPECT_EQ(tuning.options.netto.threshold_m_s, least->netto.threshold_m_s);
+      EXPECT_EQ(tuning.options.netto.off_m_s, least->netto.off_m_s);
+    }
+    EXPECT_NEAR(judge_on_real(tuning.options, logs, costs).cost, tuning.judged.cost, 1e-9);
     const auto& y = tuning.judged.score;
-    const double by_hand = (costs.false_alarm_s * static_cast<double>(y.false_starts) +
-                            costs.miss_s * (static_cast<double>(y.thermals) - static_cast<double>(y.called)) +
-                            costs.delay * y.late_sum_s + costs.sink * 3600.0 * y.rising_sinking_hours) /
-                           tuning.judged.hours;
-    EXPECT_NEAR(tuning.judged.cost, by_hand, 1e-9);
     EXPECT_GT(y.rising_sinking_hours, 0.0);
     EXPECT_GT(y.false_starts, 0u);
   }

@@ -430,13 +430,19 @@ TEST(Yardstick, TimesEachCalledThermalFromItsCirclingStart) {
     }
     return out;
   };
-  // THEN each is called, 12 s late (to the second of the log's fixes); called early, none late
+  // THEN each is called, 12 s late (to the second of the log's fixes); called early, none
+  // late; called past the window (40 s on), missed, and no delay counted on top
+  const double n = static_cast<double>(track.thermals.size());
   const auto late = yardstick_score(track, calls(12.0));
   EXPECT_EQ(late.called, track.thermals.size());
-  EXPECT_NEAR(late.late_sum_s, 12.0 * static_cast<double>(track.thermals.size()), static_cast<double>(track.thermals.size()));
+  EXPECT_GE(late.late_sum_s, 12.0 * n);
+  EXPECT_LT(late.late_sum_s, 13.0 * n);
   const auto early = yardstick_score(track, calls(-20.0));
   EXPECT_EQ(early.called, track.thermals.size());
   EXPECT_EQ(early.late_sum_s, 0.0);
+  const auto missed = yardstick_score(track, calls(40.0));
+  EXPECT_LT(missed.called, track.thermals.size());
+  EXPECT_LE(missed.late_sum_s, 30.0 * static_cast<double>(missed.called));
 }
 
 namespace updraft::flightlog {
