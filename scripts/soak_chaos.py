@@ -335,7 +335,8 @@ def report(args, out, roles, farm, sweeps, faults, samples, detections_path, end
                        "last_detector_published": published_last,
                        "last_writer_received": last_writer["count"] if last_writer else 0},
         "processes_20_min_or_more": long_lived,
-        "largest_rss_growth_pct": max((abs(p["rss_growth_pct"]) for p in long_lived), default=None),
+        # Growth, not change: memory given back (the heap trimmed between sweeps) is no leak.
+        "largest_rss_growth_pct": max((p["rss_growth_pct"] for p in long_lived), default=None),
         "died_unasked": died,
         "ended": end_rc,
     }
