@@ -146,16 +146,17 @@ class Confirmation {
   /// Whether a "rising" from the method at `t_s` (`rising`) is called.
   bool confirmed(double t_s, bool rising) {
     if (!rising) {
-      since_.reset();
+      holding_ = false;
       return false;
     }
-    if (!since_) since_ = t_s;
-    return t_s - *since_ >= confirm_s_ - 1e-9;  // times summed step by step (t += dt) fall short by an ulp
+    if (!holding_) holding_ = true, since_s_ = t_s;
+    return t_s - since_s_ >= confirm_s_ - 1e-9;  // times summed step by step (t += dt) fall short by an ulp
   }
-  void restart() { since_.reset(); }  ///< a gap: the method starts again
+  void restart() { holding_ = false; }  ///< a gap: the method starts again
  private:
   double confirm_s_;
-  std::optional<double> since_;
+  bool holding_ = false;  ///< "rising" since since_s_
+  double since_s_ = 0.0;
 };
 
 struct DetectorOptions {

@@ -327,7 +327,9 @@ void judge_real(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, BenchmarkR
     bm.flights_over_80 = judged.flights_over_80;
     if (!validation.empty()) {
       // Its settings for real logs, from the validation logs alone, judged once on the others.
-      bm.real_tuning = tune_on_real(tuned(r, m), validation, costs);
+      const bool at_netto = r.at_netto && m == *r.at_netto;
+      bm.real_tuning = tune_on_real(tuned(r, m), validation, costs, at_netto ? &out.methods.front().real_tuning->judged : nullptr);
+      if (at_netto && !bm.real_tuning->matched) bm.real_tuning->setting += " (none as early as netto's: the least cost)";
       bm.real_tuned = judge_on_real(bm.real_tuning->options, logs, costs);
       bm.real_untuned = judge_on_real(tuned(r, m), logs, costs);
     }
@@ -364,6 +366,18 @@ BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candi
     r.model_ids.push_back(c.model.model_id);
     r.tunings.push_back(tune_method(base, data->validation_flights, costs));
     if (r.tunings.back().judged.cost < r.tunings[first + r.chosen].judged.cost) r.chosen = r.model_ids.size() - 1;
+  }
+  {
+    // The chosen one again, at tuned netto's operating point on the same validation flights.
+    const auto& c = candidates[r.chosen];
+    detection::DetectorOptions base;
+    base.method = detection::Method::kLearned;
+    base.model = c.model;
+    auto t = tune_method(base, data->validation_flights, costs, &r.tunings.front().judged);
+    if (!t.matched) t.setting += " (none as early as netto's: the least cost)";
+    r.labels.push_back(c.label + " at netto's delay");
+    r.tunings.push_back(std::move(t));
+    r.at_netto = r.tunings.size() - 1;
   }
   for (const auto& s : spec.sets) {
     BenchmarkSet out;

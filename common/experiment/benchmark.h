@@ -106,6 +106,12 @@ struct BenchmarkResult {
   std::vector<Tuning> tunings;  ///< per method, on the validation flights
   /// The candidate the validation flights choose (least tuned validation cost): what ships.
   std::size_t chosen = 0;
+  /// Index (labels, tunings) of that candidate once more, at tuned netto's operating point:
+  /// its setting the one with the fewest false alarms on the validation flights among those
+  /// that miss no more cores than tuned netto there and are on average no later into one
+  /// (tune_method's `at`); on real logs likewise against netto's real-log setting. The
+  /// targets' "fewer false alarms at the same or less delay", chosen on validation alone.
+  std::optional<std::size_t> at_netto;
   double validation_hours = 0.0;
   std::size_t validation_flights = 0;
   std::vector<BenchmarkSet> sets;

@@ -204,14 +204,15 @@ std::vector<FlightScores> validation_scores(const LearnedData& data, const std::
 /// against its truth.
 Judged judge(const ExperimentSpec& spec, const LearnedData& data, const std::vector<std::vector<double>>& outputs, double on,
              double off) {
-  return judge_calls(hysteresis_calls(validation_scores(data, outputs), on, off), learned_costs(spec));
+  return judge_calls(hysteresis_calls(validation_scores(data, outputs), on, off, OffRule::kBelow), learned_costs(spec));
 }
 
 /// The thresholds with the least cost on the validation flights: the search every method
 /// gets (experiment/tuning.h).
 void choose_thresholds(const ExperimentSpec& spec, const LearnedData& data, learning::DetectorModel& model) {
-  const auto t = best_thresholds(validation_scores(data, validation_outputs(model, data)), kOutputFirstOn, kOutputFloor,
-                                 learned_costs(spec), /*confirm=*/false);
+  auto search = kOutputSearch;
+  search.confirm = false;  // a checkpoint carries no confirmation time
+  const auto t = best_thresholds(validation_scores(data, validation_outputs(model, data)), search, learned_costs(spec));
   model.rising_on = t.on;
   model.rising_off = t.off;
 }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
+#include <utility>
 
 #include "util/error.h"
 
@@ -61,6 +63,38 @@ void for_each_ekf_setting(const detection::DetectorOptions& base, F&& f) {
     }
 }
 
+/// What a search keeps of the settings it tries: the least-cost one, and with `at`, the one
+/// with the fewest false alarms among those that meet `at` (`Traits`: how a judgement is
+/// read, simulated or real).
+template <class J, class Item, class Traits>
+class Pick {
+ public:
+  explicit Pick(const J* at) : at_(at) {}
+  void consider(const J& j, const Item& item) {
+    if (!least_ || Traits::cost(j) < Traits::cost(least_->first)) least_.emplace(j, item);
+    if (!at_ || !Traits::meets(j, *at_)) return;
+    if (!fit_ || Traits::alarms(j) < Traits::alarms(fit_->first) ||
+        (Traits::alarms(j) == Traits::alarms(fit_->first) && Traits::cost(j) < Traits::cost(fit_->first)))
+      fit_.emplace(j, item);
+  }
+  /// The pick (empty before any setting), and whether it meets `at`.
+  const std::pair<J, Item>& picked() const { return fit_ ? *fit_ : *least_; }
+  bool matched() const { return fit_.has_value(); }
+
+ private:
+  const J* at_;
+  std::optional<std::pair<J, Item>> least_, fit_;
+};
+
+/// A simulated judgement: false alarms counted, cores missed and the mean delay into one.
+struct SimulatedTraits {
+  static double cost(const Judged& j) { return j.cost; }
+  static std::size_t alarms(const Judged& j) { return j.false_alarms; }
+  static bool meets(const Judged& j, const Judged& at) {
+    return j.missed <= at.missed && j.mean_delay_s <= at.mean_delay_s + 1e-9;
+  }
+};
+
 }  // namespace
 
 Judged judge_flight(const FlightCalls& f, const CallCosts& costs) {
@@ -111,14 +145,14 @@ Judged judge_calls(const std::vector<FlightCalls>& flights, const CallCosts& cos
   return all;
 }
 
-std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off) {
+std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off, OffRule rule) {
   std::vector<FlightCalls> out;
   out.reserve(flights.size());
   for (const auto& f : flights) {
     FlightCalls c{f.t_s, f.w_true_m_s, std::vector<bool>(f.score.size())};
     bool rising = false;
     for (std::size_t i = 0; i < f.score.size(); ++i) {
-      rising = rising ? f.score[i] > off : f.score[i] > on;
+      rising = rising ? (rule == OffRule::kBelow ? f.score[i] >= off : f.score[i] > off) : f.score[i] > on;
       c.rising[i] = rising;
     }
     out.push_back(std::move(c));
@@ -144,22 +178,23 @@ std::vector<FlightCalls> confirmed(const std::vector<FlightCalls>& flights, doub
 
 }  // namespace
 
-Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs,
-                           bool confirm) {
-  Thresholds best{0.0, 0.0, 0.0, {}};
-  best.judged.cost = std::numeric_limits<double>::infinity();
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, const ScoreSearch& search, const CallCosts& costs,
+                           const Judged* at) {
+  Pick<Judged, Thresholds, SimulatedTraits> pick(at);
   for (int a = 0; a < kThresholdSteps; ++a) {
-    const double on = first_on + a / 10.0;
+    const double on = search.first_on + a / 10.0;
     for (const double h : kHysteresis) {
-      const double off = std::max(floor, on - h);
-      const auto calls = hysteresis_calls(flights, on, off);
+      const double off = std::max(search.floor, on - h);
+      const auto calls = hysteresis_calls(flights, on, off, search.off_rule);
       for (const double c : kConfirm_s) {
-        if (c > 0 && !confirm) break;
+        if (c > 0 && !search.confirm) break;
         const auto j = judge_calls(confirmed(calls, c), costs);
-        if (j.cost < best.judged.cost) best = {on, off, c, j};
+        pick.consider(j, Thresholds{on, off, c, j, false});
       }
     }
   }
+  auto best = pick.picked().second;
+  best.matched = pick.matched();
   return best;
 }
 
@@ -187,48 +222,41 @@ std::vector<DetectorRun> run_detector(const detection::DetectorOptions& options,
   return out;
 }
 
-Tuning tune_method(const detection::DetectorOptions& given, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs) {
+Tuning tune_method(const detection::DetectorOptions& given, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs,
+                   const Judged* at) {
   auto base = given;
   base.confirm_s = 0.0;  // the search confirms the method's own calls
   Tuning best;
-  best.judged.cost = std::numeric_limits<double>::infinity();
-  const auto consider = [&](const Judged& j, const detection::DetectorOptions& o, const std::string& setting) {
-    ++best.settings_tried;
-    if (j.cost < best.judged.cost) {
-      best.judged = j;
-      best.options = o;
-      best.setting = setting;
-    }
-  };
   switch (base.method) {
     case detection::Method::kNetto:
-    case detection::Method::kLocator: {
-      std::vector<FlightScores> scores;
-      for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
-      const auto t = best_thresholds(scores, kNettoFirstOn_m_s, -1e9, costs);  // 0 ... 1.5 m/s of low-passed netto
-      auto [o, setting] = with_thresholds(base, t.on, t.off, t.confirm_s);
-      best = {std::move(o), std::move(setting), t.judged, kSettingsSearched};
-      break;
-    }
+    case detection::Method::kLocator:
     case detection::Method::kLearned: {
-      if (!base.model || !base.model->detector) throw InputError("tune: the learned method needs its model");
+      const bool learned = base.method == detection::Method::kLearned;
+      if (learned && (!base.model || !base.model->detector)) throw InputError("tune: the learned method needs its model");
       std::vector<FlightScores> scores;
       for (auto& r : run_detector(base, flights)) scores.push_back(std::move(r.scores));
-      const auto t = best_thresholds(scores, kOutputFirstOn, kOutputFloor, costs);  // -0.6 ... 0.9 of the output
+      const auto t = best_thresholds(scores, learned ? kOutputSearch : kNettoSearch, costs, at);
       auto [o, setting] = with_thresholds(base, t.on, t.off, t.confirm_s);
-      best = {std::move(o), std::move(setting), t.judged, kSettingsSearched};
+      best = {std::move(o), std::move(setting), t.judged, kSettingsSearched, t.matched};
       break;
     }
     case detection::Method::kEkf: {
       // Each setting a run of its own; its calls confirmed each way.
+      using Item = std::pair<detection::DetectorOptions, std::string>;
+      Pick<Judged, Item, SimulatedTraits> pick(at);
       for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
         std::vector<FlightCalls> calls;
         for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
         for (const double c : kConfirm_s) {
-          const auto [oc, sc] = with_confirmation(o, setting, c);
-          consider(judge_calls(confirmed(calls, c), costs), oc, sc);
+          ++best.settings_tried;
+          pick.consider(judge_calls(confirmed(calls, c), costs), with_confirmation(o, setting, c));
         }
       });
+      const auto& [j, item] = pick.picked();
+      best.judged = j;
+      best.options = item.first;
+      best.setting = item.second;
+      best.matched = pick.matched();
       break;
     }
     default:
@@ -306,6 +334,19 @@ std::vector<flightlog::CallAt> confirmed_on_log(std::vector<flightlog::CallAt> c
   return c;
 }
 
+/// A real-log judgement: false starts counted, thermals called, and how late after the
+/// circling began, on average over the thermals called.
+struct RealTraits {
+  static double cost(const RealJudged& j) { return j.cost; }
+  static std::size_t alarms(const RealJudged& j) { return j.score.false_starts; }
+  static double mean_late_s(const RealJudged& j) {
+    return j.score.called ? j.score.late_sum_s / static_cast<double>(j.score.called) : 0.0;
+  }
+  static bool meets(const RealJudged& j, const RealJudged& at) {
+    return j.score.called >= at.score.called && mean_late_s(j) <= mean_late_s(at) + 1e-9;
+  }
+};
+
 /// Pools each log's calls (one list per log, in `logs`' order) as the yardstick scores them.
 RealJudged pool_real(const std::vector<std::vector<flightlog::CallAt>>& calls, const std::vector<RealLog>& logs,
                      const CallCosts& c) {
@@ -339,19 +380,17 @@ RealJudged judge_on_real(const detection::DetectorOptions& options, const std::v
   return pool_real(calls, logs, costs);
 }
 
-RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs) {
+RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs,
+                        const RealJudged* at) {
   auto base = given;
   base.confirm_s = 0.0;  // the search confirms the method's own calls
   RealTuning best;
-  best.judged.cost = std::numeric_limits<double>::infinity();
-  const auto consider = [&](RealJudged j, const detection::DetectorOptions& o, std::string setting) {
+  using Item = std::pair<detection::DetectorOptions, std::string>;
+  Pick<RealJudged, Item, RealTraits> pick(at);
+  const auto consider = [&](const RealJudged& j, const detection::DetectorOptions& o, std::string setting) {
     ++best.settings_tried;
     best.costs.push_back(j.cost);
-    if (j.cost < best.judged.cost) {
-      best.options = o;
-      best.setting = std::move(setting);
-      best.judged = std::move(j);
-    }
+    pick.consider(j, Item{o, std::move(setting)});
   };
   switch (base.method) {
     case detection::Method::kNetto:
@@ -396,6 +435,11 @@ RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vect
     default:
       throw InputError(fmt::format("tune: {} has no threshold to tune", detection::method_name(base.method)));
   }
+  const auto& [j, item] = pick.picked();
+  best.judged = j;
+  best.options = item.first;
+  best.setting = item.second;
+  best.matched = pick.matched();
   return best;
 }
 

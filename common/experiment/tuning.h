@@ -44,11 +44,13 @@ Judged judge_calls(const std::vector<FlightCalls>& flights, const CallCosts& cos
 Judged judge_flight(const FlightCalls& flight, const CallCosts& costs);
 
 /// A score per observation (a network's output, a netto) and the calls that thresholds with
-/// hysteresis make of it: "rising" once above `on`, until at or below `off`.
+/// hysteresis make of it: "rising" once above `on`, until at or below `off` (netto's rule) or
+/// until below it (a learned detector's: detection::LearnedDetector).
 struct FlightScores {
   std::vector<double> t_s, w_true_m_s, score;
 };
-std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off);
+enum class OffRule { kAtOrBelow, kBelow };
+std::vector<FlightCalls> hysteresis_calls(const std::vector<FlightScores>& flights, double on, double off, OffRule rule);
 
 /// The search every method gets: 16 thresholds 0.1 apart at which "rising" starts, 4
 /// hysteresis steps below it at which it ends, and 4 confirmation times.
@@ -68,15 +70,29 @@ inline constexpr std::size_t kSettingsSearched = kThresholdSteps * std::size(kHy
 /// `calls` as they are once each "rising" has held `confirm_s` (the detectors' own rule; the
 /// simulated flights have no gap after their first call, so none is looked for).
 FlightCalls confirmed(const FlightCalls& calls, double confirm_s);
+/// A score's search: the first `on` at `first_on`, `off` no lower than `floor`, ended by
+/// `off_rule`; `confirm` false: no confirmation tried (a learned model's own thresholds, which
+/// its checkpoint carries without one).
+struct ScoreSearch {
+  double first_on = 0.0, floor = -1e9;
+  OffRule off_rule = OffRule::kAtOrBelow;
+  bool confirm = true;
+};
+inline constexpr ScoreSearch kNettoSearch{kNettoFirstOn_m_s, -1e9, OffRule::kAtOrBelow, true};  ///< 0 ... 1.5 m/s of netto
+inline constexpr ScoreSearch kOutputSearch{kOutputFirstOn, kOutputFloor, OffRule::kBelow, true};  ///< -0.6 ... 0.9 of an output
+
+/// What a search picks. Without `at`: the least cost. With `at` (another method's judgement
+/// on the same flights, its operating point): the fewest false alarms among the settings
+/// that miss no more cores and are, on average, no later into one (the least cost among
+/// equals); when none is, the least cost, and `matched` says so. This is how one method is
+/// compared with another "at the same or less delay".
 struct Thresholds {
   double on = 0.0, off = 0.0, confirm_s = 0.0;
   Judged judged;
+  bool matched = false;  ///< `at` was given and the pick meets it
 };
-/// The least-cost (on, off, confirmation) of that search, the first `on` at `first_on`, `off`
-/// no lower than `floor`; `confirm` false: no confirmation tried (a learned model's own
-/// thresholds, which its checkpoint carries without one).
-Thresholds best_thresholds(const std::vector<FlightScores>& flights, double first_on, double floor, const CallCosts& costs,
-                           bool confirm = true);
+Thresholds best_thresholds(const std::vector<FlightScores>& flights, const ScoreSearch& search, const CallCosts& costs,
+                           const Judged* at = nullptr);
 
 /// Runs a detector over each flight (one detector per flight, its observations in order):
 /// its calls, and its scores (the low-passed netto for the netto methods, the output for a
@@ -93,10 +109,13 @@ struct Tuning {
   std::string setting;  ///< "rising above 0.6 m/s until below 0.2 m/s", ...
   Judged judged;
   std::size_t settings_tried = 0;
+  bool matched = false;  ///< as Thresholds::matched
 };
-/// The least-cost setting of `base`'s method on `flights` (the learned method's model's
-/// rising_on and rising_off are set in `options.model`).
-Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs);
+/// The setting of `base`'s method on `flights` that the search picks (the least cost, or, with
+/// `at`, as best_thresholds says); the learned method's model's rising_on and rising_off are
+/// set in `options.model`.
+Tuning tune_method(const detection::DetectorOptions& base, const std::vector<simulation::RecordedFlight>& flights, const CallCosts& costs,
+                   const Judged* at = nullptr);
 
 /// A real log read as `updraft flight` reads it (no polar given), with what the yardstick
 /// scores its calls against.
@@ -133,7 +152,12 @@ struct RealTuning {
   RealJudged judged;
   std::size_t settings_tried = 0;
   std::vector<double> costs;  ///< of each setting tried, in the search's order (thresholds, hysteresis, confirmation)
+  bool matched = false;       ///< as Thresholds::matched
 };
-RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs);
+/// With `at` (another method's judgement on the same logs): the fewest false starts among the
+/// settings that call at least as many thermals, on average no later after the circling
+/// began (the least cost among equals); none such: the least cost, `matched` false.
+RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs,
+                        const RealJudged* at = nullptr);
 
 }  // namespace updraft::experiment

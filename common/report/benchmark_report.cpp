@@ -30,8 +30,8 @@ namespace {
 
 /// What the targets say, gathered over the sets.
 struct Targets {
-  std::vector<std::string> closed_lines, alarm_lines, real_lines;
-  std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0;
+  std::vector<std::string> closed_lines, closed_at_lines, alarm_lines, at_netto_lines, real_lines;
+  std::size_t closed_sets = 0, closed_wins = 0, closed_apart = 0, closed_at_wins = 0, closed_at_apart = 0;
 };
 
 std::string called_cell(const flightlog::YardstickScore& y) {
@@ -45,20 +45,21 @@ nlohmann::json real_json(const flightlog::YardstickScore& y, std::size_t over_80
           {"sinking_hours", y.sinking_hours}, {"flights_over_80", over_80}, {"rising_share", y.rising_share}};
 }
 
-std::string real_target_line(const std::string& what, const experiment::BenchmarkSet& s, const flightlog::YardstickScore& learned,
-                             std::size_t learned_over_80, const flightlog::YardstickScore& netto) {
+std::string real_target_line(const std::string& what, const experiment::BenchmarkSet& s, const std::string& label,
+                             const flightlog::YardstickScore& learned, std::size_t learned_over_80,
+                             const flightlog::YardstickScore& netto) {
   const double n = false_starts_per_hour(netto);
   return fmt::format(
-      "{} ({}): learned calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
+      "{} ({}): {} calls {:.0f} % of the thermals (target >= 90 %), {:.1f} false starts per hour (target <= 12 and <= "
       "a third of netto's {:.1f}, i.e. {:.1f}), {} flights over 80 % \"rising\" (target 0)",
-      s.name, what, learned.thermals ? 100.0 * learned.called / learned.thermals : 0.0, false_starts_per_hour(learned), n,
+      s.name, what, label, learned.thermals ? 100.0 * learned.called / learned.thermals : 0.0, false_starts_per_hour(learned), n,
       n / 3.0, learned_over_80);
 }
 
 /// A set of real flights: each method's thermals called and false starts, by the yardstick;
 /// with validation logs, also each method tuned on them, judged on the others.
 void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
-                      nlohmann::json& js, Targets& targets) {
+                      const experiment::BenchmarkMethod* at_netto, nlohmann::json& js, Targets& targets) {
   MarkdownTable t({"method", "thermals called", "false starts per hour of sinking straight flight",
                    "flights over 80 % \"rising\"", "\"rising\" of its calls, mean over flights"},
                   "lrrrr");
@@ -74,8 +75,11 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
                     s.flights) +
         t.str() + "\n";
   const auto& netto = s.methods.front();
-  targets.real_lines.push_back(real_target_line(fmt::format("all {} logs, settings of the simulated validation flights", s.flights),
-                                                s, learned->real, learned->flights_over_80, netto.real));
+  const auto all = fmt::format("all {} logs, settings of the simulated validation flights", s.flights);
+  targets.real_lines.push_back(real_target_line(all, s, "learned", learned->real, learned->flights_over_80, netto.real));
+  if (at_netto)
+    targets.real_lines.push_back(
+        real_target_line(all, s, method_name(*at_netto), at_netto->real, at_netto->flights_over_80, netto.real));
   if (s.validation_logs.empty()) return;
   md += fmt::format("Each method's settings for real logs chosen on {} validation logs ({}; {:.1f} h) by the same search, "
                     "judged by the yardstick at the simulated flights' costs (a false start as a false alarm, a thermal "
@@ -102,15 +106,18 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
   js["validation_logs"] = s.validation_logs;
   js["validation_hours"] = s.validation_hours;
   js["held_out_flights"] = s.held_out_flights;
-  targets.real_lines.push_back(real_target_line(fmt::format("the {} held-out logs, settings of the real validation logs",
-                                                            s.held_out_flights),
-                                                s, learned->real_tuned.score, learned->real_tuned.flights_over_80,
-                                                netto.real_tuned.score));
+  const auto held_out = fmt::format("the {} held-out logs, settings of the real validation logs", s.held_out_flights);
+  targets.real_lines.push_back(real_target_line(held_out, s, "learned", learned->real_tuned.score,
+                                                learned->real_tuned.flights_over_80, netto.real_tuned.score));
+  if (at_netto)
+    targets.real_lines.push_back(real_target_line(held_out, s, method_name(*at_netto), at_netto->real_tuned.score,
+                                                  at_netto->real_tuned.flights_over_80, netto.real_tuned.score));
 }
 
 /// A simulated set, open loop against the truth.
 void open_loop_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
-                       const experiment::BenchmarkMethod& best, nlohmann::json& js, Targets& targets) {
+                       const experiment::BenchmarkMethod* at_netto, const experiment::BenchmarkMethod& best, nlohmann::json& js,
+                       Targets& targets) {
   MarkdownTable t({"method", "false alarms/h", "mean delay (s)", "cores missed", "cost (s/h)", "cost against the best",
                    "false alarms/h against the best", "delay against the best (s)"},
                   "lrrrrrrr");
@@ -131,18 +138,20 @@ void open_loop_section(std::string& md, const experiment::BenchmarkSet& s, const
   }
   md += "### Open loop, against the truth\n\n" + t.str() + "\n";
   const auto& netto = s.methods.front();
-  targets.alarm_lines.push_back(fmt::format("{}: learned {:.1f} false alarms/h at {:.1f} s into a core, tuned netto {:.1f} at {:.1f} s: {}",
-                                    s.name, learned->judged.false_alarms_per_hour, learned->judged.mean_delay_s,
-                                    netto.judged.false_alarms_per_hour, netto.judged.mean_delay_s,
-                                    learned->judged.false_alarms_per_hour < netto.judged.false_alarms_per_hour &&
-                                            learned->judged.mean_delay_s <= netto.judged.mean_delay_s
-                                        ? "met"
-                                        : "not met"));
+  const auto line = [&](const std::string& label, const experiment::Judged& l) {
+    return fmt::format("{}: {} {:.1f} false alarms/h at {:.1f} s into a core, tuned netto {:.1f} at {:.1f} s: {}", s.name, label,
+                       l.false_alarms_per_hour, l.mean_delay_s, netto.judged.false_alarms_per_hour, netto.judged.mean_delay_s,
+                       l.false_alarms_per_hour < netto.judged.false_alarms_per_hour && l.mean_delay_s <= netto.judged.mean_delay_s
+                           ? "met"
+                           : "not met");
+  };
+  targets.alarm_lines.push_back(line("learned", learned->judged));
+  if (at_netto) targets.at_netto_lines.push_back(line(method_name(*at_netto), at_netto->judged));
 }
 
 /// A simulated set, closed loop: one rule for every method, and each method's own.
 void closed_loop_section(std::string& md, const experiment::BenchmarkSet& s, const experiment::BenchmarkMethod* learned,
-                         nlohmann::json& js, Targets& targets) {
+                         const experiment::BenchmarkMethod* at_netto, nlohmann::json& js, Targets& targets) {
   const auto& bc = s.methods[*s.best_closed];
   MarkdownTable c({"method", "altitude gained per hour (m)", "against the best hand-made", "climb against the ideal",
                    "circling"},
@@ -167,14 +176,21 @@ void closed_loop_section(std::string& md, const experiment::BenchmarkSet& s, con
         c.str() + "\n### Closed loop, each method's own rule\n\nThe EKF on its own thermalling advice and centre, "
                   "the learned detector with its own centring, the others as above.\n\n" +
         own.str() + "\n";
+  const auto line = [&](const experiment::BenchmarkMethod& m) {
+    return fmt::format("{}: {} {} m/h against {}'s {} m/h, paired difference {}", s.name, method_name(m),
+                       cell(m.common->altitude_gain_m_per_h, "{:+.0f}"), method_name(bc),
+                       cell(bc.common->altitude_gain_m_per_h, "{:+.0f}"), with_interval(m.gain_diff, "{:+.0f}"));
+  };
   ++targets.closed_sets;
   const bool wins = learned->gain_diff.value > 0.0;
   targets.closed_wins += wins;
   targets.closed_apart += wins && excludes_zero(learned->gain_diff);
-  targets.closed_lines.push_back(fmt::format("{}: learned {} m/h against {}'s {} m/h, paired difference {}", s.name,
-                                     cell(learned->common->altitude_gain_m_per_h, "{:+.0f}"), method_name(bc),
-                                     cell(bc.common->altitude_gain_m_per_h, "{:+.0f}"),
-                                     with_interval(learned->gain_diff, "{:+.0f}")));
+  targets.closed_lines.push_back(line(*learned));
+  if (!at_netto) return;
+  const bool at_wins = at_netto->gain_diff.value > 0.0;
+  targets.closed_at_wins += at_wins;
+  targets.closed_at_apart += at_wins && excludes_zero(at_netto->gain_diff);
+  targets.closed_at_lines.push_back(line(*at_netto));
 }
 
 }  // namespace
@@ -206,6 +222,14 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
       models, fmt::join(r.model_ids, ", "), p.commit, p.manifest, spec.training.source, r.validation_flights, r.validation_hours,
       fmt::join(experiment::kConfirm_s, ", "),
       spec.training.proto.learned().label_w_m_s(), spec.bootstrap_resamples);
+  if (r.at_netto)
+    md += fmt::format(
+        "`{}` is the chosen model once more, at tuned netto's operating point: of its settings, the one with the fewest "
+        "false alarms on the validation flights among those that miss no more cores than tuned netto there and are on "
+        "average no later into one (on real logs: the fewest false starts on the validation logs among those calling as "
+        "many thermals as netto's real-log setting, no later after the circling began). So the two are compared at the "
+        "same delay, chosen on validation alone.\n\n",
+        r.labels.at(*r.at_netto));
   MarkdownTable tuned({"method", "setting chosen on validation", "cost (s/h)", "false alarms/h", "mean delay (s)", "cores missed"},
                       "llrrrr");
   nlohmann::json j;
@@ -249,11 +273,12 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
     const auto& best = s.methods[s.best_hand_made];
     js["best_hand_made"] = method_name(best);
     const auto* learned = &s.methods.at(chosen);
+    const auto* at_netto = r.at_netto ? &s.methods.at(*r.at_netto) : nullptr;
     if (s.real) {
-      real_set_section(md, s, learned, js, targets);
+      real_set_section(md, s, learned, at_netto, js, targets);
     } else {
-      open_loop_section(md, s, learned, best, js, targets);
-      if (s.best_closed) closed_loop_section(md, s, learned, js, targets);
+      open_loop_section(md, s, learned, at_netto, best, js, targets);
+      if (s.best_closed) closed_loop_section(md, s, learned, at_netto, js, targets);
     }
     j["sets"][s.name] = js;
   }
@@ -263,13 +288,29 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
                       "of {} sets (target: all), its paired 95 % interval excluding 0 on {} (target: at least half).\n",
                       targets.closed_wins, targets.closed_sets, targets.closed_apart);
     for (const auto& l : targets.closed_lines) md += "  - " + l + "\n";
+    if (!targets.closed_at_lines.empty()) {
+      md += fmt::format("  - The same model at tuned netto's operating point (not the one that ships: the validation "
+                        "flights chose the other) climbs more on {} of {}, excluding 0 on {}:\n",
+                        targets.closed_at_wins, targets.closed_sets, targets.closed_at_apart);
+      for (const auto& l : targets.closed_at_lines) md += "    - " + l + "\n";
+    }
   }
   if (!targets.alarm_lines.empty()) {
     md += "- False alarms (open loop): fewer than tuned netto's, at the same or less delay into a core:\n";
     for (const auto& l : targets.alarm_lines) md += "  - " + l + "\n";
   }
+  if (!targets.at_netto_lines.empty()) {
+    md += "- False alarms (open loop), the learned detector at tuned netto's operating point (its setting the fewest "
+          "false alarms on the validation flights among those missing no more cores than tuned netto there and no "
+          "later into one on average):\n";
+    for (const auto& l : targets.at_netto_lines) md += "  - " + l + "\n";
+  }
   for (const auto& l : targets.real_lines) md += "- Real flights: " + l + ".\n";
-  j["targets"] = {{"closed_loop_sets", targets.closed_sets}, {"closed_loop_wins", targets.closed_wins}, {"closed_loop_apart", targets.closed_apart}};
+  j["targets"] = {{"closed_loop_sets", targets.closed_sets},
+                  {"closed_loop_wins", targets.closed_wins},
+                  {"closed_loop_apart", targets.closed_apart},
+                  {"closed_loop_at_netto_wins", targets.closed_at_wins},
+                  {"closed_loop_at_netto_apart", targets.closed_at_apart}};
   write_text(dir + "/benchmark.md", md);
   write_json(dir + "/benchmark.json", j);
 }

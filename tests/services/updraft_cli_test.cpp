@@ -572,6 +572,10 @@ TEST(UpdraftCli, TheBenchmarkJudgesAFrozenModelOnceAndNamesItAndTheCommit) {
   const auto json = nlohmann::json::parse(read_file(out + "/benchmark.json"));
   EXPECT_EQ(json["model_ids"][0], model.model_id);
   EXPECT_EQ(json["sets"]["real"]["methods"]["netto"]["thermals"], 76);  // tests/data/real/README.md
+  // and the chosen model once more at tuned netto's operating point, judged on every set
+  EXPECT_EQ(json["tuning"]["learned-small at netto's delay"]["settings_tried"], 256);
+  EXPECT_TRUE(json["sets"]["gedeon"]["methods"].contains("learned-small at netto's delay"));
+  EXPECT_THAT(md, HasSubstr("the learned detector at tuned netto's operating point"));
   // and a manifest whose set is its training source flown from its seed is refused in one line
   const std::string bad = tmp.path() + "/bad.textproto";
   std::ofstream(bad) << "name: \"bad\"\ntraining: \"" UPDRAFT_TEST_DATA_DIR "/benchmark/learned-small.textproto\"\n"

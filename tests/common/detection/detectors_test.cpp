@@ -79,7 +79,9 @@ TEST(ConfirmedDetector, CallsRisingOnlyOnceTheMethodHasHeldItForTheConfirmationT
     if (a->verdict == Verdict::kRising) plain_rising.push_back(t);
     if (b->verdict == Verdict::kRising) held_rising.push_back(t);
     // held back, a "rising" is "uncertain", never "sinking"
-    if (a->verdict == Verdict::kRising && b->verdict != Verdict::kRising) EXPECT_EQ(b->verdict, Verdict::kUncertain) << t;
+    if (a->verdict == Verdict::kRising && b->verdict != Verdict::kRising) {
+      EXPECT_EQ(b->verdict, Verdict::kUncertain) << t;
+    }
   }
   // THEN the plain one calls both episodes; the confirmed one only the long one, 5 s after
   // the plain one began it, and ends it when the plain one does

@@ -129,17 +129,19 @@ TEST(BenchmarkManifest, ARealSetsValidationLogsAreTakenOutOfTheLogsItJudges) {
 
 TEST(Benchmark, EveryMethodIsTunedOnTheValidationFlightsAloneAndTheLearnedOneKeepsItsOwnThresholds) {
   const auto& r = small_run();
-  ASSERT_EQ(r.result.labels, (std::vector<std::string>{"netto", "locator", "ekf", "learned"}));
+  ASSERT_EQ(r.result.labels, (std::vector<std::string>{"netto", "locator", "ekf", "learned", "learned at netto's delay"}));
   // The same search for each (16 x 4 x 4 settings), on the training experiment's validation flights.
   for (const auto& t : r.result.tunings) EXPECT_EQ(t.settings_tried, 256u);
   EXPECT_EQ(r.result.validation_flights, 3u);
   // Tuned again there without a confirmation (as its training searches), the learned model's
   // thresholds are the ones its training chose on them; the search with one costs no more.
   const auto data = learned_data(r.spec.training);
-  const auto& tuned = r.result.tunings.back();
+  const auto& tuned = r.result.tunings[3];
   std::vector<FlightScores> scores;
   for (auto& run : run_detector(tuned.options, data->validation_flights)) scores.push_back(std::move(run.scores));
-  const auto unconfirmed = best_thresholds(scores, kOutputFirstOn, kOutputFloor, learned_costs(r.spec.training), false);
+  auto search = kOutputSearch;
+  search.confirm = false;
+  const auto unconfirmed = best_thresholds(scores, search, learned_costs(r.spec.training));
   EXPECT_EQ(unconfirmed.confirm_s, 0.0);
   EXPECT_EQ(unconfirmed.on, r.model.detector->rising_on);
   EXPECT_EQ(unconfirmed.off, r.model.detector->rising_off);
@@ -158,7 +160,7 @@ TEST(Benchmark, EachSetIsJudgedOnFlightsOfItsOwnWithPairedDifferencesFromItsBest
   ASSERT_EQ(r.result.sets.size(), 2u);
   const auto& sim = r.result.sets[0];
   EXPECT_EQ(sim.flights, 4u);
-  ASSERT_EQ(sim.methods.size(), 4u);
+  ASSERT_EQ(sim.methods.size(), 5u);
   const auto& best = sim.methods[sim.best_hand_made];
   EXPECT_TRUE(best.hand_made);
   for (const auto& m : sim.methods) {
@@ -327,4 +329,171 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
     EXPECT_GT(y.rising_sinking_hours, 0.0);
     EXPECT_GT(y.false_starts, 0u);
   }
+}
+
+TEST(Benchmark, TheLearnedDetectorAtNettosDelayHasTheFewestFalseAlarmsOfTheSettingsAsEarlyAsNetto) {
+  // The target compares false alarms "at the same or less delay": the chosen model once more,
+  // its setting chosen on the validation flights among those missing no more cores than tuned
+  // netto there and on average no later into one, the fewest false alarms of them.
+  const auto& r = small_run();
+  ASSERT_TRUE(r.result.at_netto);
+  const std::size_t m = *r.result.at_netto;
+  EXPECT_EQ(r.result.labels.at(m), "learned at netto's delay");
+  const auto& netto = r.result.tunings[0].judged;
+  const auto costs = learned_costs(r.spec.training);
+  const auto data = learned_data(r.spec.training);
+  const auto& at = r.result.tunings[m];
+  const auto again = tune_method(r.result.tunings[3].options, data->validation_flights, costs, &netto);
+  EXPECT_EQ(at.setting, again.setting);
+  EXPECT_EQ(at.judged.false_alarms, again.judged.false_alarms);
+  EXPECT_LE(at.judged.missed, netto.missed);
+  EXPECT_LE(at.judged.mean_delay_s, netto.mean_delay_s + 1e-9);
+  double least_cost = std::numeric_limits<double>::infinity();
+  {
+    std::vector<FlightScores> scores;
+    for (auto& run : run_detector(at.options, data->validation_flights)) scores.push_back(std::move(run.scores));
+    for (int a = 0; a < kThresholdSteps; ++a)
+      for (const double h : kHysteresis) {
+        const double on = kOutputFirstOn + a / 10.0;
+        const auto calls = hysteresis_calls(scores, on, std::max(kOutputFloor, on - h), OffRule::kBelow);
+        for (const double c : kConfirm_s) {
+          std::vector<FlightCalls> held;
+          for (const auto& f : calls) held.push_back(confirmed(f, c));
+          least_cost = std::min(least_cost, judge_calls(held, costs).cost);
+        }
+      }
+  }
+  // Its options call what the search found: run as a detector, the same judgement.
+  std::vector<FlightCalls> calls;
+  for (auto& run : run_detector(at.options, data->validation_flights)) calls.push_back(std::move(run.calls));
+  const auto own = judge_calls(calls, costs);
+  EXPECT_EQ(own.false_alarms, at.judged.false_alarms);
+  EXPECT_NEAR(own.mean_delay_s, at.judged.mean_delay_s, 1e-9);
+  // A point no setting meets: the least cost, and said so.
+  Judged impossible = netto;
+  impossible.mean_delay_s = -1.0;
+  const auto fallback = tune_method(at.options, data->validation_flights, costs, &impossible);
+  EXPECT_FALSE(fallback.matched);
+  EXPECT_NEAR(fallback.judged.cost, least_cost, 1e-9);
+  // Each set judges it with those options, as any method.
+  const auto& sim = r.result.sets[0];
+  ASSERT_EQ(sim.methods.size(), r.result.labels.size());
+  EXPECT_FALSE(sim.methods[m].hand_made);
+  EXPECT_EQ(sim.methods[m].label, "learned at netto's delay");
+}
+
+TEST(Tuning, HysteresisEndsRisingByEachMethodsOwnRule) {
+  // netto's "rising" ends at or below `off`, a learned detector's below it (as they do).
+  const FlightScores f{{0, 1, 2, 3}, {0, 0, 0, 0}, {0.8, 0.2, 0.1, 0.8}};
+  EXPECT_EQ(hysteresis_calls({f}, 0.5, 0.2, OffRule::kAtOrBelow)[0].rising, (std::vector<bool>{true, false, false, true}));
+  EXPECT_EQ(hysteresis_calls({f}, 0.5, 0.2, OffRule::kBelow)[0].rising, (std::vector<bool>{true, true, false, true}));
+}
+
+TEST(Tuning, AtAnotherMethodsOperatingPointTheSearchPicksTheFewestFalseAlarmsNoLaterIntoACore) {
+  // GIVEN a flight whose score a threshold trades false alarms for delay: three bumps of 12 s
+  // in still air (scores 0.35, 0.55, 0.75), and two cores (w 2 m/s) whose score climbs 0.1 a
+  // second from 0.05 at entry. A threshold `on` calls the bumps above it, and each core
+  // ceil((on - 0.05) / 0.1) s late.
+  FlightScores f;
+  const auto bump = [](double t) { return t >= 50 && t < 62 ? 0.35 : t >= 150 && t < 162 ? 0.55 : t >= 250 && t < 262 ? 0.75 : -0.5; };
+  for (int t = 0; t < 600; ++t) {
+    const bool core = (t >= 300 && t < 360) || (t >= 450 && t < 510);
+    const double k = t >= 450 ? t - 450 : t - 300;
+    f.t_s.push_back(t);
+    f.w_true_m_s.push_back(core ? 2.0 : 0.0);
+    f.score.push_back(core ? std::min(1.6, 0.05 + 0.1 * k) : bump(t));
+  }
+  const CallCosts costs;
+  // WHEN the search picks the least cost, and at an operating point 6 s into a core, no core missed
+  const auto least = best_thresholds({f}, kNettoSearch, costs);
+  Judged point;
+  point.mean_delay_s = 6.0;
+  const auto picked = best_thresholds({f}, kNettoSearch, costs, &point);
+  // THEN the least cost is the lowest threshold: every bump called, no delay
+  EXPECT_FALSE(least.matched);
+  EXPECT_NEAR(least.on, 0.0, 1e-9);
+  EXPECT_EQ(least.judged.false_alarms, 3u);
+  EXPECT_NEAR(least.judged.mean_delay_s, 0.0, 1e-9);
+  // and at 6 s, the fewest false alarms that late: 0.6 calls only the last bump, 6 s into each
+  // core (0.7 would be 7 s late; 0.4 confirmed 2 s is 6 s late with two bumps)
+  EXPECT_TRUE(picked.matched);
+  EXPECT_NEAR(picked.on, 0.6, 1e-9);
+  EXPECT_EQ(picked.confirm_s, 0.0);
+  EXPECT_EQ(picked.judged.false_alarms, 1u);
+  EXPECT_NEAR(picked.judged.mean_delay_s, 6.0, 1e-9);
+  EXPECT_EQ(picked.judged.missed, 0u);
+  EXPECT_GT(picked.judged.cost, least.judged.cost);
+  // and at 10 s, none: 1.0 is 10 s late and calls no bump
+  point.mean_delay_s = 10.0;
+  const auto later = best_thresholds({f}, kNettoSearch, costs, &point);
+  EXPECT_EQ(later.judged.false_alarms, 0u);
+  EXPECT_LE(later.judged.mean_delay_s, 10.0 + 1e-9);
+  // and a point no setting meets (a core missed by none, -1 s late): the least cost, said so
+  point.mean_delay_s = -1.0;
+  const auto none = best_thresholds({f}, kNettoSearch, costs, &point);
+  EXPECT_FALSE(none.matched);
+  EXPECT_EQ(none.on, least.on);
+  EXPECT_EQ(none.judged.cost, least.judged.cost);
+}
+
+TEST(Benchmark, OnRealLogsTheLearnedDetectorAtNettosDelayHasTheFewestFalseStartsOfTheSettingsAsEarlyAsNetto) {
+  const auto& r = small_run();
+  const std::size_t m = *r.result.at_netto;
+  const auto& real = r.result.sets[1];
+  const auto& at = *real.methods.at(m).real_tuning;
+  const auto& netto = real.methods.front().real_tuning->judged;
+  const auto validation = read_real_logs(r.spec.sets[1].validation_logs);
+  const auto costs = learned_costs(r.spec.training);
+  const auto& base = r.result.tunings[m].options;
+  const auto mean_late = [](const RealJudged& j) { return j.score.called ? j.score.late_sum_s / j.score.called : 0.0; };
+  // Every setting of the grid, by hand, on the validation logs.
+  std::vector<RealJudged> grid;
+  for (int a = 0; a < kThresholdSteps; ++a)
+    for (const double h : kHysteresis)
+      for (const double c : kConfirm_s) {
+        auto o = base;
+        o.model->detector->rising_on = kOutputFirstOn + a / 10.0;
+        o.model->detector->rising_off = std::max(kOutputFloor, o.model->detector->rising_on - h);
+        o.confirm_s = c;
+        grid.push_back(judge_on_real(o, validation, costs));
+      }
+  const auto fewest_meeting = [&](const RealJudged& point) {
+    std::optional<RealJudged> fewest;
+    for (const auto& j : grid) {
+      if (j.score.called < point.score.called || mean_late(j) > mean_late(point) + 1e-9) continue;
+      if (!fewest || j.score.false_starts < fewest->score.false_starts ||
+          (j.score.false_starts == fewest->score.false_starts && j.cost < fewest->cost))
+        fewest = j;
+    }
+    return fewest;
+  };
+  double least_cost = std::numeric_limits<double>::infinity();
+  for (const auto& j : grid) least_cost = std::min(least_cost, j.cost);
+  // Netto's real-log setting on these two logs: no learned setting calls as many as early
+  // (checked), so the least cost, and the setting says so.
+  if (const auto fewest = fewest_meeting(netto)) {
+    EXPECT_TRUE(at.matched);
+    EXPECT_EQ(at.judged.score.false_starts, fewest->score.false_starts);
+  } else {
+    EXPECT_FALSE(at.matched);
+    EXPECT_NEAR(at.judged.cost, least_cost, 1e-9);
+    EXPECT_THAT(at.setting, HasSubstr("none as early as netto's"));
+  }
+  // At operating points across the grid (each a setting's own judgement), the fewest false
+  // starts of the settings that meet it.
+  std::size_t unlike_least_cost = 0;
+  for (std::size_t k = 0; k < grid.size(); k += 37) {
+    const auto fewest = fewest_meeting(grid[k]);
+    ASSERT_TRUE(fewest) << "a point meets itself";
+    const auto picked = tune_on_real(base, validation, costs, &grid[k]);
+    EXPECT_TRUE(picked.matched) << k;
+    EXPECT_EQ(picked.judged.score.false_starts, fewest->score.false_starts) << k;
+    EXPECT_NEAR(picked.judged.cost, fewest->cost, 1e-9) << k;
+    EXPECT_LE(picked.judged.score.false_starts, grid[k].score.false_starts) << k;
+    unlike_least_cost += fewest->cost > least_cost + 1e-9;
+  }
+  EXPECT_GT(unlike_least_cost, 0u) << "some points pick other than the least cost";
+  // Judged once on the other logs with it.
+  EXPECT_EQ(real.methods[m].real_tuned.score.false_starts,
+            judge_on_real(at.options, read_real_logs(r.spec.sets[1].real_logs), costs).score.false_starts);
 }
