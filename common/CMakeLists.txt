@@ -35,7 +35,7 @@ target_link_libraries(updraft_detection PUBLIC updraft_learning updraft_util)
 
 # An experiment file read and checked (experiment/config.h): below everything that runs one,
 # the simulated flights included, so that it knows none of them.
-add_library(updraft_config STATIC experiment/config.cpp)
+add_library(updraft_config STATIC experiment/config.cpp experiment/detector_settings.cpp)
 target_link_libraries(updraft_config PUBLIC updraft_learning updraft_detection updraft_proto updraft_util fmt::fmt)
 
 find_package(nlohmann_json 3 REQUIRED)

@@ -40,6 +40,7 @@ updraft_test(experiment_test
           common/simulation/scoring_test.cpp common/experiment/live_view_test.cpp
           common/simulation/compare_test.cpp common/experiment/study_test.cpp common/experiment/run_log_test.cpp common/experiment/options_test.cpp common/experiment/order_test.cpp common/simulation/simulate_test.cpp common/simulation/bootstrap_test.cpp
           common/experiment/log_estimates_test.cpp common/experiment/benchmark_test.cpp
+          common/experiment/detector_settings_test.cpp
   LIBS updraft_experiment)
 updraft_test(report_test
   SOURCES common/report/study_report_test.cpp

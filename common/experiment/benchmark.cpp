@@ -9,6 +9,7 @@
 #include <set>
 
 #include "simulation/flight_set.h"
+#include "experiment/detector_settings.h"
 #include "experiment/learned.h"
 #include "simulation/simulate.h"
 #include "experiment/study.h"
@@ -394,6 +395,41 @@ BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candi
     r.sets.push_back(std::move(out));
   }
   return r;
+}
+
+namespace {
+
+/// The methods that ship: the hand-made ones and the chosen candidate (indexes into labels).
+std::vector<std::size_t> shipped(const BenchmarkResult& r) {
+  std::vector<std::size_t> out;
+  for (std::size_t m = 0; m < hand_made_methods().size(); ++m) out.push_back(m);
+  out.push_back(hand_made_methods().size() + r.chosen);
+  return out;
+}
+
+}  // namespace
+
+config::DetectorSettings simulated_settings(const BenchmarkSpec& spec, const BenchmarkResult& r) {
+  config::DetectorSettings out;
+  out.set_chosen_on(fmt::format("the {} validation flights ({:.1f} h) of {}; learned: model {}", r.validation_flights,
+                                r.validation_hours, spec.training.source, r.model_ids.at(r.chosen)));
+  for (const auto m : shipped(r)) *out.add_method() = settings_of(r.tunings[m].options, r.tunings[m].setting);
+  return out;
+}
+
+std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r) {
+  for (const auto& s : r.sets) {
+    if (!s.real || s.missing || s.validation_logs.empty()) continue;
+    config::DetectorSettings out;
+    std::string logs;
+    for (const auto& l : s.validation_logs) logs += (logs.empty() ? "" : ", ") + l;
+    out.set_chosen_on(fmt::format("the {} validation logs of real set {} ({}; {:.1f} h); learned: model {}", s.validation_logs.size(),
+                                  s.name, logs, s.validation_hours, r.model_ids.at(r.chosen)));
+    for (const auto m : shipped(r))
+      *out.add_method() = settings_of(s.methods.at(m).real_tuning->options, s.methods.at(m).real_tuning->setting);
+    return out;
+  }
+  return std::nullopt;
 }
 
 }  // namespace updraft::experiment

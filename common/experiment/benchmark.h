@@ -120,4 +120,10 @@ struct BenchmarkResult {
 /// Judges the candidates (learned detectors' checkpoints, frozen) and the hand-made methods.
 BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candidate>& candidates);
 
+/// The settings that ship, as a settings file's entries (experiment/detector_settings.h):
+/// each hand-made method's and the chosen candidate's (as "learned"), chosen on the
+/// validation flights; and, where a real set has validation logs, those its logs chose.
+config::DetectorSettings simulated_settings(const BenchmarkSpec& spec, const BenchmarkResult& r);
+std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r);
+
 }  // namespace updraft::experiment

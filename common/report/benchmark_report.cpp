@@ -6,6 +6,7 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "experiment/detector_settings.h"
 #include "report/compare_report.h"
 #include "report/tables.h"
 
@@ -311,6 +312,8 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
                   {"closed_loop_apart", targets.closed_apart},
                   {"closed_loop_at_netto_wins", targets.closed_at_wins},
                   {"closed_loop_at_netto_apart", targets.closed_at_apart}};
+  experiment::write_detector_settings(dir + "/settings-simulated.textproto", experiment::simulated_settings(spec, r));
+  if (const auto real = experiment::real_settings(r)) experiment::write_detector_settings(dir + "/settings-real.textproto", *real);
   write_text(dir + "/benchmark.md", md);
   write_json(dir + "/benchmark.json", j);
 }

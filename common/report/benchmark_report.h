@@ -16,7 +16,8 @@ struct BenchmarkProvenance {
   std::string commit;
 };
 
-/// Writes benchmark.md and benchmark.json into `dir`.
+/// Writes benchmark.md and benchmark.json into `dir`, and the settings that ship as settings files
+/// (settings-simulated.textproto; settings-real.textproto where a real set has validation logs).
 void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experiment::BenchmarkResult& result,
                             const BenchmarkProvenance& provenance, const std::string& dir);
 

@@ -15,6 +15,7 @@
 #include "dds/wire.h"
 #include "pipeline/service.h"
 #include "detection/detectors.h"
+#include "experiment/detector_settings.h"
 #include "experiment/output.h"
 #include "learning/classifier.h"
 #include "util/error.h"
@@ -35,6 +36,7 @@ struct DetectorOptions {
   bool ros_naming = false;
   std::size_t max_aircraft = 100'000;  ///< per-aircraft state kept; past it the one heard of longest ago goes
   double confirm_s = 0.0;              ///< detection::DetectorOptions::confirm_s
+  std::string settings;                ///< a settings file (experiment/detector_settings.h): its entry for the method
 };
 
 template <class T>
@@ -56,6 +58,12 @@ detection::DetectorOptions detector_options(const DetectorOptions& o, const updr
   d.certainty_tolerance = spec.proto.sweep().certainty_tolerance();
   d.confirm_s = o.confirm_s;
   if (!o.model.empty()) d.model = learning::load_checkpoint(o.model);
+  if (!o.settings.empty()) {
+    const auto file = updraft::experiment::load_detector_settings(o.settings);
+    const auto* s = file.find(d.method);
+    if (!s) throw updraft::InputError(fmt::format("{}: no settings for method {}", o.settings, o.method));
+    updraft::experiment::apply_settings(*s, d);
+  }
   return d;
 }
 
@@ -224,11 +232,16 @@ int main(int argc, char** argv) {
   app.add_option("--polar", detector.polar,
                  "speed polar for the netto-based methods, three AIRSPEED_KMH:SINK_M_S points "
                  "(default: fitted to the experiment's aircraft)");
-  app.add_option("--confirm-s", detector.confirm_s,
-                 "seconds the method must say \"rising\" without a break before it is called (0: at once); "
-                 "`updraft benchmark` reports the one each method's search chose on real validation logs")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 600.0));
+  auto* confirm = app.add_option("--confirm-s", detector.confirm_s,
+                                 "seconds the method must say \"rising\" without a break before it is called (0: at once); "
+                                 "`updraft benchmark` reports the one each method's search chose on real validation logs")
+                       ->capture_default_str()
+                       ->check(CLI::Range(0.0, 600.0));
+  app.add_option("--settings", detector.settings,
+                 "the method's settings from a file (`updraft benchmark` writes settings-simulated.textproto and "
+                 "settings-real.textproto; schema DetectorSettings in idl/experiment.proto)")
+      ->check(CLI::ExistingFile)
+      ->excludes(confirm);
   app.add_option("--max-aircraft", detector.max_aircraft,
                  "aircraft whose state is kept (ids come from any writer); past it, the one heard of longest ago "
                  "starts afresh when heard of again")

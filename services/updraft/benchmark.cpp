@@ -66,8 +66,9 @@ int run_benchmark(const BenchmarkOptions& options) {
                  result.tunings[m].judged.cost);
   spdlog::info("  the validation flights choose {}", result.labels[experiment::hand_made_methods().size() + result.chosen]);
   report::write_benchmark_report(spec, result, {options.manifest, paths, source_commit()}, dir);
-  spdlog::info("benchmark {} done in {:.0f} s; report in {}/benchmark.md", spec.name,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), dir);
+  spdlog::info("benchmark {} done in {:.0f} s; report in {}/benchmark.md; the settings chosen in {}/settings-*.textproto "
+               "(updraft flight --settings FILE)",
+               spec.name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), dir, dir);
   return 0;
 }
 

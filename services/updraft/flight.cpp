@@ -16,6 +16,7 @@
 #include "dds/security.h"
 #include "dds/service.h"
 #include "dds/wire.h"
+#include "experiment/detector_settings.h"
 #include "experiment/output.h"
 #include "simulation/simulated_log.h"
 #include "flightlog/evaluate.h"
@@ -74,6 +75,8 @@ void log_result(const std::string& path, const report::FlightResult& r) {
 int run_flight(const FlightOptions& options) {
   std::optional<detection::SinkPolar> polar;
   if (!options.polar.empty()) polar = detection::SinkPolar::parse(options.polar, "--polar");
+  std::optional<experiment::DetectorSettingsFile> settings;
+  if (!options.settings.empty()) settings = experiment::load_detector_settings(options.settings);
   const bool folder = fs::is_directory(options.igc);
   const std::string dir = options.out_dir.empty() ? "out/flight-" + fs::path(options.igc).filename().stem().string()
                                                   : options.out_dir;
@@ -89,6 +92,13 @@ int run_flight(const FlightOptions& options) {
       learning::load_checkpoint(options.model.empty() ? experiment::train_shipped_model("quick", dir) : options.model);
   detectors[4].model = learning::load_checkpoint(options.learned_model.empty() ? experiment::train_shipped_model("learned", dir)
                                                                                : options.learned_model);
+  if (settings)
+    for (auto& d : detectors)
+      if (const auto* s = settings->find(d.method)) {
+        experiment::apply_settings(*s, d);
+        spdlog::info("{}: {} ({})", detection::method_name(d.method), s->setting().empty() ? "settings given" : s->setting(),
+                     settings->path);
+      }
   fs::create_directories(dir);
   if (!folder) {
     const auto r = evaluate_log(options.igc, polar, detectors);
@@ -198,10 +208,15 @@ CommandRun add_flight(CLI::App& app) {
                 "the glider's speed polar, three AIRSPEED_KMH:SINK_M_S points (default: estimated from the log's straight "
                 "glides, drawn toward its class's polar)");
   c->add_option("--out", options->out_dir, "output folder (default out/flight-<log name>)");
-  c->add_option("--confirm-s", options->confirm_s,
-                "seconds each method must say \"rising\" without a break before it is called (0: at once)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 600.0));
+  auto* confirm = c->add_option("--confirm-s", options->confirm_s,
+                                "seconds each method must say \"rising\" without a break before it is called (0: at once)")
+                      ->capture_default_str()
+                      ->check(CLI::Range(0.0, 600.0));
+  auto* settings = c->add_option("--settings", options->settings,
+                                 "each method's settings from a file (`updraft benchmark` writes settings-simulated.textproto "
+                                 "and settings-real.textproto; schema DetectorSettings in idl/experiment.proto)")
+                       ->check(CLI::ExistingFile);
+  settings->excludes(confirm);
   c->add_flag("--no-plots", *no_plots, "skip the flight plot");
   return [options, no_plots] {
     options->plots = !*no_plots;

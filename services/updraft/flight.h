@@ -19,6 +19,7 @@ struct FlightOptions {
   std::string out_dir;
   bool plots = true;
   double confirm_s = 0.0;  ///< every method's detection::DetectorOptions::confirm_s
+  std::string settings;    ///< a settings file (experiment/detector_settings.h); empty: each method's defaults
 };
 int run_flight(const FlightOptions& options);
 

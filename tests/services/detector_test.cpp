@@ -17,6 +17,8 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <signal.h>
 #include <cmath>
 #include <limits>
@@ -410,18 +412,29 @@ TEST(Detector, AReaderThatMatchesAfterItsFirstThousandsOfDetectionsGetsEveryOne)
 }
 
 TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
-  // GIVEN the thermal EKF detector with a standard-class polar, and two shell subscribers
+  // GIVEN the thermal EKF detector with a standard-class polar and the settings of a file (as
+  // `updraft benchmark` writes them), and two shell subscribers
   const std::string domain = std::to_string(kDomain + 1);
   const std::string igc = UPDRAFT_SOURCE_DIR "/deploy/flights/olsztyn.igc";
+  TempDir tmp;
+  const std::string settings = tmp.path() + "/settings.textproto";
+  std::ofstream(settings) << "method { method: \"ekf\" trigger_m_s: 0.9 mccready_m_s: -0.6 }\n";
+  // (a file without the method's settings is refused, naming both)
+  std::string out, err;
+  std::ofstream(tmp.path() + "/netto.textproto") << "method { method: \"netto\" threshold_m_s: 0.9 }\n";
+  EXPECT_EQ(run_command({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--settings", tmp.path() + "/netto.textproto",
+                         "--domain", domain},
+                        &out, &err),
+            2);
+  EXPECT_THAT(err, HasSubstr(tmp.path() + "/netto.textproto: no settings for method ekf"));
   Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--polar", "105:0.66,150:1.05,200:2.00",
-                       "--domain", domain});
+                       "--settings", settings, "--domain", domain});
   Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});
   Subprocess thermals({kBin + "/updraft", "echo", "thermals", "--domain", domain, "--count", "20"});
   // (Both read TRANSIENT_LOCAL: the detector keeps its last 1000 of each for late readers.)
   // WHEN the log is replayed 5 000 times faster than it was flown (4.9 h in 3.5 s, a pace
   // the EKF keeps up with; the replay's start waits until the detector has acknowledged its
   // first state, so none is sent before the detector's side of the match)
-  std::string out, err;
   ASSERT_EQ(run_command({kBin + "/updraft", "replay", igc, "--speed", "5000", "--domain", domain}, &out, &err), 0) << err;
   EXPECT_THAT(err, HasSubstr("as aircraft BL"));  // the log's competition id
   // THEN detections carry the log's own times (2011-09-02 UTC) and the method's id, and the
@@ -435,7 +448,7 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
     if (line.empty()) continue;
     ++lines;
     EXPECT_THAT(line, HasSubstr("\"aircraft_id\":\"BL\""));
-    EXPECT_THAT(line, HasSubstr("\"model_id\":\"ekf(trigger 0.7 m/s"));
+    EXPECT_THAT(line, HasSubstr("\"model_id\":\"ekf(trigger 0.9 m/s, McCready -0.6 m/s"));
     const auto at = line.find("\"time_us\":");
     ASSERT_NE(at, std::string::npos) << line;
     const auto t_us = std::stoull(line.substr(at + 10));
@@ -461,6 +474,6 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
   EXPECT_EQ(estimates, 20u);
   detector.signal(SIGTERM);
   ASSERT_EQ(detector.wait(30s), 0);
-  EXPECT_THAT(detector.stderr_text(), HasSubstr("method ekf: ekf(trigger 0.7 m/s"));
+  EXPECT_THAT(detector.stderr_text(), HasSubstr("method ekf: ekf(trigger 0.9 m/s, McCready -0.6 m/s"));
   EXPECT_THAT(detector.stderr_text(), HasSubstr("dropped 0 flight states"));  // NaN alpha is "not measured"
 }

@@ -11,7 +11,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "detection/detectors.h"
 #include "experiment/config.h"
+#include "experiment/detector_settings.h"
+#include "flightlog/reading.h"
 #include "learning/classifier.h"
 #include "physics/glide.h"
 #include "results.pb.h"
@@ -272,9 +275,52 @@ TEST(UpdraftCli, ARealFlightScoredForEveryDetector) {
     std::size_t extra = 0;
     for (std::size_t i = 0; i < plain[m].size(); ++i) extra += confirmed[m][i] && !plain[m][i];
     EXPECT_EQ(extra, 0u) << "method " << m;
-    if (m != 3) EXPECT_LT(starts(confirmed[m]), starts(plain[m])) << "method " << m;
+    if (m != 3) {
+      EXPECT_LT(starts(confirmed[m]), starts(plain[m])) << "method " << m;
+    }
   }
   EXPECT_GT(starts(confirmed[0]), 0u);
+
+  // AND with a settings file (as `updraft benchmark` writes them), each method it names runs
+  // with its settings, the others as before: netto's calls are those of a netto detector
+  // with them, run here on the log as `updraft flight` reads it
+  const std::string settings = tmp.path() + "/settings.textproto";
+  std::ofstream(settings) << "method { method: \"netto\" threshold_m_s: 1.2 off_m_s: 0.6 confirm_s: 2 }\n"
+                             "method { method: \"learned\" rising_on: 0.9 rising_off: 0.8 }\n";
+  const std::string given = out + "-settings";
+  ASSERT_EQ(run_command({kUpdraft, "flight", igc, "--model", tmp.path() + "/q/model.pb", "--learned-model",
+                         tmp.path() + "/learned-model/model.pb", "--settings", settings, "--out", given, "--no-plots"},
+                        nullptr, &err),
+            0)
+      << err;
+  const auto with_settings = verdicts(read_file(given + "/track.csv"));
+  const auto reading = updraft::flightlog::read_flight(updraft::flightlog::read_igc(igc));
+  updraft::detection::DetectorOptions netto_options;
+  netto_options.netto.threshold_m_s = 1.2;
+  netto_options.netto.off_m_s = 0.6;
+  netto_options.confirm_s = 2.0;
+  auto netto_detector = updraft::detection::make_detector(netto_options, reading.polar.polar);
+  std::vector<bool> by_hand;
+  for (const auto& o : reading.track.observations) {
+    const auto c = netto_detector->observe(o);
+    by_hand.push_back(c && c->verdict == updraft::learning::Verdict::kRising);
+  }
+  EXPECT_EQ(with_settings[0], by_hand);
+  EXPECT_NE(with_settings[0], plain[0]);
+  EXPECT_GT(starts(with_settings[0]), 0u);
+  EXPECT_EQ(with_settings[1], plain[1]);  // the EKF: not named, its defaults
+  // the learned one "rising" above 0.9 of its output: in fewer rows
+  EXPECT_LT(std::count(with_settings[4].begin(), with_settings[4].end(), true), std::count(plain[4].begin(), plain[4].end(), true));
+  // and a settings file with --confirm-s, or a bad one, is refused in one line
+  EXPECT_NE(run_command({kUpdraft, "flight", igc, "--settings", settings, "--confirm-s", "5", "--out", given + "2"}, nullptr, &err),
+            0);
+  EXPECT_THAT(err, HasSubstr("excludes"));
+  std::ofstream(settings) << "method { method: \"netto\" threshold_m_s: 12 }\n";
+  EXPECT_EQ(run_command({kUpdraft, "flight", igc, "--model", tmp.path() + "/q/model.pb", "--learned-model",
+                         tmp.path() + "/learned-model/model.pb", "--settings", settings, "--out", given + "3", "--no-plots"},
+                        nullptr, &err),
+            2);
+  EXPECT_THAT(err, HasSubstr(settings + ": method[0].threshold_m_s: 12 is out of range"));
 }
 
 TEST(UpdraftCli, CompareScoresEveryDetectorOpenAndClosedLoop) {
@@ -576,6 +622,18 @@ TEST(UpdraftCli, TheBenchmarkJudgesAFrozenModelOnceAndNamesItAndTheCommit) {
   EXPECT_EQ(json["tuning"]["learned-small at netto's delay"]["settings_tried"], 256);
   EXPECT_TRUE(json["sets"]["gedeon"]["methods"].contains("learned-small at netto's delay"));
   EXPECT_THAT(md, HasSubstr("the learned detector at tuned netto's operating point"));
+  // and the settings that ship, as files `updraft flight --settings` reads: the validation
+  // flights' and the real validation logs' (each hand-made method's and the chosen model's)
+  using updraft::detection::Method;
+  const auto simulated = updraft::experiment::load_detector_settings(out + "/settings-simulated.textproto");
+  const auto real = updraft::experiment::load_detector_settings(out + "/settings-real.textproto");
+  EXPECT_EQ(simulated.methods.size(), 4u);
+  EXPECT_EQ(real.methods.size(), 4u);
+  EXPECT_EQ(simulated.find(Method::kLearned)->setting(), json["tuning"]["learned-small"]["setting"]);
+  EXPECT_EQ(simulated.find(Method::kEkf)->setting(), json["tuning"]["ekf"]["setting"]);
+  EXPECT_EQ(real.find(Method::kNetto)->setting(), json["sets"]["real"]["held_out"]["netto"]["setting"]);
+  EXPECT_EQ(real.find(Method::kLearned)->setting(), json["sets"]["real"]["held_out"]["learned-small"]["setting"]);
+  EXPECT_THAT(real.chosen_on, HasSubstr("d3p.igc"));
   // and a manifest whose set is its training source flown from its seed is refused in one line
   const std::string bad = tmp.path() + "/bad.textproto";
   std::ofstream(bad) << "name: \"bad\"\ntraining: \"" UPDRAFT_TEST_DATA_DIR "/benchmark/learned-small.textproto\"\n"
