@@ -38,7 +38,7 @@ const char* fields_of(Kind k) {
     case Kind::kEkf:
       return "trigger_m_s, mccready_m_s, confirm_s";
     case Kind::kOutput:
-      return "rising_on, rising_off, confirm_s";
+      return "rising_on, rising_off, model_id, confirm_s";
     default:
       return "confirm_s";
   }
@@ -49,6 +49,12 @@ const char* fields_of(Kind k) {
 const config::MethodSettings* DetectorSettingsFile::find(detection::Method m) const {
   const auto it = methods.find(m);
   return it == methods.end() ? nullptr : &it->second;
+}
+
+std::string DetectorSettingsFile::method_names() const {
+  std::string out;
+  for (const auto& [m, s] : methods) out += (out.empty() ? "" : ", ") + s.method();
+  return out;
 }
 
 DetectorSettingsFile parse_detector_settings(const std::string& text, const std::string& source) {
@@ -92,8 +98,11 @@ DetectorSettingsFile parse_detector_settings(const std::string& text, const std:
     range(s.has_rising_off(), "rising_off", s.rising_off(), -1.0, s.has_rising_on() ? s.rising_on() : 1.0,
           s.has_rising_on() ? " (at most its rising_on)" : "");
     range(s.has_confirm_s(), "confirm_s", s.confirm_s(), 0.0, 600.0, " s");
+    if (s.has_model_id() && kind != Kind::kOutput)
+      throw InputError(fmt::format("{}.model_id: not a setting of {}; its settings: {}", where, s.method(), fields_of(kind)));
     if (!out.methods.emplace(m, s).second)
       throw InputError(fmt::format("{}.method: '{}' is given twice", where, s.method()));
+    out.entry[m] = i;
   }
   return out;
 }
@@ -102,30 +111,42 @@ DetectorSettingsFile load_detector_settings(const std::string& path) {
   return parse_detector_settings(read_text_file(path, "detector settings"), path);
 }
 
-void apply_settings(const config::MethodSettings& s, detection::DetectorOptions& o) {
+bool apply_settings(const DetectorSettingsFile& file, detection::DetectorOptions& o) {
+  const auto* found = file.find(o.method);
+  if (!found) return false;
+  const auto& s = *found;
+  const std::string where = fmt::format("{}: method[{}] ({})", file.path, file.entry.at(o.method), s.method());
   if (s.has_confirm_s()) o.confirm_s = s.confirm_s();
   switch (kind_of(o.method)) {
     case Kind::kNetto:
       if (s.has_threshold_m_s()) o.netto.threshold_m_s = o.locator.netto.threshold_m_s = s.threshold_m_s();
       if (s.has_off_m_s()) o.netto.off_m_s = o.locator.netto.off_m_s = s.off_m_s();
+      if (o.netto.off_m_s > o.netto.threshold_m_s)  // NaN: the threshold
+        throw InputError(fmt::format("{}: off_m_s {} is above the threshold_m_s {}; it must be at most it", where,
+                                     o.netto.off_m_s, o.netto.threshold_m_s));
       break;
     case Kind::kEkf:
       if (s.has_trigger_m_s()) o.ekf.trigger_m_s = s.trigger_m_s();
       if (s.has_mccready_m_s()) o.ekf.mccready_m_s = s.mccready_m_s();
       break;
-    case Kind::kOutput:
-      if (!s.has_rising_on() && !s.has_rising_off()) break;
-      if (!o.model || !o.model->detector)
-        throw InputError(fmt::format("settings for {}: its model is needed first", s.method()));
-      if (s.has_rising_on()) o.model->detector->rising_on = s.rising_on();
-      if (s.has_rising_off()) o.model->detector->rising_off = s.rising_off();
-      if (!(o.model->detector->rising_off <= o.model->detector->rising_on))
-        throw InputError(fmt::format("settings for {}: rising_off {} exceeds the rising_on {}", s.method(),
-                                     o.model->detector->rising_off, o.model->detector->rising_on));
+    case Kind::kOutput: {
+      if (!s.has_rising_on() && !s.has_rising_off() && !s.has_model_id()) break;
+      if (!o.model || !o.model->detector) throw InputError(fmt::format("{}: its model is needed first", where));
+      if (s.has_model_id() && s.model_id() != o.model->model_id)
+        throw InputError(fmt::format("{}: chosen for model {}, not this one ({}): give that model, or settings chosen for this one",
+                                     where, s.model_id(), o.model->model_id));
+      auto& d = *o.model->detector;
+      if (s.has_rising_on()) d.rising_on = s.rising_on();
+      if (s.has_rising_off()) d.rising_off = s.rising_off();
+      if (!(d.rising_off <= d.rising_on))
+        throw InputError(fmt::format("{}: rising_off {} is above the rising_on {}; it must be at most it", where, d.rising_off,
+                                     d.rising_on));
       break;
+    }
     case Kind::kOther:
       break;
   }
+  return true;
 }
 
 config::MethodSettings settings_of(const detection::DetectorOptions& o, const std::string& setting) {
@@ -148,6 +169,7 @@ config::MethodSettings settings_of(const detection::DetectorOptions& o, const st
       if (o.model && o.model->detector) {
         s.set_rising_on(o.model->detector->rising_on);
         s.set_rising_off(o.model->detector->rising_off);
+        s.set_model_id(o.model->model_id);
       }
       break;
     case Kind::kOther:

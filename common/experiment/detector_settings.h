@@ -20,6 +20,9 @@ struct DetectorSettingsFile {
   std::string path;
   std::string chosen_on;
   std::map<detection::Method, config::MethodSettings> methods;
+  std::map<detection::Method, int> entry;  ///< each method's index in the file, for messages
+  /// The methods it has settings for ("netto, ekf, learned"), for messages.
+  std::string method_names() const;
   /// The entry for `m`, or null.
   const config::MethodSettings* find(detection::Method m) const;
 };
@@ -29,9 +32,12 @@ DetectorSettingsFile load_detector_settings(const std::string& path);
 /// The same from text; `source` names it in messages.
 DetectorSettingsFile parse_detector_settings(const std::string& text, const std::string& source);
 
-/// `o` with the entry's settings. The learned method's go into its model (o.model, which it
-/// needs first): Throws InputError when it has none.
-void apply_settings(const config::MethodSettings& s, detection::DetectorOptions& o);
+/// `o` with the file's settings for its method, if it has any (whether it had). The learned
+/// method's go into its model (o.model, which it needs first, and which must be the entry's
+/// model_id where it names one). Throws InputError naming the file and the entry when the
+/// model is missing or another, or when the settings with `o`'s own leave "rising" ending
+/// above where it starts.
+bool apply_settings(const DetectorSettingsFile& file, detection::DetectorOptions& o);
 
 /// What `o`'s settings are for its method, as an entry (`setting`: how it reads).
 config::MethodSettings settings_of(const detection::DetectorOptions& o, const std::string& setting);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 
 #include "util/error.h"
@@ -71,14 +72,19 @@ class Pick {
  public:
   explicit Pick(const J* at) : at_(at) {}
   void consider(const J& j, const Item& item) {
-    if (!least_ || Traits::cost(j) < Traits::cost(least_->first)) least_.emplace(j, item);
+    // (a NaN cost never wins: as against a first best of +infinity)
+    if (!least_ || Traits::cost(j) < Traits::cost(least_->first) || std::isnan(Traits::cost(least_->first)))
+      least_.emplace(j, item);
     if (!at_ || !Traits::meets(j, *at_)) return;
     if (!fit_ || Traits::alarms(j) < Traits::alarms(fit_->first) ||
         (Traits::alarms(j) == Traits::alarms(fit_->first) && Traits::cost(j) < Traits::cost(fit_->first)))
       fit_.emplace(j, item);
   }
-  /// The pick (empty before any setting), and whether it meets `at`.
-  const std::pair<J, Item>& picked() const { return fit_ ? *fit_ : *least_; }
+  /// The pick, and whether it meets `at`. A search tries at least one setting.
+  const std::pair<J, Item>& picked() const {
+    if (!least_) throw std::logic_error("tune: a search that tried no setting");
+    return fit_ ? *fit_ : *least_;
+  }
   bool matched() const { return fit_.has_value(); }
 
  private:
@@ -86,12 +92,14 @@ class Pick {
   std::optional<std::pair<J, Item>> least_, fit_;
 };
 
-/// A simulated judgement: false alarms counted, cores missed and the mean delay into one.
+/// A simulated judgement: false alarms counted; it meets another's when it misses no more
+/// cores, is on average no later into one, and says "rising" in sinking air no longer (a
+/// detector that never stops saying it has one false alarm and no delay).
 struct SimulatedTraits {
   static double cost(const Judged& j) { return j.cost; }
   static std::size_t alarms(const Judged& j) { return j.false_alarms; }
   static bool meets(const Judged& j, const Judged& at) {
-    return j.missed <= at.missed && j.mean_delay_s <= at.mean_delay_s + 1e-9;
+    return j.missed <= at.missed && j.mean_delay_s <= at.mean_delay_s + 1e-9 && j.rising_in_sink_s <= at.rising_in_sink_s + 1e-9;
   }
 };
 
@@ -334,8 +342,9 @@ std::vector<flightlog::CallAt> confirmed_on_log(std::vector<flightlog::CallAt> c
   return c;
 }
 
-/// A real-log judgement: false starts counted, thermals called, and how late after the
-/// circling began, on average over the thermals called.
+/// A real-log judgement: false starts counted; it meets another's when it calls as many
+/// thermals, on average no later after the circling began (over the thermals called), and
+/// says "rising" in sinking straight flight no longer.
 struct RealTraits {
   static double cost(const RealJudged& j) { return j.cost; }
   static std::size_t alarms(const RealJudged& j) { return j.score.false_starts; }
@@ -343,7 +352,8 @@ struct RealTraits {
     return j.score.called ? j.score.late_sum_s / static_cast<double>(j.score.called) : 0.0;
   }
   static bool meets(const RealJudged& j, const RealJudged& at) {
-    return j.score.called >= at.score.called && mean_late_s(j) <= mean_late_s(at) + 1e-9;
+    return j.score.called >= at.score.called && mean_late_s(j) <= mean_late_s(at) + 1e-9 &&
+           j.score.rising_sinking_hours <= at.score.rising_sinking_hours + 1e-12;
   }
 };
 

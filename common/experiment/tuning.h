@@ -83,9 +83,9 @@ inline constexpr ScoreSearch kOutputSearch{kOutputFirstOn, kOutputFloor, OffRule
 
 /// What a search picks. Without `at`: the least cost. With `at` (another method's judgement
 /// on the same flights, its operating point): the fewest false alarms among the settings
-/// that miss no more cores and are, on average, no later into one (the least cost among
-/// equals); when none is, the least cost, and `matched` says so. This is how one method is
-/// compared with another "at the same or less delay".
+/// that miss no more cores, are on average no later into one, and say "rising" in sinking air
+/// no longer (the least cost among equals); when none is, the least cost, and `matched` says
+/// so. This is how one method is compared with another "at the same or less delay".
 struct Thresholds {
   double on = 0.0, off = 0.0, confirm_s = 0.0;
   Judged judged;
@@ -156,7 +156,8 @@ struct RealTuning {
 };
 /// With `at` (another method's judgement on the same logs): the fewest false starts among the
 /// settings that call at least as many thermals, on average no later after the circling
-/// began (the least cost among equals); none such: the least cost, `matched` false.
+/// began, and say "rising" in sinking straight flight no longer (the least cost among
+/// equals); none such: the least cost, `matched` false.
 RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs,
                         const RealJudged* at = nullptr);
 

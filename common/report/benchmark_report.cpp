@@ -226,10 +226,11 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
   if (r.at_netto)
     md += fmt::format(
         "`{}` is the chosen model once more, at tuned netto's operating point: of its settings, the one with the fewest "
-        "false alarms on the validation flights among those that miss no more cores than tuned netto there and are on "
-        "average no later into one (on real logs: the fewest false starts on the validation logs among those calling as "
-        "many thermals as netto's real-log setting, no later after the circling began). So the two are compared at the "
-        "same delay, chosen on validation alone.\n\n",
+        "false alarms on the validation flights among those that miss no more cores than tuned netto there, are on "
+        "average no later into one, and say \"rising\" in sinking air no longer (on real logs: the fewest false starts "
+        "on the validation logs among those calling as many thermals as netto's real-log setting, no later after the "
+        "circling began, no longer \"rising\" in sinking straight flight; where none does, the least cost, and its "
+        "setting says so). So the two are compared at the same delay, chosen on validation alone.\n\n",
         r.labels.at(*r.at_netto));
   MarkdownTable tuned({"method", "setting chosen on validation", "cost (s/h)", "false alarms/h", "mean delay (s)", "cores missed"},
                       "llrrrr");
@@ -302,8 +303,8 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
   }
   if (!targets.at_netto_lines.empty()) {
     md += "- False alarms (open loop), the learned detector at tuned netto's operating point (its setting the fewest "
-          "false alarms on the validation flights among those missing no more cores than tuned netto there and no "
-          "later into one on average):\n";
+          "false alarms on the validation flights among those missing no more cores than tuned netto there, no "
+          "later into one on average, and \"rising\" in sinking air no longer):\n";
     for (const auto& l : targets.at_netto_lines) md += "  - " + l + "\n";
   }
   for (const auto& l : targets.real_lines) md += "- Real flights: " + l + ".\n";
@@ -314,6 +315,7 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
                   {"closed_loop_at_netto_apart", targets.closed_at_apart}};
   experiment::write_detector_settings(dir + "/settings-simulated.textproto", experiment::simulated_settings(spec, r));
   if (const auto real = experiment::real_settings(r)) experiment::write_detector_settings(dir + "/settings-real.textproto", *real);
+  else std::filesystem::remove(dir + "/settings-real.textproto");  // none: not an earlier run's
   write_text(dir + "/benchmark.md", md);
   write_json(dir + "/benchmark.json", j);
 }

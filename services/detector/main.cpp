@@ -52,6 +52,15 @@ std::optional<detection::SinkPolar> polar_of(const DetectorOptions& o, const upd
   return detection::SinkPolar::parse(o.polar, "--polar");
 }
 
+/// The settings file, checked, with an entry for the method (else InputError naming what it has).
+updraft::experiment::DetectorSettingsFile settings_for(const DetectorOptions& o) {
+  auto file = updraft::experiment::load_detector_settings(o.settings);
+  if (!file.find(detection::method_from_name(o.method)))
+    throw updraft::InputError(
+        fmt::format("{}: no settings for method {}; it has settings for {}", o.settings, o.method, file.method_names()));
+  return file;
+}
+
 detection::DetectorOptions detector_options(const DetectorOptions& o, const updraft::experiment::ExperimentSpec& spec) {
   detection::DetectorOptions d;
   d.method = detection::method_from_name(o.method);
@@ -59,10 +68,9 @@ detection::DetectorOptions detector_options(const DetectorOptions& o, const updr
   d.confirm_s = o.confirm_s;
   if (!o.model.empty()) d.model = learning::load_checkpoint(o.model);
   if (!o.settings.empty()) {
-    const auto file = updraft::experiment::load_detector_settings(o.settings);
-    const auto* s = file.find(d.method);
-    if (!s) throw updraft::InputError(fmt::format("{}: no settings for method {}", o.settings, o.method));
-    updraft::experiment::apply_settings(*s, d);
+    if (!updraft::experiment::apply_settings(settings_for(o), d))
+      throw updraft::InputError(fmt::format("{}: no settings for method {}", o.settings, o.method));
+    spdlog::info("settings from {}: {}", o.settings, updraft::experiment::settings_of(d, "").ShortDebugString());
   }
   return d;
 }
@@ -263,6 +271,15 @@ int main(int argc, char** argv) {
     }
     ~Trained() { remove(); }
   } trained;
+  // A settings file is checked before any model is trained or participant made.
+  if (!detector.settings.empty()) {
+    try {
+      (void)settings_for(detector);
+    } catch (const updraft::InputError& e) {
+      fmt::print(stderr, "error: {}\n", e.what());
+      return 2;
+    }
+  }
   if (detector.model.empty() && detector.method == "learned") {
     trained.dir = std::filesystem::temp_directory_path() / fmt::format("updraft-detector.{}", getpid());
     detector.model = updraft::experiment::train_model(updraft::experiment::shipped_experiment("learned"), trained.dir.string());

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -92,13 +93,17 @@ int run_flight(const FlightOptions& options) {
       learning::load_checkpoint(options.model.empty() ? experiment::train_shipped_model("quick", dir) : options.model);
   detectors[4].model = learning::load_checkpoint(options.learned_model.empty() ? experiment::train_shipped_model("learned", dir)
                                                                                : options.learned_model);
-  if (settings)
+  if (settings) {
+    std::string unused;
+    for (const auto& [m, s] : settings->methods)
+      if (std::none_of(detectors.begin(), detectors.end(), [&](const auto& d) { return d.method == m; }))
+        unused += (unused.empty() ? "" : ", ") + s.method();
+    if (!unused.empty()) spdlog::warn("{}: settings for {}, which this command does not run, left out", settings->path, unused);
     for (auto& d : detectors)
-      if (const auto* s = settings->find(d.method)) {
-        experiment::apply_settings(*s, d);
-        spdlog::info("{}: {} ({})", detection::method_name(d.method), s->setting().empty() ? "settings given" : s->setting(),
-                     settings->path);
-      }
+      if (experiment::apply_settings(*settings, d))
+        spdlog::info("{}: {} ({})", detection::method_name(d.method),
+                     experiment::settings_of(d, "").ShortDebugString(), settings->path);
+  }
   fs::create_directories(dir);
   if (!folder) {
     const auto r = evaluate_log(options.igc, polar, detectors);

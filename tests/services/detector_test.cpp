@@ -426,7 +426,13 @@ TEST(Detector, AReplayedRealFlightThroughTheThermalEkf) {
                          "--domain", domain},
                         &out, &err),
             2);
-  EXPECT_THAT(err, HasSubstr(tmp.path() + "/netto.textproto: no settings for method ekf"));
+  EXPECT_THAT(err, HasSubstr(tmp.path() + "/netto.textproto: no settings for method ekf; it has settings for netto"));
+  // (and with --confirm-s, which the file holds, refused too)
+  EXPECT_NE(run_command({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--settings", settings, "--confirm-s", "5",
+                         "--domain", domain},
+                        &out, &err),
+            0);
+  EXPECT_THAT(err, HasSubstr("excludes"));
   Subprocess detector({kBin + "/updraft-detector", kQuick, "--method", "ekf", "--polar", "105:0.66,150:1.05,200:2.00",
                        "--settings", settings, "--domain", domain});
   Subprocess detections({kBin + "/updraft", "echo", "detections", "--domain", domain, "--count", "400"});

@@ -634,6 +634,7 @@ TEST(UpdraftCli, TheBenchmarkJudgesAFrozenModelOnceAndNamesItAndTheCommit) {
   EXPECT_EQ(real.find(Method::kNetto)->setting(), json["sets"]["real"]["held_out"]["netto"]["setting"]);
   EXPECT_EQ(real.find(Method::kLearned)->setting(), json["sets"]["real"]["held_out"]["learned-small"]["setting"]);
   EXPECT_THAT(real.chosen_on, HasSubstr("d3p.igc"));
+  EXPECT_EQ(real.find(Method::kLearned)->model_id(), model.model_id);  // refused with another model
   // and a manifest whose set is its training source flown from its seed is refused in one line
   const std::string bad = tmp.path() + "/bad.textproto";
   std::ofstream(bad) << "name: \"bad\"\ntraining: \"" UPDRAFT_TEST_DATA_DIR "/benchmark/learned-small.textproto\"\n"

@@ -343,12 +343,12 @@ TEST(Benchmark, TheLearnedDetectorAtNettosDelayHasTheFewestFalseAlarmsOfTheSetti
   const auto costs = learned_costs(r.spec.training);
   const auto data = learned_data(r.spec.training);
   const auto& at = r.result.tunings[m];
-  const auto again = tune_method(r.result.tunings[3].options, data->validation_flights, costs, &netto);
-  EXPECT_EQ(at.setting, again.setting);
-  EXPECT_EQ(at.judged.false_alarms, again.judged.false_alarms);
   EXPECT_LE(at.judged.missed, netto.missed);
   EXPECT_LE(at.judged.mean_delay_s, netto.mean_delay_s + 1e-9);
+  // Every setting of the grid by hand, on the validation flights: the pick is the fewest
+  // false alarms of those meeting netto's point (the least cost among equals).
   double least_cost = std::numeric_limits<double>::infinity();
+  std::optional<Judged> fewest;
   {
     std::vector<FlightScores> scores;
     for (auto& run : run_detector(at.options, data->validation_flights)) scores.push_back(std::move(run.scores));
@@ -359,10 +359,20 @@ TEST(Benchmark, TheLearnedDetectorAtNettosDelayHasTheFewestFalseAlarmsOfTheSetti
         for (const double c : kConfirm_s) {
           std::vector<FlightCalls> held;
           for (const auto& f : calls) held.push_back(confirmed(f, c));
-          least_cost = std::min(least_cost, judge_calls(held, costs).cost);
+          const auto j = judge_calls(held, costs);
+          least_cost = std::min(least_cost, j.cost);
+          if (j.missed > netto.missed || j.mean_delay_s > netto.mean_delay_s + 1e-9 ||
+              j.rising_in_sink_s > netto.rising_in_sink_s + 1e-9)
+            continue;
+          if (!fewest || j.false_alarms < fewest->false_alarms || (j.false_alarms == fewest->false_alarms && j.cost < fewest->cost))
+            fewest = j;
         }
       }
   }
+  ASSERT_TRUE(fewest);
+  EXPECT_TRUE(at.matched);
+  EXPECT_EQ(at.judged.false_alarms, fewest->false_alarms);
+  EXPECT_NEAR(at.judged.cost, fewest->cost, 1e-9);
   // Its options call what the search found: run as a detector, the same judgement.
   std::vector<FlightCalls> calls;
   for (auto& run : run_detector(at.options, data->validation_flights)) calls.push_back(std::move(run.calls));
@@ -390,44 +400,69 @@ TEST(Tuning, HysteresisEndsRisingByEachMethodsOwnRule) {
 }
 
 TEST(Tuning, AtAnotherMethodsOperatingPointTheSearchPicksTheFewestFalseAlarmsNoLaterIntoACore) {
-  // GIVEN a flight whose score a threshold trades false alarms for delay: three bumps of 12 s
-  // in still air (scores 0.35, 0.55, 0.75), and two cores (w 2 m/s) whose score climbs 0.1 a
-  // second from 0.05 at entry. A threshold `on` calls the bumps above it, and each core
-  // ceil((on - 0.05) / 0.1) s late.
+  // GIVEN a flight whose score a threshold trades false alarms for delay: four bumps of 12 s
+  // in still air (scores 0.35, 0.55, 0.75, 0.82), and two cores (w 2 m/s) whose score climbs
+  // 0.1 a second from 0.05 at entry, the second's no higher than 0.85. A threshold `on` calls
+  // the bumps above it, and each core ceil((on - 0.05) / 0.1) s late; from 0.9 on, it misses
+  // the second core.
   FlightScores f;
-  const auto bump = [](double t) { return t >= 50 && t < 62 ? 0.35 : t >= 150 && t < 162 ? 0.55 : t >= 250 && t < 262 ? 0.75 : -0.5; };
-  for (int t = 0; t < 600; ++t) {
+  const auto bump = [](double t) {
+    for (const auto& [at, score] : {std::pair{50.0, 0.35}, {150.0, 0.55}, {250.0, 0.75}, {600.0, 0.82}})
+      if (t >= at && t < at + 12) return score;
+    return -0.5;
+  };
+  for (int t = 0; t < 700; ++t) {
     const bool core = (t >= 300 && t < 360) || (t >= 450 && t < 510);
     const double k = t >= 450 ? t - 450 : t - 300;
     f.t_s.push_back(t);
     f.w_true_m_s.push_back(core ? 2.0 : 0.0);
-    f.score.push_back(core ? std::min(1.6, 0.05 + 0.1 * k) : bump(t));
+    f.score.push_back(core ? std::min(t >= 450 ? 0.85 : 1.6, 0.05 + 0.1 * k) : bump(t));
   }
   const CallCosts costs;
-  // WHEN the search picks the least cost, and at an operating point 6 s into a core, no core missed
+  // WHEN the search picks the least cost, and at an operating point 6 s into a core, no core
+  // missed, and 48 s of "rising" in still air (the four bumps')
   const auto least = best_thresholds({f}, kNettoSearch, costs);
   Judged point;
   point.mean_delay_s = 6.0;
+  point.rising_in_sink_s = 48.0;
   const auto picked = best_thresholds({f}, kNettoSearch, costs, &point);
   // THEN the least cost is the lowest threshold: every bump called, no delay
   EXPECT_FALSE(least.matched);
   EXPECT_NEAR(least.on, 0.0, 1e-9);
-  EXPECT_EQ(least.judged.false_alarms, 3u);
+  EXPECT_EQ(least.judged.false_alarms, 4u);
   EXPECT_NEAR(least.judged.mean_delay_s, 0.0, 1e-9);
-  // and at 6 s, the fewest false alarms that late: 0.6 calls only the last bump, 6 s into each
-  // core (0.7 would be 7 s late; 0.4 confirmed 2 s is 6 s late with two bumps)
+  // and at 6 s, the fewest false alarms that late: 0.6 calls the last two bumps, 6 s into each
+  // core (0.7 would be 7 s late; 0.4 confirmed 2 s is 6 s late with three bumps)
   EXPECT_TRUE(picked.matched);
   EXPECT_NEAR(picked.on, 0.6, 1e-9);
   EXPECT_EQ(picked.confirm_s, 0.0);
-  EXPECT_EQ(picked.judged.false_alarms, 1u);
+  EXPECT_EQ(picked.judged.false_alarms, 2u);
   EXPECT_NEAR(picked.judged.mean_delay_s, 6.0, 1e-9);
   EXPECT_EQ(picked.judged.missed, 0u);
   EXPECT_GT(picked.judged.cost, least.judged.cost);
-  // and at 10 s, none: 1.0 is 10 s late and calls no bump
+  // and at 10 s, missing none: 0.8 (one bump, 8 s late); 0.9 calls no bump, 9 s into the
+  // first core, but misses the second
   point.mean_delay_s = 10.0;
   const auto later = best_thresholds({f}, kNettoSearch, costs, &point);
-  EXPECT_EQ(later.judged.false_alarms, 0u);
-  EXPECT_LE(later.judged.mean_delay_s, 10.0 + 1e-9);
+  EXPECT_TRUE(later.matched);
+  EXPECT_NEAR(later.on, 0.8, 1e-9);
+  EXPECT_EQ(later.judged.false_alarms, 1u);
+  EXPECT_EQ(later.judged.missed, 0u);
+  // and, a core missed allowed, that one
+  point.missed = 1;
+  const auto missing = best_thresholds({f}, kNettoSearch, costs, &point);
+  EXPECT_EQ(missing.judged.false_alarms, 0u);
+  EXPECT_EQ(missing.judged.missed, 1u);
+  point.missed = 0;
+  // and at 6 s with "rising" in still air unbounded, the one that never stops saying it (from
+  // 0.0 until at or below -0.6): one false alarm, no delay
+  point.mean_delay_s = 6.0;
+  point.rising_in_sink_s = 1e9;
+  const auto forever = best_thresholds({f}, kNettoSearch, costs, &point);
+  EXPECT_EQ(forever.judged.false_alarms, 1u);
+  EXPECT_NEAR(forever.off, -0.6, 1e-9);
+  EXPECT_GT(forever.judged.rising_in_sink_s, 500.0);
+  point.rising_in_sink_s = 48.0;
   // and a point no setting meets (a core missed by none, -1 s late): the least cost, said so
   point.mean_delay_s = -1.0;
   const auto none = best_thresholds({f}, kNettoSearch, costs, &point);
@@ -460,7 +495,9 @@ TEST(Benchmark, OnRealLogsTheLearnedDetectorAtNettosDelayHasTheFewestFalseStarts
   const auto fewest_meeting = [&](const RealJudged& point) {
     std::optional<RealJudged> fewest;
     for (const auto& j : grid) {
-      if (j.score.called < point.score.called || mean_late(j) > mean_late(point) + 1e-9) continue;
+      if (j.score.called < point.score.called || mean_late(j) > mean_late(point) + 1e-9 ||
+          j.score.rising_sinking_hours > point.score.rising_sinking_hours + 1e-12)
+        continue;
       if (!fewest || j.score.false_starts < fewest->score.false_starts ||
           (j.score.false_starts == fewest->score.false_starts && j.cost < fewest->cost))
         fewest = j;

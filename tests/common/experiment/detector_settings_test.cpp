@@ -45,43 +45,67 @@ TEST(DetectorSettings, EachMethodsSettingsWrittenReadBackAsTheSameOptions) {
   auto ekf = options_of(detection::Method::kEkf);
   ekf.ekf.trigger_m_s = 1.3;
   ekf.ekf.mccready_m_s = -0.6;
+  auto locator = options_of(detection::Method::kLocator);
+  locator.netto.threshold_m_s = locator.locator.netto.threshold_m_s = 1.1;
+  locator.netto.off_m_s = locator.locator.netto.off_m_s = 0.3;
   auto learned = options_of(detection::Method::kLearned);
+  learned.model->model_id = "m-0123456789abcdef";
   learned.model->detector->rising_on = -0.6;
   learned.model->detector->rising_off = -0.95;
   learned.confirm_s = 5.0;
   config::DetectorSettings file;
   file.set_chosen_on("a test");
-  for (const auto* o : {&netto, &ekf, &learned}) *file.add_method() = settings_of(*o, "as chosen");
+  for (const auto* o : {&netto, &ekf, &locator, &learned}) *file.add_method() = settings_of(*o, "as chosen");
   // WHEN they are written and read back
   updraft::test::TempDir tmp;
   const std::string path = tmp.path() + "/settings.textproto";
   write_detector_settings(path, file);
   const auto read = load_detector_settings(path);
   EXPECT_EQ(read.chosen_on, "a test");
-  ASSERT_EQ(read.methods.size(), 3u);
-  EXPECT_EQ(read.find(detection::Method::kLocator), nullptr);
+  ASSERT_EQ(read.methods.size(), 4u);
+  EXPECT_EQ(read.method_names(), "netto, ekf, locator, learned");
   // THEN each applied to a method's defaults gives the options chosen
   auto n = options_of(detection::Method::kNetto);
-  apply_settings(*read.find(detection::Method::kNetto), n);
+  EXPECT_TRUE(apply_settings(read, n));
   EXPECT_EQ(n.netto.threshold_m_s, 0.9);
   EXPECT_EQ(n.netto.off_m_s, 0.5);
   EXPECT_EQ(n.locator.netto.threshold_m_s, 0.9);
   EXPECT_EQ(n.confirm_s, 2.0);
+  auto loc = options_of(detection::Method::kLocator);
+  EXPECT_TRUE(apply_settings(read, loc));
+  EXPECT_EQ(loc.locator.netto.threshold_m_s, 1.1);
+  EXPECT_EQ(loc.locator.netto.off_m_s, 0.3);
   auto e = options_of(detection::Method::kEkf);
-  apply_settings(*read.find(detection::Method::kEkf), e);
+  EXPECT_TRUE(apply_settings(read, e));
   EXPECT_EQ(e.ekf.trigger_m_s, 1.3);
   EXPECT_EQ(e.ekf.mccready_m_s, -0.6);
   EXPECT_EQ(e.confirm_s, 0.0);
   auto l = options_of(detection::Method::kLearned);
-  apply_settings(*read.find(detection::Method::kLearned), l);
+  l.model->model_id = "m-0123456789abcdef";
+  EXPECT_TRUE(apply_settings(read, l));
   EXPECT_EQ(l.model->detector->rising_on, -0.6);
   EXPECT_EQ(l.model->detector->rising_off, -0.95);
   EXPECT_EQ(l.confirm_s, 5.0);
   EXPECT_EQ(read.find(detection::Method::kLearned)->setting(), "as chosen");
-  // and the learned method's settings need its model
+  EXPECT_EQ(read.find(detection::Method::kLearned)->model_id(), "m-0123456789abcdef");
+  // and a method the file does not name keeps its defaults
+  auto neuron = options_of(detection::Method::kNeuron);
+  EXPECT_FALSE(apply_settings(read, neuron));
+  EXPECT_EQ(neuron.confirm_s, 0.0);
+  // and the learned method's settings need its model, the one they were chosen for
   detection::DetectorOptions bare;
   bare.method = detection::Method::kLearned;
-  EXPECT_THROW(apply_settings(*read.find(detection::Method::kLearned), bare), InputError);
+  EXPECT_THROW(apply_settings(read, bare), InputError);
+  auto other = options_of(detection::Method::kLearned);
+  other.model->model_id = "m-fedcba9876543210";
+  try {
+    apply_settings(read, other);
+    ADD_FAILURE() << "another model's settings applied";
+  } catch (const InputError& err) {
+    EXPECT_THAT(err.what(), HasSubstr(path + ": method[3] (learned): chosen for model m-0123456789abcdef, not this one "
+                                      "(m-fedcba9876543210)"));
+  }
+  EXPECT_EQ(other.model->detector->rising_on, 0.5);  // untouched
 }
 
 TEST(DetectorSettings, ABadFileIsOneLineNamingTheFileTheEntryAndTheField) {
@@ -108,9 +132,22 @@ TEST(DetectorSettings, ABadFileIsOneLineNamingTheFileTheEntryAndTheField) {
   EXPECT_THAT(settings_refusal("method { method: \"ekf\" }\nmethod { colour: 1 }"), HasSubstr("s.textproto:2:"));
   for (const auto& text : {std::string(""), std::string("method { method: \"netto\" threshold_m_s: 11 }")})
     EXPECT_EQ(settings_refusal(text).find('\n'), std::string::npos);
-  // A learned model's off above the settings' on (only on given) is refused when applied.
-  auto o = options_of(detection::Method::kLearned);
-  o.model->detector->rising_off = 0.3;
-  const auto file = parse_detector_settings("method { method: \"learned\" rising_on: 0.1 }", "s.textproto");
-  EXPECT_THROW(apply_settings(*file.find(detection::Method::kLearned), o), InputError);
+  EXPECT_THAT(settings_refusal("method { method: \"netto\" model_id: \"m-1\" }"), HasSubstr("method[0].model_id: not a setting of netto"));
+  // An off above the on it ends up with (only one of them given) is refused when applied,
+  // naming the file and the entry.
+  const auto refused_on_apply = [](const std::string& text, detection::DetectorOptions o) {
+    try {
+      apply_settings(parse_detector_settings(text, "s.textproto"), o);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  auto learned = options_of(detection::Method::kLearned);
+  learned.model->detector->rising_off = 0.3;
+  EXPECT_THAT(refused_on_apply("method { method: \"learned\" rising_on: 0.1 }", learned),
+              HasSubstr("s.textproto: method[0] (learned): rising_off 0.3 is above the rising_on 0.1"));
+  EXPECT_THAT(refused_on_apply("method { method: \"ekf\" }\nmethod { method: \"netto\" off_m_s: 0.9 }",
+                               options_of(detection::Method::kNetto)),
+              HasSubstr("s.textproto: method[1] (netto): off_m_s 0.9 is above the threshold_m_s 0.5"));
 }
