@@ -95,9 +95,9 @@ int run_flight(const FlightOptions& options) {
                                                                                : options.learned_model);
   if (settings) {
     std::string unused;
-    for (const auto& [m, s] : settings->methods)
-      if (std::none_of(detectors.begin(), detectors.end(), [&](const auto& d) { return d.method == m; }))
-        unused += (unused.empty() ? "" : ", ") + s.method();
+    for (const auto& entry : settings->methods)
+      if (std::none_of(detectors.begin(), detectors.end(), [&](const auto& d) { return d.method == entry.first; }))
+        unused += (unused.empty() ? "" : ", ") + entry.second.method();
     if (!unused.empty()) spdlog::warn("{}: settings for {}, which this command does not run, left out", settings->path, unused);
     for (auto& d : detectors)
       if (experiment::apply_settings(*settings, d))
