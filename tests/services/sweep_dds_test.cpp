@@ -373,14 +373,17 @@ TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
   start("updraft-glider");
+  // The paused worker is the only one while it is stopped and until it is back: with a second
+  // worker at work meanwhile, the sweep could end before the farm saw it alive again (CI, under
+  // load, once finished the last 8 000 runs in the 1.3 s the resumed worker took).
   Subprocess& paused = start("updraft-worker", {"--name", "paused"});
-  start("updraft-worker", {"--name", "other"});
-  wait_workers_alive(2);
+  wait_workers_alive(1);
   wait_progress(total() / 10);
-  paused.signal(SIGSTOP);  // longer than its 1.5 s lease: the farm counts one worker alive
+  paused.signal(SIGSTOP);  // longer than its 1.5 s lease: the farm counts no worker alive
+  wait_workers_alive(0, 30s);
+  paused.signal(SIGCONT);  // and then one again, which the rest of the sweep needs
   wait_workers_alive(1, 30s);
-  paused.signal(SIGCONT);  // and then two again
-  wait_workers_alive(2, 30s);
+  start("updraft-worker", {"--name", "other"});  // which shares what is left
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   const std::string log = farm.stderr_text();
   EXPECT_THAT(log, ::testing::ContainsRegex("worker paused .* lost"));
