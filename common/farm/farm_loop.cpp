@@ -68,10 +68,18 @@ ResultsTally FarmLoop::results(const Instance& worker, std::uint64_t order_id, s
   return tally;
 }
 
-TickOutcome FarmLoop::tick(Time now, bool hold_orders) {
+void FarmLoop::await_workers(unsigned workers, Time until) {
+  await_workers_ = workers;
+  await_until_ = until;
+  awaiting_ = workers > 0;
+}
+
+TickOutcome FarmLoop::tick(Time now) {
   TickOutcome out;
   out.overdue = coordinator_.expire(now);
-  if (hold_orders) return out;
+  if (awaiting_ && (coordinator_.presence().alive_count(Role::kWorker) >= await_workers_ || now >= await_until_))
+    awaiting_ = false;
+  if (awaiting_) return out;
   for (const auto& order : coordinator_.assign(now)) {
     effects_.send(order);
     ++out.sent;

@@ -85,9 +85,17 @@ class FarmLoop {
   /// flushed once), matched, refused or found to differ.
   ResultsTally results(const Instance& worker, std::uint64_t order_id, std::vector<RunOutputs> runs, Time now);
 
-  /// Re-issues what is overdue, and, unless `hold_orders` (waiting for workers to join),
-  /// sends the orders that fill every live worker's pipeline.
-  TickOutcome tick(Time now, bool hold_orders = false);
+  /// No order before `workers` workers are alive at once, or before `until` (so that the
+  /// first orders are spread over the workers a launcher started together). Once either
+  /// holds, orders go out for the rest of the sweep: a worker lost later, however soon,
+  /// holds nothing back (its orders go to the others).
+  void await_workers(unsigned workers, Time until);
+  /// Still waiting for the workers of await_workers.
+  bool awaiting() const { return awaiting_; }
+
+  /// Re-issues what is overdue, and, unless awaiting workers, sends the orders that fill
+  /// every live worker's pipeline.
+  TickOutcome tick(Time now);
 
   /// An alpha whose runs are all counted, once each (in the order they completed).
   std::optional<std::size_t> take_finished_alpha();
@@ -108,6 +116,9 @@ class FarmLoop {
   std::vector<std::uint32_t> counted_per_alpha_;
   std::deque<std::size_t> finished_;
   std::size_t same_ = 0;
+  bool awaiting_ = false;
+  unsigned await_workers_ = 0;
+  Time await_until_{};
   Sabotage sabotage_ = Sabotage::kNone;
 };
 

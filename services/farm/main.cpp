@@ -104,14 +104,13 @@ class Farm : farm::FarmEffects {
 
   int run() {
     started_ = Clock::now();
+    loop_.await_workers(options_.await_workers, started_ + options_.await_for);
     started_done_ = coordinator().done();
     while (!ctx_.stop.stop_requested() && !loop_.complete()) {
       presence_.assert_alive();
       for (auto& item : inbox_.take()) std::visit([this](auto& x) { handle(x); }, item);
       const auto now = Clock::now();
-      const bool awaiting = coordinator().presence().alive_count(farm::Role::kWorker) < options_.await_workers &&
-                            now - started_ < options_.await_for;
-      if (const auto t = loop_.tick(now, awaiting); !t.overdue.orders.empty()) {
+      if (const auto t = loop_.tick(now); !t.overdue.orders.empty()) {
         spdlog::warn("{} order(s) overdue (no results within {} ms); re-issuing {} runs", t.overdue.orders.size(),
                      coordinator().order_timeout().count(), t.overdue.runs);
       }

@@ -110,9 +110,16 @@ class DistributedSweep : public ::testing::Test {
     ASSERT_TRUE(watch().wait_runs(static_cast<std::uint32_t>(at_least), timeout))
         << "waited for " << at_least << " runs; " << watch().describe() << "\n" << processes();
   }
-  /// Until the farm's progress sample counts `n` workers alive.
-  void wait_workers_alive(std::uint32_t n, std::chrono::seconds timeout = 60s) {
-    ASSERT_TRUE(watch().wait_progress([&](const updraft::sweep::SweepProgress& p) { return p.workers_alive() == n; }, timeout))
+  /// Until the farm's progress sample counts `n` workers alive; `runs_then`, if given, gets
+  /// the runs that sample counted.
+  void wait_workers_alive(std::uint32_t n, std::chrono::seconds timeout = 60s, std::uint32_t* runs_then = nullptr) {
+    ASSERT_TRUE(watch().wait_progress(
+        [&](const updraft::sweep::SweepProgress& p) {
+          if (p.workers_alive() != n) return false;
+          if (runs_then) *runs_then = p.runs_done();
+          return true;
+        },
+        timeout))
         << "waited for " << n << " worker(s) alive; " << watch().describe() << "\n" << processes();
   }
   /// Each process the test started: running or how it ended, and the end of its log.
@@ -293,7 +300,7 @@ TEST_P(SharedSupervisedTest, AKilledChildsSegmentsAreRemovedAndTheSweepFinishesB
   write_experiment(1500);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& run = start_run({"--workers", "2", "--out", out, "--data-sharing"});
-  wait_progress(total() / 10);
+  wait_progress(1);
   const auto pids = children_of(run.pid(), "updraft-" + victim + " ");
   ASSERT_FALSE(pids.empty()) << "no child runs updraft-" << victim;
   ASSERT_FALSE(updraft::dds::data_sharing_segments_of(pids.front()).empty()) << "the " << victim << " shares nothing";
@@ -303,6 +310,7 @@ TEST_P(SharedSupervisedTest, AKilledChildsSegmentsAreRemovedAndTheSweepFinishesB
   for (const char* exe : {"updraft-atmosphere ", "updraft-glider ", "updraft-worker "}) {
     for (int p : children_of(run.pid(), exe)) others.push_back(p);
   }
+  wait_progress(total() / 10);  // (the processes found first: the farm is stopped at once)
   kill(farm.front(), SIGSTOP);  // no new order; what is in flight ends
   const bool quiet = wait_quiet(others, 300ms, 10s);
   kill(pids.front(), SIGKILL);
@@ -318,9 +326,10 @@ INSTANTIATE_TEST_SUITE_P(Children, SharedSupervisedTest, ::testing::Values("glid
 
 TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
   domain_ = domain_for(10);
-  write_experiment(1500);  // long enough that both workers join before it is over
+  write_experiment(1500);
   const std::string out = tmp_.path() + "/dds";
-  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  // No work before both workers are alive: a second worker seen late could find the sweep over.
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots", "--await-workers", "2", "--await-s", "120"});
   start("updraft-atmosphere");
   start("updraft-glider");
   Subprocess& victim = start("updraft-worker", {"--name", "victim"});
@@ -328,7 +337,8 @@ TEST_F(DistributedSweep, WorkerKilledMidSweepIsReplacedAndNothingIsLost) {
   wait_workers_alive(2);
   wait_progress(total() / 10);
   victim.signal(SIGKILL);
-  ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
+  // (within the farm's 120 s of awaiting two workers: one left must not hold the sweep until then)
+  ASSERT_EQ(farm.wait(90s), 0) << farm.stderr_text();
   std::smatch m;
   const std::string log = farm.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("worker victim \\(instance [0-9a-f]{24}\\) lost \\(liveliness\\); "
@@ -393,11 +403,12 @@ TEST_F(DistributedSweep, APausedWorkerLosesItsRunsComesBackAndNothingCountsTwice
 }
 
 TEST_F(DistributedSweep, AGliderFrozenPastItsParticipantsLeaseStartsAgainWithANewOneAndTheSweepFinishes) {
-  // GIVEN a sweep under way (plain discovery: no server whose loss would renew anything)
+  // GIVEN a sweep under way (plain discovery: no server whose loss would renew anything),
+  // with work handed out once both workers are alive
   domain_ = domain_for(17);
   write_experiment(2500);
   const std::string out = tmp_.path() + "/dds";
-  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
+  Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots", "--await-workers", "2", "--await-s", "120"});
   start("updraft-atmosphere");
   Subprocess& glider = start("updraft-glider");
   start("updraft-worker", {"--name", "w1"});
@@ -432,12 +443,16 @@ TEST_F(DistributedSweep, RestartedCoordinatorResumesFromWhatItPersisted) {
   const std::string out = tmp_.path() + "/dds";
   start("updraft-atmosphere");
   start("updraft-glider");
-  start("updraft-worker", {"--name", "w1"});
+  Subprocess& w1 = start("updraft-worker", {"--name", "w1"});
   {
     Subprocess& first = start("updraft-farm", {"--out", out, "--no-plots"});
     wait_progress(2 * total() / 10);
+    // The only worker stopped first: the 3 500 runs take under a second, and the kill must
+    // land before the last.
+    w1.signal(SIGSTOP);
     first.signal(SIGKILL);
     EXPECT_EQ(first.wait(30s), 128 + SIGKILL);
+    w1.signal(SIGCONT);
   }
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
@@ -459,9 +474,16 @@ TEST_F(DistributedSweep, LateWorkerGetsWork) {
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   start("updraft-atmosphere");
   start("updraft-glider");
-  start("updraft-worker", {"--name", "early"});
+  Subprocess& early = start("updraft-worker", {"--name", "early"});
   wait_progress(total() / 10);
+  // The early worker stopped until the late one has returned a result: else the early one
+  // could end the sweep before the late one is seen (a fresh process takes a second or two).
+  early.signal(SIGSTOP);
+  std::uint32_t runs_held = 0;
+  wait_workers_alive(0, 30s, &runs_held);
   Subprocess& late = start("updraft-worker", {"--name", "late"});
+  wait_progress(static_cast<int>(runs_held) + 1);
+  early.signal(SIGCONT);
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   EXPECT_THAT(farm.stderr_text(), HasSubstr("worker late (instance"));
   late.signal(SIGTERM);
@@ -480,8 +502,12 @@ TEST_F(DistributedSweep, ForeignGarbageAndAForgedResultAreDroppedCountedAndLogge
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   Subprocess& atmosphere = start("updraft-atmosphere");
   Subprocess& glider = start("updraft-glider");
-  start("updraft-worker", {"--name", "w1"});
+  Subprocess& w1 = start("updraft-worker", {"--name", "w1"});
   wait_progress(total() / 10);
+  // The only worker stopped while the foreign writer matches and writes: the sweep cannot end
+  // before its samples arrive (its late results count as the duplicates they are, never drops).
+  w1.signal(SIGSTOP);
+  wait_workers_alive(0, 30s);
   std::smatch m;
   std::string log = farm.stderr_text();
   ASSERT_TRUE(std::regex_search(log, m, std::regex("sweep (s-[0-9a-f]{16})")));
@@ -494,6 +520,7 @@ TEST_F(DistributedSweep, ForeignGarbageAndAForgedResultAreDroppedCountedAndLogge
                         &fw_out, &fw_err, 60s),
             0)
       << fw_out << fw_err;
+  w1.signal(SIGCONT);
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   log = farm.stderr_text();
   // Eight bad results and a forged one, from one writer: one log line, nine drops.
@@ -524,8 +551,10 @@ TEST_F(DistributedSweep, AResultFromAWriterThatHoldsNothingIsDroppedAndNamed) {
   Subprocess& farm = start("updraft-farm", {"--out", out, "--no-plots"});
   Subprocess& atmosphere = start("updraft-atmosphere");
   Subprocess& glider = start("updraft-glider");
-  start("updraft-worker", {"--name", "w1"});
+  Subprocess& w1 = start("updraft-worker", {"--name", "w1"});
   wait_progress(total() / 10);
+  w1.signal(SIGSTOP);  // as above: the sweep held while the forger writes
+  wait_workers_alive(0, 30s);
   std::smatch m;
   const std::string before = farm.stderr_text();
   ASSERT_TRUE(std::regex_search(before, m, std::regex("sweep (s-[0-9a-f]{16})")));
@@ -539,6 +568,7 @@ TEST_F(DistributedSweep, AResultFromAWriterThatHoldsNothingIsDroppedAndNamed) {
                         &fw_out, &fw_err, 60s),
             0)
       << fw_out << fw_err;
+  w1.signal(SIGCONT);
   ASSERT_EQ(farm.wait(180s), 0) << farm.stderr_text();
   const std::string log = farm.stderr_text();
   EXPECT_THAT(log, ::testing::ContainsRegex("dropped a run result from writer [0-9a-f.|]+: run \\(alpha 6, run " +
@@ -556,9 +586,10 @@ TEST_P(SupervisedTest, AKilledChildIsRestartedAndTheSweepFinishesByteIdentical) 
   write_experiment(1500);
   const std::string out = tmp_.path() + "/dds";
   Subprocess& run = start_run({"--workers", "2", "--out", out});
-  wait_progress(total() / 10);
+  wait_progress(1);
   const auto pids = children_of(run.pid(), "updraft-" + victim + " ");
   ASSERT_FALSE(pids.empty()) << "no child runs updraft-" << victim;
+  wait_progress(total() / 10);
   kill(pids.front(), SIGKILL);
   ASSERT_EQ(run.wait(300s), 0) << run.stderr_text();
   const std::string err = run.stderr_text();
@@ -636,11 +667,18 @@ TEST_F(DistributedSweep, AStudyIsOneSweepThroughTheFarmAndResumesVariantByVarian
     // WHEN it runs through the farm and is interrupted past a third of its runs
     procs_.push_back(std::make_unique<Subprocess>(argv, env()));
     Subprocess& first = *procs_.back();
+    wait_progress(1, 180s);
+    const auto workers = children_of(first.pid(), "updraft-worker ");
+    ASSERT_EQ(workers.size(), 2u);
     wait_progress(2500, 180s);
+    // (its workers stopped first: the 6 300 runs take about a second, and the interrupt must
+    // come before the last; they go on once it is sent, to take their own)
+    for (int pid : workers) ::kill(pid, SIGSTOP);
     // THEN it was one sweep of all three variants, not one per variant
     EXPECT_THAT(first.stderr_text(), HasSubstr("3 variant(s), 6300 runs, as one sweep through the farm with 2 workers"));
     EXPECT_THAT(first.stderr_text(), HasSubstr("and 2 more experiment(s), 6300 runs"));
     first.signal(SIGINT);
+    for (int pid : workers) ::kill(pid, SIGCONT);
     EXPECT_EQ(first.wait(60s), 130) << first.stderr_text();
   }
   // ... nothing is written before the end; each variant keeps its runs in a log of its own:

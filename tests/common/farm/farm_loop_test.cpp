@@ -79,9 +79,15 @@ class FarmLoopTest : public ::testing::Test {
 };
 
 TEST_F(FarmLoopTest, ATickSendsEveryWorkersOrdersAndNoneWhileItWaitsForWorkers) {
-  EXPECT_EQ(loop_.tick(t_, /*hold_orders=*/true).sent, 0u);
+  // waiting for a third worker (the two alive are not enough)
+  loop_.await_workers(3, t_ + 10s);
+  EXPECT_EQ(loop_.tick(t_).sent, 0u);
+  EXPECT_EQ(loop_.tick(t_ + 9s).sent, 0u);
+  EXPECT_TRUE(loop_.awaiting());
   EXPECT_TRUE(effects_.sent.empty());
-  const auto t = loop_.tick(t_);
+  // ... until the bound: then the two alive get the work
+  const auto t = loop_.tick(t_ + 10s);
+  EXPECT_FALSE(loop_.awaiting());
   // 8 runs in orders of 2, two per worker: all four orders go out, each once
   EXPECT_EQ(t.sent, 4u);
   ASSERT_EQ(effects_.sent.size(), 4u);
@@ -168,13 +174,25 @@ TEST_F(FarmLoopTest, RunsReadBackFromTheLogCountFinishTheirAlphaAndATwiceLoggedR
     for (const auto& k : o.runs) EXPECT_EQ(k.alpha_index, 0u);
 }
 
-TEST_F(FarmLoopTest, AnOverdueOrderIsReissuedEvenWhileOrdersAreHeld) {
-  loop_.tick(t_);
-  // no results for longer than the order timeout (30 s by default), while waiting for workers
-  const auto t = loop_.tick(t_ + 31s, /*hold_orders=*/true);
-  EXPECT_EQ(t.overdue.orders.size(), 4u);
-  EXPECT_EQ(t.overdue.runs, 8u);
-  EXPECT_EQ(t.sent, 0u);
+TEST_F(FarmLoopTest, TheAwaitedWorkersStartTheSweepAndAWorkerLostSoonAfterHoldsNothingBack) {
+  // GIVEN a farm that waits for two workers for 10 s: both are alive, so the orders go out
+  loop_.await_workers(2, t_ + 10s);
+  EXPECT_EQ(loop_.tick(t_).sent, 4u);
+  EXPECT_FALSE(loop_.awaiting());
+  // WHEN w1 is lost a second later, well within the 10 s, and w2 returns its own orders
+  std::vector<Order> of_w2;
+  for (const auto& o : effects_.sent)
+    if (o.route.worker == "w2") of_w2.push_back(o);
+  ASSERT_TRUE(loop_.lost("w1", t_ + 1s));
+  for (const auto& o : of_w2) loop_.results("w2", o.id, results_of(o), t_ + 1s);
+  effects_.sent.clear();
+  // THEN w1's orders go to w2 at once: one worker alive does not hold the sweep again (it
+  // did: a worker killed in a farm's first 10 s stopped every order until then)
+  const auto t = loop_.tick(t_ + 1s);
+  EXPECT_EQ(t.sent, 2u);
+  for (const auto& o : effects_.sent) EXPECT_EQ(o.route.worker, "w2");
+  // ... and orders overdue are re-issued as ever (30 s without results)
+  EXPECT_EQ(loop_.tick(t_ + 40s).overdue.orders.size(), 2u);
 }
 
 TEST_F(FarmLoopTest, AnIntegrityErrorNamesTheHolderWhoseResultCounted) {
