@@ -81,6 +81,24 @@ void expect_no_job_left(const std::string& folder) {
   }
 }
 
+/// The pids of the processes that run `exe` (their argv[0] ends with "/exe") with `folder` in
+/// their command line: this test's jobs' processes (the cluster shares the test's pid
+/// namespace), and not the sruns that started them.
+std::vector<int> job_processes(const std::string& folder, const std::string& exe) {
+  std::vector<int> pids;
+  for (const auto& proc : fs::directory_iterator("/proc")) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = read_file(proc.path() / "cmdline");
+    const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
+    const std::string tail = "/" + exe;
+    if (argv0.size() >= tail.size() && argv0.compare(argv0.size() - tail.size(), tail.size(), tail) == 0 &&
+        cmdline.find(folder) != std::string::npos)
+      pids.push_back(std::stoi(pid));
+  }
+  return pids;
+}
+
 /// Polls `done` every `every` until it holds or `timeout` passes (for daemons and jobs that
 /// offer no event to wait on but their command-line tools).
 template <class Done>
@@ -379,7 +397,15 @@ TEST_F(SlurmThreeNodes, ACancelledJobResumesOnThreeNodesWhenSubmittedAgain) {
   const auto progress = watch_progress();
   ASSERT_TRUE(progress->wait([](const auto& p) { return runs_done(p) >= 21000 / 5; }, 120s))
       << progress->describe() << job_log(first);
+  // The job's workers stopped until the farm counts none: the cancel goes through slurmctld
+  // and slurmd, which can take longer than the 3 s the rest of the sweep needs.
+  const auto job_workers = job_processes(tmp_.path(), "updraft-worker");
+  ASSERT_EQ(job_workers.size(), 6u);
+  for (int pid : job_workers) kill(pid, SIGSTOP);
+  ASSERT_TRUE(progress->wait([](const auto& p) { return workers_alive(p) == 0; }, 60s)) << progress->describe();
+  EXPECT_LT(runs_done(progress->latest()), 21000u);
   ASSERT_EQ(run_command(on_host(0, "ctl", {"/usr/bin/scancel", first}), nullptr, nullptr, 10s, env_), 0);
+  for (int pid : job_workers) kill(pid, SIGCONT);  // (Slurm sends its own SIGCONT with the SIGTERM)
   ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
