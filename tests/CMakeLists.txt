@@ -80,7 +80,7 @@ updraft_test(dds_test
   SOURCES common/dds/dynamic_test.cpp common/dds/security_test.cpp common/dds/service_test.cpp
           common/dds/presence_test.cpp common/dds/progress_pipe_test.cpp common/dds/data_sharing_test.cpp
           common/dds/handshake_watch_test.cpp common/dds/server_watch_test.cpp common/dds/wire_bytes_test.cpp
-          common/dds/renewal_watch_test.cpp
+          common/dds/renewal_watch_test.cpp common/dds/routed_writer_test.cpp
           common/pipeline/wire_test.cpp common/pipeline/stage_test.cpp
   LIBS updraft_pipeline echo_probe_types)
 

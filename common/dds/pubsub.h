@@ -27,6 +27,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -53,10 +54,11 @@ inline std::string sender_instance(const eprosima::fastdds::dds::SampleInfo& inf
   return instance_id(info.sample_identity.writer_guid().guidPrefix);
 }
 
-/// The process instance of a remote writer named by its handle (liveliness statuses).
 /// Seconds from a DDS time stamp (SampleInfo's source or reception timestamp).
 inline double seconds_of(const eprosima::fastrtps::rtps::Time_t& t) { return static_cast<double>(t.seconds()) + 1e-9 * t.nanosec(); }
 
+/// The process instance of a remote writer or reader named by its handle (liveliness and
+/// matched statuses).
 inline std::string instance_of_handle(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
   eprosima::fastrtps::rtps::GUID_t guid;
   eprosima::fastrtps::rtps::iHandle2GUID(guid, handle);
@@ -246,12 +248,24 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     std::lock_guard lock(mutex_);
     return matched_;
   }
+  /// Whether a reader of the process `instance` (its participant's GUID prefix) is matched;
+  /// other readers, a wildcard-partition `updraft echo` or recorder among them, do not count.
+  bool matched_with(const std::string& instance) const {
+    std::lock_guard lock(mutex_);
+    return matched_with_.count(instance) > 0;
+  }
 
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
     {
       std::lock_guard lock(mutex_);
       matched_ = info.current_count;
+      const std::string reader = instance_of_handle(info.last_subscription_handle);
+      if (info.current_count_change > 0) {
+        matched_with_.insert(reader);
+      } else if (info.current_count_change < 0) {
+        if (const auto it = matched_with_.find(reader); it != matched_with_.end()) matched_with_.erase(it);
+      }
     }
     matched_cv_.notify_all();
   }
@@ -274,6 +288,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   mutable std::mutex mutex_;
   std::condition_variable matched_cv_;
   int matched_ = 0;
+  std::multiset<std::string> matched_with_;  ///< the process instance of each matched reader
 };
 
 template <class T>
@@ -416,16 +431,20 @@ class RoutedWriter {
     return slot.writer->write(sample);
   }
 
-  /// Frees the writers whose reader has gone (matched once, now none), and those that never
-  /// matched within `unmatched_for`. Returns how many were freed.
+  /// Frees the writers whose receiver's reader has gone (matched once, now not), and those
+  /// whose receiver never matched within `unmatched_for`. Only the receiver's own readers
+  /// count: a reader of every partition (`updraft echo`, a recorder, the Foxglove bridge)
+  /// matches each of these writers too, and kept them all, one per farm, worker or glider
+  /// ever served (a worker under `updraft echo run_results` grew 117 kB a sweep). Returns
+  /// how many were freed.
   std::size_t release_unmatched(std::chrono::milliseconds unmatched_for = std::chrono::seconds(60)) {
     std::size_t freed = 0;
     const auto now = std::chrono::steady_clock::now();
     for (auto it = writers_.begin(); it != writers_.end();) {
       Slot& s = it->second;
-      const int matched = s.writer->matched();
-      s.ever_matched = s.ever_matched || matched > 0;
-      if (matched == 0 && (s.ever_matched || now - s.created > unmatched_for)) {
+      const bool matched = s.writer->matched_with(it->first);
+      s.ever_matched = s.ever_matched || matched;
+      if (!matched && (s.ever_matched || now - s.created > unmatched_for)) {
         it = writers_.erase(it);
         ++freed;
       } else {
