@@ -433,8 +433,8 @@ class RoutedWriter {
 
   /// Frees the writers whose receiver's reader has gone (matched once, now not), and those
   /// whose receiver never matched within `unmatched_for`. Only the receiver's own readers
-  /// count: a reader of every partition (`updraft echo`, a recorder, the Foxglove bridge)
-  /// matches each of these writers too, and kept them all, one per farm, worker or glider
+  /// count: a reader of every partition (`updraft echo`, `updraft record` asked for a routed
+  /// topic) matches each of these writers too, and kept them all, one per farm, worker or glider
   /// ever served (a worker under `updraft echo run_results` grew 117 kB a sweep). Returns
   /// how many were freed.
   std::size_t release_unmatched(std::chrono::milliseconds unmatched_for = std::chrono::seconds(60)) {

@@ -1,6 +1,6 @@
 // A routed writer (one per receiving process, into that process's partition) lives while its
-// receiver reads; a reader of every partition, as `updraft echo`, a recorder or the Foxglove
-// bridge is, keeps none of them alive.
+// receiver reads; a reader of every partition, as `updraft echo` of a routed topic is, keeps
+// none of them alive.
 #include <gtest/gtest.h>
 
 #include <chrono>
