@@ -254,6 +254,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     std::lock_guard lock(mutex_);
     return matched_with_.count(instance) > 0;
   }
+  /// Whether a reader of the process `instance` was ever matched (latched as it matched: a
+  /// reader that matched and went between two looks still counts).
+  bool ever_matched_with(const std::string& instance) const {
+    std::lock_guard lock(mutex_);
+    return ever_matched_with_.count(instance) > 0;
+  }
 
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
@@ -263,9 +269,11 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
       const std::string reader = instance_of_handle(info.last_subscription_handle);
       if (info.current_count_change > 0) {
         matched_with_.insert(reader);
+        ever_matched_with_.insert(reader);
       } else if (info.current_count_change < 0) {
         if (const auto it = matched_with_.find(reader); it != matched_with_.end()) matched_with_.erase(it);
       }
+      if (info.current_count == 0) matched_with_.clear();  // however the handles came, none is matched
     }
     matched_cv_.notify_all();
   }
@@ -289,6 +297,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   std::condition_variable matched_cv_;
   int matched_ = 0;
   std::multiset<std::string> matched_with_;  ///< the process instance of each matched reader
+  std::set<std::string> ever_matched_with_;   ///< ... and of each reader ever matched
 };
 
 template <class T>
@@ -443,7 +452,7 @@ class RoutedWriter {
     for (auto it = writers_.begin(); it != writers_.end();) {
       Slot& s = it->second;
       const bool matched = s.writer->matched_with(it->first);
-      s.ever_matched = s.ever_matched || matched;
+      s.ever_matched = s.ever_matched || matched || s.writer->ever_matched_with(it->first);
       if (!matched && (s.ever_matched || now - s.created > unmatched_for)) {
         it = writers_.erase(it);
         ++freed;

@@ -404,9 +404,12 @@ TEST_F(SlurmThreeNodes, ACancelledJobResumesOnThreeNodesWhenSubmittedAgain) {
   for (int pid : job_workers) kill(pid, SIGSTOP);
   ASSERT_TRUE(progress->wait([](const auto& p) { return workers_alive(p) == 0; }, 60s)) << progress->describe();
   EXPECT_LT(runs_done(progress->latest()), 21000u);
+  // (Slurm sends the job's processes SIGCONT with its SIGTERM: the workers stay stopped until
+  // the cancel reaches them)
   ASSERT_EQ(run_command(on_host(0, "ctl", {"/usr/bin/scancel", first}), nullptr, nullptr, 10s, env_), 0);
-  for (int pid : job_workers) kill(pid, SIGCONT);  // (Slurm sends its own SIGCONT with the SIGTERM)
-  ASSERT_TRUE(eventually([&] { return queue().empty(); }, 60s)) << queue();
+  const bool cancelled = eventually([&] { return queue().empty(); }, 60s);
+  for (int pid : job_workers) kill(pid, SIGCONT);  // whatever is left, for the teardown
+  ASSERT_TRUE(cancelled) << queue();
   EXPECT_TRUE(fs::exists(out + ".state/runs.log"));
   EXPECT_FALSE(fs::exists(out));
   std::string second;

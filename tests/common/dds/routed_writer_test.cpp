@@ -74,9 +74,19 @@ TEST(RoutedWriter, IsFreedWhenItsReceiverLeavesThoughAReaderOfEveryPartitionStil
     ASSERT_TRUE(routed.write(farm.instance(), results_of_order(1)));
     ASSERT_TRUE(got.wait_for(1, 20s));
     ASSERT_TRUE(seen.wait_for(1, 20s));
+    {
+      // ... and that reads it with a second reader too, which goes first
+      Orders also;
+      dds::Reader<sweep::RunResults> second(farm, [&](sweep::RunResults& r, const auto&) { also.add(r); },
+                                            {dds::partition_of("farm", farm.instance())});
+      ASSERT_TRUE(also.wait_for(1, 20s));  // (the writer's history, as a late reader gets it)
+    }
     // while the farm reads, its writer stays
     EXPECT_EQ(routed.release_unmatched(), 0u);
     EXPECT_EQ(routed.size(), 1u);
+    ASSERT_TRUE(routed.write(farm.instance(), results_of_order(3)));
+    ASSERT_TRUE(got.wait_for(3, 20s));
+    EXPECT_EQ(routed.release_unmatched(), 0u);
     // WHEN the farm leaves (its reader and participant deleted)
   }
   // THEN its writer is freed, though the onlooker's reader still matches it (it was kept, one

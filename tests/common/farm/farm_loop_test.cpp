@@ -174,6 +174,14 @@ TEST_F(FarmLoopTest, RunsReadBackFromTheLogCountFinishTheirAlphaAndATwiceLoggedR
     for (const auto& k : o.runs) EXPECT_EQ(k.alpha_index, 0u);
 }
 
+TEST_F(FarmLoopTest, TheLastAwaitedWorkerToJoinStartsTheSweepBeforeTheBound) {
+  loop_.await_workers(3, t_ + 10s);
+  EXPECT_EQ(loop_.tick(t_).sent, 0u);
+  loop_.seen({Role::kWorker, "w3", "w3", "h1", 5, 1}, t_ + 1s);
+  EXPECT_EQ(loop_.tick(t_ + 1s).sent, 4u);  // 8 runs in orders of 2, to the three
+  EXPECT_FALSE(loop_.awaiting());
+}
+
 TEST_F(FarmLoopTest, TheAwaitedWorkersStartTheSweepAndAWorkerLostSoonAfterHoldsNothingBack) {
   // GIVEN a farm that waits for two workers for 10 s: both are alive, so the orders go out
   loop_.await_workers(2, t_ + 10s);
