@@ -68,15 +68,23 @@ std::unique_ptr<Subprocess> start_munge(const std::string& dir) {
 
 /// Nothing of the jobs may outlive a test: an updraft process whose command line names the
 /// test's folder is a failure (and is killed).
-void expect_no_job_left(const std::string& folder) {
+/// Each process's pid and command line (its arguments NUL-separated, as /proc holds them).
+std::vector<std::pair<int, std::string>> processes() {
+  std::vector<std::pair<int, std::string>> out;
   for (const auto& proc : fs::directory_iterator("/proc")) {
     const std::string pid = proc.path().filename().string();
     if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = read_file(proc.path() / "cmdline");
+    out.emplace_back(std::stoi(pid), read_file(proc.path() / "cmdline"));
+  }
+  return out;
+}
+
+void expect_no_job_left(const std::string& folder) {
+  for (auto [pid, cmdline] : processes()) {
     std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
     if (cmdline.find(folder) != std::string::npos && cmdline.find("updraft") != std::string::npos) {
       ADD_FAILURE() << "left running: " << cmdline;
-      kill(std::stoi(pid), SIGKILL);
+      kill(pid, SIGKILL);
     }
   }
 }
@@ -86,15 +94,12 @@ void expect_no_job_left(const std::string& folder) {
 /// namespace), and not the sruns that started them.
 std::vector<int> job_processes(const std::string& folder, const std::string& exe) {
   std::vector<int> pids;
-  for (const auto& proc : fs::directory_iterator("/proc")) {
-    const std::string pid = proc.path().filename().string();
-    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = read_file(proc.path() / "cmdline");
+  const std::string tail = "/" + exe;
+  for (const auto& [pid, cmdline] : processes()) {
     const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
-    const std::string tail = "/" + exe;
     if (argv0.size() >= tail.size() && argv0.compare(argv0.size() - tail.size(), tail.size(), tail) == 0 &&
         cmdline.find(folder) != std::string::npos)
-      pids.push_back(std::stoi(pid));
+      pids.push_back(pid);
   }
   return pids;
 }
