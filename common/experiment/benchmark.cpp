@@ -333,6 +333,9 @@ void judge_real(const BenchmarkSpec& spec, const BenchmarkSetSpec& s, BenchmarkR
       if (at_netto && !bm.real_tuning->matched) bm.real_tuning->setting += " (none as early as netto's: the least cost)";
       bm.real_tuned = judge_on_real(bm.real_tuning->options, logs, costs);
       bm.real_untuned = judge_on_real(tuned(r, m), logs, costs);
+      bm.real_target_tuning = tune_on_real_to_target(tuned(r, m), validation, costs);
+      if (!bm.real_target_tuning->matched) bm.real_target_tuning->setting += " (none meets the rule: the least cost)";
+      bm.real_target_tuned = judge_on_real(bm.real_target_tuning->options, logs, costs);
     }
     out.methods.push_back(std::move(bm));
   }
@@ -417,16 +420,22 @@ config::DetectorSettings simulated_settings(const BenchmarkSpec& spec, const Ben
   return out;
 }
 
-std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r) {
+std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r, bool by_target) {
   for (const auto& s : r.sets) {
     if (!s.real || s.missing || s.validation_logs.empty()) continue;
     config::DetectorSettings out;
     std::string logs;
     for (const auto& l : s.validation_logs) logs += (logs.empty() ? "" : ", ") + l;
-    out.set_chosen_on(fmt::format("the {} validation logs of real set {} ({}; {:.1f} h); learned: model {}", s.validation_logs.size(),
-                                  s.name, logs, s.validation_hours, r.model_ids.at(r.chosen)));
-    for (const auto m : shipped(r))
-      *out.add_method() = settings_of(s.methods.at(m).real_tuning->options, s.methods.at(m).real_tuning->setting);
+    out.set_chosen_on(fmt::format("the {} validation logs of real set {} ({}; {:.1f} h){}; learned: model {}", s.validation_logs.size(),
+                                  s.name, logs, s.validation_hours,
+                                  by_target ? ", by the real-log targets' rule (fewest false starts calling 90 % of the thermals, "
+                                              "no log over 80 % \"rising\")"
+                                            : "",
+                                  r.model_ids.at(r.chosen)));
+    for (const auto m : shipped(r)) {
+      const auto& t = by_target ? s.methods.at(m).real_target_tuning : s.methods.at(m).real_tuning;
+      *out.add_method() = settings_of(t->options, t->setting);
+    }
     return out;
   }
   return std::nullopt;

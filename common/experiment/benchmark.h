@@ -83,6 +83,11 @@ struct BenchmarkMethod {
   /// method with those and with the simulated flights' settings.
   std::optional<RealTuning> real_tuning;
   RealJudged real_tuned, real_untuned;
+  /// And the settings the validation logs choose by the real-log targets' own rule
+  /// (tune_on_real_to_target: the fewest false starts among those calling 90 % of their
+  /// thermals with no log over 80 % "rising"), judged on the other logs.
+  std::optional<RealTuning> real_target_tuning;
+  RealJudged real_target_tuned;
 };
 
 struct BenchmarkSet {
@@ -124,6 +129,7 @@ BenchmarkResult run_benchmark(const BenchmarkSpec& spec, const std::vector<Candi
 /// each hand-made method's and the chosen candidate's (as "learned"), chosen on the
 /// validation flights; and, where a real set has validation logs, those its logs chose.
 config::DetectorSettings simulated_settings(const BenchmarkSpec& spec, const BenchmarkResult& r);
-std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r);
+/// `by_target`: those the validation logs chose by the real-log targets' rule.
+std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r, bool by_target = false);
 
 }  // namespace updraft::experiment

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -64,23 +65,23 @@ void for_each_ekf_setting(const detection::DetectorOptions& base, F&& f) {
     }
 }
 
-/// What a search keeps of the settings it tries: the least-cost one, and with `at`, the one
-/// with the fewest false alarms among those that meet `at` (`Traits`: how a judgement is
-/// read, simulated or real).
+/// What a search keeps of the settings it tries: the least-cost one, and with a requirement
+/// (`meets`), the one with the fewest false alarms among those that meet it (`Traits`: how a
+/// judgement is read, simulated or real).
 template <class J, class Item, class Traits>
 class Pick {
  public:
-  explicit Pick(const J* at) : at_(at) {}
+  explicit Pick(std::function<bool(const J&)> meets = {}) : meets_(std::move(meets)) {}
   void consider(const J& j, const Item& item) {
     // (a NaN cost never wins: as against a first best of +infinity)
     if (!least_ || Traits::cost(j) < Traits::cost(least_->first) || std::isnan(Traits::cost(least_->first)))
       least_.emplace(j, item);
-    if (!at_ || !Traits::meets(j, *at_)) return;
+    if (!meets_ || !meets_(j)) return;
     if (!fit_ || Traits::alarms(j) < Traits::alarms(fit_->first) ||
         (Traits::alarms(j) == Traits::alarms(fit_->first) && Traits::cost(j) < Traits::cost(fit_->first)))
       fit_.emplace(j, item);
   }
-  /// The pick, and whether it meets `at`. A search tries at least one setting.
+  /// The pick, and whether it meets the requirement. A search tries at least one setting.
   const std::pair<J, Item>& picked() const {
     if (!least_) throw std::logic_error("tune: a search that tried no setting");
     return fit_ ? *fit_ : *least_;
@@ -88,9 +89,16 @@ class Pick {
   bool matched() const { return fit_.has_value(); }
 
  private:
-  const J* at_;
+  std::function<bool(const J&)> meets_;
   std::optional<std::pair<J, Item>> least_, fit_;
 };
+
+/// "Meets `at`" by `Traits`, or no requirement without `at`.
+template <class J, class Traits>
+std::function<bool(const J&)> meeting(const J* at) {
+  if (!at) return {};
+  return [at](const J& j) { return Traits::meets(j, *at); };
+}
 
 /// A simulated judgement: false alarms counted; it meets another's when it misses no more
 /// cores, is on average no later into one, and says "rising" in sinking air no longer (a
@@ -188,7 +196,7 @@ std::vector<FlightCalls> confirmed(const std::vector<FlightCalls>& flights, doub
 
 Thresholds best_thresholds(const std::vector<FlightScores>& flights, const ScoreSearch& search, const CallCosts& costs,
                            const Judged* at) {
-  Pick<Judged, Thresholds, SimulatedTraits> pick(at);
+  Pick<Judged, Thresholds, SimulatedTraits> pick(meeting<Judged, SimulatedTraits>(at));
   for (int a = 0; a < kThresholdSteps; ++a) {
     const double on = search.first_on + a / 10.0;
     for (const double h : kHysteresis) {
@@ -251,7 +259,7 @@ Tuning tune_method(const detection::DetectorOptions& given, const std::vector<si
     case detection::Method::kEkf: {
       // Each setting a run of its own; its calls confirmed each way.
       using Item = std::pair<detection::DetectorOptions, std::string>;
-      Pick<Judged, Item, SimulatedTraits> pick(at);
+      Pick<Judged, Item, SimulatedTraits> pick(meeting<Judged, SimulatedTraits>(at));
       for_each_ekf_setting(base, [&](const detection::DetectorOptions& o, const std::string& setting) {
         std::vector<FlightCalls> calls;
         for (auto& r : run_detector(o, flights)) calls.push_back(std::move(r.calls));
@@ -390,13 +398,15 @@ RealJudged judge_on_real(const detection::DetectorOptions& options, const std::v
   return pool_real(calls, logs, costs);
 }
 
-RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs,
-                        const RealJudged* at) {
+namespace {
+
+RealTuning search_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs,
+                       std::function<bool(const RealJudged&)> meets) {
   auto base = given;
   base.confirm_s = 0.0;  // the search confirms the method's own calls
   RealTuning best;
   using Item = std::pair<detection::DetectorOptions, std::string>;
-  Pick<RealJudged, Item, RealTraits> pick(at);
+  Pick<RealJudged, Item, RealTraits> pick(std::move(meets));
   const auto consider = [&](const RealJudged& j, const detection::DetectorOptions& o, std::string setting) {
     ++best.settings_tried;
     best.costs.push_back(j.cost);
@@ -451,6 +461,24 @@ RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vect
   best.setting = item.second;
   best.matched = pick.matched();
   return best;
+}
+
+}  // namespace
+
+RealTuning tune_on_real(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs,
+                        const RealJudged* at) {
+  return search_real(given, logs, costs, meeting<RealJudged, RealTraits>(at));
+}
+
+bool meets_target(const RealJudged& j, const RealTarget& target) {
+  return j.score.thermals > 0 &&
+         static_cast<double>(j.score.called) >= target.called_share * static_cast<double>(j.score.thermals) - 1e-9 &&
+         j.flights_over_80 <= target.flights_over_80;
+}
+
+RealTuning tune_on_real_to_target(const detection::DetectorOptions& given, const std::vector<RealLog>& logs, const CallCosts& costs,
+                                  const RealTarget& target) {
+  return search_real(given, logs, costs, [target](const RealJudged& j) { return meets_target(j, target); });
 }
 
 }  // namespace updraft::experiment

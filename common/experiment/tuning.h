@@ -161,4 +161,17 @@ struct RealTuning {
 RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs,
                         const RealJudged* at = nullptr);
 
+/// The real-log targets' own rule (issue 34's): call at least `called_share` of the
+/// yardstick's thermals, with at most `flights_over_80` logs where "rising" is more than 80 %
+/// of the calls; among the settings that do, the fewest false starts.
+struct RealTarget {
+  double called_share = 0.9;
+  std::size_t flights_over_80 = 0;
+};
+bool meets_target(const RealJudged& j, const RealTarget& target);
+/// The same grid as tune_on_real's, picked by that rule (the least cost among equals; none
+/// meets it: the least cost, `matched` false).
+RealTuning tune_on_real_to_target(const detection::DetectorOptions& base, const std::vector<RealLog>& logs, const CallCosts& costs,
+                                  const RealTarget& target = {});
+
 }  // namespace updraft::experiment

@@ -104,6 +104,25 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
     js["held_out"][method_name(m)] = row;
   }
   md += h.str() + "\n";
+  md += "The same search on the same validation logs, picking by the real-log targets' own rule instead of the cost: among the "
+        "settings that call at least 90 % of their thermals with no log over 80 % \"rising\", the fewest false starts (the "
+        "least cost among equals); judged once on the others:\n\n";
+  MarkdownTable g({"method", "setting for real logs by the targets' rule", "validation: thermals called",
+                   "validation: false starts per hour", "thermals called", "false starts per hour", "flights over 80 % \"rising\"",
+                   "late after the circling began, mean over thermals called (s)"},
+                  "llrrrrrr");
+  for (const auto& m : s.methods) {
+    const auto& v = m.real_target_tuning->judged.score;
+    const auto& y = m.real_target_tuned.score;
+    g.row({method_name(m), m.real_target_tuning->setting, called_cell(v), false_starts_cell(v), called_cell(y), false_starts_cell(y),
+           fmt::format("{}", m.real_target_tuned.flights_over_80), cell(y.called ? y.late_sum_s / y.called : NAN, "{:.1f}")});
+    auto row = real_json(y, m.real_target_tuned.flights_over_80);
+    row["setting"] = m.real_target_tuning->setting;
+    row["validation"] = real_json(v, m.real_target_tuning->judged.flights_over_80);
+    row["late_sum_s"] = y.late_sum_s;
+    js["held_out_by_target_rule"][method_name(m)] = row;
+  }
+  md += g.str() + "\n";
   js["validation_logs"] = s.validation_logs;
   js["validation_hours"] = s.validation_hours;
   js["held_out_flights"] = s.held_out_flights;
@@ -113,6 +132,9 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
   if (at_netto)
     targets.real_lines.push_back(real_target_line(held_out, s, method_name(*at_netto), at_netto->real_tuned.score,
                                                   at_netto->real_tuned.flights_over_80, netto.real_tuned.score));
+  const auto by_rule = fmt::format("the {} held-out logs, settings the real validation logs chose by the targets' rule", s.held_out_flights);
+  targets.real_lines.push_back(real_target_line(by_rule, s, "learned", learned->real_target_tuned.score,
+                                                learned->real_target_tuned.flights_over_80, netto.real_target_tuned.score));
 }
 
 /// A simulated set, open loop against the truth.
@@ -314,8 +336,11 @@ void write_benchmark_report(const experiment::BenchmarkSpec& spec, const experim
                   {"closed_loop_at_netto_wins", targets.closed_at_wins},
                   {"closed_loop_at_netto_apart", targets.closed_at_apart}};
   experiment::write_detector_settings(dir + "/settings-simulated.textproto", experiment::simulated_settings(spec, r));
-  if (const auto real = experiment::real_settings(r)) experiment::write_detector_settings(dir + "/settings-real.textproto", *real);
-  else std::filesystem::remove(dir + "/settings-real.textproto");  // none: not an earlier run's
+  for (const bool by_target : {false, true}) {
+    const auto file = dir + (by_target ? "/settings-real-target.textproto" : "/settings-real.textproto");
+    if (const auto real = experiment::real_settings(r, by_target)) experiment::write_detector_settings(file, *real);
+    else std::filesystem::remove(file);  // none: not an earlier run's
+  }
   write_text(dir + "/benchmark.md", md);
   write_json(dir + "/benchmark.json", j);
 }

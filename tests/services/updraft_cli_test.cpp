@@ -635,6 +635,13 @@ TEST(UpdraftCli, TheBenchmarkJudgesAFrozenModelOnceAndNamesItAndTheCommit) {
   EXPECT_EQ(real.find(Method::kLearned)->setting(), json["sets"]["real"]["held_out"]["learned-small"]["setting"]);
   EXPECT_THAT(real.chosen_on, HasSubstr("d3p.igc"));
   EXPECT_EQ(real.find(Method::kLearned)->model_id(), model.model_id);  // refused with another model
+  // and those the real validation logs chose by the real-log targets' rule
+  const auto by_rule = updraft::experiment::load_detector_settings(out + "/settings-real-target.textproto");
+  EXPECT_EQ(by_rule.methods.size(), 4u);
+  EXPECT_EQ(by_rule.find(Method::kNetto)->setting(), json["sets"]["real"]["held_out_by_target_rule"]["netto"]["setting"]);
+  EXPECT_EQ(by_rule.find(Method::kLearned)->setting(), json["sets"]["real"]["held_out_by_target_rule"]["learned-small"]["setting"]);
+  EXPECT_THAT(by_rule.chosen_on, HasSubstr("the real-log targets' rule"));
+  EXPECT_THAT(md, HasSubstr("picking by the real-log targets' own rule"));
   // and a manifest whose set is its training source flown from its seed is refused in one line
   const std::string bad = tmp.path() + "/bad.textproto";
   std::ofstream(bad) << "name: \"bad\"\ntraining: \"" UPDRAFT_TEST_DATA_DIR "/benchmark/learned-small.textproto\"\n"

@@ -534,3 +534,80 @@ TEST(Benchmark, OnRealLogsTheLearnedDetectorAtNettosDelayHasTheFewestFalseStarts
   EXPECT_EQ(real.methods[m].real_tuned.score.false_starts,
             judge_on_real(at.options, read_real_logs(r.spec.sets[1].real_logs), costs).score.false_starts);
 }
+
+TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCallingEnoughThermals) {
+  // tune_on_real_to_target: among the settings calling at least the share of the thermals
+  // asked, with no more logs over 80 % "rising" than allowed, the fewest false starts (the
+  // least cost among equals); none such: the least cost, said so. Checked against every
+  // setting of the grid judged by hand, for each method, at shares that tell them apart.
+  const auto& r = small_run();
+  const auto& spec = r.spec.sets[1];
+  const auto& real = r.result.sets[1];
+  const auto validation = read_real_logs(spec.validation_logs);
+  const auto costs = learned_costs(r.spec.training);
+  std::size_t unlike_least_cost = 0, refused = 0;
+  for (std::size_t m = 0; m < real.methods.size(); ++m) {
+    const auto& base = r.result.tunings[m].options;
+    const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
+    std::vector<RealJudged> grid;
+    for (int a = 0; a < kThresholdSteps; ++a)
+      for (std::size_t second = 0; second < 4; ++second)
+        for (const double c : kConfirm_s) {
+          auto o = base;
+          const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
+          const double off = std::max(learned ? kOutputFloor : -1e9, on - kHysteresis[second]);
+          if (ekf) {
+            o.ekf.trigger_m_s = a / 10.0;
+            o.ekf.mccready_m_s = kEkfMcCready_m_s[second];
+          } else if (learned) {
+            o.model->detector->rising_on = on;
+            o.model->detector->rising_off = off;
+          } else {
+            o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
+            o.netto.off_m_s = o.locator.netto.off_m_s = off;
+          }
+          o.confirm_s = c;
+          grid.push_back(judge_on_real(o, validation, costs));
+        }
+    double least_cost = std::numeric_limits<double>::infinity();
+    for (const auto& j : grid) least_cost = std::min(least_cost, j.cost);
+    for (const double share : {0.5, 0.8, 0.9, 0.95, 1.0, 1.01}) {
+      const RealTarget target{share, 0};
+      std::optional<RealJudged> fewest;
+      for (const auto& j : grid) {
+        if (static_cast<double>(j.score.called) < share * static_cast<double>(j.score.thermals) - 1e-9 || j.flights_over_80 > 0) {
+          EXPECT_FALSE(meets_target(j, target));
+          continue;
+        }
+        EXPECT_TRUE(meets_target(j, target));
+        if (!fewest || j.score.false_starts < fewest->score.false_starts ||
+            (j.score.false_starts == fewest->score.false_starts && j.cost < fewest->cost))
+          fewest = j;
+      }
+      const auto picked = tune_on_real_to_target(base, validation, costs, target);
+      if (!fewest) {
+        EXPECT_FALSE(picked.matched) << r.result.labels[m] << " " << share;
+        EXPECT_NEAR(picked.judged.cost, least_cost, 1e-9);
+        ++refused;
+        continue;
+      }
+      EXPECT_TRUE(picked.matched) << r.result.labels[m] << " " << share;
+      EXPECT_EQ(picked.judged.score.false_starts, fewest->score.false_starts) << r.result.labels[m] << " " << share;
+      EXPECT_NEAR(picked.judged.cost, fewest->cost, 1e-9) << r.result.labels[m] << " " << share;
+      EXPECT_GE(static_cast<double>(picked.judged.score.called), share * static_cast<double>(picked.judged.score.thermals) - 1e-9);
+      // what the detector with the setting picked calls is what the search found
+      EXPECT_EQ(judge_on_real(picked.options, validation, costs).score.false_starts, picked.judged.score.false_starts);
+      unlike_least_cost += fewest->cost > least_cost + 1e-9;
+    }
+    // The benchmark's pick is the 90 % one, judged once on the other logs.
+    const auto& bm = real.methods[m];
+    ASSERT_TRUE(bm.real_target_tuning) << bm.label;
+    const auto at_90 = tune_on_real_to_target(base, validation, costs);
+    EXPECT_EQ(bm.real_target_tuning->judged.score.false_starts, at_90.judged.score.false_starts) << bm.label;
+    const auto held_out = judge_on_real(bm.real_target_tuning->options, read_real_logs(spec.real_logs), costs);
+    EXPECT_EQ(bm.real_target_tuned.score.false_starts, held_out.score.false_starts) << bm.label;
+    EXPECT_EQ(bm.real_target_tuned.score.called, held_out.score.called) << bm.label;
+  }
+  EXPECT_GT(unlike_least_cost, 0u) << "the rule picks other than the least cost somewhere";
+  EXPECT_GT(refused, 0u) << "a share no setting reaches (101 %) falls back to the least cost";
+}
