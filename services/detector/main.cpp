@@ -246,8 +246,8 @@ int main(int argc, char** argv) {
                        ->capture_default_str()
                        ->check(CLI::Range(0.0, 600.0));
   app.add_option("--settings", detector.settings,
-                 "the method's settings from a file (`updraft benchmark` writes settings-simulated.textproto and "
-                 "settings-real.textproto; schema DetectorSettings in idl/experiment.proto)")
+                 "the method's settings from a file (`updraft benchmark` writes settings-simulated.textproto, "
+                 "settings-real.textproto and settings-real-target.textproto; schema DetectorSettings in idl/experiment.proto)")
       ->check(CLI::ExistingFile)
       ->excludes(confirm);
   app.add_option("--max-aircraft", detector.max_aircraft,

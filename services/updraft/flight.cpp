@@ -218,8 +218,8 @@ CommandRun add_flight(CLI::App& app) {
                       ->capture_default_str()
                       ->check(CLI::Range(0.0, 600.0));
   auto* settings = c->add_option("--settings", options->settings,
-                                 "each method's settings from a file (`updraft benchmark` writes settings-simulated.textproto "
-                                 "and settings-real.textproto; schema DetectorSettings in idl/experiment.proto)")
+                                 "each method's settings from a file (`updraft benchmark` writes settings-simulated.textproto, "
+                                 "settings-real.textproto and settings-real-target.textproto; schema DetectorSettings in idl/experiment.proto)")
                        ->check(CLI::ExistingFile);
   settings->excludes(confirm);
   c->add_flag("--no-plots", *no_plots, "skip the flight plot");

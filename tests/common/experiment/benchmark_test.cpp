@@ -539,7 +539,9 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   // tune_on_real_to_target: among the settings calling at least the share of the thermals
   // asked, with no more logs over 80 % "rising" than allowed, the fewest false starts (the
   // least cost among equals); none such: the least cost, said so. Checked against every
-  // setting of the grid judged by hand, for each method, at shares that tell them apart.
+  // setting of the grid judged by hand, at shares that tell them apart, for the learned
+  // detector and the EKF (the search's two ways: re-read scores, a run per setting; netto's
+  // is the learned one's with its own thresholds).
   const auto& r = small_run();
   const auto& spec = r.spec.sets[1];
   const auto& real = r.result.sets[1];
@@ -549,6 +551,15 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   for (std::size_t m = 0; m < real.methods.size(); ++m) {
     const auto& base = r.result.tunings[m].options;
     const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
+    // The benchmark's pick, for every method, is the 90 % one, judged once on the other logs.
+    const auto& bm = real.methods[m];
+    ASSERT_TRUE(bm.real_target_tuning) << bm.label;
+    const auto at_90 = tune_on_real_to_target(base, validation, costs);
+    EXPECT_EQ(bm.real_target_tuning->judged.score.false_starts, at_90.judged.score.false_starts) << bm.label;
+    const auto held_out = judge_on_real(bm.real_target_tuning->options, read_real_logs(spec.real_logs), costs);
+    EXPECT_EQ(bm.real_target_tuned.score.false_starts, held_out.score.false_starts) << bm.label;
+    EXPECT_EQ(bm.real_target_tuned.score.called, held_out.score.called) << bm.label;
+    if (!learned && !ekf) continue;
     std::vector<RealJudged> grid;
     for (int a = 0; a < kThresholdSteps; ++a)
       for (std::size_t second = 0; second < 4; ++second)
@@ -599,14 +610,6 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
       EXPECT_EQ(judge_on_real(picked.options, validation, costs).score.false_starts, picked.judged.score.false_starts);
       unlike_least_cost += fewest->cost > least_cost + 1e-9;
     }
-    // The benchmark's pick is the 90 % one, judged once on the other logs.
-    const auto& bm = real.methods[m];
-    ASSERT_TRUE(bm.real_target_tuning) << bm.label;
-    const auto at_90 = tune_on_real_to_target(base, validation, costs);
-    EXPECT_EQ(bm.real_target_tuning->judged.score.false_starts, at_90.judged.score.false_starts) << bm.label;
-    const auto held_out = judge_on_real(bm.real_target_tuning->options, read_real_logs(spec.real_logs), costs);
-    EXPECT_EQ(bm.real_target_tuned.score.false_starts, held_out.score.false_starts) << bm.label;
-    EXPECT_EQ(bm.real_target_tuned.score.called, held_out.score.called) << bm.label;
   }
   EXPECT_GT(unlike_least_cost, 0u) << "the rule picks other than the least cost somewhere";
   EXPECT_GT(refused, 0u) << "a share no setting reaches (101 %) falls back to the least cost";
