@@ -175,9 +175,13 @@ std::size_t serialized_bytes(const T& sample) {
 template <class T>
 class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
+  /// `receiver`: the one process (instance) whose reader's match is latched
+  /// (ever_matched_receiver: a routed writer's receiver); other writers latch none, so that
+  /// nothing grows with the processes a long-lived writer meets.
   explicit Writer(Participant& participant, const std::vector<std::string>& partitions = {},
-                  const char* profile = Topic<T>::kProfile, const std::optional<TopicNaming>& naming = std::nullopt)
-      : participant_(participant) {
+                  const char* profile = Topic<T>::kProfile, const std::optional<TopicNaming>& naming = std::nullopt,
+                  std::optional<std::string> receiver = std::nullopt)
+      : participant_(participant), receiver_(std::move(receiver)) {
     using namespace eprosima::fastdds::dds;
     const std::string topic_name = naming ? naming->topic : std::string(Topic<T>::kName);
     bound_ = participant.type_bound(topic_name);
@@ -254,11 +258,12 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     std::lock_guard lock(mutex_);
     return matched_with_.count(instance) > 0;
   }
-  /// Whether a reader of the process `instance` was ever matched (latched as it matched: a
-  /// reader that matched and went between two looks still counts).
-  bool ever_matched_with(const std::string& instance) const {
+  /// Whether a reader of the receiver given at construction was ever matched (latched as it
+  /// matched: a reader that matched and went between two looks still counts); false without
+  /// a receiver.
+  bool ever_matched_receiver() const {
     std::lock_guard lock(mutex_);
-    return ever_matched_with_.count(instance) > 0;
+    return ever_matched_receiver_;
   }
 
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
@@ -269,7 +274,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
       const std::string reader = instance_of_handle(info.last_subscription_handle);
       if (info.current_count_change > 0) {
         matched_with_.insert(reader);
-        ever_matched_with_.insert(reader);
+        if (receiver_ && reader == *receiver_) ever_matched_receiver_ = true;
       } else if (info.current_count_change < 0) {
         if (const auto it = matched_with_.find(reader); it != matched_with_.end()) matched_with_.erase(it);
       }
@@ -297,7 +302,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   std::condition_variable matched_cv_;
   int matched_ = 0;
   std::multiset<std::string> matched_with_;  ///< the process instance of each matched reader
-  std::set<std::string> ever_matched_with_;   ///< ... and of each reader ever matched
+  const std::optional<std::string> receiver_;
+  bool ever_matched_receiver_ = false;
 };
 
 template <class T>
@@ -434,7 +440,8 @@ class RoutedWriter {
   bool write(const std::string& instance, const T& sample) {
     auto& slot = writers_[instance];
     if (!slot.writer) {
-      slot.writer = std::make_unique<Writer<T>>(participant_, std::vector{partition_of(role_, instance)});
+      slot.writer = std::make_unique<Writer<T>>(participant_, std::vector{partition_of(role_, instance)}, Topic<T>::kProfile,
+                                                std::nullopt, instance);
       slot.created = std::chrono::steady_clock::now();
     }
     return slot.writer->write(sample);
@@ -452,7 +459,7 @@ class RoutedWriter {
     for (auto it = writers_.begin(); it != writers_.end();) {
       Slot& s = it->second;
       const bool matched = s.writer->matched_with(it->first);
-      s.ever_matched = s.ever_matched || matched || s.writer->ever_matched_with(it->first);
+      s.ever_matched = s.ever_matched || matched || s.writer->ever_matched_receiver();
       if (!matched && (s.ever_matched || now - s.created > unmatched_for)) {
         it = writers_.erase(it);
         ++freed;

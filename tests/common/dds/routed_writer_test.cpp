@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -22,6 +23,7 @@ namespace sweep = updraft::sweep;
 using namespace std::chrono_literals;
 
 constexpr int kRoutedDomain = 187;
+constexpr int kLatchDomain = 199;
 
 /// The order ids a reader received.
 struct Orders {
@@ -101,6 +103,40 @@ TEST(RoutedWriter, IsFreedWhenItsReceiverLeavesThoughAReaderOfEveryPartitionStil
   EXPECT_EQ(routed.release_unmatched(60s), 0u);
   EXPECT_EQ(released_within(routed, 0ms, 20s), 1u);
   EXPECT_EQ(routed.size(), 0u);
+}
+
+TEST(RoutedWriter, AWriterLatchesTheMatchOfItsReceiverAloneAndOthersLatchNone) {
+  // A writer keeps no record of the processes it met but its receiver's: a long-lived writer
+  // (presence, progress) that latched every reader's process kept one entry for each farm a
+  // worker ever met (about 450 bytes a farm, in the soak's creep).
+  const std::string profiles = dds::resolve_profiles_file("");
+  dds::Participant sender(kLatchDomain, profiles, "sender");
+  const auto partition = std::vector<std::string>{"p"};
+  dds::Writer<sweep::RunResults> plain(sender, partition);
+  dds::Writer<sweep::RunResults> for_someone_else(sender, partition, dds::Topic<sweep::RunResults>::kProfile, std::nullopt,
+                                                  std::string("fedcba9876543210fedcba98"));
+  std::optional<dds::Writer<sweep::RunResults>> for_the_farm;
+  {
+    dds::Participant farm(kLatchDomain, profiles, "farm");
+    for_the_farm.emplace(sender, partition, dds::Topic<sweep::RunResults>::kProfile, std::nullopt, farm.instance());
+    Orders got;
+    dds::Reader<sweep::RunResults> reader(farm, [&](sweep::RunResults& r, const auto&) { got.add(r); }, partition);
+    ASSERT_TRUE(for_the_farm->write(results_of_order(1)));
+    ASSERT_TRUE(got.wait_for(1, 20s));
+    ASSERT_TRUE(plain.wait_for_readers(1, 20s));
+    ASSERT_TRUE(for_someone_else.wait_for_readers(1, 20s));
+    EXPECT_TRUE(for_the_farm->matched_with(farm.instance()));
+    EXPECT_TRUE(plain.matched_with(farm.instance()));  // every writer knows who is matched now
+    EXPECT_TRUE(for_the_farm->ever_matched_receiver());
+    EXPECT_FALSE(plain.ever_matched_receiver());
+    EXPECT_FALSE(for_someone_else.ever_matched_receiver());
+  }
+  // After the farm has gone, its writer still says it matched once; the others said nothing.
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (for_the_farm->matched() > 0 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(for_the_farm->matched(), 0);
+  EXPECT_TRUE(for_the_farm->ever_matched_receiver());
+  EXPECT_FALSE(plain.ever_matched_receiver());
 }
 
 }  // namespace
