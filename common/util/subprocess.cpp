@@ -262,6 +262,7 @@ int Subprocess::wait(std::chrono::milliseconds timeout) {
 int Subprocess::stop(std::chrono::milliseconds grace) {
   if (!running()) return exit_code_;
   signal(SIGTERM);
+  signal(SIGCONT);  // a stopped child (SIGSTOP, a test's pause) handles its SIGTERM only once it runs
   if (wait(grace) >= 0) return exit_code_;
   signal(SIGKILL);
   return wait(std::chrono::seconds(10));

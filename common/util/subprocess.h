@@ -51,7 +51,8 @@ class Subprocess {
   std::optional<int> exit_code() const { return exited_ ? std::optional<int>(exit_code_) : std::nullopt; }
   /// Waits for the end; the exit code, or -1 on timeout.
   int wait(std::chrono::milliseconds timeout);
-  /// SIGTERM, then SIGKILL after `grace`; returns the exit code.
+  /// SIGTERM (and SIGCONT, so that a stopped child handles it), then SIGKILL after `grace`;
+  /// returns the exit code.
   int stop(std::chrono::milliseconds grace);
 
   /// kCapture: waits until `predicate(all of the output so far)` holds, the child has ended

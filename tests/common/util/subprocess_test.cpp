@@ -135,3 +135,15 @@ TEST(Subprocess, AChildNobodyWaitsOnNeverBlocksOnAFullPipe) {
   EXPECT_EQ(loud.stderr_text(), std::string(1000000, 'x'));
   std::remove(flag.c_str());
 }
+
+TEST(Subprocess, AStoppedChildIsStoppedByItsSigtermNotKilledAfterTheGrace) {
+  // GIVEN a child that is stopped (SIGSTOP: a test that paused it and then failed)
+  Subprocess p({"/bin/sleep", "60"});
+  ASSERT_EQ(kill(p.pid(), SIGSTOP), 0);
+  siginfo_t info{};
+  ASSERT_EQ(waitid(P_PID, static_cast<id_t>(p.pid()), &info, WSTOPPED | WNOWAIT), 0);
+  ASSERT_EQ(info.si_code, CLD_STOPPED);
+  // WHEN it is stopped with a grace longer than any test waits
+  // THEN its SIGTERM ends it (128 + 15), not the SIGKILL after the grace (128 + 9)
+  EXPECT_EQ(p.stop(60s), 128 + SIGTERM);
+}
