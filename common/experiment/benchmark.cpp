@@ -428,8 +428,9 @@ std::optional<config::DetectorSettings> real_settings(const BenchmarkResult& r, 
     for (const auto& l : s.validation_logs) logs += (logs.empty() ? "" : ", ") + l;
     out.set_chosen_on(fmt::format("the {} validation logs of real set {} ({}; {:.1f} h){}; learned: model {}", s.validation_logs.size(),
                                   s.name, logs, s.validation_hours,
-                                  by_target ? ", by the real-log targets' rule (fewest false starts calling 90 % of the thermals, "
-                                              "no log over 80 % \"rising\")"
+                                  by_target ? fmt::format(", by the real-log targets' rule (fewest false starts calling {:g} % "
+                                                          "of the thermals, at most {} logs over 80 % \"rising\")",
+                                                          100.0 * RealTarget{}.called_share, RealTarget{}.flights_over_80)
                                             : "",
                                   r.model_ids.at(r.chosen)));
     for (const auto m : shipped(r)) {

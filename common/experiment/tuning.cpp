@@ -78,7 +78,8 @@ class Pick {
       least_.emplace(j, item);
     if (!meets_ || !meets_(j)) return;
     if (!fit_ || Traits::alarms(j) < Traits::alarms(fit_->first) ||
-        (Traits::alarms(j) == Traits::alarms(fit_->first) && Traits::cost(j) < Traits::cost(fit_->first)))
+        (Traits::alarms(j) == Traits::alarms(fit_->first) &&
+         (Traits::cost(j) < Traits::cost(fit_->first) || std::isnan(Traits::cost(fit_->first)))))
       fit_.emplace(j, item);
   }
   /// The pick, and whether it meets the requirement. A search tries at least one setting.

@@ -163,7 +163,8 @@ RealTuning tune_on_real(const detection::DetectorOptions& base, const std::vecto
 
 /// The real-log targets' own rule (issue 34's): call at least `called_share` of the
 /// yardstick's thermals, with at most `flights_over_80` logs where "rising" is more than 80 %
-/// of the calls; among the settings that do, the fewest false starts.
+/// of the calls; among the settings that do, the fewest false starts. Logs with no thermal
+/// meet it with no setting.
 struct RealTarget {
   double called_share = 0.9;
   std::size_t flights_over_80 = 0;

@@ -104,9 +104,11 @@ void real_set_section(std::string& md, const experiment::BenchmarkSet& s, const 
     js["held_out"][method_name(m)] = row;
   }
   md += h.str() + "\n";
-  md += "The same search on the same validation logs, picking by the real-log targets' own rule instead of the cost: among the "
-        "settings that call at least 90 % of their thermals with no log over 80 % \"rising\", the fewest false starts (the "
-        "least cost among equals); judged once on the others:\n\n";
+  const experiment::RealTarget rule;
+  md += fmt::format("The same search on the same validation logs, picking by the real-log targets' own rule instead of the cost: "
+                    "among the settings that call at least {:g} % of their thermals with at most {} logs over 80 % \"rising\", "
+                    "the fewest false starts (the least cost among equals); judged once on the others:\n\n",
+                    100.0 * rule.called_share, rule.flights_over_80);
   MarkdownTable g({"method", "setting for real logs by the targets' rule", "validation: thermals called",
                    "validation: false starts per hour", "thermals called", "false starts per hour", "flights over 80 % \"rising\"",
                    "late after the circling began, mean over thermals called (s)"},

@@ -51,8 +51,8 @@ class Subprocess {
   std::optional<int> exit_code() const { return exited_ ? std::optional<int>(exit_code_) : std::nullopt; }
   /// Waits for the end; the exit code, or -1 on timeout.
   int wait(std::chrono::milliseconds timeout);
-  /// SIGTERM (and SIGCONT, so that a stopped child handles it), then SIGKILL after `grace`;
-  /// returns the exit code.
+  /// SIGTERM (and SIGCONT, so that a stopped child handles it; with its own group, the whole
+  /// group is resumed), then SIGKILL after `grace`; returns the exit code.
   int stop(std::chrono::milliseconds grace);
 
   /// kCapture: waits until `predicate(all of the output so far)` holds, the child has ended

@@ -96,6 +96,20 @@ TEST(RoutedWriter, IsFreedWhenItsReceiverLeavesThoughAReaderOfEveryPartitionStil
   EXPECT_EQ(released_within(routed, 60s, 20s), 1u);
   EXPECT_EQ(routed.size(), 0u);
 
+  // GIVEN a farm that matches, reads and leaves between two looks of the sender
+  {
+    dds::Participant farm(kRoutedDomain, profiles, "farm");
+    Orders got;
+    dds::Reader<sweep::RunResults> reader(farm, [&](sweep::RunResults& r, const auto&) { got.add(r); },
+                                          {dds::partition_of("farm", farm.instance())});
+    ASSERT_TRUE(routed.write(farm.instance(), results_of_order(4)));
+    ASSERT_TRUE(got.wait_for(4, 20s));
+  }
+  // THEN its writer is freed at the next look, not after the 60 s a receiver has to match:
+  // its receiver's match was latched as it happened
+  EXPECT_EQ(released_within(routed, 60s, 20s), 1u);
+  EXPECT_EQ(routed.size(), 0u);
+
   // GIVEN a sample routed to a process that never reads, seen by the onlooker alone
   ASSERT_TRUE(routed.write("fedcba9876543210fedcba98", results_of_order(2)));
   ASSERT_TRUE(seen.wait_for(2, 20s));

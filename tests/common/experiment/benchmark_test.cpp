@@ -539,9 +539,9 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   // tune_on_real_to_target: among the settings calling at least the share of the thermals
   // asked, with no more logs over 80 % "rising" than allowed, the fewest false starts (the
   // least cost among equals); none such: the least cost, said so. Checked against every
-  // setting of the grid judged by hand, at shares that tell them apart, for the learned
-  // detector and the EKF (the search's two ways: re-read scores, a run per setting; netto's
-  // is the learned one's with its own thresholds).
+  // setting of the grid judged by hand, at shares that tell them apart, for netto, the
+  // learned detector and the EKF (the search's ways: re-read scores with each one's own
+  // hysteresis rule, a run per setting; the locator's are netto's).
   const auto& r = small_run();
   const auto& spec = r.spec.sets[1];
   const auto& real = r.result.sets[1];
@@ -559,7 +559,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
     const auto held_out = judge_on_real(bm.real_target_tuning->options, read_real_logs(spec.real_logs), costs);
     EXPECT_EQ(bm.real_target_tuned.score.false_starts, held_out.score.false_starts) << bm.label;
     EXPECT_EQ(bm.real_target_tuned.score.called, held_out.score.called) << bm.label;
-    if (!learned && !ekf) continue;
+    if (base.method == detection::Method::kLocator) continue;
     std::vector<RealJudged> grid;
     for (int a = 0; a < kThresholdSteps; ++a)
       for (std::size_t second = 0; second < 4; ++second)
@@ -582,11 +582,13 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
         }
     double least_cost = std::numeric_limits<double>::infinity();
     for (const auto& j : grid) least_cost = std::min(least_cost, j.cost);
-    for (const double share : {0.5, 0.8, 0.9, 0.95, 1.0, 1.01}) {
-      const RealTarget target{share, 0};
+    for (const auto& [share, over_80] : std::vector<std::pair<double, std::size_t>>{
+             {0.5, 0}, {0.8, 0}, {0.9, 0}, {0.95, 0}, {1.0, 0}, {1.01, 0}, {0.9, 1}}) {
+      const RealTarget target{share, over_80};
       std::optional<RealJudged> fewest;
       for (const auto& j : grid) {
-        if (static_cast<double>(j.score.called) < share * static_cast<double>(j.score.thermals) - 1e-9 || j.flights_over_80 > 0) {
+        if (static_cast<double>(j.score.called) < share * static_cast<double>(j.score.thermals) - 1e-9 ||
+            j.flights_over_80 > over_80) {
           EXPECT_FALSE(meets_target(j, target));
           continue;
         }
