@@ -130,9 +130,12 @@ TEST_F(MultiHost, MulticastDiscoveryAcrossThreeHostsSurvivesALinkCut) {
   cluster_->link(kC, false);
   ASSERT_TRUE(progress->wait([&](const auto& p) { return workers_alive(p) == 1; }, 60s))
       << progress->describe() << farm.stderr_text();
-  const std::uint32_t at_cut = runs_done(progress->latest());
-  ASSERT_TRUE(progress->wait([&](const auto& p) { return runs_done(p) > at_cut; }, 60s))
-      << "no progress without host C\n"
+  // ... and B's worker finishes the sweep while C is still cut off (c1 held orders at the cut,
+  // which only their re-issue lets finish; the sweep can end soon after, so its end is what
+  // is waited for, not a count to outgrow)
+  const auto finished = [&](const nlohmann::json& p) { return runs_done(p) == static_cast<std::uint32_t>(total_); };
+  ASSERT_TRUE(finished(progress->latest()) || progress->wait(finished, 120s))  // (the sample that counted 1 may be the last)
+      << "the sweep did not finish without host C\n"
       << progress->describe() << farm.stderr_text();
   // ... and brought back
   cluster_->link(kC, true);

@@ -382,9 +382,12 @@ TEST_F(SlurmThreeNodes, ANodeCutOffMidJobHasItsRunsReissuedAndNothingCountsTwice
   };
   // (the farm's decision, as it logged it: the lost ones were n3's)
   ASSERT_TRUE(eventually(n3_worker_lost, 30s)) << job_log(id);
-  const std::uint32_t at_cut = runs_done(progress->latest());
-  ASSERT_TRUE(progress->wait([&](const auto& p) { return runs_done(p) > at_cut; }, 60s))
-      << "no progress without n3\n"
+  // ... and the others finish the sweep while n3 is still cut off (n3's workers held orders
+  // at the cut, which only their re-issue lets finish; the sweep can end as soon as they are
+  // re-issued, so what follows the loss is its end, not a count to outgrow)
+  const auto finished = [](const nlohmann::json& p) { return runs_done(p) == 21000u; };
+  ASSERT_TRUE(finished(progress->latest()) || progress->wait(finished, 120s))  // (the sample that counted 4 may be the last)
+      << "the sweep did not finish without n3\n"
       << progress->describe() << job_log(id);
   // ... and brought back (the job's steps on n3 can only end once it is reachable)
   cluster_->link(3, true);
