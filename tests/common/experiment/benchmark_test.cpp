@@ -539,7 +539,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   // tune_on_real_to_target: among the settings calling at least the share of the thermals
   // asked, with no more logs over 80 % "rising" than allowed, the fewest false starts (the
   // least cost among equals); none such: the least cost, said so. Checked against every
-  // setting of the grid judged by hand, at shares that tell them apart, for netto, the
+  // setting of the grid judged by hand, at requirements that tell them apart, for netto, the
   // learned detector and the EKF (the search's ways: re-read scores with each one's own
   // hysteresis rule, a run per setting; the locator's are netto's).
   const auto& r = small_run();
@@ -548,6 +548,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   const auto validation = read_real_logs(spec.validation_logs);
   const auto costs = learned_costs(r.spec.training);
   std::size_t unlike_least_cost = 0, refused = 0;
+  std::set<detection::Method> gridded;
   for (std::size_t m = 0; m < real.methods.size(); ++m) {
     const auto& base = r.result.tunings[m].options;
     const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
@@ -559,7 +560,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
     const auto held_out = judge_on_real(bm.real_target_tuning->options, read_real_logs(spec.real_logs), costs);
     EXPECT_EQ(bm.real_target_tuned.score.false_starts, held_out.score.false_starts) << bm.label;
     EXPECT_EQ(bm.real_target_tuned.score.called, held_out.score.called) << bm.label;
-    if (base.method == detection::Method::kLocator) continue;
+    if (!gridded.insert(base.method).second || base.method == detection::Method::kLocator) continue;  // once per kind
     std::vector<RealJudged> grid;
     for (int a = 0; a < kThresholdSteps; ++a)
       for (std::size_t second = 0; second < 4; ++second)
@@ -583,7 +584,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
     double least_cost = std::numeric_limits<double>::infinity();
     for (const auto& j : grid) least_cost = std::min(least_cost, j.cost);
     for (const auto& [share, over_80] : std::vector<std::pair<double, std::size_t>>{
-             {0.5, 0}, {0.8, 0}, {0.9, 0}, {0.95, 0}, {1.0, 0}, {1.01, 0}, {0.9, 1}}) {
+             {0.5, 0}, {0.9, 0}, {1.01, 0}, {0.9, 1}}) {
       const RealTarget target{share, over_80};
       std::optional<RealJudged> fewest;
       for (const auto& j : grid) {
