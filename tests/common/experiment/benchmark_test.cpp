@@ -65,6 +65,27 @@ const Run& small_run() {
   return r;
 }
 
+/// The search grid's setting (a: the threshold step; second: the hysteresis step, or the
+/// EKF's McCready setting), written out by hand as the tests' own reading of the grid.
+detection::DetectorOptions grid_setting(const detection::DetectorOptions& base, int a, std::size_t second, double confirm_s) {
+  const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
+  auto o = base;
+  const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
+  const double off = std::max(learned ? kOutputFloor : -1e9, on - kHysteresis[second]);
+  if (ekf) {
+    o.ekf.trigger_m_s = a / 10.0;
+    o.ekf.mccready_m_s = kEkfMcCready_m_s[second];
+  } else if (learned) {
+    o.model->detector->rising_on = on;
+    o.model->detector->rising_off = off;
+  } else {
+    o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
+    o.netto.off_m_s = o.locator.netto.off_m_s = off;
+  }
+  o.confirm_s = confirm_s;
+  return o;
+}
+
 }  // namespace
 
 TEST(BenchmarkManifest, ASetThatIsATrainingSourceFlownFromItsSeedIsRefusedNamingBoth) {
@@ -287,20 +308,7 @@ TEST(Benchmark, ARealSearchCostsEachSettingAsItsDetectorCallsWithIt) {
     for (int a = 0; a < kThresholdSteps; ++a)
       for (std::size_t second = 0; second < 4; ++second)  // the hysteresis step, or the EKF's McCready setting
         for (const double confirm_s : kConfirm_s) {
-          auto o = base;
-          const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
-          const double off = std::max(learned ? kOutputFloor : -1e9, on - kHysteresis[second]);
-          if (ekf) {
-            o.ekf.trigger_m_s = a / 10.0;
-            o.ekf.mccready_m_s = kEkfMcCready_m_s[second];
-          } else if (learned) {
-            o.model->detector->rising_on = on;
-            o.model->detector->rising_off = off;
-          } else {
-            o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
-            o.netto.off_m_s = o.locator.netto.off_m_s = off;
-          }
-          o.confirm_s = confirm_s;
+          const auto o = grid_setting(base, a, second, confirm_s);
           const auto own = judge_on_real(o, logs, costs);
           EXPECT_NEAR(tuning.costs[k++], own.cost, 1e-9) << r.result.labels[m] << " " << a << " " << second << " " << confirm_s;
           EXPECT_NEAR(own.cost, by_hand(own), 1e-9);
@@ -551,7 +559,6 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
   std::set<detection::Method> gridded;
   for (std::size_t m = 0; m < real.methods.size(); ++m) {
     const auto& base = r.result.tunings[m].options;
-    const bool learned = base.method == detection::Method::kLearned, ekf = base.method == detection::Method::kEkf;
     // The benchmark's pick, for every method, is the 90 % one, judged once on the other logs.
     const auto& bm = real.methods[m];
     ASSERT_TRUE(bm.real_target_tuning) << bm.label;
@@ -565,21 +572,7 @@ TEST(Benchmark, OnRealLogsTheTargetsRulePicksTheFewestFalseStartsOfTheSettingsCa
     for (int a = 0; a < kThresholdSteps; ++a)
       for (std::size_t second = 0; second < 4; ++second)
         for (const double c : kConfirm_s) {
-          auto o = base;
-          const double on = (learned ? kOutputFirstOn : kNettoFirstOn_m_s) + a / 10.0;
-          const double off = std::max(learned ? kOutputFloor : -1e9, on - kHysteresis[second]);
-          if (ekf) {
-            o.ekf.trigger_m_s = a / 10.0;
-            o.ekf.mccready_m_s = kEkfMcCready_m_s[second];
-          } else if (learned) {
-            o.model->detector->rising_on = on;
-            o.model->detector->rising_off = off;
-          } else {
-            o.netto.threshold_m_s = o.locator.netto.threshold_m_s = on;
-            o.netto.off_m_s = o.locator.netto.off_m_s = off;
-          }
-          o.confirm_s = c;
-          grid.push_back(judge_on_real(o, validation, costs));
+          grid.push_back(judge_on_real(grid_setting(base, a, second, c), validation, costs));
         }
     double least_cost = std::numeric_limits<double>::infinity();
     for (const auto& j : grid) least_cost = std::min(least_cost, j.cost);
