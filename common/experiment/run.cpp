@@ -237,20 +237,21 @@ void fill_block(learning::LaneBlock& block, const std::vector<const Eigen::Matri
 /// repeat the first run and are thrown away).
 std::size_t padded_lanes(std::size_t runs) { return (runs + 7) / 8 * 8; }
 
-Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs, bool with_control) {
+/// A block of the `n` runs from `runs` (read in place, not copied).
+Block& build_block(const ExperimentSpec& spec, const RunData* runs, std::size_t n, bool with_control) {
   const auto& fs = spec.features;
   const std::size_t inputs = fs.input_count();
   const std::size_t samples = spec.proto.training().dataset_size();
-  const std::size_t lanes = padded_lanes(runs.size());
+  const std::size_t lanes = padded_lanes(n);
   Block& b = workspace();
   b.train.reshape(lanes, inputs, samples);
   b.targets.resize(samples * lanes);
   b.net.reshape(lanes, inputs);
   b.scaling.clear();
-  if (b.raw.size() < runs.size()) b.raw.resize(runs.size());
+  if (b.raw.size() < n) b.raw.resize(n);
   auto& raw = b.raw;
   std::vector<const Eigen::MatrixXd*> train_raw, control_raw;
-  for (std::size_t l = 0; l < runs.size(); ++l) {
+  for (std::size_t l = 0; l < n; ++l) {
     const RunData& r = runs[l];
     if (r.samples != samples || !r.teacher_m_s) throw std::invalid_argument("train_and_evaluate: a run's data set has the wrong size");
     input_matrix(fs, r.flown, raw[l], samples);
@@ -276,7 +277,7 @@ Block& build_block(const ExperimentSpec& spec, const std::vector<RunData>& runs,
     fill_block(b.control, control_raw, b.scaling);
   }
   // Padding lanes repeat lane 0 (their results are thrown away).
-  for (std::size_t l = runs.size(); l < lanes; ++l) {
+  for (std::size_t l = n; l < lanes; ++l) {
     for (std::size_t s = 0; s < samples; ++s) b.targets[s * lanes + l] = b.targets[s * lanes];
     for (std::size_t i = 0; i < inputs; ++i) b.net.w[i * lanes + l] = b.net.w[i * lanes];
     b.net.b[l] = b.net.b[0];
@@ -342,7 +343,7 @@ learning::Classifier train_run(const ExperimentSpec& spec, const RunKey& key, co
                                const std::vector<physics::FlightMeasurement>& flown) {
   const RunData run{key, air_w_m_s.data(), air_w_m_s.size(), FlightView::of(flown), nullptr};
   if (spec.proto.network().hidden_units() > 0) return train_mlp_run(spec, run);
-  Block& b = build_block(spec, {run}, false);
+  Block& b = build_block(spec, &run, 1, false);
   train_block(spec, b, learning::default_isa());
   learning::Classifier c;
   c.spec = spec.features;
@@ -362,16 +363,26 @@ std::vector<double> evaluate_run(const learning::Classifier& classifier,
   return y;
 }
 
+namespace {
+
+bool go_on(const LaneOptions& options) { return !options.go_on || options.go_on(); }
+
+}  // namespace
+
 std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, const std::vector<RunData>& runs,
                                                     const LaneOptions& options) {
   std::vector<std::vector<double>> out;
   out.reserve(runs.size());
   if (spec.learned()) {  // each run a detector, trained and judged on the experiment's flights
-    for (const auto& r : runs) out.push_back(learned_run(spec, r.key.run_index));
+    for (const auto& r : runs) {
+      if (!go_on(options)) return out;
+      out.push_back(learned_run(spec, r.key.run_index));
+    }
     return out;
   }
   if (spec.proto.network().hidden_units() > 0) {  // run by run
     for (const auto& r : runs) {
+      if (!go_on(options)) return out;
       if (!r.control_inputs || static_cast<std::size_t>(r.control_inputs->cols()) != air_samples(spec, DataSet::kControl))
         throw std::invalid_argument("train_and_evaluate: a run's control set has the wrong size");
       const auto c = train_mlp_run(spec, r);
@@ -387,12 +398,12 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
   const std::size_t per_block = std::max(1u, options.lanes);
   std::vector<double> y;
   for (std::size_t from = 0; from < runs.size(); from += per_block) {
-    const std::vector<RunData> group(runs.begin() + static_cast<long>(from),
-                                     runs.begin() + static_cast<long>(std::min(runs.size(), from + per_block)));
-    Block& b = build_block(spec, group, true);
+    if (!go_on(options)) return out;
+    const std::size_t n = std::min(runs.size() - from, per_block);
+    Block& b = build_block(spec, runs.data() + from, n, true);
     train_block(spec, b, isa);
     learning::evaluate_lanes(isa, b.control, b.net, y);
-    for (std::size_t l = 0; l < group.size(); ++l) {
+    for (std::size_t l = 0; l < n; ++l) {
       std::vector<double> outputs(b.control.samples);
       for (std::size_t s = 0; s < b.control.samples; ++s) outputs[s] = y[s * b.control.lanes + l];
       out.push_back(average_control_draws(spec, std::move(outputs)));

@@ -6,6 +6,7 @@
 /// (air truth -> flight states -> training), and the in-process sweep calls the same code.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -110,6 +111,11 @@ constexpr unsigned kDefaultLanes = 8;
 struct LaneOptions {
   unsigned lanes = kDefaultLanes;
   std::optional<learning::Isa> isa;  ///< default: learning::default_isa()
+  /// Asked before each step (a block of `lanes` runs; one run where runs train alone): false
+  /// stops the call there, and it returns the outputs of the steps before it, fewer than the
+  /// runs. Unset: every step runs. A caller that must stay responsive (a worker asked to stop
+  /// mid-order) passes its whole order in one call and says here when to stop.
+  std::function<bool()> go_on;
 };
 
 /// The seed of the sample order all runs of a sweep share (one permutation per epoch).

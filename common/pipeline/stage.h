@@ -92,8 +92,6 @@ class StageSteps {
  public:
   StageSteps(StopSignal& stop, KeptAlive& presence) : stop_(stop), presence_(presence) {}
   bool stop_requested() const { return stop_.stop_requested(); }
-  /// Between steps: liveliness from the loop that does the work.
-  void alive() { presence_.assert_alive(); }
   void busy(const std::function<void()>& step) {
     presence_.busy([&] { step(); });
   }

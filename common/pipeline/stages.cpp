@@ -71,20 +71,21 @@ bool WorkerTraining::compute(const farm::OrderData& o, sweep::RunResults& out, c
   out.runs(refs_of(o.runs));
   out.grid_points(static_cast<std::uint32_t>(experiment::outputs_per_run(spec)));
   out.outputs().clear();
-  for (std::size_t from = 0; from < o.runs.size(); from += lanes_) {
-    if (steps.stop_requested()) return false;
-    steps.alive();
-    std::vector<experiment::RunData> group;
-    for (std::size_t i = from; i < std::min(o.runs.size(), from + lanes_); ++i) {
-      group.push_back({plan_.local(o.runs[i]), o.teacher_m_s[i], o.training_samples, o.flown[i],
-                       &control_inputs(spec, book, o.runs[i].alpha_index)});
-    }
-    // A group can train for longer than the presence lease (a learned detector's runs take
-    // seconds each, ten times that under a sanitizer or on a loaded host).
-    std::vector<std::vector<double>> outputs;
-    steps.busy([&] { outputs = experiment::train_and_evaluate(spec, group, {lanes_, std::nullopt}); });
-    for (auto& y : outputs) out.outputs().insert(out.outputs().end(), y.begin(), y.end());
+  std::vector<experiment::RunData> runs;
+  runs.reserve(o.runs.size());
+  for (std::size_t i = 0; i < o.runs.size(); ++i) {
+    runs.push_back({plan_.local(o.runs[i]), o.teacher_m_s[i], o.training_samples, o.flown[i],
+                    &control_inputs(spec, book, o.runs[i].alpha_index)});
   }
+  // The order trains in one call, which groups its runs into lanes (the only place that
+  // does), and asks between groups whether to stop. A group can train for longer than the
+  // presence lease (a learned detector's runs take seconds each, ten times that under a
+  // sanitizer or on a loaded host): liveliness is kept meanwhile.
+  std::vector<std::vector<double>> outputs;
+  experiment::LaneOptions options{lanes_, std::nullopt, [&steps] { return !steps.stop_requested(); }};
+  steps.busy([&] { outputs = experiment::train_and_evaluate(spec, runs, options); });
+  if (outputs.size() < runs.size()) return false;  // stopped midway: nothing is written
+  for (auto& y : outputs) out.outputs().insert(out.outputs().end(), y.begin(), y.end());
   return true;
 }
 

@@ -112,7 +112,7 @@ int run_study(const StudyOptions& options) {
     spdlog::info("study {}: {} ({} runs){}{}", study.name, v.name, spec.total_runs(), v.overrides.empty() ? "" : ": ",
                  v.overrides);
     experiment::SweepOutputs outputs;
-    experiment::run_all_in_process(spec, outputs, {}, never, {options.lanes, isa});
+    experiment::run_all_in_process(spec, outputs, {}, never, {options.lanes, isa, {}});
     auto outcome = experiment::finish_sweep(spec, outputs);
     experiment::OutputOptions o;
     o.plots = options.plots;

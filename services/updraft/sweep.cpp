@@ -41,7 +41,7 @@ int sweep_in_process(const SweepOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   SweepOutputs outputs;
   const bool complete = run_all_in_process(
-      spec, outputs, [&](std::size_t done, std::size_t total) { bar.update(done, total); }, g_stop, {options.lanes, isa});
+      spec, outputs, [&](std::size_t done, std::size_t total) { bar.update(done, total); }, g_stop, {options.lanes, isa, {}});
   bar.finish();
   if (!complete) {
     spdlog::warn("interrupted: nothing written to {}", out_dir);

@@ -71,7 +71,7 @@ void BM_PaperRuns(benchmark::State& state) {
       flown[i] = updraft::experiment::fly(spec, key, updraft::experiment::DataSet::kTraining, air[i]);
       runs[i] = {key, air[i].vertical_m_s.data(), air[i].vertical_m_s.size(), updraft::experiment::FlightView::of(flown[i]), &control};
     }
-    benchmark::DoNotOptimize(updraft::experiment::train_and_evaluate(spec, runs, {n, std::nullopt}));
+    benchmark::DoNotOptimize(updraft::experiment::train_and_evaluate(spec, runs, {n, std::nullopt, {}}));
   }
   state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(state.iterations() * n), benchmark::Counter::kIsRate);
 }

@@ -47,7 +47,7 @@ std::vector<double> in_block(const ExperimentSpec& spec, std::size_t a, std::uin
   }
   std::vector<RunData> runs;
   for (std::uint32_t i = 0; i < 8; ++i) runs.push_back({{a, i}, air[i].vertical_m_s.data(), air[i].vertical_m_s.size(), FlightView::of(flown[i]), &control});
-  return train_and_evaluate(spec, runs, {8, isa}).at(r);
+  return train_and_evaluate(spec, runs, {8, isa, {}}).at(r);
 }
 
 }  // namespace

@@ -94,11 +94,37 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
   }
   std::vector<RunData> runs;
   for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
-  const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt});
+  const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt, {}});
   const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown, spec.w_eval_m_s.size());
   ASSERT_EQ(alone.size(), in_block[5].size());
   EXPECT_EQ(0, std::memcmp(alone.data(), in_block[5].data(), alone.size() * sizeof(double)));
   EXPECT_EQ(execute_run(spec, key), in_block[5]);
+}
+
+TEST(Run, ACallAskedToStopBetweenLaneGroupsReturnsTheGroupsBeforeItBitForBit) {
+  // GIVEN 5 runs of one alpha, trained 2 lanes at a time (groups of 2, 2 and 1)
+  const auto& spec = quick();
+  const std::size_t alpha = 2;
+  const auto control = input_matrix(spec.features, control_flight(spec, alpha), spec.w_eval_m_s.size());
+  std::vector<AirSet> air;
+  std::vector<std::vector<physics::FlightMeasurement>> flown;
+  for (std::uint32_t r = 0; r < 5; ++r) {
+    air.push_back(generate_air(spec, {alpha, r}, DataSet::kTraining));
+    flown.push_back(fly(spec, {alpha, r}, DataSet::kTraining, air.back()));
+  }
+  std::vector<RunData> runs;
+  for (std::uint32_t r = 0; r < 5; ++r) runs.push_back({{alpha, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
+  // WHEN one call goes on through two groups and is told to stop before the third
+  int asked = 0;
+  const auto stopped = train_and_evaluate(spec, runs, {2, std::nullopt, [&] { return ++asked <= 2; }});
+  const auto whole = train_and_evaluate(spec, runs, {2, std::nullopt, {}});
+  // THEN it asked before each group, and returns the first two groups' runs, each with the
+  // bits of the whole call
+  EXPECT_EQ(asked, 3);
+  ASSERT_EQ(whole.size(), 5u);
+  ASSERT_EQ(stopped.size(), 4u);
+  for (std::size_t i = 0; i < stopped.size(); ++i) EXPECT_EQ(stopped[i], whole[i]) << "run " << i;
+  EXPECT_EQ(whole[4], execute_run(spec, {alpha, 4}));
 }
 
 TEST(Run, AHiddenLayerTrainsRunByRunAndItsExportComputesTheSweepsOutputs) {
