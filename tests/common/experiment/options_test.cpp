@@ -18,6 +18,7 @@
 #include "experiment/run.h"
 #include "experiment/study.h"
 #include "learning/lockstep.h"
+#include "support/flown_runs.h"
 #include "support/presets.h"
 #include "util/error.h"
 
@@ -38,16 +39,8 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 
 /// Trains runs 0..7 of alpha `a` in one lock-step block and returns run `r`'s outputs.
 std::vector<double> in_block(const ExperimentSpec& spec, std::size_t a, std::uint32_t r, learning::Isa isa) {
-  const auto control = input_matrix(spec.features, control_flight(spec, a), spec.w_eval_m_s.size());
-  std::vector<AirSet> air;
-  std::vector<std::vector<physics::FlightMeasurement>> flown;
-  for (std::uint32_t i = 0; i < 8; ++i) {
-    air.push_back(generate_air(spec, {a, i}, DataSet::kTraining));
-    flown.push_back(fly(spec, {a, i}, DataSet::kTraining, air.back()));
-  }
-  std::vector<RunData> runs;
-  for (std::uint32_t i = 0; i < 8; ++i) runs.push_back({{a, i}, air[i].vertical_m_s.data(), air[i].vertical_m_s.size(), FlightView::of(flown[i]), &control});
-  return train_and_evaluate(spec, runs, {8, isa, {}}).at(r);
+  const test::FlownRuns flown(spec, a, 8);
+  return train_and_evaluate(spec, flown.runs, {8, isa, {}}).at(r);
 }
 
 }  // namespace

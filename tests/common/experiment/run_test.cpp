@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "experiment/sweep.h"
+#include "support/flown_runs.h"
 #include "learning/metrics.h"
 
 using namespace updraft;
@@ -85,15 +86,8 @@ TEST(Run, TheRegeneratedModelComputesExactlyTheSweepsOutputs) {
   const auto& spec = quick();
   const RunKey key{3, 5};
   const auto control_flown = control_flight(spec, key.alpha_index);
-  const auto control = input_matrix(spec.features, control_flown, spec.w_eval_m_s.size());
-  std::vector<AirSet> air;
-  std::vector<std::vector<physics::FlightMeasurement>> flown;
-  for (std::uint32_t r = 0; r < 8; ++r) {
-    air.push_back(generate_air(spec, {key.alpha_index, r}, DataSet::kTraining));
-    flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
-  }
-  std::vector<RunData> runs;
-  for (std::uint32_t r = 0; r < 8; ++r) runs.push_back({{key.alpha_index, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
+  const test::FlownRuns flown(spec, key.alpha_index, 8);
+  const auto& runs = flown.runs;
   const auto in_block = train_and_evaluate(spec, runs, {8, std::nullopt, {}});
   const auto alone = evaluate_run(regenerate_classifier(spec, key), control_flown, spec.w_eval_m_s.size());
   ASSERT_EQ(alone.size(), in_block[5].size());
@@ -105,15 +99,8 @@ TEST(Run, ACallAskedToStopBetweenLaneGroupsReturnsTheGroupsBeforeItBitForBit) {
   // GIVEN 5 runs of one alpha, trained 2 lanes at a time (groups of 2, 2 and 1)
   const auto& spec = quick();
   const std::size_t alpha = 2;
-  const auto control = input_matrix(spec.features, control_flight(spec, alpha), spec.w_eval_m_s.size());
-  std::vector<AirSet> air;
-  std::vector<std::vector<physics::FlightMeasurement>> flown;
-  for (std::uint32_t r = 0; r < 5; ++r) {
-    air.push_back(generate_air(spec, {alpha, r}, DataSet::kTraining));
-    flown.push_back(fly(spec, {alpha, r}, DataSet::kTraining, air.back()));
-  }
-  std::vector<RunData> runs;
-  for (std::uint32_t r = 0; r < 5; ++r) runs.push_back({{alpha, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
+  const test::FlownRuns flown(spec, alpha, 5);
+  const auto& runs = flown.runs;
   // WHEN one call goes on through two groups and is told to stop before the third
   int asked = 0;
   const auto stopped = train_and_evaluate(spec, runs, {2, std::nullopt, [&] { return ++asked <= 2; }});
