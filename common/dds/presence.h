@@ -58,7 +58,7 @@ class Presence {
 };
 
 /// A presence asserted from its owner's loop and, while the owner is busy with one long
-/// step it cannot break up (a worker's training group, the farm's aggregation of an alpha:
+/// step it cannot break up (a worker's training of an order, the farm's aggregation of an alpha:
 /// seconds each under a sanitizer or with many runs), from a thread of its own every
 /// `period`, so that a busy process is not taken for a lost one. A stopped process
 /// (SIGSTOP) stops that thread too. Every assertion goes through it.

@@ -127,7 +127,7 @@ bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const
                  flown[i].out());
         runs[i] = {key, air[i].vertical_m_s.data(), samples, flown[i].view(), &control};
       }
-      auto y = train_and_evaluate(spec, runs, lanes);
+      auto y = train_and_evaluate(spec, runs, {lanes.lanes, lanes.isa, {}});  // a block at a time: `stop` is asked here
       for (std::uint32_t i = 0; i < n; ++i) outputs[a][r0 + i] = std::move(y[i]);
       done += n;
       if (progress) progress(done, total);

@@ -67,7 +67,8 @@ class AheadAggregation {
 using ProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 
 /// Runs every (alpha, run) in this process, in order, on this thread, `lanes.lanes` runs at
-/// a time in lock-step. Returns false (and leaves `outputs` partial) when `stop` was raised.
+/// a time in lock-step. Returns false (and leaves `outputs` partial) when `stop` was raised
+/// (asked between blocks; `lanes.go_on` is not used).
 bool run_all_in_process(const ExperimentSpec& spec, SweepOutputs& outputs, const ProgressFn& progress,
                         const std::atomic<bool>& stop, const LaneOptions& lanes = {});
 

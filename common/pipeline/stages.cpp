@@ -82,9 +82,10 @@ bool WorkerTraining::compute(const farm::OrderData& o, sweep::RunResults& out, c
   // presence lease (a learned detector's runs take seconds each, ten times that under a
   // sanitizer or on a loaded host): liveliness is kept meanwhile.
   std::vector<std::vector<double>> outputs;
-  experiment::LaneOptions options{lanes_, std::nullopt, [&steps] { return !steps.stop_requested(); }};
+  bool stopped = false;
+  experiment::LaneOptions options{lanes_, std::nullopt, [&] { return !(stopped = steps.stop_requested()); }};
   steps.busy([&] { outputs = experiment::train_and_evaluate(spec, runs, options); });
-  if (outputs.size() < runs.size()) return false;  // stopped midway: nothing is written
+  if (stopped) return false;  // midway: nothing is written
   for (auto& y : outputs) out.outputs().insert(out.outputs().end(), y.begin(), y.end());
   return true;
 }

@@ -126,15 +126,8 @@ TEST(Run, AHiddenLayerTrainsRunByRunAndItsExportComputesTheSweepsOutputs) {
   const RunKey key{2, 1};
   // WHEN one run is trained in a group and alone
   const auto control_flown = control_flight(spec, key.alpha_index);
-  const auto control = input_matrix(spec.features, control_flown, spec.w_eval_m_s.size());
-  std::vector<AirSet> air;
-  std::vector<std::vector<physics::FlightMeasurement>> flown;
-  for (std::uint32_t r = 0; r < 3; ++r) {
-    air.push_back(generate_air(spec, {key.alpha_index, r}, DataSet::kTraining));
-    flown.push_back(fly(spec, {key.alpha_index, r}, DataSet::kTraining, air.back()));
-  }
-  std::vector<RunData> runs;
-  for (std::uint32_t r = 0; r < 3; ++r) runs.push_back({{key.alpha_index, r}, air[r].vertical_m_s.data(), air[r].vertical_m_s.size(), FlightView::of(flown[r]), &control});
+  const test::FlownRuns flown(spec, key.alpha_index, 3);
+  const auto& runs = flown.runs;
   const auto grouped = train_and_evaluate(spec, runs);
   const auto c = regenerate_classifier(spec, key);
   // THEN the exported network is the hidden-layer one and gives the sweep's bits
@@ -148,4 +141,10 @@ TEST(Run, AHiddenLayerTrainsRunByRunAndItsExportComputesTheSweepsOutputs) {
   EXPECT_GT(grouped[1].back(), 0.5);
   // And it is not the single neuron's answer.
   EXPECT_NE(execute_run(quick(), key), grouped[1]);
+  // AND a call told to stop before its second run returns the first alone, with its bits
+  int asked = 0;
+  const auto stopped = train_and_evaluate(spec, runs, {8, std::nullopt, [&] { return ++asked <= 1; }});
+  EXPECT_EQ(asked, 2);
+  ASSERT_EQ(stopped.size(), 1u);
+  EXPECT_EQ(stopped[0], grouped[0]);
 }

@@ -19,6 +19,8 @@
 #include "dds/service.h"
 #include "dds/wire.h"
 #include "experiment/run.h"
+#include "farm/worker_book.h"
+#include "pipeline/wire.h"
 #include "support/paths.h"
 
 namespace {
@@ -31,6 +33,7 @@ namespace experiment = updraft::experiment;
 using namespace std::chrono_literals;
 
 constexpr int kStageDomain = 182;  // and the next two
+constexpr int kWorkerStopDomain = 200;  // a participant alone: no peer
 using updraft::test::kQuick;
 
 const std::string kWorker = "0123456789abcdef01234567";
@@ -301,6 +304,31 @@ TEST(Stage, TheWorkersStageHoldsAnOrderForItsControlSetAndTrainsTheInProcessBits
     }
   }
   EXPECT_EQ(run, 5u);
+}
+
+TEST(Stage, AWorkerAskedToStopBeforeAnOrdersLaneGroupsAreDoneComputesNothingOfIt) {
+  // GIVEN a worker's training, 2 lanes at a time, and an order of 3 runs (two lane groups)
+  // with its control set, taken from the worker's book
+  Fixture f(kWorkerStopDomain);
+  pipeline::WorkerTraining training(f.plan, f.ctx.instance, 2);
+  farm::WorkerBook book;
+  ASSERT_EQ(book.accept(pipeline::order_data_of(flown(f.plan, 1, 0, 3, true, kOtherInstance, f.ctx.instance))),
+            farm::Intake::kQueued);
+  const auto order = book.next();
+  ASSERT_TRUE(order);
+  dds::KeptAlive presence(f.participant, farm::Role::kWorker, "t", f.sweep_id, 2);
+  pipeline::StageSteps steps(f.stop, presence);
+  // WHEN it computes the order with a stop asked for, and again once the stop is taken back
+  f.stop.request_stop();
+  sweep::RunResults stopped;
+  const bool stopped_done = training.compute(*order, stopped, book, steps);
+  f.stop.reset();
+  sweep::RunResults done;
+  const bool done_done = training.compute(*order, done, book, steps);
+  // THEN the stopped compute says it wrote nothing; the other answers every run
+  EXPECT_FALSE(stopped_done);
+  EXPECT_TRUE(done_done);
+  EXPECT_EQ(done.outputs().size(), 3 * experiment::outputs_per_run(f.plan.variant(0)));
 }
 
 }  // namespace
