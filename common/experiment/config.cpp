@@ -281,7 +281,7 @@ void check_model_blocks(Checker& top, ExperimentSpec& spec) {
     if (!seen.insert(f).second) ft.fail("feature", fmt::format("{} is listed twice", config::Feature_Name(f)));
     spec.features.features.push_back(static_cast<learning::Feature>(f));
   }
-  spec.features.window = static_cast<unsigned>(ft.number("window", 1, 1024, "samples"));
+  spec.features.window = static_cast<unsigned>(ft.number("window", 1, learning::kMaxWindow, "samples"));
 
   Checker nw = top.nested("network");
   nw.number("init_weight_range", 0, 10, "", std::nullopt, true);

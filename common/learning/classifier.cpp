@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <tuple>
 #include <fstream>
@@ -259,9 +260,14 @@ Model parse_checkpoint(const std::string& bytes, const std::string& path) {
     if (f < config::AIRSPEED || f > config::FLIGHT_PATH_ANGLE) {
       throw InputError(fmt::format("{}: field feature: value {} is not a known feature (1..8)", path, f));
     }
+    const auto& have = m.classifier.spec.features;
+    if (std::find(have.begin(), have.end(), static_cast<Feature>(f)) != have.end())
+      throw InputError(fmt::format("{}: field feature: value {} is listed twice", path, f));
     m.classifier.spec.features.push_back(static_cast<Feature>(f));
   }
-  if (c.window() < 1) throw InputError(fmt::format("{}: field window must be >= 1", path));
+  // Bounded as an experiment's window is, so that the network's sizes fit an int.
+  if (c.window() < 1 || c.window() > kMaxWindow)
+    throw InputError(fmt::format("{}: field window {} is outside 1 ... {}", path, c.window(), kMaxWindow));
   m.classifier.spec.window = c.window();
   const auto n = static_cast<int>(m.classifier.spec.input_count());
   const int h = static_cast<int>(c.hidden_units());

@@ -28,9 +28,12 @@ double feature_value(const physics::FlightMeasurement& m, Feature f);
 /// The member of a measurement that holds feature `f`.
 double physics::FlightMeasurement::*feature_member(Feature f);
 
+/// The longest window of samples a network may read (an experiment's and a model file's bound).
+constexpr unsigned kMaxWindow = 1024;
+
 struct FeatureSpec {
-  std::vector<Feature> features;
-  unsigned window = 1;
+  std::vector<Feature> features;  ///< each at most once
+  unsigned window = 1;            ///< 1 ... kMaxWindow
 
   std::size_t input_count() const { return features.size() * window; }
   bool operator==(const FeatureSpec& o) const { return features == o.features && window == o.window; }

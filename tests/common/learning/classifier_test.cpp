@@ -90,6 +90,26 @@ TEST(Checkpoint, InconsistentOrCorruptedContentIsRefused) {
   EXPECT_THAT(load_error(dir.path() + "/missing.pb"), HasSubstr("cannot open model checkpoint"));
 }
 
+TEST(Checkpoint, ANetworkOfImpossibleShapeIsRefusedNamingTheField) {
+  // The fuzzer's finding (tests/fuzz/corpus/checkpoint/window-overflow-finding.pb): a window
+  // of 811 647 360 samples made the network's sizes overflow an int before any check.
+  test::TempDir dir;
+  const std::string path = dir.path() + "/m.pb";
+  Model m = sample_model();
+  save_checkpoint(m, path);
+  rewrite(path, [](model::Checkpoint& c) { c.set_window(811647360); });
+  EXPECT_THAT(load_error(path), HasSubstr("field window 811647360 is outside 1 ... 1024"));
+  save_checkpoint(m, path);
+  rewrite(path, [](model::Checkpoint& c) { c.set_window(1025); });
+  EXPECT_THAT(load_error(path), HasSubstr("field window 1025 is outside 1 ... 1024"));
+  save_checkpoint(m, path);
+  rewrite(path, [](model::Checkpoint& c) { c.add_feature(c.feature(0)); });
+  EXPECT_THAT(load_error(path), HasSubstr("field feature: value " + std::to_string(static_cast<int>(m.classifier.spec.features[0])) + " is listed twice"));
+  // The fuzzer's own input is refused as well, by whichever check it meets first
+  EXPECT_THAT(load_error(std::string(UPDRAFT_SOURCE_DIR) + "/tests/fuzz/corpus/checkpoint/window-overflow-finding.pb"),
+              ::testing::Not(HasSubstr("no error")));
+}
+
 namespace {
 
 // A learned detector of each kind on 3 summary inputs and a series of 8 s at 1 s.
