@@ -197,7 +197,7 @@ namespace {
 /// control sets standardised with each run's own scaling.
 struct Block {
   learning::LaneBlock train;
-  std::vector<double> targets;
+  learning::LaneVector targets;
   learning::LaneNetwork net;
   learning::LaneBlock control;
   std::vector<learning::Standardiser> scaling;  ///< per run (not per padding lane)
@@ -396,7 +396,7 @@ std::vector<std::vector<double>> train_and_evaluate(const ExperimentSpec& spec, 
   }
   const learning::Isa isa = options.isa ? *options.isa : learning::default_isa();
   const std::size_t per_block = std::max(1u, options.lanes);
-  std::vector<double> y;
+  learning::LaneVector y;
   for (std::size_t from = 0; from < runs.size(); from += per_block) {
     if (!go_on(options)) return out;
     const std::size_t n = std::min(runs.size() - from, per_block);

@@ -107,7 +107,7 @@ Isa default_isa() {
 
 unsigned isa_width(Isa isa) { return table(isa).width; }
 
-void train_lanes(Isa isa, const LaneBlock& x, const std::vector<double>& t, LaneNetwork& net,
+void train_lanes(Isa isa, const LaneBlock& x, const LaneVector& t, LaneNetwork& net,
                  const std::vector<std::uint32_t>& order, double learning_rate) {
   const auto& k = checked(isa, x.lanes);
   if (net.lanes != x.lanes || net.inputs != x.inputs || t.size() != x.samples * x.lanes ||
@@ -123,7 +123,7 @@ void train_lanes(Isa isa, const LaneBlock& x, const std::vector<double>& t, Lane
   for (double& w : net.w) w = w == 0.0 ? 0.0 : w;  // a zero weight as +0, whatever path made it
 }
 
-void evaluate_lanes(Isa isa, const LaneBlock& x, const LaneNetwork& net, std::vector<double>& y) {
+void evaluate_lanes(Isa isa, const LaneBlock& x, const LaneNetwork& net, LaneVector& y) {
   const auto& k = checked(isa, x.lanes);
   if (net.lanes != x.lanes || net.inputs != x.inputs) throw std::invalid_argument("evaluate_lanes: sizes disagree");
   y.assign(x.samples * x.lanes, 0.0);

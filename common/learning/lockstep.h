@@ -15,7 +15,9 @@
 /// so the same result, only slower). The samples are visited in an order shared by all
 /// lanes (drawn per epoch from the sweep's seed), so that the lanes read one block per step.
 
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,13 +38,35 @@ Isa default_isa();
 /// Doubles per vector register of the kernel (1, 1, 4, 8).
 unsigned isa_width(Isa isa);
 
+/// Storage on 64-byte boundaries, a cache line and an AVX-512 register: the kernels' rows of
+/// lanes (a multiple of 8 doubles) then never straddle two lines, so that a block trains at
+/// the same speed wherever the heap puts it. With std::allocator's 16 bytes, a change that
+/// only moved the worker's allocations made its kernel 10 % slower; aligned, the paper's
+/// sweep took 0.92 x the CPU in process and 0.93 x through the farm (docs/figures.md).
+template <class T>
+struct CacheAligned {
+  using value_type = T;
+  static constexpr std::size_t kAlign = 64;
+  CacheAligned() = default;
+  template <class U>
+  CacheAligned(const CacheAligned<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{kAlign})); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{kAlign}); }
+  template <class U>
+  bool operator==(const CacheAligned<U>&) const { return true; }
+  template <class U>
+  bool operator!=(const CacheAligned<U>&) const { return false; }
+};
+/// What the kernels read and write: blocks, weights, targets and outputs.
+using LaneVector = std::vector<double, CacheAligned<double>>;
+
 /// Values per (sample, input, lane), laid out [(sample * inputs + input) * lanes + lane]:
 /// one sample's inputs for all lanes are contiguous rows.
 struct LaneBlock {
   std::size_t lanes = 0;
   std::size_t inputs = 0;
   std::size_t samples = 0;
-  std::vector<double> x;
+  LaneVector x;
 
   LaneBlock() = default;
   LaneBlock(std::size_t lanes_, std::size_t inputs_, std::size_t samples_)
@@ -62,8 +86,8 @@ struct LaneBlock {
 struct LaneNetwork {
   std::size_t lanes = 0;
   std::size_t inputs = 0;
-  std::vector<double> w;
-  std::vector<double> b;
+  LaneVector w;
+  LaneVector b;
 
   LaneNetwork() = default;
   LaneNetwork(std::size_t lanes_, std::size_t inputs_) : lanes(lanes_), inputs(inputs_), w(lanes_ * inputs_), b(lanes_) {}
@@ -78,11 +102,11 @@ struct LaneNetwork {
 /// Trains every lane of `net` on `x` (standardised inputs) towards `t` (targets +-1,
 /// [sample * lanes + lane]), online, visiting samples in `order` (epochs x samples indices,
 /// epoch after epoch). `x.lanes` must be a multiple of isa_width(isa).
-void train_lanes(Isa isa, const LaneBlock& x, const std::vector<double>& t, LaneNetwork& net,
+void train_lanes(Isa isa, const LaneBlock& x, const LaneVector& t, LaneNetwork& net,
                  const std::vector<std::uint32_t>& order, double learning_rate);
 
 /// Outputs of every lane's neuron on its inputs: y[sample * lanes + lane].
-void evaluate_lanes(Isa isa, const LaneBlock& x, const LaneNetwork& net, std::vector<double>& y);
+void evaluate_lanes(Isa isa, const LaneBlock& x, const LaneNetwork& net, LaneVector& y);
 
 /// tanh as every kernel computes it: 1 - 2 / (e^(2a) + 1), e^x by Cody-Waite reduction and a
 /// degree-13 Taylor polynomial in Estrin's scheme, with fused multiply-adds. Within a few

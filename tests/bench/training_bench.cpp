@@ -31,7 +31,7 @@ void train_rate(benchmark::State& state, Isa isa, bool sparse) {
       for (std::size_t l = 0; l < lanes; ++l) x.at(s, i, l) = sparse && i % 8 != 3 && i % 8 != 7 ? 0.0 : rng.normal();
     }
   }
-  std::vector<double> t(samples * lanes);
+  updraft::learning::LaneVector t(samples * lanes);
   for (std::size_t s = 0; s < samples; ++s) {
     for (std::size_t l = 0; l < lanes; ++l) t[s * lanes + l] = x.at(s, 3, l) > 0 ? 1.0 : -1.0;
   }

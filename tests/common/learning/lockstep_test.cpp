@@ -40,7 +40,7 @@ Run make_run(std::uint64_t r) {
 /// Trains runs `ids` side by side on `isa`; returns per run its weights, bias and outputs.
 std::vector<std::vector<double>> train(Isa isa, const std::vector<std::uint64_t>& ids, std::size_t lanes) {
   LaneBlock x(lanes, kInputs, kSamples);
-  std::vector<double> t(kSamples * lanes, 1.0);
+  LaneVector t(kSamples * lanes, 1.0);
   LaneNetwork net(lanes, kInputs);
   for (std::size_t l = 0; l < ids.size(); ++l) {
     const Run run = make_run(ids[l]);
@@ -52,7 +52,7 @@ std::vector<std::vector<double>> train(Isa isa, const std::vector<std::uint64_t>
     net.b[l] = run.b;
   }
   train_lanes(isa, x, t, net, epoch_order(99, 5, kSamples), 0.05);
-  std::vector<double> y;
+  LaneVector y;
   evaluate_lanes(isa, x, net, y);
   std::vector<std::vector<double>> out;
   for (std::size_t l = 0; l < ids.size(); ++l) {
@@ -110,7 +110,7 @@ TEST(LockStep, AnUnsupportedLaneCountIsRefused) {
   if (!isa_supported(Isa::kAvx512)) GTEST_SKIP() << "no AVX-512 here";
   LaneBlock x(4, 2, 3);
   LaneNetwork net(4, 2);
-  EXPECT_THROW(train_lanes(Isa::kAvx512, x, std::vector<double>(12), net, {0}, 0.1), std::invalid_argument);
+  EXPECT_THROW(train_lanes(Isa::kAvx512, x, LaneVector(12), net, {0}, 0.1), std::invalid_argument);
 }
 
 TEST(TanhFixed, IsTanhToWithinAFewUlpsAndTheSameOnEveryPath) {

@@ -48,7 +48,7 @@ TEST(DeltaRule, OneStepIsMinusTheNumericalGradientOfHalfSquaredError) {
     for (std::size_t i = 0; i < 5; ++i) net.w[i * 8 + l] = n.weights()(static_cast<Eigen::Index>(i));
     net.b[l] = n.bias();
   }
-  train_lanes(default_isa(), b, std::vector<double>(8, t), net, {0}, eta);
+  train_lanes(default_isa(), b, LaneVector(8, t), net, {0}, eta);
   // THEN each weight moved by -eta * dE/dw_i, the gradient taken by central differences
   constexpr double h = 1e-6;
   for (Eigen::Index i = 0; i < 5; ++i) {
@@ -67,7 +67,7 @@ TEST(DeltaRule, LearnsALinearlySeparableProblem) {
   Rng data(11);
   const int kN = 400;
   Eigen::MatrixXd x(3, kN);
-  std::vector<double> t(static_cast<std::size_t>(kN) * 8);
+  LaneVector t(static_cast<std::size_t>(kN) * 8);
   for (int i = 0; i < kN; ++i) {
     double s = 0;
     do {
@@ -85,7 +85,7 @@ TEST(DeltaRule, LearnsALinearlySeparableProblem) {
   // WHEN trained for 200 epochs
   train_lanes(default_isa(), b, t, net, epoch_order(4, 200, kN), 0.05);
   // THEN every lane puts every sample on the right side, with the irrelevant input small
-  std::vector<double> y;
+  LaneVector y;
   evaluate_lanes(default_isa(), b, net, y);
   for (int l = 0; l < 8; ++l) {
     int wrong = 0;
