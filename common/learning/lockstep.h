@@ -54,7 +54,8 @@ struct CacheAligned {
     if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
     return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{kAlign}));
   }
-  void deallocate(T* p, std::size_t n) { ::operator delete(p, n * sizeof(T), std::align_val_t{kAlign}); }
+  // Unsized: clang declares the sized aligned delete only under -fsized-deallocation.
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{kAlign}); }
   template <class U>
   bool operator==(const CacheAligned<U>&) const { return true; }
   template <class U>
